@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(robian_workbench VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Supervision and experiment workbench for on-line learning of robot balance")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(ROBIAN_BUILD_GUI "Build the Qt 6 + Qwt workbench (widgets/, app/)" ON)
+option(ROBIAN_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(ROBIAN_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(ROBIAN_NATIVE "Tune the numerical code for this machine's CPU (-march=native)" ON)
+
+add_library(robian_warnings INTERFACE)
+target_compile_options(robian_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                                                 -Wno-sign-conversion
+                                                 # GCC 12 reports false positives inside Eigen's AVX-512 kernels
+                                                 -Wno-maybe-uninitialized)
+add_library(robian_tuning INTERFACE)
+if(ROBIAN_NATIVE)
+  target_compile_options(robian_tuning INTERFACE -march=native)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 2.0 REQUIRED)
+
+add_subdirectory(engine)
+
+if(ROBIAN_BUILD_GUI)
+  find_package(Qt6 6.2 REQUIRED COMPONENTS Core Gui Widgets Test)
+  find_package(Qwt 6.2 REQUIRED)
+  # widgets/ arrives with the workbench GUI; Qt and Qwt are checked here already.
+endif()
+
+add_subdirectory(app)
+
+if(ROBIAN_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+if(ROBIAN_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,32 @@
+// robian: the headless ROBIAN Workbench tool (see README.md and docs/cli.md).
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+#include <vector>
+
+#include "app/robian/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"robian: headless CTRNN / TDBPTT engine of the ROBIAN Workbench"};
+  app.require_subcommand(1);
+  std::vector<robian::cli::Runner> commands{robian::cli::add_grad_command(app)};
+  // CLI11 would only say "a subcommand is required" for a mistyped one: name it.
+  if (argc > 1 && argv[1][0] != '-' &&
+      app.get_subcommands([&](const CLI::App* s) { return s->get_name() == argv[1]; }).empty()) {
+    std::cerr << "robian: unknown command \"" << argv[1] << "\"; run robian --help for the list\n";
+    return 2;
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    for (const auto& run : commands)
+      if (const int status = run(); status >= 0) return status;
+  } catch (const std::exception& e) {
+    std::cerr << "robian: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,121 @@
+#include "engine/ctrnn.h"
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "engine/format.h"
+
+namespace robian {
+
+std::string_view to_string(Activation activation) {
+  return activation == Activation::kTanh ? "tanh" : "logistic";
+}
+
+Activation parse_activation(std::string_view name) {
+  if (name == "tanh") return Activation::kTanh;
+  if (name == "logistic" || name == "sigmoid") return Activation::kLogistic;
+  throw std::invalid_argument(cat("activation must be \"tanh\" or \"logistic\", not \"", name, "\""));
+}
+
+void NetworkSpec::validate() const {
+  const Topology& t = topology;
+  if (t.inputs < 0) throw std::invalid_argument(cat("inputs must be >= 0, got ", t.inputs));
+  if (t.hidden < 0) throw std::invalid_argument(cat("hidden must be >= 0, got ", t.hidden));
+  if (t.outputs < 1) throw std::invalid_argument(cat("outputs must be >= 1, got ", t.outputs));
+  constexpr int kMaxNeurons = 4096;  // n^2 doubles per parameter set: keep files and RAM sane
+  if (t.size() > kMaxNeurons)
+    throw std::invalid_argument(cat("network has ", t.size(), " neurons, at most ", kMaxNeurons));
+  if (!(std::isfinite(dt) && dt > 0.0)) throw std::invalid_argument(cat("dt must be > 0, got ", dt));
+}
+
+Parameters::Parameters(int n) : n_(n), flat_(Eigen::VectorXd::Zero(n * n + 2 * n)) {}
+
+void validate_parameters(const NetworkSpec& spec, const Parameters& p) {
+  const int n = spec.size();
+  if (p.neurons() != n)
+    throw std::invalid_argument(cat("parameters are for ", p.neurons(), " neurons, network has ", n));
+  const auto w = p.weights();
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+      if (!std::isfinite(w(i, j)))
+        throw std::invalid_argument(cat("weights[", i, "][", j, "] is not finite: ", w(i, j)));
+  for (int j = 0; j < n; ++j) {
+    if (!std::isfinite(p.bias()[j]))
+      throw std::invalid_argument(cat("bias[", j, "] is not finite: ", p.bias()[j]));
+    if (!std::isfinite(p.tau()[j]))
+      throw std::invalid_argument(cat("tau[", j, "] is not finite: ", p.tau()[j]));
+    if (j >= spec.topology.inputs && !(p.tau()[j] >= spec.dt))
+      throw std::invalid_argument(
+          cat("tau[", j, "] = ", p.tau()[j], " is below dt = ", spec.dt, " (S_j = dt/T_j must be <= 1)"));
+  }
+}
+
+void InitRanges::validate(double dt) const {
+  auto check = [](const char* what, double lo, double hi) {
+    if (!(std::isfinite(lo) && std::isfinite(hi) && lo <= hi))
+      throw std::invalid_argument(cat(what, " range [", lo, ", ", hi, "] is not a finite interval"));
+  };
+  check("weight", weight_min, weight_max);
+  check("bias", bias_min, bias_max);
+  if (!(std::isfinite(tau_max) && tau_max > dt))
+    throw std::invalid_argument(cat("tau_max must be > dt = ", dt, ", got ", tau_max));
+}
+
+namespace {
+// Uniform in [0, 1) from the top 53 bits: the same on every platform, unlike
+// std::uniform_real_distribution whose algorithm is implementation-defined.
+double unit_uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+}  // namespace
+
+Parameters initial_parameters(const NetworkSpec& spec, const InitRanges& ranges, std::uint64_t seed) {
+  spec.validate();
+  ranges.validate(spec.dt);
+  const int n = spec.size();
+  const int k = spec.topology.inputs;
+  std::mt19937_64 rng(seed);
+  auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * unit_uniform(rng); };
+
+  Parameters p(n);
+  auto w = p.weights();
+  for (int j = k; j < n; ++j)
+    for (int i = 0; i < n; ++i) w(i, j) = uniform(ranges.weight_min, ranges.weight_max);
+  for (int j = 0; j < n; ++j) {
+    if (j < k) {
+      p.tau()[j] = spec.dt;
+      continue;
+    }
+    p.bias()[j] = uniform(ranges.bias_min, ranges.bias_max);
+    // ]dt, tau_max]: 1 - u lies in ]0, 1].
+    p.tau()[j] = spec.dt + (ranges.tau_max - spec.dt) * (1.0 - unit_uniform(rng));
+  }
+  return p;
+}
+
+PropagationState::PropagationState(const NetworkSpec& spec)
+    : y(Eigen::VectorXd::Zero(spec.size())),
+      y_prev(Eigen::VectorXd::Zero(spec.size())),
+      f(Eigen::VectorXd::Zero(spec.topology.driven())) {}
+
+void propagate(const NetworkSpec& spec, const Parameters& p, const Eigen::Ref<const Eigen::VectorXd>& inputs,
+               PropagationState& state) {
+  const int k = spec.topology.inputs;
+  const int d = spec.topology.driven();
+  state.y.head(k) = inputs;
+  state.y_prev = state.y;
+
+  // eq. 6, for the driven neurons at once: x = W[:, driven]^T y + b.
+  state.f.noalias() = p.weights().rightCols(d).transpose() * state.y;
+  state.f += p.bias().tail(d);
+  auto f = state.f.array();
+  if (spec.activation == Activation::kTanh)
+    f = f.tanh();
+  else
+    f = 1.0 / (1.0 + (-f).exp());
+
+  // eq. 8 with S_j = dt / T_j (eq. 7).
+  const auto s = spec.dt / p.tau().tail(d).array();
+  state.y.tail(d).array() = s * f + (1.0 - s) * state.y.tail(d).array();
+}
+
+}  // namespace robian

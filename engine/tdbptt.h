@@ -1,0 +1,131 @@
+// Truncated dynamic back-propagation through time, TDBPTT (paper §3.2, eq. 9-16,
+// appendices A and B): weights, biases and time constants learn on-line from a window of
+// the W_T newest stored propagation steps.
+//
+// With e_j(t) the error injected on output j for the output y_j(t), the window's cost is
+//   E = sum_t dt * sum_j e_j(t) y_j(t)      (eq. 9; e_j stands for dCost/dy_j, eq. 2)
+// with the state before the window held constant. One learning iteration is the paper's
+// four stages:
+//   A photograph()          copy the window out of the history
+//   B backpropagate_costs() Z_j(t) = dE/dy_j(t) from its three sources (eq. 15-16, B1-B4)
+//   C compute_gradient()    dE/dw, dE/db, dE/dT (eq. 12-14, A2-A4)
+//   D update()              theta -= eta * grad (eq. 10), guarded
+// When the window spans an update, stage B and C use, for every step, the parameter set that
+// produced it (the learner keeps the recent sets it made); assuming one constant set along
+// the window makes the gradient blow up (Scesa et al., ICANN 2006).
+//
+// The learner owns the parameters' evolution: it starts from a set, and each applied update
+// makes the next version. Every stage allocates nothing and never throws; the constructor and
+// set_settings() throw std::invalid_argument on bad settings.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "engine/ctrnn.h"
+#include "engine/history.h"
+
+namespace robian {
+
+struct LearnerSettings {
+  double eta = 0.001;      // learning step eta (eq. 10; Table III)
+  int window = 10;         // W_T, stored states back-propagated through (Table III)
+  double clip_norm = 0.0;  // clip the gradient's 2-norm to this; 0 disables
+  bool learn_weights = true;
+  bool learn_bias = true;
+  bool learn_tau = true;
+  double tau_max = std::numeric_limits<double>::infinity();  // optional ceiling on T_j
+
+  // Throws std::invalid_argument naming the bad field. max_window is the learner's capacity.
+  void validate(const NetworkSpec& spec, int max_window) const;
+};
+
+enum class LearnOutcome {
+  kApplied,            // parameters updated, version incremented
+  kShortHistory,       // fewer than W_T stored steps: nothing done
+  kMissingParameters,  // a stored step's parameter version is no longer kept: nothing done
+  kRejectedNonFinite,  // non-finite gradient or result: parameters untouched, step counted
+};
+
+struct LearnReport {
+  LearnOutcome outcome = LearnOutcome::kShortHistory;
+  double loss = 0.0;       // E over the window (eq. 9)
+  double grad_norm = 0.0;  // 2-norm of the applied (masked) gradient before clipping
+  bool clipped = false;
+  std::uint64_t version = 0;  // parameter version after the iteration
+};
+
+class TdbpttLearner {
+ public:
+  // max_window bounds W_T for the learner's life (the workspace is sized once).
+  // kept_versions is how many recent parameter sets are kept for windows that span updates;
+  // 0 means max_window + 1, enough for an update after every propagation step.
+  TdbpttLearner(const NetworkSpec& spec, const Parameters& initial, const LearnerSettings& settings,
+                int max_window, int kept_versions = 0);
+
+  const NetworkSpec& spec() const { return spec_; }
+  const LearnerSettings& settings() const { return settings_; }
+  // eta, W_T and the rest may change between iterations; throws and changes nothing if invalid.
+  void set_settings(const LearnerSettings& settings);
+
+  // The newest parameter set: what propagation should use, tagged with version().
+  const Parameters& parameters() const { return kept_[slot(version_)]; }
+  std::uint64_t version() const { return version_; }
+  // Replaces the parameters (network reset or load) as a new version; validates first.
+  void reset_parameters(const Parameters& p);
+
+  // Stage A. False if the history holds fewer than W_T steps.
+  [[nodiscard]] bool photograph(const History& history);
+  // Stage B. kMissingParameters if a photographed step's version is no longer kept.
+  [[nodiscard]] LearnOutcome backpropagate_costs();
+  // Stage C: gradient() and loss() for the photograph.
+  void compute_gradient();
+  // Stage D.
+  LearnOutcome update(LearnReport* report = nullptr);
+  // A, B, C and D in order.
+  LearnReport iterate(const History& history);
+
+  const Parameters& gradient() const { return gradient_; }
+  double loss() const { return loss_; }
+  // Back-propagated costs of the photograph: driven x W_T, column 0 the oldest step.
+  Eigen::Ref<const Eigen::MatrixXd> costs() const { return z_.leftCols(window_); }
+
+  std::uint64_t applied_steps() const { return applied_; }
+  std::uint64_t rejected_steps() const { return rejected_; }
+  std::uint64_t missing_parameter_steps() const { return missing_; }
+
+ private:
+  int slot(std::uint64_t version) const { return static_cast<int>(version % kept_.size()); }
+  const Parameters* find(std::uint64_t version) const;
+
+  NetworkSpec spec_;
+  LearnerSettings settings_;
+  int max_window_;
+
+  // Recent parameter sets, version v in slot v % size; version_ is the newest.
+  std::vector<Parameters> kept_;
+  std::vector<std::uint64_t> kept_version_;
+  std::uint64_t version_ = 0;
+
+  // The photograph (stage A), column 0 the oldest step.
+  int window_ = 0;          // columns in use
+  Eigen::MatrixXd y_prev_;  // n x max_window
+  Eigen::MatrixXd f_;       // driven x max_window
+  Eigen::MatrixXd e_;       // outputs x max_window
+  std::vector<std::uint64_t> step_version_;
+  std::vector<const Parameters*> step_params_;
+
+  // Stages B and C.
+  Eigen::MatrixXd z_;      // Z_j(t), driven x max_window
+  Eigen::MatrixXd delta_;  // Z_j(t) S_j f'(x_j), driven x max_window: shared by eq. 12, 13, B1
+  Eigen::VectorXd carry_;  // Z^1 + Z^3 flowing to the step before
+  Parameters gradient_;
+  Parameters candidate_;  // stage D's result before it is published
+  double loss_ = 0.0;
+
+  std::uint64_t applied_ = 0, rejected_ = 0, missing_ = 0;
+};
+
+}  // namespace robian
