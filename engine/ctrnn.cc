@@ -99,23 +99,32 @@ PropagationState::PropagationState(const NetworkSpec& spec)
 
 void propagate(const NetworkSpec& spec, const Parameters& p, const Eigen::Ref<const Eigen::VectorXd>& inputs,
                PropagationState& state) {
+  const int n = spec.size();
   const int k = spec.topology.inputs;
   const int d = spec.topology.driven();
-  state.y.head(k) = inputs;
-  state.y_prev = state.y;
+  // Local maps: the compiler then knows no store below moves the vectors' buffers.
+  Eigen::Map<Eigen::VectorXd> y(state.y.data(), n);
+  Eigen::Map<Eigen::ArrayXd> f(state.f.data(), d);
+  const Eigen::Map<const Eigen::MatrixXd> w(p.flat().data(), n, n);
+  const double* b = p.flat().data() + n * n;
+  const Eigen::Map<const Eigen::ArrayXd> tau(p.flat().data() + n * n + n + k, d);
 
-  // eq. 6, for the driven neurons at once: x = W[:, driven]^T y + b.
-  state.f.noalias() = p.weights().rightCols(d).transpose() * state.y;
-  state.f += p.bias().tail(d);
-  auto f = state.f.array();
+  y.head(k) = inputs;
+  Eigen::Map<Eigen::VectorXd>(state.y_prev.data(), n) = y;
+
+  // eq. 6: x_j = sum_i w_ij y_i + b_j. Column j of W holds neuron j's incoming weights, so
+  // each x_j is one contiguous dot product.
+  for (int j = 0; j < d; ++j) f[j] = w.col(k + j).dot(y) + b[k + j];
+  // f(x), both through one exponential: Eigen vectorises exp for double but not tanh.
+  // tanh(x) = 1 - 2 / (exp(2x) + 1) is exact to a few ulp of 1, and saturates cleanly.
   if (spec.activation == Activation::kTanh)
-    f = f.tanh();
+    f = 1.0 - 2.0 / ((2.0 * f).exp() + 1.0);
   else
     f = 1.0 / (1.0 + (-f).exp());
 
   // eq. 8 with S_j = dt / T_j (eq. 7).
-  const auto s = spec.dt / p.tau().tail(d).array();
-  state.y.tail(d).array() = s * f + (1.0 - s) * state.y.tail(d).array();
+  const auto s = spec.dt / tau;
+  y.tail(d).array() = s * f + (1.0 - s) * y.tail(d).array();
 }
 
 }  // namespace robian

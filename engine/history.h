@@ -38,6 +38,12 @@ class History {
   auto errors(int age) const { return errors_.col(slot(age)); }
   std::uint64_t version(int age) const { return version_[slot(age)]; }
 
+  // Copies the newest `count` entries, oldest first, into the first `count` columns of the
+  // outputs, which must have this history's row counts and at least `count` columns (at
+  // most two contiguous copies per matrix). Requires count <= size(). Allocation-free.
+  void copy_newest(int count, Eigen::MatrixXd& y_prev, Eigen::MatrixXd& f, Eigen::MatrixXd& errors,
+                   std::uint64_t* versions) const;
+
  private:
   int slot(int age) const { return (next_ - 1 - age + capacity()) % capacity(); }
 

@@ -43,9 +43,11 @@ TdbpttLearner::TdbpttLearner(const NetworkSpec& spec, const Parameters& initial,
   e_.setZero(spec_.topology.outputs, max_window);
   step_version_.assign(static_cast<std::size_t>(max_window), 0);
   step_params_.assign(static_cast<std::size_t>(max_window), nullptr);
+  s_.setZero(d, max_window);
   z_.setZero(d, max_window);
   delta_.setZero(d, max_window);
   carry_.setZero(d);
+  carry_odd_.setZero(d);
   gradient_ = Parameters(n);
   candidate_ = Parameters(n);
 }
@@ -73,13 +75,7 @@ bool TdbpttLearner::photograph(const History& history) {
     window_ = 0;
     return false;
   }
-  for (int i = 0; i < w; ++i) {
-    const int age = w - 1 - i;  // column 0 is the oldest step
-    y_prev_.col(i) = history.y_prev(age);
-    f_.col(i) = history.f(age);
-    e_.col(i) = history.errors(age);
-    step_version_[i] = history.version(age);
-  }
+  history.copy_newest(w, y_prev_, f_, e_, step_version_.data());
   window_ = w;
   return true;
 }
@@ -87,56 +83,108 @@ bool TdbpttLearner::photograph(const History& history) {
 LearnOutcome TdbpttLearner::backpropagate_costs() {
   const int d = spec_.topology.driven();
   const int m = spec_.topology.outputs;
+  const int first_out = d - m;  // outputs' offset among the driven neurons
   const double dt = spec_.dt;
+  const bool tanh = spec_.activation == Activation::kTanh;
   for (int i = 0; i < window_; ++i) {
     step_params_[i] = find(step_version_[i]);
     if (step_params_[i] == nullptr) return LearnOutcome::kMissingParameters;
+    // S_j = dt / T_j of the set that produced step i (eq. 7); C reuses it.
+    if (i > 0 && step_params_[i] == step_params_[i - 1])
+      s_.col(i) = s_.col(i - 1);
+    else
+      s_.col(i) = dt / step_params_[i]->tau().tail(d).array();
   }
 
+  // Newest to oldest. The columns are short (d neurons), so plain loops over them beat
+  // chains of small Eigen expressions; the matrix-vector product stays with Eigen.
   carry_.setZero();  // nothing flows back from after the newest step
+  double* __restrict carry = carry_.data();
   for (int i = window_ - 1; i >= 0; --i) {
-    const Parameters& p = *step_params_[i];
-    const auto s = dt / p.tau().tail(d).array();
+    const double* __restrict s = s_.col(i).data();
+    const double* __restrict f = f_.col(i).data();
+    const double* __restrict e = e_.col(i).data();
+    double* __restrict z = z_.col(i).data();
+    double* __restrict delta = delta_.col(i).data();
     // eq. 15: Z = Z^1 + Z^3 (carried from step i+1) + Z^2 = dt * e on the outputs (B2).
-    z_.col(i) = carry_;
-    z_.col(i).tail(m) += dt * e_.col(i);
-    // Z_k S_k f'(x_k), the factor every later term shares.
-    const auto fx = f_.col(i).array();
-    if (spec_.activation == Activation::kTanh)
-      delta_.col(i).array() = z_.col(i).array() * s * (1.0 - fx * fx);
+    for (int j = 0; j < d; ++j) z[j] = carry[j];
+    for (int j = 0; j < m; ++j) z[first_out + j] += dt * e[j];
+    // Z_k S_k f'(x_k): the factor eq. 12, 13 and B1 share.
+    if (tanh)
+      for (int j = 0; j < d; ++j) delta[j] = z[j] * s[j] * (1.0 - f[j] * f[j]);
     else
-      delta_.col(i).array() = z_.col(i).array() * s * (fx * (1.0 - fx));
-    if (i > 0) {
-      // B1: sum_k Z_k(t) S_k f'(x_k) w_jk, through the weights of the step that consumed y(t-1);
-      // B3: Z_j(t) (1 - S_j), through the neuron's own leak.
-      carry_.noalias() = p.weights().bottomRightCorner(d, d) * delta_.col(i);
-      carry_.array() += (1.0 - s) * z_.col(i).array();
+      for (int j = 0; j < d; ++j) delta[j] = z[j] * s[j] * (f[j] * (1.0 - f[j]));
+    if (i == 0) break;
+    // B1: sum_k Z_k(t) S_k f'(x_k) w_jk, through the weights of the step that consumed
+    // y(t-1); B3: Z_j(t) (1 - S_j), through the neuron's own leak.
+    const auto w_driven = step_params_[i]->weights().bottomRightCorner(d, d);
+    if (d <= 32) {
+      // Small: column by column into two accumulators, which halves the dependent chain of
+      // multiply-adds that bounds this sequential recursion.
+      double* __restrict even = carry;
+      double* __restrict odd = carry_odd_.data();
+      for (int j = 0; j < d; ++j) even[j] = odd[j] = 0.0;
+      for (int c = 0; c + 1 < d; c += 2) {
+        const double* __restrict wa = w_driven.col(c).data();
+        const double* __restrict wb = w_driven.col(c + 1).data();
+        const double da = delta[c], db = delta[c + 1];
+        for (int j = 0; j < d; ++j) {
+          even[j] += da * wa[j];
+          odd[j] += db * wb[j];
+        }
+      }
+      if (d % 2) {
+        const double* __restrict wa = w_driven.col(d - 1).data();
+        for (int j = 0; j < d; ++j) even[j] += delta[d - 1] * wa[j];
+      }
+      for (int j = 0; j < d; ++j) carry[j] = even[j] + odd[j] + (1.0 - s[j]) * z[j];
+    } else {
+      carry_.noalias() = w_driven * delta_.col(i);
+      for (int j = 0; j < d; ++j) carry[j] += (1.0 - s[j]) * z[j];
     }
   }
   return LearnOutcome::kApplied;
 }
 
 void TdbpttLearner::compute_gradient() {
+  const int k = spec_.topology.inputs;
   const int d = spec_.topology.driven();
   const int m = spec_.topology.outputs;
   const double dt = spec_.dt;
   const int w = window_;
 
-  gradient_.flat().setZero();
   // eq. 12: dE/dw_jk = sum_t S_k Z_k(t) f'(x_k) y_j(t-1). Weights into inputs do not exist.
+  gradient_.weights().leftCols(k).setZero();
   gradient_.weights().rightCols(d).noalias() = y_prev_.leftCols(w) * delta_.leftCols(w).transpose();
-  // eq. 13: dE/db_k = sum_t S_k Z_k(t) f'(x_k).
-  gradient_.bias().tail(d) = delta_.leftCols(w).rowwise().sum();
-  // eq. 14: dE/dT_k = -(S_k^2 / dt) sum_t Z_k(t) (f(x_k) - y_k(t-1)); and E itself (eq. 9).
-  loss_ = 0.0;
-  auto grad_tau = gradient_.tau().tail(d).array();
+  gradient_.bias().head(k).setZero();
+  gradient_.tau().head(k).setZero();
+
+  // eq. 13 and 14 and the window's E (eq. 9), one pass over the steps. Short columns again:
+  // plain loops over restrict pointers, which the compiler vectorises across neurons.
+  double* __restrict grad_b = gradient_.bias().tail(d).data();
+  double* __restrict grad_tau = gradient_.tau().tail(d).data();
+  for (int j = 0; j < d; ++j) grad_b[j] = grad_tau[j] = 0.0;
+  double loss = 0.0;
   for (int i = 0; i < w; ++i) {
-    const auto s = dt / step_params_[i]->tau().tail(d).array();
-    const auto leak = f_.col(i).array() - y_prev_.col(i).tail(d).array();
-    grad_tau -= (s * s / dt) * z_.col(i).array() * leak;
-    const auto y_out = (s * f_.col(i).array() + (1.0 - s) * y_prev_.col(i).tail(d).array()).tail(m);
-    loss_ += dt * (e_.col(i).array() * y_out).sum();
+    const double* __restrict s = s_.col(i).data();
+    const double* __restrict f = f_.col(i).data();
+    const double* __restrict z = z_.col(i).data();
+    const double* __restrict delta = delta_.col(i).data();
+    const double* __restrict y_prev = y_prev_.col(i).data() + k;  // driven neurons' y(t-1)
+    const double* __restrict e = e_.col(i).data();
+    for (int j = 0; j < d; ++j) {
+      grad_b[j] += delta[j];                                   // dE/db_k = sum_t S_k Z_k f'(x_k)
+      grad_tau[j] -= s[j] * s[j] * z[j] * (f[j] - y_prev[j]);  // times 1/dt below
+    }
+    // The outputs the step produced, y = S f + (1 - S) y(t-1) (eq. 8), weighted by e.
+    for (int j = 0; j < m; ++j) {
+      const int o = d - m + j;
+      loss += e[j] * (s[o] * f[o] + (1.0 - s[o]) * y_prev[o]);
+    }
   }
+  // dE/dT_k = -(S_k^2 / dt) sum_t Z_k(t) (f(x_k) - y_k(t-1)).
+  for (int j = 0; j < d; ++j) grad_tau[j] /= dt;
+  loss_ = dt * loss;
 }
 
 LearnOutcome TdbpttLearner::update(LearnReport* report) {
@@ -148,28 +196,31 @@ LearnOutcome TdbpttLearner::update(LearnReport* report) {
     return LearnOutcome::kRejectedNonFinite;
   };
 
-  // Only the parameter kinds being learnt count towards the norm and the step.
+  // Only the parameter kinds being learnt count towards the norm and the step. A non-finite
+  // entry makes the norm non-finite; a finite gradient whose norm overflows is rejected too.
   const Parameters& g = gradient_;
-  if (!g.flat().allFinite()) return reject();
-  const double norm_sq = (ls.learn_weights ? g.weights().squaredNorm() : 0.0) +
-                         (ls.learn_bias ? g.bias().squaredNorm() : 0.0) +
-                         (ls.learn_tau ? g.tau().squaredNorm() : 0.0);
-  const double norm = std::sqrt(norm_sq);
+  const bool everything = ls.learn_weights && ls.learn_bias && ls.learn_tau;
+  const double norm = everything ? g.flat().norm()
+                                 : std::sqrt((ls.learn_weights ? g.weights().squaredNorm() : 0.0) +
+                                             (ls.learn_bias ? g.bias().squaredNorm() : 0.0) +
+                                             (ls.learn_tau ? g.tau().squaredNorm() : 0.0));
   if (!std::isfinite(norm)) return reject();
   const bool clip = ls.clip_norm > 0.0 && norm > ls.clip_norm;
   const double step = clip ? ls.eta * ls.clip_norm / norm : ls.eta;
 
   // eq. 10 into a candidate, published as the next version only if all of it is sound.
   const Parameters& now = parameters();
-  candidate_.flat() = now.flat();
-  if (ls.learn_weights) candidate_.weights() -= step * g.weights();
-  if (ls.learn_bias) candidate_.bias() -= step * g.bias();
-  if (ls.learn_tau) {
-    candidate_.tau() -= step * g.tau();
-    // T_j >= dt keeps S_j in ]0, 1] (eq. 7); inputs' entries are unused and left alone.
-    candidate_.tau().tail(d) = candidate_.tau().tail(d).cwiseMax(spec_.dt).cwiseMin(ls.tau_max);
+  if (everything) {
+    candidate_.flat() = now.flat() - step * g.flat();
+  } else {
+    candidate_.flat() = now.flat();
+    if (ls.learn_weights) candidate_.weights() -= step * g.weights();
+    if (ls.learn_bias) candidate_.bias() -= step * g.bias();
+    if (ls.learn_tau) candidate_.tau() -= step * g.tau();
   }
-  if (!candidate_.flat().allFinite()) return reject();
+  // T_j >= dt keeps S_j in ]0, 1] (eq. 7); inputs' entries are unused and left alone.
+  candidate_.tau().tail(d) = candidate_.tau().tail(d).cwiseMax(spec_.dt).cwiseMin(ls.tau_max);
+  if (!candidate_.flat().allFinite()) return reject();  // the step itself overflowed
 
   version_ += 1;
   std::swap(kept_[slot(version_)], candidate_);  // swaps buffers: no allocation

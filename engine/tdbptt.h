@@ -118,9 +118,11 @@ class TdbpttLearner {
   std::vector<const Parameters*> step_params_;
 
   // Stages B and C.
-  Eigen::MatrixXd z_;      // Z_j(t), driven x max_window
-  Eigen::MatrixXd delta_;  // Z_j(t) S_j f'(x_j), driven x max_window: shared by eq. 12, 13, B1
-  Eigen::VectorXd carry_;  // Z^1 + Z^3 flowing to the step before
+  Eigen::MatrixXd s_;          // S_j = dt / T_j of each step's parameters, driven x max_window
+  Eigen::MatrixXd z_;          // Z_j(t), driven x max_window
+  Eigen::MatrixXd delta_;      // Z_j(t) S_j f'(x_j), driven x max_window: shared by eq. 12, 13, B1
+  Eigen::VectorXd carry_;      // Z^1 + Z^3 flowing to the step before
+  Eigen::VectorXd carry_odd_;  // second accumulator of the small-network product
   Parameters gradient_;
   Parameters candidate_;  // stage D's result before it is published
   double loss_ = 0.0;
