@@ -20,6 +20,11 @@ namespace robian {
 
 class History {
  public:
+  // The f columns are padded with zero rows to a multiple of kLanes, so that the learner's
+  // loops over neurons run in whole SIMD blocks with no remainder.
+  static constexpr int kLanes = 8;
+  static int padded(int rows) { return (rows + kLanes - 1) / kLanes * kLanes; }
+
   History(const NetworkSpec& spec, int capacity);
 
   void push(const Eigen::Ref<const Eigen::VectorXd>& y_prev, const Eigen::Ref<const Eigen::VectorXd>& f,
@@ -34,12 +39,12 @@ class History {
 
   // Entry age 0 is the newest, age size()-1 the oldest.
   auto y_prev(int age) const { return y_prev_.col(slot(age)); }
-  auto f(int age) const { return f_.col(slot(age)); }
+  auto f(int age) const { return f_.col(slot(age)).head(driven_); }
   auto errors(int age) const { return errors_.col(slot(age)); }
   std::uint64_t version(int age) const { return version_[slot(age)]; }
 
   // Copies the newest `count` entries, oldest first, into the first `count` columns of the
-  // outputs, which must have this history's row counts and at least `count` columns (at
+  // outputs, which must have this history's row counts (f padded) and at least `count` columns (at
   // most two contiguous copies per matrix). Requires count <= size(). Allocation-free.
   void copy_newest(int count, Eigen::MatrixXd& y_prev, Eigen::MatrixXd& f, Eigen::MatrixXd& errors,
                    std::uint64_t* versions) const;
@@ -48,7 +53,8 @@ class History {
   int slot(int age) const { return (next_ - 1 - age + capacity()) % capacity(); }
 
   Eigen::MatrixXd y_prev_;  // n x capacity
-  Eigen::MatrixXd f_;       // driven x capacity
+  Eigen::MatrixXd f_;       // padded(driven) x capacity, padding rows zero
+  int driven_ = 0;
   Eigen::MatrixXd errors_;  // outputs x capacity
   std::vector<std::uint64_t> version_;
   int next_ = 0;   // slot the next push writes

@@ -7,6 +7,14 @@
 #include "engine/format.h"
 
 namespace robian {
+namespace {
+
+constexpr int kLanes = History::kLanes;
+// Networks up to this many driven neurons get padded weight copies for stage B; larger ones
+// use Eigen's matrix-vector kernel, whose call overhead no longer matters there.
+constexpr int kSmallDriven = 32;
+
+}  // namespace
 
 void LearnerSettings::validate(const NetworkSpec& spec, int max_window) const {
   if (!(std::isfinite(eta) && eta > 0.0))
@@ -32,24 +40,34 @@ TdbpttLearner::TdbpttLearner(const NetworkSpec& spec, const Parameters& initial,
   if (kept_versions < 2) throw std::invalid_argument(cat("kept_versions must be >= 2, got ", kept_versions));
 
   const int n = spec_.size();
-  const int d = spec_.topology.driven();
-  kept_.assign(static_cast<std::size_t>(kept_versions), Parameters(n));
-  kept_version_.assign(static_cast<std::size_t>(kept_versions), ~std::uint64_t{0});
+  d_ = spec_.topology.driven();
+  rows_ = History::padded(d_);
+  const auto kept = static_cast<std::size_t>(kept_versions);
+  kept_.assign(kept, Parameters(n));
+  kept_version_.assign(kept, ~std::uint64_t{0});
+  if (d_ <= kSmallDriven) kept_driven_w_.assign(kept, Eigen::MatrixXd::Zero(rows_, rows_));
   kept_[0] = initial;
   kept_version_[0] = 0;
+  prepare_slot(0);
 
   y_prev_.setZero(n, max_window);
-  f_.setZero(d, max_window);
+  f_.setZero(rows_, max_window);
   e_.setZero(spec_.topology.outputs, max_window);
   step_version_.assign(static_cast<std::size_t>(max_window), 0);
-  step_params_.assign(static_cast<std::size_t>(max_window), nullptr);
-  s_.setZero(d, max_window);
-  z_.setZero(d, max_window);
-  delta_.setZero(d, max_window);
-  carry_.setZero(d);
-  carry_odd_.setZero(d);
+  step_slot_.assign(static_cast<std::size_t>(max_window), 0);
+  s_.setZero(rows_, max_window);
+  z_.setZero(rows_, max_window);
+  delta_.setZero(rows_, max_window);
+  carry_.setZero(rows_);
+  grad_b_.setZero(rows_);
+  grad_tau_.setZero(rows_);
   gradient_ = Parameters(n);
   candidate_ = Parameters(n);
+}
+
+void TdbpttLearner::prepare_slot(int s) {
+  if (kept_driven_w_.empty()) return;
+  kept_driven_w_[s].topLeftCorner(d_, d_) = kept_[s].weights().bottomRightCorner(d_, d_);
 }
 
 void TdbpttLearner::set_settings(const LearnerSettings& settings) {
@@ -62,6 +80,7 @@ void TdbpttLearner::reset_parameters(const Parameters& p) {
   ++version_;
   kept_[slot(version_)] = p;
   kept_version_[slot(version_)] = version_;
+  prepare_slot(slot(version_));
 }
 
 const Parameters* TdbpttLearner::find(std::uint64_t version) const {
@@ -81,25 +100,27 @@ bool TdbpttLearner::photograph(const History& history) {
 }
 
 LearnOutcome TdbpttLearner::backpropagate_costs() {
-  const int d = spec_.topology.driven();
+  const int d = d_, rows = rows_;
   const int m = spec_.topology.outputs;
   const int first_out = d - m;  // outputs' offset among the driven neurons
   const double dt = spec_.dt;
   const bool tanh = spec_.activation == Activation::kTanh;
   for (int i = 0; i < window_; ++i) {
-    step_params_[i] = find(step_version_[i]);
-    if (step_params_[i] == nullptr) return LearnOutcome::kMissingParameters;
-    // S_j = dt / T_j of the set that produced step i (eq. 7); C reuses it.
-    if (i > 0 && step_params_[i] == step_params_[i - 1])
+    const Parameters* p = find(step_version_[i]);
+    if (p == nullptr) return LearnOutcome::kMissingParameters;
+    step_slot_[i] = slot(step_version_[i]);
+    // S_j = dt / T_j of the set that produced step i (eq. 7); padding rows stay 0.
+    if (i > 0 && step_slot_[i] == step_slot_[i - 1])
       s_.col(i) = s_.col(i - 1);
     else
-      s_.col(i) = dt / step_params_[i]->tau().tail(d).array();
+      s_.col(i).head(d) = dt / p->tau().tail(d).array();
   }
 
-  // Newest to oldest. The columns are short (d neurons), so plain loops over them beat
-  // chains of small Eigen expressions; the matrix-vector product stays with Eigen.
-  carry_.setZero();  // nothing flows back from after the newest step
+  // Newest to oldest. Columns are short (d neurons), so the loops below run over whole
+  // blocks of kLanes rows (the padding is zero throughout) rather than chains of small Eigen
+  // expressions; the compiler turns each block into single vector instructions.
   double* __restrict carry = carry_.data();
+  for (int j = 0; j < rows; ++j) carry[j] = 0.0;  // nothing flows back from after the newest step
   for (int i = window_ - 1; i >= 0; --i) {
     const double* __restrict s = s_.col(i).data();
     const double* __restrict f = f_.col(i).data();
@@ -107,39 +128,49 @@ LearnOutcome TdbpttLearner::backpropagate_costs() {
     double* __restrict z = z_.col(i).data();
     double* __restrict delta = delta_.col(i).data();
     // eq. 15: Z = Z^1 + Z^3 (carried from step i+1) + Z^2 = dt * e on the outputs (B2).
-    for (int j = 0; j < d; ++j) z[j] = carry[j];
+    for (int b = 0; b < rows; b += kLanes)
+      for (int l = 0; l < kLanes; ++l) z[b + l] = carry[b + l];
     for (int j = 0; j < m; ++j) z[first_out + j] += dt * e[j];
-    // Z_k S_k f'(x_k): the factor eq. 12, 13 and B1 share.
-    if (tanh)
-      for (int j = 0; j < d; ++j) delta[j] = z[j] * s[j] * (1.0 - f[j] * f[j]);
-    else
-      for (int j = 0; j < d; ++j) delta[j] = z[j] * s[j] * (f[j] * (1.0 - f[j]));
+    // Z_k S_k f'(x_k), the factor eq. 12, 13 and B1 share; f' from the stored f(x).
+    for (int b = 0; b < rows; b += kLanes)
+      for (int l = 0; l < kLanes; ++l) {
+        const int j = b + l;
+        const double fprime = tanh ? 1.0 - f[j] * f[j] : f[j] * (1.0 - f[j]);
+        delta[j] = z[j] * s[j] * fprime;
+      }
     if (i == 0) break;
+
     // B1: sum_k Z_k(t) S_k f'(x_k) w_jk, through the weights of the step that consumed
     // y(t-1); B3: Z_j(t) (1 - S_j), through the neuron's own leak.
-    const auto w_driven = step_params_[i]->weights().bottomRightCorner(d, d);
-    if (d <= 32) {
-      // Small: column by column into two accumulators, which halves the dependent chain of
-      // multiply-adds that bounds this sequential recursion.
-      double* __restrict even = carry;
-      double* __restrict odd = carry_odd_.data();
-      for (int j = 0; j < d; ++j) even[j] = odd[j] = 0.0;
-      for (int c = 0; c + 1 < d; c += 2) {
-        const double* __restrict wa = w_driven.col(c).data();
-        const double* __restrict wb = w_driven.col(c + 1).data();
-        const double da = delta[c], db = delta[c + 1];
-        for (int j = 0; j < d; ++j) {
-          even[j] += da * wa[j];
-          odd[j] += db * wb[j];
+    if (!kept_driven_w_.empty()) {
+      const Eigen::MatrixXd& w = kept_driven_w_[step_slot_[i]];
+      // One block of rows at a time with the accumulators in registers; even and odd
+      // columns in two of them to halve the chain of dependent multiply-adds.
+      for (int b = 0; b < rows; b += kLanes) {
+        double even[kLanes], odd[kLanes];
+        for (int l = 0; l < kLanes; ++l) {
+          even[l] = (1.0 - s[b + l]) * z[b + l];
+          odd[l] = 0.0;
         }
+        int c = 0;
+        for (; c + 1 < d; c += 2) {
+          const double* __restrict wa = w.col(c).data() + b;
+          const double* __restrict wb = w.col(c + 1).data() + b;
+          const double da = delta[c], db = delta[c + 1];
+          for (int l = 0; l < kLanes; ++l) {
+            even[l] += da * wa[l];
+            odd[l] += db * wb[l];
+          }
+        }
+        if (c < d) {
+          const double* __restrict wa = w.col(c).data() + b;
+          for (int l = 0; l < kLanes; ++l) even[l] += delta[c] * wa[l];
+        }
+        for (int l = 0; l < kLanes; ++l) carry[b + l] = even[l] + odd[l];
       }
-      if (d % 2) {
-        const double* __restrict wa = w_driven.col(d - 1).data();
-        for (int j = 0; j < d; ++j) even[j] += delta[d - 1] * wa[j];
-      }
-      for (int j = 0; j < d; ++j) carry[j] = even[j] + odd[j] + (1.0 - s[j]) * z[j];
     } else {
-      carry_.noalias() = w_driven * delta_.col(i);
+      const Parameters& p = kept_[step_slot_[i]];
+      carry_.head(d).noalias() = p.weights().bottomRightCorner(d, d) * delta_.col(i).head(d);
       for (int j = 0; j < d; ++j) carry[j] += (1.0 - s[j]) * z[j];
     }
   }
@@ -148,22 +179,19 @@ LearnOutcome TdbpttLearner::backpropagate_costs() {
 
 void TdbpttLearner::compute_gradient() {
   const int k = spec_.topology.inputs;
-  const int d = spec_.topology.driven();
+  const int d = d_, rows = rows_;
   const int m = spec_.topology.outputs;
   const double dt = spec_.dt;
   const int w = window_;
 
   // eq. 12: dE/dw_jk = sum_t S_k Z_k(t) f'(x_k) y_j(t-1). Weights into inputs do not exist.
   gradient_.weights().leftCols(k).setZero();
-  gradient_.weights().rightCols(d).noalias() = y_prev_.leftCols(w) * delta_.leftCols(w).transpose();
-  gradient_.bias().head(k).setZero();
-  gradient_.tau().head(k).setZero();
+  gradient_.weights().rightCols(d).noalias() = y_prev_.leftCols(w) * delta_.topLeftCorner(d, w).transpose();
 
-  // eq. 13 and 14 and the window's E (eq. 9), one pass over the steps. Short columns again:
-  // plain loops over restrict pointers, which the compiler vectorises across neurons.
-  double* __restrict grad_b = gradient_.bias().tail(d).data();
-  double* __restrict grad_tau = gradient_.tau().tail(d).data();
-  for (int j = 0; j < d; ++j) grad_b[j] = grad_tau[j] = 0.0;
+  // eq. 13 and 14 and the window's E (eq. 9), one pass over the steps.
+  double* __restrict grad_b = grad_b_.data();
+  double* __restrict grad_tau = grad_tau_.data();
+  for (int j = 0; j < rows; ++j) grad_b[j] = grad_tau[j] = 0.0;
   double loss = 0.0;
   for (int i = 0; i < w; ++i) {
     const double* __restrict s = s_.col(i).data();
@@ -172,23 +200,28 @@ void TdbpttLearner::compute_gradient() {
     const double* __restrict delta = delta_.col(i).data();
     const double* __restrict y_prev = y_prev_.col(i).data() + k;  // driven neurons' y(t-1)
     const double* __restrict e = e_.col(i).data();
-    for (int j = 0; j < d; ++j) {
-      grad_b[j] += delta[j];                                   // dE/db_k = sum_t S_k Z_k f'(x_k)
-      grad_tau[j] -= s[j] * s[j] * z[j] * (f[j] - y_prev[j]);  // times 1/dt below
-    }
+    for (int b = 0; b < rows; b += kLanes)
+      for (int l = 0; l < kLanes; ++l) {
+        const int j = b + l;
+        grad_b[j] += delta[j];  // dE/db_k = sum_t S_k Z_k f'(x_k)
+      }
+    // y_prev has d driven rows (no padding): a plain loop.
+    for (int j = 0; j < d; ++j) grad_tau[j] -= s[j] * s[j] * z[j] * (f[j] - y_prev[j]);
     // The outputs the step produced, y = S f + (1 - S) y(t-1) (eq. 8), weighted by e.
     for (int j = 0; j < m; ++j) {
       const int o = d - m + j;
       loss += e[j] * (s[o] * f[o] + (1.0 - s[o]) * y_prev[o]);
     }
   }
+  gradient_.bias().head(k).setZero();
+  gradient_.bias().tail(d) = grad_b_.head(d);
   // dE/dT_k = -(S_k^2 / dt) sum_t Z_k(t) (f(x_k) - y_k(t-1)).
-  for (int j = 0; j < d; ++j) grad_tau[j] /= dt;
+  gradient_.tau().head(k).setZero();
+  gradient_.tau().tail(d) = grad_tau_.head(d) / dt;
   loss_ = dt * loss;
 }
 
 LearnOutcome TdbpttLearner::update(LearnReport* report) {
-  const int d = spec_.topology.driven();
   const LearnerSettings& ls = settings_;
   auto reject = [&] {
     ++rejected_;
@@ -219,12 +252,15 @@ LearnOutcome TdbpttLearner::update(LearnReport* report) {
     if (ls.learn_tau) candidate_.tau() -= step * g.tau();
   }
   // T_j >= dt keeps S_j in ]0, 1] (eq. 7); inputs' entries are unused and left alone.
-  candidate_.tau().tail(d) = candidate_.tau().tail(d).cwiseMax(spec_.dt).cwiseMin(ls.tau_max);
-  if (!candidate_.flat().allFinite()) return reject();  // the step itself overflowed
+  candidate_.tau().tail(d_) = candidate_.tau().tail(d_).cwiseMax(spec_.dt).cwiseMin(ls.tau_max);
+  // The step itself may overflow: x * 0 is 0 for every finite x and NaN otherwise.
+  if (std::isnan((candidate_.flat().array() * 0.0).sum())) return reject();
 
   version_ += 1;
-  std::swap(kept_[slot(version_)], candidate_);  // swaps buffers: no allocation
-  kept_version_[slot(version_)] = version_;
+  const int s = slot(version_);
+  std::swap(kept_[s], candidate_);  // swaps buffers: no allocation
+  kept_version_[s] = version_;
+  prepare_slot(s);
   ++applied_;
   if (report) {
     report->outcome = LearnOutcome::kApplied;

@@ -90,7 +90,7 @@ class TdbpttLearner {
   const Parameters& gradient() const { return gradient_; }
   double loss() const { return loss_; }
   // Back-propagated costs of the photograph: driven x W_T, column 0 the oldest step.
-  Eigen::Ref<const Eigen::MatrixXd> costs() const { return z_.leftCols(window_); }
+  Eigen::Ref<const Eigen::MatrixXd> costs() const { return z_.topLeftCorner(d_, window_); }
 
   std::uint64_t applied_steps() const { return applied_; }
   std::uint64_t rejected_steps() const { return rejected_; }
@@ -99,30 +99,37 @@ class TdbpttLearner {
  private:
   int slot(std::uint64_t version) const { return static_cast<int>(version % kept_.size()); }
   const Parameters* find(std::uint64_t version) const;
+  // Prepares what stage B needs of the set in slot `s` (the padded driven-to-driven weights).
+  void prepare_slot(int s);
 
   NetworkSpec spec_;
   LearnerSettings settings_;
   int max_window_;
+  int d_;     // driven neurons (hidden + outputs)
+  int rows_;  // d_ padded to whole SIMD blocks (History::padded); padding rows stay zero
 
-  // Recent parameter sets, version v in slot v % size; version_ is the newest.
+  // Recent parameter sets, version v in slot v % size; version_ is the newest. For small
+  // networks each also gets its driven-to-driven weights as a zero-padded rows_ x rows_
+  // matrix, so that B's product runs in whole blocks.
   std::vector<Parameters> kept_;
   std::vector<std::uint64_t> kept_version_;
+  std::vector<Eigen::MatrixXd> kept_driven_w_;
   std::uint64_t version_ = 0;
 
   // The photograph (stage A), column 0 the oldest step.
   int window_ = 0;          // columns in use
   Eigen::MatrixXd y_prev_;  // n x max_window
-  Eigen::MatrixXd f_;       // driven x max_window
+  Eigen::MatrixXd f_;       // rows_ x max_window
   Eigen::MatrixXd e_;       // outputs x max_window
   std::vector<std::uint64_t> step_version_;
-  std::vector<const Parameters*> step_params_;
+  std::vector<int> step_slot_;
 
-  // Stages B and C.
-  Eigen::MatrixXd s_;          // S_j = dt / T_j of each step's parameters, driven x max_window
-  Eigen::MatrixXd z_;          // Z_j(t), driven x max_window
-  Eigen::MatrixXd delta_;      // Z_j(t) S_j f'(x_j), driven x max_window: shared by eq. 12, 13, B1
-  Eigen::VectorXd carry_;      // Z^1 + Z^3 flowing to the step before
-  Eigen::VectorXd carry_odd_;  // second accumulator of the small-network product
+  // Stages B and C; every matrix rows_ x max_window.
+  Eigen::MatrixXd s_;                  // S_j = dt / T_j of each step's parameters
+  Eigen::MatrixXd z_;                  // Z_j(t)
+  Eigen::MatrixXd delta_;              // Z_j(t) S_j f'(x_j): shared by eq. 12, 13 and B1
+  Eigen::VectorXd carry_;              // Z^1 + Z^3 flowing to the step before (rows_)
+  Eigen::VectorXd grad_b_, grad_tau_;  // padded accumulators (rows_)
   Parameters gradient_;
   Parameters candidate_;  // stage D's result before it is published
   double loss_ = 0.0;

@@ -10,5 +10,6 @@ namespace robian::cli {
 // Adds a subcommand to app; the returned function runs it once parsing has succeeded.
 using Runner = std::function<int()>;
 Runner add_grad_command(CLI::App& app);
+Runner add_init_command(CLI::App& app);
 
 }  // namespace robian::cli
