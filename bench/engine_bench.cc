@@ -84,7 +84,8 @@ void BM_LearningIteration(benchmark::State& state) {
     applied += r.outcome == LearnOutcome::kApplied;
     benchmark::DoNotOptimize(learner.parameters().flat().data());
   }
-  if (applied != state.iterations()) state.SkipWithError("an iteration was not applied");
+  if (applied != static_cast<std::uint64_t>(state.iterations()))
+    state.SkipWithError("an iteration was not applied");
 }
 BENCHMARK(BM_LearningIteration)->Apply(window_args);
 

@@ -128,5 +128,41 @@ TEST_F(GradCli, BadArgumentsAndFilesFailClearly) {
   }
 }
 
+TEST_F(GradCli, InitWritesALoadableTableThreeNetwork) {
+  const Result r = run("init --out " + path("fresh.json") + " --seed 9 --hidden 4 --activation logistic");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const NetworkDocument doc = load_network(dir_ / "fresh.json");
+  EXPECT_EQ(doc.spec.topology, (Topology{6, 4, 3}));
+  EXPECT_EQ(doc.spec.activation, Activation::kLogistic);
+  NetworkSpec spec = doc.spec;
+  EXPECT_EQ(doc.parameters, initial_parameters(spec, InitRanges{}, 9));  // same seed, same network
+  EXPECT_EQ(doc.metadata.at("seed"), "9");
+
+  // An existing file is kept unless --force.
+  const Result again = run("init --out " + path("fresh.json") + " --seed 10");
+  EXPECT_NE(again.status, 0);
+  EXPECT_NE(again.err.find("--force"), std::string::npos) << again.err;
+  EXPECT_EQ(load_network(dir_ / "fresh.json").parameters, doc.parameters);
+  EXPECT_EQ(run("init --out " + path("fresh.json") + " --seed 10 --force").status, 0);
+  EXPECT_FALSE(load_network(dir_ / "fresh.json").parameters == doc.parameters);
+}
+
+TEST_F(GradCli, InitRejectsBadValues) {
+  struct Case {
+    std::string args, message;
+  };
+  const std::vector<Case> cases = {
+      {"--tau-max 0.001", "tau_max"}, {"--activation relu", "relu"},
+      {"--outputs 0", "outputs"},     {"--dt -1", "dt"},
+      {"--weight-min 6", "weight"},   {"--hidden x", "--hidden"},
+  };
+  for (const Case& c : cases) {
+    const Result r = run("init --out " + path("bad.json") + " " + c.args);
+    EXPECT_NE(r.status, 0) << c.args;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << "\nstderr: " << r.err;
+    EXPECT_FALSE(fs::exists(dir_ / "bad.json")) << c.args;
+  }
+}
+
 }  // namespace
 }  // namespace robian

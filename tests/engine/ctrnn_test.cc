@@ -109,11 +109,13 @@ TEST(Initialisation, FollowsTableThreeRangesAndIsReproducible) {
   EXPECT_NO_THROW(validate_parameters(spec, a));
 }
 
-TEST(Initialisation, SameSeedSameValuesAcrossRuns) {
-  // Pinned values: the mapping from seed to parameters is part of the reproducibility promise.
+TEST(Initialisation, SeedMapsToTheSameValuesOnEveryPlatform) {
+  // Pinned draws: the mapping from seed to parameters is our own (not the standard library's
+  // distributions), so these hold on every compiler and library.
   const Parameters p = initial_parameters(NetworkSpec{}, InitRanges{}, 1);
-  const Parameters q = initial_parameters(NetworkSpec{}, InitRanges{}, 1);
-  EXPECT_EQ(p.flat(), q.flat());
+  EXPECT_EQ(p.weights()(0, 6), -3.661233559874674);
+  EXPECT_EQ(p.weights()(1, 6), -3.6359296363380276);
+  EXPECT_EQ(p.weights()(2, 7), -2.0813533947277763);
 }
 
 TEST(Validation, RejectsBadSpecAndRanges) {

@@ -1,0 +1,61 @@
+// The plant: what the engine controls. The ODE torso simulation implements it, and so will
+// the Ethernet link to the robot's server board, so that the engine, the experiment and the
+// tools run unchanged against either.
+//
+// Plain data in and out. Every call on a constructed plant is allocation-free and does not
+// throw; configuration errors are thrown by the constructors.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "engine/error_signal.h"  // Axis, Wrench
+
+namespace robian {
+
+// Target positions of the X, Y and Z masses along their prismatic joints, in metres from
+// their neutral positions (§2: "the outputs of the network are positions (X, Y, Z)").
+struct Command {
+  std::array<double, 3> target{};
+};
+
+enum PlantStatus : std::uint32_t {
+  kStatusOk = 0,
+  kStatusStrokeLimit = 1u << 0,      // a mass is at a stroke limit
+  kStatusForceSaturated = 1u << 1,   // a position loop saturated its motor force
+  kStatusCommandRejected = 1u << 2,  // the last command was not finite: positions held
+  kStatusRotationUnlocked = 1u << 3, // the trunk's vertical revolute joint is free
+};
+
+struct Measurement {
+  double time = 0.0;     // s since reset
+  Wrench wrench;         // 6-axis sensor at O0, sensor frame (N, N m)
+  std::array<double, 3> encoder{};  // measured X, Y, Z mass positions (m), quantised
+  double trunk_angle = 0.0;         // revolute joint about Y0 (rad)
+  std::uint32_t status = kStatusOk;
+};
+
+// An external force on one body, constant while it lasts.
+struct ExternalForce {
+  enum class Body { kTrunk, kBase };  // C1 (F1 of eq. 18) or C0 (F2)
+  Body body = Body::kTrunk;
+  std::array<double, 3> force{};  // N, world frame
+};
+
+class Plant {
+ public:
+  virtual ~Plant() = default;
+
+  // Back to the initial state: masses at neutral, no external force, time 0.
+  virtual void reset() = 0;
+  // Advances by one sensor period (period() seconds) towards the commanded positions.
+  // A non-finite target is refused and counted; the plant then holds its positions.
+  virtual void advance(const Command& command) = 0;
+  virtual Measurement measure() const = 0;
+  virtual double period() const = 0;
+
+  virtual void set_external_force(const ExternalForce& f) = 0;
+  virtual void clear_external_forces() = 0;
+};
+
+}  // namespace robian
