@@ -21,15 +21,15 @@ struct Command {
 
 enum PlantStatus : std::uint32_t {
   kStatusOk = 0,
-  kStatusStrokeLimit = 1u << 0,      // a mass is at a stroke limit
-  kStatusForceSaturated = 1u << 1,   // a position loop saturated its motor force
-  kStatusCommandRejected = 1u << 2,  // the last command was not finite: positions held
-  kStatusRotationUnlocked = 1u << 3, // the trunk's vertical revolute joint is free
+  kStatusStrokeLimit = 1u << 0,       // a mass is at a stroke limit
+  kStatusForceSaturated = 1u << 1,    // a position loop saturated its motor force
+  kStatusCommandRejected = 1u << 2,   // the last command was not finite: positions held
+  kStatusRotationUnlocked = 1u << 3,  // the trunk's vertical revolute joint is free
 };
 
 struct Measurement {
-  double time = 0.0;     // s since reset
-  Wrench wrench;         // 6-axis sensor at O0, sensor frame (N, N m)
+  double time = 0.0;                // s since reset
+  Wrench wrench;                    // 6-axis sensor at O0, sensor frame (N, N m)
   std::array<double, 3> encoder{};  // measured X, Y, Z mass positions (m), quantised
   double trunk_angle = 0.0;         // revolute joint about Y0 (rad)
   std::uint32_t status = kStatusOk;

@@ -1,0 +1,10 @@
+# The plant layer: the plant interface and the ODE torso. Qt-free.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+
+add_library(robian_plant STATIC
+  ode_torso.cc
+  pushes.cc
+  torso_config.cc)
+target_include_directories(robian_plant PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(robian_plant PUBLIC robian_engine PRIVATE PkgConfig::ODE nlohmann_json::nlohmann_json robian_warnings)

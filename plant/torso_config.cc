@@ -1,0 +1,90 @@
+#include "plant/torso_config.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "engine/format.h"
+#include "engine/json_config.h"
+
+namespace robian {
+
+void TorsoConfig::validate() const {
+  auto positive = [](const char* what, double v) {
+    if (!(std::isfinite(v) && v > 0.0)) throw std::invalid_argument(cat(what, " = ", v, ": must be > 0"));
+  };
+  positive("gravity", gravity);
+  positive("step_s", step_s);
+  positive("l1", l1);
+  positive("l2", l2);
+  positive("masses.c0", m0);
+  positive("masses.c1", m1);
+  for (int a = 0; a < 3; ++a) {
+    positive(a == 0 ? "masses.x" : a == 1 ? "masses.y" : "masses.z", mass[a]);
+    const ActuatorConfig& c = actuator[a];
+    positive("actuator stroke_m", c.stroke_m);
+    positive("actuator max_force_N", c.max_force_N);
+    positive("actuator max_speed_mps", c.max_speed_mps);
+    positive("actuator position_gain_per_s", c.position_gain_per_s);
+  }
+  positive("inertia_y", inertia_y);
+  if (!(sensor.force_noise_N >= 0.0 && sensor.moment_noise_Nm >= 0.0))
+    throw std::invalid_argument("sensor noise must be >= 0");
+  positive("sensor.encoder_resolution_m", sensor.encoder_resolution_m);
+}
+
+TorsoConfig load_torso_config(const std::filesystem::path& path) {
+  using Json = ConfigReader::Json;
+  const Json root = ConfigReader::load(path);
+  const ConfigReader r(path);
+  r.header(root, "robian-torso", 1);
+  r.only_keys(root, "",
+              {"gravity", "step_s", "geometry", "masses_kg", "inertia_y_kgm2", "rotation_locked",
+               "push_point_m", "actuators", "sensor"});
+  TorsoConfig c;
+  c.gravity = r.number(root, "", "gravity", 0.0, 100.0, true);
+  c.step_s = r.number(root, "", "step_s", 0.0, 0.01, true);
+
+  const Json& geometry = r.object(root, "", "geometry");
+  r.only_keys(geometry, "geometry", {"l1", "l2"});
+  c.l1 = r.number(geometry, "geometry", "l1", 0.0, 2.0, true);
+  c.l2 = r.number(geometry, "geometry", "l2", 0.0, 2.0, true);
+  c.place_masses();
+
+  const Json& masses = r.object(root, "", "masses_kg");
+  r.only_keys(masses, "masses_kg", {"c0", "c1", "x", "y", "z"});
+  c.m0 = r.number(masses, "masses_kg", "c0", 0.0, 1000.0, true);
+  c.m1 = r.number(masses, "masses_kg", "c1", 0.0, 1000.0, true);
+  const char* axes[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) c.mass[a] = r.number(masses, "masses_kg", axes[a], 0.0, 1000.0, true);
+
+  c.inertia_y = r.number(root, "", "inertia_y_kgm2", 0.0, 1000.0, true);
+  c.rotation_locked = r.boolean(root, "", "rotation_locked");
+  c.push_point = r.vector3(root, "", "push_point_m", -2.0, 2.0);
+
+  const Json& actuators = r.object(root, "", "actuators");
+  r.only_keys(actuators, "actuators", {"x", "y", "z"});
+  for (int a = 0; a < 3; ++a) {
+    const std::string where = std::string("actuators.") + axes[a];
+    const Json& j = r.object(actuators, "actuators", axes[a]);
+    r.only_keys(j, where, {"stroke_m", "max_force_N", "max_speed_mps", "position_gain_per_s"});
+    ActuatorConfig& act = c.actuator[a];
+    act.stroke_m = r.number(j, where, "stroke_m", 0.0, 1.0, true);
+    act.max_force_N = r.number(j, where, "max_force_N", 0.0, 1e4, true);
+    act.max_speed_mps = r.number(j, where, "max_speed_mps", 0.0, 10.0, true);
+    act.position_gain_per_s = r.number(j, where, "position_gain_per_s", 0.0, 1e4, true);
+  }
+
+  const Json& sensor = r.object(root, "", "sensor");
+  r.only_keys(
+      sensor, "sensor",
+      {"force_noise_N", "moment_noise_Nm", "force_bias_N", "moment_bias_Nm", "encoder_resolution_m", "seed"});
+  c.sensor.force_noise_N = r.number(sensor, "sensor", "force_noise_N", 0.0, 1e3);
+  c.sensor.moment_noise_Nm = r.number(sensor, "sensor", "moment_noise_Nm", 0.0, 1e3);
+  c.sensor.force_bias_N = r.vector3(sensor, "sensor", "force_bias_N", -1e3, 1e3);
+  c.sensor.moment_bias_Nm = r.vector3(sensor, "sensor", "moment_bias_Nm", -1e3, 1e3);
+  c.sensor.encoder_resolution_m = r.number(sensor, "sensor", "encoder_resolution_m", 0.0, 0.01, true);
+  c.sensor.seed = static_cast<std::uint64_t>(r.integer(sensor, "sensor", "seed", 0, INT64_MAX));
+  return c;
+}
+
+}  // namespace robian

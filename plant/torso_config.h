@@ -1,0 +1,56 @@
+// Physical parameters of the simulated ROBIAN torso (paper §4.1, Table I, Fig. 6-7), read from
+// a "robian-torso" JSON file (resources/plant/robian-torso.json documents every value and where
+// it comes from).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+
+namespace robian {
+
+struct ActuatorConfig {
+  double stroke_m = 0.06;             // travel each side of neutral
+  double max_force_N = 80.0;          // motor force limit
+  double max_speed_mps = 0.6;         // velocity limit
+  double position_gain_per_s = 60.0;  // local position loop: v = gain * (target - position)
+};
+
+struct SensorConfig {
+  double force_noise_N = 0.0;    // standard deviation of white noise on each force
+  double moment_noise_Nm = 0.0;  // ... on each moment
+  std::array<double, 3> force_bias_N{};
+  std::array<double, 3> moment_bias_Nm{};
+  double encoder_resolution_m = 1e-5;  // incremental encoders: one count
+  std::uint64_t seed = 1;
+};
+
+struct TorsoConfig {
+  double gravity = 9.81;      // m/s^2, along -Y0
+  double step_s = 0.001;      // physics step = sensor period (§5.2: measurement every 1 ms)
+  double l1 = 0.1, l2 = 0.2;  // Table I
+  // Table I masses: C0 (sensor mount), C1 (trunk), C2, C3, C4 (the X, Y and Z masses).
+  double m0 = 0.5, m1 = 5.0;
+  std::array<double, 3> mass{2.0, 3.0, 2.5};
+  double inertia_y = 0.28;      // whole trunk about Y0 (Table I)
+  bool rotation_locked = true;  // as in the paper's experiment (§6.2)
+  // Where F1 acts on C1, and where each mass sits at neutral, from O0 (m).
+  std::array<double, 3> push_point{0.0, 0.3, 0.0};
+  std::array<std::array<double, 3>, 3> mass_neutral{};  // set from l1, l2 by default
+  std::array<ActuatorConfig, 3> actuator{};
+  SensorConfig sensor;
+
+  TorsoConfig() { place_masses(); }
+  // Fig. 7 geometry (our reading; the figure gives L1 and L2 only): C1's centre at height L1
+  // above O0, the Y mass on the vertical axis there, the X and Z masses at the top of the
+  // trunk, L1 + L2 above O0.
+  void place_masses() { mass_neutral = {{{0.0, l1 + l2, 0.0}, {0.0, l1, 0.0}, {0.0, l1 + l2, 0.0}}}; }
+  double total_mass() const { return m0 + m1 + mass[0] + mass[1] + mass[2]; }
+  // Throws std::invalid_argument naming the field and value.
+  void validate() const;
+};
+
+// Reads a robian-torso file; throws FileError naming the file, field and value.
+TorsoConfig load_torso_config(const std::filesystem::path& path);
+
+}  // namespace robian
