@@ -1,7 +1,4 @@
 # The plant layer: the plant interface and the ODE torso. Qt-free.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
-
 add_library(robian_plant STATIC
   ode_torso.cc
   pushes.cc

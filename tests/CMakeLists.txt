@@ -23,6 +23,8 @@ robian_test(engine_allocation_tests engine/allocation_test.cc)
 robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc LIBS robian_plant)
 target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
+robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant PkgConfig::ODE)
+
 robian_test(app_tests app/grad_cli_test.cc LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(app_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian>")
 add_dependencies(app_tests robian)

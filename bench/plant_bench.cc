@@ -1,0 +1,45 @@
+// Plant benchmarks: one 1 kHz simulation step of the ODE torso (target: at most 20 us), with
+// the masses moving and a push on, and the push schedule's lookup.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "plant/ode_torso.h"
+#include "plant/pushes.h"
+
+namespace robian {
+namespace {
+
+void BM_TorsoStep(benchmark::State& state) {
+  TorsoConfig config;
+  config.sensor.force_noise_N = 0.05;
+  OdeTorso torso(config);
+  torso.set_external_force({ExternalForce::Body::kTrunk, {20.0, 0.0, -10.0}});
+  long k = 0;
+  for (auto _ : state) {
+    Command cmd;
+    const double t = 0.001 * static_cast<double>(k++);
+    cmd.target = {0.05 * std::sin(6.0 * t), 0.02 * std::sin(4.0 * t), 0.05 * std::cos(5.0 * t)};
+    torso.advance(cmd);
+    benchmark::DoNotOptimize(torso.measure());
+  }
+}
+BENCHMARK(BM_TorsoStep);
+
+void BM_PushLookup(benchmark::State& state) {
+  PushScheduleConfig c;
+  c.length_s = 1e5;
+  c.phases = {PushPhase{}, PushPhase{Axis::kZ}};
+  PushSchedule s(c);
+  double t = 0.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(s.force_at(t));
+    t += 0.001;
+  }
+}
+BENCHMARK(BM_PushLookup);
+
+}  // namespace
+}  // namespace robian
+
+BENCHMARK_MAIN();

@@ -1,0 +1,66 @@
+// A simulation step allocates nothing once warm: counts both C++ allocations and ODE's own
+// (through ODE's allocation hooks).
+#include <gtest/gtest.h>
+#include <ode/ode.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+
+#include "plant/ode_torso.h"
+#include "plant/pushes.h"
+
+namespace {
+std::atomic<long> g_cxx{0}, g_ode{0};
+void* ode_alloc(dsizeint size) {
+  ++g_ode;
+  return std::malloc(size);
+}
+void* ode_realloc(void* p, dsizeint, dsizeint size) {
+  ++g_ode;
+  return std::realloc(p, size);
+}
+void ode_free(void* p, dsizeint) { std::free(p); }
+}  // namespace
+
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t size) {
+  ++g_cxx;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace robian {
+namespace {
+
+TEST(PlantSteadyState, TorsoStepAllocatesNothing) {
+  dSetAllocHandler(ode_alloc);
+  dSetReallocHandler(ode_realloc);
+  dSetFreeHandler(ode_free);
+  TorsoConfig config;
+  OdeTorso torso(config);
+  PushScheduleConfig pc;
+  pc.phases = {PushPhase{}, PushPhase{Axis::kZ}};
+  PushSchedule pushes(pc);
+  Command cmd;
+  auto run = [&](int from, int to) {
+    for (int k = from; k < to; ++k) {
+      const double t = 0.001 * k;
+      cmd.target = {0.05 * std::sin(6.0 * t), 0.02 * std::sin(4.0 * t), 0.05 * std::cos(5.0 * t)};
+      torso.set_external_force({ExternalForce::Body::kTrunk, pushes.force_at(t)});
+      torso.advance(cmd);
+    }
+  };
+  run(0, 100);  // warm-up: ODE sizes its step arena on the first steps
+  const long cxx = g_cxx, ode = g_ode;
+  ASSERT_GT(ode, 0) << "ODE's allocation hooks were not used";
+  run(100, 20000);
+  EXPECT_EQ(g_cxx - cxx, 0);
+  EXPECT_EQ(g_ode - ode, 0);
+}
+
+}  // namespace
+}  // namespace robian
