@@ -59,30 +59,44 @@ void window_args(benchmark::internal::Benchmark* b) {
     for (int w : {10, 20, 50, 100}) b->Args({n, w});
 }
 
+// A learner on a network of n neurons whose history already holds a full window of W steps.
+struct WindowFixture {
+  NetworkSpec spec;
+  TdbpttLearner learner;
+  History history;
+  PropagationState state;
+  Eigen::VectorXd errors = Eigen::VectorXd::Constant(3, 0.1);
+
+  WindowFixture(int n, int w, double eta)
+      : spec(spec_for(n)),
+        learner(spec, initial_parameters(spec, InitRanges{}, 1), settings(w, eta), w),
+        history(spec, w),
+        state(spec) {
+    for (int t = 0; t < w; ++t) {
+      propagate(spec, learner.parameters(), inputs_at(t, spec.topology.inputs), state);
+      history.push(state.y_prev, state.f, errors, learner.version());
+    }
+  }
+  static LearnerSettings settings(int w, double eta) {
+    LearnerSettings ls;
+    ls.window = w;
+    ls.eta = eta;
+    return ls;
+  }
+};
+
 // A learning iteration as the real-time learner runs it: photograph (A), costs (B),
 // gradient (C), update (D). One stored step is pushed per iteration (a copy of ~2n doubles)
 // so that the window always holds parameter versions the learner still keeps, as when it
 // learns after every propagation step.
 void BM_LearningIteration(benchmark::State& state) {
-  const NetworkSpec spec = spec_for(static_cast<int>(state.range(0)));
-  const int w = static_cast<int>(state.range(1));
-  LearnerSettings ls;
-  ls.window = w;
-  ls.eta = 1e-9;  // keep the network where it is: we time the arithmetic, not a trajectory
-  TdbpttLearner learner(spec, initial_parameters(spec, InitRanges{}, 1), ls, w);
-  History history(spec, w);
-  PropagationState s(spec);
-  const Eigen::VectorXd e = Eigen::VectorXd::Constant(3, 0.1);
-  for (int t = 0; t < w; ++t) {
-    propagate(spec, learner.parameters(), inputs_at(t, spec.topology.inputs), s);
-    history.push(s.y_prev, s.f, e, learner.version());
-  }
+  // eta tiny: keep the network where it is; we time the arithmetic, not a trajectory.
+  WindowFixture f(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)), 1e-9);
   std::uint64_t applied = 0;
   for (auto _ : state) {
-    history.push(s.y_prev, s.f, e, learner.version());
-    const LearnReport r = learner.iterate(history);
-    applied += r.outcome == LearnOutcome::kApplied;
-    benchmark::DoNotOptimize(learner.parameters().flat().data());
+    f.history.push(f.state.y_prev, f.state.f, f.errors, f.learner.version());
+    applied += f.learner.iterate(f.history).outcome == LearnOutcome::kApplied;
+    benchmark::DoNotOptimize(f.learner.parameters().flat().data());
   }
   if (applied != static_cast<std::uint64_t>(state.iterations()))
     state.SkipWithError("an iteration was not applied");
@@ -91,23 +105,12 @@ BENCHMARK(BM_LearningIteration)->Apply(window_args);
 
 // Stages B and C alone (no photograph, no update).
 void BM_CostsAndGradient(benchmark::State& state) {
-  const NetworkSpec spec = spec_for(static_cast<int>(state.range(0)));
-  const int w = static_cast<int>(state.range(1));
-  LearnerSettings ls;
-  ls.window = w;
-  TdbpttLearner learner(spec, initial_parameters(spec, InitRanges{}, 1), ls, w);
-  History history(spec, w);
-  PropagationState s(spec);
-  const Eigen::VectorXd e = Eigen::VectorXd::Constant(3, 0.1);
-  for (int t = 0; t < w; ++t) {
-    propagate(spec, learner.parameters(), inputs_at(t, spec.topology.inputs), s);
-    history.push(s.y_prev, s.f, e, learner.version());
-  }
-  if (!learner.photograph(history)) state.SkipWithError("photograph failed");
+  WindowFixture f(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)), 0.001);
+  if (!f.learner.photograph(f.history)) state.SkipWithError("photograph failed");
   for (auto _ : state) {
-    benchmark::DoNotOptimize(learner.backpropagate_costs());
-    learner.compute_gradient();
-    benchmark::DoNotOptimize(learner.gradient().flat().data());
+    benchmark::DoNotOptimize(f.learner.backpropagate_costs());
+    f.learner.compute_gradient();
+    benchmark::DoNotOptimize(f.learner.gradient().flat().data());
   }
 }
 BENCHMARK(BM_CostsAndGradient)->Apply(window_args);
