@@ -80,7 +80,9 @@ INSTANTIATE_TEST_SUITE_P(Shapes, GradientVsFiniteDifferences,
                                            GradCase{6, 5, 3, 10, 25, Activation::kLogistic},
                                            GradCase{3, 0, 2, 7, 9, Activation::kTanh},
                                            GradCase{0, 4, 1, 20, 20, Activation::kTanh},
-                                           GradCase{4, 12, 4, 30, 40, Activation::kLogistic}));
+                                           GradCase{4, 12, 4, 30, 40, Activation::kLogistic},
+                                           // Over 32 driven neurons: stage B's general path.
+                                           GradCase{3, 34, 2, 4, 6, Activation::kTanh}));
 
 TEST(Tdbptt, WholeSequenceWindowIsFullBptt) {
   // With W_T = the whole sequence nothing is truncated: the gradient is that of the total cost
