@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "engine/network_file.h"
 
@@ -163,23 +164,27 @@ TEST(OdeTorso, SameSeedSameTrajectoryBitForBit) {
   c.sensor.force_noise_N = 0.5;
   c.sensor.moment_noise_Nm = 0.05;
   OdeTorso a(c), b(c);
-  for (int k = 0; k < 3000; ++k) {
+  auto drive = [](OdeTorso& torso, int k) {
     Command cmd;
     cmd.target = {0.05 * std::sin(0.01 * k), 0.0, 0.04 * std::cos(0.013 * k)};
-    const ExternalForce push{ExternalForce::Body::kTrunk, {k % 700 < 300 ? 25.0 : 0.0, 0.0, -10.0}};
-    a.set_external_force(push);
-    b.set_external_force(push);
-    a.advance(cmd);
-    b.advance(cmd);
-    const Measurement ma = a.measure(), mb = b.measure();
-    ASSERT_EQ(std::memcmp(&ma.wrench, &mb.wrench, sizeof(Wrench)), 0) << "step " << k;
-    ASSERT_EQ(ma.encoder, mb.encoder) << "step " << k;
+    torso.set_external_force({ExternalForce::Body::kTrunk, {k % 700 < 300 ? 25.0 : 0.0, 0.0, -10.0}});
+    torso.advance(cmd);
+    return torso.measure();
+  };
+  auto same = [](const Measurement& x, const Measurement& y) {
+    return std::memcmp(&x.wrench, &y.wrench, sizeof(Wrench)) == 0 && x.encoder == y.encoder &&
+           x.time == y.time;
+  };
+  std::vector<Measurement> first;
+  for (int k = 0; k < 3000; ++k) {
+    const Measurement ma = drive(a, k), mb = drive(b, k);
+    ASSERT_TRUE(same(ma, mb)) << "step " << k;
+    first.push_back(ma);
   }
-  // reset() replays the same trajectory too.
-  const Measurement end = a.measure();
+  // reset() replays the same trajectory, noise included.
   a.reset();
   EXPECT_EQ(a.measure().time, 0.0);
-  (void)end;
+  for (int k = 0; k < 3000; ++k) ASSERT_TRUE(same(drive(a, k), first[k])) << "after reset, step " << k;
 }
 
 TEST(OdeTorso, SensorNoiseAndBiasAsConfigured) {
