@@ -2,6 +2,7 @@
 add_library(robian_plant STATIC
   ode_torso.cc
   pushes.cc
+  reference_controllers.cc
   torso_config.cc)
 target_include_directories(robian_plant PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(robian_plant PUBLIC robian_engine PRIVATE PkgConfig::ODE nlohmann_json::nlohmann_json robian_warnings)

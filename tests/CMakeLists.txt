@@ -20,7 +20,8 @@ robian_test(engine_tests
 # Counts every heap allocation, so it gets an executable of its own.
 robian_test(engine_allocation_tests engine/allocation_test.cc)
 
-robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc LIBS robian_plant)
+robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc plant/reference_controllers_test.cc
+  LIBS robian_plant)
 target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant PkgConfig::ODE)
