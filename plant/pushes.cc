@@ -30,7 +30,7 @@ void PushScheduleConfig::validate() const {
     range("duration_s", p.duration_s, 1e-3);
     range("gap_s", p.gap_s, 0.0);
     if (p.amplitude_N[1] > toppling_limit_N)
-      throw std::invalid_argument(cat(where, ".amplitude_N max ", p.amplitude_N[1],
+      throw std::invalid_argument(cat(where, ".amplitude_N: max ", p.amplitude_N[1],
                                       " N exceeds toppling_limit_N = ", toppling_limit_N, " N"));
     if (!(p.pull_fraction >= 0 && p.pull_fraction <= 1))
       throw std::invalid_argument(cat(where, ".pull_fraction = ", p.pull_fraction, ": must lie in [0, 1]"));
@@ -67,9 +67,6 @@ PushScheduleConfig load_push_schedule(const std::filesystem::path& path) {
     p.duration_s = r.range(j, where, "duration_s", 1e-3, 1e3);
     p.gap_s = r.range(j, where, "gap_s", 0.0, 1e3);
     p.pull_fraction = r.number_or(j, where, "pull_fraction", 0.5, 0.0, 1.0);
-    if (p.amplitude_N[1] > c.toppling_limit_N)
-      r.fail(where + ".amplitude_N",
-             cat("max ", p.amplitude_N[1], " N exceeds toppling_limit_N = ", c.toppling_limit_N, " N"));
     c.phases.push_back(p);
   }
   try {
