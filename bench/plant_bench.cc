@@ -1,11 +1,12 @@
 // Plant benchmarks: one 1 kHz simulation step of the ODE torso (target: at most 20 us), with
-// the masses moving and a push on, and the push schedule's lookup.
+// the masses moving and a push on, the push schedule's lookup, and the oracle's planning.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 
 #include "plant/ode_torso.h"
 #include "plant/pushes.h"
+#include "plant/reference_controllers.h"
 
 namespace robian {
 namespace {
@@ -38,6 +39,15 @@ void BM_PushLookup(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_PushLookup);
+
+// Planning the oracle over the paper's 120 s learning schedule (every push of every axis).
+void BM_OraclePlanPaperSchedule(benchmark::State& state) {
+  const TorsoConfig torso = load_torso_config(ROBIAN_RESOURCES "/plant/robian-torso.json");
+  const PushSchedule schedule(load_push_schedule(ROBIAN_RESOURCES "/pushes/paper-learning.json"));
+  for (auto _ : state) benchmark::DoNotOptimize(OracleController(torso, schedule.pushes()));
+  state.counters["pushes"] = static_cast<double>(schedule.pushes().size());
+}
+BENCHMARK(BM_OraclePlanPaperSchedule)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace robian

@@ -8,82 +8,264 @@
 namespace robian {
 namespace {
 
-constexpr double kPiece = 0.01;      // plan resolution (s)
-constexpr double kLead = 0.3;        // the oracle may start moving this long before a push
-constexpr double kRecovery = 1.0;    // ... and has this long after it to return to neutral
-constexpr int kIterations = 4000;    // ADMM iterations, at most
-constexpr double kTolerance = 1e-6;  // stop once the constraint violation is below this
+constexpr double kPiece = 0.01;     // plan resolution (s)
+constexpr double kLead = 0.3;       // the oracle may start moving this long before a push
+constexpr double kRecovery = 1.0;   // ... and has this long after it to return to neutral
+constexpr int kMaxIterations = 20000;
+constexpr int kCheckEvery = 25;     // residuals, certificate and step size are revisited this often
+constexpr double kFeasibility = 1e-9;  // constraint violation allowed, in m, m/s or N
+constexpr double kGap = 1e-6;          // relative duality gap at which the plan is optimal
+constexpr double kPolishFrom = 1e-2;   // ADMM hands over to polishing at this accuracy
 
 struct Episode {
   double start, end;
   std::vector<const Push*> pushes;
 };
 
-// Minimises sum (m a_k - p_k)^2 subject to box constraints on the force, velocity and
-// position sequences that the accelerations a produce from rest at neutral.
-OracleController::Plan solve(double mass, double weight_force, const ActuatorConfig& act, double start,
-                             const Eigen::VectorXd& p) {
-  const int n = static_cast<int>(p.size());
-  const double h = kPiece;
-  // Rows: forces m a (n), velocities v_1..v_n (n), positions x_1..x_n (n); v_k = h sum a_j,
-  // x_k = h sum v_j (semi-implicit Euler, as the simulation integrates).
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(3 * n, n);
-  for (int k = 0; k < n; ++k) {
-    A(k, k) = mass;
-    for (int j = 0; j <= k; ++j) {
-      A(n + k, j) = h;
-      A(2 * n + k, j) = h * h * (k - j + 1);
-    }
-  }
-  Eigen::VectorXd lo(3 * n), hi(3 * n);
-  for (int k = 0; k < n; ++k) {
-    lo[k] = -act.max_force_N - weight_force;  // the motor also carries the weight on Y
-    hi[k] = act.max_force_N - weight_force;
-    lo[n + k] = -act.max_speed_mps;
-    hi[n + k] = act.max_speed_mps;
-    lo[2 * n + k] = -act.stroke_m;
-    hi[2 * n + k] = act.stroke_m;
-  }
-  lo[2 * n - 1] = hi[2 * n - 1] = 0.0;  // at rest at the end...
-  lo[3 * n - 1] = hi[3 * n - 1] = 0.0;  // ...and at neutral
+// The quadratic programme of one axis over one episode, in the accelerations a_k:
+//   J(a) = sum_k (m a_k - p_k)^2   subject to   lo <= C a <= hi,
+// where C stacks the motor forces m a_k, the velocities v_k = h sum_{j<=k} a_j and the
+// positions x_k = h sum_{j<=k} v_j (semi-implicit Euler, as the simulation integrates).
+// Each row of C is scaled to unit norm, which conditions ADMM; the scaled rows are applied
+// with running sums, in O(n).
+struct AxisProgramme {
+  int n;
+  double mass, h;
+  Eigen::VectorXd p, lo, hi, row_scale;  // bounds already scaled
 
-  // ADMM on  min 1/2 a' Q a + q' a  s.t.  z = A a in [lo, hi], with rows scaled to unit norm.
-  Eigen::VectorXd scale = A.rowwise().norm().cwiseInverse();
-  const Eigen::MatrixXd As = scale.asDiagonal() * A;
-  const Eigen::VectorXd los = scale.cwiseProduct(lo), his = scale.cwiseProduct(hi);
-  const double rho = 10.0 * mass * mass, sigma = 1e-9;
-  const Eigen::MatrixXd K = 2.0 * mass * mass * Eigen::MatrixXd::Identity(n, n) +
-                            sigma * Eigen::MatrixXd::Identity(n, n) + rho * As.transpose() * As;
-  const Eigen::LLT<Eigen::MatrixXd> llt(K);
-  const Eigen::VectorXd q = -2.0 * mass * p;
-  Eigen::VectorXd a = (p / mass), z = (As * a).cwiseMax(los).cwiseMin(his), y = Eigen::VectorXd::Zero(3 * n);
-  for (int it = 0; it < kIterations; ++it) {
-    a = llt.solve(sigma * a - q + As.transpose() * (rho * z - y));
-    const Eigen::VectorXd Aa = As * a;
-    z = (Aa + y / rho).cwiseMax(los).cwiseMin(his);
-    y += rho * (Aa - z);
-    if (it % 50 == 49) {
-      const Eigen::VectorXd raw = A * a;
-      const double violation = (raw - raw.cwiseMax(lo).cwiseMin(hi)).lpNorm<Eigen::Infinity>();
-      if (violation < kTolerance) break;
+  Eigen::VectorXd apply(const Eigen::VectorXd& a) const {  // C a, scaled
+    Eigen::VectorXd out(3 * n);
+    double v = 0.0, x = 0.0;
+    for (int k = 0; k < n; ++k) {
+      v += h * a[k];
+      x += h * v;
+      out[k] = mass * a[k];
+      out[n + k] = v;
+      out[2 * n + k] = x;
+    }
+    return out.cwiseProduct(row_scale);
+  }
+  Eigen::VectorXd apply_transpose(const Eigen::VectorXd& y_in) const {  // C' y, scaled
+    const Eigen::VectorXd y = y_in.cwiseProduct(row_scale);
+    Eigen::VectorXd out(n);
+    double sum_x = 0.0, sum_v = 0.0;  // sum_{k>=j} y_x,k and sum_{k>=j} (y_v,k + h sum_x)
+    for (int j = n - 1; j >= 0; --j) {
+      sum_x += y[2 * n + j];
+      sum_v += y[n + j] + h * sum_x;
+      out[j] = mass * y[j] + h * sum_v;
+    }
+    return out;
+  }
+  // Row i of C, unscaled: force rows m e_k; velocity rows h on j <= k; position rows
+  // h^2 (k - j + 1) on j <= k.
+  Eigen::RowVectorXd unscaled_row(int i) const {
+    Eigen::RowVectorXd r = Eigen::RowVectorXd::Zero(n);
+    const int k = i % n;
+    if (i < n)
+      r[k] = mass;
+    else if (i < 2 * n)
+      r.head(k + 1).setConstant(h);
+    else
+      for (int j = 0; j <= k; ++j) r[j] = h * h * (k - j + 1);
+    return r;
+  }
+  Eigen::RowVectorXd row(int i) const { return row_scale[i] * unscaled_row(i); }
+  // C' C of the scaled rows, a column at a time through the O(n) products.
+  Eigen::MatrixXd gram() const {
+    Eigen::MatrixXd g(n, n);
+    Eigen::VectorXd e = Eigen::VectorXd::Zero(n);
+    for (int j = 0; j < n; ++j) {
+      e[j] = 1.0;
+      g.col(j) = apply_transpose(apply(e));
+      e[j] = 0.0;
+    }
+    return g;
+  }
+  // J and the largest constraint violation, unscaled.
+  double cost(const Eigen::VectorXd& a) const { return (mass * a - p).squaredNorm(); }
+  double violation(const Eigen::VectorXd& a) const {
+    const Eigen::VectorXd c = apply(a);
+    return ((c - c.cwiseMax(lo).cwiseMin(hi)).cwiseQuotient(row_scale)).lpNorm<Eigen::Infinity>();
+  }
+  // Weak duality: for any multipliers y, J* >= min_a [J(a) + y'C a] - max_{lo<=z<=hi} y'z.
+  // With J's Hessian 2 m^2 I the inner minimum is closed-form, so this is a certified lower
+  // bound on the best any plan can do.
+  double dual_bound(const Eigen::VectorXd& y) const {
+    const Eigen::VectorXd g = -2.0 * mass * p + apply_transpose(y);  // q + C'y
+    double support = 0.0;
+    for (int i = 0; i < 3 * n; ++i) support += y[i] > 0 ? y[i] * hi[i] : y[i] * lo[i];
+    return -g.squaredNorm() / (4.0 * mass * mass) - support + p.squaredNorm();
+  }
+};
+
+// Polishing: guess the active constraints from ADMM's iterates (OSQP's rule: a row is held at
+// its upper bound if hi - z < y, at its lower bound if z - lo < -y), solve the programme with
+// those rows as equalities exactly, then refine the guess as an active-set method does: add
+// the rows the solution violates, drop those whose multiplier has the wrong sign. Returns
+// false if no guess within a few rounds gives a plan within the limits; the caller checks
+// optimality through the duality gap either way.
+// `last_guess` skips a guess already tried.
+bool polish(const AxisProgramme& qp, const Eigen::VectorXd& z, const Eigen::VectorXd& y,
+            std::vector<int>& last_guess, Eigen::VectorXd& a_out, Eigen::VectorXd& y_out) {
+  const int rows_total = 3 * qp.n;
+  std::vector<int> held(rows_total, 0);  // +1 upper, -1 lower, 0 free
+  for (int i = 0; i < rows_total; ++i) {
+    if (qp.lo[i] == qp.hi[i] || qp.hi[i] - z[i] < y[i])
+      held[i] = +1;
+    else if (z[i] - qp.lo[i] < -y[i])
+      held[i] = -1;
+  }
+  if (held == last_guess) return false;
+  last_guess = held;
+  const double q_diag = 2.0 * qp.mass * qp.mass;
+  const Eigen::VectorXd free = qp.p / qp.mass;
+  for (int round = 0; round < 10; ++round) {
+    std::vector<int> rows;
+    for (int i = 0; i < rows_total; ++i)
+      if (held[i] != 0) rows.push_back(i);
+    const int m = static_cast<int>(rows.size());
+    Eigen::MatrixXd ca(m, qp.n);
+    Eigen::VectorXd b(m);
+    for (int r = 0; r < m; ++r) {
+      ca.row(r) = qp.row(rows[r]);
+      b[r] = held[rows[r]] > 0 ? qp.hi[rows[r]] : qp.lo[rows[r]];
+    }
+    // J = m^2 |a - p/m|^2 is isotropic about the free optimum, so the equality-constrained
+    // optimum is that point plus the least-norm step onto the held rows, step = C_A' w with
+    // (C_A C_A') w = b - C_A p/m, and stationarity (2 m^2 step + C_A' nu = 0) gives
+    // nu = -2 m^2 w. The held rows can be dependent (the end's rows with their neighbours),
+    // so the system is regularised and refined (iterated Tikhonov), which converges for the
+    // consistent right-hand sides that arise here.
+    const Eigen::MatrixXd gram = ca * ca.transpose();
+    Eigen::MatrixXd regularised = gram;
+    const double delta = 1e-9 * std::max(1.0, gram.diagonal().maxCoeff());
+    regularised.diagonal().array() += delta;
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(regularised);
+    const Eigen::VectorXd rhs = b - ca * free;
+    Eigen::VectorXd w = ldlt.solve(rhs);
+    for (int refine = 0; refine < 4; ++refine) w += ldlt.solve(rhs - gram * w);
+    const Eigen::VectorXd a = free + ca.transpose() * w;
+    const Eigen::VectorXd nu = -q_diag * w;
+    const Eigen::VectorXd ca_all = qp.apply(a);
+    bool changed = false;
+    for (int i = 0; i < rows_total; ++i) {
+      const double slack = 1e-12 * std::max(1.0, std::abs(qp.hi[i]));
+      if (held[i] == 0 && ca_all[i] > qp.hi[i] + slack) held[i] = +1, changed = true;
+      if (held[i] == 0 && ca_all[i] < qp.lo[i] - slack) held[i] = -1, changed = true;
+    }
+    for (int r = 0; r < m; ++r) {
+      const int i = rows[r];
+      if (qp.lo[i] == qp.hi[i]) continue;
+      if (nu[r] * held[i] < 0) held[i] = 0, changed = true;
+    }
+    if (!changed || round == 9) {
+      if (qp.violation(a) > kFeasibility) return false;
+      a_out = a;
+      y_out.setZero(rows_total);
+      for (int r = 0; r < m; ++r) y_out[rows[r]] = nu[r];
+      return true;
     }
   }
-  // The plan integrates the accelerations as found; what violation is left is reported.
-  OracleController::Plan plan;
+  return false;
+}
+
+// ADMM (the splitting z = C a, z in the box) with the step size rho adapted to balance the
+// primal and dual residuals, as OSQP does. Stops when the plan is feasible to kFeasibility and
+// its cost is within kGap of the dual bound.
+}  // namespace
+
+bool OraclePlan::certified() const {
+  return primal_residual <= kFeasibility && cost - lower_bound <= kGap * std::max(cost, 1e-12);
+}
+
+OraclePlan plan_episode(double mass, double weight_force, const ActuatorConfig& act, double start,
+                        const std::vector<double>& push_per_piece) {
+  const Eigen::VectorXd p = Eigen::Map<const Eigen::VectorXd>(push_per_piece.data(), push_per_piece.size());
+  const int n = static_cast<int>(p.size());
+  AxisProgramme qp{n, mass, kPiece, p, Eigen::VectorXd(3 * n), Eigen::VectorXd(3 * n), Eigen::VectorXd(3 * n)};
+  for (int k = 0; k < n; ++k) {
+    qp.lo[k] = -act.max_force_N - weight_force;  // the motor also carries the weight on Y
+    qp.hi[k] = act.max_force_N - weight_force;
+    qp.lo[n + k] = -act.max_speed_mps;
+    qp.hi[n + k] = act.max_speed_mps;
+    qp.lo[2 * n + k] = -act.stroke_m;
+    qp.hi[2 * n + k] = act.stroke_m;
+  }
+  qp.lo[2 * n - 1] = qp.hi[2 * n - 1] = 0.0;  // at rest at the end...
+  qp.lo[3 * n - 1] = qp.hi[3 * n - 1] = 0.0;  // ...and at neutral
+  for (int i = 0; i < 3 * n; ++i) qp.row_scale[i] = 1.0 / qp.unscaled_row(i).norm();
+  qp.lo = qp.lo.cwiseProduct(qp.row_scale);
+  qp.hi = qp.hi.cwiseProduct(qp.row_scale);
+  const Eigen::MatrixXd gram = qp.gram();
+
+  const double q_diag = 2.0 * mass * mass, sigma = 1e-9;
+  double rho = q_diag;
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  auto factor = [&] {
+    Eigen::MatrixXd k = rho * gram;
+    k.diagonal().array() += q_diag + sigma;
+    llt.compute(k);
+  };
+  factor();
+  const Eigen::VectorXd q = -2.0 * mass * p;
+  Eigen::VectorXd a = p / mass;
+  Eigen::VectorXd z = qp.apply(a).cwiseMax(qp.lo).cwiseMin(qp.hi);
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(3 * n);
+  OraclePlan plan;
+  std::vector<int> last_guess;
+  for (int it = 1; it <= kMaxIterations; ++it) {
+    a = llt.solve(sigma * a - q + qp.apply_transpose(rho * z - y));
+    const Eigen::VectorXd ca = qp.apply(a);
+    z = (ca + y / rho).cwiseMax(qp.lo).cwiseMin(qp.hi);
+    y += rho * (ca - z);
+    if (it % kCheckEvery != 0) continue;
+    plan.iterations = it;
+    const double cost = qp.cost(a), bound = qp.dual_bound(y);
+    plan.cost = cost;
+    plan.lower_bound = bound;
+    plan.primal_residual = qp.violation(a);
+    if (plan.primal_residual < kFeasibility && cost - bound <= kGap * std::max(cost, 1e-12)) break;
+    if (plan.primal_residual < kPolishFrom && cost - bound <= kPolishFrom * std::max(cost, 1e-12)) {
+      Eigen::VectorXd a_polished, y_polished;
+      if (polish(qp, z, y, last_guess, a_polished, y_polished)) {
+        const double polished_cost = qp.cost(a_polished);
+        // Both multiplier sets give valid bounds; keep the better one.
+        const double polished_bound = std::max(bound, qp.dual_bound(y_polished));
+        if (polished_cost - polished_bound <= kGap * std::max(polished_cost, 1e-12)) {
+          a = a_polished;
+          plan.cost = polished_cost;
+          plan.lower_bound = polished_bound;
+          plan.primal_residual = qp.violation(a);
+          plan.polished = true;
+          break;
+        }
+      }
+    }
+    // Step-size adaptation from the scaled residuals.
+    const double primal = (ca - z).lpNorm<Eigen::Infinity>() / std::max(1e-12, std::max(ca.lpNorm<Eigen::Infinity>(), z.lpNorm<Eigen::Infinity>()));
+    const Eigen::VectorXd cty = qp.apply_transpose(y);
+    const double dual = (q_diag * a + q + cty).lpNorm<Eigen::Infinity>() /
+                        std::max(1e-12, std::max({(q_diag * a).lpNorm<Eigen::Infinity>(), cty.lpNorm<Eigen::Infinity>(),
+                                                  q.lpNorm<Eigen::Infinity>()}));
+    const double proposed = rho * std::sqrt(std::max(primal, 1e-15) / std::max(dual, 1e-15));
+    if (proposed > 5.0 * rho || proposed < 0.2 * rho) {
+      rho = std::clamp(proposed, 1e-6 * q_diag, 1e6 * q_diag);
+      factor();
+    }
+  }
+  // The plan integrates the accelerations as found.
   plan.start_s = start;
-  plan.h = h;
+  plan.h = kPiece;
   plan.x.assign(n + 1, 0.0);
   plan.v.assign(n + 1, 0.0);
   for (int k = 0; k < n; ++k) {
-    plan.v[k + 1] = plan.v[k] + h * a[k];
-    plan.x[k + 1] = plan.x[k] + h * plan.v[k + 1];
+    plan.v[k + 1] = plan.v[k] + kPiece * a[k];
+    plan.x[k + 1] = plan.x[k] + kPiece * plan.v[k + 1];
   }
-  const Eigen::VectorXd raw = A * a;
-  plan.primal_residual = (raw - raw.cwiseMax(lo).cwiseMin(hi)).lpNorm<Eigen::Infinity>();
+  plan.cost *= kPiece;  // sum (m a - p)^2 h: N^2 s
+  plan.lower_bound *= kPiece;
   return plan;
 }
-
-}  // namespace
 
 OracleController::OracleController(const TorsoConfig& torso, const std::vector<Push>& pushes)
     : torso_(torso) {
@@ -103,7 +285,7 @@ OracleController::OracleController(const TorsoConfig& torso, const std::vector<P
     }
     for (const Episode& e : episodes) {
       const int n = static_cast<int>(std::ceil((e.end - e.start) / kPiece));
-      Eigen::VectorXd force = Eigen::VectorXd::Zero(n);  // mean push over each piece
+      std::vector<double> force(n, 0.0);  // mean push over each piece
       for (const Push* p : e.pushes)
         for (int k = 0; k < n; ++k) {
           const double t0 = e.start + k * kPiece, t1 = t0 + kPiece;
@@ -111,7 +293,7 @@ OracleController::OracleController(const TorsoConfig& torso, const std::vector<P
           force[k] += p->force_N * overlap / kPiece;
         }
       const double weight = axis == 1 ? torso_.mass[axis] * torso_.gravity : 0.0;  // the Y motor holds it
-      plans_[axis].push_back(solve(torso_.mass[axis], weight, torso_.actuator[axis], e.start, force));
+      plans_[axis].push_back(plan_episode(torso_.mass[axis], weight, torso_.actuator[axis], e.start, force));
     }
   }
 }

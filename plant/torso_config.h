@@ -10,9 +10,9 @@
 namespace robian {
 
 struct ActuatorConfig {
-  double stroke_m = 0.06;             // travel each side of neutral
+  double stroke_m = 0.08;             // travel each side of neutral
   double max_force_N = 80.0;          // motor force limit
-  double max_speed_mps = 0.6;         // velocity limit
+  double max_speed_mps = 0.8;         // velocity limit
   double position_gain_per_s = 60.0;  // local position loop: v = gain * (target - position)
 };
 

@@ -252,7 +252,7 @@ TEST_F(TorsoFile, ShippedFileLoadsWithTableOneValues) {
 TEST_F(TorsoFile, BadValuesAreNamed) {
   EXPECT_NE(error_for(with("\"x\": 2.0", "\"x\": -2.0")).find("masses_kg.x: -2: must be > 0"),
             std::string::npos);
-  EXPECT_NE(error_for(with("\"x\": {\"stroke_m\": 0.06", "\"x\": {\"stroke_m\": 0"))
+  EXPECT_NE(error_for(with("\"x\": {\"stroke_m\": 0.08", "\"x\": {\"stroke_m\": 0"))
                 .find("actuators.x.stroke_m: 0"),
             std::string::npos);
   EXPECT_NE(error_for(with("\"gravity\": 9.81", "\"gravity\": null")).find("gravity: null: must be a number"),

@@ -29,7 +29,7 @@ TEST(PushSchedule, PaperScheduleIsSeededBoundedAndOrdered) {
   double previous_end = config.start_s;
   for (const Push& p : a.pushes()) {
     EXPECT_LE(std::abs(p.force_N), config.toppling_limit_N);
-    EXPECT_GE(std::abs(p.force_N), p.axis == Axis::kY ? 5.0 : 8.0);
+    EXPECT_GE(std::abs(p.force_N), p.axis == Axis::kY ? 4.0 : 6.0);
     EXPECT_GE(p.start_s, previous_end + 0.6 - 1e-12);  // a quiet gap before each push
     EXPECT_LE(p.end_s(), config.length_s);
     previous_end = p.end_s();
@@ -88,10 +88,10 @@ std::string schedule_error(const std::string& from, const std::string& to) {
 TEST(PushScheduleFile, BadValuesAreNamed) {
   EXPECT_NE(schedule_error("\"axis\": \"z\"", "\"axis\": \"w\"").find("phases[1].axis: unknown axis \"w\""),
             std::string::npos);
-  EXPECT_NE(schedule_error("\"amplitude_N\": [8.0, 30.0]", "\"amplitude_N\": [8.0, 60.0]")
+  EXPECT_NE(schedule_error("\"amplitude_N\": [6.0, 20.0]", "\"amplitude_N\": [6.0, 60.0]")
                 .find("phases[0].amplitude_N: max 60 N exceeds toppling_limit_N = 40 N"),
             std::string::npos);
-  EXPECT_NE(schedule_error("\"amplitude_N\": [8.0, 30.0]", "\"amplitude_N\": [30.0, 8.0]").find("min <= max"),
+  EXPECT_NE(schedule_error("\"amplitude_N\": [6.0, 20.0]", "\"amplitude_N\": [20.0, 6.0]").find("min <= max"),
             std::string::npos);
   EXPECT_NE(schedule_error("\"count\": 8,", "").find("phases[0].count: missing"), std::string::npos);
   EXPECT_NE(schedule_error("\"seed\": 1", "\"seed\": -1").find("seed: -1"), std::string::npos);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <cmath>
 
 #include "plant/ode_torso.h"
@@ -37,29 +38,81 @@ Outcome simulate(const TorsoConfig& config, PushSchedule schedule, double second
   return run;
 }
 
-TEST(OracleController, CancelsMostOfThePushesWithinTheActuatorLimits) {
+// With limits far away, only the two end conditions bind (sum a_k = 0 for the velocity,
+// sum (n - k) a_k = 0 for the position), and the optimum is the projection of p/m onto their
+// null space: an independent closed form for the solver to match.
+TEST(OraclePlanner, MatchesTheClosedFormWhenOnlyTheEndConditionsBind) {
+  const int n = 130;
+  std::vector<double> push(n, 0.0);
+  for (int k = 30; k < 55; ++k) push[k] = 12.0;  // 12 N for 0.25 s after 0.3 s of lead
+  const double mass = 2.0, h = 0.01;
+  ActuatorConfig wide;
+  wide.stroke_m = 10.0;
+  wide.max_speed_mps = 100.0;
+  wide.max_force_N = 1e4;
+  const OraclePlan plan = plan_episode(mass, 0.0, wide, 0.0, push);
+  EXPECT_TRUE(plan.certified());
+
+  Eigen::MatrixXd ends(2, n);
+  for (int k = 0; k < n; ++k) ends(0, k) = 1.0, ends(1, k) = n - k;
+  const Eigen::VectorXd free = Eigen::Map<const Eigen::VectorXd>(push.data(), n) / mass;
+  const Eigen::VectorXd a = free - ends.transpose() * (ends * ends.transpose()).ldlt().solve(ends * free);
+  const double expected = h * (mass * a - Eigen::Map<const Eigen::VectorXd>(push.data(), n)).squaredNorm();
+  EXPECT_NEAR(plan.cost, expected, 1e-9 * expected);
+  EXPECT_NEAR(plan.x.back(), 0.0, 1e-12);
+  EXPECT_NEAR(plan.v.back(), 0.0, 1e-12);
+  // Spreading the 3 N s impulse over the 1.3 s episode (and bringing the mass back) leaves
+  // about a quarter of the push's own J (measured 0.26).
+  EXPECT_LT(plan.cost, 0.3 * h * 25 * 144.0);
+}
+
+TEST(OraclePlanner, RespectsEveryLimitAndCertifiesItsOptimum) {
+  std::vector<double> push(160, 0.0);
+  for (int k = 30; k < 60; ++k) push[k] = -20.0;  // a strong 0.3 s pull: the stroke binds
+  TorsoConfig torso;
+  const OraclePlan plan = plan_episode(torso.mass[0], 0.0, torso.actuator[0], 1.0, push);
+  EXPECT_TRUE(plan.certified()) << plan.cost << " vs bound " << plan.lower_bound;
+  EXPECT_TRUE(plan.polished);
+  double largest_stroke = 0.0, fastest = 0.0;
+  for (double x : plan.x) largest_stroke = std::max(largest_stroke, std::abs(x));
+  for (double v : plan.v) fastest = std::max(fastest, std::abs(v));
+  EXPECT_LE(largest_stroke, torso.actuator[0].stroke_m + 1e-9);
+  EXPECT_NEAR(largest_stroke, torso.actuator[0].stroke_m, 1e-9);  // it uses the whole stroke
+  EXPECT_LE(fastest, torso.actuator[0].max_speed_mps + 1e-9);
+  // The bound is a bound: neutral (a = 0, cost sum p^2 h) cannot beat it.
+  double neutral = 0.0;
+  for (double p : push) neutral += p * p * plan.h;
+  EXPECT_LE(plan.lower_bound, neutral);
+  EXPECT_LT(plan.cost, neutral);
+}
+
+TEST(OracleController, SpreadsThePushesWithinTheActuatorLimits) {
   TorsoConfig config;
   config.sensor.force_noise_N = 0.0;
   PushScheduleConfig pc;
   pc.start_s = 1.0;
   pc.length_s = 30.0;
-  pc.phases = {PushPhase{Axis::kX, 4, {8, 30}, {0.2, 0.8}, {0.6, 2.0}, 0.5},
-               PushPhase{Axis::kZ, 4, {8, 30}, {0.2, 0.8}, {0.6, 2.0}, 0.5},
-               PushPhase{Axis::kY, 2, {5, 20}, {0.2, 0.6}, {0.6, 2.0}, 0.5}};
+  pc.phases = {PushPhase{Axis::kX, 4, {6, 20}, {0.1, 0.4}, {0.6, 2.0}, 0.5},
+               PushPhase{Axis::kZ, 4, {6, 20}, {0.1, 0.4}, {0.6, 2.0}, 0.5},
+               PushPhase{Axis::kY, 2, {4, 15}, {0.1, 0.3}, {0.6, 2.0}, 0.5}};
   const PushSchedule schedule(pc);
   const OracleController oracle(config, schedule.pushes());
-  for (const auto& plans : oracle.plans())
-    for (const auto& plan : plans) EXPECT_LT(plan.primal_residual, 1e-3);  // measured: up to 2.8e-4
+  int plans = 0;
+  for (const auto& axis_plans : oracle.plans())
+    for (const auto& plan : axis_plans) {
+      EXPECT_TRUE(plan.certified()) << "plan at " << plan.start_s << " s: cost " << plan.cost << ", bound "
+                                    << plan.lower_bound << ", violation " << plan.primal_residual;
+      ++plans;
+    }
+  EXPECT_GE(plans, 8);
 
   const Outcome none = simulate(config, schedule, pc.length_s, NeutralController{});
   const Outcome best = simulate(config, schedule, pc.length_s, oracle);
   std::printf("RMS force, none vs oracle: X %.2f vs %.2f N, Y %.2f vs %.2f N, Z %.2f vs %.2f N\n",
               none.rms[0], best.rms[0], none.rms[1], best.rms[1], none.rms[2], best.rms[2]);
-  // Measured: 0.83 (X), 0.62 (Y), 0.83 (Z) of the RMS without control. The masses' strokes
-  // and speeds bound the impulse they can absorb (2 kg x 0.6 m/s on X against pushes of up
-  // to 30 N x 0.8 s), so even the oracle removes only part of long pushes.
-  for (int a = 0; a < 3; ++a) EXPECT_LT(best.rms[a], 0.9 * none.rms[a]) << "axis " << a;
-  EXPECT_LE(best.fastest, 0.6 * (1 + 1e-6));
+  // Measured: 0.62 (X), 0.50 (Y), 0.62 (Z) of the RMS without control.
+  for (int a = 0; a < 3; ++a) EXPECT_LT(best.rms[a], 0.7 * none.rms[a]) << "axis " << a;
+  EXPECT_LE(best.fastest, config.actuator[0].max_speed_mps * (1 + 1e-6));
 }
 
 TEST(NeutralController, HoldsTheMassesAtNeutral) {
