@@ -1,6 +1,7 @@
 #include "plant/ode_torso.h"
 
 #include <ode/ode.h>
+#include <ode/threading_impl.h>
 
 #include <algorithm>
 #include <cmath>
@@ -17,9 +18,13 @@ static_assert(std::is_same_v<dReal, double>, "the torso model needs ODE built in
 constexpr double kMassRadius = 0.03;  // the sliding masses as small spheres (m)
 constexpr double kBaseRadius = 0.05;  // C0 as a sphere centred on O0 (m)
 
+// ODE wants its library initialised once, and its per-thread data allocated in every thread
+// that steps a world (the experiment runs several torsos on parallel threads).
 void init_ode_once() {
   static std::once_flag once;
   std::call_once(once, [] { dInitODE2(0); });
+  thread_local bool thread_ready = false;
+  if (!thread_ready) thread_ready = dAllocateODEDataForThread(dAllocateMaskAll) != 0;
 }
 
 double sphere_inertia(double mass, double radius) { return 0.4 * mass * radius * radius; }
@@ -35,8 +40,16 @@ struct OdeTorso::Ode {
   dJointFeedback base_feedback{};
   std::array<dJointFeedback, 3> slider_feedback{};
 
+  // ODE's default threading object is one static instance shared by every world, which
+  // fails when two torsos step on two threads at once; each torso gets its own.
+  dThreadingImplementationID threading = nullptr;
+
   ~Ode() {
-    if (world) dWorldDestroy(world);  // destroys its bodies and joints too
+    if (world) {
+      dWorldSetStepThreadingImplementation(world, nullptr, nullptr);
+      dWorldDestroy(world);  // destroys its bodies and joints too
+    }
+    if (threading) dThreadingFreeImplementation(threading);
   }
 };
 
@@ -64,6 +77,8 @@ void OdeTorso::build() {
   ode_ = std::make_unique<Ode>();
   Ode& o = *ode_;
   o.world = dWorldCreate();
+  o.threading = dThreadingAllocateSelfThreadedImplementation();
+  dWorldSetStepThreadingImplementation(o.world, dThreadingImplementationGetFunctions(o.threading), o.threading);
   dWorldSetGravity(o.world, 0.0, -c.gravity, 0.0);
   // Nearly rigid constraints: the sensor mount must not sag, or eq. 18 would not hold.
   dWorldSetCFM(o.world, 1e-10);
@@ -179,6 +194,7 @@ double OdeTorso::gaussian() {
 }
 
 void OdeTorso::advance(const Command& command) {
+  init_ode_once();
   const TorsoConfig& c = config_;
   Ode& o = *ode_;
   std::uint32_t status = c.rotation_locked ? kStatusOk : kStatusRotationUnlocked;

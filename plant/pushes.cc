@@ -132,3 +132,13 @@ bool PushSchedule::push_now(Axis axis, double force_N, double duration_s, double
 }
 
 }  // namespace robian
+
+namespace robian {
+
+void PushSchedule::shift(double seconds) {
+  for (Push& p : pushes_) p.start_s += seconds;
+  cursor_ = 0;
+  last_t_ = 0.0;
+}
+
+}  // namespace robian

@@ -51,6 +51,8 @@ class PushSchedule {
   explicit PushSchedule(const PushScheduleConfig& config);
 
   const std::vector<Push>& pushes() const { return pushes_; }
+  // Moves every scheduled push by `seconds` (to replay a schedule later on a running plant).
+  void shift(double seconds);
 
   // Total force on C1 at time t (world frame, N): scheduled pushes plus live ones.
   // Allocation-free; fastest when t does not decrease between calls.

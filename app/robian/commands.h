@@ -11,5 +11,6 @@ namespace robian::cli {
 using Runner = std::function<int()>;
 Runner add_grad_command(CLI::App& app);
 Runner add_init_command(CLI::App& app);
+Runner add_run_command(CLI::App& app);
 
 }  // namespace robian::cli

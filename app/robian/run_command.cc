@@ -1,0 +1,154 @@
+// robian run --config EXPERIMENT.json --out DIR [--lockstep | --realtime] [--seed N] [--eta X]
+//            [--window N] [--learn-seconds S] [--error-mode M] [--network NET.json --steer-only]
+//
+// Runs the paper's experiment headless and writes DIR/report.json, DIR/network.json and
+// DIR/trace.csv (docs/cli.md, docs/experiment.md).
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "app/robian/commands.h"
+#include "engine/format.h"
+#include "engine/network_file.h"
+#include "engine/runtime/experiment.h"
+
+namespace robian::cli {
+namespace {
+
+struct RunOptions {
+  std::string config, out, network;
+  bool lockstep = false, realtime = false, steer_only = false, quiet = false;
+  std::optional<std::uint64_t> seed;
+  std::optional<double> eta, learn_seconds;
+  std::optional<int> window;
+  std::optional<std::string> error_mode;
+};
+
+// A one-line progress bar on a terminal; nothing when stderr is not one.
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled && isatty(STDERR_FILENO)) {}
+  void show(const std::string& stage, double fraction) {
+    if (!enabled_) return;
+    const int width = 30, filled = static_cast<int>(fraction * width + 0.5);
+    std::fprintf(stderr, "\r%-24s [%s%s] %3.0f%%", stage.c_str(), std::string(filled, '#').c_str(),
+                 std::string(width - filled, '.').c_str(), 100.0 * fraction);
+    std::fflush(stderr);
+  }
+  void done() {
+    if (enabled_) std::fprintf(stderr, "\r%78s\r", "");
+  }
+
+ private:
+  bool enabled_;
+};
+
+void write_text(const std::filesystem::path& path, const std::string& text) {
+  const auto tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out.flush()) throw std::runtime_error(cat(path.string(), ": cannot write"));
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+int run_run(const RunOptions& o) {
+  if (o.lockstep && o.realtime) {
+    std::cerr << "robian run: --lockstep and --realtime exclude each other\n";
+    return 2;
+  }
+  if (o.steer_only != !o.network.empty()) {
+    std::cerr << "robian run: --steer-only needs --network NET.json, and --network needs --steer-only\n";
+    return 2;
+  }
+  // Everything is read and checked before anything runs or is written.
+  const ExperimentConfig config = load_experiment(o.config);
+  ExperimentOptions options;
+  options.realtime = o.realtime;
+  options.seed = o.seed;
+  options.eta = o.eta;
+  options.window = o.window;
+  options.learn_s = o.learn_seconds;
+  if (o.eta && !(*o.eta > 0)) throw std::invalid_argument(cat("--eta ", *o.eta, ": must be > 0"));
+  if (o.window && *o.window < 1) throw std::invalid_argument(cat("--window ", *o.window, ": must be >= 1"));
+  if (o.learn_seconds && !(*o.learn_seconds > 0))
+    throw std::invalid_argument(cat("--learn-seconds ", *o.learn_seconds, ": must be > 0"));
+  if (o.error_mode) options.error_mode = parse_error_mode(*o.error_mode);
+  if (o.steer_only) {
+    NetworkDocument doc = load_network(o.network);
+    if (!(doc.spec.topology == config.controller.spec.topology) || doc.spec.activation != config.controller.spec.activation ||
+        std::abs(doc.spec.dt - config.controller.spec.dt) > 1e-12)
+      throw std::invalid_argument(cat(o.network, ": its network (", doc.spec.topology.inputs, "-", doc.spec.topology.hidden,
+                                      "-", doc.spec.topology.outputs, ", dt ", doc.spec.dt,
+                                      " s) does not match the experiment's"));
+    options.steer_network = doc.parameters;
+  }
+  const std::filesystem::path out = o.out;
+  std::filesystem::create_directories(out);
+  options.trace_csv = out / "trace.csv";
+  ProgressBar bar(!o.quiet);
+  options.progress = [&bar](const std::string& stage, double fraction) { bar.show(stage, fraction); };
+
+  const ExperimentReport report = run_experiment(config, options);
+  bar.done();
+
+  NetworkDocument net;
+  net.spec = report.config.controller.spec;
+  net.parameters = report.primary.network;
+  net.metadata["created_by"] = nlohmann::json("robian run").dump();
+  net.metadata["experiment"] = nlohmann::json(o.config).dump();
+  net.metadata["seed"] = nlohmann::json(report.config.seed).dump();
+  net.metadata["error_mode"] = nlohmann::json(std::string(to_string(report.primary.mode))).dump();
+  save_network(out / "network.json", net);
+  const nlohmann::json j = report.to_json();
+  write_text(out / "report.json", j.dump(2) + "\n");
+
+  for (const auto& w : report.primary.warnings) std::cerr << "robian run: warning: " << w << "\n";
+  const auto& red = j["reduction_rms_pct"];
+  const auto& ora = j["oracle_reduction_rms_pct"];
+  std::printf("steering RMS force reduction vs no control: X %.1f %%, Y %.1f %%, Z %.1f %% (oracle: %.1f, %.1f, %.1f)\n",
+              red["x"].get<double>(), red["y"].get<double>(), red["z"].get<double>(), ora["x"].get<double>(),
+              ora["y"].get<double>(), ora["z"].get<double>());
+  if (report.compared) {
+    const auto& cm = j["modes"][std::string(to_string(report.compared->mode))]["reduction_rms_pct"];
+    std::printf("with the %s error mode: X %.1f %%, Y %.1f %%, Z %.1f %%\n",
+                std::string(to_string(report.compared->mode)).c_str(), cm["x"].get<double>(), cm["y"].get<double>(),
+                cm["z"].get<double>());
+  }
+  std::printf("%.0f s simulated in %.2f s (%.0fx real time); wrote %s/report.json, network.json, trace.csv\n",
+              report.simulated_s, report.wall_s, report.wall_s > 0 ? report.simulated_s / report.wall_s : 0.0,
+              o.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+Runner add_run_command(CLI::App& app) {
+  auto o = std::make_shared<RunOptions>();
+  CLI::App* run = app.add_subcommand("run", "Run the paper's experiment headless (learning, then steering)");
+  run->add_option("--config", o->config, "experiment file (resources/experiments/paper.json)")->required();
+  run->add_option("--out", o->out, "directory for report.json, network.json and trace.csv")->required();
+  run->add_flag("--lockstep", o->lockstep, "one thread, virtual clock, deterministic (the default)");
+  run->add_flag("--realtime", o->realtime, "two threads on the monotonic clock, at the paper's periods");
+  run->add_option("--seed", o->seed, "seed of the network, the push schedules and the sensor noise");
+  run->add_option("--eta", o->eta, "learning step eta");
+  run->add_option("--window", o->window, "W_T, the window of stored states");
+  run->add_option("--learn-seconds", o->learn_seconds, "length of the learning stage");
+  run->add_option("--error-mode", o->error_mode, "paper or sensitivity");
+  run->add_option("--network", o->network, "a stored network to steer with (with --steer-only)");
+  run->add_flag("--steer-only", o->steer_only, "no learning: steer with --network frozen");
+  run->add_flag("--quiet", o->quiet, "no progress bar");
+  return [run, o]() -> int {
+    if (!run->parsed()) return -1;
+    return run_run(*o);
+  };
+}
+
+}  // namespace robian::cli

@@ -1,0 +1,207 @@
+// The balance controller of §2 and §6 as task code: the Measure, Propagation (P) and Learning
+// (A, B, C, D) tasks of §5, with nothing in them about threads or clocks. A scheduler
+// (runtime/schedulers.h) calls them, on one thread (lockstep) or two (real time).
+//
+//   measure(m)       Measure task, every sensor period: accumulates the sensor readings.
+//   propagate(...)   P, every propagation period: the period's mean wrench and the encoders
+//                    in, eq. 5-8 one step, target positions out. Publishes the stored state of
+//                    the step before (with its injected error) and a telemetry sample.
+//   learn(...)       A, B, C, D, every learning period: photograph the stored states, back-
+//                    propagate, compute the gradient, publish the new parameter set.
+//
+// The two sides share no lock. P reads the newest parameter set from a triple buffer at the
+// start of each step, so D's parameters take effect only between two propagations, and P
+// never waits on the learner. The stored states go from P to the learner through a broadcast
+// ring: the photograph copies only whole, published steps, so it can never see a step being
+// written (§5.2's semaphore guarantee, without the wait). P allocates nothing, takes no lock,
+// does no I/O and throws nothing.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+
+#include "engine/ctrnn.h"
+#include "engine/history.h"
+#include "engine/runtime/lockfree.h"
+#include "engine/runtime/telemetry.h"
+#include "engine/tdbptt.h"
+#include "plant/plant.h"
+
+namespace robian {
+
+// How the error e_j on output j is injected (appendix B2 leaves it to the criterion).
+enum class ErrorMode {
+  // The paper's eq. 4: e_j = gain_j F_axis for the output that drives that axis, the
+  // period's mean force, credited to the output that produced it.
+  kPaper,
+  // Ours: the exact sensitivity of the period-mean force to the target position through the
+  // position loop (see docs/engine.md, "Error injection"): e_j(k) = sum_l s_l F(k + 1 + l), a
+  // few periods of future forces weighted by the loop's response, so that the learner is told
+  // both the immediate push of a target change and the pull-back that follows it.
+  kSensitivity,
+};
+std::string_view to_string(ErrorMode mode);
+ErrorMode parse_error_mode(std::string_view name);  // "paper" or "sensitivity"; throws otherwise
+
+struct ControllerConfig {
+  NetworkSpec spec{Topology{6, 5, 3}, Activation::kTanh, 0.01};
+  LearnerSettings learner;
+  int max_window = 50;  // capacity of the learner's window (W_T may change up to this)
+  ErrorMode error_mode = ErrorMode::kPaper;
+  std::array<double, 3> error_gain{1.0, 1.0, 1.0};  // per axis; sign = which way the mass must move
+  double force_scale_N = 20.0;     // inputs and errors are forces divided by this
+  double weight_N = 127.53;        // subtracted from F_Y (§6.2: "to weight the value for the Y-axis")
+  std::array<double, 3> stroke_m{0.08, 0.04, 0.08};  // output y in [-1, 1] -> target y * stroke
+  std::array<double, 3> mass_kg{2.0, 3.0, 2.5};      // for the sensitivity mode
+  double position_gain_per_s = 60.0;                 // for the sensitivity mode
+  int sensor_steps_per_propagation = 10;
+
+  // Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+// The counters a supervisor shows; each written by one task, read by anyone.
+struct ControllerCounters {
+  std::atomic<std::uint64_t> propagations{0};
+  std::atomic<std::uint64_t> learning_iterations{0};
+  std::atomic<std::uint64_t> applied{0}, rejected{0}, missing_parameters{0}, short_history{0};
+  std::atomic<std::uint64_t> non_finite_outputs{0};  // P held the last command instead
+  std::atomic<std::uint64_t> history_gaps{0};        // stored states lost to a lapping writer
+};
+
+class BalanceController {
+ public:
+  explicit BalanceController(const ControllerConfig& config, const Parameters& initial);
+
+  const ControllerConfig& config() const { return config_; }
+
+  // ---- Measure and P (the propagation thread) ----
+  void measure(const Measurement& m);
+  // One propagation step at time `now` (s); `external` is the known external force, for
+  // telemetry only (zero on a real robot). Returns the command to send.
+  Command propagate(double now, const std::array<double, 3>& external);
+
+  // ---- Learning (the learning thread): stages A to D, timed through `clock` ----
+  struct StageTimes {
+    double a = 0, b = 0, c = 0, d = 0;  // end of each stage, clock seconds
+  };
+  template <typename Clock>
+  LearnOutcome learn(Clock&& clock, StageTimes* times = nullptr);
+
+  // ---- Commands (any thread but those two) ----
+  // Validated here, then picked up at the start of the next learning iteration; throws
+  // std::invalid_argument and changes nothing if invalid.
+  void set_learner_settings(const LearnerSettings& s);
+  LearnerSettings learner_settings() const;
+  void set_learning(bool on) { learning_.store(on, std::memory_order_relaxed); }
+  bool learning() const { return learning_.load(std::memory_order_relaxed); }
+  // A new parameter set (reset or load), applied by the learner at its next iteration, or at
+  // once by P if learning is off. Validated here.
+  void replace_parameters(const Parameters& p);
+  // The newest parameter set the learner has published (a copy; any thread).
+  Parameters parameters() const;
+  std::uint64_t parameter_version() const { return published_version_.load(std::memory_order_acquire); }
+
+  const ControllerCounters& counters() const { return counters_; }
+  RecordStream<StepSample>& samples() { return samples_; }
+
+ private:
+  struct Published {
+    Parameters parameters;
+    std::uint64_t version = 0;
+  };
+  void record_state(std::uint64_t step);
+  void take_stored_states();
+  void publish_learner_parameters();
+
+  ControllerConfig config_;
+  const int n_, d_, o_;
+
+  // P side.
+  PropagationState state_;
+  const Published* current_ = nullptr;  // P's parameter set: the triple buffer's front
+  Eigen::VectorXd inputs_;
+  std::array<double, 6> wrench_sum_{};
+  std::array<double, 3> encoder_{};
+  int measured_ = 0;
+  Command last_command_;
+  std::uint64_t step_ = 0;
+  // The last few steps' y_prev, f and version, and the period-mean forces, kept until their
+  // errors are known (one period later; more in the sensitivity mode).
+  static constexpr int kDelaySlots = 8;
+  std::array<Eigen::VectorXd, kDelaySlots> pending_y_prev_, pending_f_;
+  std::array<std::uint64_t, kDelaySlots> pending_version_{};
+  std::array<std::array<double, 3>, kDelaySlots> force_{};
+  std::array<double, 4> sensitivity_{};  // s_0..s_3 of the sensitivity mode
+  int lookahead_ = 0;                    // periods of future force the error needs
+  std::vector<std::uint64_t> record_;    // one stored-state record, preallocated
+
+  // Shared.
+  TripleBuffer<Published> parameters_;  // learner -> P
+  mutable TripleBuffer<Published> observed_;  // learner -> observers (read under command_mutex_)
+  std::atomic<std::uint64_t> published_version_{0};
+  BroadcastRing states_;
+  RecordStream<StepSample> samples_;
+  std::atomic<bool> learning_{true};
+  ControllerCounters counters_;
+  mutable std::mutex command_mutex_;  // orders command callers among themselves; never taken by P or L
+  TripleBuffer<LearnerSettings> settings_mailbox_;
+  LearnerSettings settings_requested_;
+  TripleBuffer<Parameters> replace_mailbox_;
+  std::atomic<bool> replace_pending_{false};
+
+  // Learning side.
+  TdbpttLearner learner_;
+  History history_;
+  std::uint64_t next_state_ = 0;  // next stored-state record to read
+  std::uint64_t last_seq_ = 0;
+  std::vector<std::uint64_t> read_buffer_;
+};
+
+template <typename Clock>
+LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times) {
+  if (settings_mailbox_.update()) learner_.set_settings(settings_mailbox_.front());
+  if (replace_pending_.exchange(false, std::memory_order_acq_rel)) {
+    replace_mailbox_.update();
+    learner_.reset_parameters(replace_mailbox_.front());
+    history_.clear();
+    publish_learner_parameters();
+  }
+  StageTimes t;
+  LearnOutcome outcome = LearnOutcome::kShortHistory;
+  // A: the temporal photograph.
+  take_stored_states();
+  const bool enough = learning() && learner_.photograph(history_);
+  t.a = clock();
+  if (enough) {
+    outcome = learner_.backpropagate_costs();  // B
+    t.b = clock();
+    if (outcome != LearnOutcome::kMissingParameters) {
+      learner_.compute_gradient();  // C
+      t.c = clock();
+      outcome = learner_.update();  // D
+      if (outcome == LearnOutcome::kApplied) publish_learner_parameters();
+    } else {
+      t.c = t.b;
+    }
+    t.d = clock();
+  } else {
+    t.b = t.c = t.d = t.a;
+  }
+  counters_.learning_iterations.fetch_add(1, std::memory_order_relaxed);
+  switch (outcome) {
+    case LearnOutcome::kApplied: counters_.applied.fetch_add(1, std::memory_order_relaxed); break;
+    case LearnOutcome::kRejectedNonFinite: counters_.rejected.fetch_add(1, std::memory_order_relaxed); break;
+    case LearnOutcome::kMissingParameters:
+      counters_.missing_parameters.fetch_add(1, std::memory_order_relaxed);
+      break;
+    case LearnOutcome::kShortHistory: counters_.short_history.fetch_add(1, std::memory_order_relaxed); break;
+  }
+  if (times) *times = t;
+  return outcome;
+}
+
+}  // namespace robian

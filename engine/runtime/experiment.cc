@@ -1,0 +1,559 @@
+#include "engine/runtime/experiment.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <thread>
+
+#include "engine/format.h"
+#include "engine/json_config.h"
+#include "plant/ode_torso.h"
+#include "plant/reference_controllers.h"
+
+namespace robian {
+namespace {
+
+double wall_now() {
+  using namespace std::chrono;
+  return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+// Force statistics from the 1 kHz sensor, with a learning curve in windows of fixed length.
+struct ForceAccumulator {
+  double weight = 0.0;
+  double window_s = 10.0;
+  std::array<double, 3> sum_sq{}, peak{};
+  long count = 0;
+  // learning curve
+  std::array<double, 3> window_sq{};
+  long window_count = 0;
+  double window_end = 0.0;
+  std::vector<double> curve_t;
+  std::array<std::vector<double>, 3> curve;
+
+  void add(const Measurement& m) {
+    for (int a = 0; a < 3; ++a) {
+      const double f = m.wrench.force[a] - (a == 1 ? weight : 0.0);
+      sum_sq[a] += f * f;
+      peak[a] = std::max(peak[a], std::abs(f));
+      window_sq[a] += f * f;
+    }
+    ++count;
+    ++window_count;
+  }
+  // Closes the current learning-curve window at time t.
+  void close_window(double t) {
+    if (window_count == 0) return;
+    curve_t.push_back(t);
+    for (int a = 0; a < 3; ++a) {
+      curve[a].push_back(std::sqrt(window_sq[a] / static_cast<double>(window_count)));
+      window_sq[a] = 0.0;
+    }
+    window_count = 0;
+  }
+  ForceFigures figures() const {
+    ForceFigures f;
+    for (int a = 0; a < 3; ++a) {
+      f.rms[a] = count ? std::sqrt(sum_sq[a] / static_cast<double>(count)) : 0.0;
+      f.peak[a] = peak[a];
+    }
+    return f;
+  }
+};
+
+// The CSV trace: one row per propagation step (docs/experiment.md).
+class TraceWriter {
+ public:
+  explicit TraceWriter(const std::filesystem::path& path) {
+    if (path.empty()) return;
+    out_.open(path);
+    if (!out_) throw std::runtime_error(cat(path.string(), ": cannot write the trace"));
+    out_ << "time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,pos_x,pos_y,pos_z,"
+            "ext_x,ext_y,ext_z,cost,version\n";
+  }
+  void write(const StepSample& s, double offset, int stage) {
+    if (!out_.is_open()) return;
+    char line[512];
+    int n = std::snprintf(line, sizeof line, "%.4f,%d", s.time + offset, stage);
+    auto three = [&](const std::array<double, 3>& v) {
+      n += std::snprintf(line + n, sizeof line - n, ",%.6g,%.6g,%.6g", v[0], v[1], v[2]);
+    };
+    three(s.force);
+    three(s.moment);
+    three(s.output);
+    three(s.target);
+    three(s.position);
+    three(s.external);
+    n += std::snprintf(line + n, sizeof line - n, ",%.6g,%llu\n", s.cost, static_cast<unsigned long long>(s.version));
+    out_.write(line, n);
+  }
+  void finish() {
+    if (!out_.is_open()) return;
+    out_.flush();
+    if (!out_) throw std::runtime_error("the trace could not be written completely");
+  }
+
+ private:
+  std::ofstream out_;
+};
+
+PushScheduleConfig steering_schedule(const ExperimentConfig& c) {
+  PushScheduleConfig s = c.pushes;
+  s.seed = c.pushes.seed + 1;  // a fresh schedule of the same kind
+  s.start_s = c.steer_quiet_s;
+  s.length_s = c.steer_s;
+  return s;
+}
+
+TorsoConfig torso_for(const ExperimentConfig& c) {
+  TorsoConfig t = c.torso;
+  t.sensor.seed = c.seed;
+  return t;
+}
+
+ControllerConfig controller_for(const ExperimentConfig& c, ErrorMode mode) {
+  ControllerConfig k = c.controller;
+  k.error_mode = mode;
+  k.spec.dt = c.schedule.propagation_period_s();
+  k.sensor_steps_per_propagation = c.schedule.sensor_per_propagation;
+  k.weight_N = c.torso.total_mass() * c.torso.gravity;
+  for (int a = 0; a < 3; ++a) {
+    k.stroke_m[a] = c.torso.actuator[a].stroke_m;
+    k.mass_kg[a] = c.torso.mass[a];
+  }
+  k.position_gain_per_s = c.torso.actuator[0].position_gain_per_s;
+  return k;
+}
+
+// One run of the learned controller on a plant: the scheduler chosen by `realtime`, the
+// trace and statistics drained on the observer.
+struct ControllerRun {
+  const ExperimentConfig& config;
+  bool realtime;
+  TraceWriter* trace;
+  const std::function<void(const std::string&, double)>* progress;
+
+  RunResult run(OdeTorso& plant, BalanceController& controller, PushSchedule* pushes, double seconds, bool learn,
+                ForceAccumulator& stats, int stage, double trace_offset, const std::string& name,
+                ModeResult& result, bool curve) {
+    EngineStreams streams;
+    RecordStream<StepSample>::Reader samples(controller.samples(), true);
+    RecordStream<TaskEvent>::Reader p_events(streams.propagation_events), l_events(streams.learning_events);
+    const double t_begin = plant.measure().time;
+    double next_window = t_begin + config.learning_curve_window_s;
+    RunPlan plan;
+    plan.seconds = seconds;
+    plan.pushes = pushes;
+    plan.learn = learn;
+    plan.on_measurement = [&](const Measurement& m, const std::array<double, 3>&) {
+      stats.add(m);
+      if (curve && m.time >= next_window - 1e-9) {
+        stats.close_window(m.time - t_begin);
+        next_window += config.learning_curve_window_s;
+      }
+    };
+    auto drain = [&] {
+      samples.drain([&](const StepSample& s) {
+        if (trace) trace->write(s, trace_offset, stage);
+      });
+      p_events.drain([&](const TaskEvent& e) { result.timing.add(e); });
+      l_events.drain([&](const TaskEvent& e) { result.timing.add(e); });
+    };
+    plan.observer = [&](double at) {
+      drain();
+      if (progress && *progress) (*progress)(name, std::min(1.0, at / seconds));
+      return true;
+    };
+    plan.observe_every_s = realtime ? 0.05 : 0.1;
+    const RunResult r = realtime ? run_realtime(plant, controller, config.schedule, plan, streams)
+                                 : run_lockstep(plant, controller, config.schedule, plan, streams);
+    drain();
+    if (curve) stats.close_window(plant.measure().time - t_begin);
+    result.lost_telemetry += samples.lost() + p_events.lost() + l_events.lost();
+    for (const auto& w : r.warnings)
+      if (std::find(result.warnings.begin(), result.warnings.end(), w) == result.warnings.end())
+        result.warnings.push_back(w);
+    return r;
+  }
+};
+
+// A reference controller (none or oracle) on the steering schedule: always lockstep, at the
+// sensor rate, the best these controllers can do.
+template <typename Controller>
+ForceFigures run_reference(const ExperimentConfig& c, const Controller& controller) {
+  OdeTorso plant(torso_for(c));
+  PushSchedule pushes(steering_schedule(c));
+  ForceAccumulator stats;
+  stats.weight = c.torso.total_mass() * c.torso.gravity;
+  const long ticks = std::lround(c.steer_s / c.torso.step_s);
+  for (long k = 0; k < ticks; ++k) {
+    const Measurement m = plant.measure();
+    plant.set_external_force({ExternalForce::Body::kTrunk, pushes.force_at(m.time)});
+    stats.add(m);
+    plant.advance(controller.command(m));
+  }
+  return stats.figures();
+}
+
+struct ModeRun {
+  ModeResult result;
+  double simulated_s = 0.0, wall_s = 0.0;
+};
+
+ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const ExperimentOptions& options,
+                 TraceWriter* trace, const std::function<void(const std::string&, double)>* progress) {
+  ModeRun out;
+  ModeResult& result = out.result;
+  result.mode = mode;
+  const ControllerConfig controller_config = controller_for(c, mode);
+  ControllerRun runner{c, realtime, trace, progress};
+  const double weight = c.torso.total_mass() * c.torso.gravity;
+  const std::string suffix = mode == ErrorMode::kPaper ? "" : cat(" (", to_string(mode), ")");
+
+  Parameters network;
+  if (options.steer_network) {
+    network = *options.steer_network;
+  } else {
+    // Stand, then learn, on one torso; the network is frozen at the end.
+    const Parameters initial = initial_parameters(controller_config.spec, c.init, c.seed);
+    BalanceController controller(controller_config, initial);
+    OdeTorso plant(torso_for(c));
+    PushScheduleConfig learning_pushes = c.pushes;
+    learning_pushes.length_s = c.stand_s + c.learn_s;
+    PushSchedule pushes(learning_pushes);
+    ForceAccumulator stand_stats, learn_stats;
+    stand_stats.weight = learn_stats.weight = weight;
+    controller.set_learning(false);
+    const RunResult stand =
+        runner.run(plant, controller, &pushes, c.stand_s, false, stand_stats, 0, 0.0, "stand" + suffix, result, false);
+    controller.set_learning(true);
+    const RunResult learn = runner.run(plant, controller, &pushes, c.learn_s, true, learn_stats, 1, 0.0,
+                                       "learn" + suffix, result, true);
+    controller.set_learning(false);
+    network = controller.parameters();
+    result.curve_t = learn_stats.curve_t;
+    result.curve_rms = learn_stats.curve;
+    const auto& k = controller.counters();
+    result.iterations = k.learning_iterations;
+    result.applied = k.applied;
+    result.rejected = k.rejected;
+    result.missing = k.missing_parameters;
+    result.history_gaps = k.history_gaps;
+    result.non_finite = k.non_finite_outputs;
+    out.simulated_s += stand.simulated_s + learn.simulated_s;
+    out.wall_s += stand.wall_s + learn.wall_s;
+  }
+  result.network = network;
+
+  // Steering: the frozen network on a fresh torso, from rest, under the steering schedule.
+  BalanceController controller(controller_config, network);
+  controller.set_learning(false);
+  OdeTorso plant(torso_for(c));
+  PushSchedule pushes(steering_schedule(c));
+  ForceAccumulator steer_stats;
+  steer_stats.weight = weight;
+  const double offset = options.steer_network ? 0.0 : c.stand_s + c.learn_s;
+  const RunResult steer = runner.run(plant, controller, &pushes, c.steer_s, false, steer_stats, 2, offset,
+                                     "steer" + suffix, result, false);
+  result.non_finite += controller.counters().non_finite_outputs;
+  result.steering = steer_stats.figures();
+  out.simulated_s += steer.simulated_s;
+  out.wall_s += steer.wall_s;
+  return out;
+}
+
+nlohmann::json xyz(const std::array<double, 3>& v) { return {{"x", v[0]}, {"y", v[1]}, {"z", v[2]}}; }
+
+nlohmann::json figures_json(const ForceFigures& f) {
+  return {{"rms_force_N", xyz(f.rms)}, {"peak_force_N", xyz(f.peak)}};
+}
+
+std::array<double, 3> reductions(const std::array<double, 3>& without, const std::array<double, 3>& with) {
+  return {reduction_pct(without[0], with[0]), reduction_pct(without[1], with[1]),
+          reduction_pct(without[2], with[2])};
+}
+
+nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const ForceFigures& oracle) {
+  const auto red = reductions(none.rms, m.steering.rms), oracle_red = reductions(none.rms, oracle.rms);
+  std::array<double, 3> fraction{};
+  for (int a = 0; a < 3; ++a) fraction[a] = oracle_red[a] != 0.0 ? red[a] / oracle_red[a] : 0.0;
+  nlohmann::json j;
+  j["error_mode"] = to_string(m.mode);
+  j["steering"] = figures_json(m.steering);
+  j["reduction_rms_pct"] = xyz(red);
+  j["reduction_peak_pct"] = xyz(reductions(none.peak, m.steering.peak));
+  j["fraction_of_oracle_reduction"] = xyz(fraction);
+  j["learning"] = {{"iterations", m.iterations},        {"applied", m.applied},
+                   {"rejected", m.rejected},            {"missing_parameters", m.missing},
+                   {"history_gaps", m.history_gaps},    {"non_finite_outputs", m.non_finite}};
+  nlohmann::json curve = {{"t_s", m.curve_t}};
+  curve["rms_force_N"] = {{"x", m.curve_rms[0]}, {"y", m.curve_rms[1]}, {"z", m.curve_rms[2]}};
+  j["learning_curve"] = curve;
+  return j;
+}
+
+nlohmann::json timing_json(const TimingSummary& t) {
+  nlohmann::json j;
+  for (int i = 0; i < static_cast<int>(Task::kCount); ++i) {
+    const DurationStats& d = t.duration[i];
+    j[std::string(to_string(static_cast<Task>(i)))] = {{"count", d.count()},
+                                                       {"mean_us", 1e6 * d.mean()},
+                                                       {"p99_us", 1e6 * d.percentile(0.99)},
+                                                       {"max_us", 1e6 * d.max()},
+                                                       {"overruns", t.overruns[i]},
+                                                       {"deadline_misses", t.deadline_misses[i]}};
+  }
+  return j;
+}
+
+}  // namespace
+
+double reduction_pct(double without, double with) { return without > 0 ? 100.0 * (1.0 - with / without) : 0.0; }
+
+void ExperimentConfig::validate() const {
+  torso.validate();
+  pushes.validate();
+  controller.validate();
+  init.validate(schedule.propagation_period_s());
+  schedule.validate();
+  auto positive = [](const char* what, double v) {
+    if (!(v > 0) || !std::isfinite(v)) throw std::invalid_argument(cat(what, ": ", v, ": must be > 0"));
+  };
+  if (!(stand_s >= 0) || !std::isfinite(stand_s)) throw std::invalid_argument(cat("stages.stand_s: ", stand_s, ": must be >= 0"));
+  positive("stages.learn_s", learn_s);
+  positive("stages.steer_s", steer_s);
+  positive("learning_curve_window_s", learning_curve_window_s);
+  if (!(steer_quiet_s >= 0) || steer_quiet_s >= steer_s)
+    throw std::invalid_argument(cat("stages.steer_quiet_s: ", steer_quiet_s, ": must be in [0, steer_s)"));
+  if (std::abs(schedule.sensor_period_s - torso.step_s) > 1e-12)
+    throw std::invalid_argument("the schedule's sensor period must be the plant's step");
+}
+
+ExperimentConfig load_experiment(const std::filesystem::path& path) {
+  const ConfigReader r(path.filename());
+  const auto root = ConfigReader::load(path);
+  r.header(root, "robian-experiment", 1);
+  r.only_keys(root, "", {"comment", "seed", "plant", "pushes", "stages", "periods", "network", "learning", "error"});
+  ExperimentConfig c;
+  c.source = path;
+  c.seed = static_cast<std::uint64_t>(r.integer(root, "", "seed", 0, std::int64_t{1} << 53));
+  const auto dir = path.parent_path();
+  c.torso = load_torso_config(dir / r.string(root, "", "plant"));
+  c.pushes = load_push_schedule(dir / r.string(root, "", "pushes"));
+  c.pushes.seed = c.seed;
+
+  const auto& stages = r.object(root, "", "stages");
+  r.only_keys(stages, "stages", {"stand_s", "learn_s", "steer_s", "steer_quiet_s"});
+  c.stand_s = r.number(stages, "stages", "stand_s", 0.0, 1e5);
+  c.learn_s = r.number(stages, "stages", "learn_s", 0.0, 1e5, true);
+  c.steer_s = r.number(stages, "stages", "steer_s", 0.0, 1e5, true);
+  c.steer_quiet_s = r.number_or(stages, "stages", "steer_quiet_s", 1.0, 0.0, 1e5);
+  if (c.steer_quiet_s >= c.steer_s) r.fail("stages.steer_quiet_s", cat(c.steer_quiet_s, ": must be below steer_s"));
+
+  // Periods must be whole multiples: the sensor runs at the plant's step, P at a multiple of
+  // it, learning at a multiple of P.
+  const auto& periods = r.object(root, "", "periods");
+  r.only_keys(periods, "periods", {"propagation_s", "learning_s"});
+  const double sensor = c.torso.step_s;
+  const double propagation = r.number(periods, "periods", "propagation_s", 0.0, 10.0, true);
+  const double learning = r.number(periods, "periods", "learning_s", 0.0, 1000.0, true);
+  auto multiple = [&](const char* field, double value, double of, const char* of_name) {
+    const double ratio = value / of;
+    if (std::abs(ratio - std::round(ratio)) > 1e-9 * std::max(1.0, ratio) || std::round(ratio) < 1)
+      r.fail(cat("periods.", field), cat(value, ": not a whole multiple of the ", of_name, " (", of, " s)"));
+    return static_cast<int>(std::lround(ratio));
+  };
+  c.schedule.sensor_period_s = sensor;
+  c.schedule.sensor_per_propagation = multiple("propagation_s", propagation, sensor, "sensor period");
+  c.schedule.propagation_per_learning = multiple("learning_s", learning, propagation, "propagation period");
+
+  const auto& network = r.object(root, "", "network");
+  r.only_keys(network, "network", {"topology", "activation", "init"});
+  const auto& topology = network.contains("topology") ? network["topology"] : nlohmann::json();
+  if (!topology.is_array() || topology.size() != 3 || !topology[0].is_number_integer() ||
+      !topology[1].is_number_integer() || !topology[2].is_number_integer())
+    r.fail("network.topology", cat(topology.dump(), ": expected [inputs, hidden, outputs]"));
+  c.controller.spec.topology = Topology{topology[0].get<int>(), topology[1].get<int>(), topology[2].get<int>()};
+  if (c.controller.spec.topology.inputs != 6 || c.controller.spec.topology.outputs != 3 ||
+      c.controller.spec.topology.hidden < 0 || c.controller.spec.topology.hidden > 500)
+    r.fail("network.topology", cat(topology.dump(), ": the torso needs 6 inputs, 0-500 hidden and 3 outputs"));
+  try {
+    c.controller.spec.activation = parse_activation(r.string(network, "network", "activation"));
+  } catch (const std::invalid_argument& e) {
+    r.fail("network.activation", e.what());
+  }
+  c.controller.spec.dt = propagation;
+  const auto& init = r.object(network, "network", "init");
+  r.only_keys(init, "network.init", {"weights", "bias", "tau_max_s"});
+  const auto w = r.range(init, "network.init", "weights", -1e3, 1e3);
+  const auto b = r.range(init, "network.init", "bias", -1e3, 1e3);
+  c.init.weight_min = w[0];
+  c.init.weight_max = w[1];
+  c.init.bias_min = b[0];
+  c.init.bias_max = b[1];
+  c.init.tau_max = r.number(init, "network.init", "tau_max_s", propagation, 1e4, true);
+
+  const auto& learning_json = r.object(root, "", "learning");
+  r.only_keys(learning_json, "learning", {"eta", "window", "max_window", "clip_norm", "tau_max_s", "learn"});
+  LearnerSettings& s = c.controller.learner;
+  s.eta = r.number(learning_json, "learning", "eta", 0.0, 1e3, true);
+  c.controller.max_window = static_cast<int>(r.integer(learning_json, "learning", "max_window", 1, 10000));
+  s.window = static_cast<int>(r.integer(learning_json, "learning", "window", 1, 10000));
+  if (s.window > c.controller.max_window)
+    r.fail("learning.window", cat(s.window, ": larger than the history (max_window = ", c.controller.max_window, ")"));
+  s.clip_norm = r.number_or(learning_json, "learning", "clip_norm", 0.0, 0.0, 1e9);
+  s.tau_max = r.number_or(learning_json, "learning", "tau_max_s", 1e4, propagation, 1e9);
+  if (learning_json.contains("learn")) {
+    const auto& learn = r.object(learning_json, "learning", "learn");
+    r.only_keys(learn, "learning.learn", {"weights", "bias", "tau"});
+    s.learn_weights = r.boolean(learn, "learning.learn", "weights");
+    s.learn_bias = r.boolean(learn, "learning.learn", "bias");
+    s.learn_tau = r.boolean(learn, "learning.learn", "tau");
+  }
+
+  const auto& error = r.object(root, "", "error");
+  r.only_keys(error, "error", {"mode", "compare_with", "gain", "force_scale_N"});
+  try {
+    c.controller.error_mode = parse_error_mode(r.string(error, "error", "mode"));
+    if (error.contains("compare_with") && !error["compare_with"].is_null())
+      c.compare_mode = parse_error_mode(r.string(error, "error", "compare_with"));
+  } catch (const std::invalid_argument& e) {
+    r.fail("error.mode", e.what());
+  }
+  if (c.compare_mode == c.controller.error_mode) c.compare_mode.reset();
+  c.controller.error_gain = r.vector3(error, "error", "gain", -1e6, 1e6);
+  c.controller.force_scale_N = r.number(error, "error", "force_scale_N", 0.0, 1e6, true);
+  c.controller = controller_for(c, c.controller.error_mode);
+  try {
+    c.validate();
+  } catch (const std::invalid_argument& e) {
+    r.fail("", e.what());
+  }
+  return c;
+}
+
+ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOptions& options) {
+  ExperimentConfig c = base;
+  if (options.seed) {
+    c.seed = *options.seed;
+    c.pushes.seed = *options.seed;
+  }
+  if (options.eta) c.controller.learner.eta = *options.eta;
+  if (options.window) c.controller.learner.window = *options.window;
+  if (options.learn_s) c.learn_s = *options.learn_s;
+  if (options.error_mode) {
+    c.controller.error_mode = *options.error_mode;
+    if (c.compare_mode == c.controller.error_mode) c.compare_mode.reset();
+  }
+  if (options.window && *options.window > c.controller.max_window)
+    throw std::invalid_argument(cat("--window ", *options.window, ": larger than the history (max_window = ",
+                                    c.controller.max_window, ")"));
+  c.validate();
+  if (options.steer_network) {
+    validate_parameters(controller_for(c, c.controller.error_mode).spec, *options.steer_network);
+    c.compare_mode.reset();
+  }
+
+  ExperimentReport report;
+  report.realtime = options.realtime;
+  report.steer_only = options.steer_network.has_value();
+  const double start = wall_now();
+  TraceWriter trace(options.trace_csv);
+
+  // The references need no learning: they run on their own thread while the learned
+  // controller runs (and so does the compared mode, in lockstep).
+  OracleController oracle(torso_for(c), PushSchedule(steering_schedule(c)).pushes());
+  report.oracle_certified = true;
+  for (const auto& plans : oracle.plans())
+    for (const auto& plan : plans) report.oracle_certified = report.oracle_certified && plan.certified();
+  double reference_wall = 0.0;
+  std::thread references([&] {
+    const double t0 = wall_now();
+    report.none = run_reference(c, NeutralController{});
+    report.oracle = run_reference(c, oracle);
+    reference_wall = wall_now() - t0;
+  });
+  std::optional<ModeRun> compared;
+  std::thread compare;
+  if (c.compare_mode && !options.realtime)
+    compare = std::thread([&] { compared = run_mode(c, *c.compare_mode, false, options, nullptr, nullptr); });
+  const ModeRun primary = run_mode(c, c.controller.error_mode, options.realtime, options, &trace, &options.progress);
+  if (compare.joinable()) compare.join();
+  references.join();
+  if (c.compare_mode && options.realtime)
+    compared = run_mode(c, *c.compare_mode, false, options, nullptr, &options.progress);
+  trace.finish();
+
+  report.config = c;
+  report.primary = primary.result;
+  if (compared) report.compared = compared->result;
+  // The speed figure: the primary experiment (learning and three steering runs) in simulated
+  // seconds over the wall time it took, the references running alongside.
+  report.simulated_s = primary.simulated_s + 2.0 * c.steer_s;
+  report.wall_s = std::max(primary.wall_s, reference_wall);
+  report.total_wall_s = wall_now() - start;
+  return report;
+}
+
+nlohmann::json ExperimentReport::to_json() const {
+  nlohmann::json j;
+  j["format"] = "robian-report";
+  j["version"] = 1;
+  j["config"] = config.source.string();
+  j["seed"] = config.seed;
+  j["scheduler"] = realtime ? "realtime" : "lockstep";
+  j["steer_only"] = steer_only;
+  const ControllerConfig& k = config.controller;
+  j["settings"] = {{"topology", {k.spec.topology.inputs, k.spec.topology.hidden, k.spec.topology.outputs}},
+                   {"activation", to_string(k.spec.activation)},
+                   {"eta", k.learner.eta},
+                   {"window", k.learner.window},
+                   {"max_window", k.max_window},
+                   {"error_mode", to_string(primary.mode)},
+                   {"error_gain", k.error_gain},
+                   {"force_scale_N", k.force_scale_N},
+                   {"propagation_period_s", config.schedule.propagation_period_s()},
+                   {"learning_period_s", config.schedule.learning_period_s()},
+                   {"sensor_period_s", config.schedule.sensor_period_s},
+                   {"stand_s", config.stand_s},
+                   {"learn_s", config.learn_s},
+                   {"steer_s", config.steer_s}};
+  const auto oracle_red = reductions(none.rms, oracle.rms);
+  const nlohmann::json m = mode_json(primary, none, oracle);
+  j["steering"] = m["steering"];
+  j["baseline"] = figures_json(none);
+  j["oracle"] = figures_json(oracle);
+  j["oracle"]["certified"] = oracle_certified;
+  j["reduction_rms_pct"] = m["reduction_rms_pct"];
+  j["reduction_peak_pct"] = m["reduction_peak_pct"];
+  j["oracle_reduction_rms_pct"] = xyz(oracle_red);
+  j["oracle_reduction_peak_pct"] = xyz(reductions(none.peak, oracle.peak));
+  j["fraction_of_oracle_reduction"] = m["fraction_of_oracle_reduction"];
+  j["learning"] = m["learning"];
+  j["learning_curve"] = m["learning_curve"];
+  j["rejected_steps"] = primary.rejected;
+  j["modes"] = nlohmann::json::object();
+  j["modes"][std::string(to_string(primary.mode))] = m;
+  if (compared) j["modes"][std::string(to_string(compared->mode))] = mode_json(*compared, none, oracle);
+  j["timing"] = timing_json(primary.timing);
+  const DurationStats& late = primary.timing.propagation_lateness;
+  j["propagation_start_lateness_us"] = {
+      {"p50", 1e6 * late.percentile(0.5)}, {"p99", 1e6 * late.percentile(0.99)}, {"max", 1e6 * late.max()}};
+  j["deadline_misses"] = primary.timing.total_deadline_misses();
+  std::uint64_t overruns = 0;
+  for (auto o : primary.timing.overruns) overruns += o;
+  j["overruns"] = overruns;
+  j["lost_telemetry"] = primary.lost_telemetry;
+  j["speed"] = {{"simulated_s", simulated_s},
+                {"wall_s", wall_s},
+                {"times_realtime", wall_s > 0 ? simulated_s / wall_s : 0.0},
+                {"total_wall_s", total_wall_s}};
+  j["warnings"] = primary.warnings;
+  return j;
+}
+
+}  // namespace robian

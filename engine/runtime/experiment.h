@@ -1,0 +1,99 @@
+// The paper's experiment (§6) on the simulated torso, and its report.
+//
+//   1. stand still, the network running, learning off (the paper's learning starts at 4.5 s);
+//   2. the learning stage under the push schedule (default 120 s);
+//   3. freeze and store the network;
+//   4. steering: the frozen network on a fresh torso under a fresh schedule of the same kind;
+//   5. the same steering schedule with no controller (the masses at neutral) and with the
+//      oracle (plant/reference_controllers.h).
+// Every figure is taken from the 1 kHz sensor (F_Y less the trunk's weight). A second error-
+// injection mode can run alongside (learning and steering again), for a side-by-side report.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/ctrnn.h"
+#include "engine/runtime/balance_controller.h"
+#include "engine/runtime/schedulers.h"
+#include "engine/runtime/telemetry.h"
+#include "plant/pushes.h"
+#include "plant/torso_config.h"
+
+namespace robian {
+
+struct ExperimentConfig {
+  std::filesystem::path source;  // the file it came from, for messages
+  std::uint64_t seed = 1;        // network, push schedules and sensor noise derive from it
+  TorsoConfig torso;
+  PushScheduleConfig pushes;     // the learning stage's schedule; steering draws a fresh one
+  ControllerConfig controller;
+  InitRanges init;
+  Schedule schedule;
+  double stand_s = 4.5, learn_s = 120.0, steer_s = 60.0;
+  double steer_quiet_s = 1.0;                     // before the first steering push
+  std::optional<ErrorMode> compare_mode;          // run this mode too, side by side
+  double learning_curve_window_s = 10.0;
+
+  void validate() const;  // throws std::invalid_argument naming the field
+};
+
+// Reads a "robian-experiment" file (docs/experiment.md); the plant and push files it names are
+// read relative to it. Throws FileError naming the file, the field and the value.
+ExperimentConfig load_experiment(const std::filesystem::path& path);
+
+struct ExperimentOptions {
+  bool realtime = false;
+  std::optional<std::uint64_t> seed;
+  std::optional<double> eta;
+  std::optional<int> window;
+  std::optional<double> learn_s;
+  std::optional<ErrorMode> error_mode;
+  std::optional<Parameters> steer_network;  // steer only, with this network frozen
+  std::filesystem::path trace_csv;          // empty: no trace
+  // stage ("stand", "learn", "steer", ...) and its completed fraction, from the caller's thread
+  std::function<void(const std::string&, double)> progress;
+};
+
+struct ForceFigures {
+  std::array<double, 3> rms{}, peak{};  // N, per axis; Y less the weight
+};
+
+struct ModeResult {
+  ErrorMode mode = ErrorMode::kPaper;
+  ForceFigures steering;
+  std::vector<double> curve_t;                  // end of each learning-curve window (s)
+  std::array<std::vector<double>, 3> curve_rms; // RMS force per window, per axis
+  Parameters network;                           // frozen after learning
+  std::uint64_t iterations = 0, applied = 0, rejected = 0, missing = 0, history_gaps = 0, non_finite = 0;
+  TimingSummary timing;
+  std::uint64_t lost_telemetry = 0;
+  std::vector<std::string> warnings;
+};
+
+struct ExperimentReport {
+  ExperimentConfig config;
+  bool realtime = false;
+  bool steer_only = false;
+  ModeResult primary;
+  std::optional<ModeResult> compared;
+  ForceFigures none, oracle;
+  bool oracle_certified = false;
+  double simulated_s = 0.0, wall_s = 0.0;  // the primary experiment: learning and three steerings
+  double total_wall_s = 0.0;               // everything, the compared mode included
+
+  nlohmann::json to_json() const;
+};
+
+ExperimentReport run_experiment(const ExperimentConfig& config, const ExperimentOptions& options);
+
+// The reduction of `with` against `without`, in percent of `without`.
+double reduction_pct(double without, double with);
+
+}  // namespace robian

@@ -1,0 +1,244 @@
+#include "engine/runtime/schedulers.h"
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <thread>
+
+#include "engine/format.h"
+
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
+
+namespace robian {
+namespace {
+
+double monotonic_s() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void sleep_until(double t) {
+  timespec ts;
+  ts.tv_sec = static_cast<time_t>(std::floor(t));
+  ts.tv_nsec = static_cast<long>((t - std::floor(t)) * 1e9);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+// One sensor period of the plant with the controller's tasks: the code both schedulers share.
+// Returns true when this tick ran P.
+struct Tick {
+  Plant& plant;
+  BalanceController& controller;
+  const Schedule& schedule;
+  const RunPlan& plan;
+  Command command;
+
+  // Measure, and P if due; P's event is filled in.
+  bool run(long k, double release, TaskEvent* p_event, double (*clock)()) {
+    const Measurement m = plant.measure();
+    const std::array<double, 3> external = plan.pushes ? plan.pushes->force_at(m.time) : std::array<double, 3>{};
+    plant.set_external_force({ExternalForce::Body::kTrunk, external});
+    controller.measure(m);
+    if (plan.on_measurement) plan.on_measurement(m, external);
+    const bool due = k % schedule.sensor_per_propagation == 0;
+    if (due) {
+      const double start = clock();
+      command = controller.propagate(m.time, external);
+      const double end = clock();
+      *p_event = TaskEvent{static_cast<std::uint64_t>(k / schedule.sensor_per_propagation), Task::kPropagation, 0,
+                           release, start, end};
+    }
+    plant.advance(command);
+    return due;
+  }
+};
+
+void emit_learning(EngineStreams& streams, std::uint64_t index, double release, double start,
+                   const BalanceController::StageTimes& t, double next_release, double period) {
+  auto event = [&](Task task, double s, double e) {
+    std::uint32_t flags = 0;
+    if (e > next_release) flags |= TaskEvent::kOverrun;
+    if (task == Task::kUpdate && e > next_release) flags |= TaskEvent::kDeadlineMiss;
+    if (task == Task::kWaitPhotograph && e - release >= period) flags |= TaskEvent::kDeadlineMiss;
+    streams.learning_events.write(TaskEvent{index, task, flags, release, s, e});
+  };
+  event(Task::kWaitPhotograph, release, start);
+  event(Task::kPhotograph, start, t.a);
+  event(Task::kBackprop, t.a, t.b);
+  event(Task::kGradient, t.b, t.c);
+  event(Task::kWaitUpdate, t.c, t.c);  // D never waits for P here: the triple buffer
+  event(Task::kUpdate, t.c, t.d);
+}
+
+double wall_clock() { return monotonic_s(); }
+
+}  // namespace
+
+void Schedule::validate() const {
+  if (!(sensor_period_s > 0) || !std::isfinite(sensor_period_s))
+    throw std::invalid_argument(cat("sensor_period_s: ", sensor_period_s, ": must be > 0"));
+  if (sensor_per_propagation < 1)
+    throw std::invalid_argument(cat("propagation period: ", sensor_per_propagation, " sensor periods: must be >= 1"));
+  if (propagation_per_learning < 1)
+    throw std::invalid_argument(
+        cat("learning period: ", propagation_per_learning, " propagation periods: must be >= 1"));
+}
+
+unsigned enable_flush_to_zero() {
+#if defined(__SSE__)
+  const unsigned previous = _mm_getcsr();
+  _mm_setcsr(previous | 0x8040u);  // FTZ (bit 15) and DAZ (bit 6)
+  return previous;
+#else
+  return 0;
+#endif
+}
+
+void restore_float_mode(unsigned previous) {
+#if defined(__SSE__)
+  _mm_setcsr(previous);
+#else
+  (void)previous;
+#endif
+}
+
+RunResult run_lockstep(Plant& plant, BalanceController& controller, const Schedule& schedule, const RunPlan& plan,
+                       EngineStreams& streams) {
+  schedule.validate();
+  const unsigned float_mode = enable_flush_to_zero();
+  RunResult result;
+  const double wall_start = monotonic_s();
+  const long ticks = std::lround(plan.seconds / schedule.sensor_period_s);
+  const long per_learning = static_cast<long>(schedule.sensor_per_propagation) * schedule.propagation_per_learning;
+  const long observe_ticks = std::max(1L, std::lround(plan.observe_every_s / schedule.sensor_period_s));
+  Tick tick{plant, controller, schedule, plan, Command{}};
+  long k = 0;
+  for (; k < ticks; ++k) {
+    TaskEvent p;
+    if (tick.run(k, 0.0, &p, &wall_clock)) {
+      p.release = p.start;  // the virtual clock is never late
+      streams.propagation_events.write(p);
+      if (plan.learn && k % per_learning == 0) {
+        BalanceController::StageTimes t;
+        const double start = monotonic_s();
+        controller.learn(&wall_clock, &t);
+        emit_learning(streams, static_cast<std::uint64_t>(k / per_learning), start, start, t,
+                      std::numeric_limits<double>::infinity(), schedule.learning_period_s());
+      }
+    }
+    if ((k + 1) % observe_ticks == 0 && plan.observer &&
+        !plan.observer(static_cast<double>(k + 1) * schedule.sensor_period_s)) {
+      result.stopped_early = true;
+      ++k;
+      break;
+    }
+  }
+  result.simulated_s = static_cast<double>(k) * schedule.sensor_period_s;
+  result.wall_s = monotonic_s() - wall_start;
+  restore_float_mode(float_mode);
+  return result;
+}
+
+namespace {
+
+// Real-time privileges for one thread, as far as the system grants them.
+void make_realtime(std::thread& thread, int priority, int cpu, std::vector<std::string>& warnings,
+                   const char* name) {
+  sched_param param{};
+  param.sched_priority = priority;
+  if (int err = pthread_setschedparam(thread.native_handle(), SCHED_FIFO, &param); err != 0)
+    warnings.push_back(cat(name, " thread: SCHED_FIFO priority ", priority, " refused (", std::strerror(err),
+                           "); running at normal priority"));
+  if (cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    if (int err = pthread_setaffinity_np(thread.native_handle(), sizeof set, &set); err != 0)
+      warnings.push_back(cat(name, " thread: pinning to CPU ", cpu, " refused (", std::strerror(err), ")"));
+  }
+}
+
+}  // namespace
+
+RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedule& schedule, const RunPlan& plan,
+                       EngineStreams& streams) {
+  schedule.validate();
+  RunResult result;
+  const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+  if (!locked) result.warnings.push_back(cat("mlockall refused (", std::strerror(errno), "); memory may page"));
+
+  const long ticks = std::lround(plan.seconds / schedule.sensor_period_s);
+  const double sensor = schedule.sensor_period_s, learning = schedule.learning_period_s();
+  std::atomic<bool> go{false}, stop{false};
+  std::atomic<long> reached{0};
+  double t0 = 0.0;  // written before `go`, read after
+
+  std::thread propagation([&] {
+    while (!go.load(std::memory_order_acquire)) std::this_thread::yield();
+    const unsigned float_mode = enable_flush_to_zero();
+    Tick tick{plant, controller, schedule, plan, Command{}};
+    for (long k = 0; k < ticks && !stop.load(std::memory_order_relaxed); ++k) {
+      const double release = t0 + static_cast<double>(k) * sensor;
+      sleep_until(release);
+      TaskEvent p;
+      if (tick.run(k, release, &p, &monotonic_s)) {
+        if (p.start - release >= sensor) p.flags |= TaskEvent::kDeadlineMiss;
+        if (p.end > release + schedule.propagation_period_s()) p.flags |= TaskEvent::kOverrun;
+        streams.propagation_events.write(p);
+      }
+      reached.store(k + 1, std::memory_order_relaxed);
+    }
+    stop.store(true, std::memory_order_release);
+    restore_float_mode(float_mode);
+  });
+  std::thread learner([&] {
+    while (!go.load(std::memory_order_acquire)) std::this_thread::yield();
+    if (!plan.learn) return;
+    const unsigned float_mode = enable_flush_to_zero();
+    // Each learning instance is released a quarter of a sensor period after the P it follows.
+    for (std::uint64_t i = 0;; ++i) {
+      const double release = t0 + static_cast<double>(i) * learning + 0.25 * sensor;
+      sleep_until(release);
+      if (stop.load(std::memory_order_acquire)) break;
+      const double start = monotonic_s();
+      BalanceController::StageTimes t;
+      controller.learn(&monotonic_s, &t);
+      emit_learning(streams, i, release, start, t, release + learning, learning);
+    }
+    restore_float_mode(float_mode);
+  });
+  const int cpus = static_cast<int>(std::thread::hardware_concurrency());
+  make_realtime(propagation, 80, cpus >= 2 ? cpus - 1 : -1, result.warnings, "propagation");
+  make_realtime(learner, 70, cpus >= 2 ? 0 : -1, result.warnings, "learning");
+
+  t0 = monotonic_s() + 0.01;
+  const double wall_start = t0;
+  go.store(true, std::memory_order_release);
+  while (!stop.load(std::memory_order_acquire)) {
+    std::this_thread::sleep_for(std::chrono::duration<double>(plan.observe_every_s));
+    const double at = static_cast<double>(reached.load(std::memory_order_relaxed)) * sensor;
+    if (plan.observer && !stop.load(std::memory_order_acquire) && !plan.observer(at)) {
+      result.stopped_early = true;
+      stop.store(true, std::memory_order_release);
+    }
+  }
+  propagation.join();
+  learner.join();
+  if (locked) munlockall();
+  result.simulated_s = static_cast<double>(reached.load()) * sensor;
+  result.wall_s = monotonic_s() - wall_start;
+  return result;
+}
+
+}  // namespace robian

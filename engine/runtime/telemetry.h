@@ -1,0 +1,76 @@
+// What the engine tells its observers (GUI, CLI, recorder), as fixed-size records in lock-free
+// broadcast rings (runtime/lockfree.h): one StepSample per propagation step, one TaskEvent per
+// task instance (Fig. 9-11: P, A, B, C, D and the waits A', D'), and the Fig. 10 table made
+// from them.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+namespace robian {
+
+struct StepSample {
+  double time = 0.0;                  // s, start of the propagation step
+  std::array<double, 3> force{};      // period-mean F_X, F_Y - weight, F_Z (N)
+  std::array<double, 3> moment{};     // period-mean M_X, M_Y, M_Z (N m)
+  std::array<double, 3> output{};     // network outputs y in [-1, 1]
+  std::array<double, 3> target{};     // commanded positions (m)
+  std::array<double, 3> position{};   // encoder positions (m)
+  std::array<double, 3> external{};   // external force on the trunk, if known (N)
+  double cost = 0.0;                  // instantaneous cost: sum of squared scaled forces (eq. 1)
+  std::uint64_t version = 0;          // parameter set that produced the output
+  std::uint64_t step = 0;
+};
+
+enum class Task : std::uint32_t {
+  kPropagation = 0,  // P
+  kPhotograph,       // A
+  kBackprop,         // B: back-propagated costs
+  kGradient,         // C
+  kUpdate,           // D: parameter modification
+  kWaitPhotograph,   // A': from the learning release to A's start
+  kWaitUpdate,       // D': from C's end to D's start (zero here: D never waits on P)
+  kCount
+};
+std::string_view to_string(Task task);  // "propagation", "photograph", ...
+
+struct TaskEvent {
+  std::uint64_t index = 0;  // instance number of the task's period
+  Task task = Task::kPropagation;
+  std::uint32_t flags = 0;
+  double release = 0.0;     // s, when the instance was due
+  double start = 0.0, end = 0.0;
+  static constexpr std::uint32_t kOverrun = 1;       // ended after the next release
+  static constexpr std::uint32_t kDeadlineMiss = 2;  // started a whole period late or more
+};
+
+// Running statistics of task durations: mean, an upper percentile from a log-spaced histogram
+// (0.1 us to 10 s, 2 % bins), max. Allocation-free once built.
+class DurationStats {
+ public:
+  DurationStats();
+  void add(double seconds);
+  std::uint64_t count() const { return count_; }
+  double mean() const { return count_ ? sum_ / static_cast<double>(count_) : 0.0; }
+  double max() const { return max_; }
+  double percentile(double p) const;  // p in [0, 1]; the bin's upper edge, capped at max()
+
+ private:
+  std::vector<std::uint64_t> bins_;
+  std::uint64_t count_ = 0;
+  double sum_ = 0.0, max_ = 0.0;
+};
+
+// The Fig. 10 table, live: per task, durations, overruns and deadline misses; and the lateness
+// of P's start against its release (jitter).
+struct TimingSummary {
+  std::array<DurationStats, static_cast<int>(Task::kCount)> duration;
+  std::array<std::uint64_t, static_cast<int>(Task::kCount)> overruns{}, deadline_misses{};
+  DurationStats propagation_lateness;
+  void add(const TaskEvent& e);
+  std::uint64_t total_deadline_misses() const;
+};
+
+}  // namespace robian
