@@ -26,6 +26,9 @@ target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURC
 
 robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant PkgConfig::ODE)
 
+robian_test(runtime_tests engine/runtime_test.cc LIBS robian_runtime)
+target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+
 robian_test(app_tests app/grad_cli_test.cc LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(app_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian>")
 add_dependencies(app_tests robian)
@@ -36,4 +39,24 @@ if(ROBIAN_BUILD_GUI)
   target_link_libraries(qwt_render_test PRIVATE Qwt::Qwt Qt6::Widgets Qt6::Test)
   add_test(NAME qwt_render_test COMMAND qwt_render_test)
   set_tests_properties(qwt_render_test PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
+endif()
+
+# The real-time engine again, every source built with ThreadSanitizer: the lock-free schemes and
+# a 10 s real-time run must be free of data races. Its own executable, since a sanitizer build
+# cannot share objects with the normal one.
+option(ROBIAN_TSAN_TESTS "build and run the ThreadSanitizer tests" ON)
+if(ROBIAN_TSAN_TESTS)
+  file(GLOB tsan_engine_sources ${PROJECT_SOURCE_DIR}/engine/*.cc ${PROJECT_SOURCE_DIR}/engine/runtime/*.cc)
+  file(GLOB tsan_plant_sources ${PROJECT_SOURCE_DIR}/plant/*.cc)
+  add_executable(runtime_tsan_tests engine/realtime_tsan_test.cc engine/runtime_test.cc
+                 ${tsan_engine_sources} ${tsan_plant_sources})
+  target_compile_options(runtime_tsan_tests PRIVATE -fsanitize=thread -O1 -g)
+  target_link_options(runtime_tsan_tests PRIVATE -fsanitize=thread)
+  target_include_directories(runtime_tsan_tests PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(runtime_tsan_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+  target_link_libraries(runtime_tsan_tests PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::ODE
+                        Threads::Threads GTest::gtest GTest::gtest_main robian_tuning)
+  add_test(NAME runtime_tsan_tests COMMAND runtime_tsan_tests)
+  set_tests_properties(runtime_tsan_tests PROPERTIES
+    ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1:exitcode=66:second_deadlock_stack=1" TIMEOUT 600)
 endif()

@@ -1,5 +1,6 @@
 // robian run --config EXPERIMENT.json --out DIR [--lockstep | --realtime] [--seed N] [--eta X]
-//            [--window N] [--learn-seconds S] [--error-mode M] [--network NET.json --steer-only]
+//            [--window N] [--learn-seconds S] [--steer-seconds S] [--stand-seconds S]
+//            [--error-mode M] [--network NET.json --steer-only]
 //
 // Runs the paper's experiment headless and writes DIR/report.json, DIR/network.json and
 // DIR/trace.csv (docs/cli.md, docs/experiment.md).
@@ -25,7 +26,7 @@ struct RunOptions {
   std::string config, out, network;
   bool lockstep = false, realtime = false, steer_only = false, quiet = false;
   std::optional<std::uint64_t> seed;
-  std::optional<double> eta, learn_seconds;
+  std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
   std::optional<int> window;
   std::optional<std::string> error_mode;
 };
@@ -80,6 +81,12 @@ int run_run(const RunOptions& o) {
   if (o.window && *o.window < 1) throw std::invalid_argument(cat("--window ", *o.window, ": must be >= 1"));
   if (o.learn_seconds && !(*o.learn_seconds > 0))
     throw std::invalid_argument(cat("--learn-seconds ", *o.learn_seconds, ": must be > 0"));
+  if (o.steer_seconds && !(*o.steer_seconds > 0))
+    throw std::invalid_argument(cat("--steer-seconds ", *o.steer_seconds, ": must be > 0"));
+  if (o.stand_seconds && !(*o.stand_seconds >= 0))
+    throw std::invalid_argument(cat("--stand-seconds ", *o.stand_seconds, ": must be >= 0"));
+  options.steer_s = o.steer_seconds;
+  options.stand_s = o.stand_seconds;
   if (o.error_mode) options.error_mode = parse_error_mode(*o.error_mode);
   if (o.steer_only) {
     NetworkDocument doc = load_network(o.network);
@@ -141,6 +148,8 @@ Runner add_run_command(CLI::App& app) {
   run->add_option("--eta", o->eta, "learning step eta");
   run->add_option("--window", o->window, "W_T, the window of stored states");
   run->add_option("--learn-seconds", o->learn_seconds, "length of the learning stage");
+  run->add_option("--steer-seconds", o->steer_seconds, "length of each steering run");
+  run->add_option("--stand-seconds", o->stand_seconds, "standing still before learning");
   run->add_option("--error-mode", o->error_mode, "paper or sensitivity");
   run->add_option("--network", o->network, "a stored network to steer with (with --steer-only)");
   run->add_flag("--steer-only", o->steer_only, "no learning: steer with --network frozen");

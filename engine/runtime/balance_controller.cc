@@ -67,6 +67,8 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       replace_mailbox_(initial),
       learner_(config.spec, (validate_parameters(config.spec, initial), initial), config.learner, config.max_window),
       history_(config.spec, config.max_window + 8) {
+  effective_window_.store(config_.learner.window);
+  effective_eta_.store(config_.learner.eta);
   parameters_.update();  // P's front: the initial set
   current_ = &parameters_.front();
   for (int i = 0; i < kDelaySlots; ++i) {

@@ -96,6 +96,9 @@ class BalanceController {
   // std::invalid_argument and changes nothing if invalid.
   void set_learner_settings(const LearnerSettings& s);
   LearnerSettings learner_settings() const;
+  // The eta and W_T the learner is using now (a requested change shows here once applied).
+  int effective_window() const { return effective_window_.load(std::memory_order_relaxed); }
+  double effective_eta() const { return effective_eta_.load(std::memory_order_relaxed); }
   void set_learning(bool on) { learning_.store(on, std::memory_order_relaxed); }
   bool learning() const { return learning_.load(std::memory_order_relaxed); }
   // A new parameter set (reset or load), applied by the learner at its next iteration, or at
@@ -146,6 +149,8 @@ class BalanceController {
   BroadcastRing states_;
   RecordStream<StepSample> samples_;
   std::atomic<bool> learning_{true};
+  std::atomic<int> effective_window_{0};
+  std::atomic<double> effective_eta_{0.0};
   ControllerCounters counters_;
   mutable std::mutex command_mutex_;  // orders command callers among themselves; never taken by P or L
   TripleBuffer<LearnerSettings> settings_mailbox_;
@@ -163,7 +168,11 @@ class BalanceController {
 
 template <typename Clock>
 LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times) {
-  if (settings_mailbox_.update()) learner_.set_settings(settings_mailbox_.front());
+  if (settings_mailbox_.update()) {
+    learner_.set_settings(settings_mailbox_.front());
+    effective_window_.store(learner_.settings().window, std::memory_order_relaxed);
+    effective_eta_.store(learner_.settings().eta, std::memory_order_relaxed);
+  }
   if (replace_pending_.exchange(false, std::memory_order_acq_rel)) {
     replace_mailbox_.update();
     learner_.reset_parameters(replace_mailbox_.front());

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <memory>
 #include <stdexcept>
+#include <exception>
 #include <thread>
 
 #include "engine/format.h"
@@ -445,6 +446,8 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   if (options.eta) c.controller.learner.eta = *options.eta;
   if (options.window) c.controller.learner.window = *options.window;
   if (options.learn_s) c.learn_s = *options.learn_s;
+  if (options.steer_s) c.steer_s = *options.steer_s;
+  if (options.stand_s) c.stand_s = *options.stand_s;
   if (options.error_mode) {
     c.controller.error_mode = *options.error_mode;
     if (c.compare_mode == c.controller.error_mode) c.compare_mode.reset();
@@ -464,37 +467,67 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   const double start = wall_now();
   TraceWriter trace(options.trace_csv);
 
+  // Every schedule is drawn (and so checked) before anything runs.
+  PushScheduleConfig learning_pushes = c.pushes;
+  learning_pushes.length_s = c.stand_s + c.learn_s;
+  try {
+    learning_pushes.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(cat("the learning stage ends at ", learning_pushes.length_s,
+                                    " s (stand_s + learn_s), which the push schedule does not fit: ", e.what()));
+  }
+  const PushScheduleConfig steering = steering_schedule(c);
+  steering.validate();
+
   // The references need no learning: they run on their own thread while the learned
-  // controller runs (and so does the compared mode, in lockstep).
-  OracleController oracle(torso_for(c), PushSchedule(steering_schedule(c)).pushes());
+  // controller runs (and so does the compared mode, in lockstep). Threads hand their
+  // exceptions back, so a failure anywhere is reported once all have stopped.
+  OracleController oracle(torso_for(c), PushSchedule(steering).pushes());
   report.oracle_certified = true;
   for (const auto& plans : oracle.plans())
     for (const auto& plan : plans) report.oracle_certified = report.oracle_certified && plan.certified();
   double reference_wall = 0.0;
-  std::thread references([&] {
-    const double t0 = wall_now();
-    report.none = run_reference(c, NeutralController{});
-    report.oracle = run_reference(c, oracle);
-    reference_wall = wall_now() - t0;
-  });
-  std::optional<ModeRun> compared;
-  std::thread compare;
-  if (c.compare_mode && !options.realtime)
-    compare = std::thread([&] { compared = run_mode(c, *c.compare_mode, false, options, nullptr, nullptr); });
-  const ModeRun primary = run_mode(c, c.controller.error_mode, options.realtime, options, &trace, &options.progress);
-  if (compare.joinable()) compare.join();
-  references.join();
+  std::exception_ptr reference_error, compare_error, primary_error;
+  std::optional<ModeRun> compared, primary;
+  {
+    std::jthread references([&] {
+      try {
+        const double t0 = wall_now();
+        report.none = run_reference(c, NeutralController{});
+        report.oracle = run_reference(c, oracle);
+        reference_wall = wall_now() - t0;
+      } catch (...) {
+        reference_error = std::current_exception();
+      }
+    });
+    std::jthread compare;
+    if (c.compare_mode && !options.realtime)
+      compare = std::jthread([&] {
+        try {
+          compared = run_mode(c, *c.compare_mode, false, options, nullptr, nullptr);
+        } catch (...) {
+          compare_error = std::current_exception();
+        }
+      });
+    try {
+      primary = run_mode(c, c.controller.error_mode, options.realtime, options, &trace, &options.progress);
+    } catch (...) {
+      primary_error = std::current_exception();
+    }
+  }  // joined
+  for (const auto& e : {primary_error, reference_error, compare_error})
+    if (e) std::rethrow_exception(e);
   if (c.compare_mode && options.realtime)
     compared = run_mode(c, *c.compare_mode, false, options, nullptr, &options.progress);
   trace.finish();
 
   report.config = c;
-  report.primary = primary.result;
+  report.primary = primary->result;
   if (compared) report.compared = compared->result;
   // The speed figure: the primary experiment (learning and three steering runs) in simulated
   // seconds over the wall time it took, the references running alongside.
-  report.simulated_s = primary.simulated_s + 2.0 * c.steer_s;
-  report.wall_s = std::max(primary.wall_s, reference_wall);
+  report.simulated_s = primary->simulated_s + 2.0 * c.steer_s;
+  report.wall_s = std::max(primary->wall_s, reference_wall);
   report.total_wall_s = wall_now() - start;
   return report;
 }

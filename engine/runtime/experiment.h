@@ -54,6 +54,8 @@ struct ExperimentOptions {
   std::optional<double> eta;
   std::optional<int> window;
   std::optional<double> learn_s;
+  std::optional<double> steer_s;
+  std::optional<double> stand_s;
   std::optional<ErrorMode> error_mode;
   std::optional<Parameters> steer_network;  // steer only, with this network frozen
   std::filesystem::path trace_csv;          // empty: no trace

@@ -8,8 +8,9 @@
 //                    by more than the capacity loses the oldest records and is told how many
 //                    (telemetry; the stored states the learner photographs).
 //
-// Both allocate only at construction. The ring's records are copied through relaxed atomic
-// words under a per-slot sequence number (a seqlock), so a reader racing the writer on a slot
+// Both allocate only at construction. The ring's records are copied through atomic words
+// (release stores, acquire loads: no fences, which ThreadSanitizer cannot model) under a
+// per-slot sequence number (a seqlock), so a reader racing the writer on a slot
 // sees a torn copy only to detect and discard it; that keeps it free of data races in the
 // C++ memory model, and clean under ThreadSanitizer.
 #pragma once
@@ -77,9 +78,10 @@ class BroadcastRing {
     const std::uint64_t i = head_.load(std::memory_order_relaxed);
     auto& seq = seq_[i & mask_];
     seq.store(2 * i + 1, std::memory_order_relaxed);  // odd: being written
-    std::atomic_thread_fence(std::memory_order_release);
+    // Release stores (plain moves on x86): a reader that sees any new word also sees the odd
+    // sequence number stored before it, and discards its copy.
     std::atomic<std::uint64_t>* slot = &data_[(i & mask_) * words_];
-    for (std::size_t w = 0; w < words_; ++w) slot[w].store(record[w], std::memory_order_relaxed);
+    for (std::size_t w = 0; w < words_; ++w) slot[w].store(record[w], std::memory_order_release);
     seq.store(2 * i + 2, std::memory_order_release);  // even: record i complete
     head_.store(i + 1, std::memory_order_release);
   }
@@ -92,8 +94,7 @@ class BroadcastRing {
     if (before < 2 * index + 2) return before == 2 * index + 1 || index >= written() ? Read::kNotYet : Read::kLost;
     if (before != 2 * index + 2) return Read::kLost;
     const std::atomic<std::uint64_t>* slot = &data_[(index & mask_) * words_];
-    for (std::size_t w = 0; w < words_; ++w) record[w] = slot[w].load(std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_acquire);
+    for (std::size_t w = 0; w < words_; ++w) record[w] = slot[w].load(std::memory_order_acquire);
     return seq.load(std::memory_order_relaxed) == before ? Read::kOk : Read::kLost;
   }
 

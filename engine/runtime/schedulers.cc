@@ -175,8 +175,9 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
                        EngineStreams& streams) {
   schedule.validate();
   RunResult result;
-  const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-  if (!locked) result.warnings.push_back(cat("mlockall refused (", std::strerror(errno), "); memory may page"));
+  const bool locked = plan.realtime_privileges && mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+  if (plan.realtime_privileges && !locked)
+    result.warnings.push_back(cat("mlockall refused (", std::strerror(errno), "); memory may page"));
 
   const long ticks = std::lround(plan.seconds / schedule.sensor_period_s);
   const double sensor = schedule.sensor_period_s, learning = schedule.learning_period_s();
@@ -219,8 +220,10 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
     restore_float_mode(float_mode);
   });
   const int cpus = static_cast<int>(std::thread::hardware_concurrency());
-  make_realtime(propagation, 80, cpus >= 2 ? cpus - 1 : -1, result.warnings, "propagation");
-  make_realtime(learner, 70, cpus >= 2 ? 0 : -1, result.warnings, "learning");
+  if (plan.realtime_privileges) {
+    make_realtime(propagation, 80, cpus >= 2 ? cpus - 1 : -1, result.warnings, "propagation");
+    make_realtime(learner, 70, cpus >= 2 ? 0 : -1, result.warnings, "learning");
+  }
 
   t0 = monotonic_s() + 0.01;
   const double wall_start = t0;

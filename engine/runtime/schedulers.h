@@ -53,6 +53,9 @@ struct RunPlan {
   // run time reached. Returning false stops the run.
   std::function<bool(double)> observer;
   double observe_every_s = 0.1;
+  // Real time only: ask for SCHED_FIFO, CPU pinning and locked memory (off under sanitizers,
+  // whose shadow memory cannot be locked).
+  bool realtime_privileges = true;
 };
 
 struct RunResult {
