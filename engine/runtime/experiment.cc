@@ -480,14 +480,14 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   steering.validate();
 
   // The references need no learning: they run on their own thread while the learned
-  // controller runs (and so does the compared mode, in lockstep). Threads hand their
-  // exceptions back, so a failure anywhere is reported once all have stopped.
+  // controller runs. The thread hands its exceptions back, so a failure anywhere is reported
+  // once both have stopped.
   OracleController oracle(torso_for(c), PushSchedule(steering).pushes());
   report.oracle_certified = true;
   for (const auto& plans : oracle.plans())
     for (const auto& plan : plans) report.oracle_certified = report.oracle_certified && plan.certified();
   double reference_wall = 0.0;
-  std::exception_ptr reference_error, compare_error, primary_error;
+  std::exception_ptr reference_error, primary_error;
   std::optional<ModeRun> compared, primary;
   {
     std::jthread references([&] {
@@ -500,25 +500,17 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
         reference_error = std::current_exception();
       }
     });
-    std::jthread compare;
-    if (c.compare_mode && !options.realtime)
-      compare = std::jthread([&] {
-        try {
-          compared = run_mode(c, *c.compare_mode, false, options, nullptr, nullptr);
-        } catch (...) {
-          compare_error = std::current_exception();
-        }
-      });
     try {
       primary = run_mode(c, c.controller.error_mode, options.realtime, options, &trace, &options.progress);
     } catch (...) {
       primary_error = std::current_exception();
     }
   }  // joined
-  for (const auto& e : {primary_error, reference_error, compare_error})
+  for (const auto& e : {primary_error, reference_error})
     if (e) std::rethrow_exception(e);
-  if (c.compare_mode && options.realtime)
-    compared = run_mode(c, *c.compare_mode, false, options, nullptr, &options.progress);
+  // The compared mode afterwards, always in lockstep, so that it does not share the CPU with
+  // the primary experiment whose speed is measured.
+  if (c.compare_mode) compared = run_mode(c, *c.compare_mode, false, options, nullptr, &options.progress);
   trace.finish();
 
   report.config = c;

@@ -3,43 +3,12 @@
 // iterations allocate nothing once constructed.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 
 #include "engine/error_signal.h"
 #include "engine/history.h"
 #include "engine/tdbptt.h"
+#include "tests/counting_allocator.h"
 #include "tests/engine/test_networks.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}
-
-// The replacements below pair malloc with free by design; GCC cannot see that.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void* operator new(std::size_t size, std::align_val_t align) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  const auto a = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size, std::align_val_t align) { return operator new(size, align); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace robian {
 namespace {
@@ -66,11 +35,11 @@ TEST_P(SteadyState, PropagationAndLearningAllocateNothing) {
   Wrench w;
 
   // Malloc counting works at all (guards against an optimised-away check).
-  const long probe = g_allocations.load();
+  const long probe = robian::testing::heap_allocations.load();
   ::operator delete(::operator new(16));
-  ASSERT_GT(g_allocations.load(), probe);
+  ASSERT_GT(robian::testing::heap_allocations.load(), probe);
 
-  const long before = g_allocations.load();
+  const long before = robian::testing::heap_allocations.load();
   for (int t = 0; t < 5 * s.window; ++t) {
     w.force[0] = 0.5 * std::sin(0.1 * t);
     signal.compute(w, e);
@@ -78,7 +47,7 @@ TEST_P(SteadyState, PropagationAndLearningAllocateNothing) {
     history.push(state.y_prev, state.f, e, learner.version());
     if (t % 3 == 2) (void)learner.iterate(history);
   }
-  EXPECT_EQ(g_allocations.load() - before, 0) << "heap allocations in steady state";
+  EXPECT_EQ(robian::testing::heap_allocations.load() - before, 0) << "heap allocations in steady state";
   EXPECT_GT(learner.applied_steps(), 0u);
 }
 

@@ -10,9 +10,10 @@
 
 #include "plant/ode_torso.h"
 #include "plant/pushes.h"
+#include "tests/counting_allocator.h"
 
 namespace {
-std::atomic<long> g_cxx{0}, g_ode{0};
+std::atomic<long> g_ode{0};
 void* ode_alloc(dsizeint size) {
   ++g_ode;
   return std::malloc(size);
@@ -24,14 +25,6 @@ void* ode_realloc(void* p, dsizeint, dsizeint size) {
 void ode_free(void* p, dsizeint) { std::free(p); }
 }  // namespace
 
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t size) {
-  ++g_cxx;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace robian {
 namespace {
@@ -55,10 +48,10 @@ TEST(PlantSteadyState, TorsoStepAllocatesNothing) {
     }
   };
   run(0, 100);  // warm-up: ODE sizes its step arena on the first steps
-  const long cxx = g_cxx, ode = g_ode;
+  const long cxx = robian::testing::heap_allocations, ode = g_ode;
   ASSERT_GT(ode, 0) << "ODE's allocation hooks were not used";
   run(100, 20000);
-  EXPECT_EQ(g_cxx - cxx, 0);
+  EXPECT_EQ(robian::testing::heap_allocations - cxx, 0);
   EXPECT_EQ(g_ode - ode, 0);
 }
 
