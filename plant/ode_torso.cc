@@ -38,7 +38,6 @@ struct OdeTorso::Ode {
   dJointID trunk = nullptr;       // C1 to C0 about Y0 (fixed when locked)
   std::array<dJointID, 3> slider{};
   dJointFeedback base_feedback{};
-  std::array<dJointFeedback, 3> slider_feedback{};
 
   // ODE's default threading object is one static instance shared by every world, which
   // fails when two torsos step on two threads at once; each torso gets its own.
@@ -126,9 +125,7 @@ void OdeTorso::build() {
     dJointSetSliderAxis(s, a == 0, a == 1, a == 2);
     dJointSetSliderParam(s, dParamLoStop, -c.actuator[a].stroke_m);
     dJointSetSliderParam(s, dParamHiStop, c.actuator[a].stroke_m);
-    dJointSetSliderParam(s, dParamFMax, c.actuator[a].max_force_N);
-    dJointSetSliderParam(s, dParamVel, 0.0);
-    dJointSetFeedback(s, &o.slider_feedback[a]);
+    dJointSetSliderParam(s, dParamFMax, 0.0);  // no ODE motor: the board's loop applies a force
     o.slider[a] = s;
   }
 }
@@ -145,6 +142,8 @@ void OdeTorso::reset() {
     measurement_.wrench.moment[a] += config_.sensor.moment_bias_Nm[a];
   }
   held_target_ = {};
+  motor_force_ = {};
+  motor_saturated_ = {};
   force_trunk_ = {};
   force_base_ = {};
   rejected_commands_ = 0;
@@ -210,13 +209,16 @@ void OdeTorso::advance(const Command& command) {
     status |= kStatusCommandRejected;
   }
 
-  // The client boards' position loops: a velocity set-point the motor reaches with bounded force.
+  // The client boards' position loops: a PD on the motor force, within the motor's curve.
   for (int a = 0; a < 3; ++a) {
     const ActuatorConfig& act = c.actuator[a];
-    const double position = dJointGetSliderPosition(o.slider[a]);
-    const double v = std::clamp(act.position_gain_per_s * (held_target_[a] - position), -act.max_speed_mps,
-                                act.max_speed_mps);
-    dJointSetSliderParam(o.slider[a], dParamVel, v);
+    const double x = dJointGetSliderPosition(o.slider[a]), v = dJointGetSliderPositionRate(o.slider[a]);
+    const double w = act.omega();
+    double f = c.mass[a] * (w * w * (held_target_[a] - x) - 2.0 * act.damping * w * v);
+    if (a == 1) f += c.mass[a] * c.gravity;  // the Y board holds its mass's weight
+    motor_force_[a] = act.available_force(f, v);
+    motor_saturated_[a] = motor_force_[a] != f;
+    dJointAddSliderForce(o.slider[a], motor_force_[a]);
   }
 
   const auto& f1 = force_trunk_;
@@ -247,9 +249,7 @@ void OdeTorso::advance(const Command& command) {
     const double position = dJointGetSliderPosition(o.slider[a]);
     m.encoder[a] = std::round(position / sc.encoder_resolution_m) * sc.encoder_resolution_m;
     if (std::abs(position) >= c.actuator[a].stroke_m * (1.0 - 1e-6)) status |= kStatusStrokeLimit;
-    // Force the joint transmits along its axis: the motor's, or a stop's.
-    const dJointFeedback& sf = o.slider_feedback[a];
-    if (std::abs(sf.f1[a]) >= 0.999 * c.actuator[a].max_force_N) status |= kStatusForceSaturated;
+    if (motor_saturated_[a]) status |= kStatusForceSaturated;
   }
   m.trunk_angle = c.rotation_locked ? 0.0 : dJointGetHingeAngle(o.trunk);
   m.status = status;

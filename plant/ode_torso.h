@@ -69,6 +69,8 @@ class OdeTorso final : public Plant {
   std::array<BodyState, 5> before_{}, after_{};
   std::array<double, 3> force_trunk_{}, force_base_{};
   std::array<double, 3> held_target_{};
+  std::array<double, 3> motor_force_{};  // what each board's loop applied in the last step
+  std::array<bool, 3> motor_saturated_{};
   std::uint64_t rejected_commands_ = 0;
   std::mt19937_64 rng_;  // sensor noise; its output sequence is fixed by the standard
   double spare_gaussian_ = 0.0;

@@ -24,8 +24,9 @@ struct Episode {
 
 // The quadratic programme of one axis over one episode, in the accelerations a_k:
 //   J(a) = sum_k (m a_k - p_k)^2   subject to   lo <= C a <= hi,
-// where C stacks the motor forces m a_k, the velocities v_k = h sum_{j<=k} a_j and the
-// positions x_k = h sum_{j<=k} v_j (semi-implicit Euler, as the simulation integrates).
+// where C stacks the motor forces m a_k, the velocities v_{k+1} = v_k + h a_k and the
+// positions x_{k+1} = x_k + h v_k + h^2 a_k / 2 (exact for piecewise-constant accelerations,
+// which the oracle then follows at the sensor rate).
 // Each row of C is scaled to unit norm, which conditions ADMM; the scaled rows are applied
 // with running sums, in O(n).
 struct AxisProgramme {
@@ -37,8 +38,8 @@ struct AxisProgramme {
     Eigen::VectorXd out(3 * n);
     double v = 0.0, x = 0.0;
     for (int k = 0; k < n; ++k) {
+      x += h * v + 0.5 * h * h * a[k];
       v += h * a[k];
-      x += h * v;
       out[k] = mass * a[k];
       out[n + k] = v;
       out[2 * n + k] = x;
@@ -48,16 +49,18 @@ struct AxisProgramme {
   Eigen::VectorXd apply_transpose(const Eigen::VectorXd& y_in) const {  // C' y, scaled
     const Eigen::VectorXd y = y_in.cwiseProduct(row_scale);
     Eigen::VectorXd out(n);
-    double sum_x = 0.0, sum_v = 0.0;  // sum_{k>=j} y_x,k and sum_{k>=j} (y_v,k + h sum_x)
+    // out_j = m y_f,j + h sum_{k>=j} y_v,k + h^2 sum_{k>=j} (k - j + 1/2) y_x,k, by running sums.
+    double sum_x = 0.0, sum_kx = 0.0, sum_v = 0.0;
     for (int j = n - 1; j >= 0; --j) {
+      sum_kx += sum_x;  // sum_{k>j} (k - j) y_x,k
       sum_x += y[2 * n + j];
-      sum_v += y[n + j] + h * sum_x;
-      out[j] = mass * y[j] + h * sum_v;
+      sum_v += y[n + j];
+      out[j] = mass * y[j] + h * sum_v + h * h * (sum_kx + 0.5 * sum_x);
     }
     return out;
   }
   // Row i of C, unscaled: force rows m e_k; velocity rows h on j <= k; position rows
-  // h^2 (k - j + 1) on j <= k.
+  // h^2 (k - j + 1/2) on j <= k.
   Eigen::RowVectorXd unscaled_row(int i) const {
     Eigen::RowVectorXd r = Eigen::RowVectorXd::Zero(n);
     const int k = i % n;
@@ -66,7 +69,7 @@ struct AxisProgramme {
     else if (i < 2 * n)
       r.head(k + 1).setConstant(h);
     else
-      for (int j = 0; j <= k; ++j) r[j] = h * h * (k - j + 1);
+      for (int j = 0; j <= k; ++j) r[j] = h * h * (k - j + 0.5);
     return r;
   }
   Eigen::RowVectorXd row(int i) const { return row_scale[i] * unscaled_row(i); }
@@ -259,8 +262,8 @@ OraclePlan plan_episode(double mass, double weight_force, const ActuatorConfig& 
   plan.x.assign(n + 1, 0.0);
   plan.v.assign(n + 1, 0.0);
   for (int k = 0; k < n; ++k) {
+    plan.x[k + 1] = plan.x[k] + kPiece * plan.v[k] + 0.5 * kPiece * kPiece * a[k];
     plan.v[k + 1] = plan.v[k] + kPiece * a[k];
-    plan.x[k + 1] = plan.x[k] + kPiece * plan.v[k + 1];
   }
   plan.cost *= kPiece;  // sum (m a - p)^2 h: N^2 s
   plan.lower_bound *= kPiece;
@@ -302,8 +305,8 @@ Command OracleController::command(const Measurement& m) const {
   Command c;
   for (int axis = 0; axis < 3; ++axis) {
     const auto& plans = plans_[axis];
-    // The plan covering the step [t, t + step): its velocity at the step's end.
-    const double t = m.time + torso_.step_s;
+    // The plan at the step's start, where the board's loop computes its force.
+    const double t = m.time;
     auto it = std::upper_bound(plans.begin(), plans.end(), t,
                                [](double time, const Plan& p) { return time < p.start_s; });
     if (it == plans.begin()) continue;
@@ -311,11 +314,15 @@ Command OracleController::command(const Measurement& m) const {
     const double u = (t - plan.start_s) / plan.h;
     const int k = static_cast<int>(u);
     if (k >= static_cast<int>(plan.v.size()) - 1) continue;  // past the episode: neutral
-    const double frac = u - k;
-    const double v = plan.v[k] + frac * (plan.v[k + 1] - plan.v[k]);
-    const double x = plan.x[k] + frac * (plan.x[k + 1] - plan.x[k]);
-    // Through the same position loop as any controller: it will move at v, correcting drift.
-    c.target[axis] = x + v / torso_.actuator[axis].position_gain_per_s;
+    // The plan within the piece: constant acceleration from the piece's start.
+    const double a = (plan.v[k + 1] - plan.v[k]) / plan.h, tau = (u - k) * plan.h;
+    const double v = plan.v[k] + a * tau;
+    const double x = plan.x[k] + plan.v[k] * tau + 0.5 * a * tau * tau;
+    // Through the same position loop as any controller, F = m (w^2 (T - x) - 2 zeta w v): the
+    // target that asks for the plan's acceleration, with feedback on any drift from it.
+    const ActuatorConfig& act = torso_.actuator[axis];
+    const double w = act.omega();
+    c.target[axis] = x + (a + 2.0 * act.damping * w * v) / (w * w);
   }
   return c;
 }

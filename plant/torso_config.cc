@@ -1,5 +1,7 @@
 #include "plant/torso_config.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -24,12 +26,20 @@ void TorsoConfig::validate() const {
     positive("actuator stroke_m", c.stroke_m);
     positive("actuator max_force_N", c.max_force_N);
     positive("actuator max_speed_mps", c.max_speed_mps);
-    positive("actuator position_gain_per_s", c.position_gain_per_s);
+    positive("actuator bandwidth_hz", c.bandwidth_hz);
+    positive("actuator damping", c.damping);
   }
   positive("inertia_y", inertia_y);
   if (!(sensor.force_noise_N >= 0.0 && sensor.moment_noise_Nm >= 0.0))
     throw std::invalid_argument("sensor noise must be >= 0");
   positive("sensor.encoder_resolution_m", sensor.encoder_resolution_m);
+}
+
+double ActuatorConfig::available_force(double command, double velocity) const {
+  const double f = std::clamp(command, -max_force_N, max_force_N);
+  if (f * velocity <= 0.0) return f;  // braking (or at rest): the full force
+  const double limit = max_force_N * std::max(0.0, 1.0 - std::abs(velocity) / max_speed_mps);
+  return std::clamp(f, -limit, limit);
 }
 
 TorsoConfig load_torso_config(const std::filesystem::path& path) {
@@ -66,12 +76,13 @@ TorsoConfig load_torso_config(const std::filesystem::path& path) {
   for (int a = 0; a < 3; ++a) {
     const std::string where = std::string("actuators.") + axes[a];
     const Json& j = r.object(actuators, "actuators", axes[a]);
-    r.only_keys(j, where, {"stroke_m", "max_force_N", "max_speed_mps", "position_gain_per_s"});
+    r.only_keys(j, where, {"stroke_m", "max_force_N", "max_speed_mps", "bandwidth_hz", "damping"});
     ActuatorConfig& act = c.actuator[a];
     act.stroke_m = r.number(j, where, "stroke_m", 0.0, 1.0, true);
     act.max_force_N = r.number(j, where, "max_force_N", 0.0, 1e4, true);
     act.max_speed_mps = r.number(j, where, "max_speed_mps", 0.0, 10.0, true);
-    act.position_gain_per_s = r.number(j, where, "position_gain_per_s", 0.0, 1e4, true);
+    act.bandwidth_hz = r.number(j, where, "bandwidth_hz", 0.0, 200.0, true);
+    act.damping = r.number(j, where, "damping", 0.0, 10.0, true);
   }
 
   const Json& sensor = r.object(root, "", "sensor");

@@ -13,7 +13,15 @@ struct ActuatorConfig {
   double stroke_m = 0.08;             // travel each side of neutral
   double max_force_N = 80.0;          // motor force limit
   double max_speed_mps = 0.8;         // velocity limit
-  double position_gain_per_s = 60.0;  // local position loop: v = gain * (target - position)
+  // The client board's local position loop, a PD on the motor force:
+  //   F = m (w^2 (target - x) - 2 zeta w v)  (+ m g on Y, the board holds the weight),
+  // w = 2 pi bandwidth_hz; then the DC motor's limits (ActuatorConfig::available_force).
+  double bandwidth_hz = 5.0;
+  double damping = 1.0;
+  double omega() const { return 2.0 * 3.141592653589793 * bandwidth_hz; }
+  // A DC motor's linear torque-speed curve: full force when braking or at rest, none at the
+  // no-load speed max_speed_mps. Returns the command clamped to what the motor can give.
+  double available_force(double command_N, double velocity) const;
 };
 
 struct SensorConfig {

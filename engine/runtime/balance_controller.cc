@@ -19,6 +19,32 @@ std::uint64_t bits(double v) {
   return u;
 }
 
+// The response of the period-mean force to a unit target held for one propagation period, in
+// the following periods, through the linear position loop a = w^2 (T - x) - 2 zeta w v at the
+// sensor rate (semi-implicit Euler, as the plant integrates), scaled so that s_0 = 1 (the
+// paper's signal is s = 1, 0, 0, ...). The masses cancel: each axis has the same loop. The
+// full response sums to zero: a target change moves impulse between periods, never adds it.
+std::array<double, 6> loop_sensitivity(const ControllerConfig& c) {
+  const double w = 2.0 * 3.141592653589793 * c.loop_bandwidth_hz, h = c.sensor_period_s;
+  const int steps = c.sensor_steps_per_propagation;
+  std::array<double, 6> s{};
+  double x = 0.0, v = 0.0;
+  for (int period = 0; period < static_cast<int>(s.size()); ++period) {
+    double sum = 0.0;
+    for (int i = 0; i < steps; ++i) {
+      const double target = period == 0 ? 1.0 : 0.0;
+      const double a = w * w * (target - x) - 2.0 * c.loop_damping * w * v;
+      v += h * a;
+      x += h * v;
+      sum += a;
+    }
+    s[period] = sum / steps;
+  }
+  const double first = s[0];
+  for (double& value : s) value /= first;
+  return s;
+}
+
 }  // namespace
 
 std::string_view to_string(ErrorMode mode) { return mode == ErrorMode::kPaper ? "paper" : "sensitivity"; }
@@ -43,10 +69,11 @@ void ControllerConfig::validate() const {
   for (int a = 0; a < 3; ++a) {
     if (!std::isfinite(error_gain[a])) throw std::invalid_argument(cat("error_gain[", a, "]: must be finite"));
     if (!(stroke_m[a] > 0)) throw std::invalid_argument(cat("stroke_m[", a, "]: ", stroke_m[a], ": must be > 0"));
-    if (!(mass_kg[a] > 0)) throw std::invalid_argument(cat("mass_kg[", a, "]: ", mass_kg[a], ": must be > 0"));
   }
-  if (!(position_gain_per_s > 0))
-    throw std::invalid_argument(cat("position_gain_per_s: ", position_gain_per_s, ": must be > 0"));
+  if (!(loop_bandwidth_hz > 0) || !(loop_damping > 0))
+    throw std::invalid_argument(cat("position loop: bandwidth ", loop_bandwidth_hz, " Hz, damping ", loop_damping,
+                                    ": both must be > 0"));
+  if (!(sensor_period_s > 0)) throw std::invalid_argument(cat("sensor_period_s: ", sensor_period_s, ": must be > 0"));
   if (sensor_steps_per_propagation < 1)
     throw std::invalid_argument(cat("sensor_steps_per_propagation: ", sensor_steps_per_propagation, ": must be >= 1"));
 }
@@ -77,16 +104,11 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
   }
   record_.assign(states_.words(), 0);
   read_buffer_.assign(states_.words(), 0);
-  // The sensitivity of the period-mean force to the target held over one period, through the
-  // position loop v = g (T - x) (docs/engine.md): with r = exp(-g h), the forces of the next
-  // periods respond as r, -r (2 - r), r (1 - r)^2, r (1 - r)^2 r, ... (times m g / h, which
-  // the learning step absorbs). They sum to zero: a target change moves impulse, never adds it.
-  const double h = config_.spec.dt, r = std::exp(-config_.position_gain_per_s * h);
   if (config_.error_mode == ErrorMode::kSensitivity) {
-    sensitivity_ = {r, -r * (2.0 - r), r * (1.0 - r) * (1.0 - r), r * (1.0 - r) * (1.0 - r) * r};
+    sensitivity_ = loop_sensitivity(config_);
     lookahead_ = static_cast<int>(sensitivity_.size()) - 1;
   } else {
-    sensitivity_ = {1.0, 0.0, 0.0, 0.0};
+    sensitivity_ = {1.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     lookahead_ = 0;
   }
 }

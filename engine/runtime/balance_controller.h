@@ -37,10 +37,10 @@ enum class ErrorMode {
   // The paper's eq. 4: e_j = gain_j F_axis for the output that drives that axis, the
   // period's mean force, credited to the output that produced it.
   kPaper,
-  // Ours: the exact sensitivity of the period-mean force to the target position through the
-  // position loop (see docs/engine.md, "Error injection"): e_j(k) = sum_l s_l F(k + 1 + l), a
-  // few periods of future forces weighted by the loop's response, so that the learner is told
-  // both the immediate push of a target change and the pull-back that follows it.
+  // Ours: the sensitivity of the period-mean force to the target position through the boards'
+  // position loop (docs/experiment.md, "Error injection"): e_j(k) = sum_l s_l F(k + 1 + l),
+  // six periods of future forces weighted by the loop's response to that target, so that the
+  // learner is told both the push of a target change and the pull-back that follows it.
   kSensitivity,
 };
 std::string_view to_string(ErrorMode mode);
@@ -55,8 +55,11 @@ struct ControllerConfig {
   double force_scale_N = 20.0;     // inputs and errors are forces divided by this
   double weight_N = 127.53;        // subtracted from F_Y (§6.2: "to weight the value for the Y-axis")
   std::array<double, 3> stroke_m{0.08, 0.04, 0.08};  // output y in [-1, 1] -> target y * stroke
-  std::array<double, 3> mass_kg{2.0, 3.0, 2.5};      // for the sensitivity mode
-  double position_gain_per_s = 60.0;                 // for the sensitivity mode
+  // The boards' position loop, F = m (w^2 (T - x) - 2 zeta w v) (plant/torso_config.h),
+  // for the sensitivity mode.
+  double loop_bandwidth_hz = 5.0;
+  double loop_damping = 1.0;
+  double sensor_period_s = 0.001;
   int sensor_steps_per_propagation = 10;
 
   // Throws std::invalid_argument naming the field.
@@ -138,7 +141,7 @@ class BalanceController {
   std::array<Eigen::VectorXd, kDelaySlots> pending_y_prev_, pending_f_;
   std::array<std::uint64_t, kDelaySlots> pending_version_{};
   std::array<std::array<double, 3>, kDelaySlots> force_{};
-  std::array<double, 4> sensitivity_{};  // s_0..s_3 of the sensitivity mode
+  std::array<double, 6> sensitivity_{};  // s_0..s_5 of the sensitivity mode
   int lookahead_ = 0;                    // periods of future force the error needs
   std::vector<std::uint64_t> record_;    // one stored-state record, preallocated
 

@@ -122,11 +122,10 @@ ControllerConfig controller_for(const ExperimentConfig& c, ErrorMode mode) {
   k.spec.dt = c.schedule.propagation_period_s();
   k.sensor_steps_per_propagation = c.schedule.sensor_per_propagation;
   k.weight_N = c.torso.total_mass() * c.torso.gravity;
-  for (int a = 0; a < 3; ++a) {
-    k.stroke_m[a] = c.torso.actuator[a].stroke_m;
-    k.mass_kg[a] = c.torso.mass[a];
-  }
-  k.position_gain_per_s = c.torso.actuator[0].position_gain_per_s;
+  for (int a = 0; a < 3; ++a) k.stroke_m[a] = c.torso.actuator[a].stroke_m;
+  k.loop_bandwidth_hz = c.torso.actuator[0].bandwidth_hz;
+  k.loop_damping = c.torso.actuator[0].damping;
+  k.sensor_period_s = c.torso.step_s;
   return k;
 }
 

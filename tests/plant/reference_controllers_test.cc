@@ -39,7 +39,7 @@ Outcome simulate(const TorsoConfig& config, PushSchedule schedule, double second
 }
 
 // With limits far away, only the two end conditions bind (sum a_k = 0 for the velocity,
-// sum (n - k) a_k = 0 for the position), and the optimum is the projection of p/m onto their
+// sum (n - k - 1/2) a_k = 0 for the position), and the optimum is the projection of p/m onto their
 // null space: an independent closed form for the solver to match.
 TEST(OraclePlanner, MatchesTheClosedFormWhenOnlyTheEndConditionsBind) {
   const int n = 130;
@@ -54,7 +54,7 @@ TEST(OraclePlanner, MatchesTheClosedFormWhenOnlyTheEndConditionsBind) {
   EXPECT_TRUE(plan.certified());
 
   Eigen::MatrixXd ends(2, n);
-  for (int k = 0; k < n; ++k) ends(0, k) = 1.0, ends(1, k) = n - k;
+  for (int k = 0; k < n; ++k) ends(0, k) = 1.0, ends(1, k) = n - k - 0.5;
   const Eigen::VectorXd free = Eigen::Map<const Eigen::VectorXd>(push.data(), n) / mass;
   const Eigen::VectorXd a = free - ends.transpose() * (ends * ends.transpose()).ldlt().solve(ends * free);
   const double expected = h * (mass * a - Eigen::Map<const Eigen::VectorXd>(push.data(), n)).squaredNorm();
