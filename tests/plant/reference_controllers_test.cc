@@ -110,7 +110,7 @@ TEST(OracleController, SpreadsThePushesWithinTheActuatorLimits) {
   const Outcome best = simulate(config, schedule, pc.length_s, oracle);
   std::printf("RMS force, none vs oracle: X %.2f vs %.2f N, Y %.2f vs %.2f N, Z %.2f vs %.2f N\n",
               none.rms[0], best.rms[0], none.rms[1], best.rms[1], none.rms[2], best.rms[2]);
-  // Measured: 0.62 (X), 0.50 (Y), 0.62 (Z) of the RMS without control.
+  // Measured: 0.61 (X), 0.45 (Y), 0.60 (Z) of the RMS without control.
   for (int a = 0; a < 3; ++a) EXPECT_LT(best.rms[a], 0.7 * none.rms[a]) << "axis " << a;
   EXPECT_LE(best.fastest, config.actuator[0].max_speed_mps * (1 + 1e-6));
 }
