@@ -29,6 +29,9 @@ robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant Pk
 robian_test(runtime_tests engine/runtime_test.cc LIBS robian_runtime)
 target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
+robian_test(experiment_tests engine/experiment_result_test.cc LIBS robian_runtime)
+target_compile_definitions(experiment_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+
 robian_test(runtime_allocation_tests engine/runtime_allocation_test.cc LIBS robian_runtime)
 
 robian_test(app_tests app/grad_cli_test.cc LIBS nlohmann_json::nlohmann_json)

@@ -65,8 +65,8 @@ int run_run(const RunOptions& o) {
     std::cerr << "robian run: --lockstep and --realtime exclude each other\n";
     return 2;
   }
-  if (o.steer_only != !o.network.empty()) {
-    std::cerr << "robian run: --steer-only needs --network NET.json, and --network needs --steer-only\n";
+  if (o.steer_only && o.network.empty()) {
+    std::cerr << "robian run: --steer-only needs --network NET.json\n";
     return 2;
   }
   // Everything is read and checked before anything runs or is written.
@@ -88,14 +88,17 @@ int run_run(const RunOptions& o) {
   options.steer_s = o.steer_seconds;
   options.stand_s = o.stand_seconds;
   if (o.error_mode) options.error_mode = parse_error_mode(*o.error_mode);
-  if (o.steer_only) {
+  if (!o.network.empty()) {
     NetworkDocument doc = load_network(o.network);
     if (!(doc.spec.topology == config.controller.spec.topology) || doc.spec.activation != config.controller.spec.activation ||
         std::abs(doc.spec.dt - config.controller.spec.dt) > 1e-12)
       throw std::invalid_argument(cat(o.network, ": its network (", doc.spec.topology.inputs, "-", doc.spec.topology.hidden,
                                       "-", doc.spec.topology.outputs, ", dt ", doc.spec.dt,
                                       " s) does not match the experiment's"));
-    options.steer_network = doc.parameters;
+    if (o.steer_only)
+      options.steer_network = doc.parameters;
+    else
+      options.initial_network = doc.parameters;
   }
   const std::filesystem::path out = o.out;
   std::filesystem::create_directories(out);
@@ -151,7 +154,7 @@ Runner add_run_command(CLI::App& app) {
   run->add_option("--steer-seconds", o->steer_seconds, "length of each steering run");
   run->add_option("--stand-seconds", o->stand_seconds, "standing still before learning");
   run->add_option("--error-mode", o->error_mode, "paper or sensitivity");
-  run->add_option("--network", o->network, "a stored network to steer with (with --steer-only)");
+  run->add_option("--network", o->network, "start learning from this stored network (or, with --steer-only, steer with it)");
   run->add_flag("--steer-only", o->steer_only, "no learning: steer with --network frozen");
   run->add_flag("--quiet", o->quiet, "no progress bar");
   return [run, o]() -> int {

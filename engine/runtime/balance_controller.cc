@@ -19,6 +19,8 @@ std::uint64_t bits(double v) {
   return u;
 }
 
+}  // namespace
+
 // The response of the period-mean force to a unit target held for one propagation period, in
 // the following periods, through the linear position loop a = w^2 (T - x) - 2 zeta w v at the
 // sensor rate (semi-implicit Euler, as the plant integrates), scaled so that s_0 = 1 (the
@@ -44,8 +46,6 @@ std::array<double, 6> loop_sensitivity(const ControllerConfig& c) {
   for (double& value : s) value /= first;
   return s;
 }
-
-}  // namespace
 
 std::string_view to_string(ErrorMode mode) { return mode == ErrorMode::kPaper ? "paper" : "sensitivity"; }
 

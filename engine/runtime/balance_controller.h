@@ -66,6 +66,11 @@ struct ControllerConfig {
   void validate() const;
 };
 
+// The sensitivity mode's weights s_0..s_5: the response of the period-mean force to a unit
+// target held for one propagation period, in that period and the five after, through the
+// boards' linear position loop, scaled to s_0 = 1.
+std::array<double, 6> loop_sensitivity(const ControllerConfig& config);
+
 // The counters a supervisor shows; each written by one task, read by anyone.
 struct ControllerCounters {
   std::atomic<std::uint64_t> propagations{0};

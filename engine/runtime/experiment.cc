@@ -219,7 +219,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     network = *options.steer_network;
   } else {
     // Stand, then learn, on one torso; the network is frozen at the end.
-    const Parameters initial = initial_parameters(controller_config.spec, c.init, c.seed);
+    const Parameters initial = options.initial_network ? *options.initial_network
+                                                       : initial_parameters(controller_config.spec, c.init, c.seed);
     BalanceController controller(controller_config, initial);
     OdeTorso plant(torso_for(c));
     PushScheduleConfig learning_pushes = c.pushes;
@@ -459,6 +460,8 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
     validate_parameters(controller_for(c, c.controller.error_mode).spec, *options.steer_network);
     c.compare_mode.reset();
   }
+  if (options.initial_network)
+    validate_parameters(controller_for(c, c.controller.error_mode).spec, *options.initial_network);
 
   ExperimentReport report;
   report.realtime = options.realtime;

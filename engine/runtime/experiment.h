@@ -58,6 +58,7 @@ struct ExperimentOptions {
   std::optional<double> stand_s;
   std::optional<ErrorMode> error_mode;
   std::optional<Parameters> steer_network;  // steer only, with this network frozen
+  std::optional<Parameters> initial_network;  // learn from this network instead of Table III
   std::filesystem::path trace_csv;          // empty: no trace
   // stage ("stand", "learn", "steer", ...) and its completed fraction, from the caller's thread
   std::function<void(const std::string&, double)> progress;

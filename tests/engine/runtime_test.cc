@@ -362,3 +362,39 @@ TEST(ExperimentFile, BadValuesAreNamedBeforeAnythingRuns) {
 
 }  // namespace
 }  // namespace robian
+
+namespace robian {
+namespace {
+
+// The sensitivity mode's model against the simulated torso itself: a 1 mm target pulse held
+// for one propagation period, and the period-mean force of that period and the next five.
+TEST(SensitivityMode, TheLoopModelMatchesTheSimulatedTorso) {
+  TorsoConfig torso;
+  torso.sensor.force_noise_N = 0.0;
+  OdeTorso plant(torso);
+  ControllerConfig k;
+  k.loop_bandwidth_hz = torso.actuator[0].bandwidth_hz;
+  k.loop_damping = torso.actuator[0].damping;
+  k.sensor_period_s = torso.step_s;
+  const auto model = loop_sensitivity(k);
+  std::array<double, 6> measured{};
+  for (int period = 0; period < 6; ++period) {
+    double sum = 0.0;
+    for (int i = 0; i < 10; ++i) {
+      Command c;
+      c.target[0] = period == 0 ? 0.001 : 0.0;
+      plant.advance(c);
+      sum += plant.exact_wrench().force[0];
+    }
+    measured[period] = sum / 10.0;
+  }
+  for (int l = 0; l < 6; ++l) {
+    std::printf("s_%d: model %+.4f, torso %+.4f\n", l, model[l], measured[l] / measured[0]);
+    EXPECT_NEAR(measured[l] / measured[0], model[l], 0.02) << "period " << l;
+  }
+  EXPECT_GT(measured[0], 0.0);  // a target ahead pushes the sensor forward first
+  EXPECT_LT(model[1], 0.0);     // then pulls it back
+}
+
+}  // namespace
+}  // namespace robian
