@@ -34,8 +34,8 @@ target_compile_definitions(experiment_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_
 
 robian_test(runtime_allocation_tests engine/runtime_allocation_test.cc LIBS robian_runtime)
 
-robian_test(app_tests app/grad_cli_test.cc LIBS nlohmann_json::nlohmann_json)
-target_compile_definitions(app_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian>")
+robian_test(app_tests app/grad_cli_test.cc app/run_cli_test.cc LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(app_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian>" ROBIAN_TESTS="${PROJECT_SOURCE_DIR}/tests")
 add_dependencies(app_tests robian)
 
 if(ROBIAN_BUILD_GUI)

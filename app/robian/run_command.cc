@@ -132,6 +132,16 @@ int run_run(const RunOptions& o) {
                 std::string(to_string(report.compared->mode)).c_str(), cm["x"].get<double>(), cm["y"].get<double>(),
                 cm["z"].get<double>());
   }
+  // The Fig. 10 table: each task's duration.
+  std::printf("%-16s %8s %10s %10s %10s\n", "task", "count", "mean us", "p99 us", "max us");
+  for (const char* task : {"propagation", "wait_photograph", "photograph", "backprop_costs", "gradient",
+                           "wait_update", "update"}) {
+    const auto& t = j["timing"][task];
+    std::printf("%-16s %8llu %10.2f %10.2f %10.2f\n", task, t["count"].get<unsigned long long>(),
+                t["mean_us"].get<double>(), t["p99_us"].get<double>(), t["max_us"].get<double>());
+  }
+  std::printf("deadline misses %llu, overruns %llu\n", j["deadline_misses"].get<unsigned long long>(),
+              j["overruns"].get<unsigned long long>());
   std::printf("%.0f s simulated in %.2f s (%.0fx real time); wrote %s/report.json, network.json, trace.csv\n",
               report.simulated_s, report.wall_s, report.wall_s > 0 ? report.simulated_s / report.wall_s : 0.0,
               o.out.c_str());

@@ -145,6 +145,11 @@ struct ControllerRun {
     RecordStream<TaskEvent>::Reader p_events(streams.propagation_events), l_events(streams.learning_events);
     const double t_begin = plant.measure().time;
     double next_window = t_begin + config.learning_curve_window_s;
+    if (curve) {  // the hook runs on the propagation thread: no allocation there
+      const auto windows = static_cast<std::size_t>(seconds / config.learning_curve_window_s) + 2;
+      stats.curve_t.reserve(windows);
+      for (auto& c : stats.curve) c.reserve(windows);
+    }
     RunPlan plan;
     plan.seconds = seconds;
     plan.pushes = pushes;

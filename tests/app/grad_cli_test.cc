@@ -10,6 +10,7 @@
 
 #include "engine/network_file.h"
 #include "engine/trajectory.h"
+#include "tests/app/cli_harness.h"
 #include "tests/engine/test_networks.h"
 
 namespace robian {
@@ -17,24 +18,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int status;
-  std::string out, err;
-};
+using testing::slurp;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-class GradCli : public ::testing::Test {
+class GradCli : public testing::CliTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("robian-gradcli-" + std::to_string(::getpid()) + "-" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
+    CliTest::SetUp();
     spec_ = testing::make_spec(6, 5, 3, Activation::kTanh, 0.01);
     doc_.spec = spec_;
     doc_.parameters = initial_parameters(spec_, InitRanges{}, 77);
@@ -51,15 +40,6 @@ class GradCli : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  Result run(const std::string& args) {
-    const std::string cmd = std::string(ROBIAN_CLI) + " " + args + " >" + (dir_ / "out").string() + " 2>" +
-                            (dir_ / "err").string();
-    const int raw = std::system(cmd.c_str());
-    return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(dir_ / "out"), slurp(dir_ / "err")};
-  }
-  std::string path(const char* name) const { return (dir_ / name).string(); }
-
-  fs::path dir_;
   NetworkSpec spec_;
   NetworkDocument doc_;
   Trajectory traj_;

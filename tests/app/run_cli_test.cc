@@ -1,0 +1,95 @@
+// `robian run` end to end: the real binary on a short experiment, its three outputs read back.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+#include "engine/network_file.h"
+#include "tests/app/cli_harness.h"
+
+namespace robian {
+namespace {
+
+using testing::slurp;
+
+const std::string kConfig = std::string(ROBIAN_TESTS) + "/app/short-experiment.json";
+
+class RunCli : public testing::CliTest {};
+
+TEST_F(RunCli, WritesTheReportTheNetworkAndTheTrace) {
+  const Result r = run("run --config " + kConfig + " --out " + path("out1"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("steering RMS force reduction"), std::string::npos) << r.out;
+
+  const auto report = nlohmann::json::parse(slurp(dir_ / "out1" / "report.json"));
+  for (const char* key : {"reduction_rms_pct", "oracle_reduction_rms_pct", "steering", "baseline", "timing",
+                          "deadline_misses", "rejected_steps", "seed", "settings", "speed"})
+    EXPECT_TRUE(report.contains(key)) << key;
+  EXPECT_EQ(report["seed"], 3);
+  EXPECT_EQ(report["scheduler"], "lockstep");
+  EXPECT_EQ(report["settings"]["window"], 10);
+  EXPECT_TRUE(report["modes"].contains("sensitivity"));
+
+  // The network loads, with the experiment's shape.
+  const NetworkDocument net = load_network(dir_ / "out1" / "network.json");
+  EXPECT_EQ(net.spec.topology.size(), 14);
+
+  // One header and one row per propagation step: 0.5 + 3 + 2 s at 10 ms.
+  const std::string trace = slurp(dir_ / "out1" / "trace.csv");
+  EXPECT_EQ(trace.rfind("time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x", 0), 0u);
+  EXPECT_EQ(std::count(trace.begin(), trace.end(), '\n'), 1 + 550);
+}
+
+TEST_F(RunCli, OptionsOverrideTheFileAndTheSameSeedGivesTheSameNetwork) {
+  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("a") + " --seed 9 --eta 0.01 --window 20").status, 0);
+  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("b") + " --seed 9 --eta 0.01 --window 20").status, 0);
+  const auto report = nlohmann::json::parse(slurp(dir_ / "a" / "report.json"));
+  EXPECT_EQ(report["seed"], 9);
+  EXPECT_EQ(report["settings"]["eta"], 0.01);
+  EXPECT_EQ(report["settings"]["window"], 20);
+  EXPECT_EQ(slurp(dir_ / "a" / "network.json"), slurp(dir_ / "b" / "network.json"));
+  EXPECT_EQ(slurp(dir_ / "a" / "trace.csv"), slurp(dir_ / "b" / "trace.csv"));
+}
+
+TEST_F(RunCli, SteerOnlyRunsAStoredNetworkFrozen) {
+  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("learned")).status, 0);
+  const Result r = run("run --config " + kConfig + " --out " + path("steer") + " --network " +
+                       path("learned/network.json") + " --steer-only");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto learned = nlohmann::json::parse(slurp(dir_ / "learned" / "report.json"));
+  const auto steer = nlohmann::json::parse(slurp(dir_ / "steer" / "report.json"));
+  EXPECT_TRUE(steer["steer_only"].get<bool>());
+  EXPECT_EQ(steer["learning"]["applied"], 0);
+  EXPECT_EQ(steer["steering"], learned["steering"]);  // the same stage, the same bits
+  // The stored network comes back unchanged.
+  EXPECT_EQ(load_network(dir_ / "steer" / "network.json").parameters,
+            load_network(dir_ / "learned" / "network.json").parameters);
+}
+
+TEST_F(RunCli, BadOptionsAndFilesAreNamedAndNothingRuns) {
+  struct Case {
+    std::string args, message;
+    int status;
+  };
+  const std::vector<Case> cases = {
+      {"run --config " + kConfig + " --out " + path("x") + " --eta 0", "--eta 0: must be > 0", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --window 0", "--window 0: must be >= 1", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --window 41", "larger than the history", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --learn-seconds -1", "--learn-seconds -1", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --error-mode magic", "unknown error mode", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --steer-only", "--steer-only needs --network", 2},
+      {"run --config " + kConfig + " --out " + path("x") + " --lockstep --realtime", "exclude each other", 2},
+      {"run --config " + path("missing.json") + " --out " + path("x"), "missing.json", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --network " + path("missing.json"), "missing.json", 1},
+      {"run --out " + path("x"), "--config", 106},
+  };
+  for (const Case& c : cases) {
+    const Result r = run(c.args);
+    EXPECT_EQ(r.status, c.status) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << "\nstderr: " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "x" / "report.json")) << c.args;
+  }
+}
+
+}  // namespace
+}  // namespace robian
