@@ -21,6 +21,7 @@ add_library(robian_runtime STATIC
   runtime/balance_controller.cc
   runtime/experiment.cc
   runtime/schedulers.cc
+  runtime/session.cc
   runtime/telemetry.cc)
 target_include_directories(robian_runtime PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(robian_runtime PUBLIC robian_engine robian_plant Threads::Threads nlohmann_json::nlohmann_json PRIVATE robian_warnings)

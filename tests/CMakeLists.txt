@@ -26,7 +26,7 @@ target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURC
 
 robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant PkgConfig::ODE)
 
-robian_test(runtime_tests engine/runtime_test.cc LIBS robian_runtime)
+robian_test(runtime_tests engine/runtime_test.cc engine/session_test.cc LIBS robian_runtime)
 target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(experiment_tests engine/experiment_result_test.cc LIBS robian_runtime)

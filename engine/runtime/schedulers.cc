@@ -47,7 +47,9 @@ struct Tick {
   // Measure, and P if due; P's event is filled in.
   bool run(long k, double release, TaskEvent* p_event, double (*clock)()) {
     const Measurement m = plant.measure();
-    const std::array<double, 3> external = plan.pushes ? plan.pushes->force_at(m.time) : std::array<double, 3>{};
+    const std::array<double, 3> external = plan.disturbance ? plan.disturbance(m.time)
+                                           : plan.pushes    ? plan.pushes->force_at(m.time)
+                                                            : std::array<double, 3>{};
     plant.set_external_force({ExternalForce::Body::kTrunk, external});
     controller.measure(m);
     if (plan.on_measurement) plan.on_measurement(m, external);

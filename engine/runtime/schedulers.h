@@ -47,6 +47,9 @@ struct EngineStreams {
 struct RunPlan {
   double seconds = 1.0;
   PushSchedule* pushes = nullptr;     // may be null
+  // If set, replaces `pushes`: the external force on the trunk at plant time t. Called on the
+  // propagation thread every sensor period, so it must not block or allocate.
+  std::function<std::array<double, 3>(double)> disturbance;
   bool learn = true;                  // run the learning tasks at all
   std::function<void(const Measurement&, const std::array<double, 3>& external)> on_measurement;
   // Called every `observe_every_s` of run time (lockstep) or wall time (real time), with the

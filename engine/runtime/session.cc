@@ -1,0 +1,93 @@
+#include "engine/runtime/session.h"
+
+#include <cmath>
+#include <limits>
+
+namespace robian {
+
+EngineSession::EngineSession(const ExperimentConfig& config) : config_(config) {
+  config_.validate();
+  build();
+}
+
+EngineSession::~EngineSession() { pause(); }
+
+void EngineSession::build() {
+  TorsoConfig torso = config_.torso;
+  torso.sensor.seed = config_.seed;
+  plant_ = std::make_unique<OdeTorso>(torso);
+  ControllerConfig k = config_.controller;
+  k.spec.dt = config_.schedule.propagation_period_s();
+  k.sensor_steps_per_propagation = config_.schedule.sensor_per_propagation;
+  controller_ = std::make_unique<BalanceController>(k, initial_parameters(k.spec, config_.init, config_.seed));
+  streams_ = std::make_unique<EngineStreams>();
+  // The experiment's schedule, repeated for as long as the session runs.
+  PushScheduleConfig p = config_.pushes;
+  p.length_s = 1e6;
+  scheduled_ = PushSchedule(p);
+  live_ = PushSchedule();
+  requests_ = std::make_unique<RecordStream<PushRequest>>(64);
+  request_reader_ = std::make_unique<RecordStream<PushRequest>::Reader>(*requests_, true);
+  plant_time_.store(0.0);
+}
+
+void EngineSession::start() {
+  std::lock_guard lock(command_mutex_);
+  if (running_.load()) return;
+  stop_requested_.store(false);
+  running_.store(true, std::memory_order_release);
+  engine_ = std::thread([this] {
+    RunPlan plan;
+    plan.seconds = 1e7;  // until paused
+    plan.learn = true;
+    plan.observe_every_s = 0.02;
+    plan.disturbance = [this](double t) {
+      request_reader_->drain([&](const PushRequest& r) {
+        live_.push_now(static_cast<Axis>(r.axis), r.force_N, r.duration_s, t);
+      });
+      std::array<double, 3> f = live_.force_at(t);
+      if (scheduled_on_.load(std::memory_order_relaxed)) {
+        const auto s = scheduled_.force_at(t);
+        for (int a = 0; a < 3; ++a) f[a] += s[a];
+      }
+      plant_time_.store(t, std::memory_order_relaxed);
+      return f;
+    };
+    plan.observer = [this](double) { return !stop_requested_.load(std::memory_order_acquire); };
+    const RunResult r = run_realtime(*plant_, *controller_, config_.schedule, plan, *streams_);
+    std::lock_guard w(warnings_mutex_);
+    warnings_ = r.warnings;
+  });
+}
+
+void EngineSession::join() {
+  stop_requested_.store(true, std::memory_order_release);
+  if (engine_.joinable()) engine_.join();
+  running_.store(false, std::memory_order_release);
+}
+
+void EngineSession::pause() {
+  std::lock_guard lock(command_mutex_);
+  join();
+}
+
+void EngineSession::stop() {
+  std::lock_guard lock(command_mutex_);
+  join();
+  build();
+  generation_.fetch_add(1, std::memory_order_acq_rel);
+}
+
+bool EngineSession::push(Axis axis, double force_N, double duration_s) {
+  if (!std::isfinite(force_N) || !(duration_s > 0) || !std::isfinite(duration_s)) return false;
+  std::lock_guard lock(command_mutex_);
+  requests_->write(PushRequest{force_N, duration_s, static_cast<std::uint64_t>(axis)});
+  return true;
+}
+
+std::vector<std::string> EngineSession::warnings() const {
+  std::lock_guard lock(warnings_mutex_);
+  return warnings_;
+}
+
+}  // namespace robian

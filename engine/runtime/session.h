@@ -1,0 +1,90 @@
+// A live engine for a supervisor: the torso, the balance controller and the real-time thread
+// pair, started, paused and commanded from another thread (the workbench's GUI thread, or a
+// test). Qt-free. Observers read the controller's telemetry streams at their own pace.
+//
+//   EngineSession s(load_experiment("resources/experiments/paper.json"));
+//   s.start();                       // the two real-time threads run until pause() or stop()
+//   s.push(Axis::kX, 15.0, 0.3);     // a push now, taken by the propagation thread
+//   s.controller().set_learner_settings(...);   // eta, W_T: taken without stopping
+//   s.pause(); s.start();            // resumes where it was
+//   s.stop();                        // back to a torso at rest and a fresh network
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "engine/runtime/balance_controller.h"
+#include "engine/runtime/experiment.h"
+#include "engine/runtime/lockfree.h"
+#include "engine/runtime/schedulers.h"
+#include "plant/ode_torso.h"
+#include "plant/pushes.h"
+
+namespace robian {
+
+class EngineSession {
+ public:
+  explicit EngineSession(const ExperimentConfig& config);
+  ~EngineSession();  // stops the threads
+  EngineSession(const EngineSession&) = delete;
+  EngineSession& operator=(const EngineSession&) = delete;
+
+  const ExperimentConfig& config() const { return config_; }
+
+  // Starts (or resumes) the real-time threads; no-op when running.
+  void start();
+  // Stops the threads and keeps the torso's and the network's state for start().
+  void pause();
+  // Stops and starts over: a torso at rest, the network drawn afresh from the seed. The
+  // controller and the streams are new objects: observers re-attach when generation() changes.
+  void stop();
+  std::uint64_t generation() const { return generation_.load(std::memory_order_acquire); }
+  bool running() const { return running_.load(std::memory_order_acquire); }
+
+  // A push on the trunk now, for `duration_s`: queued here, applied by the propagation thread
+  // at its next sensor period. False (nothing queued) for a non-finite or non-positive value.
+  bool push(Axis axis, double force_N, double duration_s);
+  // The experiment's push schedule (repeating) on or off.
+  void set_scheduled_pushes(bool on) { scheduled_on_.store(on, std::memory_order_relaxed); }
+  bool scheduled_pushes() const { return scheduled_on_.load(std::memory_order_relaxed); }
+
+  BalanceController& controller() { return *controller_; }
+  const BalanceController& controller() const { return *controller_; }
+  EngineStreams& streams() { return *streams_; }
+
+  // The plant's clock as the propagation thread last left it (s), and the run's warnings.
+  double plant_time() const { return plant_time_.load(std::memory_order_relaxed); }
+  std::vector<std::string> warnings() const;
+
+ private:
+  void build();
+  void join();
+
+  ExperimentConfig config_;
+  std::unique_ptr<OdeTorso> plant_;
+  std::unique_ptr<BalanceController> controller_;
+  std::unique_ptr<EngineStreams> streams_;
+  PushSchedule scheduled_, live_;
+  std::atomic<bool> scheduled_on_{true};
+
+  struct PushRequest {
+    double force_N, duration_s;
+    std::uint64_t axis;
+  };
+  std::unique_ptr<RecordStream<PushRequest>> requests_;  // command thread -> propagation thread
+  std::unique_ptr<RecordStream<PushRequest>::Reader> request_reader_;
+  std::mutex command_mutex_;  // orders the command callers among themselves
+
+  std::thread engine_;
+  std::atomic<bool> running_{false}, stop_requested_{false};
+  std::atomic<double> plant_time_{0.0};
+  std::atomic<std::uint64_t> generation_{0};
+  mutable std::mutex warnings_mutex_;
+  std::vector<std::string> warnings_;
+};
+
+}  // namespace robian

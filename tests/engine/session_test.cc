@@ -1,0 +1,77 @@
+// The live engine a supervisor drives: start, pushes, live settings, pause and resume, stop.
+// Real time, so only counts and event order are asserted, never durations.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "engine/runtime/session.h"
+
+namespace robian {
+namespace {
+
+ExperimentConfig quiet_config() {
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  c.torso.sensor.force_noise_N = 0.0;
+  return c;
+}
+
+void wait_for(const std::function<bool()>& done, double seconds = 5.0) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!done() && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+}
+
+TEST(EngineSession, PushesReachThePlantAndShowInTheTelemetry) {
+  EngineSession session(quiet_config());
+  session.set_scheduled_pushes(false);
+  RecordStream<StepSample>::Reader samples(session.controller().samples());
+  session.start();
+  EXPECT_TRUE(session.running());
+  wait_for([&] { return session.plant_time() > 0.2; });
+  ASSERT_TRUE(session.push(Axis::kZ, -12.0, 0.2));
+  double strongest = 0.0, external = 0.0;
+  wait_for([&] {
+    samples.drain([&](const StepSample& s) {
+      external = std::min(external, s.external[2]);
+      strongest = std::min(strongest, s.force[2]);
+    });
+    return external < 0.0 && strongest < -1.0;
+  });
+  session.pause();
+  EXPECT_FALSE(session.running());
+  EXPECT_DOUBLE_EQ(external, -12.0);  // the push, as applied
+  EXPECT_LT(strongest, -1.0);         // and the sensor felt it
+  EXPECT_FALSE(session.push(Axis::kX, std::nan(""), 0.1));
+  EXPECT_FALSE(session.push(Axis::kX, 5.0, 0.0));
+}
+
+TEST(EngineSession, PauseKeepsTheStateAndStopStartsOver) {
+  EngineSession session(quiet_config());
+  session.start();
+  wait_for([&] { return session.controller().counters().applied.load() >= 3; });
+  session.pause();
+  const double paused_at = session.plant_time();
+  const std::uint64_t version = session.controller().parameter_version();
+  EXPECT_GT(paused_at, 0.0);
+  EXPECT_GE(version, 3u);
+
+  LearnerSettings s = session.controller().learner_settings();
+  s.window = 20;
+  session.controller().set_learner_settings(s);
+  session.start();
+  wait_for([&] { return session.plant_time() > paused_at + 0.3 && session.controller().effective_window() == 20; });
+  EXPECT_GT(session.plant_time(), paused_at);  // resumed, not restarted
+  EXPECT_EQ(session.controller().effective_window(), 20);
+  EXPECT_GT(session.controller().parameter_version(), version);
+
+  const auto generation = session.generation();
+  session.stop();
+  EXPECT_FALSE(session.running());
+  EXPECT_EQ(session.generation(), generation + 1);
+  EXPECT_EQ(session.plant_time(), 0.0);
+  EXPECT_EQ(session.controller().parameter_version(), 0u);
+}
+
+}  // namespace
+}  // namespace robian
