@@ -39,7 +39,7 @@ add_subdirectory(plant)
 if(ROBIAN_BUILD_GUI)
   find_package(Qt6 6.2 REQUIRED COMPONENTS Core Gui Widgets Test)
   find_package(Qwt 6.2 REQUIRED)
-  # widgets/ arrives with the workbench GUI; Qt and Qwt are checked here already.
+  add_subdirectory(widgets)
 endif()
 
 add_subdirectory(app)

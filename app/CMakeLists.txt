@@ -2,3 +2,14 @@
 add_executable(robian robian/main.cc robian/grad_command.cc robian/init_command.cc robian/run_command.cc)
 target_include_directories(robian PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(robian PRIVATE robian_engine robian_runtime CLI11::CLI11 nlohmann_json::nlohmann_json robian_warnings)
+
+# The supervision workbench: its window as a library (the GUI tests drive it), and the program.
+if(ROBIAN_BUILD_GUI)
+  add_library(robian_workbench STATIC workbench/main_window.cc workbench/main_window.h)
+  set_target_properties(robian_workbench PROPERTIES AUTOMOC ON)
+  target_include_directories(robian_workbench PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(robian_workbench PUBLIC robian_widgets PRIVATE robian_warnings)
+  add_executable(robian-workbench workbench/main.cc)
+  target_compile_definitions(robian-workbench PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+  target_link_libraries(robian-workbench PRIVATE robian_workbench robian_warnings)
+endif()

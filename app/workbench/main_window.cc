@@ -1,0 +1,544 @@
+#include "app/workbench/main_window.h"
+
+#include <QAction>
+#include <QApplication>
+#include <QCheckBox>
+#include <QCloseEvent>
+#include <QComboBox>
+#include <QDateTime>
+#include <QDoubleSpinBox>
+#include <QFile>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QFormLayout>
+#include <QGridLayout>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QMenuBar>
+#include <QMessageBox>
+#include <QPushButton>
+#include <QSettings>
+#include <QShortcut>
+#include <QSpinBox>
+#include <QSplitter>
+#include <QStatusBar>
+#include <QTabWidget>
+#include <QTableWidget>
+#include <QTextStream>
+#include <QTimer>
+#include <QVBoxLayout>
+#include <chrono>
+#include <cmath>
+
+#include "engine/network_file.h"
+#include "widgets/network_view.h"
+#include "widgets/scope.h"
+#include "widgets/timing_lanes.h"
+
+namespace robian {
+namespace {
+
+const QColor kAxisColor[3] = {QColor(255, 90, 80), QColor(120, 200, 255), QColor(120, 240, 120)};
+const char* kAxisName[3] = {"X", "Y", "Z"};
+
+double wall_seconds() {
+  using namespace std::chrono;
+  return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+QLabel* readonly(const QString& text) {
+  auto* l = new QLabel(text);
+  l->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  return l;
+}
+
+}  // namespace
+
+MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
+    : QMainWindow(parent), config_(config), session_(std::make_unique<EngineSession>(config)) {
+  setWindowTitle("ROBIAN Workbench");
+
+  auto* splitter = new QSplitter;
+  auto* panel = new QWidget;
+  buildParameterPanel(panel);
+  splitter->addWidget(panel);
+
+  auto* tabs = new QTabWidget;
+  auto* scopes = new QWidget;
+  auto* grid = new QGridLayout(scopes);
+  forces_ = new Scope("Forces at the sensor (F_Y less the weight)", "N");
+  moments_ = new Scope("Moments at O0", "N m");
+  outputs_ = new Scope("Targets (network outputs) and measured positions", "m");
+  cost_ = new Scope("Instantaneous cost (eq. 1, scaled forces)", "");
+  external_ = new Scope("External forces on the trunk", "N");
+  for (int a = 0; a < 3; ++a) {
+    forces_->addChannel(QString("F_%1").arg(kAxisName[a]), kAxisColor[a]);
+    moments_->addChannel(QString("M_%1").arg(kAxisName[a]), kAxisColor[a]);
+    external_->addChannel(QString("push %1").arg(kAxisName[a]), kAxisColor[a]);
+  }
+  for (int a = 0; a < 3; ++a) {
+    outputs_->addChannel(QString("target %1").arg(kAxisName[a]), kAxisColor[a]);
+    outputs_->addChannel(QString("position %1").arg(kAxisName[a]), kAxisColor[a].darker(170));
+  }
+  cost_->addChannel("cost", QColor(255, 220, 90));
+  grid->addWidget(forces_, 0, 0);
+  grid->addWidget(outputs_, 0, 1);
+  grid->addWidget(external_, 1, 0);
+  grid->addWidget(cost_, 1, 1);
+  tabs->addTab(scopes, "Oscilloscopes");
+  tabs->addTab(moments_, "Moments");
+
+  auto* timing = new QWidget;
+  auto* timingLayout = new QVBoxLayout(timing);
+  lanes_ = new TimingLanes;
+  timingLayout->addWidget(new QLabel("Task activity over the last 250 ms (Fig. 9, 11): red = overrun or late"));
+  timingLayout->addWidget(lanes_, 2);
+  timingTable_ = new QTableWidget(static_cast<int>(Task::kCount), 6);
+  timingTable_->setHorizontalHeaderLabels({"task", "count", "mean (us)", "p99 (us)", "max (us)", "late"});
+  timingTable_->verticalHeader()->hide();
+  timingTable_->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
+  timingTable_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  for (int t = 0; t < static_cast<int>(Task::kCount); ++t)
+    timingTable_->setItem(t, 0, new QTableWidgetItem(QString::fromUtf8(to_string(static_cast<Task>(t)).data())));
+  timingLayout->addWidget(new QLabel("Fig. 10, live"));
+  timingLayout->addWidget(timingTable_, 1);
+  tabs->addTab(timing, "Task timing");
+
+  network_ = new NetworkView;
+  tabs->addTab(network_, "Network");
+  splitter->addWidget(tabs);
+  splitter->setStretchFactor(1, 4);
+  setCentralWidget(splitter);
+
+  status_ = new QLabel;
+  statusBar()->addWidget(status_, 1);
+  recordLabel_ = new QLabel;
+  recordLabel_->setStyleSheet("color: white; background: #c0392b; padding: 1px 6px; border-radius: 3px;");
+  recordLabel_->hide();
+  statusBar()->addPermanentWidget(recordLabel_);
+
+  buildMenus();
+  attachReaders();
+  network_->setParameters(session_->controller().config().spec, session_->controller().parameters());
+
+  timer_ = new QTimer(this);
+  timer_->setInterval(33);  // 30 fps
+  connect(timer_, &QTimer::timeout, this, &MainWindow::drainTelemetry);
+  timer_->start();
+  updateStatus();
+  resize(1400, 860);
+}
+
+MainWindow::~MainWindow() {
+  timer_->stop();
+  stopRecording();
+  session_->pause();
+}
+
+void MainWindow::buildParameterPanel(QWidget* panel) {
+  auto* layout = new QVBoxLayout(panel);
+  const ControllerConfig& k = config_.controller;
+
+  auto* run = new QGroupBox("Run");
+  auto* runLayout = new QGridLayout(run);
+  startButton_ = new QPushButton("Start");
+  pauseButton_ = new QPushButton("Pause");
+  stopButton_ = new QPushButton("Stop");
+  startButton_->setToolTip("Start or resume the propagation and learning threads (F5)");
+  stopButton_->setToolTip("Stop and start over: the torso at rest, a fresh network");
+  connect(startButton_, &QPushButton::clicked, this, &MainWindow::start);
+  connect(pauseButton_, &QPushButton::clicked, this, &MainWindow::pause);
+  connect(stopButton_, &QPushButton::clicked, this, &MainWindow::stop);
+  runLayout->addWidget(startButton_, 0, 0);
+  runLayout->addWidget(pauseButton_, 0, 1);
+  runLayout->addWidget(stopButton_, 0, 2);
+  learn_ = new QCheckBox("Learn (off: frozen, steering)");
+  learn_->setChecked(true);
+  connect(learn_, &QCheckBox::toggled, this, [this](bool on) { session_->controller().set_learning(on); });
+  runLayout->addWidget(learn_, 1, 0, 1, 3);
+  auto* reset = new QPushButton("Reset network");
+  reset->setToolTip("Replace the network by a fresh Table III draw (the next seed)");
+  connect(reset, &QPushButton::clicked, this, [this] {
+    const auto& spec = session_->controller().config().spec;
+    session_->controller().replace_parameters(initial_parameters(spec, config_.init, config_.seed + ++resetDraws_));
+  });
+  runLayout->addWidget(reset, 2, 0, 1, 3);
+  stage_ = new QLabel;
+  runLayout->addWidget(stage_, 3, 0, 1, 3);
+  layout->addWidget(run);
+
+  auto* algorithm = new QGroupBox("Algorithm (§3, Table III)");
+  auto* form = new QFormLayout(algorithm);
+  form->addRow("topology", readonly(QString("%1-%2-%3 (%4 neurons)")
+                                        .arg(k.spec.topology.inputs)
+                                        .arg(k.spec.topology.hidden)
+                                        .arg(k.spec.topology.outputs)
+                                        .arg(k.spec.topology.size())));
+  form->addRow("activation", readonly(QString::fromUtf8(to_string(k.spec.activation).data())));
+  eta_ = new QDoubleSpinBox;
+  eta_->setDecimals(6);
+  eta_->setRange(1e-6, 10.0);
+  eta_->setSingleStep(0.0005);
+  eta_->setValue(k.learner.eta);
+  eta_->setToolTip("Learning step (eq. 10); takes effect at the next learning iteration");
+  form->addRow("eta", eta_);
+  window_ = new QSpinBox;
+  window_->setRange(1, k.max_window);
+  window_->setValue(k.learner.window);
+  window_->setToolTip(QString("W_T, stored states back-propagated through: 1 to %1 (the history)").arg(k.max_window));
+  form->addRow("W_T", window_);
+  connect(eta_, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this] { applyLearnerSettings(); });
+  connect(window_, qOverload<int>(&QSpinBox::valueChanged), this, [this] { applyLearnerSettings(); });
+  parameterMessage_ = new QLabel;
+  parameterMessage_->setWordWrap(true);
+  parameterMessage_->setStyleSheet("color: #c0392b;");
+  form->addRow(parameterMessage_);
+  form->addRow("propagation period", readonly(QString("%1 ms").arg(config_.schedule.propagation_period_s() * 1e3)));
+  form->addRow("learning period", readonly(QString("%1 ms").arg(config_.schedule.learning_period_s() * 1e3)));
+  form->addRow("initial weights", readonly(QString("[%1, %2]").arg(config_.init.weight_min).arg(config_.init.weight_max)));
+  form->addRow("initial T", readonly(QString("]dt, %1 s]").arg(config_.init.tau_max)));
+  form->addRow("error injection", readonly(QString::fromUtf8(to_string(k.error_mode).data()) +
+                                            QString(", gains %1 %2 %3, forces / %4 N")
+                                                .arg(k.error_gain[0])
+                                                .arg(k.error_gain[1])
+                                                .arg(k.error_gain[2])
+                                                .arg(k.force_scale_N)));
+  layout->addWidget(algorithm);
+
+  auto* plant = new QGroupBox("Plant");
+  auto* plantForm = new QFormLayout(plant);
+  plant_ = new QComboBox;
+  plant_->addItem("ODE simulation of the torso");
+  plantForm->addRow("plant", plant_);
+  layout->addWidget(plant);
+
+  auto* pushes = new QGroupBox("Pushes on the trunk (C1)");
+  auto* pushLayout = new QGridLayout(pushes);
+  pushAmplitude_ = new QDoubleSpinBox;
+  pushAmplitude_->setRange(0.5, config_.pushes.toppling_limit_N);
+  pushAmplitude_->setValue(15.0);
+  pushAmplitude_->setSuffix(" N");
+  pushDuration_ = new QDoubleSpinBox;
+  pushDuration_->setRange(0.02, 5.0);
+  pushDuration_->setSingleStep(0.05);
+  pushDuration_->setValue(0.3);
+  pushDuration_->setSuffix(" s");
+  pushLayout->addWidget(new QLabel("amplitude"), 0, 0);
+  pushLayout->addWidget(pushAmplitude_, 0, 1, 1, 2);
+  pushLayout->addWidget(new QLabel("duration"), 1, 0);
+  pushLayout->addWidget(pushDuration_, 1, 1, 1, 2);
+  for (int a = 0; a < 3; ++a)
+    for (int sign : {-1, +1}) {
+      auto* b = new QPushButton(QString("%1%2").arg(sign < 0 ? "-" : "+").arg(kAxisName[a]));
+      const int key = Qt::Key_1 + 2 * a + (sign > 0);
+      b->setToolTip(QString("Push along %1%2 now (Ctrl+%3)").arg(sign < 0 ? "-" : "+").arg(kAxisName[a]).arg(2 * a + (sign > 0) + 1));
+      connect(b, &QPushButton::clicked, this, [this, a, sign] { push(a, sign); });
+      auto* shortcut = new QShortcut(QKeySequence(Qt::CTRL | static_cast<Qt::Key>(key)), this);
+      connect(shortcut, &QShortcut::activated, this, [this, a, sign] { push(a, sign); });
+      pushLayout->addWidget(b, 2 + a, sign < 0 ? 1 : 2);
+    }
+  autoPushes_ = new QCheckBox("automatic schedule (the experiment's)");
+  autoPushes_->setChecked(true);
+  connect(autoPushes_, &QCheckBox::toggled, this, [this](bool on) { session_->set_scheduled_pushes(on); });
+  pushLayout->addWidget(autoPushes_, 5, 0, 1, 3);
+  layout->addWidget(pushes);
+
+  auto* view = new QGroupBox("View");
+  auto* viewForm = new QFormLayout(view);
+  scopeWindow_ = new QDoubleSpinBox;
+  scopeWindow_->setRange(0.5, 120.0);
+  scopeWindow_->setValue(10.0);
+  scopeWindow_->setSuffix(" s");
+  connect(scopeWindow_, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this](double s) {
+    for (Scope* scope : {forces_, moments_, outputs_, cost_, external_}) scope->setWindowSeconds(s);
+  });
+  viewForm->addRow("time window", scopeWindow_);
+  auto* pauseAll = new QPushButton("Pause / resume plots (P)");
+  pauseAll->setShortcut(QKeySequence(Qt::Key_P));
+  connect(pauseAll, &QPushButton::clicked, this, [this] {
+    const bool pause = !forces_->paused();
+    for (Scope* scope : {forces_, moments_, outputs_, cost_, external_}) scope->setPaused(pause);
+  });
+  viewForm->addRow(pauseAll);
+  layout->addWidget(view);
+  layout->addStretch(1);
+}
+
+void MainWindow::buildMenus() {
+  QMenu* file = menuBar()->addMenu("&File");
+  file->addAction("&Load network...", QKeySequence::Open, this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, "Load network", QString(), "Networks (*.json)");
+    if (path.isEmpty()) return;
+    if (const QString error = loadNetworkFrom(path); !error.isEmpty())
+      QMessageBox::warning(this, "Load network", error);
+  });
+  file->addAction("&Save network...", QKeySequence::Save, this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, "Save network", "network.json", "Networks (*.json)");
+    if (path.isEmpty()) return;
+    if (const QString error = saveNetworkTo(path); !error.isEmpty()) QMessageBox::warning(this, "Save network", error);
+  });
+  recentMenu_ = file->addMenu("Recent networks");
+  updateRecentMenu();
+  file->addSeparator();
+  file->addAction("&Record to CSV...", this, [this] {
+    if (recording()) {
+      stopRecording();
+      return;
+    }
+    const QString path = QFileDialog::getSaveFileName(this, "Record", "trace.csv", "CSV (*.csv)");
+    if (path.isEmpty()) return;
+    if (const QString error = startRecording(path); !error.isEmpty()) QMessageBox::warning(this, "Record", error);
+  });
+  file->addAction("&Export visible force range...", this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, "Export", "forces.csv", "CSV (*.csv)");
+    if (path.isEmpty()) return;
+    QFile f(path);
+    if (!f.open(QIODevice::WriteOnly | QIODevice::Text)) {
+      QMessageBox::warning(this, "Export", path + ": " + f.errorString());
+      return;
+    }
+    f.write(forces_->visibleRangeCsv().toUtf8());
+  });
+  file->addAction("Save force plot as &PNG...", this, [this] {
+    const QString path = QFileDialog::getSaveFileName(this, "Save plot", "forces.png", "PNG (*.png)");
+    if (!path.isEmpty() && !forces_->savePng(path)) QMessageBox::warning(this, "Save plot", path + ": cannot write");
+  });
+  file->addSeparator();
+  file->addAction("&Quit", QKeySequence::Quit, this, &QWidget::close);
+  QMenu* run = menuBar()->addMenu("&Run");
+  run->addAction("&Start", QKeySequence(Qt::Key_F5), this, &MainWindow::start);
+  run->addAction("&Pause", QKeySequence(Qt::Key_F6), this, &MainWindow::pause);
+  run->addAction("S&top", QKeySequence(Qt::Key_F7), this, &MainWindow::stop);
+}
+
+void MainWindow::attachReaders() {
+  samples_ = std::make_unique<RecordStream<StepSample>::Reader>(session_->controller().samples(), true);
+  pEvents_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().propagation_events, true);
+  lEvents_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().learning_events, true);
+  generation_ = session_->generation();
+  summary_ = TimingSummary{};
+}
+
+void MainWindow::start() {
+  session_->start();
+  updateStatus();
+}
+
+void MainWindow::pause() {
+  session_->pause();
+  updateStatus();
+}
+
+void MainWindow::stop() {
+  session_->stop();
+  attachReaders();
+  lastPropagations_ = 0;
+  appliedAtSave_ = 0;
+  network_->setParameters(session_->controller().config().spec, session_->controller().parameters());
+  applyLearnerSettings();
+  session_->controller().set_learning(learn_->isChecked());
+  session_->set_scheduled_pushes(autoPushes_->isChecked());
+  updateStatus();
+}
+
+void MainWindow::push(int axis, int sign) {
+  session_->push(static_cast<Axis>(axis), sign * pushAmplitude_->value(), pushDuration_->value());
+}
+
+void MainWindow::applyLearnerSettings() {
+  LearnerSettings s = session_->controller().learner_settings();
+  s.eta = eta_->value();
+  s.window = window_->value();
+  try {
+    session_->controller().set_learner_settings(s);
+    parameterMessage_->clear();
+  } catch (const std::invalid_argument& e) {
+    parameterMessage_->setText(QString::fromUtf8(e.what()));
+  }
+}
+
+void MainWindow::drainTelemetry() {
+  if (session_->generation() != generation_) attachReaders();
+  samples_->drain([this](const StepSample& s) {
+    for (int a = 0; a < 3; ++a) {
+      forces_->append(a, s.time, s.force[a]);
+      moments_->append(a, s.time, s.moment[a]);
+      external_->append(a, s.time, s.external[a]);
+      outputs_->append(2 * a, s.time, s.target[a]);
+      outputs_->append(2 * a + 1, s.time, s.position[a]);
+    }
+    cost_->append(0, s.time, s.cost);
+    if (record_) {
+      *record_ << QString::number(s.time, 'f', 4) << ",";
+      for (const auto* v : {&s.force, &s.moment, &s.output, &s.target, &s.position, &s.external})
+        *record_ << (*v)[0] << "," << (*v)[1] << "," << (*v)[2] << ",";
+      *record_ << s.cost << "," << s.version << "\n";
+    }
+  });
+  auto events = [this](const TaskEvent& e) {
+    lanes_->append(e);
+    summary_.add(e);
+  };
+  pEvents_->drain(events);
+  lEvents_->drain(events);
+  lostTelemetry_ = samples_->lost() + pEvents_->lost() + lEvents_->lost();
+  for (Scope* scope : {forces_, moments_, outputs_, cost_, external_}) scope->refresh();
+  lanes_->update();
+  const double now = wall_seconds();
+  if (now - lastStatusTime_ > 0.5) updateStatus();
+}
+
+void MainWindow::updateStatus() {
+  const double now = wall_seconds();
+  const auto& counters = session_->controller().counters();
+  const std::uint64_t propagations = counters.propagations.load();
+  if (lastStatusTime_ > 0 && now > lastStatusTime_)
+    loopRate_ = static_cast<double>(propagations - std::min(propagations, lastPropagations_)) / (now - lastStatusTime_);
+  lastPropagations_ = propagations;
+  lastStatusTime_ = now;
+  const bool running = session_->running();
+  startButton_->setEnabled(!running);
+  pauseButton_->setEnabled(running);
+  const QString learning = session_->controller().learning() ? "learning" : "frozen (steering)";
+  stage_->setText(QString("<b>%1</b>, %2").arg(running ? "running" : "stopped", learning));
+  QString text = QString("t = %1 s   P: %2 Hz   W_T %3, eta %4   updates %5   deadline misses %6   dropped telemetry %7")
+                     .arg(session_->plant_time(), 0, 'f', 1)
+                     .arg(loopRate_, 0, 'f', 0)
+                     .arg(session_->controller().effective_window())
+                     .arg(session_->controller().effective_eta())
+                     .arg(counters.applied.load())
+                     .arg(summary_.total_deadline_misses())
+                     .arg(lostTelemetry_);
+  for (const auto& w : session_->warnings()) text += "   warning: " + QString::fromStdString(w);
+  status_->setText(text);
+  for (int t = 0; t < static_cast<int>(Task::kCount); ++t) {
+    const DurationStats& d = summary_.duration[t];
+    const QStringList cells = {QString::number(d.count()), QString::number(1e6 * d.mean(), 'f', 2),
+                               QString::number(1e6 * d.percentile(0.99), 'f', 2), QString::number(1e6 * d.max(), 'f', 2),
+                               QString::number(summary_.overruns[t] + summary_.deadline_misses[t])};
+    for (int c = 0; c < cells.size(); ++c) {
+      if (!timingTable_->item(t, c + 1)) timingTable_->setItem(t, c + 1, new QTableWidgetItem);
+      timingTable_->item(t, c + 1)->setText(cells[c]);
+    }
+  }
+  network_->setParameters(session_->controller().config().spec, session_->controller().parameters());
+}
+
+bool MainWindow::hasUnsavedNetwork() const {
+  return session_->controller().counters().applied.load() > appliedAtSave_;
+}
+
+QString MainWindow::saveNetworkTo(const QString& path) {
+  NetworkDocument doc;
+  doc.spec = session_->controller().config().spec;
+  doc.parameters = session_->controller().parameters();
+  const std::uint64_t version = session_->controller().parameter_version();
+  doc.metadata["created_by"] = "\"robian-workbench\"";
+  doc.metadata["parameter_version"] = std::to_string(version);
+  try {
+    save_network(path.toStdString(), doc);
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+  appliedAtSave_ = session_->controller().counters().applied.load();
+  addRecent(path);
+  statusBar()->showMessage("saved " + path, 4000);
+  return {};
+}
+
+QString MainWindow::loadNetworkFrom(const QString& path) {
+  // Everything is checked before the running experiment is touched.
+  try {
+    const NetworkDocument doc = load_network(path.toStdString());
+    const NetworkSpec& spec = session_->controller().config().spec;
+    if (!(doc.spec.topology == spec.topology) || doc.spec.activation != spec.activation ||
+        std::abs(doc.spec.dt - spec.dt) > 1e-12)
+      return QString("%1: a %2-%3-%4 network with dt %5 s; this experiment runs %6-%7-%8 with dt %9 s")
+          .arg(path)
+          .arg(doc.spec.topology.inputs)
+          .arg(doc.spec.topology.hidden)
+          .arg(doc.spec.topology.outputs)
+          .arg(doc.spec.dt)
+          .arg(spec.topology.inputs)
+          .arg(spec.topology.hidden)
+          .arg(spec.topology.outputs)
+          .arg(spec.dt);
+    session_->controller().replace_parameters(doc.parameters);
+    appliedAtSave_ = session_->controller().counters().applied.load();
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+  addRecent(path);
+  statusBar()->showMessage("loaded " + path + (learn_->isChecked() ? "" : " (frozen)"), 4000);
+  return {};
+}
+
+QString MainWindow::startRecording(const QString& path) {
+  stopRecording();
+  recordFile_ = std::make_unique<QFile>(path);
+  if (!recordFile_->open(QIODevice::WriteOnly | QIODevice::Text)) {
+    const QString error = path + ": " + recordFile_->errorString();
+    recordFile_.reset();
+    return error;
+  }
+  record_ = std::make_unique<QTextStream>(recordFile_.get());
+  record_->setRealNumberPrecision(6);
+  // The same columns as robian run's trace.csv, without the stage (a live session has none).
+  *record_ << "time,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,pos_x,pos_y,pos_z,"
+              "ext_x,ext_y,ext_z,cost,version\n";
+  recordLabel_->setText("REC " + QFileInfo(path).fileName());
+  recordLabel_->show();
+  return {};
+}
+
+void MainWindow::stopRecording() {
+  if (record_) record_->flush();
+  record_.reset();
+  recordFile_.reset();
+  if (recordLabel_) recordLabel_->hide();
+}
+
+void MainWindow::addRecent(const QString& path) {
+  QSettings settings("ROBIAN", "Workbench");
+  QStringList recent = settings.value("recentNetworks").toStringList();
+  recent.removeAll(path);
+  recent.prepend(path);
+  while (recent.size() > 8) recent.removeLast();
+  settings.setValue("recentNetworks", recent);
+  updateRecentMenu();
+}
+
+void MainWindow::updateRecentMenu() {
+  recentMenu_->clear();
+  const QStringList recent = QSettings("ROBIAN", "Workbench").value("recentNetworks").toStringList();
+  for (const QString& path : recent)
+    recentMenu_->addAction(path, this, [this, path] {
+      if (const QString error = loadNetworkFrom(path); !error.isEmpty()) QMessageBox::warning(this, "Load network", error);
+    });
+  recentMenu_->setEnabled(!recent.isEmpty());
+}
+
+void MainWindow::closeEvent(QCloseEvent* event) {
+  if (promptOnClose_ && hasUnsavedNetwork()) {
+    const auto answer = QMessageBox::question(this, "Quit",
+                                              "The trained network has not been saved. Quit anyway?",
+                                              QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel);
+    if (answer == QMessageBox::Cancel) {
+      event->ignore();
+      return;
+    }
+    if (answer == QMessageBox::Save) {
+      const QString path = QFileDialog::getSaveFileName(this, "Save network", "network.json", "Networks (*.json)");
+      if (path.isEmpty() || !saveNetworkTo(path).isEmpty()) {
+        event->ignore();
+        return;
+      }
+    }
+  }
+  session_->pause();
+  event->accept();
+}
+
+}  // namespace robian

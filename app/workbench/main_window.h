@@ -1,0 +1,118 @@
+// The workbench's main window: the paper's supervision interface (§5.1) over an EngineSession.
+// Every algorithm parameter in view, Start / Pause / Stop, learning on or off, pushes,
+// oscilloscopes of forces, outputs, cost and task timing, the network, and network files.
+//
+// It reads the engine only through the session's command API and telemetry streams: a
+// display timer drains the streams into storage the widgets own, so neither side ever waits
+// for the other.
+#pragma once
+
+#include <QMainWindow>
+#include <QString>
+#include <QStringList>
+#include <memory>
+#include <optional>
+
+#include "engine/runtime/experiment.h"
+#include "engine/runtime/session.h"
+
+class QAction;
+class QCheckBox;
+class QComboBox;
+class QDoubleSpinBox;
+class QFile;
+class QLabel;
+class QMenu;
+class QPushButton;
+class QSpinBox;
+class QTableWidget;
+class QTextStream;
+class QTimer;
+
+namespace robian {
+
+class NetworkView;
+class Scope;
+class TimingLanes;
+
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+
+ public:
+  explicit MainWindow(const ExperimentConfig& config, QWidget* parent = nullptr);
+  ~MainWindow() override;
+
+  EngineSession& session() { return *session_; }
+
+  // What the File menu's dialogs call; each returns an empty string or the error to show.
+  QString saveNetworkTo(const QString& path);
+  QString loadNetworkFrom(const QString& path);
+  QString startRecording(const QString& path);
+  void stopRecording();
+  bool recording() const { return record_ != nullptr; }
+
+  // The widgets, for tests.
+  Scope* forceScope() const { return forces_; }
+  Scope* outputScope() const { return outputs_; }
+  Scope* costScope() const { return cost_; }
+  Scope* externalScope() const { return external_; }
+  TimingLanes* timingLanes() const { return lanes_; }
+  QDoubleSpinBox* etaBox() const { return eta_; }
+  QSpinBox* windowBox() const { return window_; }
+  QLabel* parameterMessage() const { return parameterMessage_; }
+  QLabel* statusText() const { return status_; }
+  bool hasUnsavedNetwork() const;
+  // Skip the "unsaved network" question on close (tests, --no-prompt).
+  void setPromptOnClose(bool on) { promptOnClose_ = on; }
+
+ public slots:
+  void start();
+  void pause();
+  void stop();
+  void push(int axis, int sign);
+  // Drains the telemetry and refreshes the views (the display timer calls it).
+  void drainTelemetry();
+
+ protected:
+  void closeEvent(QCloseEvent* event) override;
+
+ private:
+  void buildParameterPanel(QWidget* panel);
+  void buildMenus();
+  void applyLearnerSettings();
+  void updateStatus();
+  void updateRecentMenu();
+  void addRecent(const QString& path);
+  void attachReaders();
+
+  ExperimentConfig config_;
+  std::unique_ptr<EngineSession> session_;
+  std::uint64_t generation_ = 0;
+  std::unique_ptr<RecordStream<StepSample>::Reader> samples_;
+  std::unique_ptr<RecordStream<TaskEvent>::Reader> pEvents_, lEvents_;
+  TimingSummary summary_;
+  std::uint64_t appliedAtSave_ = 0;  // learning updates at the last save or load
+  std::uint64_t resetDraws_ = 0;
+  bool promptOnClose_ = true;
+
+  Scope *forces_ = nullptr, *moments_ = nullptr, *outputs_ = nullptr, *cost_ = nullptr, *external_ = nullptr;
+  TimingLanes* lanes_ = nullptr;
+  QTableWidget* timingTable_ = nullptr;
+  NetworkView* network_ = nullptr;
+  QDoubleSpinBox *eta_ = nullptr, *pushAmplitude_ = nullptr, *pushDuration_ = nullptr, *scopeWindow_ = nullptr;
+  QSpinBox* window_ = nullptr;
+  QCheckBox *learn_ = nullptr, *autoPushes_ = nullptr;
+  QComboBox* plant_ = nullptr;
+  QLabel *parameterMessage_ = nullptr, *status_ = nullptr, *stage_ = nullptr, *recordLabel_ = nullptr;
+  QPushButton *startButton_ = nullptr, *pauseButton_ = nullptr, *stopButton_ = nullptr;
+  QMenu* recentMenu_ = nullptr;
+  QTimer* timer_ = nullptr;
+
+  std::unique_ptr<QFile> recordFile_;
+  std::unique_ptr<QTextStream> record_;
+  std::uint64_t lastPropagations_ = 0;
+  double lastStatusTime_ = 0.0, loopRate_ = 0.0;
+  std::uint64_t lostTelemetry_ = 0;
+};
+
+}  // namespace robian

@@ -1,0 +1,95 @@
+// A numerical oscilloscope in the manner of the paper's supervision interface (§5.1, Fig. 9):
+// a Qwt plot of a few channels against time, fed from samples the owner appends, in roll mode
+// over an adjustable window.
+//
+// - Storage: one bounded ring of (t, value) per channel, owned here; nothing grows without
+//   bound however long the engine runs.
+// - Display: refresh() replots at most once per call (the owner calls it on its display
+//   timer); appending only stores.
+// - Pause and resume (togglePause(), also the space bar on the canvas); zooming (left drag) or
+//   panning (right drag) pauses the view and shows "paused" in the corner; double-click on the
+//   canvas resumes.
+// - A cursor (hover) reads out time and the value of every shown channel; clicking a legend
+//   entry shows or hides its channel.
+#pragma once
+
+#include <QString>
+#include <QVector>
+#include <QWidget>
+#include <qwt_plot.h>
+#include <vector>
+
+class QwtPlotCurve;
+class QwtPlotZoomer;
+class QwtPlotPanner;
+class QwtPlotPicker;
+class QwtPlotTextLabel;
+
+namespace robian {
+
+class Scope : public QwtPlot {
+  Q_OBJECT
+
+ public:
+  explicit Scope(const QString& title, const QString& unit, QWidget* parent = nullptr);
+
+  // Adds a channel; returns its index for append().
+  int addChannel(const QString& name, const QColor& color);
+  int channelCount() const { return static_cast<int>(channels_.size()); }
+  const QString& channelName(int channel) const { return channels_[channel].name; }
+
+  void append(int channel, double t, double value);
+  // The samples a channel holds now (oldest first), for tests and export.
+  int sampleCount(int channel) const { return channels_[channel].size; }
+  double latest(int channel) const;
+  // The cursor's text at time t: t, then each shown channel's value there.
+  QString readout(double t) const;
+  // The largest |value| among a channel's samples with time in [t0, t1].
+  double peakIn(int channel, double t0, double t1) const;
+
+  void setWindowSeconds(double seconds);
+  double windowSeconds() const { return window_s_; }
+  void setChannelVisible(int channel, bool on);
+  bool channelVisible(int channel) const;
+
+  bool paused() const { return paused_; }
+  void setPaused(bool paused);
+  void togglePause() { setPaused(!paused_); }
+
+  // Replots the visible range (the newest window in roll mode; the frozen view when paused).
+  void refresh();
+  // The samples in the visible time range, as CSV (time and one column per channel, taken
+  // from the first channel's times; other channels at their nearest earlier sample).
+  QString visibleRangeCsv() const;
+  // A PNG of the plot as shown.
+  bool savePng(const QString& path) const;
+
+  // Dropped points are never counted here: the ring just overwrites its oldest.
+  static constexpr int kCapacity = 12000;  // 2 min at the 100 Hz propagation rate
+
+ signals:
+  void pausedChanged(bool paused);
+
+ protected:
+  bool eventFilter(QObject* object, QEvent* event) override;
+
+ private:
+  struct Channel {
+    QString name;
+    QwtPlotCurve* curve = nullptr;
+    std::vector<double> t, v;  // rings of kCapacity
+    int head = 0, size = 0;    // next write slot, valid samples
+  };
+  void copyVisible(const Channel& c, double t0, double t1, QVector<double>& x, QVector<double>& y) const;
+
+  std::vector<Channel> channels_;
+  double window_s_ = 10.0;
+  double newest_t_ = 0.0;
+  bool paused_ = false;
+  QwtPlotZoomer* zoomer_ = nullptr;
+  QwtPlotPanner* panner_ = nullptr;
+  QwtPlotPicker* picker_ = nullptr;
+  QwtPlotTextLabel* pausedLabel_ = nullptr;
+};
+
+}  // namespace robian
