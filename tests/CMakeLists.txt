@@ -44,6 +44,21 @@ if(ROBIAN_BUILD_GUI)
   target_link_libraries(qwt_render_test PRIVATE Qwt::Qwt Qt6::Widgets Qt6::Test)
   add_test(NAME qwt_render_test COMMAND qwt_render_test)
   set_tests_properties(qwt_render_test PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
+
+  # The workbench under a real X display (Xvfb) when xvfb-run is there, offscreen otherwise.
+  add_executable(workbench_tests widgets/workbench_test.cc)
+  set_target_properties(workbench_tests PROPERTIES AUTOMOC ON)
+  target_include_directories(workbench_tests PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(workbench_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+  target_link_libraries(workbench_tests PRIVATE robian_workbench Qt6::Test robian_warnings)
+  find_program(XVFB_RUN xvfb-run)
+  if(XVFB_RUN)
+    add_test(NAME workbench_tests COMMAND ${XVFB_RUN} -a -s "-screen 0 1600x1000x24" $<TARGET_FILE:workbench_tests>)
+  else()
+    add_test(NAME workbench_tests COMMAND workbench_tests)
+    set_tests_properties(workbench_tests PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
+  endif()
+  set_tests_properties(workbench_tests PROPERTIES TIMEOUT 300)
 endif()
 
 # The real-time engine again, every source built with ThreadSanitizer: the lock-free schemes and

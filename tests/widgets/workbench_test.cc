@@ -1,0 +1,212 @@
+// The workbench driven as a user would, with QTest (under Xvfb in ctest): start and stop,
+// parameters reaching the engine, plots receiving data, a push showing on the force plot,
+// network files through the same code the dialogs use, and bad input.
+#include <QApplication>
+#include <QDir>
+#include <QDoubleSpinBox>
+#include <QFile>
+#include <QLabel>
+#include <QSpinBox>
+#include <QTemporaryDir>
+#include <QtTest/QtTest>
+#include <qwt_interval.h>
+
+#include "app/workbench/main_window.h"
+#include "engine/network_file.h"
+#include "widgets/scope.h"
+#include "widgets/timing_lanes.h"
+
+using robian::MainWindow;
+
+class WorkbenchTest : public QObject {
+  Q_OBJECT
+
+  robian::ExperimentConfig config() {
+    auto c = robian::load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+    c.torso.sensor.force_noise_N = 0.0;
+    return c;
+  }
+  // Lets the engine run and the display timer drain, for about `ms` of wall time.
+  static void runFor(int ms) { QTest::qWait(ms); }
+
+ private slots:
+  void startsStopsAndPlotsReceiveData() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    QVERIFY(!w.session().running());
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(0) > 50, 10000);
+    QVERIFY(w.session().running());
+    QVERIFY(w.outputScope()->sampleCount(0) > 0);
+    QVERIFY(w.costScope()->sampleCount(0) > 0);
+    QTRY_VERIFY_WITH_TIMEOUT(w.timingLanes()->eventCount() > 50, 10000);
+    w.pause();
+    QVERIFY(!w.session().running());
+    const double t = w.session().plant_time();
+    w.stop();
+    QVERIFY(!w.session().running());
+    QCOMPARE(w.session().plant_time(), 0.0);
+    QVERIFY(t > 0.0);
+    // After a stop the plots keep being fed from the new session.
+    const int before = w.forceScope()->sampleCount(0);
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(0) > before + 20, 10000);
+    w.pause();
+  }
+
+  void learningParametersReachTheEngineWhileItRuns() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.session().controller().counters().applied.load() > 2, 10000);
+    const auto propagations = w.session().controller().counters().propagations.load();
+    w.windowBox()->setValue(25);
+    w.etaBox()->setValue(0.004);
+    QTRY_COMPARE_WITH_TIMEOUT(w.session().controller().effective_window(), 25, 5000);
+    QTRY_COMPARE_WITH_TIMEOUT(w.session().controller().effective_eta(), 0.004, 5000);
+    QVERIFY(w.session().running());  // never stopped
+    QVERIFY(w.session().controller().counters().propagations.load() > propagations);
+    // The status bar shows what the learner uses.
+    QTRY_VERIFY_WITH_TIMEOUT(w.statusText()->text().contains("W_T 25"), 5000);
+    w.pause();
+  }
+
+  void invalidValuesCannotBeEntered() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.windowBox()->setValue(0);
+    QCOMPARE(w.windowBox()->value(), 1);  // clamped by the box's range
+    w.windowBox()->setValue(100000);
+    QCOMPARE(w.windowBox()->value(), w.session().controller().config().max_window);
+    w.etaBox()->setValue(-1.0);
+    QVERIFY(w.etaBox()->value() > 0.0);
+    QVERIFY(w.parameterMessage()->text().isEmpty());
+  }
+
+  void aPushShowsOnTheForcePlot() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    w.session().set_scheduled_pushes(false);
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.session().plant_time() > 0.5, 10000);
+    runFor(300);
+    const double quiet_from = w.session().plant_time() - 0.3;
+    const double before = w.forceScope()->peakIn(2, quiet_from, 1e9);
+    w.push(2, +1);  // +Z, 15 N for 0.3 s
+    QTRY_VERIFY_WITH_TIMEOUT(w.externalScope()->peakIn(2, quiet_from, 1e9) > 14.0, 10000);
+    QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->peakIn(2, quiet_from, 1e9) > before + 5.0, 10000);
+    w.pause();
+  }
+
+  void networksSaveAndLoadThroughTheDialogsCode() {
+    QTemporaryDir dir;
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.session().controller().counters().applied.load() > 3, 10000);
+    w.pause();
+    QVERIFY(w.hasUnsavedNetwork());
+    const QString path = dir.filePath("net.json");
+    QCOMPARE(w.saveNetworkTo(path), QString());
+    QVERIFY(!w.hasUnsavedNetwork());
+    const robian::NetworkDocument saved = robian::load_network(path.toStdString());
+    QVERIFY(saved.parameters == w.session().controller().parameters());
+
+    // Load it into a fresh window and steer with it frozen.
+    MainWindow other(config());
+    other.setPromptOnClose(false);
+    QCOMPARE(other.loadNetworkFrom(path), QString());
+    other.session().controller().set_learning(false);
+    other.start();
+    QTRY_VERIFY_WITH_TIMEOUT(other.session().controller().parameters() == saved.parameters, 10000);
+    other.pause();
+  }
+
+  void aBadNetworkFileShowsTheErrorAndChangesNothing() {
+    QTemporaryDir dir;
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.session().controller().counters().applied.load() > 2, 10000);
+    const auto propagations = w.session().controller().counters().propagations.load();
+    const QString bad = dir.filePath("bad.json");
+    {
+      QFile f(bad);
+      QVERIFY(f.open(QIODevice::WriteOnly));
+      f.write("{\"format\": \"robian-ctrnn\", \"version\": 1, \"dt\": 0.01");
+    }
+    const QString error = w.loadNetworkFrom(bad);
+    QVERIFY2(error.contains("bad.json"), qPrintable(error));
+    QVERIFY(w.session().running());  // the experiment goes on
+    QTRY_VERIFY_WITH_TIMEOUT(w.session().controller().counters().propagations.load() > propagations + 5, 5000);
+    // A network of another shape is refused too.
+    robian::NetworkDocument other;
+    other.spec = robian::NetworkSpec{robian::Topology{6, 8, 3}, robian::Activation::kTanh, 0.01};
+    other.parameters = robian::initial_parameters(other.spec, robian::InitRanges{}, 1);
+    robian::save_network(dir.filePath("other.json").toStdString(), other);
+    QVERIFY(w.loadNetworkFrom(dir.filePath("other.json")).contains("6-8-3"));
+    QVERIFY(!w.loadNetworkFrom(dir.filePath("missing.json")).isEmpty());
+    w.pause();
+  }
+
+  void recordsTheTraceColumnsAndExportsThePlots() {
+    QTemporaryDir dir;
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    QCOMPARE(w.startRecording(dir.filePath("rec.csv")), QString());
+    QVERIFY(w.recording());
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(0) > 30, 10000);
+    w.pause();
+    w.drainTelemetry();
+    w.stopRecording();
+    QFile f(dir.filePath("rec.csv"));
+    QVERIFY(f.open(QIODevice::ReadOnly));
+    const QList<QByteArray> lines = f.readAll().split('\n');
+    QVERIFY(lines.front().startsWith("time,fx,fy,fz,mx,my,mz,out_x"));
+    QVERIFY(lines.size() > 30);
+    QCOMPARE(lines[1].split(',').size(), lines[0].split(',').size());
+    QVERIFY(w.startRecording(dir.filePath("no/such/dir/rec.csv")).contains("rec.csv"));
+    QVERIFY(!w.recording());
+    QVERIFY(w.forceScope()->savePng(dir.filePath("forces.png")));
+    QVERIFY(QImage(dir.filePath("forces.png")).width() > 100);
+    QVERIFY(w.forceScope()->visibleRangeCsv().startsWith("time,F_X,F_Y,F_Z\n"));
+  }
+
+  void scopesPauseOnZoomAndResumeOnDoubleClick() {
+    robian::Scope scope("test", "N");
+    scope.addChannel("a", Qt::red);
+    scope.setWindowSeconds(5.0);
+    for (int i = 0; i < 500; ++i) scope.append(0, i * 0.01, std::sin(i * 0.05));
+    scope.resize(400, 300);
+    scope.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&scope));
+    scope.refresh();
+    QVERIFY(!scope.paused());
+    QWidget* canvas = scope.canvas();
+    QTest::mousePress(canvas, Qt::LeftButton, {}, QPoint(100, 100));
+    QTest::mouseMove(canvas, QPoint(200, 180));
+    QTest::mouseRelease(canvas, Qt::LeftButton, {}, QPoint(200, 180));
+    QVERIFY(scope.paused());
+    const auto frozen = scope.axisInterval(QwtAxis::XBottom);
+    for (int i = 500; i < 800; ++i) scope.append(0, i * 0.01, 0.0);
+    scope.refresh();
+    QCOMPARE(scope.axisInterval(QwtAxis::XBottom).maxValue(), frozen.maxValue());  // the view stays
+    QTest::mouseDClick(canvas, Qt::LeftButton, {}, QPoint(150, 150));
+    QVERIFY(!scope.paused());
+    QCOMPARE(scope.axisInterval(QwtAxis::XBottom).maxValue(), 7.99);  // back to the newest window
+    scope.setChannelVisible(0, false);
+    QVERIFY(!scope.channelVisible(0));
+    // The ring is bounded.
+    for (int i = 0; i < 3 * robian::Scope::kCapacity; ++i) scope.append(0, 8.0 + i * 0.01, 1.0);
+    QCOMPARE(scope.sampleCount(0), robian::Scope::kCapacity);
+  }
+};
+
+QTEST_MAIN(WorkbenchTest)
+#include "workbench_test.moc"
