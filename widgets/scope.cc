@@ -6,6 +6,7 @@
 #include <qwt_plot_canvas.h>
 #include <qwt_plot_curve.h>
 #include <qwt_plot_grid.h>
+#include <qwt_plot_marker.h>
 #include <qwt_plot_panner.h>
 #include <qwt_plot_picker.h>
 #include <qwt_plot_renderer.h>
@@ -150,6 +151,25 @@ double Scope::peakIn(int channel, double t0, double t1) const {
     if (c.t[k] >= t0 && c.t[k] <= t1) peak = std::max(peak, std::abs(c.v[k]));
   }
   return peak;
+}
+
+void Scope::addMarker(double t, const QString& label) {
+  constexpr std::size_t kMaxMarkers = 32;
+  if (markers_.size() == kMaxMarkers) {
+    markers_.front()->detach();
+    delete markers_.front();
+    markers_.erase(markers_.begin());
+  }
+  auto* m = new QwtPlotMarker;
+  m->setLineStyle(QwtPlotMarker::VLine);
+  m->setLinePen(QColor(255, 255, 255, 160), 1, Qt::DashLine);
+  m->setXValue(t);
+  QwtText text(label);
+  text.setColor(QColor(230, 230, 230));
+  m->setLabel(text);
+  m->setLabelAlignment(Qt::AlignRight | Qt::AlignTop);
+  m->attach(this);
+  markers_.push_back(m);
 }
 
 void Scope::setWindowSeconds(double seconds) {

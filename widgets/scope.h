@@ -24,6 +24,7 @@ class QwtPlotZoomer;
 class QwtPlotPanner;
 class QwtPlotPicker;
 class QwtPlotTextLabel;
+class QwtPlotMarker;
 
 namespace robian {
 
@@ -46,6 +47,10 @@ class Scope : public QwtPlot {
   QString readout(double t) const;
   // The largest |value| among a channel's samples with time in [t0, t1].
   double peakIn(int channel, double t0, double t1) const;
+
+  // A vertical line at time t with a label (a settings change, a stage); the oldest go first.
+  void addMarker(double t, const QString& label);
+  int markerCount() const { return static_cast<int>(markers_.size()); }
 
   void setWindowSeconds(double seconds);
   double windowSeconds() const { return window_s_; }
@@ -83,6 +88,7 @@ class Scope : public QwtPlot {
   void copyVisible(const Channel& c, double t0, double t1, QVector<double>& x, QVector<double>& y) const;
 
   std::vector<Channel> channels_;
+  std::vector<QwtPlotMarker*> markers_;
   double window_s_ = 10.0;
   double newest_t_ = 0.0;
   bool paused_ = false;

@@ -3,7 +3,7 @@
 //
 //   robian-workbench [--config EXPERIMENT.json] [--start] [--screenshot FILE --after S]
 //
-// --start begins at once (demonstrations, checks); --screenshot saves a PNG of the window after
+// --start begins the experiment of §6 at once (demonstrations, checks); --screenshot saves a PNG of the window after
 // S seconds and quits (the README's screenshot is made this way, on Xvfb).
 #include <QApplication>
 #include <QCommandLineParser>
@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
   }
   robian::MainWindow window(experiment);
   window.show();
-  if (parser.isSet(start)) window.start();
+  if (parser.isSet(start)) window.runExperiment();
   if (parser.isSet(screenshot)) {
     window.setPromptOnClose(false);
     bool ok = false;

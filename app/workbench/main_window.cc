@@ -83,6 +83,7 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
     outputs_->addChannel(QString("position %1").arg(kAxisName[a]), kAxisColor[a].darker(170));
   }
   cost_->addChannel("cost", QColor(255, 220, 90));
+  cost_->addChannel("windowed E (x 100)", QColor(255, 120, 255));
   grid->addWidget(forces_, 0, 0);
   grid->addWidget(outputs_, 0, 1);
   grid->addWidget(external_, 1, 0);
@@ -165,8 +166,14 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
     session_->controller().replace_parameters(initial_parameters(spec, config_.init, config_.seed + ++resetDraws_));
   });
   runLayout->addWidget(reset, 2, 0, 1, 3);
+  auto* experiment = new QPushButton("Run the experiment (§6)");
+  experiment->setToolTip(QString("From rest: stand %1 s, learn %2 s, then steer with the network frozen")
+                             .arg(config_.stand_s)
+                             .arg(config_.learn_s));
+  connect(experiment, &QPushButton::clicked, this, &MainWindow::runExperiment);
+  runLayout->addWidget(experiment, 3, 0, 1, 3);
   stage_ = new QLabel;
-  runLayout->addWidget(stage_, 3, 0, 1, 3);
+  runLayout->addWidget(stage_, 4, 0, 1, 3);
   layout->addWidget(run);
 
   auto* algorithm = new QGroupBox("Algorithm (§3, Table III)");
@@ -332,6 +339,7 @@ void MainWindow::pause() {
 }
 
 void MainWindow::stop() {
+  stage_state_ = Stage::kFree;
   session_->stop();
   attachReaders();
   lastPropagations_ = 0;
@@ -341,6 +349,31 @@ void MainWindow::stop() {
   session_->controller().set_learning(learn_->isChecked());
   session_->set_scheduled_pushes(autoPushes_->isChecked());
   updateStatus();
+}
+
+void MainWindow::runExperiment() {
+  stop();
+  learn_->setChecked(false);  // stand still first
+  autoPushes_->setChecked(true);
+  stage_state_ = Stage::kStand;
+  start();
+}
+
+void MainWindow::advanceStage() {
+  const double t = session_->plant_time();
+  if (stage_state_ == Stage::kStand && t >= config_.stand_s) {
+    learn_->setChecked(true);
+    stage_state_ = Stage::kLearn;
+    markSettingsChange("learning on");
+  } else if (stage_state_ == Stage::kLearn && t >= config_.stand_s + config_.learn_s) {
+    learn_->setChecked(false);
+    stage_state_ = Stage::kSteer;
+    markSettingsChange("frozen: steering");
+  }
+}
+
+void MainWindow::markSettingsChange(const QString& text) {
+  for (Scope* scope : {forces_, outputs_, cost_}) scope->addMarker(session_->plant_time(), text);
 }
 
 void MainWindow::push(int axis, int sign) {
@@ -361,7 +394,20 @@ void MainWindow::applyLearnerSettings() {
 
 void MainWindow::drainTelemetry() {
   if (session_->generation() != generation_) attachReaders();
-  samples_->drain([this](const StepSample& s) {
+  advanceStage();
+  const int window = std::max(1, session_->controller().effective_window());
+  if (window != appliedWindow_ || session_->controller().effective_eta() != appliedEta_) {
+    if (appliedWindow_ != 0)
+      markSettingsChange(QString("W_T %1, eta %2").arg(window).arg(session_->controller().effective_eta()));
+    appliedWindow_ = window;
+    appliedEta_ = session_->controller().effective_eta();
+    costWindow_.assign(static_cast<std::size_t>(window), 0.0);
+    costNext_ = 0;
+    costSum_ = 0.0;
+  }
+  const double dt = session_->controller().config().spec.dt;
+  const int stage = stage_state_ == Stage::kStand ? 0 : session_->controller().learning() ? 1 : 2;
+  samples_->drain([this, dt, stage](const StepSample& s) {
     for (int a = 0; a < 3; ++a) {
       forces_->append(a, s.time, s.force[a]);
       moments_->append(a, s.time, s.moment[a]);
@@ -370,8 +416,12 @@ void MainWindow::drainTelemetry() {
       outputs_->append(2 * a + 1, s.time, s.position[a]);
     }
     cost_->append(0, s.time, s.cost);
+    costSum_ += s.cost - costWindow_[costNext_];
+    costWindow_[costNext_] = s.cost;
+    costNext_ = (costNext_ + 1) % costWindow_.size();
+    cost_->append(1, s.time, 100.0 * dt * costSum_);
     if (record_) {
-      *record_ << QString::number(s.time, 'f', 4) << ",";
+      *record_ << QString::number(s.time, 'f', 4) << "," << stage << ",";
       for (const auto* v : {&s.force, &s.moment, &s.output, &s.target, &s.position, &s.external})
         *record_ << (*v)[0] << "," << (*v)[1] << "," << (*v)[2] << ",";
       *record_ << s.cost << "," << s.version << "\n";
@@ -402,7 +452,13 @@ void MainWindow::updateStatus() {
   startButton_->setEnabled(!running);
   pauseButton_->setEnabled(running);
   const QString learning = session_->controller().learning() ? "learning" : "frozen (steering)";
-  stage_->setText(QString("<b>%1</b>, %2").arg(running ? "running" : "stopped", learning));
+  QString stage;
+  const double now_t = session_->plant_time();
+  if (stage_state_ == Stage::kStand) stage = QString("<br>experiment: stand %1 / %2 s").arg(now_t, 0, 'f', 1).arg(config_.stand_s);
+  if (stage_state_ == Stage::kLearn)
+    stage = QString("<br>experiment: learning %1 / %2 s").arg(now_t - config_.stand_s, 0, 'f', 1).arg(config_.learn_s);
+  if (stage_state_ == Stage::kSteer) stage = "<br>experiment: steering, network frozen";
+  stage_->setText(QString("<b>%1</b>, %2%3").arg(running ? "running" : "stopped", learning, stage));
   QString text = QString("t = %1 s   P: %2 Hz   W_T %3, eta %4   updates %5   deadline misses %6   dropped telemetry %7")
                      .arg(session_->plant_time(), 0, 'f', 1)
                      .arg(loopRate_, 0, 'f', 0)
@@ -485,8 +541,8 @@ QString MainWindow::startRecording(const QString& path) {
   }
   record_ = std::make_unique<QTextStream>(recordFile_.get());
   record_->setRealNumberPrecision(6);
-  // The same columns as robian run's trace.csv, without the stage (a live session has none).
-  *record_ << "time,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,pos_x,pos_y,pos_z,"
+  // The same columns as robian run's trace.csv (stage: 0 stand, 1 learning, 2 frozen).
+  *record_ << "time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,pos_x,pos_y,pos_z,"
               "ext_x,ext_y,ext_z,cost,version\n";
   recordLabel_->setText("REC " + QFileInfo(path).fileName());
   recordLabel_->show();

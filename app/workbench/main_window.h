@@ -61,6 +61,8 @@ class MainWindow : public QMainWindow {
   QSpinBox* windowBox() const { return window_; }
   QLabel* parameterMessage() const { return parameterMessage_; }
   QLabel* statusText() const { return status_; }
+  enum class Stage { kFree, kStand, kLearn, kSteer };
+  Stage stage() const { return stage_state_; }
   bool hasUnsavedNetwork() const;
   // Skip the "unsaved network" question on close (tests, --no-prompt).
   void setPromptOnClose(bool on) { promptOnClose_ = on; }
@@ -69,6 +71,9 @@ class MainWindow : public QMainWindow {
   void start();
   void pause();
   void stop();
+  // The experiment of §6 from the start: stand (learning off), learn, then steer frozen, with
+  // the stages' lengths from the experiment file. Start/Pause/Stop still apply.
+  void runExperiment();
   void push(int axis, int sign);
   // Drains the telemetry and refreshes the views (the display timer calls it).
   void drainTelemetry();
@@ -84,6 +89,8 @@ class MainWindow : public QMainWindow {
   void updateRecentMenu();
   void addRecent(const QString& path);
   void attachReaders();
+  void advanceStage();
+  void markSettingsChange(const QString& text);
 
   ExperimentConfig config_;
   std::unique_ptr<EngineSession> session_;
@@ -113,6 +120,13 @@ class MainWindow : public QMainWindow {
   std::uint64_t lastPropagations_ = 0;
   double lastStatusTime_ = 0.0, loopRate_ = 0.0;
   std::uint64_t lostTelemetry_ = 0;
+  Stage stage_state_ = Stage::kFree;
+  // Windowed E: the cost summed over the last W_T propagation steps, times dt.
+  std::vector<double> costWindow_;
+  std::size_t costNext_ = 0;
+  double costSum_ = 0.0;
+  int appliedWindow_ = 0;
+  double appliedEta_ = 0.0;
 };
 
 }  // namespace robian

@@ -168,7 +168,9 @@ class WorkbenchTest : public QObject {
     QFile f(dir.filePath("rec.csv"));
     QVERIFY(f.open(QIODevice::ReadOnly));
     const QList<QByteArray> lines = f.readAll().split('\n');
-    QVERIFY(lines.front().startsWith("time,fx,fy,fz,mx,my,mz,out_x"));
+    // The columns of robian run's trace.csv.
+    QCOMPARE(lines.front(), QByteArray("time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,"
+                                       "pos_x,pos_y,pos_z,ext_x,ext_y,ext_z,cost,version"));
     QVERIFY(lines.size() > 30);
     QCOMPARE(lines[1].split(',').size(), lines[0].split(',').size());
     QVERIFY(w.startRecording(dir.filePath("no/such/dir/rec.csv")).contains("rec.csv"));
@@ -176,6 +178,25 @@ class WorkbenchTest : public QObject {
     QVERIFY(w.forceScope()->savePng(dir.filePath("forces.png")));
     QVERIFY(QImage(dir.filePath("forces.png")).width() > 100);
     QVERIFY(w.forceScope()->visibleRangeCsv().startsWith("time,F_X,F_Y,F_Z\n"));
+  }
+
+  void theExperimentGoesThroughItsStages() {
+    auto c = config();
+    c.stand_s = 0.3;
+    c.learn_s = 0.6;
+    MainWindow w(c);
+    w.setPromptOnClose(false);
+    w.show();
+    w.runExperiment();
+    QCOMPARE(w.stage(), MainWindow::Stage::kStand);
+    QVERIFY(!w.session().controller().learning());
+    QTRY_COMPARE_WITH_TIMEOUT(w.stage(), MainWindow::Stage::kLearn, 10000);
+    QVERIFY(w.session().controller().learning());
+    QTRY_COMPARE_WITH_TIMEOUT(w.stage(), MainWindow::Stage::kSteer, 10000);
+    QVERIFY(!w.session().controller().learning());
+    QVERIFY(w.session().controller().counters().applied.load() > 0);
+    QVERIFY(w.forceScope()->markerCount() >= 2);  // the stage changes show on the plots
+    w.pause();
   }
 
   void scopesPauseOnZoomAndResumeOnDoubleClick() {
