@@ -19,6 +19,7 @@
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QPushButton>
+#include <QScrollArea>
 #include <QSettings>
 #include <QShortcut>
 #include <QSpinBox>
@@ -48,11 +49,6 @@ double wall_seconds() {
   return duration<double>(steady_clock::now().time_since_epoch()).count();
 }
 
-QLabel* readonly(const QString& text) {
-  auto* l = new QLabel(text);
-  l->setTextInteractionFlags(Qt::TextSelectableByMouse);
-  return l;
-}
 
 }  // namespace
 
@@ -63,7 +59,12 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   auto* splitter = new QSplitter;
   auto* panel = new QWidget;
   buildParameterPanel(panel);
-  splitter->addWidget(panel);
+  auto* scroll = new QScrollArea;  // the panel is taller than small screens
+  scroll->setWidget(panel);
+  scroll->setWidgetResizable(true);
+  scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  scroll->setMinimumWidth(panel->sizeHint().width() + 24);
+  splitter->addWidget(scroll);
 
   auto* tabs = new QTabWidget;
   auto* scopes = new QWidget;
@@ -176,14 +177,8 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   runLayout->addWidget(stage_, 4, 0, 1, 3);
   layout->addWidget(run);
 
-  auto* algorithm = new QGroupBox("Algorithm (§3, Table III)");
+  auto* algorithm = new QGroupBox("Learning, live (§3.2)");
   auto* form = new QFormLayout(algorithm);
-  form->addRow("topology", readonly(QString("%1-%2-%3 (%4 neurons)")
-                                        .arg(k.spec.topology.inputs)
-                                        .arg(k.spec.topology.hidden)
-                                        .arg(k.spec.topology.outputs)
-                                        .arg(k.spec.topology.size())));
-  form->addRow("activation", readonly(QString::fromUtf8(to_string(k.spec.activation).data())));
   eta_ = new QDoubleSpinBox;
   eta_->setDecimals(6);
   eta_->setRange(1e-6, 10.0);
@@ -202,17 +197,8 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   parameterMessage_->setWordWrap(true);
   parameterMessage_->setStyleSheet("color: #c0392b;");
   form->addRow(parameterMessage_);
-  form->addRow("propagation period", readonly(QString("%1 ms").arg(config_.schedule.propagation_period_s() * 1e3)));
-  form->addRow("learning period", readonly(QString("%1 ms").arg(config_.schedule.learning_period_s() * 1e3)));
-  form->addRow("initial weights", readonly(QString("[%1, %2]").arg(config_.init.weight_min).arg(config_.init.weight_max)));
-  form->addRow("initial T", readonly(QString("]dt, %1 s]").arg(config_.init.tau_max)));
-  form->addRow("error injection", readonly(QString::fromUtf8(to_string(k.error_mode).data()) +
-                                            QString(", gains %1 %2 %3, forces / %4 N")
-                                                .arg(k.error_gain[0])
-                                                .arg(k.error_gain[1])
-                                                .arg(k.error_gain[2])
-                                                .arg(k.force_scale_N)));
   layout->addWidget(algorithm);
+  layout->addWidget(buildSetupPanel());
 
   auto* plant = new QGroupBox("Plant");
   auto* plantForm = new QFormLayout(plant);
@@ -271,6 +257,120 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   viewForm->addRow(pauseAll);
   layout->addWidget(view);
   layout->addStretch(1);
+}
+
+// The parameters that shape the network and its schedule: edited here, applied together by
+// Apply, which restarts the session (a different network cannot take over a running one).
+QWidget* MainWindow::buildSetupPanel() {
+  const ControllerConfig& k = config_.controller;
+  auto* box = new QGroupBox("Network and schedule (Apply restarts)");
+  auto* form = new QFormLayout(box);
+  setup_.hidden = new QSpinBox;
+  setup_.hidden->setRange(0, 200);
+  setup_.hidden->setValue(k.spec.topology.hidden);
+  form->addRow("hidden neurons (6 in, 3 out)", setup_.hidden);
+  setup_.activation = new QComboBox;
+  setup_.activation->addItems({"tanh", "logistic"});
+  setup_.activation->setCurrentText(QString::fromUtf8(to_string(k.spec.activation).data()));
+  form->addRow("activation", setup_.activation);
+  setup_.propagation = new QSpinBox;
+  setup_.propagation->setRange(1, 100);
+  setup_.propagation->setSuffix(" ms");
+  setup_.propagation->setValue(config_.schedule.sensor_per_propagation);
+  setup_.propagation->setToolTip("A whole number of 1 ms sensor periods");
+  form->addRow("propagation period", setup_.propagation);
+  setup_.learning = new QSpinBox;
+  setup_.learning->setRange(1, 1000);
+  setup_.learning->setSuffix(" x P");
+  setup_.learning->setValue(config_.schedule.propagation_per_learning);
+  setup_.learning->setToolTip("A whole number of propagation periods (1: learn after every P)");
+  form->addRow("learning period", setup_.learning);
+  auto range = [](double lo, double hi, double value, int decimals) {
+    auto* b = new QDoubleSpinBox;
+    b->setDecimals(decimals);
+    b->setRange(lo, hi);
+    b->setValue(value);
+    return b;
+  };
+  setup_.weightMin = range(-100, 100, config_.init.weight_min, 2);
+  setup_.weightMax = range(-100, 100, config_.init.weight_max, 2);
+  auto* weights = new QHBoxLayout;
+  weights->addWidget(setup_.weightMin);
+  weights->addWidget(setup_.weightMax);
+  form->addRow("initial weights", weights);
+  setup_.tauMax = range(0.002, 100, config_.init.tau_max, 3);
+  setup_.tauMax->setSuffix(" s");
+  form->addRow("initial T up to", setup_.tauMax);
+  setup_.seed = new QSpinBox;
+  setup_.seed->setRange(0, 1000000);
+  setup_.seed->setValue(static_cast<int>(config_.seed));
+  form->addRow("seed", setup_.seed);
+  setup_.errorMode = new QComboBox;
+  setup_.errorMode->addItems({"paper", "sensitivity"});
+  setup_.errorMode->setCurrentText(QString::fromUtf8(to_string(k.error_mode).data()));
+  setup_.errorMode->setToolTip("paper: e = F (eq. 4); sensitivity: F weighted by the position loop's response");
+  form->addRow("error injection", setup_.errorMode);
+  auto* gains = new QHBoxLayout;
+  for (int a = 0; a < 3; ++a) {
+    setup_.gain[a] = range(-100, 100, k.error_gain[a], 3);
+    gains->addWidget(setup_.gain[a]);
+  }
+  form->addRow("gains X Y Z", gains);
+  setup_.forceScale = range(0.1, 1000, k.force_scale_N, 1);
+  setup_.forceScale->setSuffix(" N");
+  form->addRow("force input scale", setup_.forceScale);
+  auto* apply = new QPushButton("Apply (restarts)");
+  connect(apply, &QPushButton::clicked, this, [this] {
+    if (const QString error = applySetup(); !error.isEmpty()) setup_.message->setText(error);
+  });
+  form->addRow(apply);
+  setup_.message = new QLabel;
+  setup_.message->setWordWrap(true);
+  setup_.message->setStyleSheet("color: #c0392b;");
+  form->addRow(setup_.message);
+  return box;
+}
+
+QString MainWindow::applySetup() {
+  ExperimentConfig c = config_;
+  ControllerConfig& k = c.controller;
+  k.spec.topology.hidden = setup_.hidden->value();
+  k.spec.activation = parse_activation(setup_.activation->currentText().toStdString());
+  c.schedule.sensor_per_propagation = setup_.propagation->value();
+  c.schedule.propagation_per_learning = setup_.learning->value();
+  k.spec.dt = c.schedule.propagation_period_s();
+  k.sensor_steps_per_propagation = c.schedule.sensor_per_propagation;
+  c.init.weight_min = setup_.weightMin->value();
+  c.init.weight_max = setup_.weightMax->value();
+  c.init.tau_max = setup_.tauMax->value();
+  c.seed = static_cast<std::uint64_t>(setup_.seed->value());
+  c.pushes.seed = c.seed;
+  k.error_mode = parse_error_mode(setup_.errorMode->currentText().toStdString());
+  for (int a = 0; a < 3; ++a) k.error_gain[a] = setup_.gain[a]->value();
+  k.force_scale_N = setup_.forceScale->value();
+  k.learner.eta = eta_->value();
+  k.learner.window = window_->value();
+  std::unique_ptr<EngineSession> next;
+  try {
+    c.validate();
+    next = std::make_unique<EngineSession>(c);  // checks everything before the old one stops
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+  session_->pause();
+  session_ = std::move(next);
+  config_ = c;
+  stage_state_ = Stage::kFree;
+  attachReaders();
+  appliedAtSave_ = 0;
+  appliedWindow_ = 0;
+  session_->controller().set_learning(learn_->isChecked());
+  session_->set_scheduled_pushes(autoPushes_->isChecked());
+  network_->setParameters(session_->controller().config().spec, session_->controller().parameters());
+  setup_.message->clear();
+  statusBar()->showMessage("applied: a fresh network, the torso at rest; press Start", 5000);
+  updateStatus();
+  return {};
 }
 
 void MainWindow::buildMenus() {

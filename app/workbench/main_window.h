@@ -61,6 +61,17 @@ class MainWindow : public QMainWindow {
   QSpinBox* windowBox() const { return window_; }
   QLabel* parameterMessage() const { return parameterMessage_; }
   QLabel* statusText() const { return status_; }
+  // Applies the setup panel (network shape, periods, initialisation, error injection): a new
+  // session, or the error to show with nothing changed.
+  QString applySetup();
+  struct SetupEditors {
+    QSpinBox *hidden = nullptr, *propagation = nullptr, *learning = nullptr, *seed = nullptr;
+    QComboBox *activation = nullptr, *errorMode = nullptr;
+    QDoubleSpinBox *weightMin = nullptr, *weightMax = nullptr, *tauMax = nullptr, *forceScale = nullptr;
+    QDoubleSpinBox* gain[3] = {nullptr, nullptr, nullptr};
+    QLabel* message = nullptr;
+  };
+  SetupEditors& setup() { return setup_; }
   enum class Stage { kFree, kStand, kLearn, kSteer };
   Stage stage() const { return stage_state_; }
   bool hasUnsavedNetwork() const;
@@ -83,6 +94,7 @@ class MainWindow : public QMainWindow {
 
  private:
   void buildParameterPanel(QWidget* panel);
+  QWidget* buildSetupPanel();
   void buildMenus();
   void applyLearnerSettings();
   void updateStatus();
@@ -113,6 +125,7 @@ class MainWindow : public QMainWindow {
   QLabel *parameterMessage_ = nullptr, *status_ = nullptr, *stage_ = nullptr, *recordLabel_ = nullptr;
   QPushButton *startButton_ = nullptr, *pauseButton_ = nullptr, *stopButton_ = nullptr;
   QMenu* recentMenu_ = nullptr;
+  SetupEditors setup_;
   QTimer* timer_ = nullptr;
 
   std::unique_ptr<QFile> recordFile_;

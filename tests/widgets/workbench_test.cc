@@ -2,6 +2,7 @@
 // parameters reaching the engine, plots receiving data, a push showing on the force plot,
 // network files through the same code the dialogs use, and bad input.
 #include <QApplication>
+#include <QComboBox>
 #include <QDir>
 #include <QDoubleSpinBox>
 #include <QFile>
@@ -178,6 +179,32 @@ class WorkbenchTest : public QObject {
     QVERIFY(w.forceScope()->savePng(dir.filePath("forces.png")));
     QVERIFY(QImage(dir.filePath("forces.png")).width() > 100);
     QVERIFY(w.forceScope()->visibleRangeCsv().startsWith("time,F_X,F_Y,F_Z\n"));
+  }
+
+  void theSetupAppliesAsAWholeOrNotAtAll() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.setup().hidden->setValue(8);
+    w.setup().propagation->setValue(5);
+    w.setup().errorMode->setCurrentText("sensitivity");
+    QCOMPARE(w.applySetup(), QString());
+    QCOMPARE(w.session().controller().config().spec.topology.hidden, 8);
+    QCOMPARE(w.session().controller().config().spec.dt, 0.005);
+    QCOMPARE(w.session().controller().config().error_mode, robian::ErrorMode::kSensitivity);
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(0) > 20, 10000);
+    w.pause();
+    // A bad combination: initial T must exceed dt (5 ms); nothing changes.
+    w.setup().hidden->setValue(3);
+    w.setup().tauMax->setValue(0.004);
+    const QString error = w.applySetup();
+    QVERIFY2(!error.isEmpty(), "expected an error");
+    QCOMPARE(w.session().controller().config().spec.topology.hidden, 8);
+    w.setup().weightMin->setValue(3.0);
+    w.setup().weightMax->setValue(-3.0);
+    w.setup().tauMax->setValue(1.0);
+    QVERIFY(!w.applySetup().isEmpty());
+    QCOMPARE(w.session().controller().config().spec.topology.hidden, 8);
   }
 
   void theExperimentGoesThroughItsStages() {
