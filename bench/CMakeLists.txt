@@ -4,3 +4,9 @@ target_link_libraries(engine_bench PRIVATE robian_engine benchmark::benchmark ro
 add_executable(plant_bench plant_bench.cc)
 target_link_libraries(plant_bench PRIVATE robian_plant benchmark::benchmark robian_warnings)
 target_compile_definitions(plant_bench PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+
+if(ROBIAN_BUILD_GUI)
+  add_executable(workbench_bench workbench_bench.cc)
+  target_compile_definitions(workbench_bench PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+  target_link_libraries(workbench_bench PRIVATE robian_workbench robian_warnings)
+endif()

@@ -40,11 +40,15 @@ void NetworkView::paintEvent(QPaintEvent*) {
   painter.drawText(QRectF(margin + (n + 1) * cell, 2, cell, margin - 4), Qt::AlignCenter, "b");
   painter.drawText(QRectF(margin + (n + 2) * cell, 2, cell, margin - 4), Qt::AlignCenter, "T");
   const int inputs = spec_.topology.inputs, hidden = spec_.topology.hidden;
+  auto name = [&](int i) {  // neurons: inputs, hidden, outputs
+    return i < inputs ? QString("i%1").arg(i) : i < inputs + hidden ? QString("h%1").arg(i - inputs)
+                                                                     : QString("o%1").arg(i - inputs - hidden);
+  };
+  if (cell >= 14)
+    for (int j = 0; j < n; ++j)
+      painter.drawText(QRectF(margin + j * cell, margin + n * cell + 16, cell, 14), Qt::AlignCenter, name(j));
   for (int i = 0; i < n; ++i) {
-    // Rows labelled by neuron: inputs, hidden, outputs.
-    const QString label = i < inputs ? QString("i%1").arg(i) : i < inputs + hidden ? QString("h%1").arg(i - inputs)
-                                                                               : QString("o%1").arg(i - inputs - hidden);
-    painter.drawText(QRectF(0, margin + i * cell, margin - 2, cell), Qt::AlignRight | Qt::AlignVCenter, label);
+    painter.drawText(QRectF(0, margin + i * cell, margin - 2, cell), Qt::AlignRight | Qt::AlignVCenter, name(i));
     for (int j = 0; j < n; ++j)
       painter.fillRect(QRectF(margin + j * cell, margin + i * cell, cell - 1, cell - 1), diverging(w(i, j) / scale));
     painter.fillRect(QRectF(margin + (n + 1) * cell, margin + i * cell, cell - 1, cell - 1),

@@ -26,7 +26,8 @@ int main(int argc, char** argv) {
   QCommandLineOption screenshot("screenshot", "save a PNG of the window and quit", "file");
   QCommandLineOption after("after", "seconds before --screenshot", "seconds", "5");
   QCommandLineOption pushAt("push-at", "with --screenshot: a +X push of 15 N this many seconds in", "seconds");
-  parser.addOptions({config, start, screenshot, after, pushAt});
+  QCommandLineOption tab("tab", "show this tab (0 oscilloscopes, 1 moments, 2 task timing, 3 network)", "index", "0");
+  parser.addOptions({config, start, screenshot, after, pushAt, tab});
   parser.process(app);
 
   robian::ExperimentConfig experiment;
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
   }
   robian::MainWindow window(experiment);
   window.show();
+  window.showTab(parser.value(tab).toInt());
   if (parser.isSet(start)) window.runExperiment();
   if (parser.isSet(screenshot)) {
     window.setPromptOnClose(false);

@@ -66,7 +66,7 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   scroll->setMinimumWidth(panel->sizeHint().width() + 24);
   splitter->addWidget(scroll);
 
-  auto* tabs = new QTabWidget;
+  auto* tabs = tabs_ = new QTabWidget;
   auto* scopes = new QWidget;
   auto* grid = new QGridLayout(scopes);
   forces_ = new Scope("Forces at the sensor (F_Y less the weight)", "N");
@@ -95,7 +95,18 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   auto* timing = new QWidget;
   auto* timingLayout = new QVBoxLayout(timing);
   lanes_ = new TimingLanes;
-  timingLayout->addWidget(new QLabel("Task activity over the last 250 ms (Fig. 9, 11): red = overrun or late"));
+  auto* laneBar = new QHBoxLayout;
+  laneBar->addWidget(new QLabel("Task activity (Fig. 9, 11), red = overrun or late; window"));
+  auto* laneWindow = new QDoubleSpinBox;
+  laneWindow->setRange(1.0, 2000.0);
+  laneWindow->setValue(250.0);
+  laneWindow->setSuffix(" ms");
+  laneWindow->setToolTip("Shorter windows show the tasks' durations (microseconds here, milliseconds in the paper)");
+  connect(laneWindow, qOverload<double>(&QDoubleSpinBox::valueChanged), this,
+          [this](double ms) { lanes_->setWindowSeconds(ms * 1e-3); });
+  laneBar->addWidget(laneWindow);
+  laneBar->addStretch(1);
+  timingLayout->addLayout(laneBar);
   timingLayout->addWidget(lanes_, 2);
   timingTable_ = new QTableWidget(static_cast<int>(Task::kCount), 6);
   timingTable_->setHorizontalHeaderLabels({"task", "count", "mean (us)", "p99 (us)", "max (us)", "late"});
@@ -450,6 +461,8 @@ void MainWindow::stop() {
   session_->set_scheduled_pushes(autoPushes_->isChecked());
   updateStatus();
 }
+
+void MainWindow::showTab(int index) { tabs_->setCurrentIndex(index); }
 
 void MainWindow::runExperiment() {
   stop();

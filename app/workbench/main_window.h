@@ -85,6 +85,8 @@ class MainWindow : public QMainWindow {
   // The experiment of §6 from the start: stand (learning off), learn, then steer frozen, with
   // the stages' lengths from the experiment file. Start/Pause/Stop still apply.
   void runExperiment();
+  // Shows one of the right-hand tabs: 0 oscilloscopes, 1 moments, 2 task timing, 3 network.
+  void showTab(int index);
   void push(int axis, int sign);
   // Drains the telemetry and refreshes the views (the display timer calls it).
   void drainTelemetry();
@@ -127,6 +129,7 @@ class MainWindow : public QMainWindow {
   QMenu* recentMenu_ = nullptr;
   SetupEditors setup_;
   QTimer* timer_ = nullptr;
+  class QTabWidget* tabs_ = nullptr;
 
   std::unique_ptr<QFile> recordFile_;
   std::unique_ptr<QTextStream> record_;
