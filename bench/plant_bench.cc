@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "plant/link_protocol.h"
 #include "plant/ode_torso.h"
 #include "plant/pushes.h"
 #include "plant/reference_controllers.h"
@@ -48,6 +49,28 @@ void BM_OraclePlanPaperSchedule(benchmark::State& state) {
   state.counters["pushes"] = static_cast<double>(schedule.pushes().size());
 }
 BENCHMARK(BM_OraclePlanPaperSchedule)->Unit(benchmark::kMillisecond);
+
+// Encoding and decoding one measurement datagram (target: at most 1 us), untagged and with the
+// HMAC-SHA-256 tag.
+void BM_LinkMeasurementRoundTrip(benchmark::State& state) {
+  const bool keyed = state.range(0) != 0;
+  link::Key key;
+  key.bytes.fill(0x5A);
+  link::Measurement m;
+  m.seq = 1;
+  m.force = {1.0, 127.5, -2.0};
+  m.encoder = {0.01, 0.0, -0.02};
+  std::uint8_t buffer[link::kMaxDatagram];
+  link::Message out;
+  std::uint64_t counter = 1;
+  for (auto _ : state) {
+    m.seq = counter;
+    const std::size_t n = link::encode(link::Message{counter++, m}, keyed ? &key : nullptr, buffer);
+    benchmark::DoNotOptimize(link::decode({buffer, n}, keyed ? &key : nullptr, out));
+  }
+  state.SetLabel(keyed ? "hmac" : "crc only");
+}
+BENCHMARK(BM_LinkMeasurementRoundTrip)->Arg(0)->Arg(1);
 
 }  // namespace
 }  // namespace robian

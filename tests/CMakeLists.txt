@@ -21,6 +21,7 @@ robian_test(engine_tests
 robian_test(engine_allocation_tests engine/allocation_test.cc)
 
 robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc plant/reference_controllers_test.cc
+  plant/link_protocol_test.cc
   LIBS robian_plant)
 target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
@@ -74,7 +75,7 @@ if(ROBIAN_TSAN_TESTS)
   target_link_options(runtime_tsan_tests PRIVATE -fsanitize=thread)
   target_include_directories(runtime_tsan_tests PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(runtime_tsan_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
-  target_link_libraries(runtime_tsan_tests PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::ODE
+  target_link_libraries(runtime_tsan_tests PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::ODE PkgConfig::SODIUM
                         Threads::Threads GTest::gtest GTest::gtest_main robian_tuning)
   add_test(NAME runtime_tsan_tests COMMAND runtime_tsan_tests)
   set_tests_properties(runtime_tsan_tests PROPERTIES
