@@ -32,7 +32,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev
   xvfb xauth
-  libtsan2 rt-tests libsodium-dev
+  libtsan2 rt-tests libsodium-dev clang libclang-rt-14-dev
 )
 
 # -- 1. Debian packages ------------------------------------------------------------

@@ -81,3 +81,22 @@ if(ROBIAN_TSAN_TESTS)
   set_tests_properties(runtime_tsan_tests PROPERTIES
     ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1:exitcode=66:second_deadlock_stack=1" TIMEOUT 600)
 endif()
+
+# A libFuzzer target for the board link's decoder, built with clang (Debian's clang and
+# libclang-rt) beside the main build, and run for a bounded time by ctest.
+find_program(CLANGXX clang++)
+option(ROBIAN_FUZZ_TESTS "build and run the libFuzzer target with clang" ON)
+if(ROBIAN_FUZZ_TESTS AND CLANGXX)
+  set(fuzz_out ${CMAKE_CURRENT_BINARY_DIR}/fuzz/link_decode_fuzz)
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fuzz)
+  add_custom_command(OUTPUT ${fuzz_out}
+    COMMAND ${CLANGXX} -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
+            -I${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests/fuzz/link_decode_fuzz.cc
+            ${PROJECT_SOURCE_DIR}/plant/link_protocol.cc -lsodium -o ${fuzz_out}
+    DEPENDS ${PROJECT_SOURCE_DIR}/tests/fuzz/link_decode_fuzz.cc ${PROJECT_SOURCE_DIR}/plant/link_protocol.cc
+            ${PROJECT_SOURCE_DIR}/plant/link_protocol.h
+    COMMENT "libFuzzer target for the link decoder (clang)")
+  add_custom_target(link_decode_fuzz_build ALL DEPENDS ${fuzz_out})
+  add_test(NAME link_decode_fuzz COMMAND ${fuzz_out} -max_total_time=20 -seed=1 -print_final_stats=1)
+  set_tests_properties(link_decode_fuzz PROPERTIES TIMEOUT 120)
+endif()
