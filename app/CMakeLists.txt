@@ -13,3 +13,9 @@ if(ROBIAN_BUILD_GUI)
   target_compile_definitions(robian-workbench PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
   target_link_libraries(robian-workbench PRIVATE robian_workbench robian_warnings)
 endif()
+
+# The board emulator: the ODE torso behind the link protocol.
+add_executable(robian-board board/main.cc)
+target_include_directories(robian-board PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(robian-board PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+target_link_libraries(robian-board PRIVATE robian_plant CLI11::CLI11 robian_warnings)

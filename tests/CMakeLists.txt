@@ -21,7 +21,7 @@ robian_test(engine_tests
 robian_test(engine_allocation_tests engine/allocation_test.cc)
 
 robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc plant/reference_controllers_test.cc
-  plant/link_protocol_test.cc
+  plant/link_protocol_test.cc plant/link_loopback_test.cc
   LIBS robian_plant)
 target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 

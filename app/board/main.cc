@@ -1,0 +1,58 @@
+// robian-board: an emulator of the robot's server board (docs/link-protocol.md). Runs the ODE
+// torso in real time and serves one client at a time over UDP, with the watchdog.
+//
+//   robian-board --port 9000 [--address 127.0.0.1] [--key FILE] [--hold 0.05] [--stop 0.5]
+//                [--plant resources/plant/robian-torso.json] [--pushes FILE]
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <cstdio>
+#include <thread>
+
+#include "plant/board_server.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop.store(true); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"robian-board: an emulator of the ROBIAN server board, over UDP"};
+  int port = 0;
+  std::string address = "127.0.0.1", key_file, plant_file = ROBIAN_RESOURCES "/plant/robian-torso.json", pushes_file;
+  robian::BoardOptions options;
+  app.add_option("--port", port, "UDP port to serve on")->required()->check(CLI::Range(1, 65535));
+  app.add_option("--address", address, "address to bind (loopback by default)")->capture_default_str();
+  app.add_option("--key", key_file, "pre-shared key file (64 hexadecimal digits): authenticate every datagram");
+  app.add_option("--hold", options.watchdog_hold_s, "no valid command this long: HOLD (s)")->capture_default_str();
+  app.add_option("--stop", options.watchdog_stop_s, "no valid command this long: safe stop (s)")->capture_default_str();
+  app.add_option("--plant", plant_file, "torso parameters (robian-torso file)")->capture_default_str();
+  app.add_option("--pushes", pushes_file, "a push schedule the emulated people apply to the trunk");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    options.bind = robian::Endpoint::parse(address + ":" + std::to_string(port));
+    if (!key_file.empty()) options.key = robian::link::load_key(key_file);
+    if (!(options.watchdog_hold_s > 0) || !(options.watchdog_stop_s >= options.watchdog_hold_s))
+      throw std::invalid_argument("--hold must be > 0 and --stop at least --hold");
+    if (!pushes_file.empty()) options.pushes = robian::load_push_schedule(pushes_file);
+    robian::BoardServer server(robian::load_torso_config(plant_file), options);
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    std::printf("robian-board: serving on %s%s, watchdog hold %.3g s, stop %.3g s\n",
+                server.endpoint().to_string().c_str(), options.key ? " (authenticated)" : "", options.watchdog_hold_s,
+                options.watchdog_stop_s);
+    std::fflush(stdout);
+    server.run(g_stop);
+    const auto& c = server.counters();
+    std::printf("robian-board: %llu datagrams, %llu commands applied, %llu stale, %llu malformed, %llu bad tags, "
+                "%llu replayed, %llu from unexpected senders; %llu holds, %llu stops\n",
+                static_cast<unsigned long long>(c.received.load()), static_cast<unsigned long long>(c.commands_applied.load()),
+                static_cast<unsigned long long>(c.commands_stale.load()), static_cast<unsigned long long>(c.malformed.load()),
+                static_cast<unsigned long long>(c.bad_tag.load()), static_cast<unsigned long long>(c.replayed.load()),
+                static_cast<unsigned long long>(c.unexpected_source.load()), static_cast<unsigned long long>(c.holds.load()),
+                static_cast<unsigned long long>(c.stops.load()));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "robian-board: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,165 @@
+#include "plant/link_plant.h"
+
+#include <time.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <stdexcept>
+#include <string>
+
+namespace robian {
+namespace {
+
+double monotonic_s() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+}  // namespace
+
+std::string_view to_string(LinkState s) {
+  switch (s) {
+    case LinkState::kConnecting: return "connecting";
+    case LinkState::kConnected: return "connected";
+    case LinkState::kDegraded: return "degraded";
+    case LinkState::kLost: return "lost";
+  }
+  return "?";
+}
+
+LinkPlant::LinkPlant(const LinkOptions& options) : options_(options), socket_(Endpoint{0x7F000001, 0}) {
+  // A session id that differs between runs (the board refuses ids it has seen).
+  client_id_ = static_cast<std::uint32_t>(std::chrono::steady_clock::now().time_since_epoch().count()) ^
+               static_cast<std::uint32_t>(::getpid()) << 16;
+  if (client_id_ == 0) client_id_ = 1;
+}
+
+void LinkPlant::send(const link::Payload& p) {
+  std::uint8_t buffer[link::kMaxDatagram];
+  const std::size_t n = link::encode(link::Message{++counter_, p}, options_.key ? &*options_.key : nullptr, buffer);
+  if (socket_.send_to(options_.board, {buffer, n})) ++counters_.sent;
+}
+
+void LinkPlant::connect() {
+  state_.store(LinkState::kConnecting);
+  const double deadline = monotonic_s() + options_.connect_timeout_s;
+  std::uint8_t buffer[link::kMaxDatagram + 1];
+  std::string last_error = "no answer";
+  while (monotonic_s() < deadline) {
+    link::Hello hello;
+    hello.client_id = client_id_;
+    hello.command_period_s = options_.command_period_s;
+    hello.measurement_period_s = options_.measurement_period_s;
+    send(hello);
+    const double retry = monotonic_s() + 0.1;
+    while (monotonic_s() < retry) {
+      Endpoint from;
+      const std::size_t n = socket_.receive({buffer, sizeof buffer}, from, 20);
+      if (n == 0 || !(from == options_.board)) continue;
+      link::Message m;
+      const auto result = link::decode({buffer, std::min(n, sizeof buffer)}, options_.key ? &*options_.key : nullptr, m);
+      if (result != link::DecodeError::kOk) {
+        last_error = std::string(link::to_string(result));
+        continue;
+      }
+      if (const auto* err = std::get_if<link::Error>(&m.payload)) {
+        throw std::runtime_error(options_.board.to_string() + ": the board refused: " + err->text.data());
+      }
+      const auto* ack = std::get_if<link::HelloAck>(&m.payload);
+      if (!ack || ack->client_id != client_id_) continue;
+      replay_.reset();
+      (void)replay_.accept(m.counter);
+      board_state_.store(ack->state);
+      options_.measurement_period_s = ack->measurement_period_s;
+      last_measurement_time_ = monotonic_s();
+      state_.store(LinkState::kConnected);
+      return;
+    }
+  }
+  state_.store(LinkState::kLost);
+  throw std::runtime_error(options_.board.to_string() + ": no session within " +
+                           std::to_string(options_.connect_timeout_s) + " s (" + last_error + ")");
+}
+
+void LinkPlant::reset() {
+  command_seq_ = 0;
+  last_send_time_ = -1.0;
+  newest_measurement_ = newest_echo_ = 0;
+  measurement_ = Measurement{};
+}
+
+void LinkPlant::send_command(const Command& c, double now) {
+  link::Command out;
+  out.seq = ++command_seq_;
+  out.time_s = now;
+  out.target = c.target;
+  if (rearm_.exchange(false, std::memory_order_relaxed)) out.flags |= link::Command::kArm;
+  sent_at_[out.seq % sent_at_.size()] = now;
+  send(out);
+  last_sent_ = c;
+  last_send_time_ = now;
+}
+
+void LinkPlant::take_measurements(double now) {
+  std::uint8_t buffer[link::kMaxDatagram + 1];
+  Endpoint from;
+  for (;;) {
+    const std::size_t n = socket_.receive({buffer, sizeof buffer}, from, 0);
+    if (n == 0) break;
+    if (!(from == options_.board)) {
+      ++counters_.unexpected_source;
+      continue;
+    }
+    link::Message m;
+    const auto result = link::decode({buffer, std::min(n, sizeof buffer)}, options_.key ? &*options_.key : nullptr, m);
+    if (result == link::DecodeError::kBadTag || result == link::DecodeError::kMissingTag) {
+      ++counters_.auth_failures;
+      continue;
+    }
+    if (result != link::DecodeError::kOk) {
+      ++counters_.malformed;
+      continue;
+    }
+    if (!replay_.accept(m.counter)) {
+      ++counters_.replayed;
+      continue;
+    }
+    const auto* meas = std::get_if<link::Measurement>(&m.payload);
+    if (!meas) continue;
+    ++counters_.received;
+    if (meas->seq <= newest_measurement_) {  // older than the newest: reordered, never used
+      ++counters_.reordered;
+      continue;
+    }
+    if (newest_measurement_ != 0 && meas->seq > newest_measurement_ + 1) counters_.lost += meas->seq - newest_measurement_ - 1;
+    newest_measurement_ = meas->seq;
+    if (meas->last_applied_command > newest_echo_ && meas->last_applied_command <= command_seq_) {
+      newest_echo_ = meas->last_applied_command;
+      counters_.rtt_s.store(now - sent_at_[newest_echo_ % sent_at_.size()]);
+    }
+    measurement_.time = meas->board_time_s;
+    measurement_.wrench.force = meas->force;
+    measurement_.wrench.moment = meas->moment;
+    measurement_.encoder = meas->encoder;
+    measurement_.status = meas->status;
+    board_state_.store(meas->state);
+    last_measurement_time_ = now;
+  }
+  const double silent = now - last_measurement_time_;
+  const LinkState s = silent > options_.lost_after_periods * options_.measurement_period_s ? LinkState::kLost
+                      : silent > options_.degraded_after_periods * options_.measurement_period_s
+                          ? LinkState::kDegraded
+                          : LinkState::kConnected;
+  state_.store(s);
+}
+
+void LinkPlant::advance(const Command& command) {
+  const double now = monotonic_s();
+  if (command.target != last_sent_.target || last_send_time_ < 0 ||
+      now - last_send_time_ >= options_.command_period_s - 1e-4)
+    send_command(command, now);
+  take_measurements(now);
+}
+
+}  // namespace robian

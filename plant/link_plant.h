@@ -1,0 +1,85 @@
+// The plant interface over the board link (docs/link-protocol.md): the engine, the experiment
+// and the CLI drive a board (or `robian-board`) as they drive the ODE torso.
+//
+// advance() sends the command when it changed, or once per command period, and takes every
+// measurement that has arrived; measure() gives the newest. Nothing here blocks: the real-time
+// scheduler paces the calls. External forces cannot be applied to a real robot from here
+// (people push it), so set_external_force() does nothing.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+#include "plant/link_protocol.h"
+#include "plant/plant.h"
+#include "plant/udp_socket.h"
+
+namespace robian {
+
+struct LinkOptions {
+  Endpoint board;
+  std::optional<link::Key> key;
+  double command_period_s = 0.01;
+  double measurement_period_s = 0.001;
+  double connect_timeout_s = 5.0;
+  int degraded_after_periods = 3;  // no measurement for this many measurement periods
+  int lost_after_periods = 30;
+};
+
+enum class LinkState { kConnecting, kConnected, kDegraded, kLost };
+std::string_view to_string(LinkState s);
+
+struct LinkCounters {
+  std::atomic<std::uint64_t> sent{0}, received{0}, lost{0}, reordered{0}, duplicated{0}, late{0};
+  std::atomic<std::uint64_t> malformed{0}, auth_failures{0}, replayed{0}, unexpected_source{0};
+  std::atomic<double> rtt_s{0.0};  // the newest round trip: command sent -> measurement echoing it
+};
+
+class LinkPlant : public Plant {
+ public:
+  explicit LinkPlant(const LinkOptions& options);
+
+  // The handshake: hello until hello_ack, within connect_timeout_s. Throws std::runtime_error
+  // naming the board and what went wrong.
+  void connect();
+
+  void reset() override;
+  void advance(const Command& command) override;
+  Measurement measure() const override { return measurement_; }
+  double period() const override { return options_.measurement_period_s; }
+  void set_external_force(const ExternalForce&) override {}
+  void clear_external_forces() override {}
+
+  LinkState state() const { return state_.load(std::memory_order_relaxed); }
+  link::BoardState board_state() const { return board_state_.load(std::memory_order_relaxed); }
+  const LinkCounters& counters() const { return counters_; }
+  // Sets ARM on the next command (after the board's watchdog held or stopped it).
+  void rearm() { rearm_.store(true, std::memory_order_relaxed); }
+
+ private:
+  void send_command(const Command& c, double now);
+  void take_measurements(double now);
+  void send(const link::Payload& p);
+
+  LinkOptions options_;
+  UdpSocket socket_;
+  std::uint64_t counter_ = 0;
+  std::uint32_t client_id_ = 0;
+  link::ReplayWindow replay_;
+  std::uint64_t command_seq_ = 0;
+  Command last_sent_;
+  double last_send_time_ = -1.0;
+  std::array<double, 64> sent_at_{};  // send time of command seq % 64, for the round trip
+  std::uint64_t newest_measurement_ = 0, newest_echo_ = 0;
+  double last_measurement_time_ = 0.0;
+  Measurement measurement_;
+  std::atomic<LinkState> state_{LinkState::kConnecting};
+  std::atomic<link::BoardState> board_state_{link::BoardState::kStopped};
+  std::atomic<bool> rearm_{true};
+  LinkCounters counters_;
+};
+
+}  // namespace robian
