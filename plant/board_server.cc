@@ -53,6 +53,7 @@ void BoardServer::handle(const link::Message& m, const Endpoint& from, double no
       send(e, from);
       return;
     }
+    if (!(client_ && *client_ == from && client_id_ == hello->client_id)) offset_known_ = false;
     client_ = from;
     client_id_ = hello->client_id;
     link::HelloAck ack;
@@ -71,6 +72,12 @@ void BoardServer::handle(const link::Message& m, const Endpoint& from, double no
   if (const auto* c = std::get_if<link::Command>(&m.payload)) {
     if (c->seq <= last_applied_) {  // older than what is applied: never applied
       ++counters_.commands_stale;
+      return;
+    }
+    const double offset = now - c->time_s;
+    if (!offset_known_ || offset < offset_) offset_ = offset, offset_known_ = true;
+    if (offset - offset_ > options_.watchdog_hold_s) {  // delivered too late to be applied
+      ++counters_.commands_late;
       return;
     }
     last_applied_ = c->seq;

@@ -28,7 +28,7 @@ struct BoardOptions {
 
 struct BoardCounters {
   std::atomic<std::uint64_t> received{0}, malformed{0}, bad_tag{0}, replayed{0}, unexpected_source{0};
-  std::atomic<std::uint64_t> commands_applied{0}, commands_stale{0}, measurements_sent{0};
+  std::atomic<std::uint64_t> commands_applied{0}, commands_stale{0}, commands_late{0}, measurements_sent{0};
   std::atomic<std::uint64_t> holds{0}, stops{0}, rearms{0};
 };
 
@@ -61,6 +61,10 @@ class BoardServer {
   std::uint64_t counter_ = 0;        // our own messages
   std::uint64_t last_applied_ = 0;   // seq of the command being followed
   double last_command_time_ = 0.0;   // board time of the last valid command
+  // The smallest (board time - command time) seen this session: the clocks' offset plus the
+  // quickest delivery. A command that took `watchdog_hold_s` longer than that is late.
+  double offset_ = 0.0;
+  bool offset_known_ = false;
   Command targets_;
   std::uint64_t measurement_seq_ = 0;
   std::atomic<link::BoardState> state_{link::BoardState::kStopped};

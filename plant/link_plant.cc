@@ -82,6 +82,14 @@ void LinkPlant::connect() {
                            std::to_string(options_.connect_timeout_s) + " s (" + last_error + ")");
 }
 
+Measurement LinkPlant::measure() const {
+  Measurement m = measurement_;
+  const LinkState s = state_.load(std::memory_order_relaxed);
+  if (s == LinkState::kDegraded) m.status |= kStatusLinkDegraded;
+  if (s == LinkState::kLost || s == LinkState::kConnecting) m.status |= kStatusLinkLost;
+  return m;
+}
+
 void LinkPlant::reset() {
   command_seq_ = 0;
   last_send_time_ = -1.0;
@@ -125,6 +133,11 @@ void LinkPlant::take_measurements(double now) {
       ++counters_.replayed;
       continue;
     }
+    if (const auto* ack = std::get_if<link::HelloAck>(&m.payload); ack && ack->client_id == client_id_) {
+      board_state_.store(ack->state);  // a reconnection answered
+      last_measurement_time_ = now;
+      continue;
+    }
     const auto* meas = std::get_if<link::Measurement>(&m.payload);
     if (!meas) continue;
     ++counters_.received;
@@ -152,6 +165,17 @@ void LinkPlant::take_measurements(double now) {
                           ? LinkState::kDegraded
                           : LinkState::kConnected;
   state_.store(s);
+  // Lost: ask again for the session, ten times a second (same session id, so the board knows
+  // us; it will not resume motion until rearm()).
+  if (s == LinkState::kLost && now - last_hello_ >= 0.1) {
+    link::Hello hello;
+    hello.client_id = client_id_;
+    hello.command_period_s = options_.command_period_s;
+    hello.measurement_period_s = options_.measurement_period_s;
+    send(hello);
+    last_hello_ = now;
+    ++counters_.reconnect_attempts;
+  }
 }
 
 void LinkPlant::advance(const Command& command) {

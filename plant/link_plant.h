@@ -36,6 +36,7 @@ struct LinkCounters {
   std::atomic<std::uint64_t> sent{0}, received{0}, lost{0}, reordered{0}, duplicated{0}, late{0};
   std::atomic<std::uint64_t> malformed{0}, auth_failures{0}, replayed{0}, unexpected_source{0};
   std::atomic<double> rtt_s{0.0};  // the newest round trip: command sent -> measurement echoing it
+  std::atomic<std::uint64_t> reconnect_attempts{0};
 };
 
 class LinkPlant : public Plant {
@@ -48,7 +49,8 @@ class LinkPlant : public Plant {
 
   void reset() override;
   void advance(const Command& command) override;
-  Measurement measure() const override { return measurement_; }
+  // The newest measurement, with kStatusLinkDegraded or kStatusLinkLost when the link is.
+  Measurement measure() const override;
   double period() const override { return options_.measurement_period_s; }
   void set_external_force(const ExternalForce&) override {}
   void clear_external_forces() override {}
@@ -75,6 +77,7 @@ class LinkPlant : public Plant {
   std::array<double, 64> sent_at_{};  // send time of command seq % 64, for the round trip
   std::uint64_t newest_measurement_ = 0, newest_echo_ = 0;
   double last_measurement_time_ = 0.0;
+  double last_hello_ = 0.0;
   Measurement measurement_;
   std::atomic<LinkState> state_{LinkState::kConnecting};
   std::atomic<link::BoardState> board_state_{link::BoardState::kStopped};

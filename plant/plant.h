@@ -25,6 +25,9 @@ enum PlantStatus : std::uint32_t {
   kStatusForceSaturated = 1u << 1,    // a position loop saturated its motor force
   kStatusCommandRejected = 1u << 2,   // the last command was not finite: positions held
   kStatusRotationUnlocked = 1u << 3,  // the trunk's vertical revolute joint is free
+  // Set by the link plant, never sent by a board:
+  kStatusLinkDegraded = 1u << 8,  // measurements late: this one is the newest there is
+  kStatusLinkLost = 1u << 9,      // no measurement for too long: do not act on this one
 };
 
 struct Measurement {

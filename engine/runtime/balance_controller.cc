@@ -114,6 +114,10 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
 }
 
 void BalanceController::measure(const Measurement& m) {
+  if (m.status & kStatusLinkLost) {  // stale: not a measurement of this period
+    link_lost_ = true;
+    return;
+  }
   for (int a = 0; a < 3; ++a) {
     wrench_sum_[a] += m.wrench.force[a];
     wrench_sum_[3 + a] += m.wrench.moment[a];
@@ -124,6 +128,17 @@ void BalanceController::measure(const Measurement& m) {
 
 Command BalanceController::propagate(double now, const std::array<double, 3>& external) {
   if (parameters_.update()) current_ = &parameters_.front();
+  if (link_lost_) {
+    // Over a lost link: hold the last command, and skip the step, so that the learner sees a
+    // gap in the stored states and learns from none of this (its window restarts after).
+    link_lost_ = false;
+    wrench_sum_ = {};
+    measured_ = 0;
+    ++step_;
+    first_valid_step_ = step_;
+    counters_.link_lost_steps.fetch_add(1, std::memory_order_relaxed);
+    return last_command_;
+  }
   const Published& p = *current_;
 
   // The period's mean wrench (the Measure task ran sensor_steps_per_propagation times).
@@ -147,7 +162,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   // The forces of this period are the first consequence of the output of step_ - 1; with the
   // sensitivity mode, the output of step_ - 1 - lookahead_ has now seen all it needs.
   force_[step_ % kDelaySlots] = sample.force;
-  if (step_ >= static_cast<std::uint64_t>(1 + lookahead_)) record_state(step_ - 1 - lookahead_);
+  if (step_ >= first_valid_step_ + 1 + static_cast<std::uint64_t>(lookahead_)) record_state(step_ - 1 - lookahead_);
 
   // eq. 5-8: inputs are the period-mean forces and the encoders, scaled to about [-1, 1].
   for (int a = 0; a < 3; ++a) {

@@ -78,6 +78,7 @@ struct ControllerCounters {
   std::atomic<std::uint64_t> applied{0}, rejected{0}, missing_parameters{0}, short_history{0};
   std::atomic<std::uint64_t> non_finite_outputs{0};  // P held the last command instead
   std::atomic<std::uint64_t> history_gaps{0};        // stored states lost to a lapping writer
+  std::atomic<std::uint64_t> link_lost_steps{0};     // P held the command: the plant link was lost
 };
 
 class BalanceController {
@@ -138,6 +139,8 @@ class BalanceController {
   std::array<double, 6> wrench_sum_{};
   std::array<double, 3> encoder_{};
   int measured_ = 0;
+  bool link_lost_ = false;  // a measurement of this period said the link was lost
+  std::uint64_t first_valid_step_ = 0;  // steps before it cannot be stored (a skipped step's neighbours)
   Command last_command_;
   std::uint64_t step_ = 0;
   // The last few steps' y_prev, f and version, and the period-mean forces, kept until their
