@@ -157,6 +157,7 @@ void LinkPlant::take_measurements(double now) {
     measurement_.encoder = meas->encoder;
     measurement_.status = meas->status;
     board_state_.store(meas->state);
+    if (options_.rearm_after_hold && meas->state == link::BoardState::kHold) rearm_.store(true, std::memory_order_relaxed);
     last_measurement_time_ = now;
   }
   const double silent = now - last_measurement_time_;

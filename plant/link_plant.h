@@ -27,6 +27,9 @@ struct LinkOptions {
   double connect_timeout_s = 5.0;
   int degraded_after_periods = 3;  // no measurement for this many measurement periods
   int lost_after_periods = 30;
+  // Re-arm by itself when the board reports HOLD while the link is up: a policy for a client
+  // that accepts resuming after transient loss. Never from a safe stop, which needs rearm().
+  bool rearm_after_hold = false;
 };
 
 enum class LinkState { kConnecting, kConnected, kDegraded, kLost };

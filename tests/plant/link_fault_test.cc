@@ -53,7 +53,9 @@ TEST(LinkFaults, TheControllerRunsOverFivePercentLossWithJitterDuplicatesAndCorr
   Rig rig;
   rig.relay.set_faults({.loss = 0.05, .burst_start = 0.002, .burst_length = 5, .jitter_s = 0.002,
                         .duplicate = 0.02, .corrupt = 0.01});
-  LinkPlant plant(rig.options());
+  LinkOptions options = rig.options();
+  options.rearm_after_hold = true;  // a burst longer than the 30 ms watchdog holds the board
+  LinkPlant plant(options);
   plant.connect();
   ControllerConfig k;
   k.weight_N = 13.0 * 9.81;
