@@ -53,7 +53,10 @@ void BoardServer::handle(const link::Message& m, const Endpoint& from, double no
       send(e, from);
       return;
     }
-    if (!(client_ && *client_ == from && client_id_ == hello->client_id)) offset_known_ = false;
+    if (!(client_ && *client_ == from && client_id_ == hello->client_id)) {  // a new session
+      offset_known_ = false;
+      last_applied_ = 0;  // its commands count from 1
+    }
     client_ = from;
     client_id_ = hello->client_id;
     link::HelloAck ack;

@@ -74,6 +74,15 @@ void LinkPlant::connect() {
       options_.measurement_period_s = ack->measurement_period_s;
       last_measurement_time_ = monotonic_s();
       state_.store(LinkState::kConnected);
+      // The session is open; wait for its first measurement, so that measure() never returns
+      // the zeros of no measurement at all.
+      const double first = monotonic_s() + 1.0;
+      while (newest_measurement_ == 0 && monotonic_s() < first) {
+        take_measurements(monotonic_s());
+        if (newest_measurement_ == 0) ::usleep(500);
+      }
+      if (newest_measurement_ == 0)
+        throw std::runtime_error(options_.board.to_string() + ": session open, but no measurement came");
       return;
     }
   }

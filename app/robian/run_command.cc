@@ -18,12 +18,13 @@
 #include "engine/format.h"
 #include "engine/network_file.h"
 #include "engine/runtime/experiment.h"
+#include "plant/link_plant.h"
 
 namespace robian::cli {
 namespace {
 
 struct RunOptions {
-  std::string config, out, network;
+  std::string config, out, network, plant = "sim", board, key;
   bool lockstep = false, realtime = false, steer_only = false, quiet = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
@@ -88,6 +89,23 @@ int run_run(const RunOptions& o) {
   options.steer_s = o.steer_seconds;
   options.stand_s = o.stand_seconds;
   if (o.error_mode) options.error_mode = parse_error_mode(*o.error_mode);
+  if (o.plant != "sim" && o.plant != "link")
+    throw std::invalid_argument(cat("--plant ", o.plant, ": expected sim or link"));
+  if ((o.plant == "link") != !o.board.empty())
+    throw std::invalid_argument("--plant link needs --board ADDRESS:PORT, and --board needs --plant link");
+  if (o.plant == "link") {
+    if (!o.realtime) throw std::invalid_argument("--plant link runs in real time only: add --realtime");
+    LinkOptions link;
+    link.board = Endpoint::parse(o.board);
+    if (!o.key.empty()) link.key = link::load_key(o.key);
+    link.command_period_s = config.schedule.propagation_period_s();
+    link.rearm_after_hold = true;  // a burst of loss may hold the board; a safe stop needs an operator
+    options.plant_factory = [link]() -> std::unique_ptr<Plant> {
+      auto plant = std::make_unique<LinkPlant>(link);
+      plant->connect();
+      return plant;
+    };
+  }
   if (!o.network.empty()) {
     NetworkDocument doc = load_network(o.network);
     if (!(doc.spec.topology == config.controller.spec.topology) || doc.spec.activation != config.controller.spec.activation ||
@@ -121,11 +139,17 @@ int run_run(const RunOptions& o) {
   write_text(out / "report.json", j.dump(2) + "\n");
 
   for (const auto& w : report.primary.warnings) std::cerr << "robian run: warning: " << w << "\n";
-  const auto& red = j["reduction_rms_pct"];
-  const auto& ora = j["oracle_reduction_rms_pct"];
-  std::printf("steering RMS force reduction vs no control: X %.1f %%, Y %.1f %%, Z %.1f %% (oracle: %.1f, %.1f, %.1f)\n",
-              red["x"].get<double>(), red["y"].get<double>(), red["z"].get<double>(), ora["x"].get<double>(),
-              ora["y"].get<double>(), ora["z"].get<double>());
+  if (report.references) {
+    const auto& red = j["reduction_rms_pct"];
+    const auto& ora = j["oracle_reduction_rms_pct"];
+    std::printf("steering RMS force reduction vs no control: X %.1f %%, Y %.1f %%, Z %.1f %% (oracle: %.1f, %.1f, %.1f)\n",
+                red["x"].get<double>(), red["y"].get<double>(), red["z"].get<double>(), ora["x"].get<double>(),
+                ora["y"].get<double>(), ora["z"].get<double>());
+  } else {
+    const auto& rms = j["steering"]["rms_force_N"];
+    std::printf("steering RMS force over the link: X %.2f N, Y %.2f N, Z %.2f N (no references: the board's pushes)\n",
+                rms["x"].get<double>(), rms["y"].get<double>(), rms["z"].get<double>());
+  }
   if (report.compared) {
     const auto& cm = j["modes"][std::string(to_string(report.compared->mode))]["reduction_rms_pct"];
     std::printf("with the %s error mode: X %.1f %%, Y %.1f %%, Z %.1f %%\n",
@@ -166,6 +190,9 @@ Runner add_run_command(CLI::App& app) {
   run->add_option("--error-mode", o->error_mode, "paper or sensitivity");
   run->add_option("--network", o->network, "start learning from this stored network (or, with --steer-only, steer with it)");
   run->add_flag("--steer-only", o->steer_only, "no learning: steer with --network frozen");
+  run->add_option("--plant", o->plant, "sim (the ODE torso) or link (a board over UDP)")->capture_default_str();
+  run->add_option("--board", o->board, "with --plant link: the board's ADDRESS:PORT (robian-board, or the robot)");
+  run->add_option("--key", o->key, "with --plant link: the pre-shared key file");
   run->add_flag("--quiet", o->quiet, "no progress bar");
   return [run, o]() -> int {
     if (!run->parsed()) return -1;

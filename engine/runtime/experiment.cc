@@ -137,7 +137,7 @@ struct ControllerRun {
   TraceWriter* trace;
   const std::function<void(const std::string&, double)>* progress;
 
-  RunResult run(OdeTorso& plant, BalanceController& controller, PushSchedule* pushes, double seconds, bool learn,
+  RunResult run(Plant& plant, BalanceController& controller, PushSchedule* pushes, double seconds, bool learn,
                 ForceAccumulator& stats, int stage, double trace_offset, const std::string& name,
                 ModeResult& result, bool curve) {
     EngineStreams streams;
@@ -204,6 +204,27 @@ ForceFigures run_reference(const ExperimentConfig& c, const Controller& controll
   return stats.figures();
 }
 
+// The plant of a learned-controller run: a fresh ODE torso each time, or the options' (a board
+// over the link), made once and kept for every stage: a board has one session, and its torso
+// is the robot's, never fresh.
+class PlantSource {
+ public:
+  PlantSource(const ExperimentConfig& c, const ExperimentOptions& o) : config_(c), options_(o) {}
+  Plant& next() {
+    if (options_.plant_factory) {
+      if (!link_) link_ = options_.plant_factory();
+      return *link_;
+    }
+    torso_ = std::make_unique<OdeTorso>(torso_for(config_));
+    return *torso_;
+  }
+
+ private:
+  const ExperimentConfig& config_;
+  const ExperimentOptions& options_;
+  std::unique_ptr<Plant> link_, torso_;
+};
+
 struct ModeRun {
   ModeResult result;
   double simulated_s = 0.0, wall_s = 0.0;
@@ -219,6 +240,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   const double weight = c.torso.total_mass() * c.torso.gravity;
   const std::string suffix = mode == ErrorMode::kPaper ? "" : cat(" (", to_string(mode), ")");
 
+  PlantSource plants(c, options);
   Parameters network;
   if (options.steer_network) {
     network = *options.steer_network;
@@ -227,17 +249,18 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     const Parameters initial = options.initial_network ? *options.initial_network
                                                        : initial_parameters(controller_config.spec, c.init, c.seed);
     BalanceController controller(controller_config, initial);
-    OdeTorso plant(torso_for(c));
+    Plant& plant = plants.next();
     PushScheduleConfig learning_pushes = c.pushes;
     learning_pushes.length_s = c.stand_s + c.learn_s;
-    PushSchedule pushes(learning_pushes);
+    PushSchedule schedule(learning_pushes);
+    PushSchedule* pushes = options.plant_factory ? nullptr : &schedule;  // a board's pushes are its own
     ForceAccumulator stand_stats, learn_stats;
     stand_stats.weight = learn_stats.weight = weight;
     controller.set_learning(false);
     const RunResult stand =
-        runner.run(plant, controller, &pushes, c.stand_s, false, stand_stats, 0, 0.0, "stand" + suffix, result, false);
+        runner.run(plant, controller, pushes, c.stand_s, false, stand_stats, 0, 0.0, "stand" + suffix, result, false);
     controller.set_learning(true);
-    const RunResult learn = runner.run(plant, controller, &pushes, c.learn_s, true, learn_stats, 1, 0.0,
+    const RunResult learn = runner.run(plant, controller, pushes, c.learn_s, true, learn_stats, 1, 0.0,
                                        "learn" + suffix, result, true);
     controller.set_learning(false);
     network = controller.parameters();
@@ -258,12 +281,13 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   // Steering: the frozen network on a fresh torso, from rest, under the steering schedule.
   BalanceController controller(controller_config, network);
   controller.set_learning(false);
-  OdeTorso plant(torso_for(c));
-  PushSchedule pushes(steering_schedule(c));
+  Plant& plant = plants.next();
+  PushSchedule schedule(steering_schedule(c));
+  PushSchedule* pushes = options.plant_factory ? nullptr : &schedule;
   ForceAccumulator steer_stats;
   steer_stats.weight = weight;
   const double offset = options.steer_network ? 0.0 : c.stand_s + c.learn_s;
-  const RunResult steer = runner.run(plant, controller, &pushes, c.steer_s, false, steer_stats, 2, offset,
+  const RunResult steer = runner.run(plant, controller, pushes, c.steer_s, false, steer_stats, 2, offset,
                                      "steer" + suffix, result, false);
   result.non_finite += controller.counters().non_finite_outputs;
   result.steering = steer_stats.figures();
@@ -465,6 +489,8 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
     validate_parameters(controller_for(c, c.controller.error_mode).spec, *options.steer_network);
     c.compare_mode.reset();
   }
+  if (options.plant_factory && !options.realtime)
+    throw std::invalid_argument("a board over the link runs in real time only (--realtime)");
   if (options.initial_network)
     validate_parameters(controller_for(c, c.controller.error_mode).spec, *options.initial_network);
 
@@ -489,7 +515,11 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   // The references need no learning: they run on their own thread while the learned
   // controller runs. The thread hands its exceptions back, so a failure anywhere is reported
   // once both have stopped.
-  OracleController oracle(torso_for(c), PushSchedule(steering).pushes());
+  // Over the link the pushes are the board's (people's), unknown here: no references then.
+  const bool references = !options.plant_factory;
+  report.references = references;
+  if (!references) c.compare_mode.reset();
+  OracleController oracle(torso_for(c), references ? PushSchedule(steering).pushes() : std::vector<Push>{});
   report.oracle_certified = true;
   for (const auto& plans : oracle.plans())
     for (const auto& plan : plans) report.oracle_certified = report.oracle_certified && plan.certified();
@@ -497,7 +527,8 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   std::exception_ptr reference_error, primary_error;
   std::optional<ModeRun> compared, primary;
   {
-    std::jthread references([&] {
+    std::jthread reference_thread([&] {
+      if (!references) return;
       try {
         const double t0 = wall_now();
         report.none = run_reference(c, NeutralController{});
@@ -525,7 +556,7 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   if (compared) report.compared = compared->result;
   // The speed figure: the primary experiment (learning and three steering runs) in simulated
   // seconds over the wall time it took, the references running alongside.
-  report.simulated_s = primary->simulated_s + 2.0 * c.steer_s;
+  report.simulated_s = primary->simulated_s + (references ? 2.0 * c.steer_s : 0.0);
   report.wall_s = std::max(primary->wall_s, reference_wall);
   report.total_wall_s = wall_now() - start;
   return report;
@@ -585,6 +616,13 @@ nlohmann::json ExperimentReport::to_json() const {
                 {"times_realtime", wall_s > 0 ? simulated_s / wall_s : 0.0},
                 {"total_wall_s", total_wall_s}};
   j["warnings"] = primary.warnings;
+  if (!references) {  // over the link: the pushes were the board's, so nothing to compare with
+    j["references"] = "not run: the pushes were the board's";
+    for (const char* key : {"baseline", "oracle", "reduction_rms_pct", "reduction_peak_pct", "oracle_reduction_rms_pct",
+                            "oracle_reduction_peak_pct", "fraction_of_oracle_reduction"})
+      j[key] = nullptr;
+    j["modes"] = nlohmann::json::object();
+  }
   return j;
 }
 

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -23,6 +24,7 @@
 #include "engine/runtime/balance_controller.h"
 #include "engine/runtime/schedulers.h"
 #include "engine/runtime/telemetry.h"
+#include "plant/plant.h"
 #include "plant/pushes.h"
 #include "plant/torso_config.h"
 
@@ -60,6 +62,9 @@ struct ExperimentOptions {
   std::optional<Parameters> steer_network;  // steer only, with this network frozen
   std::optional<Parameters> initial_network;  // learn from this network instead of Table III
   std::filesystem::path trace_csv;          // empty: no trace
+  // Runs the learned controller on this plant instead of a simulated torso (a board over the
+  // link; real time only). Its pushes are the board's; no references are run.
+  std::function<std::unique_ptr<Plant>()> plant_factory;
   // stage ("stand", "learn", "steer", ...) and its completed fraction, from the caller's thread
   std::function<void(const std::string&, double)> progress;
 };
@@ -88,6 +93,7 @@ struct ExperimentReport {
   std::optional<ModeResult> compared;
   ForceFigures none, oracle;
   bool oracle_certified = false;
+  bool references = true;  // none and oracle ran (not over the link)
   double simulated_s = 0.0, wall_s = 0.0;  // the primary experiment: learning and three steerings
   double total_wall_s = 0.0;               // everything, the compared mode included
 

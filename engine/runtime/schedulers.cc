@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <mutex>
 #include <thread>
 
 #include "engine/format.h"
@@ -177,9 +178,15 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
                        EngineStreams& streams) {
   schedule.validate();
   RunResult result;
-  const bool locked = plan.realtime_privileges && mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-  if (plan.realtime_privileges && !locked)
-    result.warnings.push_back(cat("mlockall refused (", std::strerror(errno), "); memory may page"));
+  // Memory is locked once per process and stays locked: locking takes a while (every page of
+  // the process), which between two runs of an experiment would be a gap in the control.
+  static std::atomic<int> lock_state{0};  // 0 not tried, 1 locked, 2 refused
+  static std::mutex lock_mutex;
+  if (plan.realtime_privileges) {
+    std::lock_guard guard(lock_mutex);
+    if (lock_state.load() == 0) lock_state.store(mlockall(MCL_CURRENT | MCL_FUTURE) == 0 ? 1 : 2);
+    if (lock_state.load() == 2) result.warnings.push_back("mlockall refused; memory may page");
+  }
 
   const long ticks = std::lround(plan.seconds / schedule.sensor_period_s);
   const double sensor = schedule.sensor_period_s, learning = schedule.learning_period_s();
@@ -188,7 +195,7 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
   double t0 = 0.0;  // written before `go`, read after
 
   std::thread propagation([&] {
-    while (!go.load(std::memory_order_acquire)) std::this_thread::yield();
+    go.wait(false, std::memory_order_acquire);  // blocks: a spinning SCHED_FIFO thread would starve the caller
     const unsigned float_mode = enable_flush_to_zero();
     Tick tick{plant, controller, schedule, plan, Command{}};
     for (long k = 0; k < ticks && !stop.load(std::memory_order_relaxed); ++k) {
@@ -206,7 +213,7 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
     restore_float_mode(float_mode);
   });
   std::thread learner([&] {
-    while (!go.load(std::memory_order_acquire)) std::this_thread::yield();
+    go.wait(false, std::memory_order_acquire);  // blocks: a spinning SCHED_FIFO thread would starve the caller
     if (!plan.learn) return;
     const unsigned float_mode = enable_flush_to_zero();
     // Each learning instance is released a quarter of a sensor period after the P it follows.
@@ -230,6 +237,7 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
   t0 = monotonic_s() + 0.01;
   const double wall_start = t0;
   go.store(true, std::memory_order_release);
+  go.notify_all();
   while (!stop.load(std::memory_order_acquire)) {
     std::this_thread::sleep_for(std::chrono::duration<double>(plan.observe_every_s));
     const double at = static_cast<double>(reached.load(std::memory_order_relaxed)) * sensor;
@@ -240,7 +248,6 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
   }
   propagation.join();
   learner.join();
-  if (locked) munlockall();
   result.simulated_s = static_cast<double>(reached.load()) * sensor;
   result.wall_s = monotonic_s() - wall_start;
   return result;
