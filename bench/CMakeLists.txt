@@ -10,3 +10,6 @@ if(ROBIAN_BUILD_GUI)
   target_compile_definitions(workbench_bench PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
   target_link_libraries(workbench_bench PRIVATE robian_workbench robian_warnings)
 endif()
+
+add_executable(link_bench link_bench.cc)
+target_link_libraries(link_bench PRIVATE robian_plant Threads::Threads robian_warnings)
