@@ -16,6 +16,9 @@
 #include <QHBoxLayout>
 #include <QHeaderView>
 #include <QLabel>
+#include <QLineEdit>
+#include <QRegularExpression>
+#include <QRegularExpressionValidator>
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QPushButton>
@@ -34,6 +37,7 @@
 #include <cmath>
 
 #include "engine/network_file.h"
+#include "plant/link_plant.h"
 #include "widgets/network_view.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
@@ -211,14 +215,38 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   layout->addWidget(algorithm);
   layout->addWidget(buildSetupPanel());
 
-  auto* plant = new QGroupBox("Plant");
+  auto* plant = new QGroupBox("Plant (Apply restarts)");
   auto* plantForm = new QFormLayout(plant);
   plant_ = new QComboBox;
   plant_->addItem("ODE simulation of the torso");
+  plant_->addItem("Board over the link (UDP)");
   plantForm->addRow("plant", plant_);
+  boardAddress_ = new QLineEdit("127.0.0.1:9000");
+  boardAddress_->setValidator(new QRegularExpressionValidator(
+      QRegularExpression(R"(^\d{1,3}(\.\d{1,3}){3}:\d{1,5}$)"), boardAddress_));
+  boardAddress_->setToolTip("The board's ADDRESS:PORT (robian-board, or the robot's server board)");
+  plantForm->addRow("board", boardAddress_);
+  keyFile_ = new QLineEdit;
+  keyFile_->setPlaceholderText("none: unauthenticated");
+  auto* browse = new QPushButton("...");
+  connect(browse, &QPushButton::clicked, this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, "Key file");
+    if (!path.isEmpty()) keyFile_->setText(path);
+  });
+  auto* keyRow = new QHBoxLayout;
+  keyRow->addWidget(keyFile_);
+  keyRow->addWidget(browse);
+  plantForm->addRow("key file", keyRow);
+  auto linkFields = [this] {
+    const bool link = plant_->currentIndex() == 1;
+    boardAddress_->setEnabled(link);
+    keyFile_->setEnabled(link);
+  };
+  connect(plant_, qOverload<int>(&QComboBox::currentIndexChanged), this, linkFields);
+  linkFields();
   layout->addWidget(plant);
 
-  auto* pushes = new QGroupBox("Pushes on the trunk (C1)");
+  auto* pushes = pushesBox_ = new QGroupBox("Pushes on the trunk (C1)");
   auto* pushLayout = new QGridLayout(pushes);
   pushAmplitude_ = new QDoubleSpinBox;
   pushAmplitude_->setRange(0.5, config_.pushes.toppling_limit_N);
@@ -364,13 +392,28 @@ QString MainWindow::applySetup() {
   std::unique_ptr<EngineSession> next;
   try {
     c.validate();
-    next = std::make_unique<EngineSession>(c);  // checks everything before the old one stops
+    EngineSession::PlantFactory factory;
+    if (plant_->currentIndex() == 1) {
+      LinkOptions link;
+      link.board = Endpoint::parse(boardAddress_->text().toStdString());
+      if (!keyFile_->text().isEmpty()) link.key = link::load_key(keyFile_->text().toStdString());
+      link.command_period_s = c.schedule.propagation_period_s();
+      link.rearm_after_hold = true;
+      link.connect_timeout_s = 2.0;
+      factory = [link]() -> std::unique_ptr<Plant> {
+        auto plant = std::make_unique<LinkPlant>(link);
+        plant->connect();
+        return plant;
+      };
+    }
+    session_->pause();  // a board serves one client: the old session's link must not hold it
+    next = std::make_unique<EngineSession>(c, factory);  // checks everything, connects
   } catch (const std::exception& e) {
     return QString::fromUtf8(e.what());
   }
-  session_->pause();
   session_ = std::move(next);
   config_ = c;
+  pushesBox_->setEnabled(plant_->currentIndex() == 0);  // a board's pushes are people's
   stage_state_ = Stage::kFree;
   attachReaders();
   appliedAtSave_ = 0;
@@ -580,6 +623,17 @@ void MainWindow::updateStatus() {
                      .arg(counters.applied.load())
                      .arg(summary_.total_deadline_misses())
                      .arg(lostTelemetry_);
+  if (const auto* link = dynamic_cast<const LinkPlant*>(&session_->plant())) {
+    const LinkCounters& k = link->counters();
+    text += QString("   link %1 (board %2): rtt %3 us, lost %4, reordered %5, malformed %6, auth failures %7")
+                .arg(QString::fromUtf8(to_string(link->state()).data()))
+                .arg(static_cast<int>(link->board_state()))
+                .arg(1e6 * k.rtt_s.load(), 0, 'f', 0)
+                .arg(k.lost.load())
+                .arg(k.reordered.load())
+                .arg(k.malformed.load())
+                .arg(k.auth_failures.load());
+  }
   for (const auto& w : session_->warnings()) text += "   warning: " + QString::fromStdString(w);
   status_->setText(text);
   for (int t = 0; t < static_cast<int>(Task::kCount); ++t) {

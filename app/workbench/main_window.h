@@ -21,10 +21,13 @@ class QCheckBox;
 class QComboBox;
 class QDoubleSpinBox;
 class QFile;
+class QGroupBox;
+class QLineEdit;
 class QLabel;
 class QMenu;
 class QPushButton;
 class QSpinBox;
+class QTabWidget;
 class QTableWidget;
 class QTextStream;
 class QTimer;
@@ -72,6 +75,8 @@ class MainWindow : public QMainWindow {
     QLabel* message = nullptr;
   };
   SetupEditors& setup() { return setup_; }
+  QComboBox* plantChooser() const { return plant_; }
+  QLineEdit* boardAddress() const { return boardAddress_; }
   enum class Stage { kFree, kStand, kLearn, kSteer };
   Stage stage() const { return stage_state_; }
   bool hasUnsavedNetwork() const;
@@ -124,12 +129,14 @@ class MainWindow : public QMainWindow {
   QSpinBox* window_ = nullptr;
   QCheckBox *learn_ = nullptr, *autoPushes_ = nullptr;
   QComboBox* plant_ = nullptr;
+  QLineEdit *boardAddress_ = nullptr, *keyFile_ = nullptr;
+  QGroupBox* pushesBox_ = nullptr;
   QLabel *parameterMessage_ = nullptr, *status_ = nullptr, *stage_ = nullptr, *recordLabel_ = nullptr;
   QPushButton *startButton_ = nullptr, *pauseButton_ = nullptr, *stopButton_ = nullptr;
   QMenu* recentMenu_ = nullptr;
   SetupEditors setup_;
   QTimer* timer_ = nullptr;
-  class QTabWidget* tabs_ = nullptr;
+  QTabWidget* tabs_ = nullptr;
 
   std::unique_ptr<QFile> recordFile_;
   std::unique_ptr<QTextStream> record_;

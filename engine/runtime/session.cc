@@ -5,7 +5,8 @@
 
 namespace robian {
 
-EngineSession::EngineSession(const ExperimentConfig& config) : config_(config) {
+EngineSession::EngineSession(const ExperimentConfig& config, PlantFactory plant_factory)
+    : config_(config), plant_factory_(std::move(plant_factory)) {
   config_.validate();
   build();
 }
@@ -15,7 +16,11 @@ EngineSession::~EngineSession() { pause(); }
 void EngineSession::build() {
   TorsoConfig torso = config_.torso;
   torso.sensor.seed = config_.seed;
-  plant_ = std::make_unique<OdeTorso>(torso);
+  plant_.reset();  // a link plant ends its session before the next one begins
+  if (plant_factory_)
+    plant_ = plant_factory_();
+  else
+    plant_ = std::make_unique<OdeTorso>(torso);
   ControllerConfig k = config_.controller;
   k.spec.dt = config_.schedule.propagation_period_s();
   k.sensor_steps_per_propagation = config_.schedule.sensor_per_propagation;

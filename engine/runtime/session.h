@@ -11,6 +11,7 @@
 #pragma once
 
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -28,7 +29,10 @@ namespace robian {
 
 class EngineSession {
  public:
-  explicit EngineSession(const ExperimentConfig& config);
+  // The plant is the ODE torso, or what `plant_factory` makes (a board over the link: its
+  // pushes are its own, so push() and the schedule then do nothing).
+  using PlantFactory = std::function<std::unique_ptr<Plant>()>;
+  explicit EngineSession(const ExperimentConfig& config, PlantFactory plant_factory = {});
   ~EngineSession();  // stops the threads
   EngineSession(const EngineSession&) = delete;
   EngineSession& operator=(const EngineSession&) = delete;
@@ -52,6 +56,7 @@ class EngineSession {
   void set_scheduled_pushes(bool on) { scheduled_on_.store(on, std::memory_order_relaxed); }
   bool scheduled_pushes() const { return scheduled_on_.load(std::memory_order_relaxed); }
 
+  Plant& plant() { return *plant_; }
   BalanceController& controller() { return *controller_; }
   const BalanceController& controller() const { return *controller_; }
   EngineStreams& streams() { return *streams_; }
@@ -65,7 +70,8 @@ class EngineSession {
   void join();
 
   ExperimentConfig config_;
-  std::unique_ptr<OdeTorso> plant_;
+  PlantFactory plant_factory_;
+  std::unique_ptr<Plant> plant_;
   std::unique_ptr<BalanceController> controller_;
   std::unique_ptr<EngineStreams> streams_;
   PushSchedule scheduled_, live_;

@@ -13,6 +13,10 @@
 #include <qwt_interval.h>
 
 #include "app/workbench/main_window.h"
+#include "plant/board_server.h"
+#include "plant/link_plant.h"
+#include <QLineEdit>
+#include <thread>
 #include "engine/network_file.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
@@ -205,6 +209,29 @@ class WorkbenchTest : public QObject {
     w.setup().tauMax->setValue(1.0);
     QVERIFY(!w.applySetup().isEmpty());
     QCOMPARE(w.session().controller().config().spec.topology.hidden, 8);
+  }
+
+  void theLinkIsAPlantChoiceWithItsStateInView() {
+    robian::BoardServer board(robian::TorsoConfig{}, robian::BoardOptions{});
+    std::atomic<bool> stop{false};
+    std::thread serving([&] { board.run(stop); });
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    w.plantChooser()->setCurrentIndex(1);
+    w.boardAddress()->setText("127.0.0.1:1");  // nobody there
+    QVERIFY(!w.applySetup().isEmpty());
+    QVERIFY(dynamic_cast<robian::OdeTorso*>(&w.session().plant()) != nullptr);  // unchanged
+    w.boardAddress()->setText(QString::fromStdString(board.endpoint().to_string()));
+    QCOMPARE(w.applySetup(), QString());
+    QVERIFY(dynamic_cast<robian::LinkPlant*>(&w.session().plant()) != nullptr);
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(1) > 50, 10000);
+    QTRY_VERIFY_WITH_TIMEOUT(w.statusText()->text().contains("link connected"), 5000);
+    QVERIFY(std::abs(w.forceScope()->latest(1)) < 5.0);  // F_Y less the weight, from the board
+    w.pause();
+    stop = true;
+    serving.join();
   }
 
   void theExperimentGoesThroughItsStages() {
