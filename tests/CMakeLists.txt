@@ -26,6 +26,7 @@ robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc plant/refer
 target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(link_fault_tests plant/link_fault_test.cc LIBS robian_runtime)
+target_compile_definitions(link_fault_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant PkgConfig::ODE)
 

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "engine/runtime/balance_controller.h"
+#include "engine/runtime/experiment.h"
 #include "engine/runtime/schedulers.h"
 #include "plant/board_server.h"
 #include "plant/link_plant.h"
@@ -137,6 +138,49 @@ TEST(LinkFaults, LateCommandsAreNeverApplied) {
   drive(300);
   EXPECT_GT(rig.server.counters().commands_late.load(), 0u);
   EXPECT_LE(rig.server.counters().commands_applied.load(), applied + 5);  // those already on their way
+}
+
+}  // namespace
+}  // namespace robian
+
+namespace robian {
+namespace {
+
+// The paper's experiment, shortened, over the link at 5 % loss: stand, learn and steer all run
+// to their end on the board, with the network learning.
+TEST(LinkFaults, TheExperimentCompletesOverFivePercentLoss) {
+  Rig rig;
+  rig.relay.set_faults({.loss = 0.05, .jitter_s = 0.001});
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  c.stand_s = 0.5;
+  c.learn_s = 2.5;
+  c.steer_s = 1.5;
+  c.steer_quiet_s = 0.2;
+  c.pushes.start_s = 0.6;
+  ExperimentOptions o;
+  o.realtime = true;
+  LinkOptions link = rig.options();
+  link.rearm_after_hold = true;
+  o.plant_factory = [link]() -> std::unique_ptr<Plant> {
+    auto plant = std::make_unique<LinkPlant>(link);
+    plant->connect();
+    return plant;
+  };
+  const ExperimentReport r = run_experiment(c, o);
+  EXPECT_FALSE(r.references);
+  EXPECT_EQ(r.primary.timing.duration[static_cast<int>(Task::kPropagation)].count(), 450u);  // every P ran
+  EXPECT_GT(r.primary.applied, 5u);
+  EXPECT_GT(rig.relay.dropped(), 0u);
+  // Measured 333-439 of the 450 commands applied (the fewest with the machine loaded): the 5 %
+  // lost, and those between a watchdog hold
+  // (a stage change, a burst) and the re-arm the client sends when it sees the hold.
+  std::printf("board applied %llu commands, %llu holds\n",
+              static_cast<unsigned long long>(rig.server.counters().commands_applied.load()),
+              static_cast<unsigned long long>(rig.server.counters().holds.load()));
+  EXPECT_GT(rig.server.counters().commands_applied.load(), 225u);  // at least half
+  const auto j = r.to_json();
+  EXPECT_TRUE(j["baseline"].is_null());
+  EXPECT_TRUE(j["steering"]["rms_force_N"]["x"].is_number());
 }
 
 }  // namespace
