@@ -1,22 +1,14 @@
 #include "plant/link_plant.h"
 
-#include <time.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <stdexcept>
 #include <string>
 
+#include "engine/monotonic_clock.h"
+
 namespace robian {
-namespace {
-
-double monotonic_s() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-}  // namespace
 
 std::string_view to_string(LinkState s) {
   switch (s) {

@@ -3,7 +3,6 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
-#include <time.h>
 
 #include <cerrno>
 #include <chrono>
@@ -14,6 +13,7 @@
 #include <thread>
 
 #include "engine/format.h"
+#include "engine/monotonic_clock.h"
 
 #if defined(__SSE__)
 #include <xmmintrin.h>
@@ -21,20 +21,6 @@
 
 namespace robian {
 namespace {
-
-double monotonic_s() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-void sleep_until(double t) {
-  timespec ts;
-  ts.tv_sec = static_cast<time_t>(std::floor(t));
-  ts.tv_nsec = static_cast<long>((t - std::floor(t)) * 1e9);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
 
 // One sensor period of the plant with the controller's tasks: the code both schedulers share.
 // Returns true when this tick ran P.
