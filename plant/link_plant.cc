@@ -103,7 +103,13 @@ void LinkPlant::send_command(const Command& c, double now) {
   out.seq = ++command_seq_;
   out.time_s = now;
   out.target = c.target;
-  if (rearm_.exchange(false, std::memory_order_relaxed)) out.flags |= link::Command::kArm;
+  // ARM goes on every command until a measurement shows the board running: an ARM lost on the
+  // way must not leave the board stopped.
+  if (rearm_request_.exchange(false, std::memory_order_relaxed)) {
+    arming_ = true;
+    first_armed_seq_ = out.seq;
+  }
+  if (arming_) out.flags |= link::Command::kArm;
   sent_at_[out.seq % sent_at_.size()] = now;
   send(out);
   last_sent_ = c;
@@ -158,7 +164,12 @@ void LinkPlant::take_measurements(double now) {
     measurement_.encoder = meas->encoder;
     measurement_.status = meas->status;
     board_state_.store(meas->state);
-    if (options_.rearm_after_hold && meas->state == link::BoardState::kHold) rearm_.store(true, std::memory_order_relaxed);
+    if (arming_ && meas->state == link::BoardState::kRunning && meas->last_applied_command >= first_armed_seq_)
+      arming_ = false;  // armed
+    if (options_.rearm_after_hold && meas->state == link::BoardState::kHold && !arming_) {
+      arming_ = true;
+      first_armed_seq_ = command_seq_ + 1;
+    }
     last_measurement_time_ = now;
   }
   const double silent = now - last_measurement_time_;

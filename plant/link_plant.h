@@ -61,8 +61,9 @@ class LinkPlant : public Plant {
   LinkState state() const { return state_.load(std::memory_order_relaxed); }
   link::BoardState board_state() const { return board_state_.load(std::memory_order_relaxed); }
   const LinkCounters& counters() const { return counters_; }
-  // Sets ARM on the next command (after the board's watchdog held or stopped it).
-  void rearm() { rearm_.store(true, std::memory_order_relaxed); }
+  // Sets ARM on the commands from the next one on, until the board reports running (after its
+  // watchdog held or stopped it).
+  void rearm() { rearm_request_.store(true, std::memory_order_relaxed); }
 
  private:
   void send_command(const Command& c, double now);
@@ -84,7 +85,9 @@ class LinkPlant : public Plant {
   Measurement measurement_;
   std::atomic<LinkState> state_{LinkState::kConnecting};
   std::atomic<link::BoardState> board_state_{link::BoardState::kStopped};
-  std::atomic<bool> rearm_{true};
+  std::atomic<bool> rearm_request_{false};  // from any thread; taken by advance()
+  bool arming_ = true;                      // ARM on every command until the board runs
+  std::uint64_t first_armed_seq_ = 1;       // a measurement echoing this or later shows the ARM taken
   LinkCounters counters_;
 };
 
