@@ -16,11 +16,12 @@ EngineSession::~EngineSession() { pause(); }
 void EngineSession::build() {
   TorsoConfig torso = config_.torso;
   torso.sensor.seed = config_.seed;
-  plant_.reset();  // a link plant ends its session before the next one begins
-  if (plant_factory_)
-    plant_ = plant_factory_();
-  else
+  // A fresh torso at rest each time; a board (the factory's plant) is connected once and kept:
+  // it cannot be put back at rest from here, and reconnecting could fail on a Stop.
+  if (!plant_factory_)
     plant_ = std::make_unique<OdeTorso>(torso);
+  else if (!plant_)
+    plant_ = plant_factory_();
   ControllerConfig k = config_.controller;
   k.spec.dt = config_.schedule.propagation_period_s();
   k.sensor_steps_per_propagation = config_.schedule.sensor_per_propagation;

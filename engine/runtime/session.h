@@ -43,7 +43,8 @@ class EngineSession {
   void start();
   // Stops the threads and keeps the torso's and the network's state for start().
   void pause();
-  // Stops and starts over: a torso at rest, the network drawn afresh from the seed. The
+  // Stops and starts over: a torso at rest (a board stays as it is), the network drawn afresh
+  // from the seed. The
   // controller and the streams are new objects: observers re-attach when generation() changes.
   void stop();
   std::uint64_t generation() const { return generation_.load(std::memory_order_acquire); }
