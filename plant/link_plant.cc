@@ -91,13 +91,6 @@ Measurement LinkPlant::measure() const {
   return m;
 }
 
-void LinkPlant::reset() {
-  command_seq_ = 0;
-  last_send_time_ = -1.0;
-  newest_measurement_ = newest_echo_ = 0;
-  measurement_ = Measurement{};
-}
-
 void LinkPlant::send_command(const Command& c, double now) {
   link::Command out;
   out.seq = ++command_seq_;

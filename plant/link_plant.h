@@ -36,7 +36,10 @@ enum class LinkState { kConnecting, kConnected, kDegraded, kLost };
 std::string_view to_string(LinkState s);
 
 struct LinkCounters {
-  std::atomic<std::uint64_t> sent{0}, received{0}, lost{0}, reordered{0}, duplicated{0}, late{0};
+  // lost: sequence gaps at arrival (a reordered measurement counts there, then as reordered).
+  // replayed: datagrams the replay window refused, which is where duplicates land (a duplicate
+  // repeats its counter and cannot be told from a replay).
+  std::atomic<std::uint64_t> sent{0}, received{0}, lost{0}, reordered{0};
   std::atomic<std::uint64_t> malformed{0}, auth_failures{0}, replayed{0}, unexpected_source{0};
   std::atomic<double> rtt_s{0.0};  // the newest round trip: command sent -> measurement echoing it
   std::atomic<std::uint64_t> reconnect_attempts{0};
@@ -50,7 +53,9 @@ class LinkPlant : public Plant {
   // naming the board and what went wrong.
   void connect();
 
-  void reset() override;
+  // A board cannot be put back at rest from here, and its session's sequence numbers must go
+  // on increasing (the board refuses a command whose seq is not above the last): nothing to do.
+  void reset() override {}
   void advance(const Command& command) override;
   // The newest measurement, with kStatusLinkDegraded or kStatusLinkLost when the link is.
   Measurement measure() const override;

@@ -625,12 +625,14 @@ void MainWindow::updateStatus() {
                      .arg(lostTelemetry_);
   if (const auto* link = dynamic_cast<const LinkPlant*>(&session_->plant())) {
     const LinkCounters& k = link->counters();
-    text += QString("   link %1 (board %2): rtt %3 us, lost %4, reordered %5, malformed %6, auth failures %7")
+    text += QString("   link %1 (board %2): rtt %3 us, lost %4, reordered %5, duplicated or replayed %6, "
+                    "malformed %7, auth failures %8")
                 .arg(QString::fromUtf8(to_string(link->state()).data()))
                 .arg(static_cast<int>(link->board_state()))
                 .arg(1e6 * k.rtt_s.load(), 0, 'f', 0)
                 .arg(k.lost.load())
                 .arg(k.reordered.load())
+                .arg(k.replayed.load())
                 .arg(k.malformed.load())
                 .arg(k.auth_failures.load());
   }

@@ -74,17 +74,20 @@ TEST(LinkFaults, TheControllerRunsOverFivePercentLossWithJitterDuplicatesAndCorr
   EXPECT_GT(rig.relay.dropped(), 0u);
   EXPECT_GT(client.lost.load(), 0u);       // measurements lost on the way...
   EXPECT_GT(board.malformed.load() + client.malformed.load(), 0u);  // ...corrupted...
-  EXPECT_GT(board.commands_stale.load() + client.reordered.load(), 0u);  // ...duplicated or reordered
+  EXPECT_GT(board.commands_stale.load() + client.reordered.load(), 0u);  // ...reordered...
+  EXPECT_GT(client.replayed.load(), 0u);  // ...and duplicated: the replay window drops the copies
   // Every command was applied at most once, in order: the board applies a seq only above the
   // last one, so applied + stale + late + dropped never exceeds what was sent.
   EXPECT_LE(board.commands_applied.load(), client.sent.load());
   EXPECT_GT(board.commands_applied.load(), 100u);
-  std::printf("client sent %llu, board applied %llu, stale %llu, late %llu; measurements lost %llu, reordered %llu\n",
+  std::printf("client sent %llu, board applied %llu, stale %llu, late %llu; measurements lost %llu, reordered %llu, "
+              "duplicated (replayed) %llu\n",
               static_cast<unsigned long long>(client.sent.load()),
               static_cast<unsigned long long>(board.commands_applied.load()),
               static_cast<unsigned long long>(board.commands_stale.load()),
               static_cast<unsigned long long>(board.commands_late.load()),
-              static_cast<unsigned long long>(client.lost.load()), static_cast<unsigned long long>(client.reordered.load()));
+              static_cast<unsigned long long>(client.lost.load()), static_cast<unsigned long long>(client.reordered.load()),
+              static_cast<unsigned long long>(client.replayed.load()));
 }
 
 TEST(LinkFaults, ABlackoutHoldsTheBoardAndTheClientReconnects) {
