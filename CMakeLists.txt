@@ -33,6 +33,8 @@ find_package(CLI11 2.0 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET GLOBAL ode>=0.16)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET GLOBAL libsodium)
+# The reflex reference's convex programme (plant/dense_qp.cc): Debian's coinor-libipopt-dev.
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET GLOBAL ipopt>=3.11)
 
 add_subdirectory(engine)
 add_subdirectory(plant)

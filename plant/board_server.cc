@@ -23,7 +23,8 @@ bool BoardServer::may_take(const Endpoint& from) const {
 
 void BoardServer::send(const link::Payload& p, const Endpoint& to) {
   std::uint8_t buffer[link::kMaxDatagram];
-  const std::size_t n = link::encode(link::Message{++counter_, p}, options_.key ? &*options_.key : nullptr, buffer);
+  const std::size_t n =
+      link::encode(link::Message{++counter_, p}, options_.key ? &*options_.key : nullptr, buffer);
   socket_.send_to(to, {buffer, n});
 }
 
@@ -88,7 +89,8 @@ void BoardServer::receive_all(double now) {
     if (n == 0) return;
     ++counters_.received;
     link::Message m;
-    const auto result = link::decode({buffer, std::min(n, sizeof buffer)}, options_.key ? &*options_.key : nullptr, m);
+    const auto result =
+        link::decode({buffer, std::min(n, sizeof buffer)}, options_.key ? &*options_.key : nullptr, m);
     if (result == link::DecodeError::kBadTag || result == link::DecodeError::kMissingTag) {
       ++counters_.bad_tag;
       continue;

@@ -21,8 +21,8 @@ namespace robian {
 struct BoardOptions {
   Endpoint bind{0x7F000001, 0};  // loopback; port 0 = any free port (see BoardServer::endpoint)
   std::optional<link::Key> key;
-  double watchdog_hold_s = 0.05;  // no valid command this long: HOLD
-  double watchdog_stop_s = 0.5;   // this long: safe stop (the masses back to neutral)
+  double watchdog_hold_s = 0.05;             // no valid command this long: HOLD
+  double watchdog_stop_s = 0.5;              // this long: safe stop (the masses back to neutral)
   std::optional<PushScheduleConfig> pushes;  // pushes the emulated people apply to the trunk
 };
 
@@ -58,9 +58,9 @@ class BoardServer {
   std::uint32_t client_id_ = 0;
   std::vector<std::uint32_t> used_ids_;  // client ids of this board's sessions so far
   link::ReplayWindow replay_;
-  std::uint64_t counter_ = 0;        // our own messages
-  std::uint64_t last_applied_ = 0;   // seq of the command being followed
-  double last_command_time_ = 0.0;   // board time of the last valid command
+  std::uint64_t counter_ = 0;       // our own messages
+  std::uint64_t last_applied_ = 0;  // seq of the command being followed
+  double last_command_time_ = 0.0;  // board time of the last valid command
   // The smallest (board time - command time) seen this session: the clocks' offset plus the
   // quickest delivery. A command that took `watchdog_hold_s` longer than that is late.
   double offset_ = 0.0;

@@ -12,10 +12,14 @@ namespace robian {
 
 std::string_view to_string(LinkState s) {
   switch (s) {
-    case LinkState::kConnecting: return "connecting";
-    case LinkState::kConnected: return "connected";
-    case LinkState::kDegraded: return "degraded";
-    case LinkState::kLost: return "lost";
+    case LinkState::kConnecting:
+      return "connecting";
+    case LinkState::kConnected:
+      return "connected";
+    case LinkState::kDegraded:
+      return "degraded";
+    case LinkState::kLost:
+      return "lost";
   }
   return "?";
 }
@@ -29,7 +33,8 @@ LinkPlant::LinkPlant(const LinkOptions& options) : options_(options), socket_(En
 
 void LinkPlant::send(const link::Payload& p) {
   std::uint8_t buffer[link::kMaxDatagram];
-  const std::size_t n = link::encode(link::Message{++counter_, p}, options_.key ? &*options_.key : nullptr, buffer);
+  const std::size_t n =
+      link::encode(link::Message{++counter_, p}, options_.key ? &*options_.key : nullptr, buffer);
   if (socket_.send_to(options_.board, {buffer, n})) ++counters_.sent;
 }
 
@@ -50,7 +55,8 @@ void LinkPlant::connect() {
       const std::size_t n = socket_.receive({buffer, sizeof buffer}, from, 20);
       if (n == 0 || !(from == options_.board)) continue;
       link::Message m;
-      const auto result = link::decode({buffer, std::min(n, sizeof buffer)}, options_.key ? &*options_.key : nullptr, m);
+      const auto result =
+          link::decode({buffer, std::min(n, sizeof buffer)}, options_.key ? &*options_.key : nullptr, m);
       if (result != link::DecodeError::kOk) {
         last_error = std::string(link::to_string(result));
         continue;
@@ -120,7 +126,8 @@ void LinkPlant::take_measurements(double now) {
       continue;
     }
     link::Message m;
-    const auto result = link::decode({buffer, std::min(n, sizeof buffer)}, options_.key ? &*options_.key : nullptr, m);
+    const auto result =
+        link::decode({buffer, std::min(n, sizeof buffer)}, options_.key ? &*options_.key : nullptr, m);
     if (result == link::DecodeError::kBadTag || result == link::DecodeError::kMissingTag) {
       ++counters_.auth_failures;
       continue;
@@ -145,7 +152,8 @@ void LinkPlant::take_measurements(double now) {
       ++counters_.reordered;
       continue;
     }
-    if (newest_measurement_ != 0 && meas->seq > newest_measurement_ + 1) counters_.lost += meas->seq - newest_measurement_ - 1;
+    if (newest_measurement_ != 0 && meas->seq > newest_measurement_ + 1)
+      counters_.lost += meas->seq - newest_measurement_ - 1;
     newest_measurement_ = meas->seq;
     if (meas->last_applied_command > newest_echo_ && meas->last_applied_command <= command_seq_) {
       newest_echo_ = meas->last_applied_command;
@@ -157,7 +165,8 @@ void LinkPlant::take_measurements(double now) {
     measurement_.encoder = meas->encoder;
     measurement_.status = meas->status;
     board_state_.store(meas->state);
-    if (arming_ && meas->state == link::BoardState::kRunning && meas->last_applied_command >= first_armed_seq_)
+    if (arming_ && meas->state == link::BoardState::kRunning &&
+        meas->last_applied_command >= first_armed_seq_)
       arming_ = false;  // armed
     if (options_.rearm_after_hold && meas->state == link::BoardState::kHold && !arming_) {
       arming_ = true;

@@ -39,20 +39,24 @@ constexpr std::uint32_t crc_of(std::string_view s) {
 // its CRC, so mismatched ends reject each other's datagrams instead of misreading them.
 constexpr std::string_view kSchema[] = {
     "",
-    "hello v1: u32 client_id, f64 command_period_s, f64 measurement_period_s, u8 axes, u8 units, u16 reserved",
-    "hello_ack v1: u32 client_id, f64 measurement_period_s, f64 watchdog_hold_s, f64 watchdog_stop_s, u8 axes, "
+    "hello v1: u32 client_id, f64 command_period_s, f64 measurement_period_s, u8 axes, u8 units, u16 "
+    "reserved",
+    "hello_ack v1: u32 client_id, f64 measurement_period_s, f64 watchdog_hold_s, f64 watchdog_stop_s, u8 "
+    "axes, "
     "u8 units, u16 state",
     "command v1: u64 seq, f64 time_s, f64 target_x, f64 target_y, f64 target_z, u32 flags, u32 reserved",
-    "measurement v1: u64 seq, u64 last_applied_command, f64 board_time_s, f64 force_x, f64 force_y, f64 force_z, "
-    "f64 moment_x, f64 moment_y, f64 moment_z, f64 encoder_x, f64 encoder_y, f64 encoder_z, u32 status, u32 state",
+    "measurement v1: u64 seq, u64 last_applied_command, f64 board_time_s, f64 force_x, f64 force_y, f64 "
+    "force_z, "
+    "f64 moment_x, f64 moment_y, f64 moment_z, f64 encoder_x, f64 encoder_y, f64 encoder_z, u32 status, u32 "
+    "state",
     "heartbeat v1: u64 seq, f64 time_s",
     "error v1: u32 code, u32 detail, char56 text",
 };
 constexpr std::size_t kPayload[] = {0, 24, 32, 48, 104, 16, 64};
 // Their CRCs, the CRC_EXTRA of each type, computed once at compile time.
-constexpr std::array<std::uint32_t, 7> kSchemaCrc = {crc_of(kSchema[0]), crc_of(kSchema[1]), crc_of(kSchema[2]),
-                                                     crc_of(kSchema[3]), crc_of(kSchema[4]), crc_of(kSchema[5]),
-                                                     crc_of(kSchema[6])};
+constexpr std::array<std::uint32_t, 7> kSchemaCrc = {
+    crc_of(kSchema[0]), crc_of(kSchema[1]), crc_of(kSchema[2]), crc_of(kSchema[3]),
+    crc_of(kSchema[4]), crc_of(kSchema[5]), crc_of(kSchema[6])};
 
 bool valid_type(std::uint8_t t) { return t >= 1 && t <= 6; }
 
@@ -112,16 +116,18 @@ void write_payload(const Payload& payload, Writer& w) {
       [&](const auto& m) {
         using T = std::decay_t<decltype(m)>;
         if constexpr (std::is_same_v<T, Hello>) {
-          w.u32(m.client_id), w.f64(m.command_period_s), w.f64(m.measurement_period_s), w.u8(m.axes), w.u8(m.units),
-              w.u16(0);
+          w.u32(m.client_id), w.f64(m.command_period_s), w.f64(m.measurement_period_s), w.u8(m.axes),
+              w.u8(m.units), w.u16(0);
         } else if constexpr (std::is_same_v<T, HelloAck>) {
-          w.u32(m.client_id), w.f64(m.measurement_period_s), w.f64(m.watchdog_hold_s), w.f64(m.watchdog_stop_s),
-              w.u8(m.axes), w.u8(m.units), w.u16(static_cast<std::uint16_t>(m.state));
+          w.u32(m.client_id), w.f64(m.measurement_period_s), w.f64(m.watchdog_hold_s),
+              w.f64(m.watchdog_stop_s), w.u8(m.axes), w.u8(m.units),
+              w.u16(static_cast<std::uint16_t>(m.state));
         } else if constexpr (std::is_same_v<T, Command>) {
           w.u64(m.seq), w.f64(m.time_s), w.f64x3(m.target), w.u32(m.flags), w.u32(0);
         } else if constexpr (std::is_same_v<T, Measurement>) {
-          w.u64(m.seq), w.u64(m.last_applied_command), w.f64(m.board_time_s), w.f64x3(m.force), w.f64x3(m.moment),
-              w.f64x3(m.encoder), w.u32(m.status), w.u32(static_cast<std::uint32_t>(m.state));
+          w.u64(m.seq), w.u64(m.last_applied_command), w.f64(m.board_time_s), w.f64x3(m.force),
+              w.f64x3(m.moment), w.f64x3(m.encoder), w.u32(m.status),
+              w.u32(static_cast<std::uint32_t>(m.state));
         } else if constexpr (std::is_same_v<T, Heartbeat>) {
           w.u64(m.seq), w.f64(m.time_s);
         } else {
@@ -159,16 +165,16 @@ bool read_payload(Type type, Reader& r, Payload& out) {
       m.state = static_cast<BoardState>(state);
       out = m;
       return finite_in(m.measurement_period_s, 1e-4, 1.0) && finite_in(m.watchdog_hold_s, 1e-4, 60.0) &&
-             finite_in(m.watchdog_stop_s, m.watchdog_hold_s, 600.0) && m.axes != 0 && (m.axes & ~kAxesXYZ) == 0 &&
-             m.units == kUnitsSI && state <= 2;
+             finite_in(m.watchdog_stop_s, m.watchdog_hold_s, 600.0) && m.axes != 0 &&
+             (m.axes & ~kAxesXYZ) == 0 && m.units == kUnitsSI && state <= 2;
     }
     case Type::kCommand: {
       Command m;
       m.seq = r.u64(), m.time_s = r.f64(), m.target = r.f64x3(), m.flags = r.u32();
       const std::uint32_t reserved = r.u32();
       out = m;
-      return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9) && finite_in(m.target, 1.0) && (m.flags & ~3u) == 0 &&
-             reserved == 0;
+      return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9) && finite_in(m.target, 1.0) &&
+             (m.flags & ~3u) == 0 && reserved == 0;
     }
     case Type::kMeasurement: {
       Measurement m;
@@ -229,29 +235,46 @@ void tag_of(const Key& key, const std::uint8_t* data, std::size_t n, std::uint8_
 
 std::string_view to_string(Type type) {
   switch (type) {
-    case Type::kHello: return "hello";
-    case Type::kHelloAck: return "hello_ack";
-    case Type::kCommand: return "command";
-    case Type::kMeasurement: return "measurement";
-    case Type::kHeartbeat: return "heartbeat";
-    case Type::kError: return "error";
+    case Type::kHello:
+      return "hello";
+    case Type::kHelloAck:
+      return "hello_ack";
+    case Type::kCommand:
+      return "command";
+    case Type::kMeasurement:
+      return "measurement";
+    case Type::kHeartbeat:
+      return "heartbeat";
+    case Type::kError:
+      return "error";
   }
   return "?";
 }
 
 std::string_view to_string(DecodeError e) {
   switch (e) {
-    case DecodeError::kOk: return "ok";
-    case DecodeError::kShort: return "datagram too short";
-    case DecodeError::kLong: return "datagram too long";
-    case DecodeError::kBadMagic: return "bad magic";
-    case DecodeError::kBadVersion: return "unsupported version";
-    case DecodeError::kBadType: return "unknown message type";
-    case DecodeError::kBadCrc: return "bad CRC";
-    case DecodeError::kMissingTag: return "authentication tag missing";
-    case DecodeError::kUnexpectedTag: return "authentication tag without a key";
-    case DecodeError::kBadTag: return "bad authentication tag";
-    case DecodeError::kAbsurd: return "absurd value";
+    case DecodeError::kOk:
+      return "ok";
+    case DecodeError::kShort:
+      return "datagram too short";
+    case DecodeError::kLong:
+      return "datagram too long";
+    case DecodeError::kBadMagic:
+      return "bad magic";
+    case DecodeError::kBadVersion:
+      return "unsupported version";
+    case DecodeError::kBadType:
+      return "unknown message type";
+    case DecodeError::kBadCrc:
+      return "bad CRC";
+    case DecodeError::kMissingTag:
+      return "authentication tag missing";
+    case DecodeError::kUnexpectedTag:
+      return "authentication tag without a key";
+    case DecodeError::kBadTag:
+      return "bad authentication tag";
+    case DecodeError::kAbsurd:
+      return "absurd value";
   }
   return "?";
 }
@@ -280,8 +303,12 @@ Key load_key(const std::filesystem::path& path) {
     unsigned v = 0;
     for (int k = 0; k < 2; ++k) {
       const char c = text[2 * i + k];
-      const int d = c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10 : c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
-      if (d < 0) throw std::runtime_error(path.string() + ": '" + std::string(1, c) + "' is not a hexadecimal digit");
+      const int d = c >= '0' && c <= '9'   ? c - '0'
+                    : c >= 'a' && c <= 'f' ? c - 'a' + 10
+                    : c >= 'A' && c <= 'F' ? c - 'A' + 10
+                                           : -1;
+      if (d < 0)
+        throw std::runtime_error(path.string() + ": '" + std::string(1, c) + "' is not a hexadecimal digit");
       v = v * 16 + static_cast<unsigned>(d);
     }
     key.bytes[i] = static_cast<std::uint8_t>(v);
@@ -317,7 +344,8 @@ DecodeError decode(std::span<const std::uint8_t> in, const Key* key, Message& ou
   if ((flags & ~1u) != 0) return DecodeError::kAbsurd;
   const bool tagged = flags & 1;
   const std::uint64_t counter = r.u64();
-  const std::size_t body = kHeaderSize + payload_size(type), total = body + kCrcSize + (tagged ? kTagSize : 0);
+  const std::size_t body = kHeaderSize + payload_size(type),
+                    total = body + kCrcSize + (tagged ? kTagSize : 0);
   if (in.size() < total) return DecodeError::kShort;
   if (in.size() > total) return DecodeError::kLong;
   std::uint8_t extra_bytes[4];

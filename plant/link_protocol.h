@@ -113,8 +113,8 @@ std::size_t encode(const Message& m, const Key* key, std::span<std::uint8_t> out
 
 enum class DecodeError {
   kOk,
-  kShort,          // shorter than its type needs
-  kLong,           // longer than its type needs
+  kShort,  // shorter than its type needs
+  kLong,   // longer than its type needs
   kBadMagic,
   kBadVersion,
   kBadType,
@@ -122,7 +122,7 @@ enum class DecodeError {
   kMissingTag,     // a key is expected and the datagram has none
   kUnexpectedTag,  // a tag, and no key to check it
   kBadTag,
-  kAbsurd,         // well formed, but a value no board or client may send (NaN, 10 m target...)
+  kAbsurd,  // well formed, but a value no board or client may send (NaN, 10 m target...)
 };
 std::string_view to_string(DecodeError e);
 

@@ -77,7 +77,8 @@ void OdeTorso::build() {
   Ode& o = *ode_;
   o.world = dWorldCreate();
   o.threading = dThreadingAllocateSelfThreadedImplementation();
-  dWorldSetStepThreadingImplementation(o.world, dThreadingImplementationGetFunctions(o.threading), o.threading);
+  dWorldSetStepThreadingImplementation(o.world, dThreadingImplementationGetFunctions(o.threading),
+                                       o.threading);
   dWorldSetGravity(o.world, 0.0, -c.gravity, 0.0);
   // Nearly rigid constraints: the sensor mount must not sag, or eq. 18 would not hold.
   dWorldSetCFM(o.world, 1e-10);
@@ -142,6 +143,7 @@ void OdeTorso::reset() {
     measurement_.wrench.moment[a] += config_.sensor.moment_bias_Nm[a];
   }
   held_target_ = {};
+  for (int a = 0; a < 3; ++a) boards_[a] = ClientBoard(config_, a);
   motor_force_ = {};
   motor_saturated_ = {};
   force_trunk_ = {};
@@ -209,13 +211,11 @@ void OdeTorso::advance(const Command& command) {
     status |= kStatusCommandRejected;
   }
 
-  // The client boards' position loops: a PD on the motor force, within the motor's curve.
+  // The client boards: command path and position loop, within the motor's curve.
   for (int a = 0; a < 3; ++a) {
     const ActuatorConfig& act = c.actuator[a];
     const double x = dJointGetSliderPosition(o.slider[a]), v = dJointGetSliderPositionRate(o.slider[a]);
-    const double w = act.omega();
-    double f = c.mass[a] * (w * w * (held_target_[a] - x) - 2.0 * act.damping * w * v);
-    if (a == 1) f += c.mass[a] * c.gravity;  // the Y board holds its mass's weight
+    const double f = boards_[a].force(held_target_[a], x, v);
     motor_force_[a] = act.available_force(f, v);
     motor_saturated_[a] = motor_force_[a] != f;
     dJointAddSliderForce(o.slider[a], motor_force_[a]);

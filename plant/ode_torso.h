@@ -6,9 +6,10 @@
 // -Y0. The sensor reading is the constraint wrench of C0's mount (ODE joint feedback): the
 // effort the frame exerts on C0 at O0, F0 and M0 of eq. 18, in the sensor (world) frame.
 //
-// Each prismatic joint is a DC motor under the local position loop of its client board:
-// velocity v = gain (target - position), limited to max_speed, produced with at most
-// max_force, within +-stroke.
+// Each prismatic joint is a DC motor under its client board (plant/client_board.h): the
+// board's command path makes a reference of the streamed targets, its PD position loop asks
+// the motor for a force, and the motor gives what its torque-speed curve allows
+// (ActuatorConfig::available_force), within +-stroke.
 #pragma once
 
 #include <array>
@@ -16,6 +17,7 @@
 #include <memory>
 #include <random>
 
+#include "plant/client_board.h"
 #include "plant/plant.h"
 #include "plant/torso_config.h"
 
@@ -69,6 +71,7 @@ class OdeTorso final : public Plant {
   std::array<BodyState, 5> before_{}, after_{};
   std::array<double, 3> force_trunk_{}, force_base_{};
   std::array<double, 3> held_target_{};
+  std::array<ClientBoard, 3> boards_{};
   std::array<double, 3> motor_force_{};  // what each board's loop applied in the last step
   std::array<bool, 3> motor_saturated_{};
   std::uint64_t rejected_commands_ = 0;

@@ -9,6 +9,23 @@
 
 namespace robian {
 
+std::string_view to_string(PushProfile profile) {
+  return profile == PushProfile::kSmooth ? "smooth" : "rectangular";
+}
+
+PushProfile parse_push_profile(std::string_view name) {
+  if (name == "rectangular") return PushProfile::kRectangular;
+  if (name == "smooth") return PushProfile::kSmooth;
+  throw std::invalid_argument(cat("unknown push profile \"", name, "\" (expected rectangular or smooth)"));
+}
+
+double Push::force_at(double t) const {
+  if (!(t >= start_s && t < end_s())) return 0.0;
+  if (profile == PushProfile::kRectangular) return force_N;
+  const double s = std::sin(M_PI * (t - start_s) / duration_s);
+  return force_N * s * s;
+}
+
 void PushScheduleConfig::validate() const {
   if (!(std::isfinite(start_s) && start_s >= 0))
     throw std::invalid_argument(cat("start_s = ", start_s, ": must be >= 0"));
@@ -54,7 +71,8 @@ PushScheduleConfig load_push_schedule(const std::filesystem::path& path) {
   for (std::size_t i = 0; i < phases->size(); ++i) {
     const Json& j = (*phases)[i];
     const std::string where = cat("phases[", i, "]");
-    r.only_keys(j, where, {"axis", "count", "amplitude_N", "duration_s", "gap_s", "pull_fraction"});
+    r.only_keys(j, where,
+                {"axis", "count", "amplitude_N", "duration_s", "gap_s", "pull_fraction", "profile"});
     PushPhase p;
     const std::string axis = r.string(j, where, "axis");
     try {
@@ -67,6 +85,14 @@ PushScheduleConfig load_push_schedule(const std::filesystem::path& path) {
     p.duration_s = r.range(j, where, "duration_s", 1e-3, 1e3);
     p.gap_s = r.range(j, where, "gap_s", 0.0, 1e3);
     p.pull_fraction = r.number_or(j, where, "pull_fraction", 0.5, 0.0, 1.0);
+    if (j.contains("profile")) {
+      const std::string profile = r.string(j, where, "profile");
+      try {
+        p.profile = parse_push_profile(profile);
+      } catch (const std::invalid_argument& e) {
+        r.fail(where + ".profile", e.what());
+      }
+    }
     c.phases.push_back(p);
   }
   try {
@@ -96,6 +122,7 @@ PushSchedule::PushSchedule(const PushScheduleConfig& config) {
       const double amplitude = uniform(p.amplitude_N);
       const bool pull = static_cast<double>(rng() >> 11) * 0x1.0p-53 < p.pull_fraction;
       push.force_N = pull ? -amplitude : amplitude;
+      push.profile = p.profile;
       if (push.end_s() > config.length_s) return;
       pushes_.push_back(push);
       t = push.end_s();
@@ -108,8 +135,7 @@ std::array<double, 3> PushSchedule::force_at(double t) {
   last_t_ = t;
   while (cursor_ < pushes_.size() && pushes_[cursor_].end_s() <= t) ++cursor_;
   std::array<double, 3> f{};
-  if (cursor_ < pushes_.size() && pushes_[cursor_].start_s <= t)
-    f[static_cast<int>(pushes_[cursor_].axis)] += pushes_[cursor_].force_N;
+  if (cursor_ < pushes_.size()) f[static_cast<int>(pushes_[cursor_].axis)] += pushes_[cursor_].force_at(t);
   // Live pushes: expired ones are dropped by moving the last slot over them.
   for (int i = 0; i < live_count_;) {
     const Push& p = live_[i];
@@ -117,7 +143,7 @@ std::array<double, 3> PushSchedule::force_at(double t) {
       live_[i] = live_[--live_count_];
       continue;
     }
-    if (p.start_s <= t) f[static_cast<int>(p.axis)] += p.force_N;
+    f[static_cast<int>(p.axis)] += p.force_at(t);
     ++i;
   }
   return f;

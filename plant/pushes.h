@@ -7,18 +7,32 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <string_view>
 #include <vector>
 
 #include "engine/error_signal.h"  // Axis
 
 namespace robian {
 
+// How a push's force rises and falls over its duration.
+//   kRectangular: the full force at once, for the whole duration (a shove against a stop);
+//   kSmooth:      F sin^2(pi tau / duration), a smooth rise and fall with zero slope at both
+//                 ends, like a hand pushing (docs/plant.md, "Pushes"): half the impulse of
+//                 the rectangular push of the same peak.
+enum class PushProfile { kRectangular, kSmooth };
+
+std::string_view to_string(PushProfile profile);
+PushProfile parse_push_profile(std::string_view name);  // throws std::invalid_argument
+
 struct Push {
   double start_s = 0.0;
   double duration_s = 0.0;
   Axis axis = Axis::kX;
-  double force_N = 0.0;  // signed: positive pushes along +axis, negative pulls
+  double force_N = 0.0;  // signed peak: positive pushes along +axis, negative pulls
+  PushProfile profile = PushProfile::kRectangular;
   double end_s() const { return start_s + duration_s; }
+  // The force at time t (0 outside [start_s, end_s[).
+  double force_at(double t) const;
 };
 
 struct PushPhase {
@@ -28,6 +42,7 @@ struct PushPhase {
   std::array<double, 2> duration_s{0.2, 0.6};  // each push's length
   std::array<double, 2> gap_s{0.8, 2.0};       // quiet time before each push
   double pull_fraction = 0.5;                  // probability that a push is a pull
+  PushProfile profile = PushProfile::kRectangular;
 };
 
 struct PushScheduleConfig {

@@ -8,11 +8,11 @@
 namespace robian {
 namespace {
 
-constexpr double kPiece = 0.01;     // plan resolution (s)
-constexpr double kLead = 0.3;       // the oracle may start moving this long before a push
-constexpr double kRecovery = 1.0;   // ... and has this long after it to return to neutral
+constexpr double kPiece = 0.01;    // plan resolution (s)
+constexpr double kLead = 0.3;      // the oracle may start moving this long before a push
+constexpr double kRecovery = 1.0;  // ... and has this long after it to return to neutral
 constexpr int kMaxIterations = 20000;
-constexpr int kCheckEvery = 25;     // residuals, certificate and step size are revisited this often
+constexpr int kCheckEvery = 25;        // residuals, certificate and step size are revisited this often
 constexpr double kFeasibility = 1e-9;  // constraint violation allowed, in m, m/s or N
 constexpr double kGap = 1e-6;          // relative duality gap at which the plan is optimal
 constexpr double kPolishFrom = 1e-2;   // ADMM hands over to polishing at this accuracy
@@ -185,7 +185,8 @@ OraclePlan plan_episode(double mass, double weight_force, const ActuatorConfig& 
                         const std::vector<double>& push_per_piece) {
   const Eigen::VectorXd p = Eigen::Map<const Eigen::VectorXd>(push_per_piece.data(), push_per_piece.size());
   const int n = static_cast<int>(p.size());
-  AxisProgramme qp{n, mass, kPiece, p, Eigen::VectorXd(3 * n), Eigen::VectorXd(3 * n), Eigen::VectorXd(3 * n)};
+  AxisProgramme qp{
+      n, mass, kPiece, p, Eigen::VectorXd(3 * n), Eigen::VectorXd(3 * n), Eigen::VectorXd(3 * n)};
   for (int k = 0; k < n; ++k) {
     qp.lo[k] = -act.max_force_N - weight_force;  // the motor also carries the weight on Y
     qp.hi[k] = act.max_force_N - weight_force;
@@ -245,11 +246,14 @@ OraclePlan plan_episode(double mass, double weight_force, const ActuatorConfig& 
       }
     }
     // Step-size adaptation from the scaled residuals.
-    const double primal = (ca - z).lpNorm<Eigen::Infinity>() / std::max(1e-12, std::max(ca.lpNorm<Eigen::Infinity>(), z.lpNorm<Eigen::Infinity>()));
+    const double primal =
+        (ca - z).lpNorm<Eigen::Infinity>() /
+        std::max(1e-12, std::max(ca.lpNorm<Eigen::Infinity>(), z.lpNorm<Eigen::Infinity>()));
     const Eigen::VectorXd cty = qp.apply_transpose(y);
-    const double dual = (q_diag * a + q + cty).lpNorm<Eigen::Infinity>() /
-                        std::max(1e-12, std::max({(q_diag * a).lpNorm<Eigen::Infinity>(), cty.lpNorm<Eigen::Infinity>(),
-                                                  q.lpNorm<Eigen::Infinity>()}));
+    const double dual =
+        (q_diag * a + q + cty).lpNorm<Eigen::Infinity>() /
+        std::max(1e-12, std::max({(q_diag * a).lpNorm<Eigen::Infinity>(), cty.lpNorm<Eigen::Infinity>(),
+                                  q.lpNorm<Eigen::Infinity>()}));
     const double proposed = rho * std::sqrt(std::max(primal, 1e-15) / std::max(dual, 1e-15));
     if (proposed > 5.0 * rho || proposed < 0.2 * rho) {
       rho = std::clamp(proposed, 1e-6 * q_diag, 1e6 * q_diag);
@@ -288,13 +292,13 @@ OracleController::OracleController(const TorsoConfig& torso, const std::vector<P
     }
     for (const Episode& e : episodes) {
       const int n = static_cast<int>(std::ceil((e.end - e.start) / kPiece));
-      std::vector<double> force(n, 0.0);  // mean push over each piece
+      // The mean push over each piece, from the force the plant applies at each sensor step.
+      std::vector<double> force(n, 0.0);
+      const int samples = std::max(1, static_cast<int>(std::lround(kPiece / torso_.step_s)));
       for (const Push* p : e.pushes)
-        for (int k = 0; k < n; ++k) {
-          const double t0 = e.start + k * kPiece, t1 = t0 + kPiece;
-          const double overlap = std::max(0.0, std::min(t1, p->end_s()) - std::max(t0, p->start_s));
-          force[k] += p->force_N * overlap / kPiece;
-        }
+        for (int k = 0; k < n; ++k)
+          for (int i = 0; i < samples; ++i)
+            force[k] += p->force_at(e.start + k * kPiece + i * torso_.step_s) / samples;
       const double weight = axis == 1 ? torso_.mass[axis] * torso_.gravity : 0.0;  // the Y motor holds it
       plans_[axis].push_back(plan_episode(torso_.mass[axis], weight, torso_.actuator[axis], e.start, force));
     }

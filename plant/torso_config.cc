@@ -10,6 +10,20 @@
 
 namespace robian {
 
+std::string_view to_string(CommandPath path) {
+  return path == CommandPath::kInterpolate ? "interpolate" : "hold";
+}
+
+CommandPath parse_command_path(std::string_view name) {
+  if (name == "hold") return CommandPath::kHold;
+  if (name == "interpolate") return CommandPath::kInterpolate;
+  throw std::invalid_argument(cat("unknown command path \"", name, "\" (expected hold or interpolate)"));
+}
+
+int TorsoConfig::steps_per_command() const {
+  return std::max(1, static_cast<int>(std::lround(command_period_s / step_s)));
+}
+
 void TorsoConfig::validate() const {
   auto positive = [](const char* what, double v) {
     if (!(std::isfinite(v) && v > 0.0)) throw std::invalid_argument(cat(what, " = ", v, ": must be > 0"));
@@ -30,6 +44,12 @@ void TorsoConfig::validate() const {
     positive("actuator damping", c.damping);
   }
   positive("inertia_y", inertia_y);
+  positive("command_path.period_s", command_period_s);
+  if (std::abs(command_period_s / step_s - std::round(command_period_s / step_s)) >
+          1e-9 * (command_period_s / step_s) ||
+      command_period_s < step_s * (1 - 1e-9))
+    throw std::invalid_argument(cat("command_path.period_s = ", command_period_s,
+                                    ": must be a whole number of physics steps (step_s = ", step_s, ")"));
   if (!(sensor.force_noise_N >= 0.0 && sensor.moment_noise_Nm >= 0.0))
     throw std::invalid_argument("sensor noise must be >= 0");
   positive("sensor.encoder_resolution_m", sensor.encoder_resolution_m);
@@ -49,7 +69,7 @@ TorsoConfig load_torso_config(const std::filesystem::path& path) {
   r.header(root, "robian-torso", 1);
   r.only_keys(root, "",
               {"gravity", "step_s", "geometry", "masses_kg", "inertia_y_kgm2", "rotation_locked",
-               "push_point_m", "actuators", "sensor"});
+               "push_point_m", "actuators", "sensor", "command_path"});
   TorsoConfig c;
   c.gravity = r.number(root, "", "gravity", 0.0, 100.0, true);
   c.step_s = r.number(root, "", "step_s", 0.0, 0.01, true);
@@ -85,6 +105,19 @@ TorsoConfig load_torso_config(const std::filesystem::path& path) {
     act.damping = r.number(j, where, "damping", 0.0, 10.0, true);
   }
 
+  // Optional: files written before the command path existed hold each target (kHold).
+  if (root.contains("command_path")) {
+    const Json& command = r.object(root, "", "command_path");
+    r.only_keys(command, "command_path", {"mode", "period_s"});
+    const std::string mode = r.string(command, "command_path", "mode");
+    try {
+      c.command_path = parse_command_path(mode);
+    } catch (const std::invalid_argument& e) {
+      r.fail("command_path.mode", e.what());
+    }
+    c.command_period_s = r.number(command, "command_path", "period_s", 0.0, 1.0, true);
+  }
+
   const Json& sensor = r.object(root, "", "sensor");
   r.only_keys(
       sensor, "sensor",
@@ -95,6 +128,11 @@ TorsoConfig load_torso_config(const std::filesystem::path& path) {
   c.sensor.moment_bias_Nm = r.vector3(sensor, "sensor", "moment_bias_Nm", -1e3, 1e3);
   c.sensor.encoder_resolution_m = r.number(sensor, "sensor", "encoder_resolution_m", 0.0, 0.01, true);
   c.sensor.seed = static_cast<std::uint64_t>(r.integer(sensor, "sensor", "seed", 0, INT64_MAX));
+  try {
+    c.validate();
+  } catch (const std::invalid_argument& e) {
+    r.fail("", e.what());
+  }
   return c;
 }
 

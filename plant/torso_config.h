@@ -6,13 +6,14 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <string_view>
 
 namespace robian {
 
 struct ActuatorConfig {
-  double stroke_m = 0.08;             // travel each side of neutral
-  double max_force_N = 80.0;          // motor force limit
-  double max_speed_mps = 0.8;         // velocity limit
+  double stroke_m = 0.08;      // travel each side of neutral
+  double max_force_N = 80.0;   // motor force limit
+  double max_speed_mps = 0.8;  // velocity limit
   // The client board's local position loop, a PD on the motor force:
   //   F = m (w^2 (target - x) - 2 zeta w v)  (+ m g on Y, the board holds the weight),
   // w = 2 pi bandwidth_hz; then the DC motor's limits (ActuatorConfig::available_force).
@@ -23,6 +24,19 @@ struct ActuatorConfig {
   // no-load speed max_speed_mps. Returns the command clamped to what the motor can give.
   double available_force(double command_N, double velocity) const;
 };
+
+// How a client board turns the targets it is sent (one per propagation period) into the
+// reference its position loop tracks (§2: the targets "modify the actuator speed").
+//   kHold:        the newest target is the reference at once, until the next one: a step
+//                 into the PD loop every period;
+//   kInterpolate: at each tick of its command period the board takes the newest target and
+//                 moves the reference from the previous one to it in a straight line over
+//                 the period, with that line's velocity fed forward to the loop (position
+//                 streaming as industrial arms do it): a period of delay, no step.
+enum class CommandPath { kHold, kInterpolate };
+
+std::string_view to_string(CommandPath path);
+CommandPath parse_command_path(std::string_view name);  // throws std::invalid_argument
 
 struct SensorConfig {
   double force_noise_N = 0.0;    // standard deviation of white noise on each force
@@ -46,6 +60,8 @@ struct TorsoConfig {
   std::array<double, 3> push_point{0.0, 0.3, 0.0};
   std::array<std::array<double, 3>, 3> mass_neutral{};  // set from l1, l2 by default
   std::array<ActuatorConfig, 3> actuator{};
+  CommandPath command_path = CommandPath::kHold;
+  double command_period_s = 0.01;  // the board's command tick (kInterpolate), a whole number of steps
   SensorConfig sensor;
 
   TorsoConfig() { place_masses(); }
@@ -54,6 +70,7 @@ struct TorsoConfig {
   // trunk, L1 + L2 above O0.
   void place_masses() { mass_neutral = {{{0.0, l1 + l2, 0.0}, {0.0, l1, 0.0}, {0.0, l1 + l2, 0.0}}}; }
   double total_mass() const { return m0 + m1 + mass[0] + mass[1] + mass[2]; }
+  int steps_per_command() const;  // command_period_s in physics steps
   // Throws std::invalid_argument naming the field and value.
   void validate() const;
 };

@@ -65,8 +65,8 @@ UdpSocket::~UdpSocket() {
 
 bool UdpSocket::send_to(const Endpoint& to, std::span<const std::uint8_t> datagram) {
   const sockaddr_in a = to_sockaddr(to);
-  const ssize_t n = ::sendto(fd_, datagram.data(), datagram.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&a),
-                             sizeof a);
+  const ssize_t n = ::sendto(fd_, datagram.data(), datagram.size(), MSG_DONTWAIT,
+                             reinterpret_cast<const sockaddr*>(&a), sizeof a);
   return n == static_cast<ssize_t>(datagram.size());
 }
 

@@ -78,7 +78,7 @@ if(ROBIAN_TSAN_TESTS)
   target_link_options(runtime_tsan_tests PRIVATE -fsanitize=thread)
   target_include_directories(runtime_tsan_tests PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(runtime_tsan_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
-  target_link_libraries(runtime_tsan_tests PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::ODE PkgConfig::SODIUM
+  target_link_libraries(runtime_tsan_tests PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::ODE PkgConfig::SODIUM PkgConfig::IPOPT
                         Threads::Threads GTest::gtest GTest::gtest_main robian_tuning)
   add_test(NAME runtime_tsan_tests COMMAND runtime_tsan_tests)
   set_tests_properties(runtime_tsan_tests PROPERTIES

@@ -108,11 +108,12 @@ int run_run(const RunOptions& o) {
   }
   if (!o.network.empty()) {
     NetworkDocument doc = load_network(o.network);
-    if (!(doc.spec.topology == config.controller.spec.topology) || doc.spec.activation != config.controller.spec.activation ||
+    if (!(doc.spec.topology == config.controller.spec.topology) ||
+        doc.spec.activation != config.controller.spec.activation ||
         std::abs(doc.spec.dt - config.controller.spec.dt) > 1e-12)
-      throw std::invalid_argument(cat(o.network, ": its network (", doc.spec.topology.inputs, "-", doc.spec.topology.hidden,
-                                      "-", doc.spec.topology.outputs, ", dt ", doc.spec.dt,
-                                      " s) does not match the experiment's"));
+      throw std::invalid_argument(cat(o.network, ": its network (", doc.spec.topology.inputs, "-",
+                                      doc.spec.topology.hidden, "-", doc.spec.topology.outputs, ", dt ",
+                                      doc.spec.dt, " s) does not match the experiment's"));
     if (o.steer_only)
       options.steer_network = doc.parameters;
     else
@@ -140,21 +141,40 @@ int run_run(const RunOptions& o) {
 
   for (const auto& w : report.primary.warnings) std::cerr << "robian run: warning: " << w << "\n";
   if (report.references) {
-    const auto& red = j["reduction_rms_pct"];
-    const auto& ora = j["oracle_reduction_rms_pct"];
-    std::printf("steering RMS force reduction vs no control: X %.1f %%, Y %.1f %%, Z %.1f %% (oracle: %.1f, %.1f, %.1f)\n",
-                red["x"].get<double>(), red["y"].get<double>(), red["z"].get<double>(), ora["x"].get<double>(),
-                ora["y"].get<double>(), ora["z"].get<double>());
+    // The steering stage beside the three references: RMS force and its reduction vs none.
+    std::printf("steering (%g s)       RMS force N: X       Y       Z    reduction: X       Y       Z\n",
+                report.config.steer_s);
+    auto row = [&](const char* name, const nlohmann::json& figures, const nlohmann::json* reduction) {
+      const auto& rms = figures["rms_force_N"];
+      std::printf("%-26s %7.3f %7.3f %7.3f", name, rms["x"].get<double>(), rms["y"].get<double>(),
+                  rms["z"].get<double>());
+      if (reduction)
+        std::printf("   %6.1f %% %6.1f %% %6.1f %%", (*reduction)["x"].get<double>(),
+                    (*reduction)["y"].get<double>(), (*reduction)["z"].get<double>());
+      std::printf("\n");
+    };
+    const std::string learned = cat("learned (", to_string(report.primary.mode), ")");
+    row("none", j["baseline"], nullptr);
+    row(learned.c_str(), j["steering"], &j["reduction_rms_pct"]);
+    const std::string reflex = cat("reflex", j["reflex"]["certified"].get<bool>() ? "" : " (NOT certified)");
+    row(reflex.c_str(), j["reflex"], &j["reflex_reduction_rms_pct"]);
+    const std::string oracle = cat("oracle", j["oracle"]["certified"].get<bool>() ? "" : " (NOT certified)");
+    row(oracle.c_str(), j["oracle"], &j["oracle_reduction_rms_pct"]);
+    const auto& fr = j["fraction_of_reflex_reduction"];
+    std::printf("learned / reflex reduction: X %.2f, Y %.2f, Z %.2f\n", fr["x"].get<double>(),
+                fr["y"].get<double>(), fr["z"].get<double>());
   } else {
     const auto& rms = j["steering"]["rms_force_N"];
-    std::printf("steering RMS force over the link: X %.2f N, Y %.2f N, Z %.2f N (no references: the board's pushes)\n",
-                rms["x"].get<double>(), rms["y"].get<double>(), rms["z"].get<double>());
+    std::printf(
+        "steering RMS force over the link: X %.2f N, Y %.2f N, Z %.2f N (no references: the board's "
+        "pushes)\n",
+        rms["x"].get<double>(), rms["y"].get<double>(), rms["z"].get<double>());
   }
   if (report.compared) {
     const auto& cm = j["modes"][std::string(to_string(report.compared->mode))]["reduction_rms_pct"];
     std::printf("with the %s error mode: X %.1f %%, Y %.1f %%, Z %.1f %%\n",
-                std::string(to_string(report.compared->mode)).c_str(), cm["x"].get<double>(), cm["y"].get<double>(),
-                cm["z"].get<double>());
+                std::string(to_string(report.compared->mode)).c_str(), cm["x"].get<double>(),
+                cm["y"].get<double>(), cm["z"].get<double>());
   }
   // The Fig. 10 table: each task's duration.
   std::printf("%-16s %8s %10s %10s %10s\n", "task", "count", "mean us", "p99 us", "max us");
@@ -188,10 +208,13 @@ Runner add_run_command(CLI::App& app) {
   run->add_option("--steer-seconds", o->steer_seconds, "length of each steering run");
   run->add_option("--stand-seconds", o->stand_seconds, "standing still before learning");
   run->add_option("--error-mode", o->error_mode, "paper or sensitivity");
-  run->add_option("--network", o->network, "start learning from this stored network (or, with --steer-only, steer with it)");
+  run->add_option("--network", o->network,
+                  "start learning from this stored network (or, with --steer-only, steer with it)");
   run->add_flag("--steer-only", o->steer_only, "no learning: steer with --network frozen");
-  run->add_option("--plant", o->plant, "sim (the ODE torso) or link (a board over UDP)")->capture_default_str();
-  run->add_option("--board", o->board, "with --plant link: the board's ADDRESS:PORT (robian-board, or the robot)");
+  run->add_option("--plant", o->plant, "sim (the ODE torso) or link (a board over UDP)")
+      ->capture_default_str();
+  run->add_option("--board", o->board,
+                  "with --plant link: the board's ADDRESS:PORT (robian-board, or the robot)");
   run->add_option("--key", o->key, "with --plant link: the pre-shared key file");
   run->add_flag("--quiet", o->quiet, "no progress bar");
   return [run, o]() -> int {

@@ -4,10 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <fstream>
 #include <memory>
 #include <stdexcept>
-#include <exception>
 #include <thread>
 
 #include "engine/format.h"
@@ -89,7 +89,8 @@ class TraceWriter {
     three(s.target);
     three(s.position);
     three(s.external);
-    n += std::snprintf(line + n, sizeof line - n, ",%.6g,%llu\n", s.cost, static_cast<unsigned long long>(s.version));
+    n += std::snprintf(line + n, sizeof line - n, ",%.6g,%llu\n", s.cost,
+                       static_cast<unsigned long long>(s.version));
     out_.write(line, n);
   }
   void finish() {
@@ -101,14 +102,6 @@ class TraceWriter {
  private:
   std::ofstream out_;
 };
-
-PushScheduleConfig steering_schedule(const ExperimentConfig& c) {
-  PushScheduleConfig s = c.pushes;
-  s.seed = c.pushes.seed + 1;  // a fresh schedule of the same kind
-  s.start_s = c.steer_quiet_s;
-  s.length_s = c.steer_s;
-  return s;
-}
 
 TorsoConfig torso_for(const ExperimentConfig& c) {
   TorsoConfig t = c.torso;
@@ -186,11 +179,11 @@ struct ControllerRun {
   }
 };
 
-// A reference controller (none or oracle) on the steering schedule: always lockstep, at the
-// sensor rate, the best these controllers can do.
+// A reference controller on the steering schedule: always lockstep, called at the sensor rate
+// (the reflex acts once per propagation period, as the network does).
 template <typename Controller>
-ForceFigures run_reference(const ExperimentConfig& c, const Controller& controller) {
-  OdeTorso plant(torso_for(c));
+ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso, Controller&& controller) {
+  OdeTorso plant(torso);
   PushSchedule pushes(steering_schedule(c));
   ForceAccumulator stats;
   stats.weight = c.torso.total_mass() * c.torso.gravity;
@@ -246,19 +239,18 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     network = *options.steer_network;
   } else {
     // Stand, then learn, on one torso; the network is frozen at the end.
-    const Parameters initial = options.initial_network ? *options.initial_network
-                                                       : initial_parameters(controller_config.spec, c.init, c.seed);
+    const Parameters initial = options.initial_network
+                                   ? *options.initial_network
+                                   : initial_parameters(controller_config.spec, c.init, c.seed);
     BalanceController controller(controller_config, initial);
     Plant& plant = plants.next();
-    PushScheduleConfig learning_pushes = c.pushes;
-    learning_pushes.length_s = c.stand_s + c.learn_s;
-    PushSchedule schedule(learning_pushes);
+    PushSchedule schedule(learning_schedule(c));
     PushSchedule* pushes = options.plant_factory ? nullptr : &schedule;  // a board's pushes are its own
     ForceAccumulator stand_stats, learn_stats;
     stand_stats.weight = learn_stats.weight = weight;
     controller.set_learning(false);
-    const RunResult stand =
-        runner.run(plant, controller, pushes, c.stand_s, false, stand_stats, 0, 0.0, "stand" + suffix, result, false);
+    const RunResult stand = runner.run(plant, controller, pushes, c.stand_s, false, stand_stats, 0, 0.0,
+                                       "stand" + suffix, result, false);
     controller.set_learning(true);
     const RunResult learn = runner.run(plant, controller, pushes, c.learn_s, true, learn_stats, 1, 0.0,
                                        "learn" + suffix, result, true);
@@ -307,19 +299,27 @@ std::array<double, 3> reductions(const std::array<double, 3>& without, const std
           reduction_pct(without[2], with[2])};
 }
 
-nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const ForceFigures& oracle) {
-  const auto red = reductions(none.rms, m.steering.rms), oracle_red = reductions(none.rms, oracle.rms);
-  std::array<double, 3> fraction{};
-  for (int a = 0; a < 3; ++a) fraction[a] = oracle_red[a] != 0.0 ? red[a] / oracle_red[a] : 0.0;
+// learned / reference, per axis (0 where the reference removes nothing)
+std::array<double, 3> fractions(const std::array<double, 3>& learned,
+                                const std::array<double, 3>& reference) {
+  std::array<double, 3> f{};
+  for (int a = 0; a < 3; ++a) f[a] = reference[a] != 0.0 ? learned[a] / reference[a] : 0.0;
+  return f;
+}
+
+nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const ForceFigures& reflex,
+                         const ForceFigures& oracle) {
+  const auto red = reductions(none.rms, m.steering.rms);
   nlohmann::json j;
   j["error_mode"] = to_string(m.mode);
   j["steering"] = figures_json(m.steering);
   j["reduction_rms_pct"] = xyz(red);
   j["reduction_peak_pct"] = xyz(reductions(none.peak, m.steering.peak));
-  j["fraction_of_oracle_reduction"] = xyz(fraction);
-  j["learning"] = {{"iterations", m.iterations},        {"applied", m.applied},
-                   {"rejected", m.rejected},            {"missing_parameters", m.missing},
-                   {"history_gaps", m.history_gaps},    {"non_finite_outputs", m.non_finite}};
+  j["fraction_of_oracle_reduction"] = xyz(fractions(red, reductions(none.rms, oracle.rms)));
+  j["fraction_of_reflex_reduction"] = xyz(fractions(red, reductions(none.rms, reflex.rms)));
+  j["learning"] = {{"iterations", m.iterations},     {"applied", m.applied},
+                   {"rejected", m.rejected},         {"missing_parameters", m.missing},
+                   {"history_gaps", m.history_gaps}, {"non_finite_outputs", m.non_finite}};
   nlohmann::json curve = {{"t_s", m.curve_t}};
   curve["rms_force_N"] = {{"x", m.curve_rms[0]}, {"y", m.curve_rms[1]}, {"z", m.curve_rms[2]}};
   j["learning_curve"] = curve;
@@ -330,19 +330,58 @@ nlohmann::json timing_json(const TimingSummary& t) {
   nlohmann::json j;
   for (int i = 0; i < static_cast<int>(Task::kCount); ++i) {
     const DurationStats& d = t.duration[i];
-    j[std::string(to_string(static_cast<Task>(i)))] = {{"count", d.count()},
-                                                       {"mean_us", 1e6 * d.mean()},
-                                                       {"p99_us", 1e6 * d.percentile(0.99)},
-                                                       {"max_us", 1e6 * d.max()},
-                                                       {"overruns", t.overruns[i]},
-                                                       {"deadline_misses", t.deadline_misses[i]}};
+    j[std::string(to_string(static_cast<Task>(i)))] = {
+        {"count", d.count()},      {"mean_us", 1e6 * d.mean()}, {"p99_us", 1e6 * d.percentile(0.99)},
+        {"max_us", 1e6 * d.max()}, {"overruns", t.overruns[i]}, {"deadline_misses", t.deadline_misses[i]}};
   }
   return j;
 }
 
 }  // namespace
 
-double reduction_pct(double without, double with) { return without > 0 ? 100.0 * (1.0 - with / without) : 0.0; }
+PushScheduleConfig learning_schedule(const ExperimentConfig& c) {
+  PushScheduleConfig s = c.pushes;
+  s.length_s = c.stand_s + c.learn_s;  // the schedule's clock starts with the stand
+  return s;
+}
+
+PushScheduleConfig steering_schedule(const ExperimentConfig& c) {
+  PushScheduleConfig s = c.pushes;
+  s.seed = c.pushes.seed + 1;  // a fresh schedule of the same kind
+  s.start_s = c.steer_quiet_s;
+  s.length_s = c.steer_s;
+  return s;
+}
+
+References run_references(const ExperimentConfig& c) {
+  References out;
+  const double t0 = wall_now();
+  const TorsoConfig torso = torso_for(c);
+  const PushScheduleConfig learning = learning_schedule(c);
+  ReflexOptions reflex_options = c.reflex;
+  reflex_options.period_s = c.schedule.propagation_period_s();
+  out.reflex_design =
+      design_reflex(torso, PushSchedule(learning).pushes(), learning.length_s, reflex_options);
+  out.design_wall_s = wall_now() - t0;
+  const std::vector<Push> steering = PushSchedule(steering_schedule(c)).pushes();
+  OracleController oracle(torso, steering);
+  out.oracle_certified = true;
+  for (const auto& plans : oracle.plans())
+    for (const auto& plan : plans) out.oracle_certified = out.oracle_certified && plan.certified();
+  out.none = run_reference(c, torso, NeutralController{});
+  out.reflex = run_reference(c, torso, ReflexController(torso, out.reflex_design));
+  // The oracle streams to the position loops at the sensor rate: the boards hold each of its
+  // targets for one step, whatever their command path.
+  TorsoConfig streamed = torso;
+  streamed.command_path = CommandPath::kHold;
+  out.oracle = run_reference(c, streamed, oracle);
+  out.wall_s = wall_now() - t0;
+  return out;
+}
+
+double reduction_pct(double without, double with) {
+  return without > 0 ? 100.0 * (1.0 - with / without) : 0.0;
+}
 
 void ExperimentConfig::validate() const {
   torso.validate();
@@ -353,7 +392,8 @@ void ExperimentConfig::validate() const {
   auto positive = [](const char* what, double v) {
     if (!(v > 0) || !std::isfinite(v)) throw std::invalid_argument(cat(what, ": ", v, ": must be > 0"));
   };
-  if (!(stand_s >= 0) || !std::isfinite(stand_s)) throw std::invalid_argument(cat("stages.stand_s: ", stand_s, ": must be >= 0"));
+  if (!(stand_s >= 0) || !std::isfinite(stand_s))
+    throw std::invalid_argument(cat("stages.stand_s: ", stand_s, ": must be >= 0"));
   positive("stages.learn_s", learn_s);
   positive("stages.steer_s", steer_s);
   positive("learning_curve_window_s", learning_curve_window_s);
@@ -361,13 +401,23 @@ void ExperimentConfig::validate() const {
     throw std::invalid_argument(cat("stages.steer_quiet_s: ", steer_quiet_s, ": must be in [0, steer_s)"));
   if (std::abs(schedule.sensor_period_s - torso.step_s) > 1e-12)
     throw std::invalid_argument("the schedule's sensor period must be the plant's step");
+  if (torso.command_path == CommandPath::kInterpolate &&
+      torso.steps_per_command() != schedule.sensor_per_propagation)
+    throw std::invalid_argument(cat("the plant's command_path.period_s (", torso.command_period_s,
+                                    " s) must equal periods.propagation_s (", schedule.propagation_period_s(),
+                                    " s): the boards take one target per propagation period"));
+  ReflexOptions r = reflex;
+  r.period_s = schedule.propagation_period_s();
+  r.validate();
 }
 
 ExperimentConfig load_experiment(const std::filesystem::path& path) {
   const ConfigReader r(path.filename());
   const auto root = ConfigReader::load(path);
   r.header(root, "robian-experiment", 1);
-  r.only_keys(root, "", {"comment", "seed", "plant", "pushes", "stages", "periods", "network", "learning", "error"});
+  r.only_keys(
+      root, "",
+      {"comment", "seed", "plant", "pushes", "stages", "periods", "network", "learning", "error", "reflex"});
   ExperimentConfig c;
   c.source = path;
   c.seed = static_cast<std::uint64_t>(r.integer(root, "", "seed", 0, std::int64_t{1} << 53));
@@ -382,7 +432,8 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   c.learn_s = r.number(stages, "stages", "learn_s", 0.0, 1e5, true);
   c.steer_s = r.number(stages, "stages", "steer_s", 0.0, 1e5, true);
   c.steer_quiet_s = r.number_or(stages, "stages", "steer_quiet_s", 1.0, 0.0, 1e5);
-  if (c.steer_quiet_s >= c.steer_s) r.fail("stages.steer_quiet_s", cat(c.steer_quiet_s, ": must be below steer_s"));
+  if (c.steer_quiet_s >= c.steer_s)
+    r.fail("stages.steer_quiet_s", cat(c.steer_quiet_s, ": must be below steer_s"));
 
   // Periods must be whole multiples: the sensor runs at the plant's step, P at a multiple of
   // it, learning at a multiple of P.
@@ -407,10 +458,12 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   if (!topology.is_array() || topology.size() != 3 || !topology[0].is_number_integer() ||
       !topology[1].is_number_integer() || !topology[2].is_number_integer())
     r.fail("network.topology", cat(topology.dump(), ": expected [inputs, hidden, outputs]"));
-  c.controller.spec.topology = Topology{topology[0].get<int>(), topology[1].get<int>(), topology[2].get<int>()};
+  c.controller.spec.topology =
+      Topology{topology[0].get<int>(), topology[1].get<int>(), topology[2].get<int>()};
   if (c.controller.spec.topology.inputs != 6 || c.controller.spec.topology.outputs != 3 ||
       c.controller.spec.topology.hidden < 0 || c.controller.spec.topology.hidden > 500)
-    r.fail("network.topology", cat(topology.dump(), ": the torso needs 6 inputs, 0-500 hidden and 3 outputs"));
+    r.fail("network.topology",
+           cat(topology.dump(), ": the torso needs 6 inputs, 0-500 hidden and 3 outputs"));
   try {
     c.controller.spec.activation = parse_activation(r.string(network, "network", "activation"));
   } catch (const std::invalid_argument& e) {
@@ -434,7 +487,8 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   c.controller.max_window = static_cast<int>(r.integer(learning_json, "learning", "max_window", 1, 10000));
   s.window = static_cast<int>(r.integer(learning_json, "learning", "window", 1, 10000));
   if (s.window > c.controller.max_window)
-    r.fail("learning.window", cat(s.window, ": larger than the history (max_window = ", c.controller.max_window, ")"));
+    r.fail("learning.window",
+           cat(s.window, ": larger than the history (max_window = ", c.controller.max_window, ")"));
   s.clip_norm = r.number_or(learning_json, "learning", "clip_norm", 0.0, 0.0, 1e9);
   s.tau_max = r.number_or(learning_json, "learning", "tau_max_s", 1e4, propagation, 1e9);
   if (learning_json.contains("learn")) {
@@ -458,6 +512,13 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   c.controller.error_gain = r.vector3(error, "error", "gain", -1e6, 1e6);
   c.controller.force_scale_N = r.number(error, "error", "force_scale_N", 0.0, 1e6, true);
   c.controller = controller_for(c, c.controller.error_mode);
+  c.reflex.period_s = propagation;
+  if (root.contains("reflex")) {  // optional: the reflex reference's class
+    const auto& reflex = r.object(root, "", "reflex");
+    r.only_keys(reflex, "reflex", {"memory_s", "limit_fraction"});
+    c.reflex.memory_s = r.number_or(reflex, "reflex", "memory_s", c.reflex.memory_s, propagation, 10.0);
+    c.reflex.limit_fraction = r.number_or(reflex, "reflex", "limit_fraction", 1.0, 0.0, 1.0, true);
+  }
   try {
     c.validate();
   } catch (const std::invalid_argument& e) {
@@ -501,13 +562,13 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   TraceWriter trace(options.trace_csv);
 
   // Every schedule is drawn (and so checked) before anything runs.
-  PushScheduleConfig learning_pushes = c.pushes;
-  learning_pushes.length_s = c.stand_s + c.learn_s;
+  const PushScheduleConfig learning_pushes = learning_schedule(c);
   try {
     learning_pushes.validate();
   } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(cat("the learning stage ends at ", learning_pushes.length_s,
-                                    " s (stand_s + learn_s), which the push schedule does not fit: ", e.what()));
+    throw std::invalid_argument(
+        cat("the learning stage ends at ", learning_pushes.length_s,
+            " s (stand_s + learn_s), which the push schedule does not fit: ", e.what()));
   }
   const PushScheduleConfig steering = steering_schedule(c);
   steering.validate();
@@ -519,10 +580,6 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   const bool references = !options.plant_factory;
   report.references = references;
   if (!references) c.compare_mode.reset();
-  OracleController oracle(torso_for(c), references ? PushSchedule(steering).pushes() : std::vector<Push>{});
-  report.oracle_certified = true;
-  for (const auto& plans : oracle.plans())
-    for (const auto& plan : plans) report.oracle_certified = report.oracle_certified && plan.certified();
   double reference_wall = 0.0;
   std::exception_ptr reference_error, primary_error;
   std::optional<ModeRun> compared, primary;
@@ -530,10 +587,13 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
     std::jthread reference_thread([&] {
       if (!references) return;
       try {
-        const double t0 = wall_now();
-        report.none = run_reference(c, NeutralController{});
-        report.oracle = run_reference(c, oracle);
-        reference_wall = wall_now() - t0;
+        const References r = run_references(c);
+        report.none = r.none;
+        report.reflex = r.reflex;
+        report.oracle = r.oracle;
+        report.oracle_certified = r.oracle_certified;
+        report.reflex_design = r.reflex_design;
+        reference_wall = r.wall_s;
       } catch (...) {
         reference_error = std::current_exception();
       }
@@ -586,9 +646,33 @@ nlohmann::json ExperimentReport::to_json() const {
                    {"learn_s", config.learn_s},
                    {"steer_s", config.steer_s}};
   const auto oracle_red = reductions(none.rms, oracle.rms);
-  const nlohmann::json m = mode_json(primary, none, oracle);
+  const nlohmann::json m = mode_json(primary, none, reflex, oracle);
   j["steering"] = m["steering"];
   j["baseline"] = figures_json(none);
+  j["reflex"] = figures_json(reflex);
+  j["reflex"]["certified"] = reflex_design.certified();
+  j["reflex"]["memory_s"] = reflex_design.options.memory_s;
+  j["reflex"]["limit_fraction"] = reflex_design.options.limit_fraction;
+  {
+    nlohmann::json cert;
+    const char* axes[3] = {"x", "y", "z"};
+    for (int a = 0; a < 3; ++a) {
+      const ReflexCertificate& rc = reflex_design.certificate[a];
+      cert[axes[a]] = {{"certified", rc.certified()},
+                       {"cost_N2s", rc.cost},
+                       {"lower_bound_N2s", rc.lower_bound},
+                       {"none_cost_N2s", rc.none_cost},
+                       {"primal_residual", rc.primal_residual},
+                       {"rows", rc.rows},
+                       {"rounds", rc.rounds},
+                       {"solver_iterations", rc.iterations},
+                       {"solver_status", rc.status}};
+    }
+    j["reflex"]["certificate"] = cert;
+  }
+  j["reflex_reduction_rms_pct"] = xyz(reductions(none.rms, reflex.rms));
+  j["reflex_reduction_peak_pct"] = xyz(reductions(none.peak, reflex.peak));
+  j["fraction_of_reflex_reduction"] = m["fraction_of_reflex_reduction"];
   j["oracle"] = figures_json(oracle);
   j["oracle"]["certified"] = oracle_certified;
   j["reduction_rms_pct"] = m["reduction_rms_pct"];
@@ -601,7 +685,8 @@ nlohmann::json ExperimentReport::to_json() const {
   j["rejected_steps"] = primary.rejected;
   j["modes"] = nlohmann::json::object();
   j["modes"][std::string(to_string(primary.mode))] = m;
-  if (compared) j["modes"][std::string(to_string(compared->mode))] = mode_json(*compared, none, oracle);
+  if (compared)
+    j["modes"][std::string(to_string(compared->mode))] = mode_json(*compared, none, reflex, oracle);
   j["timing"] = timing_json(primary.timing);
   const DurationStats& late = primary.timing.propagation_lateness;
   j["propagation_start_lateness_us"] = {
@@ -618,8 +703,10 @@ nlohmann::json ExperimentReport::to_json() const {
   j["warnings"] = primary.warnings;
   if (!references) {  // over the link: the pushes were the board's, so nothing to compare with
     j["references"] = "not run: the pushes were the board's";
-    for (const char* key : {"baseline", "oracle", "reduction_rms_pct", "reduction_peak_pct", "oracle_reduction_rms_pct",
-                            "oracle_reduction_peak_pct", "fraction_of_oracle_reduction"})
+    for (const char* key :
+         {"baseline", "reflex", "oracle", "reduction_rms_pct", "reduction_peak_pct",
+          "reflex_reduction_rms_pct", "reflex_reduction_peak_pct", "fraction_of_reflex_reduction",
+          "oracle_reduction_rms_pct", "oracle_reduction_peak_pct", "fraction_of_oracle_reduction"})
       j[key] = nullptr;
     j["modes"] = nlohmann::json::object();
   }

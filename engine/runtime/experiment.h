@@ -26,6 +26,7 @@
 #include "engine/runtime/telemetry.h"
 #include "plant/plant.h"
 #include "plant/pushes.h"
+#include "plant/reflex.h"
 #include "plant/torso_config.h"
 
 namespace robian {
@@ -34,14 +35,15 @@ struct ExperimentConfig {
   std::filesystem::path source;  // the file it came from, for messages
   std::uint64_t seed = 1;        // network, push schedules and sensor noise derive from it
   TorsoConfig torso;
-  PushScheduleConfig pushes;     // the learning stage's schedule; steering draws a fresh one
+  PushScheduleConfig pushes;  // the learning stage's schedule; steering draws a fresh one
   ControllerConfig controller;
   InitRanges init;
   Schedule schedule;
   double stand_s = 4.5, learn_s = 120.0, steer_s = 60.0;
-  double steer_quiet_s = 1.0;                     // before the first steering push
-  std::optional<ErrorMode> compare_mode;          // run this mode too, side by side
+  double steer_quiet_s = 1.0;             // before the first steering push
+  std::optional<ErrorMode> compare_mode;  // run this mode too, side by side
   double learning_curve_window_s = 10.0;
+  ReflexOptions reflex;  // the reflex reference's class (period_s: the propagation period)
 
   void validate() const;  // throws std::invalid_argument naming the field
 };
@@ -59,9 +61,9 @@ struct ExperimentOptions {
   std::optional<double> steer_s;
   std::optional<double> stand_s;
   std::optional<ErrorMode> error_mode;
-  std::optional<Parameters> steer_network;  // steer only, with this network frozen
+  std::optional<Parameters> steer_network;    // steer only, with this network frozen
   std::optional<Parameters> initial_network;  // learn from this network instead of Table III
-  std::filesystem::path trace_csv;          // empty: no trace
+  std::filesystem::path trace_csv;            // empty: no trace
   // Runs the learned controller on this plant instead of a simulated torso (a board over the
   // link; real time only). Its pushes are the board's; no references are run.
   std::function<std::unique_ptr<Plant>()> plant_factory;
@@ -76,14 +78,32 @@ struct ForceFigures {
 struct ModeResult {
   ErrorMode mode = ErrorMode::kPaper;
   ForceFigures steering;
-  std::vector<double> curve_t;                  // end of each learning-curve window (s)
-  std::array<std::vector<double>, 3> curve_rms; // RMS force per window, per axis
-  Parameters network;                           // frozen after learning
+  std::vector<double> curve_t;                   // end of each learning-curve window (s)
+  std::array<std::vector<double>, 3> curve_rms;  // RMS force per window, per axis
+  Parameters network;                            // frozen after learning
   std::uint64_t iterations = 0, applied = 0, rejected = 0, missing = 0, history_gaps = 0, non_finite = 0;
   TimingSummary timing;
   std::uint64_t lost_telemetry = 0;
   std::vector<std::string> warnings;
 };
+
+// The references on the steering schedule, each on a fresh torso at the sensor rate, in
+// lockstep: none (the masses held), the reflex (plant/reflex.h: designed on the learning
+// stage's pushes, then run closed-loop) and the oracle (plant/reference_controllers.h, which
+// streams its plan to the position loops at the sensor rate, past the boards' command path:
+// the limit of the actuators). The experiment and the room study (bench/room_study.cc) run
+// exactly this.
+struct References {
+  ForceFigures none, reflex, oracle;
+  ReflexDesign reflex_design;
+  bool oracle_certified = false;
+  double design_wall_s = 0.0, wall_s = 0.0;
+};
+References run_references(const ExperimentConfig& config);
+
+// The learning stage's and the steering stage's push schedules of an experiment.
+PushScheduleConfig learning_schedule(const ExperimentConfig& config);
+PushScheduleConfig steering_schedule(const ExperimentConfig& config);
 
 struct ExperimentReport {
   ExperimentConfig config;
@@ -91,9 +111,10 @@ struct ExperimentReport {
   bool steer_only = false;
   ModeResult primary;
   std::optional<ModeResult> compared;
-  ForceFigures none, oracle;
+  ForceFigures none, reflex, oracle;
   bool oracle_certified = false;
-  bool references = true;  // none and oracle ran (not over the link)
+  ReflexDesign reflex_design;
+  bool references = true;                  // none, reflex and oracle ran (not over the link)
   double simulated_s = 0.0, wall_s = 0.0;  // the primary experiment: learning and three steerings
   double total_wall_s = 0.0;               // everything, the compared mode included
 

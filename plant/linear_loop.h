@@ -1,0 +1,43 @@
+// One axis of the torso's loop, linearised: the client board (the same code as the ODE torso's,
+// plant/client_board.h) on a free mass, the motor inside its limits, integrated as ODE
+// integrates it (semi-implicit Euler at the physics step). With the trunk locked the axes are
+// decoupled and the sensor force along the axis is exactly  F = m a - P  (eq. 18), so for
+// motions inside the stroke, speed and force limits this model is the ODE torso's axis
+// (tests/plant/linear_loop_test.cc). The reflex reference is designed on it, and runs it as
+// its internal model.
+#pragma once
+
+#include "plant/client_board.h"
+#include "plant/torso_config.h"
+
+namespace robian {
+
+class LinearAxisLoop {
+ public:
+  LinearAxisLoop(const TorsoConfig& torso, int axis)
+      : board_(torso, axis), mass_(torso.mass[axis]), h_(torso.step_s) {}
+
+  void reset() {
+    board_.reset();
+    x_ = v_ = 0.0;
+  }
+  // One physics step with `target` the newest target. Returns m a over the step: the motor's
+  // force less what it carries (the weight on Y), which is the sensor force less the push.
+  // position() and velocity() are then the step's end.
+  double step(double target) {
+    const double f = board_.force(target, x_, v_) - board_.carried();
+    v_ += h_ * f / mass_;
+    x_ += h_ * v_;
+    return f;
+  }
+  double position() const { return x_; }
+  double velocity() const { return v_; }
+  double carried() const { return board_.carried(); }
+
+ private:
+  ClientBoard board_;
+  double mass_, h_;
+  double x_ = 0.0, v_ = 0.0;
+};
+
+}  // namespace robian
