@@ -13,3 +13,6 @@ endif()
 
 add_executable(link_bench link_bench.cc)
 target_link_libraries(link_bench PRIVATE robian_plant Threads::Threads robian_warnings)
+
+add_executable(room_study room_study.cc)
+target_link_libraries(room_study PRIVATE robian_runtime CLI11::CLI11 robian_warnings)

@@ -1,6 +1,7 @@
 // One client board of the robot (§5, Fig. 8): the command path that turns the streamed
-// targets into a reference, and the local position loop, a PD on the motor force,
-//   F = m (w^2 (r - x) + 2 zeta w (v_ff - v))  (+ m g on Y: the board holds its mass's weight).
+// targets into a reference r (with its velocity v_ff and acceleration a_ff fed forward), and
+// the local position loop, a PD on the motor force,
+//   F = m (a_ff + w^2 (r - x) + 2 zeta w (v_ff - v))  (+ m g on Y: the board holds its weight).
 // The ODE torso runs it against the simulated mass, and the linearised loop of the reference
 // controllers (plant/linear_loop.h) against a model of it: the same code in both.
 // Allocation-free, no throw.
@@ -22,19 +23,27 @@ class ClientBoard {
         damping_(torso.actuator[axis].damping),
         carried_(axis == 1 ? torso.mass[axis] * torso.gravity : 0.0) {}
 
-  void reset() { from_ = to_ = 0.0, phase_ = 0; }
+  void reset() { u0_ = u1_ = u2_ = 0.0, phase_ = 0; }
 
   // The PD's force command for one physics step that starts with the mass at (x, v) and
   // `target` the newest target received; advances the command path by that step.
   double force(double target, double x, double v) {
-    double r = target, v_ff = 0.0;
-    if (path_ == CommandPath::kInterpolate) {
-      if (phase_ == 0) from_ = to_, to_ = target;  // the board's command tick
-      r = from_ + (to_ - from_) * phase_ / steps_;
-      v_ff = (to_ - from_) / period_;
+    double r = target, v_ff = 0.0, a_ff = 0.0;
+    if (path_ != CommandPath::kHold) {
+      if (phase_ == 0) u2_ = u1_, u1_ = u0_, u0_ = target;  // the board's command tick
+      const double tau = phase_ * period_ / steps_;
+      if (path_ == CommandPath::kInterpolate) {  // a line from the previous target to the newest
+        v_ff = (u0_ - u1_) / period_;
+        r = u1_ + v_ff * tau;
+      } else {  // kSpline: the quadratic B-spline of the last three targets
+        a_ff = (u0_ - 2.0 * u1_ + u2_) / (period_ * period_);
+        const double v_knot = (u1_ - u2_) / period_;
+        r = 0.5 * (u1_ + u2_) + v_knot * tau + 0.5 * a_ff * tau * tau;
+        v_ff = v_knot + a_ff * tau;
+      }
       phase_ = (phase_ + 1) % steps_;
     }
-    return mass_ * (omega_ * omega_ * (r - x) + 2.0 * damping_ * omega_ * (v_ff - v)) + carried_;
+    return mass_ * (a_ff + omega_ * omega_ * (r - x) + 2.0 * damping_ * omega_ * (v_ff - v)) + carried_;
   }
   double carried() const { return carried_; }
 
@@ -42,8 +51,8 @@ class ClientBoard {
   CommandPath path_ = CommandPath::kHold;
   int steps_ = 1;
   double period_ = 0.01, mass_ = 1.0, omega_ = 1.0, damping_ = 1.0, carried_ = 0.0;
-  double from_ = 0.0, to_ = 0.0;  // the reference's line over the current command period
-  int phase_ = 0;                 // physics steps since the last command tick
+  double u0_ = 0.0, u1_ = 0.0, u2_ = 0.0;  // the newest target and the two before it
+  int phase_ = 0;                          // physics steps since the last command tick
 };
 
 }  // namespace robian

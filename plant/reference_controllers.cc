@@ -4,12 +4,12 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace robian {
 namespace {
 
 constexpr double kPiece = 0.01;    // plan resolution (s)
-constexpr double kLead = 0.3;      // the oracle may start moving this long before a push
 constexpr double kRecovery = 1.0;  // ... and has this long after it to return to neutral
 constexpr int kMaxIterations = 20000;
 constexpr int kCheckEvery = 25;        // residuals, certificate and step size are revisited this often
@@ -274,15 +274,16 @@ OraclePlan plan_episode(double mass, double weight_force, const ActuatorConfig& 
   return plan;
 }
 
-OracleController::OracleController(const TorsoConfig& torso, const std::vector<Push>& pushes)
+OracleController::OracleController(const TorsoConfig& torso, const std::vector<Push>& pushes, double lead_s)
     : torso_(torso) {
+  if (!(std::isfinite(lead_s) && lead_s >= 0)) throw std::invalid_argument("oracle lead_s must be >= 0");
   torso_.validate();
   for (int axis = 0; axis < 3; ++axis) {
     // Episodes: pushes on this axis, widened by lead and recovery, merged where they overlap.
     std::vector<Episode> episodes;
     for (const Push& p : pushes) {
       if (static_cast<int>(p.axis) != axis) continue;
-      const double start = std::max(0.0, p.start_s - kLead), end = p.end_s() + kRecovery;
+      const double start = std::max(0.0, p.start_s - lead_s), end = p.end_s() + kRecovery;
       if (!episodes.empty() && start <= episodes.back().end) {
         episodes.back().end = std::max(episodes.back().end, end);
         episodes.back().pushes.push_back(&p);

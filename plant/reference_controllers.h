@@ -56,8 +56,12 @@ OraclePlan plan_episode(double mass, double carried_force_N, const ActuatorConfi
 
 class OracleController {
  public:
-  // Plans every push of the schedule (live pushes are not known in advance and are ignored).
-  OracleController(const TorsoConfig& torso, const std::vector<Push>& pushes);
+  // Plans every push of the schedule (live pushes are not known in advance and are ignored),
+  // each from lead_s before it starts. With lead_s = 0 it is the *onset* oracle: it knows a
+  // push's whole course from its first instant, not before: a ceiling for causal controllers
+  // that includes their knowing the future of a push once it has begun.
+  static constexpr double kDefaultLead = 0.3;
+  OracleController(const TorsoConfig& torso, const std::vector<Push>& pushes, double lead_s = kDefaultLead);
 
   // The command for the step that starts at measurement m (uses m.time and m.encoder).
   Command command(const Measurement& m) const;

@@ -24,49 +24,52 @@ constexpr int kMaxRounds = 80;
 enum RowKind { kPosition, kVelocity, kForce, kCurve, kTarget, kKinds };
 
 struct AxisProblem {
-  int steps = 0, per = 10, taps = 0;  // T physics steps, N per period, L taps
+  int steps = 0, per = 10, taps = 0;  // T physics steps, N per period, L taps per feature
   double h = 0.001;
-  std::vector<double> push;  // P_n
-  std::vector<double> d;     // d_k, the estimate the filter sees (minus the mean push)
-  // The loop's response to u = d (q = e_0) at the start of each step: m a, x, v.
-  std::vector<double> f0, x0, v0;
+  std::vector<double> push;                  // P_n
+  std::vector<std::vector<double>> feature;  // phi_f(d_k), d_k = minus the period's mean push
+  // The loop's response to u = phi_f(d) at the start of each step: m a, x, v.
+  std::vector<std::vector<double>> f0, x0, v0;
   double stroke = 0, speed = 0, force = 0, carried = 0, fraction = 1;
 
-  int rows_of(RowKind kind) const { return kind == kTarget ? steps / per : steps; }
-  // Row (kind, i) as coefficients over the taps, scaled so that its bounds are fractions.
+  int features() const { return static_cast<int>(feature.size()); }
+  int variables() const { return features() * taps; }
+  // Row (kind, i) as coefficients over (feature, tap), scaled so that its bounds are fractions.
   template <typename Row>
   void row(RowKind kind, int i, Row&& a) const {
-    for (int j = 0; j < taps; ++j) {
-      if (kind == kTarget) {
-        a[j] = i - j >= 0 ? d[i - j] / stroke : 0.0;
-        continue;
+    for (int f = 0; f < features(); ++f)
+      for (int j = 0; j < taps; ++j) {
+        double& out = a[f * taps + j];
+        if (kind == kTarget) {
+          out = i - j >= 0 ? feature[f][i - j] / stroke : 0.0;
+          continue;
+        }
+        const int n = i - j * per;
+        if (n < 0) {
+          out = 0.0;
+          continue;
+        }
+        switch (kind) {
+          case kPosition:
+            out = x0[f][n] / stroke;
+            break;
+          case kVelocity:
+            out = v0[f][n] / speed;
+            break;
+          case kForce:
+            out = f0[f][n] / force;
+            break;
+          default:
+            out = f0[f][n] / force + v0[f][n] / speed;
+            break;
+        }
       }
-      const int n = i - j * per;
-      if (n < 0) {
-        a[j] = 0.0;
-        continue;
-      }
-      switch (kind) {
-        case kPosition:
-          a[j] = x0[n] / stroke;
-          break;
-        case kVelocity:
-          a[j] = v0[n] / speed;
-          break;
-        case kForce:
-          a[j] = f0[n] / force;
-          break;
-        default:
-          a[j] = f0[n] / force + v0[n] / speed;
-          break;
-      }
-    }
   }
   std::pair<double, double> bounds(RowKind kind) const {
     const double offset = kind == kForce || kind == kCurve ? carried / force : 0.0;
     return {-fraction - offset, fraction - offset};
   }
-  // Every row's value for the filter q, by running the linear loop on u = q * d.
+  // Every row's value for the filter q, by running the linear loop on u = sum_f q_f * phi_f(d).
   std::array<std::vector<double>, kKinds> values(const Eigen::VectorXd& q, const TorsoConfig& torso,
                                                  int axis) const {
     std::array<std::vector<double>, kKinds> out;
@@ -75,44 +78,50 @@ struct AxisProblem {
     LinearAxisLoop loop(torso, axis);
     for (int k = 0; k < steps / per; ++k) {
       double u = 0.0;
-      for (int j = 0; j < taps && j <= k; ++j) u += q[j] * d[k - j];
+      for (int f = 0; f < features(); ++f)
+        for (int j = 0; j < taps && j <= k; ++j) u += q[f * taps + j] * feature[f][k - j];
       out[kTarget][k] = u / stroke;
       for (int s = 0; s < per; ++s) {
         const int n = k * per + s;
-        const double x = loop.position(), v = loop.velocity(), f = loop.step(u);
+        const double x = loop.position(), v = loop.velocity(), a = loop.step(u);
         out[kPosition][n] = x / stroke;
         out[kVelocity][n] = v / speed;
-        out[kForce][n] = f / force;
-        out[kCurve][n] = f / force + v / speed;
+        out[kForce][n] = a / force;
+        out[kCurve][n] = a / force + v / speed;
       }
     }
     return out;
   }
 };
 
-// The cost J(q) = h sum_n (f_n(q) - P_n)^2 with f_n(q) = sum_j q_j f0_{n - jN}, as
-// 1/2 q'Hq + c'q + r. H's entries depend on the lag between taps only up to the end of the
-// schedule, so each lag is one pass over the response.
+// The cost J(q) = h sum_n (f_n(q) - P_n)^2 with f_n(q) = sum_{f,j} q_fj f0_f[n - jN], as
+// 1/2 q'Hq + c'q + r. An entry of H depends on the two features and the lag between the taps,
+// up to the end of the schedule: one running sum per feature pair and lag.
 void cost_terms(const AxisProblem& p, DenseQp& qp) {
-  const int L = p.taps, T = p.steps, N = p.per;
-  qp.H.setZero(L, L);
-  qp.c.setZero(L);
-  for (int lag = 0; lag < L; ++lag) {
-    // H_{i, i+lag} = 2h sum_{n < T - (i+lag)N} f0_n f0_{n + lag N}: a running sum read at the
-    // ends T - jN, from the largest j down.
-    double sum = 0.0;
-    int n = 0;
-    for (int j = L - 1; j >= lag; --j) {
-      const int end = std::max(0, T - j * N);
-      for (; n < end; ++n) sum += p.f0[n] * (n + lag * N < T ? p.f0[n + lag * N] : 0.0);
-      qp.H(j - lag, j) = qp.H(j, j - lag) = 2.0 * p.h * sum;
+  const int L = p.taps, T = p.steps, N = p.per, F = p.features();
+  qp.H.setZero(F * L, F * L);
+  qp.c.setZero(F * L);
+  for (int f = 0; f < F; ++f)
+    for (int g = 0; g < F; ++g)
+      for (int lag = 0; lag < L; ++lag) {
+        // H_{(f, j-lag), (g, j)} = 2h sum_{n < T - jN} f0_f[n + lag N] f0_g[n], read at the ends
+        // T - jN from the largest j down.
+        const std::vector<double>&a = p.f0[f], &b = p.f0[g];
+        double sum = 0.0;
+        int n = 0;
+        for (int j = L - 1; j >= lag; --j) {
+          const int end = std::max(0, T - j * N);
+          for (; n < end; ++n) sum += b[n] * a[n + lag * N];
+          const int row = f * L + j - lag, col = g * L + j;
+          qp.H(row, col) = qp.H(col, row) = 2.0 * p.h * sum;
+        }
+      }
+  for (int f = 0; f < F; ++f)
+    for (int j = 0; j < L; ++j) {
+      double sum = 0.0;
+      for (int n = 0; n + j * N < T; ++n) sum += p.push[n + j * N] * p.f0[f][n];
+      qp.c[f * L + j] = -2.0 * p.h * sum;
     }
-  }
-  for (int j = 0; j < L; ++j) {
-    double sum = 0.0;
-    for (int n = 0; n + j * N < T; ++n) sum += p.push[n + j * N] * p.f0[n];
-    qp.c[j] = -2.0 * p.h * sum;
-  }
   double energy = 0.0;
   for (double v : p.push) energy += v * v;
   qp.r = p.h * energy;
@@ -140,18 +149,26 @@ ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vec
     for (int n = first; n <= last; ++n) p.push[n] += push.force_at(n * p.h);
   }
   const int periods = p.steps / per;
-  p.d.assign(periods, 0.0);
+  std::vector<double> d(periods, 0.0);
   for (int k = 1; k < periods; ++k) {
     double sum = 0.0;
     for (int s = 0; s < per; ++s) sum += p.push[(k - 1) * per + s];
-    p.d[k] = -sum / per;
+    d[k] = -sum / per;
   }
-  p.f0.resize(p.steps), p.x0.resize(p.steps), p.v0.resize(p.steps);
-  {
+  const int features = reflex_features(o);
+  p.feature.assign(features, std::vector<double>(periods));
+  p.f0.assign(features, std::vector<double>(p.steps));
+  p.x0 = p.v0 = p.f0;
+  const int window = std::max(1, static_cast<int>(std::lround(o.impulse_window_s / o.period_s)));
+  std::vector<double> impulse(periods, 0.0);  // the estimate's impulse over the last window (N s)
+  for (int k = 0; k < periods; ++k)
+    impulse[k] = (k > 0 ? impulse[k - 1] : 0.0) + o.period_s * (d[k] - (k >= window ? d[k - window] : 0.0));
+  for (int f = 0; f < features; ++f) {
+    for (int k = 0; k < periods; ++k) p.feature[f][k] = reflex_feature(o, f, d[k], impulse[k]);
     LinearAxisLoop loop(torso, axis);
     for (int n = 0; n < p.steps; ++n) {
-      p.x0[n] = loop.position(), p.v0[n] = loop.velocity();
-      p.f0[n] = loop.step(p.d[n / per]);
+      p.x0[f][n] = loop.position(), p.v0[f][n] = loop.velocity();
+      p.f0[f][n] = loop.step(p.feature[f][n / per]);
     }
   }
 
@@ -159,14 +176,18 @@ ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vec
   DenseQp qp;
   cost_terms(p, qp);
   cert.none_cost = qp.r;
-  taps_out.assign(p.taps, 0.0);
+  taps_out.assign(p.variables(), 0.0);
   if (qp.r == 0.0) {  // no push on this axis: nothing to do, and holding is optimal
     cert.status = "no pushes";
     return cert;
   }
-  qp.A.resize(0, p.taps);
+  const int vars = p.variables();
+  qp.A.resize(0, vars);
   qp.lo.resize(0);
   qp.hi.resize(0);
+  // The features can be nearly dependent (a saturation level the pushes never reach); a
+  // ridge of 1e-12 of H's scale keeps it positive definite without moving the optimum.
+  qp.H.diagonal().array() += 1e-12 * qp.H.diagonal().maxCoeff();
   Eigen::VectorXd q = qp.unconstrained(), y = Eigen::VectorXd::Zero(0);
   std::set<std::pair<int, int>> held;
   for (cert.rounds = 1; cert.rounds <= kMaxRounds; ++cert.rounds) {
@@ -193,7 +214,7 @@ ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vec
     cert.primal_residual = worst;
     if (added.empty()) break;
     const int old_rows = static_cast<int>(qp.A.rows()), rows = old_rows + static_cast<int>(added.size());
-    qp.A.conservativeResize(rows, p.taps);
+    qp.A.conservativeResize(rows, vars);
     qp.lo.conservativeResize(rows);
     qp.hi.conservativeResize(rows);
     for (int r = old_rows; r < rows; ++r) {
@@ -204,7 +225,7 @@ ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vec
     const DenseQpSolution s = solve_dense_qp(qp, q);
     cert.iterations += s.iterations;
     cert.status = s.status;
-    if (s.q.size() != p.taps || !s.q.allFinite()) break;
+    if (s.q.size() != vars || !s.q.allFinite()) break;
     q = s.q;
     y = s.y;
   }
@@ -212,13 +233,34 @@ ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vec
   cert.cost = qp.cost(q);
   cert.lower_bound =
       y.size() == qp.A.rows() ? qp.dual_bound(y) : qp.dual_bound(Eigen::VectorXd::Zero(qp.A.rows()));
-  for (int j = 0; j < p.taps; ++j) taps_out[j] = q[j];
+  for (int v = 0; v < vars; ++v) taps_out[v] = q[v];
   return cert;
 }
 
 }  // namespace
 
+int reflex_features(const ReflexOptions& o) {
+  return 1 + static_cast<int>(o.saturations_N.size() + o.impulse_levels_Ns.size());
+}
+
+double reflex_feature(const ReflexOptions& o, int f, double d, double impulse) {
+  if (f == 0) return d;
+  const int s = static_cast<int>(o.saturations_N.size());
+  if (f <= s) return std::clamp(d, -o.saturations_N[f - 1], o.saturations_N[f - 1]);
+  const double c = o.impulse_levels_Ns[f - 1 - s];
+  return std::clamp(impulse, -c, c);
+}
+
 void ReflexOptions::validate() const {
+  for (double c : impulse_levels_Ns)
+    if (!(std::isfinite(c) && c > 0))
+      throw std::invalid_argument(cat("reflex.impulse_levels_Ns: ", c, ": every level must be > 0"));
+  if (!(std::isfinite(impulse_window_s) && impulse_window_s >= period_s && impulse_window_s <= 10.0))
+    throw std::invalid_argument(
+        cat("reflex.impulse_window_s = ", impulse_window_s, ": must lie in [", period_s, ", 10] s"));
+  for (double c : saturations_N)
+    if (!(std::isfinite(c) && c > 0))
+      throw std::invalid_argument(cat("reflex.saturations_N: ", c, ": every level must be > 0"));
   if (!(std::isfinite(period_s) && period_s > 0))
     throw std::invalid_argument(cat("reflex period_s = ", period_s, ": must be > 0"));
   if (!(std::isfinite(memory_s) && memory_s >= period_s && memory_s <= 10.0))
@@ -254,57 +296,115 @@ ReflexDesign design_reflex(const TorsoConfig& torso, const std::vector<Push>& pu
   return design;
 }
 
+PushEstimator::PushEstimator(const TorsoConfig& torso, int steps_per_period)
+    : model_{LinearAxisLoop(torso, 0), LinearAxisLoop(torso, 1), LinearAxisLoop(torso, 2)},
+      steps_(steps_per_period),
+      weight_N_(torso.total_mass() * torso.gravity) {}
+
+void PushEstimator::reset() {
+  for (auto& m : model_) m.reset();
+  sum_force_ = sum_model_ = {};
+  count_ = count_model_ = 0;
+  calls_ = 0;
+}
+
+bool PushEstimator::observe(const Measurement& m, std::array<double, 3>& d) {
+  const bool tick = calls_++ % static_cast<std::uint64_t>(steps_) == 0;
+  for (int a = 0; a < 3; ++a) sum_force_[a] += m.wrench.force[a] - (a == 1 ? weight_N_ : 0.0);
+  ++count_;
+  if (!tick) return false;
+  for (int a = 0; a < 3; ++a) {
+    const double model = count_model_ > 0 ? sum_model_[a] / count_model_ : 0.0;
+    d[a] = sum_force_[a] / count_ - model;
+  }
+  sum_force_ = sum_model_ = {};
+  count_ = count_model_ = 0;
+  return true;
+}
+
+void PushEstimator::sent(const Command& c) {
+  // The model steps with the targets the plant is about to get, as the boards will.
+  for (int a = 0; a < 3; ++a) sum_model_[a] += model_[a].step(c.target[a]);
+  ++count_model_;
+}
+
 ReflexController::ReflexController(const TorsoConfig& torso, const ReflexDesign& design)
-    : axes_{Axis{LinearAxisLoop(torso, 0), {}, {}}, Axis{LinearAxisLoop(torso, 1), {}, {}},
-            Axis{LinearAxisLoop(torso, 2), {}, {}}},
-      weight_N_(torso.total_mass() * torso.gravity),
-      steps_(design.steps_per_period) {
+    : estimator_(torso, design.steps_per_period),
+      options_(design.options),
+      features_(reflex_features(design.options)) {
   for (int a = 0; a < 3; ++a) {
     axes_[a].taps = design.taps[a];
-    if (axes_[a].taps.empty()) axes_[a].taps.assign(1, 0.0);
-    axes_[a].d.assign(axes_[a].taps.size(), 0.0);
-    axes_[a].stroke = torso.actuator[a].stroke_m;
+    const std::size_t per_feature = axes_[a].taps.size() / features_;
+    if (per_feature == 0 || axes_[a].taps.size() % features_ != 0)
+      throw std::invalid_argument(cat("reflex design: axis ", a, " has ", axes_[a].taps.size(),
+                                      " taps, not a whole number per feature (", features_, ")"));
+    axes_[a].phi.assign(axes_[a].taps.size(), 0.0);
+    axes_[a].d.assign(
+        std::max(1, static_cast<int>(std::lround(options_.impulse_window_s / options_.period_s))), 0.0);
+    stroke_[a] = torso.actuator[a].stroke_m;
   }
   reset();
 }
 
 void ReflexController::reset() {
+  estimator_.reset();
   for (Axis& ax : axes_) {
-    ax.model.reset();
     std::fill(ax.d.begin(), ax.d.end(), 0.0);
-    ax.sum_force = ax.sum_model = ax.target = 0.0;
-    ax.count = ax.count_model = 0;
+    std::fill(ax.phi.begin(), ax.phi.end(), 0.0);
+    ax.impulse = 0.0;
   }
-  calls_ = period_index_ = 0;
+  command_ = Command{};
+  period_index_ = 0;
 }
 
 Command ReflexController::command(const Measurement& m) {
-  const bool tick = calls_ % static_cast<std::uint64_t>(steps_) == 0;
-  Command c;
-  for (int a = 0; a < 3; ++a) {
-    Axis& ax = axes_[a];
-    ax.sum_force += m.wrench.force[a] - (a == 1 ? weight_N_ : 0.0);
-    ++ax.count;
-    if (tick) {
-      // The period's estimate of minus the push: the mean force less the model's share of it.
-      const double model = ax.count_model > 0 ? ax.sum_model / ax.count_model : 0.0;
-      const std::size_t L = ax.d.size();
-      ax.d[period_index_ % L] = ax.sum_force / ax.count - model;
+  std::array<double, 3> estimate{};
+  if (estimator_.observe(m, estimate)) {
+    for (int a = 0; a < 3; ++a) {
+      Axis& ax = axes_[a];
+      const std::size_t L = ax.phi.size() / features_, W = ax.d.size();
+      const double d = estimate[a];
+      ax.impulse += options_.period_s * (d - ax.d[period_index_ % W]);
+      ax.d[period_index_ % W] = d;
+      for (int f = 0; f < features_; ++f)
+        ax.phi[f * L + period_index_ % L] = reflex_feature(options_, f, d, ax.impulse);
       double u = 0.0;
-      for (std::size_t j = 0; j < L && j <= period_index_; ++j)
-        u += ax.taps[j] * ax.d[(period_index_ - j) % L];
-      ax.target = std::isfinite(u) ? std::clamp(u, -ax.stroke, ax.stroke) : ax.target;
-      ax.sum_force = ax.sum_model = 0.0;
-      ax.count = ax.count_model = 0;
+      for (int f = 0; f < features_; ++f)
+        for (std::size_t j = 0; j < L && j <= period_index_; ++j)
+          u += ax.taps[f * L + j] * ax.phi[f * L + (period_index_ - j) % L];
+      if (std::isfinite(u)) command_.target[a] = std::clamp(u, -stroke_[a], stroke_[a]);
     }
-    // The model steps with the target the plant is about to get, as the board will.
-    ax.sum_model += ax.model.step(ax.target);
-    ++ax.count_model;
-    c.target[a] = ax.target;
+    ++period_index_;
   }
-  if (tick) ++period_index_;
-  ++calls_;
-  return c;
+  estimator_.sent(command_);
+  return command_;
+}
+
+AdmittanceController::AdmittanceController(const TorsoConfig& torso, int steps_per_period,
+                                           const std::array<Admittance, 3>& laws)
+    : estimator_(torso, steps_per_period), laws_(laws), period_s_(steps_per_period * torso.step_s) {
+  for (int a = 0; a < 3; ++a) {
+    const Admittance& l = laws[a];
+    if (!(l.mass_kg > 0 && l.damping_Ns_per_m >= 0 && l.stiffness_N_per_m >= 0))
+      throw std::invalid_argument(cat("admittance law ", a, ": mass ", l.mass_kg, ", damping ",
+                                      l.damping_Ns_per_m, ", stiffness ", l.stiffness_N_per_m,
+                                      ": need mass > 0, the others >= 0"));
+    stroke_[a] = torso.actuator[a].stroke_m;
+  }
+}
+
+Command AdmittanceController::command(const Measurement& m) {
+  std::array<double, 3> d{};
+  if (estimator_.observe(m, d))
+    for (int a = 0; a < 3; ++a) {
+      const Admittance& l = laws_[a];
+      // The push is minus the estimate: the virtual mass moves with it.
+      v_[a] += period_s_ * (-d[a] - l.damping_Ns_per_m * v_[a] - l.stiffness_N_per_m * x_[a]) / l.mass_kg;
+      x_[a] += period_s_ * v_[a];
+      command_.target[a] = std::clamp(x_[a], -stroke_[a], stroke_[a]);
+    }
+  estimator_.sent(command_);
+  return command_;
 }
 
 }  // namespace robian

@@ -34,7 +34,15 @@
 namespace robian {
 
 struct ReflexOptions {
-  double memory_s = 1.0;        // L = memory_s / period taps (at least 0.5 s in the issue)
+  double memory_s = 1.0;  // L = memory_s / period taps per feature (at least 0.5 s)
+  // The feature bank: phi_0(d) = d, and phi_i(d) = d clamped to +-saturations_N[i-1]. With
+  // more than d alone the class holds amplitude-dependent laws (a large gain for small
+  // pushes that saturates for large ones) and the closed loop stays affine in the taps.
+  std::vector<double> saturations_N;
+  // ... and phi(d) = the impulse of d over the last impulse_window_s, clamped to each level:
+  // laws that absorb a push until it has given the mass so much momentum, then stop.
+  std::vector<double> impulse_levels_Ns{0.25, 0.5, 1.0};
+  double impulse_window_s = 0.5;
   double period_s = 0.01;       // the propagation period: one mean force in, one target out
   double limit_fraction = 1.0;  // design within this fraction of every limit (<= 1)
   void validate() const;        // throws std::invalid_argument naming the field
@@ -54,10 +62,13 @@ struct ReflexCertificate {       // one axis
 struct ReflexDesign {
   ReflexOptions options;
   int steps_per_period = 10;
-  std::array<std::vector<double>, 3> taps;  // q_j per axis, m per N
+  std::array<std::vector<double>, 3> taps;  // q_{f j} per axis, f-major, m per N
   std::array<ReflexCertificate, 3> certificate;
   bool certified() const;
 };
+
+int reflex_features(const ReflexOptions& options);
+double reflex_feature(const ReflexOptions& options, int feature, double d, double impulse);
 
 // Fits the filter on a push schedule of `length_s` seconds from rest (the learning stage's):
 // throws std::invalid_argument for bad options or a period that is not a whole number of
@@ -65,9 +76,30 @@ struct ReflexDesign {
 ReflexDesign design_reflex(const TorsoConfig& torso, const std::vector<Push>& pushes, double length_s,
                            const ReflexOptions& options);
 
+// What the reactive references act on, once per propagation period: the period's mean force
+// less what the linearised loop predicts from the targets already sent. In the linear loop
+// this is exactly minus the period's mean push, whatever the controller does (the internal
+// model's point). observe() is called at every physics step with that step's measurement and
+// returns true at a period tick, with the estimate in d; sent() then gives the targets the
+// plant gets for the step. Allocation-free.
+class PushEstimator {
+ public:
+  PushEstimator(const TorsoConfig& torso, int steps_per_period);
+  void reset();
+  bool observe(const Measurement& m, std::array<double, 3>& d);
+  void sent(const Command& c);
+
+ private:
+  std::array<LinearAxisLoop, 3> model_;
+  std::array<double, 3> sum_force_{}, sum_model_{};
+  int count_ = 0, count_model_ = 0, steps_ = 10;
+  std::uint64_t calls_ = 0;
+  double weight_N_ = 0.0;
+};
+
 // The designed filter as a controller. command() is called at every physics step with that
 // step's measurement, like the network's Measure task; a new target is computed once per
-// period, on the period's mean force. Allocation-free after construction.
+// period, on the period's estimate. Allocation-free after construction.
 class ReflexController {
  public:
   ReflexController(const TorsoConfig& torso, const ReflexDesign& design);
@@ -76,15 +108,36 @@ class ReflexController {
 
  private:
   struct Axis {
-    LinearAxisLoop model;
-    std::vector<double> taps, d;  // d: the last L estimates, a ring
-    double sum_force = 0.0, sum_model = 0.0, target = 0.0, stroke = 0.0;
-    int count = 0, count_model = 0;
+    std::vector<double> taps, d, phi;  // d: the estimates of the impulse window; phi: features, rings
+    double impulse = 0.0;
   };
+  PushEstimator estimator_;
   std::array<Axis, 3> axes_;
-  double weight_N_ = 0.0;
-  int steps_ = 10;
-  std::uint64_t calls_ = 0, period_index_ = 0;
+  ReflexOptions options_;
+  int features_ = 1;
+  std::array<double, 3> stroke_{};
+  Command command_;
+  std::uint64_t period_index_ = 0;
+};
+
+// A hand-built family the reflex is tested against: an admittance law per axis, the mass
+// made to follow a virtual mass-damper-spring driven by the estimated push,
+//   M x'' + B x' + K x = P_hat,   target = x,
+// integrated once per period (semi-implicit Euler), targets clamped to the stroke.
+struct Admittance {
+  double mass_kg = 2.0, damping_Ns_per_m = 20.0, stiffness_N_per_m = 100.0;
+};
+class AdmittanceController {
+ public:
+  AdmittanceController(const TorsoConfig& torso, int steps_per_period, const std::array<Admittance, 3>& laws);
+  Command command(const Measurement& m);
+
+ private:
+  PushEstimator estimator_;
+  std::array<Admittance, 3> laws_;
+  std::array<double, 3> x_{}, v_{}, stroke_{};
+  double period_s_ = 0.01;
+  Command command_;
 };
 
 }  // namespace robian

@@ -11,13 +11,15 @@
 namespace robian {
 
 std::string_view to_string(CommandPath path) {
-  return path == CommandPath::kInterpolate ? "interpolate" : "hold";
+  return path == CommandPath::kInterpolate ? "interpolate" : path == CommandPath::kSpline ? "spline" : "hold";
 }
 
 CommandPath parse_command_path(std::string_view name) {
   if (name == "hold") return CommandPath::kHold;
   if (name == "interpolate") return CommandPath::kInterpolate;
-  throw std::invalid_argument(cat("unknown command path \"", name, "\" (expected hold or interpolate)"));
+  if (name == "spline") return CommandPath::kSpline;
+  throw std::invalid_argument(
+      cat("unknown command path \"", name, "\" (expected hold, interpolate or spline)"));
 }
 
 int TorsoConfig::steps_per_command() const {

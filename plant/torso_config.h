@@ -32,8 +32,13 @@ struct ActuatorConfig {
 //   kInterpolate: at each tick of its command period the board takes the newest target and
 //                 moves the reference from the previous one to it in a straight line over
 //                 the period, with that line's velocity fed forward to the loop (position
-//                 streaming as industrial arms do it): a period of delay, no step.
-enum class CommandPath { kHold, kInterpolate };
+//                 streaming as industrial arms do it): a period of delay, no step, but a
+//                 velocity step at every tick;
+//   kSpline:      the reference is the quadratic B-spline of the targets (through the
+//                 midpoints of successive targets), its velocity and acceleration fed
+//                 forward: continuous velocity, one constant acceleration per period, the
+//                 targets' second difference; 1.5 periods of delay.
+enum class CommandPath { kHold, kInterpolate, kSpline };
 
 std::string_view to_string(CommandPath path);
 CommandPath parse_command_path(std::string_view name);  // throws std::invalid_argument

@@ -33,7 +33,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   xvfb xauth
   libtsan2 rt-tests libsodium-dev clang libclang-rt-14-dev
-  coinor-libipopt-dev python3-matplotlib
+  coinor-libipopt-dev libopenblas0-serial python3-matplotlib
 )
 
 # -- 1. Debian packages ------------------------------------------------------------

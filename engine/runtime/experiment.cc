@@ -401,7 +401,7 @@ void ExperimentConfig::validate() const {
     throw std::invalid_argument(cat("stages.steer_quiet_s: ", steer_quiet_s, ": must be in [0, steer_s)"));
   if (std::abs(schedule.sensor_period_s - torso.step_s) > 1e-12)
     throw std::invalid_argument("the schedule's sensor period must be the plant's step");
-  if (torso.command_path == CommandPath::kInterpolate &&
+  if (torso.command_path != CommandPath::kHold &&
       torso.steps_per_command() != schedule.sensor_per_propagation)
     throw std::invalid_argument(cat("the plant's command_path.period_s (", torso.command_period_s,
                                     " s) must equal periods.propagation_s (", schedule.propagation_period_s(),
@@ -515,9 +515,26 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   c.reflex.period_s = propagation;
   if (root.contains("reflex")) {  // optional: the reflex reference's class
     const auto& reflex = r.object(root, "", "reflex");
-    r.only_keys(reflex, "reflex", {"memory_s", "limit_fraction"});
+    r.only_keys(reflex, "reflex",
+                {"memory_s", "limit_fraction", "saturations_N", "impulse_levels_Ns", "impulse_window_s"});
     c.reflex.memory_s = r.number_or(reflex, "reflex", "memory_s", c.reflex.memory_s, propagation, 10.0);
     c.reflex.limit_fraction = r.number_or(reflex, "reflex", "limit_fraction", 1.0, 0.0, 1.0, true);
+    c.reflex.impulse_window_s =
+        r.number_or(reflex, "reflex", "impulse_window_s", c.reflex.impulse_window_s, propagation, 10.0);
+    auto levels = [&](const char* key, std::vector<double>& out) {
+      if (!reflex.contains(key)) return;
+      const auto& list = reflex[key];
+      if (!list.is_array() || list.size() > 16)
+        r.fail(cat("reflex.", key), cat(list.dump(), ": expected a list of at most 16 levels"));
+      out.clear();
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        if (!list[i].is_number() || !(list[i].get<double>() > 0) || !std::isfinite(list[i].get<double>()))
+          r.fail(cat("reflex.", key, "[", i, "]"), cat(list[i].dump(), ": must be a number > 0"));
+        out.push_back(list[i].get<double>());
+      }
+    };
+    levels("saturations_N", c.reflex.saturations_N);
+    levels("impulse_levels_Ns", c.reflex.impulse_levels_Ns);
   }
   try {
     c.validate();
