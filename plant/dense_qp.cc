@@ -5,7 +5,7 @@
 #include <IpTNLP.hpp>
 
 #include <Eigen/Cholesky>
-#include <Eigen/LU>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <mutex>
@@ -136,10 +136,14 @@ bool polish(const DenseQp& qp, DenseQpSolution& s) {
       kkt.block(0, n + k, n, 1) = qp.A.row(rows[k]).transpose();
       rhs[n + k] = side[rows[k]] > 0 ? qp.hi[rows[k]] : qp.lo[rows[k]];
     }
-    const Eigen::FullPivLU<Eigen::MatrixXd> lu(kkt);
-    if (!lu.isInvertible()) return false;
-    const Eigen::VectorXd sol = lu.solve(rhs);
-    if (!sol.allFinite()) return false;
+    // Held rows can be dependent (more rows than taps reach a bound together): the
+    // least-norm solution of the consistent KKT system then serves.
+    const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(kkt);
+    Eigen::VectorXd sol = cod.solve(rhs);
+    for (int refine = 0; refine < 3 && sol.allFinite(); ++refine) sol += cod.solve(rhs - kkt * sol);
+    // A backward-stable solve: residual small against the system's own scale.
+    if (!sol.allFinite() || (kkt * sol - rhs).norm() > 1e-10 * (kkt.norm() * sol.norm() + rhs.norm()))
+      return false;
     const Eigen::VectorXd q = sol.head(n);
     bool changed = false;
     for (int k = 0; k < m; ++k)  // stationarity H q + c + A'y = 0: y > 0 at hi, y < 0 at lo

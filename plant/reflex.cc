@@ -127,9 +127,8 @@ void cost_terms(const AxisProblem& p, DenseQp& qp) {
   qp.r = p.h * energy;
 }
 
-ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vector<Push>& pushes,
-                              double length_s, const ReflexOptions& o, int per,
-                              std::vector<double>& taps_out) {
+AxisProblem make_problem(const TorsoConfig& torso, int axis, const std::vector<Push>& pushes, double length_s,
+                         const ReflexOptions& o, int per) {
   AxisProblem p;
   p.per = per;
   p.h = torso.step_s;
@@ -139,6 +138,10 @@ ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vec
   p.stroke = act.stroke_m, p.speed = act.max_speed_mps, p.force = act.max_force_N;
   p.carried = axis == 1 ? torso.mass[axis] * torso.gravity : 0.0;
   p.fraction = o.limit_fraction;
+  if (!(p.carried < p.force * p.fraction))
+    throw std::invalid_argument(cat("reflex: the ", "xyz"[axis], " motor's ", p.force * p.fraction,
+                                    " N (within limit_fraction) cannot even carry its mass's ", p.carried,
+                                    " N"));
 
   // The pushes as the plant applies them, at the start of each physics step.
   p.push.assign(p.steps, 0.0);
@@ -171,7 +174,21 @@ ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vec
       p.f0[f][n] = loop.step(p.feature[f][n / per]);
     }
   }
+  return p;
+}
 
+int steps_per_period(const TorsoConfig& torso, const ReflexOptions& options) {
+  const double ratio = options.period_s / torso.step_s;
+  if (std::abs(ratio - std::round(ratio)) > 1e-9 * ratio || ratio < 1 - 1e-9)
+    throw std::invalid_argument(cat("reflex period ", options.period_s,
+                                    " s: not a whole number of physics steps (", torso.step_s, " s)"));
+  return static_cast<int>(std::lround(ratio));
+}
+
+ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vector<Push>& pushes,
+                              double length_s, const ReflexOptions& o, int per,
+                              std::vector<double>& taps_out) {
+  const AxisProblem p = make_problem(torso, axis, pushes, length_s, o, per);
   ReflexCertificate cert;
   DenseQp qp;
   cost_terms(p, qp);
@@ -203,11 +220,13 @@ ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vec
       for (std::size_t i = 0; i <= v.size(); ++i) {
         const double excess = i < v.size() ? std::max(v[i] - hi, lo - v[i]) : 0.0;
         if (excess > kFeasibility) {
-          if (excess > best_excess) best_excess = excess, best = static_cast<int>(i);
+          // The run's worst step among those not yet held (a held one is already a row).
+          worst = std::max(worst, excess);
+          if (excess > best_excess && !held.count({kind, static_cast<int>(i)}))
+            best_excess = excess, best = static_cast<int>(i);
           continue;
         }
-        if (best >= 0 && held.insert({kind, best}).second) added.push_back({kind, best});
-        worst = std::max(worst, best_excess);
+        if (best >= 0) held.insert({kind, best}), added.push_back({kind, best});
         best = -1, best_excess = 0.0;
       }
     }
@@ -228,6 +247,29 @@ ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vec
     if (s.q.size() != vars || !s.q.allFinite()) break;
     q = s.q;
     y = s.y;
+  }
+  // What the solver leaves above a limit (Ipopt's tolerance, where polishing could not make
+  // the active rows exact): q = 0 is strictly inside every limit and the rows are linear in q,
+  // so shrinking q towards it by the largest excess ratio lands exactly within all of them.
+  {
+    const auto values = p.values(q, torso, axis);
+    double shrink = 1.0;
+    for (int kind = 0; kind < kKinds; ++kind) {
+      const auto [lo, hi] = p.bounds(static_cast<RowKind>(kind));
+      for (double v : values[kind]) {
+        if (v > hi) shrink = std::min(shrink, hi / v);
+        if (v < lo) shrink = std::min(shrink, lo / v);
+      }
+    }
+    if (shrink < 1.0) {
+      q *= shrink * (1.0 - 1e-15);
+      cert.primal_residual = 0.0;
+      for (int kind = 0; kind < kKinds; ++kind) {
+        const auto [lo, hi] = p.bounds(static_cast<RowKind>(kind));
+        for (double v : p.values(q, torso, axis)[kind])
+          cert.primal_residual = std::max(cert.primal_residual, std::max(v - hi, lo - v));
+      }
+    }
   }
   cert.rows = static_cast<int>(qp.A.rows());
   cert.cost = qp.cost(q);
@@ -277,19 +319,39 @@ bool ReflexDesign::certified() const {
   return std::all_of(certificate.begin(), certificate.end(), [](const auto& c) { return c.certified(); });
 }
 
+ReflexEvaluation evaluate_reflex_filter(const TorsoConfig& torso, const std::vector<Push>& pushes,
+                                        double length_s, const ReflexOptions& options, int axis,
+                                        const std::vector<double>& taps) {
+  torso.validate();
+  options.validate();
+  const AxisProblem p =
+      make_problem(torso, axis, pushes, length_s, options, steps_per_period(torso, options));
+  if (static_cast<int>(taps.size()) != p.variables())
+    throw std::invalid_argument(cat("reflex filter: ", taps.size(), " taps, expected ", p.variables()));
+  const Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(taps.data(), p.variables());
+  ReflexEvaluation e;
+  const auto values = p.values(q, torso, axis);
+  for (int kind = 0; kind < kKinds; ++kind) {
+    const auto [lo, hi] = p.bounds(static_cast<RowKind>(kind));
+    for (double v : values[kind]) e.max_excess = std::max(e.max_excess, std::max(v - hi, lo - v));
+  }
+  // The cost from the same run: m a - P at every step.
+  for (std::size_t n = 0; n < p.push.size(); ++n) {
+    const double force = values[kForce][n] * p.force - p.push[n];
+    e.cost += p.h * force * force;
+  }
+  return e;
+}
+
 ReflexDesign design_reflex(const TorsoConfig& torso, const std::vector<Push>& pushes, double length_s,
                            const ReflexOptions& options) {
   torso.validate();
   options.validate();
-  const double ratio = options.period_s / torso.step_s;
-  if (std::abs(ratio - std::round(ratio)) > 1e-9 * ratio || ratio < 1 - 1e-9)
-    throw std::invalid_argument(cat("reflex period ", options.period_s,
-                                    " s: not a whole number of physics steps (", torso.step_s, " s)"));
   if (!(std::isfinite(length_s) && length_s >= options.period_s))
     throw std::invalid_argument(cat("reflex design length ", length_s, " s: must be at least one period"));
   ReflexDesign design;
   design.options = options;
-  design.steps_per_period = static_cast<int>(std::lround(ratio));
+  design.steps_per_period = steps_per_period(torso, options);
   for (int axis = 0; axis < 3; ++axis)
     design.certificate[axis] =
         design_axis(torso, axis, pushes, length_s, options, design.steps_per_period, design.taps[axis]);

@@ -97,6 +97,16 @@ class PushEstimator {
   double weight_N_ = 0.0;
 };
 
+// The programme's cost J (N^2 s) and largest excess over a limit (a fraction of that limit) of
+// any filter of the class on one axis, from the same linear loop the design uses: what the
+// design minimises, for tests and studies. Throws std::invalid_argument on a wrong tap count.
+struct ReflexEvaluation {
+  double cost = 0.0, max_excess = 0.0;
+};
+ReflexEvaluation evaluate_reflex_filter(const TorsoConfig& torso, const std::vector<Push>& pushes,
+                                        double length_s, const ReflexOptions& options, int axis,
+                                        const std::vector<double>& taps);
+
 // The designed filter as a controller. command() is called at every physics step with that
 // step's measurement, like the network's Measure task; a new target is computed once per
 // period, on the period's estimate. Allocation-free after construction.

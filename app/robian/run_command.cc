@@ -161,8 +161,13 @@ int run_run(const RunOptions& o) {
     const std::string oracle = cat("oracle", j["oracle"]["certified"].get<bool>() ? "" : " (NOT certified)");
     row(oracle.c_str(), j["oracle"], &j["oracle_reduction_rms_pct"]);
     const auto& fr = j["fraction_of_reflex_reduction"];
-    std::printf("learned / reflex reduction: X %.2f, Y %.2f, Z %.2f\n", fr["x"].get<double>(),
-                fr["y"].get<double>(), fr["z"].get<double>());
+    auto ratio = [](const nlohmann::json& v) {
+      char text[32];
+      std::snprintf(text, sizeof text, "%.2f", v.is_null() ? 0.0 : v.get<double>());
+      return v.is_null() ? std::string("-") : std::string(text);
+    };
+    std::printf("learned / reflex reduction: X %s, Y %s, Z %s\n", ratio(fr["x"]).c_str(),
+                ratio(fr["y"]).c_str(), ratio(fr["z"]).c_str());
   } else {
     const auto& rms = j["steering"]["rms_force_N"];
     std::printf(

@@ -67,15 +67,19 @@ void ControllerConfig::validate() const {
     throw std::invalid_argument(cat("force_scale_N: ", force_scale_N, ": must be > 0"));
   if (!std::isfinite(weight_N)) throw std::invalid_argument("weight_N: must be finite");
   for (int a = 0; a < 3; ++a) {
-    if (!std::isfinite(error_gain[a])) throw std::invalid_argument(cat("error_gain[", a, "]: must be finite"));
-    if (!(stroke_m[a] > 0)) throw std::invalid_argument(cat("stroke_m[", a, "]: ", stroke_m[a], ": must be > 0"));
+    if (!std::isfinite(error_gain[a]))
+      throw std::invalid_argument(cat("error_gain[", a, "]: must be finite"));
+    if (!(stroke_m[a] > 0))
+      throw std::invalid_argument(cat("stroke_m[", a, "]: ", stroke_m[a], ": must be > 0"));
   }
   if (!(loop_bandwidth_hz > 0) || !(loop_damping > 0))
-    throw std::invalid_argument(cat("position loop: bandwidth ", loop_bandwidth_hz, " Hz, damping ", loop_damping,
-                                    ": both must be > 0"));
-  if (!(sensor_period_s > 0)) throw std::invalid_argument(cat("sensor_period_s: ", sensor_period_s, ": must be > 0"));
+    throw std::invalid_argument(cat("position loop: bandwidth ", loop_bandwidth_hz, " Hz, damping ",
+                                    loop_damping, ": both must be > 0"));
+  if (!(sensor_period_s > 0))
+    throw std::invalid_argument(cat("sensor_period_s: ", sensor_period_s, ": must be > 0"));
   if (sensor_steps_per_propagation < 1)
-    throw std::invalid_argument(cat("sensor_steps_per_propagation: ", sensor_steps_per_propagation, ": must be >= 1"));
+    throw std::invalid_argument(
+        cat("sensor_steps_per_propagation: ", sensor_steps_per_propagation, ": must be >= 1"));
 }
 
 BalanceController::BalanceController(const ControllerConfig& config, const Parameters& initial)
@@ -87,12 +91,14 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       inputs_(Eigen::VectorXd::Zero(config.spec.topology.inputs)),
       parameters_(Published{initial, 0}),
       observed_(Published{initial, 0}),
-      states_(kStateRingCapacity, 2 + config.spec.size() + config.spec.topology.driven() + config.spec.topology.outputs),
+      states_(kStateRingCapacity,
+              2 + config.spec.size() + config.spec.topology.driven() + config.spec.topology.outputs),
       samples_(1 << 14),
       settings_mailbox_(config.learner),
       settings_requested_(config.learner),
       replace_mailbox_(initial),
-      learner_(config.spec, (validate_parameters(config.spec, initial), initial), config.learner, config.max_window),
+      learner_(config.spec, (validate_parameters(config.spec, initial), initial), config.learner,
+               config.max_window),
       history_(config.spec, config.max_window + 8) {
   effective_window_.store(config_.learner.window);
   effective_eta_.store(config_.learner.eta);
@@ -162,7 +168,8 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   // The forces of this period are the first consequence of the output of step_ - 1; with the
   // sensitivity mode, the output of step_ - 1 - lookahead_ has now seen all it needs.
   force_[step_ % kDelaySlots] = sample.force;
-  if (step_ >= first_valid_step_ + 1 + static_cast<std::uint64_t>(lookahead_)) record_state(step_ - 1 - lookahead_);
+  if (step_ >= first_valid_step_ + 1 + static_cast<std::uint64_t>(lookahead_))
+    record_state(step_ - 1 - lookahead_);
 
   // eq. 5-8: inputs are the period-mean forces and the encoders, scaled to about [-1, 1].
   for (int a = 0; a < 3; ++a) {

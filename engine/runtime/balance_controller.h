@@ -52,8 +52,8 @@ struct ControllerConfig {
   int max_window = 50;  // capacity of the learner's window (W_T may change up to this)
   ErrorMode error_mode = ErrorMode::kPaper;
   std::array<double, 3> error_gain{1.0, 1.0, 1.0};  // per axis; sign = which way the mass must move
-  double force_scale_N = 20.0;     // inputs and errors are forces divided by this
-  double weight_N = 127.53;        // subtracted from F_Y (§6.2: "to weight the value for the Y-axis")
+  double force_scale_N = 20.0;                      // inputs and errors are forces divided by this
+  double weight_N = 127.53;  // subtracted from F_Y (§6.2: "to weight the value for the Y-axis")
   std::array<double, 3> stroke_m{0.08, 0.04, 0.08};  // output y in [-1, 1] -> target y * stroke
   // The boards' position loop, F = m (w^2 (T - x) - 2 zeta w v) (plant/torso_config.h),
   // for the sensitivity mode.
@@ -139,7 +139,7 @@ class BalanceController {
   std::array<double, 6> wrench_sum_{};
   std::array<double, 3> encoder_{};
   int measured_ = 0;
-  bool link_lost_ = false;  // a measurement of this period said the link was lost
+  bool link_lost_ = false;              // a measurement of this period said the link was lost
   std::uint64_t first_valid_step_ = 0;  // steps before it cannot be stored (a skipped step's neighbours)
   Command last_command_;
   std::uint64_t step_ = 0;
@@ -154,7 +154,7 @@ class BalanceController {
   std::vector<std::uint64_t> record_;    // one stored-state record, preallocated
 
   // Shared.
-  TripleBuffer<Published> parameters_;  // learner -> P
+  TripleBuffer<Published> parameters_;        // learner -> P
   mutable TripleBuffer<Published> observed_;  // learner -> observers (read under command_mutex_)
   std::atomic<std::uint64_t> published_version_{0};
   BroadcastRing states_;
@@ -213,12 +213,18 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times) {
   }
   counters_.learning_iterations.fetch_add(1, std::memory_order_relaxed);
   switch (outcome) {
-    case LearnOutcome::kApplied: counters_.applied.fetch_add(1, std::memory_order_relaxed); break;
-    case LearnOutcome::kRejectedNonFinite: counters_.rejected.fetch_add(1, std::memory_order_relaxed); break;
+    case LearnOutcome::kApplied:
+      counters_.applied.fetch_add(1, std::memory_order_relaxed);
+      break;
+    case LearnOutcome::kRejectedNonFinite:
+      counters_.rejected.fetch_add(1, std::memory_order_relaxed);
+      break;
     case LearnOutcome::kMissingParameters:
       counters_.missing_parameters.fetch_add(1, std::memory_order_relaxed);
       break;
-    case LearnOutcome::kShortHistory: counters_.short_history.fetch_add(1, std::memory_order_relaxed); break;
+    case LearnOutcome::kShortHistory:
+      counters_.short_history.fetch_add(1, std::memory_order_relaxed);
+      break;
   }
   if (times) *times = t;
   return outcome;

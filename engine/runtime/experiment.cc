@@ -103,12 +103,6 @@ class TraceWriter {
   std::ofstream out_;
 };
 
-TorsoConfig torso_for(const ExperimentConfig& c) {
-  TorsoConfig t = c.torso;
-  t.sensor.seed = c.seed;
-  return t;
-}
-
 ControllerConfig controller_for(const ExperimentConfig& c, ErrorMode mode) {
   ControllerConfig k = c.controller;
   k.error_mode = mode;
@@ -182,6 +176,22 @@ struct ControllerRun {
 // A reference controller on the steering schedule: always lockstep, called at the sensor rate
 // (the reflex acts once per propagation period, as the network does).
 template <typename Controller>
+ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso, Controller&& controller);
+
+}  // namespace
+
+ForceFigures run_on_steering(const ExperimentConfig& c, const TorsoConfig& torso,
+                             const std::function<Command(const Measurement&)>& controller) {
+  struct Wrapped {
+    const std::function<Command(const Measurement&)>& f;
+    Command command(const Measurement& m) const { return f(m); }
+  };
+  return run_reference(c, torso, Wrapped{controller});
+}
+
+namespace {
+
+template <typename Controller>
 ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso, Controller&& controller) {
   OdeTorso plant(torso);
   PushSchedule pushes(steering_schedule(c));
@@ -208,7 +218,7 @@ class PlantSource {
       if (!link_) link_ = options_.plant_factory();
       return *link_;
     }
-    torso_ = std::make_unique<OdeTorso>(torso_for(config_));
+    torso_ = std::make_unique<OdeTorso>(experiment_torso(config_));
     return *torso_;
   }
 
@@ -299,12 +309,14 @@ std::array<double, 3> reductions(const std::array<double, 3>& without, const std
           reduction_pct(without[2], with[2])};
 }
 
-// learned / reference, per axis (0 where the reference removes nothing)
-std::array<double, 3> fractions(const std::array<double, 3>& learned,
-                                const std::array<double, 3>& reference) {
-  std::array<double, 3> f{};
-  for (int a = 0; a < 3; ++a) f[a] = reference[a] != 0.0 ? learned[a] / reference[a] : 0.0;
-  return f;
+// learned / reference, per axis; null where the reference removes less than 0.1 % (no
+// ratio to speak of, e.g. an axis without pushes)
+nlohmann::json fractions(const std::array<double, 3>& learned, const std::array<double, 3>& reference) {
+  nlohmann::json j;
+  const char* axes[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a)
+    j[axes[a]] = reference[a] > 0.1 ? nlohmann::json(learned[a] / reference[a]) : nlohmann::json(nullptr);
+  return j;
 }
 
 nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const ForceFigures& reflex,
@@ -315,8 +327,8 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
   j["steering"] = figures_json(m.steering);
   j["reduction_rms_pct"] = xyz(red);
   j["reduction_peak_pct"] = xyz(reductions(none.peak, m.steering.peak));
-  j["fraction_of_oracle_reduction"] = xyz(fractions(red, reductions(none.rms, oracle.rms)));
-  j["fraction_of_reflex_reduction"] = xyz(fractions(red, reductions(none.rms, reflex.rms)));
+  j["fraction_of_oracle_reduction"] = fractions(red, reductions(none.rms, oracle.rms));
+  j["fraction_of_reflex_reduction"] = fractions(red, reductions(none.rms, reflex.rms));
   j["learning"] = {{"iterations", m.iterations},     {"applied", m.applied},
                    {"rejected", m.rejected},         {"missing_parameters", m.missing},
                    {"history_gaps", m.history_gaps}, {"non_finite_outputs", m.non_finite}};
@@ -356,7 +368,7 @@ PushScheduleConfig steering_schedule(const ExperimentConfig& c) {
 References run_references(const ExperimentConfig& c) {
   References out;
   const double t0 = wall_now();
-  const TorsoConfig torso = torso_for(c);
+  const TorsoConfig torso = experiment_torso(c);
   const PushScheduleConfig learning = learning_schedule(c);
   ReflexOptions reflex_options = c.reflex;
   reflex_options.period_s = c.schedule.propagation_period_s();
@@ -377,6 +389,15 @@ References run_references(const ExperimentConfig& c) {
   out.oracle = run_reference(c, streamed, oracle);
   out.wall_s = wall_now() - t0;
   return out;
+}
+
+TorsoConfig experiment_torso(const ExperimentConfig& c) {
+  TorsoConfig t = c.torso;
+  t.sensor.seed = c.seed;
+  // The boards take one target per propagation period: the controller's stream sets their
+  // command period (the torso file's period_s serves robian-board on its own).
+  t.command_period_s = c.schedule.propagation_period_s();
+  return t;
 }
 
 double reduction_pct(double without, double with) {
@@ -401,11 +422,6 @@ void ExperimentConfig::validate() const {
     throw std::invalid_argument(cat("stages.steer_quiet_s: ", steer_quiet_s, ": must be in [0, steer_s)"));
   if (std::abs(schedule.sensor_period_s - torso.step_s) > 1e-12)
     throw std::invalid_argument("the schedule's sensor period must be the plant's step");
-  if (torso.command_path != CommandPath::kHold &&
-      torso.steps_per_command() != schedule.sensor_per_propagation)
-    throw std::invalid_argument(cat("the plant's command_path.period_s (", torso.command_period_s,
-                                    " s) must equal periods.propagation_s (", schedule.propagation_period_s(),
-                                    " s): the boards take one target per propagation period"));
   ReflexOptions r = reflex;
   r.period_s = schedule.propagation_period_s();
   r.validate();

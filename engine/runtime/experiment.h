@@ -100,6 +100,15 @@ struct References {
   double design_wall_s = 0.0, wall_s = 0.0;
 };
 References run_references(const ExperimentConfig& config);
+// Any controller on the steering schedule, as the references run: a fresh torso, lockstep,
+// the controller called at every physics step.
+ForceFigures run_on_steering(const ExperimentConfig& config, const TorsoConfig& torso,
+                             const std::function<Command(const Measurement&)>& controller);
+
+// The torso an experiment runs on: its file's, with the experiment's seed for the sensor noise
+// and the boards' command period set to the propagation period. Every torso of a run (the
+// learned controller's, the references', the workbench's session) comes from here.
+TorsoConfig experiment_torso(const ExperimentConfig& config);
 
 // The learning stage's and the steering stage's push schedules of an experiment.
 PushScheduleConfig learning_schedule(const ExperimentConfig& config);

@@ -33,9 +33,7 @@ class TripleBuffer {
 
   // Writer side: fill back(), then publish().
   T& back() { return slots_[back_]; }
-  void publish() {
-    back_ = middle_.exchange(back_ | kFresh, std::memory_order_acq_rel) & kIndex;
-  }
+  void publish() { back_ = middle_.exchange(back_ | kFresh, std::memory_order_acq_rel) & kIndex; }
   void publish(const T& value) {
     back() = value;
     publish();
@@ -53,7 +51,7 @@ class TripleBuffer {
  private:
   static constexpr unsigned kIndex = 3, kFresh = 4;
   T slots_[3];
-  unsigned front_ = 0, back_ = 1;       // owned by the reader and the writer
+  unsigned front_ = 0, back_ = 1;    // owned by the reader and the writer
   std::atomic<unsigned> middle_{2};  // the third slot, with a flag for "not yet read"
 };
 
@@ -63,7 +61,10 @@ class BroadcastRing {
  public:
   // capacity is rounded up to a power of two.
   BroadcastRing(std::size_t capacity, std::size_t words_per_record)
-      : mask_(round_up(capacity) - 1), words_(words_per_record), seq_(mask_ + 1), data_((mask_ + 1) * words_) {
+      : mask_(round_up(capacity) - 1),
+        words_(words_per_record),
+        seq_(mask_ + 1),
+        data_((mask_ + 1) * words_) {
     for (auto& s : seq_) s.store(0, std::memory_order_relaxed);
     for (auto& w : data_) w.store(0, std::memory_order_relaxed);
   }
@@ -91,7 +92,8 @@ class BroadcastRing {
   Read read(std::uint64_t index, std::uint64_t* record) const {
     const auto& seq = seq_[index & mask_];
     const std::uint64_t before = seq.load(std::memory_order_acquire);
-    if (before < 2 * index + 2) return before == 2 * index + 1 || index >= written() ? Read::kNotYet : Read::kLost;
+    if (before < 2 * index + 2)
+      return before == 2 * index + 1 || index >= written() ? Read::kNotYet : Read::kLost;
     if (before != 2 * index + 2) return Read::kLost;
     const std::atomic<std::uint64_t>* slot = &data_[(index & mask_) * words_];
     for (std::size_t w = 0; w < words_; ++w) record[w] = slot[w].load(std::memory_order_acquire);

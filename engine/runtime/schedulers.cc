@@ -8,8 +8,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <stdexcept>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include "engine/format.h"
@@ -45,8 +45,12 @@ struct Tick {
       const double start = clock();
       command = controller.propagate(m.time, external);
       const double end = clock();
-      *p_event = TaskEvent{static_cast<std::uint64_t>(k / schedule.sensor_per_propagation), Task::kPropagation, 0,
-                           release, start, end};
+      *p_event = TaskEvent{static_cast<std::uint64_t>(k / schedule.sensor_per_propagation),
+                           Task::kPropagation,
+                           0,
+                           release,
+                           start,
+                           end};
     }
     plant.advance(command);
     return due;
@@ -78,7 +82,8 @@ void Schedule::validate() const {
   if (!(sensor_period_s > 0) || !std::isfinite(sensor_period_s))
     throw std::invalid_argument(cat("sensor_period_s: ", sensor_period_s, ": must be > 0"));
   if (sensor_per_propagation < 1)
-    throw std::invalid_argument(cat("propagation period: ", sensor_per_propagation, " sensor periods: must be >= 1"));
+    throw std::invalid_argument(
+        cat("propagation period: ", sensor_per_propagation, " sensor periods: must be >= 1"));
   if (propagation_per_learning < 1)
     throw std::invalid_argument(
         cat("learning period: ", propagation_per_learning, " propagation periods: must be >= 1"));
@@ -102,14 +107,15 @@ void restore_float_mode(unsigned previous) {
 #endif
 }
 
-RunResult run_lockstep(Plant& plant, BalanceController& controller, const Schedule& schedule, const RunPlan& plan,
-                       EngineStreams& streams) {
+RunResult run_lockstep(Plant& plant, BalanceController& controller, const Schedule& schedule,
+                       const RunPlan& plan, EngineStreams& streams) {
   schedule.validate();
   const unsigned float_mode = enable_flush_to_zero();
   RunResult result;
   const double wall_start = monotonic_s();
   const long ticks = std::lround(plan.seconds / schedule.sensor_period_s);
-  const long per_learning = static_cast<long>(schedule.sensor_per_propagation) * schedule.propagation_per_learning;
+  const long per_learning =
+      static_cast<long>(schedule.sensor_per_propagation) * schedule.propagation_per_learning;
   const long observe_ticks = std::max(1L, std::lround(plan.observe_every_s / schedule.sensor_period_s));
   Tick tick{plant, controller, schedule, plan, Command{}};
   long k = 0;
@@ -160,8 +166,8 @@ void make_realtime(std::thread& thread, int priority, int cpu, std::vector<std::
 
 }  // namespace
 
-RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedule& schedule, const RunPlan& plan,
-                       EngineStreams& streams) {
+RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedule& schedule,
+                       const RunPlan& plan, EngineStreams& streams) {
   schedule.validate();
   RunResult result;
   // Memory is locked once per process and stays locked: locking takes a while (every page of
@@ -181,7 +187,8 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
   double t0 = 0.0;  // written before `go`, read after
 
   std::thread propagation([&] {
-    go.wait(false, std::memory_order_acquire);  // blocks: a spinning SCHED_FIFO thread would starve the caller
+    go.wait(false,
+            std::memory_order_acquire);  // blocks: a spinning SCHED_FIFO thread would starve the caller
     const unsigned float_mode = enable_flush_to_zero();
     Tick tick{plant, controller, schedule, plan, Command{}};
     for (long k = 0; k < ticks && !stop.load(std::memory_order_relaxed); ++k) {
@@ -199,7 +206,8 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
     restore_float_mode(float_mode);
   });
   std::thread learner([&] {
-    go.wait(false, std::memory_order_acquire);  // blocks: a spinning SCHED_FIFO thread would starve the caller
+    go.wait(false,
+            std::memory_order_acquire);  // blocks: a spinning SCHED_FIFO thread would starve the caller
     if (!plan.learn) return;
     const unsigned float_mode = enable_flush_to_zero();
     // Each learning instance is released a quarter of a sensor period after the P it follows.

@@ -29,8 +29,8 @@ namespace robian {
 
 struct Schedule {
   double sensor_period_s = 0.001;
-  int sensor_per_propagation = 10;     // P every 10 ms (§5.2)
-  int propagation_per_learning = 10;   // learning every 100 ms (§5.2)
+  int sensor_per_propagation = 10;    // P every 10 ms (§5.2)
+  int propagation_per_learning = 10;  // learning every 100 ms (§5.2)
   double propagation_period_s() const { return sensor_period_s * sensor_per_propagation; }
   double learning_period_s() const { return propagation_period_s() * propagation_per_learning; }
   void validate() const;  // throws std::invalid_argument naming the field
@@ -46,11 +46,11 @@ struct EngineStreams {
 // must not block or allocate).
 struct RunPlan {
   double seconds = 1.0;
-  PushSchedule* pushes = nullptr;     // may be null
+  PushSchedule* pushes = nullptr;  // may be null
   // If set, replaces `pushes`: the external force on the trunk at plant time t. Called on the
   // propagation thread every sensor period, so it must not block or allocate.
   std::function<std::array<double, 3>(double)> disturbance;
-  bool learn = true;                  // run the learning tasks at all
+  bool learn = true;  // run the learning tasks at all
   std::function<void(const Measurement&, const std::array<double, 3>& external)> on_measurement;
   // Called every `observe_every_s` of run time (lockstep) or wall time (real time), with the
   // run time reached. Returning false stops the run.
@@ -68,11 +68,11 @@ struct RunResult {
   bool stopped_early = false;
 };
 
-RunResult run_lockstep(Plant& plant, BalanceController& controller, const Schedule& schedule, const RunPlan& plan,
-                       EngineStreams& streams);
+RunResult run_lockstep(Plant& plant, BalanceController& controller, const Schedule& schedule,
+                       const RunPlan& plan, EngineStreams& streams);
 
-RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedule& schedule, const RunPlan& plan,
-                       EngineStreams& streams);
+RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedule& schedule,
+                       const RunPlan& plan, EngineStreams& streams);
 
 // Sets flush-to-zero and denormals-are-zero for the calling thread, returning the previous
 // mode; long windows of saturated neurons would otherwise slow down on denormals.

@@ -14,8 +14,7 @@ EngineSession::EngineSession(const ExperimentConfig& config, PlantFactory plant_
 EngineSession::~EngineSession() { pause(); }
 
 void EngineSession::build() {
-  TorsoConfig torso = config_.torso;
-  torso.sensor.seed = config_.seed;
+  const TorsoConfig torso = experiment_torso(config_);
   // A fresh torso at rest each time; a board (the factory's plant) is connected once and kept:
   // it cannot be put back at rest from here, and reconnecting could fail on a Stop.
   if (!plant_factory_)
@@ -25,7 +24,8 @@ void EngineSession::build() {
   ControllerConfig k = config_.controller;
   k.spec.dt = config_.schedule.propagation_period_s();
   k.sensor_steps_per_propagation = config_.schedule.sensor_per_propagation;
-  controller_ = std::make_unique<BalanceController>(k, initial_parameters(k.spec, config_.init, config_.seed));
+  controller_ =
+      std::make_unique<BalanceController>(k, initial_parameters(k.spec, config_.init, config_.seed));
   streams_ = std::make_unique<EngineStreams>();
   // The experiment's schedule, repeated for as long as the session runs.
   PushScheduleConfig p = config_.pushes;

@@ -11,14 +11,22 @@ const int kBins = static_cast<int>(std::ceil(std::log(1e1 / kLowest) / std::log(
 
 std::string_view to_string(Task task) {
   switch (task) {
-    case Task::kPropagation: return "propagation";
-    case Task::kPhotograph: return "photograph";
-    case Task::kBackprop: return "backprop_costs";
-    case Task::kGradient: return "gradient";
-    case Task::kUpdate: return "update";
-    case Task::kWaitPhotograph: return "wait_photograph";
-    case Task::kWaitUpdate: return "wait_update";
-    case Task::kCount: break;
+    case Task::kPropagation:
+      return "propagation";
+    case Task::kPhotograph:
+      return "photograph";
+    case Task::kBackprop:
+      return "backprop_costs";
+    case Task::kGradient:
+      return "gradient";
+    case Task::kUpdate:
+      return "update";
+    case Task::kWaitPhotograph:
+      return "wait_photograph";
+    case Task::kWaitUpdate:
+      return "wait_update";
+    case Task::kCount:
+      break;
   }
   return "?";
 }

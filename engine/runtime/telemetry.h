@@ -12,15 +12,15 @@
 namespace robian {
 
 struct StepSample {
-  double time = 0.0;                  // s, start of the propagation step
-  std::array<double, 3> force{};      // period-mean F_X, F_Y - weight, F_Z (N)
-  std::array<double, 3> moment{};     // period-mean M_X, M_Y, M_Z (N m)
-  std::array<double, 3> output{};     // network outputs y in [-1, 1]
-  std::array<double, 3> target{};     // commanded positions (m)
-  std::array<double, 3> position{};   // encoder positions (m)
-  std::array<double, 3> external{};   // external force on the trunk, if known (N)
-  double cost = 0.0;                  // instantaneous cost: sum of squared scaled forces (eq. 1)
-  std::uint64_t version = 0;          // parameter set that produced the output
+  double time = 0.0;                 // s, start of the propagation step
+  std::array<double, 3> force{};     // period-mean F_X, F_Y - weight, F_Z (N)
+  std::array<double, 3> moment{};    // period-mean M_X, M_Y, M_Z (N m)
+  std::array<double, 3> output{};    // network outputs y in [-1, 1]
+  std::array<double, 3> target{};    // commanded positions (m)
+  std::array<double, 3> position{};  // encoder positions (m)
+  std::array<double, 3> external{};  // external force on the trunk, if known (N)
+  double cost = 0.0;                 // instantaneous cost: sum of squared scaled forces (eq. 1)
+  std::uint64_t version = 0;         // parameter set that produced the output
   std::uint64_t step = 0;
 };
 
@@ -40,7 +40,7 @@ struct TaskEvent {
   std::uint64_t index = 0;  // instance number of the task's period
   Task task = Task::kPropagation;
   std::uint32_t flags = 0;
-  double release = 0.0;     // s, when the instance was due
+  double release = 0.0;  // s, when the instance was due
   double start = 0.0, end = 0.0;
   static constexpr std::uint32_t kOverrun = 1;       // ended after the next release
   static constexpr std::uint32_t kDeadlineMiss = 2;  // started a whole period late or more

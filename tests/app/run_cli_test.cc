@@ -19,12 +19,23 @@ class RunCli : public testing::CliTest {};
 TEST_F(RunCli, WritesTheReportTheNetworkAndTheTrace) {
   const Result r = run("run --config " + kConfig + " --out " + path("out1"));
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("steering RMS force reduction"), std::string::npos) << r.out;
+  // The summary: the learned controller beside none, the reflex and the oracle.
+  for (const char* row :
+       {"\nnone ", "\nlearned (paper) ", "\nreflex", "\noracle", "learned / reflex reduction"})
+    EXPECT_NE(r.out.find(row), std::string::npos) << row << " in " << r.out;
 
   const auto report = nlohmann::json::parse(slurp(dir_ / "out1" / "report.json"));
-  for (const char* key : {"reduction_rms_pct", "oracle_reduction_rms_pct", "steering", "baseline", "timing",
+  for (const char* key : {"reduction_rms_pct", "oracle_reduction_rms_pct", "reflex_reduction_rms_pct",
+                          "fraction_of_reflex_reduction", "reflex", "steering", "baseline", "timing",
                           "deadline_misses", "rejected_steps", "seed", "settings", "speed"})
     EXPECT_TRUE(report.contains(key)) << key;
+  for (const char* axis : {"x", "y", "z"}) {
+    EXPECT_TRUE(report["reflex"]["rms_force_N"].contains(axis));
+    EXPECT_TRUE(report["reflex"]["certificate"][axis].contains("lower_bound_N2s"));
+  }
+  EXPECT_TRUE(report["reflex"]["certified"].get<bool>()) << report["reflex"].dump(1);
+  // No pushes on Y in the short schedule: no ratio to the reflex's (zero) reduction there.
+  EXPECT_TRUE(report["fraction_of_reflex_reduction"]["y"].is_null());
   EXPECT_EQ(report["seed"], 3);
   EXPECT_EQ(report["scheduler"], "lockstep");
   EXPECT_EQ(report["settings"]["window"], 10);
@@ -41,8 +52,10 @@ TEST_F(RunCli, WritesTheReportTheNetworkAndTheTrace) {
 }
 
 TEST_F(RunCli, OptionsOverrideTheFileAndTheSameSeedGivesTheSameNetwork) {
-  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("a") + " --seed 9 --eta 0.01 --window 20").status, 0);
-  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("b") + " --seed 9 --eta 0.01 --window 20").status, 0);
+  ASSERT_EQ(
+      run("run --config " + kConfig + " --out " + path("a") + " --seed 9 --eta 0.01 --window 20").status, 0);
+  ASSERT_EQ(
+      run("run --config " + kConfig + " --out " + path("b") + " --seed 9 --eta 0.01 --window 20").status, 0);
   const auto report = nlohmann::json::parse(slurp(dir_ / "a" / "report.json"));
   EXPECT_EQ(report["seed"], 9);
   EXPECT_EQ(report["settings"]["eta"], 0.01);
@@ -77,10 +90,12 @@ TEST_F(RunCli, BadOptionsAndFilesAreNamedAndNothingRuns) {
       {"run --config " + kConfig + " --out " + path("x") + " --window 41", "larger than the history", 1},
       {"run --config " + kConfig + " --out " + path("x") + " --learn-seconds -1", "--learn-seconds -1", 1},
       {"run --config " + kConfig + " --out " + path("x") + " --error-mode magic", "unknown error mode", 1},
-      {"run --config " + kConfig + " --out " + path("x") + " --steer-only", "--steer-only needs --network", 2},
+      {"run --config " + kConfig + " --out " + path("x") + " --steer-only", "--steer-only needs --network",
+       2},
       {"run --config " + kConfig + " --out " + path("x") + " --lockstep --realtime", "exclude each other", 2},
       {"run --config " + path("missing.json") + " --out " + path("x"), "missing.json", 1},
-      {"run --config " + kConfig + " --out " + path("x") + " --network " + path("missing.json"), "missing.json", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --network " + path("missing.json"),
+       "missing.json", 1},
       {"run --out " + path("x"), "--config", 106},
   };
   for (const Case& c : cases) {

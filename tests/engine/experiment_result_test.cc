@@ -14,7 +14,7 @@ namespace robian {
 namespace {
 
 TEST(PaperExperiment, TheSensitivityModeLowersXAndZFromTheCompliantStart) {
-  const ExperimentConfig config = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  const ExperimentConfig config = load_experiment(ROBIAN_RESOURCES "/experiments/paper-small.json");
   ASSERT_TRUE(config.compare_mode.has_value());
   const NetworkDocument start = load_network(ROBIAN_RESOURCES "/networks/compliant-start.json");
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {

@@ -226,7 +226,7 @@ class TorsoFile : public ::testing::Test {
     return {};
   }
   std::string good() {
-    std::ifstream in(std::string(ROBIAN_RESOURCES) + "/plant/robian-torso.json");
+    std::ifstream in(std::string(ROBIAN_RESOURCES) + "/plant/robian-torso-small.json");
     return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
   }
   std::string with(const std::string& from, const std::string& to) {

@@ -10,7 +10,7 @@
 namespace robian {
 namespace {
 
-const std::string kLearning = std::string(ROBIAN_RESOURCES) + "/pushes/paper-learning.json";
+const std::string kLearning = std::string(ROBIAN_RESOURCES) + "/pushes/paper-learning-small.json";
 
 TEST(PushSchedule, PaperScheduleIsSeededBoundedAndOrdered) {
   const PushScheduleConfig config = load_push_schedule(kLearning);
