@@ -7,6 +7,8 @@
 // its internal model.
 #pragma once
 
+#include <cmath>
+
 #include "plant/client_board.h"
 #include "plant/torso_config.h"
 
@@ -14,8 +16,15 @@ namespace robian {
 
 class LinearAxisLoop {
  public:
-  LinearAxisLoop(const TorsoConfig& torso, int axis)
-      : board_(torso, axis), mass_(torso.mass[axis]), h_(torso.step_s) {}
+  // With `limits`, the model also has the motor's torque-speed curve and the stroke's stops
+  // (a stop as a dead stop): what a controller's internal model needs to stay with the plant
+  // when it saturates. Without, the loop is exactly linear.
+  LinearAxisLoop(const TorsoConfig& torso, int axis, bool limits = false)
+      : board_(torso, axis),
+        actuator_(torso.actuator[axis]),
+        mass_(torso.mass[axis]),
+        h_(torso.step_s),
+        limits_(limits) {}
 
   void reset() {
     board_.reset();
@@ -25,9 +34,12 @@ class LinearAxisLoop {
   // force less what it carries (the weight on Y), which is the sensor force less the push.
   // position() and velocity() are then the step's end.
   double step(double target) {
-    const double f = board_.force(target, x_, v_) - board_.carried();
+    double f = board_.force(target, x_, v_);
+    if (limits_) f = actuator_.available_force(f, v_);
+    f -= board_.carried();
     v_ += h_ * f / mass_;
     x_ += h_ * v_;
+    if (limits_ && std::abs(x_) > actuator_.stroke_m) x_ = std::copysign(actuator_.stroke_m, x_), v_ = 0.0;
     return f;
   }
   double position() const { return x_; }
@@ -36,7 +48,9 @@ class LinearAxisLoop {
 
  private:
   ClientBoard board_;
+  ActuatorConfig actuator_;
   double mass_, h_;
+  bool limits_;
   double x_ = 0.0, v_ = 0.0;
 };
 

@@ -14,7 +14,7 @@ namespace robian {
 namespace {
 
 constexpr double kFeasibility = 1e-9;  // allowed excess over a limit, as a fraction of it
-constexpr double kGap = 1e-6;          // relative duality gap at which the filter is optimal
+constexpr double kGap = 1e-3;          // relative duality gap: within 0.1 % of the best filter of the class
 constexpr int kMaxRounds = 80;
 
 // The rows of the programme: at every physics step n, the position, the velocity, the motor
@@ -24,22 +24,23 @@ constexpr int kMaxRounds = 80;
 enum RowKind { kPosition, kVelocity, kForce, kCurve, kTarget, kKinds };
 
 struct AxisProblem {
-  int steps = 0, per = 10, taps = 0;  // T physics steps, N per period, L taps per feature
+  int steps = 0, per = 10;  // T physics steps, N per period
   double h = 0.001;
   std::vector<double> push;                  // P_n
-  std::vector<std::vector<double>> feature;  // phi_f(d_k), d_k = minus the period's mean push
-  // The loop's response to u = phi_f(d) at the start of each step: m a, x, v.
+  std::vector<std::vector<double>> feature;  // phi_f(k) from d_k = minus the period's mean push
+  std::vector<int> taps, offset;             // per feature: its taps, and its first variable
+  // The loop's response to u = phi_f at the start of each step: m a, x, v.
   std::vector<std::vector<double>> f0, x0, v0;
   double stroke = 0, speed = 0, force = 0, carried = 0, fraction = 1;
 
   int features() const { return static_cast<int>(feature.size()); }
-  int variables() const { return features() * taps; }
+  int variables() const { return offset.back() + taps.back(); }
   // Row (kind, i) as coefficients over (feature, tap), scaled so that its bounds are fractions.
   template <typename Row>
   void row(RowKind kind, int i, Row&& a) const {
     for (int f = 0; f < features(); ++f)
-      for (int j = 0; j < taps; ++j) {
-        double& out = a[f * taps + j];
+      for (int j = 0; j < taps[f]; ++j) {
+        double& out = a[offset[f] + j];
         if (kind == kTarget) {
           out = i - j >= 0 ? feature[f][i - j] / stroke : 0.0;
           continue;
@@ -66,10 +67,10 @@ struct AxisProblem {
       }
   }
   std::pair<double, double> bounds(RowKind kind) const {
-    const double offset = kind == kForce || kind == kCurve ? carried / force : 0.0;
-    return {-fraction - offset, fraction - offset};
+    const double offset_force = kind == kForce || kind == kCurve ? carried / force : 0.0;
+    return {-fraction - offset_force, fraction - offset_force};
   }
-  // Every row's value for the filter q, by running the linear loop on u = sum_f q_f * phi_f(d).
+  // Every row's value for the filter q, by running the linear loop on u = sum_f q_f * phi_f.
   std::array<std::vector<double>, kKinds> values(const Eigen::VectorXd& q, const TorsoConfig& torso,
                                                  int axis) const {
     std::array<std::vector<double>, kKinds> out;
@@ -79,7 +80,7 @@ struct AxisProblem {
     for (int k = 0; k < steps / per; ++k) {
       double u = 0.0;
       for (int f = 0; f < features(); ++f)
-        for (int j = 0; j < taps && j <= k; ++j) u += q[f * taps + j] * feature[f][k - j];
+        for (int j = 0; j < taps[f] && j <= k; ++j) u += q[offset[f] + j] * feature[f][k - j];
       out[kTarget][k] = u / stroke;
       for (int s = 0; s < per; ++s) {
         const int n = k * per + s;
@@ -95,32 +96,31 @@ struct AxisProblem {
 };
 
 // The cost J(q) = h sum_n (f_n(q) - P_n)^2 with f_n(q) = sum_{f,j} q_fj f0_f[n - jN], as
-// 1/2 q'Hq + c'q + r. An entry of H depends on the two features and the lag between the taps,
-// up to the end of the schedule: one running sum per feature pair and lag.
+// 1/2 q'Hq + c'q + r. The entry of taps (f, i) and (g, j), i <= j, is
+//   2h sum_{n < T - jN} f0_f[n + (j - i) N] f0_g[n]:
+// for each feature pair and lag, one running sum read at the ends T - jN, from the largest j.
 void cost_terms(const AxisProblem& p, DenseQp& qp) {
-  const int L = p.taps, T = p.steps, N = p.per, F = p.features();
-  qp.H.setZero(F * L, F * L);
-  qp.c.setZero(F * L);
+  const int T = p.steps, N = p.per, F = p.features(), V = p.variables();
+  qp.H.setZero(V, V);
+  qp.c.setZero(V);
   for (int f = 0; f < F; ++f)
     for (int g = 0; g < F; ++g)
-      for (int lag = 0; lag < L; ++lag) {
-        // H_{(f, j-lag), (g, j)} = 2h sum_{n < T - jN} f0_f[n + lag N] f0_g[n], read at the ends
-        // T - jN from the largest j down.
+      for (int lag = 0; lag < p.taps[g]; ++lag) {
         const std::vector<double>&a = p.f0[f], &b = p.f0[g];
         double sum = 0.0;
         int n = 0;
-        for (int j = L - 1; j >= lag; --j) {
+        for (int j = std::min(p.taps[g] - 1, lag + p.taps[f] - 1); j >= lag; --j) {
           const int end = std::max(0, T - j * N);
           for (; n < end; ++n) sum += b[n] * a[n + lag * N];
-          const int row = f * L + j - lag, col = g * L + j;
+          const int row = p.offset[f] + j - lag, col = p.offset[g] + j;
           qp.H(row, col) = qp.H(col, row) = 2.0 * p.h * sum;
         }
       }
   for (int f = 0; f < F; ++f)
-    for (int j = 0; j < L; ++j) {
+    for (int j = 0; j < p.taps[f]; ++j) {
       double sum = 0.0;
       for (int n = 0; n + j * N < T; ++n) sum += p.push[n + j * N] * p.f0[f][n];
-      qp.c[f * L + j] = -2.0 * p.h * sum;
+      qp.c[p.offset[f] + j] = -2.0 * p.h * sum;
     }
   double energy = 0.0;
   for (double v : p.push) energy += v * v;
@@ -133,7 +133,6 @@ AxisProblem make_problem(const TorsoConfig& torso, int axis, const std::vector<P
   p.per = per;
   p.h = torso.step_s;
   p.steps = static_cast<int>(std::lround(length_s / torso.step_s)) / per * per;
-  p.taps = std::max(1, static_cast<int>(std::lround(o.memory_s / o.period_s)));
   const ActuatorConfig& act = torso.actuator[axis];
   p.stroke = act.stroke_m, p.speed = act.max_speed_mps, p.force = act.max_force_N;
   p.carried = axis == 1 ? torso.mass[axis] * torso.gravity : 0.0;
@@ -162,12 +161,19 @@ AxisProblem make_problem(const TorsoConfig& torso, int axis, const std::vector<P
   p.feature.assign(features, std::vector<double>(periods));
   p.f0.assign(features, std::vector<double>(p.steps));
   p.x0 = p.v0 = p.f0;
-  const int window = std::max(1, static_cast<int>(std::lround(o.impulse_window_s / o.period_s)));
-  std::vector<double> impulse(periods, 0.0);  // the estimate's impulse over the last window (N s)
-  for (int k = 0; k < periods; ++k)
-    impulse[k] = (k > 0 ? impulse[k - 1] : 0.0) + o.period_s * (d[k] - (k >= window ? d[k - window] : 0.0));
   for (int f = 0; f < features; ++f) {
-    for (int k = 0; k < periods; ++k) p.feature[f][k] = reflex_feature(o, f, d[k], impulse[k]);
+    p.taps.push_back(reflex_taps(o, f));
+    p.offset.push_back(f == 0 ? 0 : p.offset[f - 1] + p.taps[f - 1]);
+  }
+  {
+    ReflexFeatures bank(o);
+    std::vector<double> phi(features);
+    for (int k = 0; k < periods; ++k) {
+      bank.push(d[k], phi.data());
+      for (int f = 0; f < features; ++f) p.feature[f][k] = phi[f];
+    }
+  }
+  for (int f = 0; f < features; ++f) {
     LinearAxisLoop loop(torso, axis);
     for (int n = 0; n < p.steps; ++n) {
       p.x0[f][n] = loop.position(), p.v0[f][n] = loop.velocity();
@@ -264,9 +270,10 @@ ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vec
     if (shrink < 1.0) {
       q *= shrink * (1.0 - 1e-15);
       cert.primal_residual = 0.0;
+      const auto shrunk = p.values(q, torso, axis);
       for (int kind = 0; kind < kKinds; ++kind) {
         const auto [lo, hi] = p.bounds(static_cast<RowKind>(kind));
-        for (double v : p.values(q, torso, axis)[kind])
+        for (double v : shrunk[kind])
           cert.primal_residual = std::max(cert.primal_residual, std::max(v - hi, lo - v));
       }
     }
@@ -281,19 +288,90 @@ ReflexCertificate design_axis(const TorsoConfig& torso, int axis, const std::vec
 
 }  // namespace
 
+namespace {
+int periods_of(double seconds, double period) {
+  return std::max(0, static_cast<int>(std::lround(seconds / period)));
+}
+int tail_blocks(const ReflexOptions& o) {
+  const int block = std::max(1, periods_of(o.tail_block_s, o.period_s));
+  return periods_of(o.tail_s, o.period_s) / block;
+}
+}  // namespace
+
 int reflex_features(const ReflexOptions& o) {
-  return 1 + static_cast<int>(o.saturations_N.size() + o.impulse_levels_Ns.size());
+  return 1 + static_cast<int>(o.saturations_N.size() + o.impulse_levels_Ns.size() + o.admittances.size()) +
+         tail_blocks(o);
 }
 
-double reflex_feature(const ReflexOptions& o, int f, double d, double impulse) {
-  if (f == 0) return d;
-  const int s = static_cast<int>(o.saturations_N.size());
-  if (f <= s) return std::clamp(d, -o.saturations_N[f - 1], o.saturations_N[f - 1]);
-  const double c = o.impulse_levels_Ns[f - 1 - s];
-  return std::clamp(impulse, -c, c);
+int reflex_taps(const ReflexOptions& o, int feature) {
+  const int short_memory = 1 + static_cast<int>(o.saturations_N.size() + o.impulse_levels_Ns.size());
+  return feature < short_memory ? std::max(1, static_cast<int>(std::lround(o.memory_s / o.period_s))) : 1;
+}
+
+std::vector<Admittance> ReflexOptions::admittance_bank() {
+  std::vector<Admittance> bank;
+  for (double m : {2.0, 6.0})
+    for (double b : {10.0, 40.0})
+      for (double k : {10.0, 50.0, 200.0}) bank.push_back({m, b, k});
+  return bank;
+}
+
+ReflexFeatures::ReflexFeatures(const ReflexOptions& options)
+    : options_(options),
+      window_(std::max(1, static_cast<int>(std::lround(options.impulse_window_s / options.period_s))), 0.0),
+      x_(options.admittances.size(), 0.0),
+      v_(options.admittances.size(), 0.0),
+      memory_(std::max(1, periods_of(options.memory_s, options.period_s))),
+      block_(std::max(1, periods_of(options.tail_block_s, options.period_s))),
+      blocks_(tail_blocks(options)) {
+  sums_.assign(memory_ + block_ * blocks_ + 1, 0.0);
+}
+
+void ReflexFeatures::reset() {
+  std::fill(window_.begin(), window_.end(), 0.0);
+  std::fill(x_.begin(), x_.end(), 0.0);
+  std::fill(v_.begin(), v_.end(), 0.0);
+  std::fill(sums_.begin(), sums_.end(), 0.0);
+  impulse_ = 0.0;
+  count_ = 0;
+}
+
+void ReflexFeatures::push(double d, double* out) {
+  const double T = options_.period_s;
+  impulse_ += T * (d - window_[count_ % window_.size()]);
+  window_[count_ % window_.size()] = d;
+  // S_k = sum_{i <= k} d_i; the block from lag a to lag b (exclusive) is S_{k-a} - S_{k-b}.
+  const std::uint64_t R = sums_.size();
+  const double previous = count_ > 0 ? sums_[(count_ - 1) % R] : 0.0;
+  sums_[count_ % R] = previous + d;
+  auto sum_at = [&](std::uint64_t lag) { return lag <= count_ ? sums_[(count_ - lag) % R] : 0.0; };
+  ++count_;
+  int f = 0;
+  out[f++] = d;
+  for (double c : options_.saturations_N) out[f++] = std::clamp(d, -c, c);
+  for (double c : options_.impulse_levels_Ns) out[f++] = std::clamp(impulse_, -c, c);
+  for (std::size_t i = 0; i < options_.admittances.size(); ++i) {
+    // The push is minus the estimate: the virtual mass moves with it.
+    const Admittance& l = options_.admittances[i];
+    v_[i] += T * (-d - l.damping_Ns_per_m * v_[i] - l.stiffness_N_per_m * x_[i]) / l.mass_kg;
+    x_[i] += T * v_[i];
+    out[f++] = x_[i];
+  }
+  for (int b = 0; b < blocks_; ++b) {
+    const std::uint64_t from = memory_ + static_cast<std::uint64_t>(b) * block_;
+    out[f++] = sum_at(from) - sum_at(from + block_);
+  }
 }
 
 void ReflexOptions::validate() const {
+  for (const Admittance& l : admittances)
+    if (!(std::isfinite(l.mass_kg) && l.mass_kg > 0 && std::isfinite(l.damping_Ns_per_m) &&
+          l.damping_Ns_per_m >= 0 && std::isfinite(l.stiffness_N_per_m) && l.stiffness_N_per_m >= 0))
+      throw std::invalid_argument(cat("reflex.admittances: mass ", l.mass_kg, ", damping ",
+                                      l.damping_Ns_per_m, ", stiffness ", l.stiffness_N_per_m,
+                                      ": need mass > 0, the others >= 0"));
+  if (saturations_N.size() + impulse_levels_Ns.size() > 16 || admittances.size() > 64)
+    throw std::invalid_argument("reflex: at most 16 short-memory features and 64 admittance laws");
   for (double c : impulse_levels_Ns)
     if (!(std::isfinite(c) && c > 0))
       throw std::invalid_argument(cat("reflex.impulse_levels_Ns: ", c, ": every level must be > 0"));
@@ -359,7 +437,7 @@ ReflexDesign design_reflex(const TorsoConfig& torso, const std::vector<Push>& pu
 }
 
 PushEstimator::PushEstimator(const TorsoConfig& torso, int steps_per_period)
-    : model_{LinearAxisLoop(torso, 0), LinearAxisLoop(torso, 1), LinearAxisLoop(torso, 2)},
+    : model_{LinearAxisLoop(torso, 0, true), LinearAxisLoop(torso, 1, true), LinearAxisLoop(torso, 2, true)},
       steps_(steps_per_period),
       weight_N_(torso.total_mass() * torso.gravity) {}
 
@@ -391,19 +469,25 @@ void PushEstimator::sent(const Command& c) {
 }
 
 ReflexController::ReflexController(const TorsoConfig& torso, const ReflexDesign& design)
-    : estimator_(torso, design.steps_per_period),
-      options_(design.options),
-      features_(reflex_features(design.options)) {
+    : estimator_(torso, design.steps_per_period), options_(design.options) {
+  design.options.validate();
+  const int features = reflex_features(options_);
+  for (int f = 0; f < features; ++f) {
+    taps_of_.push_back(reflex_taps(options_, f));
+    offset_.push_back(f == 0 ? 0 : offset_[f - 1] + taps_of_[f - 1]);
+  }
+  const std::size_t variables = offset_.back() + taps_of_.back();
   for (int a = 0; a < 3; ++a) {
+    if (design.taps[a].size() != variables)
+      throw std::invalid_argument(cat("reflex design: axis ", "xyz"[a], " has ", design.taps[a].size(),
+                                      " taps, its class has ", variables));
     axes_[a].taps = design.taps[a];
-    const std::size_t per_feature = axes_[a].taps.size() / features_;
-    if (per_feature == 0 || axes_[a].taps.size() % features_ != 0)
-      throw std::invalid_argument(cat("reflex design: axis ", a, " has ", axes_[a].taps.size(),
-                                      " taps, not a whole number per feature (", features_, ")"));
-    axes_[a].phi.assign(axes_[a].taps.size(), 0.0);
-    axes_[a].d.assign(
-        std::max(1, static_cast<int>(std::lround(options_.impulse_window_s / options_.period_s))), 0.0);
-    stroke_[a] = torso.actuator[a].stroke_m;
+    axes_[a].phi.assign(variables, 0.0);
+    axes_[a].now.assign(features, 0.0);
+    axes_[a].bank = ReflexFeatures(options_);
+    // Targets within the design's share of the stroke: inactive on the schedule it was fitted
+    // on, it keeps the masses off their stops on pushes it was not (a stop is a collision).
+    stroke_[a] = options_.limit_fraction * torso.actuator[a].stroke_m;
   }
   reset();
 }
@@ -411,9 +495,8 @@ ReflexController::ReflexController(const TorsoConfig& torso, const ReflexDesign&
 void ReflexController::reset() {
   estimator_.reset();
   for (Axis& ax : axes_) {
-    std::fill(ax.d.begin(), ax.d.end(), 0.0);
+    ax.bank.reset();
     std::fill(ax.phi.begin(), ax.phi.end(), 0.0);
-    ax.impulse = 0.0;
   }
   command_ = Command{};
   period_index_ = 0;
@@ -424,16 +507,16 @@ Command ReflexController::command(const Measurement& m) {
   if (estimator_.observe(m, estimate)) {
     for (int a = 0; a < 3; ++a) {
       Axis& ax = axes_[a];
-      const std::size_t L = ax.phi.size() / features_, W = ax.d.size();
-      const double d = estimate[a];
-      ax.impulse += options_.period_s * (d - ax.d[period_index_ % W]);
-      ax.d[period_index_ % W] = d;
-      for (int f = 0; f < features_; ++f)
-        ax.phi[f * L + period_index_ % L] = reflex_feature(options_, f, d, ax.impulse);
+      ax.bank.push(estimate[a], ax.now.data());
       double u = 0.0;
-      for (int f = 0; f < features_; ++f)
-        for (std::size_t j = 0; j < L && j <= period_index_; ++j)
-          u += ax.taps[f * L + j] * ax.phi[f * L + (period_index_ - j) % L];
+      for (std::size_t f = 0; f < ax.now.size(); ++f) {
+        // Feature f's last taps_of_[f] values, a ring in its slice of phi.
+        const std::uint64_t L = taps_of_[f];
+        double* ring = ax.phi.data() + offset_[f];
+        ring[period_index_ % L] = ax.now[f];
+        const double* q = ax.taps.data() + offset_[f];
+        for (std::uint64_t j = 0; j < L && j <= period_index_; ++j) u += q[j] * ring[(period_index_ - j) % L];
+      }
       if (std::isfinite(u)) command_.target[a] = std::clamp(u, -stroke_[a], stroke_[a]);
     }
     ++period_index_;

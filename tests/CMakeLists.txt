@@ -21,7 +21,7 @@ robian_test(engine_tests
 robian_test(engine_allocation_tests engine/allocation_test.cc)
 
 robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc plant/reference_controllers_test.cc
-  plant/link_protocol_test.cc plant/link_loopback_test.cc
+  plant/reflex_test.cc plant/link_protocol_test.cc plant/link_loopback_test.cc
   LIBS robian_plant)
 target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
@@ -33,7 +33,7 @@ robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant Pk
 robian_test(runtime_tests engine/runtime_test.cc engine/session_test.cc LIBS robian_runtime)
 target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
-robian_test(experiment_tests engine/experiment_result_test.cc LIBS robian_runtime)
+robian_test(experiment_tests engine/experiment_result_test.cc engine/reflex_experiment_test.cc LIBS robian_runtime)
 target_compile_definitions(experiment_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(runtime_allocation_tests engine/runtime_allocation_test.cc LIBS robian_runtime)

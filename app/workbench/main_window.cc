@@ -17,11 +17,11 @@
 #include <QHeaderView>
 #include <QLabel>
 #include <QLineEdit>
-#include <QRegularExpression>
-#include <QRegularExpressionValidator>
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QPushButton>
+#include <QRegularExpression>
+#include <QRegularExpressionValidator>
 #include <QScrollArea>
 #include <QSettings>
 #include <QShortcut>
@@ -52,7 +52,6 @@ double wall_seconds() {
   using namespace std::chrono;
   return duration<double>(steady_clock::now().time_since_epoch()).count();
 }
-
 
 }  // namespace
 
@@ -105,7 +104,8 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   laneWindow->setRange(1.0, 2000.0);
   laneWindow->setValue(250.0);
   laneWindow->setSuffix(" ms");
-  laneWindow->setToolTip("Shorter windows show the tasks' durations (microseconds here, milliseconds in the paper)");
+  laneWindow->setToolTip(
+      "Shorter windows show the tasks' durations (microseconds here, milliseconds in the paper)");
   connect(laneWindow, qOverload<double>(&QDoubleSpinBox::valueChanged), this,
           [this](double ms) { lanes_->setWindowSeconds(ms * 1e-3); });
   laneBar->addWidget(laneWindow);
@@ -118,7 +118,8 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   timingTable_->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
   timingTable_->setEditTriggers(QAbstractItemView::NoEditTriggers);
   for (int t = 0; t < static_cast<int>(Task::kCount); ++t)
-    timingTable_->setItem(t, 0, new QTableWidgetItem(QString::fromUtf8(to_string(static_cast<Task>(t)).data())));
+    timingTable_->setItem(t, 0,
+                          new QTableWidgetItem(QString::fromUtf8(to_string(static_cast<Task>(t)).data())));
   timingLayout->addWidget(new QLabel("Fig. 10, live"));
   timingLayout->addWidget(timingTable_, 1);
   tabs->addTab(timing, "Task timing");
@@ -179,7 +180,8 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   reset->setToolTip("Replace the network by a fresh Table III draw (the next seed)");
   connect(reset, &QPushButton::clicked, this, [this] {
     const auto& spec = session_->controller().config().spec;
-    session_->controller().replace_parameters(initial_parameters(spec, config_.init, config_.seed + ++resetDraws_));
+    session_->controller().replace_parameters(
+        initial_parameters(spec, config_.init, config_.seed + ++resetDraws_));
   });
   runLayout->addWidget(reset, 2, 0, 1, 3);
   auto* experiment = new QPushButton("Run the experiment (§6)");
@@ -204,7 +206,8 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   window_ = new QSpinBox;
   window_->setRange(1, k.max_window);
   window_->setValue(k.learner.window);
-  window_->setToolTip(QString("W_T, stored states back-propagated through: 1 to %1 (the history)").arg(k.max_window));
+  window_->setToolTip(
+      QString("W_T, stored states back-propagated through: 1 to %1 (the history)").arg(k.max_window));
   form->addRow("W_T", window_);
   connect(eta_, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this] { applyLearnerSettings(); });
   connect(window_, qOverload<int>(&QSpinBox::valueChanged), this, [this] { applyLearnerSettings(); });
@@ -213,6 +216,21 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   parameterMessage_->setStyleSheet("color: #c0392b;");
   form->addRow(parameterMessage_);
   layout->addWidget(algorithm);
+
+  auto* references = new QGroupBox("References (steering schedule)");
+  auto* refLayout = new QVBoxLayout(references);
+  auto* compute = new QPushButton("Compute none, reflex, oracle");
+  compute->setToolTip(
+      "What robian run compares the learned controller with, on this experiment's steering schedule: the "
+      "masses "
+      "held, the reflex (the best causal filter of its class, fitted on the learning pushes) and the oracle "
+      "(knows the pushes in advance). About a second of both cores.");
+  connect(compute, &QPushButton::clicked, this, &MainWindow::computeReferences);
+  refLayout->addWidget(compute);
+  references_ = new QLabel("not computed");
+  references_->setTextFormat(Qt::RichText);
+  refLayout->addWidget(references_);
+  layout->addWidget(references);
   layout->addWidget(buildSetupPanel());
 
   auto* plant = new QGroupBox("Plant (Apply restarts)");
@@ -265,7 +283,10 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
     for (int sign : {-1, +1}) {
       auto* b = new QPushButton(QString("%1%2").arg(sign < 0 ? "-" : "+").arg(kAxisName[a]));
       const int key = Qt::Key_1 + 2 * a + (sign > 0);
-      b->setToolTip(QString("Push along %1%2 now (Ctrl+%3)").arg(sign < 0 ? "-" : "+").arg(kAxisName[a]).arg(2 * a + (sign > 0) + 1));
+      b->setToolTip(QString("Push along %1%2 now (Ctrl+%3)")
+                        .arg(sign < 0 ? "-" : "+")
+                        .arg(kAxisName[a])
+                        .arg(2 * a + (sign > 0) + 1));
       connect(b, &QPushButton::clicked, this, [this, a, sign] { push(a, sign); });
       auto* shortcut = new QShortcut(QKeySequence(Qt::CTRL | static_cast<Qt::Key>(key)), this);
       connect(shortcut, &QShortcut::activated, this, [this, a, sign] { push(a, sign); });
@@ -347,7 +368,8 @@ QWidget* MainWindow::buildSetupPanel() {
   setup_.errorMode = new QComboBox;
   setup_.errorMode->addItems({"paper", "sensitivity"});
   setup_.errorMode->setCurrentText(QString::fromUtf8(to_string(k.error_mode).data()));
-  setup_.errorMode->setToolTip("paper: e = F (eq. 4); sensitivity: F weighted by the position loop's response");
+  setup_.errorMode->setToolTip(
+      "paper: e = F (eq. 4); sensitivity: F weighted by the position loop's response");
   form->addRow("error injection", setup_.errorMode);
   auto* gains = new QHBoxLayout;
   for (int a = 0; a < 3; ++a) {
@@ -413,6 +435,8 @@ QString MainWindow::applySetup() {
   }
   session_ = std::move(next);
   config_ = c;
+  referencesStale_ = referencesJob_.valid();  // a job under way computes the old setup's
+  if (!referencesStale_) references_->setText("not computed (the setup changed)");
   pushesBox_->setEnabled(plant_->currentIndex() == 0);  // a board's pushes are people's
   stage_state_ = Stage::kFree;
   attachReaders();
@@ -436,9 +460,11 @@ void MainWindow::buildMenus() {
       QMessageBox::warning(this, "Load network", error);
   });
   file->addAction("&Save network...", QKeySequence::Save, this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, "Save network", "network.json", "Networks (*.json)");
+    const QString path =
+        QFileDialog::getSaveFileName(this, "Save network", "network.json", "Networks (*.json)");
     if (path.isEmpty()) return;
-    if (const QString error = saveNetworkTo(path); !error.isEmpty()) QMessageBox::warning(this, "Save network", error);
+    if (const QString error = saveNetworkTo(path); !error.isEmpty())
+      QMessageBox::warning(this, "Save network", error);
   });
   recentMenu_ = file->addMenu("Recent networks");
   updateRecentMenu();
@@ -450,7 +476,8 @@ void MainWindow::buildMenus() {
     }
     const QString path = QFileDialog::getSaveFileName(this, "Record", "trace.csv", "CSV (*.csv)");
     if (path.isEmpty()) return;
-    if (const QString error = startRecording(path); !error.isEmpty()) QMessageBox::warning(this, "Record", error);
+    if (const QString error = startRecording(path); !error.isEmpty())
+      QMessageBox::warning(this, "Record", error);
   });
   file->addAction("&Export visible force range...", this, [this] {
     const QString path = QFileDialog::getSaveFileName(this, "Export", "forces.csv", "CSV (*.csv)");
@@ -464,7 +491,8 @@ void MainWindow::buildMenus() {
   });
   file->addAction("Save force plot as &PNG...", this, [this] {
     const QString path = QFileDialog::getSaveFileName(this, "Save plot", "forces.png", "PNG (*.png)");
-    if (!path.isEmpty() && !forces_->savePng(path)) QMessageBox::warning(this, "Save plot", path + ": cannot write");
+    if (!path.isEmpty() && !forces_->savePng(path))
+      QMessageBox::warning(this, "Save plot", path + ": cannot write");
   });
   file->addSeparator();
   file->addAction("&Quit", QKeySequence::Quit, this, &QWidget::close);
@@ -506,6 +534,45 @@ void MainWindow::stop() {
 }
 
 void MainWindow::showTab(int index) { tabs_->setCurrentIndex(index); }
+
+void MainWindow::computeReferences() {
+  if (referencesJob_.valid()) return;  // one at a time
+  if (plant_->currentIndex() != 0) {
+    references_->setText("none over the link: the pushes are people's");
+    return;
+  }
+  references_->setText("computing ...");
+  referencesStale_ = false;
+  referencesJob_ = std::async(std::launch::async, [config = config_] { return run_references(config); });
+}
+
+void MainWindow::showReferences() {
+  if (!referencesJob_.valid() ||
+      referencesJob_.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+    return;
+  try {
+    const References r = referencesJob_.get();
+    QString html =
+        "<table cellspacing=4><tr><th></th><th>RMS X</th><th>Y</th><th>Z (N)</th><th>removed X</th>"
+        "<th>Z</th></tr>";
+    auto row = [&](const QString& name, const ForceFigures& f) {
+      html += QString("<tr><td>%1</td><td>%2</td><td>%3</td><td>%4</td><td>%5 %</td><td>%6 %</td></tr>")
+                  .arg(name)
+                  .arg(f.rms[0], 0, 'f', 3)
+                  .arg(f.rms[1], 0, 'f', 3)
+                  .arg(f.rms[2], 0, 'f', 3)
+                  .arg(reduction_pct(r.none.rms[0], f.rms[0]), 0, 'f', 1)
+                  .arg(reduction_pct(r.none.rms[2], f.rms[2]), 0, 'f', 1);
+    };
+    row("none", r.none);
+    row(r.reflex_design.certified() ? "reflex" : "reflex (not certified)", r.reflex);
+    row(r.oracle_certified ? "oracle" : "oracle (not certified)", r.oracle);
+    references_->setText(html + "</table>" +
+                         (referencesStale_ ? "for the previous setup: compute again" : ""));
+  } catch (const std::exception& e) {
+    references_->setText(QString("failed: %1").arg(QString::fromUtf8(e.what())));
+  }
+}
 
 void MainWindow::runExperiment() {
   stop();
@@ -549,6 +616,7 @@ void MainWindow::applyLearnerSettings() {
 }
 
 void MainWindow::drainTelemetry() {
+  showReferences();
   if (session_->generation() != generation_) attachReaders();
   advanceStage();
   const int window = std::max(1, session_->controller().effective_window());
@@ -601,7 +669,8 @@ void MainWindow::updateStatus() {
   const auto& counters = session_->controller().counters();
   const std::uint64_t propagations = counters.propagations.load();
   if (lastStatusTime_ > 0 && now > lastStatusTime_)
-    loopRate_ = static_cast<double>(propagations - std::min(propagations, lastPropagations_)) / (now - lastStatusTime_);
+    loopRate_ = static_cast<double>(propagations - std::min(propagations, lastPropagations_)) /
+                (now - lastStatusTime_);
   lastPropagations_ = propagations;
   lastStatusTime_ = now;
   const bool running = session_->running();
@@ -610,23 +679,28 @@ void MainWindow::updateStatus() {
   const QString learning = session_->controller().learning() ? "learning" : "frozen (steering)";
   QString stage;
   const double now_t = session_->plant_time();
-  if (stage_state_ == Stage::kStand) stage = QString("<br>experiment: stand %1 / %2 s").arg(now_t, 0, 'f', 1).arg(config_.stand_s);
+  if (stage_state_ == Stage::kStand)
+    stage = QString("<br>experiment: stand %1 / %2 s").arg(now_t, 0, 'f', 1).arg(config_.stand_s);
   if (stage_state_ == Stage::kLearn)
-    stage = QString("<br>experiment: learning %1 / %2 s").arg(now_t - config_.stand_s, 0, 'f', 1).arg(config_.learn_s);
+    stage = QString("<br>experiment: learning %1 / %2 s")
+                .arg(now_t - config_.stand_s, 0, 'f', 1)
+                .arg(config_.learn_s);
   if (stage_state_ == Stage::kSteer) stage = "<br>experiment: steering, network frozen";
   stage_->setText(QString("<b>%1</b>, %2%3").arg(running ? "running" : "stopped", learning, stage));
-  QString text = QString("t = %1 s   P: %2 Hz   W_T %3, eta %4   updates %5   deadline misses %6   dropped telemetry %7")
-                     .arg(session_->plant_time(), 0, 'f', 1)
-                     .arg(loopRate_, 0, 'f', 0)
-                     .arg(session_->controller().effective_window())
-                     .arg(session_->controller().effective_eta())
-                     .arg(counters.applied.load())
-                     .arg(summary_.total_deadline_misses())
-                     .arg(lostTelemetry_);
+  QString text =
+      QString("t = %1 s   P: %2 Hz   W_T %3, eta %4   updates %5   deadline misses %6   dropped telemetry %7")
+          .arg(session_->plant_time(), 0, 'f', 1)
+          .arg(loopRate_, 0, 'f', 0)
+          .arg(session_->controller().effective_window())
+          .arg(session_->controller().effective_eta())
+          .arg(counters.applied.load())
+          .arg(summary_.total_deadline_misses())
+          .arg(lostTelemetry_);
   if (const auto* link = dynamic_cast<const LinkPlant*>(&session_->plant())) {
     const LinkCounters& k = link->counters();
-    text += QString("   link %1 (board %2): rtt %3 us, lost %4, reordered %5, duplicated or replayed %6, "
-                    "malformed %7, auth failures %8")
+    text += QString(
+                "   link %1 (board %2): rtt %3 us, lost %4, reordered %5, duplicated or replayed %6, "
+                "malformed %7, auth failures %8")
                 .arg(QString::fromUtf8(to_string(link->state()).data()))
                 .arg(static_cast<int>(link->board_state()))
                 .arg(1e6 * k.rtt_s.load(), 0, 'f', 0)
@@ -641,7 +715,8 @@ void MainWindow::updateStatus() {
   for (int t = 0; t < static_cast<int>(Task::kCount); ++t) {
     const DurationStats& d = summary_.duration[t];
     const QStringList cells = {QString::number(d.count()), QString::number(1e6 * d.mean(), 'f', 2),
-                               QString::number(1e6 * d.percentile(0.99), 'f', 2), QString::number(1e6 * d.max(), 'f', 2),
+                               QString::number(1e6 * d.percentile(0.99), 'f', 2),
+                               QString::number(1e6 * d.max(), 'f', 2),
                                QString::number(summary_.overruns[t] + summary_.deadline_misses[t])};
     for (int c = 0; c < cells.size(); ++c) {
       if (!timingTable_->item(t, c + 1)) timingTable_->setItem(t, c + 1, new QTableWidgetItem);
@@ -740,22 +815,24 @@ void MainWindow::updateRecentMenu() {
   const QStringList recent = QSettings("ROBIAN", "Workbench").value("recentNetworks").toStringList();
   for (const QString& path : recent)
     recentMenu_->addAction(path, this, [this, path] {
-      if (const QString error = loadNetworkFrom(path); !error.isEmpty()) QMessageBox::warning(this, "Load network", error);
+      if (const QString error = loadNetworkFrom(path); !error.isEmpty())
+        QMessageBox::warning(this, "Load network", error);
     });
   recentMenu_->setEnabled(!recent.isEmpty());
 }
 
 void MainWindow::closeEvent(QCloseEvent* event) {
   if (promptOnClose_ && hasUnsavedNetwork()) {
-    const auto answer = QMessageBox::question(this, "Quit",
-                                              "The trained network has not been saved. Quit anyway?",
-                                              QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel);
+    const auto answer =
+        QMessageBox::question(this, "Quit", "The trained network has not been saved. Quit anyway?",
+                              QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel);
     if (answer == QMessageBox::Cancel) {
       event->ignore();
       return;
     }
     if (answer == QMessageBox::Save) {
-      const QString path = QFileDialog::getSaveFileName(this, "Save network", "network.json", "Networks (*.json)");
+      const QString path =
+          QFileDialog::getSaveFileName(this, "Save network", "network.json", "Networks (*.json)");
       if (path.isEmpty() || !saveNetworkTo(path).isEmpty()) {
         event->ignore();
         return;

@@ -10,6 +10,7 @@
 #include <QMainWindow>
 #include <QString>
 #include <QStringList>
+#include <future>
 #include <memory>
 #include <optional>
 
@@ -64,6 +65,12 @@ class MainWindow : public QMainWindow {
   QSpinBox* windowBox() const { return window_; }
   QLabel* parameterMessage() const { return parameterMessage_; }
   QLabel* statusText() const { return status_; }
+  // The experiment's references on its steering schedule (none, the reflex, the oracle: what
+  // robian run compares the learned controller with), computed on a worker thread; the table
+  // fills in when they are done.
+  void computeReferences();
+  bool referencesPending() const { return referencesJob_.valid(); }
+  QLabel* referencesTable() const { return references_; }
   // Applies the setup panel (network shape, periods, initialisation, error injection): a new
   // session, or the error to show with nothing changed.
   QString applySetup();
@@ -110,6 +117,7 @@ class MainWindow : public QMainWindow {
   void attachReaders();
   void advanceStage();
   void markSettingsChange(const QString& text);
+  void showReferences();
 
   ExperimentConfig config_;
   std::unique_ptr<EngineSession> session_;
@@ -125,13 +133,17 @@ class MainWindow : public QMainWindow {
   TimingLanes* lanes_ = nullptr;
   QTableWidget* timingTable_ = nullptr;
   NetworkView* network_ = nullptr;
-  QDoubleSpinBox *eta_ = nullptr, *pushAmplitude_ = nullptr, *pushDuration_ = nullptr, *scopeWindow_ = nullptr;
+  QDoubleSpinBox *eta_ = nullptr, *pushAmplitude_ = nullptr, *pushDuration_ = nullptr,
+                 *scopeWindow_ = nullptr;
   QSpinBox* window_ = nullptr;
   QCheckBox *learn_ = nullptr, *autoPushes_ = nullptr;
   QComboBox* plant_ = nullptr;
   QLineEdit *boardAddress_ = nullptr, *keyFile_ = nullptr;
   QGroupBox* pushesBox_ = nullptr;
   QLabel *parameterMessage_ = nullptr, *status_ = nullptr, *stage_ = nullptr, *recordLabel_ = nullptr;
+  QLabel* references_ = nullptr;
+  std::future<References> referencesJob_;
+  bool referencesStale_ = false;
   QPushButton *startButton_ = nullptr, *pauseButton_ = nullptr, *stopButton_ = nullptr;
   QMenu* recentMenu_ = nullptr;
   SetupEditors setup_;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "engine/format.h"
+#include "plant/linear_loop.h"
 
 namespace robian {
 namespace {
@@ -22,24 +23,24 @@ std::uint64_t bits(double v) {
 }  // namespace
 
 // The response of the period-mean force to a unit target held for one propagation period, in
-// the following periods, through the linear position loop a = w^2 (T - x) - 2 zeta w v at the
-// sensor rate (semi-implicit Euler, as the plant integrates), scaled so that s_0 = 1 (the
+// the following periods, through the boards' linearised loop (plant/linear_loop.h: command
+// path, PD, the mass integrated as the plant integrates it), scaled so that s_0 = 1 (the
 // paper's signal is s = 1, 0, 0, ...). The masses cancel: each axis has the same loop. The
 // full response sums to zero: a target change moves impulse between periods, never adds it.
 std::array<double, 6> loop_sensitivity(const ControllerConfig& c) {
-  const double w = 2.0 * 3.141592653589793 * c.loop_bandwidth_hz, h = c.sensor_period_s;
+  TorsoConfig loop_config;
+  loop_config.step_s = c.sensor_period_s;
+  loop_config.mass = {1.0, 1.0, 1.0};
+  loop_config.command_path = c.command_path;
+  loop_config.command_period_s = c.sensor_period_s * c.sensor_steps_per_propagation;
+  loop_config.actuator[0].bandwidth_hz = c.loop_bandwidth_hz;
+  loop_config.actuator[0].damping = c.loop_damping;
+  LinearAxisLoop loop(loop_config, 0);
   const int steps = c.sensor_steps_per_propagation;
   std::array<double, 6> s{};
-  double x = 0.0, v = 0.0;
   for (int period = 0; period < static_cast<int>(s.size()); ++period) {
     double sum = 0.0;
-    for (int i = 0; i < steps; ++i) {
-      const double target = period == 0 ? 1.0 : 0.0;
-      const double a = w * w * (target - x) - 2.0 * c.loop_damping * w * v;
-      v += h * a;
-      x += h * v;
-      sum += a;
-    }
+    for (int i = 0; i < steps; ++i) sum += loop.step(period == 0 ? 1.0 : 0.0);
     s[period] = sum / steps;
   }
   const double first = s[0];

@@ -29,6 +29,7 @@
 #include "engine/runtime/telemetry.h"
 #include "engine/tdbptt.h"
 #include "plant/plant.h"
+#include "plant/torso_config.h"
 
 namespace robian {
 
@@ -54,9 +55,12 @@ struct ControllerConfig {
   std::array<double, 3> error_gain{1.0, 1.0, 1.0};  // per axis; sign = which way the mass must move
   double force_scale_N = 20.0;                      // inputs and errors are forces divided by this
   double weight_N = 127.53;  // subtracted from F_Y (§6.2: "to weight the value for the Y-axis")
-  std::array<double, 3> stroke_m{0.08, 0.04, 0.08};  // output y in [-1, 1] -> target y * stroke
-  // The boards' position loop, F = m (w^2 (T - x) - 2 zeta w v) (plant/torso_config.h),
-  // for the sensitivity mode.
+  std::array<double, 3> stroke_m{
+      0.08, 0.04,
+      0.08};  // output y in [-1, 1] -> target y * stroke
+              // The boards' command path and position loop (plant/client_board.h), for the sensitivity
+  // mode's model of the loop.
+  CommandPath command_path = CommandPath::kHold;
   double loop_bandwidth_hz = 5.0;
   double loop_damping = 1.0;
   double sensor_period_s = 0.001;

@@ -110,6 +110,7 @@ ControllerConfig controller_for(const ExperimentConfig& c, ErrorMode mode) {
   k.sensor_steps_per_propagation = c.schedule.sensor_per_propagation;
   k.weight_N = c.torso.total_mass() * c.torso.gravity;
   for (int a = 0; a < 3; ++a) k.stroke_m[a] = c.torso.actuator[a].stroke_m;
+  k.command_path = c.torso.command_path;
   k.loop_bandwidth_hz = c.torso.actuator[0].bandwidth_hz;
   k.loop_damping = c.torso.actuator[0].damping;
   k.sensor_period_s = c.torso.step_s;
@@ -365,7 +366,7 @@ PushScheduleConfig steering_schedule(const ExperimentConfig& c) {
   return s;
 }
 
-References run_references(const ExperimentConfig& c) {
+References run_references(const ExperimentConfig& c, bool onset_oracle) {
   References out;
   const double t0 = wall_now();
   const TorsoConfig torso = experiment_torso(c);
@@ -387,6 +388,7 @@ References run_references(const ExperimentConfig& c) {
   TorsoConfig streamed = torso;
   streamed.command_path = CommandPath::kHold;
   out.oracle = run_reference(c, streamed, oracle);
+  if (onset_oracle) out.onset_oracle = run_reference(c, streamed, OracleController(torso, steering, 0.0));
   out.wall_s = wall_now() - t0;
   return out;
 }
@@ -532,9 +534,11 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   if (root.contains("reflex")) {  // optional: the reflex reference's class
     const auto& reflex = r.object(root, "", "reflex");
     r.only_keys(reflex, "reflex",
-                {"memory_s", "limit_fraction", "saturations_N", "impulse_levels_Ns", "impulse_window_s"});
+                {"memory_s", "limit_fraction", "saturations_N", "impulse_levels_Ns", "impulse_window_s",
+                 "admittances"});
     c.reflex.memory_s = r.number_or(reflex, "reflex", "memory_s", c.reflex.memory_s, propagation, 10.0);
-    c.reflex.limit_fraction = r.number_or(reflex, "reflex", "limit_fraction", 1.0, 0.0, 1.0, true);
+    c.reflex.limit_fraction =
+        r.number_or(reflex, "reflex", "limit_fraction", c.reflex.limit_fraction, 0.0, 1.0, true);
     c.reflex.impulse_window_s =
         r.number_or(reflex, "reflex", "impulse_window_s", c.reflex.impulse_window_s, propagation, 10.0);
     auto levels = [&](const char* key, std::vector<double>& out) {
@@ -551,6 +555,25 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
     };
     levels("saturations_N", c.reflex.saturations_N);
     levels("impulse_levels_Ns", c.reflex.impulse_levels_Ns);
+    if (reflex.contains("admittances")) {  // [[M kg, B N s/m, K N/m], ...]
+      const auto& list = reflex["admittances"];
+      if (!list.is_array() || list.size() > 64)
+        r.fail("reflex.admittances", cat(list.dump(), ": expected a list of at most 64 [M, B, K] laws"));
+      c.reflex.admittances.clear();
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        const auto& law = list[i];
+        const std::string where = cat("reflex.admittances[", i, "]");
+        if (!law.is_array() || law.size() != 3 || !law[0].is_number() || !law[1].is_number() ||
+            !law[2].is_number())
+          r.fail(where, cat(law.dump(), ": expected [M kg, B N s/m, K N/m]"));
+        const Admittance a{law[0].get<double>(), law[1].get<double>(), law[2].get<double>()};
+        if (!(a.mass_kg > 0 && a.damping_Ns_per_m >= 0 && a.stiffness_N_per_m >= 0 &&
+              std::isfinite(a.mass_kg) && std::isfinite(a.damping_Ns_per_m) &&
+              std::isfinite(a.stiffness_N_per_m)))
+          r.fail(where, cat(law.dump(), ": need M > 0, B >= 0, K >= 0"));
+        c.reflex.admittances.push_back(a);
+      }
+    }
   }
   try {
     c.validate();

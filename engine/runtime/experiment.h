@@ -95,11 +95,12 @@ struct ModeResult {
 // exactly this.
 struct References {
   ForceFigures none, reflex, oracle;
+  std::optional<ForceFigures> onset_oracle;  // the oracle without lead (OracleController), if asked
   ReflexDesign reflex_design;
   bool oracle_certified = false;
   double design_wall_s = 0.0, wall_s = 0.0;
 };
-References run_references(const ExperimentConfig& config);
+References run_references(const ExperimentConfig& config, bool onset_oracle = false);
 // Any controller on the steering schedule, as the references run: a fresh torso, lockstep,
 // the controller called at every physics step.
 ForceFigures run_on_steering(const ExperimentConfig& config, const TorsoConfig& torso,

@@ -317,9 +317,7 @@ std::string config_error(const std::string& from, const std::string& to) {
   if (at == std::string::npos) return "";
   text.replace(at, from.size(), to);
   const auto path = std::filesystem::path(ROBIAN_RESOURCES) / "experiments" / "bad-test.json";
-  {
-    std::ofstream(path) << text;
-  }
+  { std::ofstream(path) << text; }
   std::string message;
   try {
     load_experiment(path);
@@ -356,8 +354,28 @@ TEST(ExperimentFile, BadValuesAreNamedBeforeAnythingRuns) {
   has(config_error("\"stages\"", "\"stagse\""), "stagse: unknown key");
   has(config_error("\"mode\": \"paper\"", "\"mode\": \"magic\""), "unknown error mode \"magic\"");
   has(config_error("\"topology\": [6, 5, 3]", "\"topology\": [4, 5, 3]"), "network.topology");
-  has(config_error("\"plant\": \"../plant/robian-torso.json\"", "\"plant\": \"../plant/none.json\""), "none.json");
+  has(config_error("\"plant\": \"../plant/robian-torso.json\"", "\"plant\": \"../plant/none.json\""),
+      "none.json");
   has(config_error("\"steer_s\": 60.0", "\"steer_s\": -3"), "stages.steer_s: -3");
+  // The reflex reference's class.
+  has(config_error("\"memory_s\": 1.0", "\"memory_s\": -1"), "reflex.memory_s: -1");
+  has(config_error("\"memory_s\": 1.0", "\"memory_s\": \"long\""), "reflex.memory_s");
+  has(config_error("\"impulse_levels_Ns\": [0.25, 0.5, 1.0]", "\"impulse_levels_Ns\": [0.25, 0]"),
+      "reflex.impulse_levels_Ns[1]: 0: must be a number > 0");
+  has(config_error("\"impulse_levels_Ns\": [0.25, 0.5, 1.0]", "\"impulse_levels_Ns\": 0.5"),
+      "reflex.impulse_levels_Ns: 0.5: expected a list");
+  has(config_error("\"impulse_window_s\": 0.5", "\"impulse_window_s\": 0.001"),
+      "reflex.impulse_window_s: 0.001");
+  has(config_error("\"impulse_window_s\": 0.5", "\"impulse_windows\": 0.5"),
+      "reflex.impulse_windows: unknown key");
+}
+
+TEST(ExperimentFile, TheBoardsTakeOneTargetPerPropagationPeriod) {
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  EXPECT_EQ(c.torso.command_path, CommandPath::kInterpolate);
+  c.schedule.sensor_per_propagation = 5;
+  EXPECT_DOUBLE_EQ(experiment_torso(c).command_period_s, 0.005);
+  EXPECT_EQ(experiment_torso(c).sensor.seed, c.seed);
 }
 
 }  // namespace

@@ -262,6 +262,25 @@ TEST_F(TorsoFile, BadValuesAreNamed) {
   EXPECT_NE(error_for(with("\"inertia_y_kgm2\": 0.28,", "")).find("inertia_y_kgm2: missing"),
             std::string::npos);
   EXPECT_NE(error_for(with("\"version\": 1", "\"version\": 7")).find("version: 7"), std::string::npos);
+  // The boards' command path.
+  const std::string path = "\"command_path\": {\"mode\": \"hold\", \"period_s\": 0.01}";
+  EXPECT_NE(
+      error_for(with(path, "\"command_path\": {\"mode\": \"jump\", \"period_s\": 0.01}"))
+          .find("command_path.mode: unknown command path \"jump\" (expected hold, interpolate or spline)"),
+      std::string::npos);
+  EXPECT_NE(error_for(with(path, "\"command_path\": {\"mode\": \"spline\", \"period_s\": 0}"))
+                .find("command_path.period_s: 0"),
+            std::string::npos);
+  EXPECT_NE(error_for(with(path, "\"command_path\": {\"mode\": \"spline\", \"period_s\": 0.0105}"))
+                .find("command_path.period_s = 0.0105: must be a whole number of physics steps"),
+            std::string::npos);
+  EXPECT_NE(
+      error_for(with(path, "\"command_path\": {\"period_s\": 0.01}")).find("command_path.mode: missing"),
+      std::string::npos);
+  EXPECT_NE(error_for(with(path, "\"command_path\": {\"mode\": \"hold\", \"period\": 0.01}"))
+                .find("command_path.period: unknown key"),
+            std::string::npos);
+  EXPECT_NE(error_for(with(path, "\"command_path\": \"spline\"")).find("command_path"), std::string::npos);
   EXPECT_NE(error_for("{\"format\": ").find("not valid JSON"), std::string::npos);
   EXPECT_NE(error_for(with("\"push_point_m\": [0.0, 0.3, 0.0]", "\"push_point_m\": [0.0, 0.3]"))
                 .find("push_point_m"),

@@ -98,6 +98,39 @@ TEST(PushScheduleFile, BadValuesAreNamed) {
   EXPECT_NE(
       schedule_error("\"pull_fraction\": 0.5}", "\"pull_fraction\": 0.5, \"force\": 3}").find("unknown key"),
       std::string::npos);
+  EXPECT_NE(schedule_error("\"pull_fraction\": 0.5}", "\"pull_fraction\": 0.5, \"profile\": \"square\"}")
+                .find("phases[0].profile: unknown push profile \"square\" (expected rectangular or smooth)"),
+            std::string::npos);
+  EXPECT_NE(schedule_error("\"pull_fraction\": 0.5}", "\"pull_fraction\": 0.5, \"profile\": 3}")
+                .find("phases[0].profile: 3: must be a string"),
+            std::string::npos);
+}
+
+// A smooth push rises and falls as sin^2 within its duration: zero at both ends, the full
+// force at the middle, half the rectangular push's impulse.
+TEST(Push, TheSmoothProfileRisesAndFallsWithinTheDuration) {
+  const Push smooth{1.0, 0.4, Axis::kX, -12.0, PushProfile::kSmooth};
+  EXPECT_EQ(smooth.force_at(0.999), 0.0);
+  EXPECT_NEAR(smooth.force_at(1.0), 0.0, 1e-12);
+  EXPECT_NEAR(smooth.force_at(1.2), -12.0, 1e-12);
+  EXPECT_NEAR(smooth.force_at(1.1), -6.0, 1e-9);
+  EXPECT_EQ(smooth.force_at(1.4), 0.0);
+  double impulse = 0.0;
+  for (int i = 0; i < 400; ++i) impulse += 0.001 * smooth.force_at(1.0 + 0.001 * i);
+  EXPECT_NEAR(impulse, -12.0 * 0.4 / 2, 1e-9);
+  const Push rectangular{1.0, 0.4, Axis::kX, -12.0};
+  EXPECT_EQ(rectangular.force_at(1.0), -12.0);
+  EXPECT_EQ(rectangular.force_at(1.3999), -12.0);
+  // A schedule's pushes take their phase's profile, and the draws do not change with it.
+  PushScheduleConfig c = load_push_schedule(kLearning);
+  const PushSchedule rect(c);
+  for (auto& p : c.phases) p.profile = PushProfile::kSmooth;
+  const PushSchedule smoothed(c);
+  ASSERT_EQ(rect.pushes().size(), smoothed.pushes().size());
+  for (std::size_t i = 0; i < rect.pushes().size(); ++i) {
+    EXPECT_EQ(rect.pushes()[i].start_s, smoothed.pushes()[i].start_s);
+    EXPECT_EQ(smoothed.pushes()[i].profile, PushProfile::kSmooth);
+  }
 }
 
 }  // namespace

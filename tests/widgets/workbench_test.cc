@@ -1,6 +1,7 @@
 // The workbench driven as a user would, with QTest (under Xvfb in ctest): start and stop,
 // parameters reaching the engine, plots receiving data, a push showing on the force plot,
 // network files through the same code the dialogs use, and bad input.
+#include <qwt_interval.h>
 #include <QApplication>
 #include <QComboBox>
 #include <QDir>
@@ -10,14 +11,13 @@
 #include <QSpinBox>
 #include <QTemporaryDir>
 #include <QtTest/QtTest>
-#include <qwt_interval.h>
 
-#include "app/workbench/main_window.h"
-#include "plant/board_server.h"
-#include "plant/link_plant.h"
 #include <QLineEdit>
 #include <thread>
+#include "app/workbench/main_window.h"
 #include "engine/network_file.h"
+#include "plant/board_server.h"
+#include "plant/link_plant.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
 
@@ -35,6 +35,25 @@ class WorkbenchTest : public QObject {
   static void runFor(int ms) { QTest::qWait(ms); }
 
  private slots:
+  void theReferencesTableShowsNoneReflexAndOracle() {
+    auto c = config();
+    c.learn_s = 30.0;  // the reflex is fitted on a shorter learning stage: a quicker test
+    c.steer_s = 20.0;
+    MainWindow w(c);
+    w.setPromptOnClose(false);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    QCOMPARE(w.referencesTable()->text(), QString("not computed"));
+    w.computeReferences();
+    QVERIFY(w.referencesPending());
+    QTRY_VERIFY_WITH_TIMEOUT(w.referencesTable()->text().contains("oracle"), 60000);
+    const QString table = w.referencesTable()->text();
+    QVERIFY2(table.contains("<td>none</td>") && table.contains("<td>reflex</td>") &&
+                 table.contains("<td>oracle</td>"),
+             qPrintable(table));
+    QVERIFY(!w.referencesPending());
+  }
+
   void startsStopsAndPlotsReceiveData() {
     MainWindow w(config());
     w.setPromptOnClose(false);
@@ -147,7 +166,8 @@ class WorkbenchTest : public QObject {
     const QString error = w.loadNetworkFrom(bad);
     QVERIFY2(error.contains("bad.json"), qPrintable(error));
     QVERIFY(w.session().running());  // the experiment goes on
-    QTRY_VERIFY_WITH_TIMEOUT(w.session().controller().counters().propagations.load() > propagations + 5, 5000);
+    QTRY_VERIFY_WITH_TIMEOUT(w.session().controller().counters().propagations.load() > propagations + 5,
+                             5000);
     // A network of another shape is refused too.
     robian::NetworkDocument other;
     other.spec = robian::NetworkSpec{robian::Topology{6, 8, 3}, robian::Activation::kTanh, 0.01};
@@ -174,8 +194,9 @@ class WorkbenchTest : public QObject {
     QVERIFY(f.open(QIODevice::ReadOnly));
     const QList<QByteArray> lines = f.readAll().split('\n');
     // The columns of robian run's trace.csv.
-    QCOMPARE(lines.front(), QByteArray("time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,"
-                                       "pos_x,pos_y,pos_z,ext_x,ext_y,ext_z,cost,version"));
+    QCOMPARE(lines.front(),
+             QByteArray("time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,"
+                        "pos_x,pos_y,pos_z,ext_x,ext_y,ext_z,cost,version"));
     QVERIFY(lines.size() > 30);
     QCOMPARE(lines[1].split(',').size(), lines[0].split(',').size());
     QVERIFY(w.startRecording(dir.filePath("no/such/dir/rec.csv")).contains("rec.csv"));
