@@ -47,7 +47,7 @@ for ax, group in zip(axes.flat, varied):
     ax.set_xticks(list(xs))
     ax.set_xticklabels(values, rotation=20)
     ax.set_title(group)
-    ax.set_ylim(0, 80)
+    ax.set_ylim(-40, 80)
     ax.grid(alpha=0.3)
     ax.axhline(40, color="grey", lw=0.8)
 for ax in list(axes.flat)[len(varied):]:

@@ -27,7 +27,8 @@ point() {  # point GROUP VALUE ARGS...
   done
 }
 point default - 
-for v in 0.8 1.4 2.0 3.0; do point speed_mps "$v" --speed "$v"; done
+for v in 0.3 0.5 0.8 1.4; do point speed_mps "$v" --speed "$v"; done
+for v in 40 80 150; do point force_N "$v" --force "$v"; done
 for v in 0.06 0.08 0.12 0.16 0.20; do point stroke_m "$v" --stroke "$v"; done
 for v in 2 5 10 20; do point bandwidth_hz "$v" --bandwidth "$v"; done
 for v in hold interpolate spline; do point command_path "$v" --path "$v"; done

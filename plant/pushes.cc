@@ -26,6 +26,16 @@ double Push::force_at(double t) const {
   return force_N * s * s;
 }
 
+double Push::impulse_between(double t0, double t1) const {
+  const double a = std::max(t0, start_s) - start_s, b = std::min(t1, end_s()) - start_s;
+  if (!(b > a)) return 0.0;
+  if (profile == PushProfile::kRectangular) return force_N * (b - a);
+  // The integral of sin^2(pi tau / T) is tau / 2 - T sin(2 pi tau / T) / (4 pi).
+  const double T = duration_s;
+  auto primitive = [T](double tau) { return 0.5 * tau - T * std::sin(2.0 * M_PI * tau / T) / (4.0 * M_PI); };
+  return force_N * (primitive(b) - primitive(a));
+}
+
 void PushScheduleConfig::validate() const {
   if (!(std::isfinite(start_s) && start_s >= 0))
     throw std::invalid_argument(cat("start_s = ", start_s, ": must be >= 0"));

@@ -33,6 +33,8 @@ struct Push {
   double end_s() const { return start_s + duration_s; }
   // The force at time t (0 outside [start_s, end_s[).
   double force_at(double t) const;
+  // The impulse it gives between t0 and t1 (N s), exactly.
+  double impulse_between(double t0, double t1) const;
 };
 
 struct PushPhase {

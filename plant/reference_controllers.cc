@@ -293,13 +293,12 @@ OracleController::OracleController(const TorsoConfig& torso, const std::vector<P
     }
     for (const Episode& e : episodes) {
       const int n = static_cast<int>(std::ceil((e.end - e.start) / kPiece));
-      // The mean push over each piece, from the force the plant applies at each sensor step.
-      std::vector<double> force(n, 0.0);
-      const int samples = std::max(1, static_cast<int>(std::lround(kPiece / torso_.step_s)));
+      std::vector<double> force(n, 0.0);  // mean push over each piece
       for (const Push* p : e.pushes)
-        for (int k = 0; k < n; ++k)
-          for (int i = 0; i < samples; ++i)
-            force[k] += p->force_at(e.start + k * kPiece + i * torso_.step_s) / samples;
+        for (int k = 0; k < n; ++k) {
+          const double t0 = e.start + k * kPiece;
+          force[k] += p->impulse_between(t0, t0 + kPiece) / kPiece;
+        }
       const double weight = axis == 1 ? torso_.mass[axis] * torso_.gravity : 0.0;  // the Y motor holds it
       plans_[axis].push_back(plan_episode(torso_.mass[axis], weight, torso_.actuator[axis], e.start, force));
     }

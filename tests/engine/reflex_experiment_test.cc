@@ -53,8 +53,8 @@ TEST_P(ReflexOnSteering, BeatsAllButTheHeaviestAdmittanceLawsOfAGrid) {
 }
 
 INSTANTIATE_TEST_SUITE_P(BothScenarios, ReflexOnSteering, testing::Values("paper.json", "paper-small.json"),
-                         [](const auto& info) {
-                           return std::string(info.param) == "paper.json" ? "default" : "small";
+                         [](const auto& param_info) {
+                           return std::string(param_info.param) == "paper.json" ? "default" : "small";
                          });
 
 }  // namespace

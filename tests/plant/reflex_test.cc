@@ -74,7 +74,7 @@ TEST_P(LinearLoopMatchesOde, ForceAndPositionOverTwoSeconds) {
 
 INSTANTIATE_TEST_SUITE_P(EveryPath, LinearLoopMatchesOde,
                          testing::Values(CommandPath::kHold, CommandPath::kInterpolate, CommandPath::kSpline),
-                         [](const auto& info) { return std::string(to_string(info.param)); });
+                         [](const auto& param_info) { return std::string(to_string(param_info.param)); });
 
 // -- the command paths do what docs/plant.md says ---------------------------------------------
 
