@@ -102,10 +102,10 @@ class ReflexFeatures {
 
  private:
   ReflexOptions options_;
-  std::vector<double> window_;  // the impulse window's estimates, a ring
-  std::vector<double> sums_;    // running sums of d, a ring as long as memory and tail
+    std::vector<double> window_;  // the impulse window's estimates, a ring
+  std::vector<double> x_, v_;   // the admittance bank's states
   int memory_ = 0, block_ = 1, blocks_ = 0;
-  std::vector<double> x_, v_;  // the admittance bank's states
+  std::vector<double> sums_;  // running sums of d, a ring as long as memory and tail
   double impulse_ = 0.0;
   std::uint64_t count_ = 0;
 };

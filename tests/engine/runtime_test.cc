@@ -358,8 +358,8 @@ TEST(ExperimentFile, BadValuesAreNamedBeforeAnythingRuns) {
       "none.json");
   has(config_error("\"steer_s\": 60.0", "\"steer_s\": -3"), "stages.steer_s: -3");
   // The reflex reference's class.
-  has(config_error("\"memory_s\": 1.0", "\"memory_s\": -1"), "reflex.memory_s: -1");
-  has(config_error("\"memory_s\": 1.0", "\"memory_s\": \"long\""), "reflex.memory_s");
+  has(config_error("\"memory_s\": 0.5", "\"memory_s\": -1"), "reflex.memory_s: -1");
+  has(config_error("\"memory_s\": 0.5", "\"memory_s\": \"long\""), "reflex.memory_s");
   has(config_error("\"impulse_levels_Ns\": [0.25, 0.5, 1.0]", "\"impulse_levels_Ns\": [0.25, 0]"),
       "reflex.impulse_levels_Ns[1]: 0: must be a number > 0");
   has(config_error("\"impulse_levels_Ns\": [0.25, 0.5, 1.0]", "\"impulse_levels_Ns\": 0.5"),

@@ -123,7 +123,8 @@ TEST(CommandPath, ASplineFollowsTheTargetsMidpointsWithContinuousVelocity) {
 // -- the programme and its certificate --------------------------------------------------------
 
 TEST(Reflex, TheDesignIsCertifiedAndNoFeasibleFilterOfItsClassDoesBetter) {
-  const TorsoConfig torso = default_torso();
+  TorsoConfig torso = default_torso();
+  torso.actuator[0].stroke_m = torso.actuator[2].stroke_m = 0.05;  // so that the limits bind
   const std::vector<Push> pushes = short_schedule(30.0);
   ReflexOptions o;
   const ReflexDesign d = design_reflex(torso, pushes, 30.0, o);
@@ -207,7 +208,8 @@ TEST(Reflex, MoreSpeedOrStrokeNeverGivesLessRoom) {
     const ReflexDesign d = design_reflex(torso, pushes, 30.0, ReflexOptions{});
     EXPECT_TRUE(d.certificate[0].certified()) << stroke << " m, " << speed << " m/s";
     double oracle = 0.0;
-    for (const auto& plan : OracleController(torso, pushes).plans()[0]) oracle += plan.cost;
+    const OracleController planned(torso, pushes);
+    for (const auto& plan : planned.plans()[0]) oracle += plan.cost;
     return std::pair{d.certificate[0].cost, oracle};
   };
   double last_reflex = INFINITY, last_oracle = INFINITY;
@@ -233,7 +235,6 @@ TEST(Reflex, OnTheOdeTorsoTheControllerReproducesTheDesignedCost) {
   const ReflexDesign d = design_reflex(torso, pushes, 20.0, ReflexOptions{});
   ReflexController reflex(torso, d);
   OdeTorso ode(torso);
-  const double weight = torso.total_mass() * torso.gravity;
   double cost = 0.0;
   for (int n = 0; n < 20000; ++n) {
     const Measurement m = ode.measure();
