@@ -1,7 +1,7 @@
 // robian-workbench: the supervision GUI. With no arguments it opens on the ODE torso with the
 // paper's settings, ready to Start.
 //
-//   robian-workbench [--config EXPERIMENT.json] [--start] [--screenshot FILE --after S]
+//   robian-workbench [--config EXPERIMENT.json] [--start] [--references] [--screenshot FILE --after S]
 //
 // --start begins the experiment of §6 at once (demonstrations, checks); --screenshot saves a PNG of the window after
 // S seconds and quits (the README's screenshot is made this way, on Xvfb).
@@ -27,7 +27,8 @@ int main(int argc, char** argv) {
   QCommandLineOption after("after", "seconds before --screenshot", "seconds", "5");
   QCommandLineOption pushAt("push-at", "with --screenshot: a +X push of 15 N this many seconds in", "seconds");
   QCommandLineOption tab("tab", "show this tab (0 oscilloscopes, 1 moments, 2 task timing, 3 network)", "index", "0");
-  parser.addOptions({config, start, screenshot, after, pushAt, tab});
+  QCommandLineOption references("references", "compute the references (none, reflex, oracle) at once");
+  parser.addOptions({config, start, screenshot, after, pushAt, tab, references});
   parser.process(app);
 
   robian::ExperimentConfig experiment;
@@ -41,6 +42,7 @@ int main(int argc, char** argv) {
   window.show();
   window.showTab(parser.value(tab).toInt());
   if (parser.isSet(start)) window.runExperiment();
+  if (parser.isSet(references)) window.computeReferences();
   if (parser.isSet(screenshot)) {
     window.setPromptOnClose(false);
     bool ok = false;
