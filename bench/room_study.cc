@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
     if (with_admittances) c.reflex.admittances = ReflexOptions::admittance_bank();
     if (tail) c.reflex.tail_s = *tail;
     c.validate();
-    const References r = run_references(c, true);
+    const References r = run_references(c, ReferenceRuns{.onset_oracle = true});
     auto red = [&](const ForceFigures& f, int a) { return reduction_pct(r.none.rms[a], f.rms[a]); };
     if (header)
       std::printf(

@@ -366,7 +366,7 @@ PushScheduleConfig steering_schedule(const ExperimentConfig& c) {
   return s;
 }
 
-References run_references(const ExperimentConfig& c, bool onset_oracle) {
+References run_references(const ExperimentConfig& c, ReferenceRuns runs) {
   References out;
   const double t0 = wall_now();
   const TorsoConfig torso = experiment_torso(c);
@@ -381,14 +381,15 @@ References run_references(const ExperimentConfig& c, bool onset_oracle) {
   out.oracle_certified = true;
   for (const auto& plans : oracle.plans())
     for (const auto& plan : plans) out.oracle_certified = out.oracle_certified && plan.certified();
-  out.none = run_reference(c, torso, NeutralController{});
+  if (runs.none) out.none = run_reference(c, torso, NeutralController{});
   out.reflex = run_reference(c, torso, ReflexController(torso, out.reflex_design));
   // The oracle streams to the position loops at the sensor rate: the boards hold each of its
   // targets for one step, whatever their command path.
   TorsoConfig streamed = torso;
   streamed.command_path = CommandPath::kHold;
   out.oracle = run_reference(c, streamed, oracle);
-  if (onset_oracle) out.onset_oracle = run_reference(c, streamed, OracleController(torso, steering, 0.0));
+  if (runs.onset_oracle)
+    out.onset_oracle = run_reference(c, streamed, OracleController(torso, steering, 0.0));
   out.wall_s = wall_now() - t0;
   return out;
 }
@@ -636,30 +637,33 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   const bool references = !options.plant_factory;
   report.references = references;
   if (!references) c.compare_mode.reset();
-  double reference_wall = 0.0;
   std::exception_ptr reference_error, primary_error;
   std::optional<ModeRun> compared, primary;
+  const double section_start = wall_now();
   {
+    // The reference thread designs the reflex and runs it and the oracle; this thread runs the
+    // learned controller, then none: about the same time each.
     std::jthread reference_thread([&] {
       if (!references) return;
       try {
-        const References r = run_references(c);
-        report.none = r.none;
+        const References r = run_references(c, ReferenceRuns{.none = false});
         report.reflex = r.reflex;
         report.oracle = r.oracle;
         report.oracle_certified = r.oracle_certified;
         report.reflex_design = r.reflex_design;
-        reference_wall = r.wall_s;
       } catch (...) {
         reference_error = std::current_exception();
       }
     });
     try {
       primary = run_mode(c, c.controller.error_mode, options.realtime, options, &trace, &options.progress);
+      if (references)
+        report.none = run_on_steering(c, experiment_torso(c), [](const Measurement&) { return Command{}; });
     } catch (...) {
       primary_error = std::current_exception();
     }
   }  // joined
+  const double section_wall = wall_now() - section_start;
   for (const auto& e : {primary_error, reference_error})
     if (e) std::rethrow_exception(e);
   // The compared mode afterwards, always in lockstep, so that it does not share the CPU with
@@ -670,10 +674,11 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   report.config = c;
   report.primary = primary->result;
   if (compared) report.compared = compared->result;
-  // The speed figure: the primary experiment (learning and three steering runs) in simulated
-  // seconds over the wall time it took, the references running alongside.
-  report.simulated_s = primary->simulated_s + (references ? 2.0 * c.steer_s : 0.0);
-  report.wall_s = std::max(primary->wall_s, reference_wall);
+  // The speed figure: the primary experiment (stand, learning, steering) and the three
+  // references' steering runs, in simulated seconds, over the wall time of the whole section
+  // (the reflex's design included).
+  report.simulated_s = primary->simulated_s + (references ? 3.0 * c.steer_s : 0.0);
+  report.wall_s = section_wall;
   report.total_wall_s = wall_now() - start;
   return report;
 }

@@ -100,7 +100,11 @@ struct References {
   bool oracle_certified = false;
   double design_wall_s = 0.0, wall_s = 0.0;
 };
-References run_references(const ExperimentConfig& config, bool onset_oracle = false);
+struct ReferenceRuns {
+  bool none = true;           // run none too (the experiment runs it on its other thread)
+  bool onset_oracle = false;  // and the onset oracle (the room study)
+};
+References run_references(const ExperimentConfig& config, ReferenceRuns runs = {});
 // Any controller on the steering schedule, as the references run: a fresh torso, lockstep,
 // the controller called at every physics step.
 ForceFigures run_on_steering(const ExperimentConfig& config, const TorsoConfig& torso,
