@@ -11,6 +11,7 @@
 #include <string>
 
 #include "engine/runtime/experiment.h"
+#include "engine/runtime/references.h"
 
 using namespace robian;
 

@@ -367,7 +367,8 @@ void ReflexOptions::validate() const {
   if (!(std::isfinite(tail_s) && tail_s >= 0 && tail_s <= 10.0))
     throw std::invalid_argument(cat("reflex.tail_s = ", tail_s, ": must lie in [0, 10] s"));
   if (!(std::isfinite(tail_block_s) && tail_block_s >= period_s && tail_block_s <= 10.0))
-    throw std::invalid_argument(cat("reflex.tail_block_s = ", tail_block_s, ": must lie in [", period_s, ", 10] s"));
+    throw std::invalid_argument(
+        cat("reflex.tail_block_s = ", tail_block_s, ": must lie in [", period_s, ", 10] s"));
   for (const Admittance& l : admittances)
     if (!(std::isfinite(l.mass_kg) && l.mass_kg > 0 && std::isfinite(l.damping_Ns_per_m) &&
           l.damping_Ns_per_m >= 0 && std::isfinite(l.stiffness_N_per_m) && l.stiffness_N_per_m >= 0))

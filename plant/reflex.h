@@ -102,7 +102,7 @@ class ReflexFeatures {
 
  private:
   ReflexOptions options_;
-    std::vector<double> window_;  // the impulse window's estimates, a ring
+  std::vector<double> window_;  // the impulse window's estimates, a ring
   std::vector<double> x_, v_;   // the admittance bank's states
   int memory_ = 0, block_ = 1, blocks_ = 0;
   std::vector<double> sums_;  // running sums of d, a ring as long as memory and tail

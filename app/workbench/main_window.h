@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "engine/runtime/experiment.h"
+#include "engine/runtime/references.h"
 #include "engine/runtime/session.h"
 
 class QAction;

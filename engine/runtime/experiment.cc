@@ -12,6 +12,8 @@
 
 #include "engine/format.h"
 #include "engine/json_config.h"
+#include "engine/runtime/force_stats.h"
+#include "engine/runtime/references.h"
 #include "plant/ode_torso.h"
 #include "plant/reference_controllers.h"
 
@@ -22,49 +24,6 @@ double wall_now() {
   using namespace std::chrono;
   return duration<double>(steady_clock::now().time_since_epoch()).count();
 }
-
-// Force statistics from the 1 kHz sensor, with a learning curve in windows of fixed length.
-struct ForceAccumulator {
-  double weight = 0.0;
-  double window_s = 10.0;
-  std::array<double, 3> sum_sq{}, peak{};
-  long count = 0;
-  // learning curve
-  std::array<double, 3> window_sq{};
-  long window_count = 0;
-  double window_end = 0.0;
-  std::vector<double> curve_t;
-  std::array<std::vector<double>, 3> curve;
-
-  void add(const Measurement& m) {
-    for (int a = 0; a < 3; ++a) {
-      const double f = m.wrench.force[a] - (a == 1 ? weight : 0.0);
-      sum_sq[a] += f * f;
-      peak[a] = std::max(peak[a], std::abs(f));
-      window_sq[a] += f * f;
-    }
-    ++count;
-    ++window_count;
-  }
-  // Closes the current learning-curve window at time t.
-  void close_window(double t) {
-    if (window_count == 0) return;
-    curve_t.push_back(t);
-    for (int a = 0; a < 3; ++a) {
-      curve[a].push_back(std::sqrt(window_sq[a] / static_cast<double>(window_count)));
-      window_sq[a] = 0.0;
-    }
-    window_count = 0;
-  }
-  ForceFigures figures() const {
-    ForceFigures f;
-    for (int a = 0; a < 3; ++a) {
-      f.rms[a] = count ? std::sqrt(sum_sq[a] / static_cast<double>(count)) : 0.0;
-      f.peak[a] = peak[a];
-    }
-    return f;
-  }
-};
 
 // The CSV trace: one row per propagation step (docs/experiment.md).
 class TraceWriter {
@@ -176,38 +135,6 @@ struct ControllerRun {
 
 // A reference controller on the steering schedule: always lockstep, called at the sensor rate
 // (the reflex acts once per propagation period, as the network does).
-template <typename Controller>
-ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso, Controller&& controller);
-
-}  // namespace
-
-ForceFigures run_on_steering(const ExperimentConfig& c, const TorsoConfig& torso,
-                             const std::function<Command(const Measurement&)>& controller) {
-  struct Wrapped {
-    const std::function<Command(const Measurement&)>& f;
-    Command command(const Measurement& m) const { return f(m); }
-  };
-  return run_reference(c, torso, Wrapped{controller});
-}
-
-namespace {
-
-template <typename Controller>
-ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso, Controller&& controller) {
-  OdeTorso plant(torso);
-  PushSchedule pushes(steering_schedule(c));
-  ForceAccumulator stats;
-  stats.weight = c.torso.total_mass() * c.torso.gravity;
-  const long ticks = std::lround(c.steer_s / c.torso.step_s);
-  for (long k = 0; k < ticks; ++k) {
-    const Measurement m = plant.measure();
-    plant.set_external_force({ExternalForce::Body::kTrunk, pushes.force_at(m.time)});
-    stats.add(m);
-    plant.advance(controller.command(m));
-  }
-  return stats.figures();
-}
-
 // The plant of a learned-controller run: a fresh ODE torso each time, or the options' (a board
 // over the link), made once and kept for every stage: a board has one session, and its torso
 // is the robot's, never fresh.
@@ -351,57 +278,6 @@ nlohmann::json timing_json(const TimingSummary& t) {
 }
 
 }  // namespace
-
-PushScheduleConfig learning_schedule(const ExperimentConfig& c) {
-  PushScheduleConfig s = c.pushes;
-  s.length_s = c.stand_s + c.learn_s;  // the schedule's clock starts with the stand
-  return s;
-}
-
-PushScheduleConfig steering_schedule(const ExperimentConfig& c) {
-  PushScheduleConfig s = c.pushes;
-  s.seed = c.pushes.seed + 1;  // a fresh schedule of the same kind
-  s.start_s = c.steer_quiet_s;
-  s.length_s = c.steer_s;
-  return s;
-}
-
-References run_references(const ExperimentConfig& c, ReferenceRuns runs) {
-  References out;
-  const double t0 = wall_now();
-  const TorsoConfig torso = experiment_torso(c);
-  const PushScheduleConfig learning = learning_schedule(c);
-  ReflexOptions reflex_options = c.reflex;
-  reflex_options.period_s = c.schedule.propagation_period_s();
-  out.reflex_design =
-      design_reflex(torso, PushSchedule(learning).pushes(), learning.length_s, reflex_options);
-  out.design_wall_s = wall_now() - t0;
-  const std::vector<Push> steering = PushSchedule(steering_schedule(c)).pushes();
-  OracleController oracle(torso, steering);
-  out.oracle_certified = true;
-  for (const auto& plans : oracle.plans())
-    for (const auto& plan : plans) out.oracle_certified = out.oracle_certified && plan.certified();
-  if (runs.none) out.none = run_reference(c, torso, NeutralController{});
-  out.reflex = run_reference(c, torso, ReflexController(torso, out.reflex_design));
-  // The oracle streams to the position loops at the sensor rate: the boards hold each of its
-  // targets for one step, whatever their command path.
-  TorsoConfig streamed = torso;
-  streamed.command_path = CommandPath::kHold;
-  out.oracle = run_reference(c, streamed, oracle);
-  if (runs.onset_oracle)
-    out.onset_oracle = run_reference(c, streamed, OracleController(torso, steering, 0.0));
-  out.wall_s = wall_now() - t0;
-  return out;
-}
-
-TorsoConfig experiment_torso(const ExperimentConfig& c) {
-  TorsoConfig t = c.torso;
-  t.sensor.seed = c.seed;
-  // The boards take one target per propagation period: the controller's stream sets their
-  // command period (the torso file's period_s serves robian-board on its own).
-  t.command_period_s = c.schedule.propagation_period_s();
-  return t;
-}
 
 double reduction_pct(double without, double with) {
   return without > 0 ? 100.0 * (1.0 - with / without) : 0.0;

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include "engine/runtime/references.h"
+
 namespace robian {
 
 EngineSession::EngineSession(const ExperimentConfig& config, PlantFactory plant_factory)

@@ -33,13 +33,15 @@ TEST(PaperExperiment, TheSensitivityModeLowersXAndZFromTheCompliantStart) {
     for (int axis : {0, 2}) {
       const double with_sensitivity = reduction_pct(report.none.rms[axis], sensitivity.steering.rms[axis]);
       const double with_paper = reduction_pct(report.none.rms[axis], paper.steering.rms[axis]);
-      std::printf("seed %llu axis %c: sensitivity %.1f %%, paper %.1f %%, untrained %.1f %%, oracle %.1f %%\n",
-                  static_cast<unsigned long long>(seed), "xyz"[axis], with_sensitivity, with_paper,
-                  reduction_pct(before.none.rms[axis], before.primary.steering.rms[axis]),
-                  reduction_pct(report.none.rms[axis], report.oracle.rms[axis]));
+      std::printf(
+          "seed %llu axis %c: sensitivity %.1f %%, paper %.1f %%, untrained %.1f %%, oracle %.1f %%\n",
+          static_cast<unsigned long long>(seed), "xyz"[axis], with_sensitivity, with_paper,
+          reduction_pct(before.none.rms[axis], before.primary.steering.rms[axis]),
+          reduction_pct(report.none.rms[axis], report.oracle.rms[axis]));
       EXPECT_GT(with_sensitivity, 4.0) << "seed " << seed << " axis " << axis;
       EXPECT_GT(with_sensitivity, with_paper) << "seed " << seed << " axis " << axis;
-      const double untrained_reduction = reduction_pct(before.none.rms[axis], before.primary.steering.rms[axis]);
+      const double untrained_reduction =
+          reduction_pct(before.none.rms[axis], before.primary.steering.rms[axis]);
       EXPECT_GT(with_sensitivity, untrained_reduction + 0.5) << "seed " << seed << " axis " << axis;
     }
     EXPECT_EQ(sensitivity.rejected, 0u);

@@ -6,6 +6,7 @@
 #include <array>
 
 #include "engine/runtime/experiment.h"
+#include "engine/runtime/references.h"
 #include "plant/reflex.h"
 
 namespace robian {

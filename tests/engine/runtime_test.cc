@@ -12,6 +12,7 @@
 #include "engine/runtime/balance_controller.h"
 #include "engine/runtime/experiment.h"
 #include "engine/runtime/lockfree.h"
+#include "engine/runtime/references.h"
 #include "engine/runtime/schedulers.h"
 #include "plant/ode_torso.h"
 

@@ -273,7 +273,7 @@ TEST(Reflex, BadOptionsAreRefusedWithTheFieldNamed) {
   o = {};
   o.impulse_window_s = 0.0;
   refused(o, "impulse_window_s");
-    o = {};
+  o = {};
   o.limit_fraction = 1.5;
   refused(o, "limit_fraction");
   o = {};

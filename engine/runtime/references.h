@@ -1,0 +1,50 @@
+// The experiment's scenario and its references: the torso and the push schedules an experiment
+// runs on, and the reference controllers run on its steering schedule beside the learned one
+// (none, the reflex, the oracle). The experiment, the room study (bench/room_study.cc) and the
+// workbench's references table all run exactly this.
+#pragma once
+
+#include <functional>
+#include <optional>
+
+#include "engine/runtime/experiment.h"
+#include "plant/plant.h"
+#include "plant/pushes.h"
+#include "plant/reflex.h"
+#include "plant/torso_config.h"
+
+namespace robian {
+
+// The references on the steering schedule, each on a fresh torso at the sensor rate, in
+// lockstep: none (the masses held), the reflex (plant/reflex.h: designed on the learning
+// stage's pushes, then run closed-loop) and the oracle (plant/reference_controllers.h, which
+// streams its plan to the position loops at the sensor rate, past the boards' command path:
+// the limit of the actuators). The experiment and the room study (bench/room_study.cc) run
+// exactly this.
+struct References {
+  ForceFigures none, reflex, oracle;
+  std::optional<ForceFigures> onset_oracle;  // the oracle without lead (OracleController), if asked
+  ReflexDesign reflex_design;
+  bool oracle_certified = false;
+  double design_wall_s = 0.0, wall_s = 0.0;
+};
+struct ReferenceRuns {
+  bool none = true;           // run none too (the experiment runs it on its other thread)
+  bool onset_oracle = false;  // and the onset oracle (the room study)
+};
+References run_references(const ExperimentConfig& config, ReferenceRuns runs = {});
+// Any controller on the steering schedule, as the references run: a fresh torso, lockstep,
+// the controller called at every physics step.
+ForceFigures run_on_steering(const ExperimentConfig& config, const TorsoConfig& torso,
+                             const std::function<Command(const Measurement&)>& controller);
+
+// The torso an experiment runs on: its file's, with the experiment's seed for the sensor noise
+// and the boards' command period set to the propagation period. Every torso of a run (the
+// learned controller's, the references', the workbench's session) comes from here.
+TorsoConfig experiment_torso(const ExperimentConfig& config);
+
+// The learning stage's and the steering stage's push schedules of an experiment.
+PushScheduleConfig learning_schedule(const ExperimentConfig& config);
+PushScheduleConfig steering_schedule(const ExperimentConfig& config);
+
+}  // namespace robian
