@@ -534,7 +534,8 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
     try {
       primary = run_mode(c, c.controller.error_mode, options.realtime, options, &trace, &options.progress);
       if (references)
-        report.none = run_on_steering(c, experiment_torso(c), [](const Measurement&) { return Command{}; });
+        report.none = run_on_steering(c, experiment_torso(c),
+                                      [](const Measurement& m) { return NeutralController{}.command(m); });
     } catch (...) {
       primary_error = std::current_exception();
     }
