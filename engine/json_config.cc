@@ -3,10 +3,22 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include "engine/format.h"
 
 namespace robian {
+
+nlohmann::json parse_json(std::string_view text) {
+  const auto bounded = [](int depth, nlohmann::json::parse_event_t event, nlohmann::json&) {
+    if ((event == nlohmann::json::parse_event_t::object_start ||
+         event == nlohmann::json::parse_event_t::array_start) &&
+        depth >= kMaxJsonDepth)
+      throw std::invalid_argument(cat("nested deeper than ", kMaxJsonDepth, " levels"));
+    return true;
+  };
+  return nlohmann::json::parse(text.begin(), text.end(), bounded);
+}
 
 ConfigReader::Json ConfigReader::load(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -14,9 +26,11 @@ ConfigReader::Json ConfigReader::load(const std::filesystem::path& path) {
   std::ostringstream text;
   text << in.rdbuf();
   try {
-    return Json::parse(text.str());
+    return parse_json(text.str());
   } catch (const Json::exception& e) {
     throw FileError(path, cat("not valid JSON (", e.what(), ")"));
+  } catch (const std::invalid_argument& e) {
+    throw FileError(path, cat("not accepted: ", e.what()));
   }
 }
 

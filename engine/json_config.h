@@ -15,6 +15,13 @@
 
 namespace robian {
 
+// Parses JSON text, refusing documents nested deeper than kMaxJsonDepth (arrays and objects):
+// no file of ours needs more than a few levels, and a deeply nested one would exhaust the stack
+// of every code that walks it recursively (printing it, for one). Throws std::invalid_argument
+// for the depth, nlohmann's exceptions for syntax.
+constexpr int kMaxJsonDepth = 64;
+nlohmann::json parse_json(std::string_view text);
+
 class ConfigReader {
  public:
   using Json = nlohmann::json;

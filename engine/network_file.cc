@@ -1,5 +1,7 @@
 #include "engine/network_file.h"
 
+#include "engine/json_config.h"
+
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -81,9 +83,11 @@ NetworkDocument parse_network(std::string_view text, const std::filesystem::path
   Reader r(source);
   Json root;
   try {
-    root = Json::parse(text.begin(), text.end());
+    root = parse_json(text);
   } catch (const Json::exception& e) {  // syntax errors, and numbers beyond double's range
     r.fail(cat("not valid JSON (", e.what(), ")"));
+  } catch (const std::invalid_argument& e) {  // nested too deep
+    r.fail(cat("not accepted: ", e.what()));
   }
   if (!root.is_object()) r.fail(cat("the top level must be a JSON object, got ", root.type_name()));
 

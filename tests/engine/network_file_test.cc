@@ -1,4 +1,5 @@
 #include "engine/network_file.h"
+#include "engine/json_config.h"
 
 #include <gtest/gtest.h>
 
@@ -198,6 +199,38 @@ TEST_F(NetworkFile, NonFiniteValues) {
   j = sample_json();
   j["dt"] = -0.01;
   EXPECT_NE(load_error(j.dump()).find("dt"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace robian
+
+namespace robian {
+namespace {
+
+// Deeply nested JSON is refused at parse time, with the file named, for every format: walking
+// it later (printing it in an error message, storing metadata) would exhaust the stack.
+TEST(JsonDepth, DeeplyNestedDocumentsAreRefusedWithTheFileNamed) {
+  const std::string deep = "{\"format\": " + std::string(100000, '[') + std::string(100000, ']') + "}";
+  try {
+    parse_network(deep, "deep.json");
+    ADD_FAILURE() << "accepted";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("deep.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("nested deeper than 64 levels"), std::string::npos) << e.what();
+  }
+  const auto path = std::filesystem::temp_directory_path() / "robian-deep-config.json";
+  std::ofstream(path) << deep;
+  try {
+    ConfigReader::load(path);
+    ADD_FAILURE() << "accepted";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("robian-deep-config.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("nested deeper than 64 levels"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+  // 64 levels are fine.
+  EXPECT_NO_THROW(parse_json(std::string(63, '[') + std::string(63, ']')));
+  EXPECT_THROW(parse_json(std::string(65, '[') + std::string(65, ']')), std::invalid_argument);
 }
 
 }  // namespace
