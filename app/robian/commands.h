@@ -13,4 +13,15 @@ Runner add_grad_command(CLI::App& app);
 Runner add_init_command(CLI::App& app);
 Runner add_run_command(CLI::App& app);
 
+// A seed option's check: a plain whole number of at most 2^53 (what the experiment file
+// takes), so that "-1" or "18446744073709551616" is an error rather than wrapped to 2^64 - 1.
+inline const CLI::Validator kSeed(
+    [](std::string& text) -> std::string {
+      if (text.empty() || text.size() > 16 || text.find_first_not_of("0123456789") != std::string::npos)
+        return "a seed is a whole number from 0 to 2^53";
+      if (std::stoull(text) > (1ull << 53)) return "a seed is a whole number from 0 to 2^53";
+      return {};
+    },
+    "SEED");
+
 }  // namespace robian::cli

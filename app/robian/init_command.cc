@@ -51,6 +51,7 @@ Runner add_init_command(CLI::App& app) {
       app.add_subcommand("init", "Write a freshly initialised network file (Table III by default)");
   init->add_option("--out", o->out, "network file to write")->required();
   init->add_option("--seed", o->seed, "random seed; the same seed gives the same network")
+      ->check(kSeed)
       ->capture_default_str();
   init->add_option("--inputs", o->spec.topology.inputs, "input neurons")->capture_default_str();
   init->add_option("--hidden", o->spec.topology.hidden, "hidden neurons")->capture_default_str();

@@ -206,7 +206,8 @@ Runner add_run_command(CLI::App& app) {
   run->add_option("--out", o->out, "directory for report.json, network.json and trace.csv")->required();
   run->add_flag("--lockstep", o->lockstep, "one thread, virtual clock, deterministic (the default)");
   run->add_flag("--realtime", o->realtime, "two threads on the monotonic clock, at the paper's periods");
-  run->add_option("--seed", o->seed, "seed of the network, the push schedules and the sensor noise");
+  run->add_option("--seed", o->seed, "seed of the network, the push schedules and the sensor noise")
+      ->check(kSeed);
   run->add_option("--eta", o->eta, "learning step eta");
   run->add_option("--window", o->window, "W_T, the window of stored states");
   run->add_option("--learn-seconds", o->learn_seconds, "length of the learning stage");

@@ -353,12 +353,14 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   if (!topology.is_array() || topology.size() != 3 || !topology[0].is_number_integer() ||
       !topology[1].is_number_integer() || !topology[2].is_number_integer())
     r.fail("network.topology", cat(topology.dump(), ": expected [inputs, hidden, outputs]"));
-  c.controller.spec.topology =
-      Topology{topology[0].get<int>(), topology[1].get<int>(), topology[2].get<int>()};
-  if (c.controller.spec.topology.inputs != 6 || c.controller.spec.topology.outputs != 3 ||
-      c.controller.spec.topology.hidden < 0 || c.controller.spec.topology.hidden > 500)
+  // Read wide, so that a value beyond int's range is refused rather than wrapped (an unsigned
+  // beyond int64 reads negative: refused too).
+  const std::int64_t inputs = topology[0].get<std::int64_t>(), hidden = topology[1].get<std::int64_t>(),
+                     outputs = topology[2].get<std::int64_t>();
+  if (inputs != 6 || outputs != 3 || hidden < 0 || hidden > 500)
     r.fail("network.topology",
            cat(topology.dump(), ": the torso needs 6 inputs, 0-500 hidden and 3 outputs"));
+  c.controller.spec.topology = Topology{6, static_cast<int>(hidden), 3};
   try {
     c.controller.spec.activation = parse_activation(r.string(network, "network", "activation"));
   } catch (const std::invalid_argument& e) {

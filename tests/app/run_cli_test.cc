@@ -97,6 +97,11 @@ TEST_F(RunCli, BadOptionsAndFilesAreNamedAndNothingRuns) {
       {"run --config " + kConfig + " --out " + path("x") + " --network " + path("missing.json"),
        "missing.json", 1},
       {"run --out " + path("x"), "--config", 106},
+      // Seeds are whole numbers of at most 2^53, never wrapped.
+      {"run --config " + kConfig + " --out " + path("x") + " --seed -1", "a seed is a whole number", 105},
+      {"run --config " + kConfig + " --out " + path("x") + " --seed 18446744073709551616",
+       "a seed is a whole number", 105},
+      {"init --out " + path("n.json") + " --seed 9007199254740993", "a seed is a whole number", 105},
   };
   for (const Case& c : cases) {
     const Result r = run(c.args);

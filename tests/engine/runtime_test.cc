@@ -355,6 +355,9 @@ TEST(ExperimentFile, BadValuesAreNamedBeforeAnythingRuns) {
   has(config_error("\"stages\"", "\"stagse\""), "stagse: unknown key");
   has(config_error("\"mode\": \"paper\"", "\"mode\": \"magic\""), "unknown error mode \"magic\"");
   has(config_error("\"topology\": [6, 5, 3]", "\"topology\": [4, 5, 3]"), "network.topology");
+  has(config_error("\"topology\": [6, 5, 3]", "\"topology\": [6, 4294967301, 3]"), "network.topology");
+  has(config_error("\"topology\": [6, 5, 3]", "\"topology\": [6, 18446744073709551615, 3]"),
+      "network.topology");
   has(config_error("\"plant\": \"../plant/robian-torso.json\"", "\"plant\": \"../plant/none.json\""),
       "none.json");
   has(config_error("\"steer_s\": 60.0", "\"steer_s\": -3"), "stages.steer_s: -3");
