@@ -14,6 +14,7 @@
 #include <cstdio>
 
 #include "app/workbench/main_window.h"
+#include "app/workbench/references_panel.h"
 
 int main(int argc, char** argv) {
   QApplication app(argc, argv);
@@ -45,7 +46,7 @@ int main(int argc, char** argv) {
   window.show();
   window.showTab(parser.value(tab).toInt());
   if (parser.isSet(start)) window.runExperiment();
-  if (parser.isSet(references)) window.computeReferences();
+  if (parser.isSet(references)) window.references()->compute();
   if (parser.isSet(screenshot)) {
     window.setPromptOnClose(false);
     bool ok = false;

@@ -1,5 +1,7 @@
 #include "app/workbench/main_window.h"
 
+#include "app/workbench/references_panel.h"
+
 #include <QAction>
 #include <QApplication>
 #include <QCheckBox>
@@ -217,20 +219,8 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   form->addRow(parameterMessage_);
   layout->addWidget(algorithm);
 
-  auto* references = new QGroupBox("References (steering schedule)");
-  auto* refLayout = new QVBoxLayout(references);
-  auto* compute = new QPushButton("Compute none, reflex, oracle");
-  compute->setToolTip(
-      "What robian run compares the learned controller with, on this experiment's steering schedule: the "
-      "masses "
-      "held, the reflex (the best causal filter of its class, fitted on the learning pushes) and the oracle "
-      "(knows the pushes in advance). About a second of both cores.");
-  connect(compute, &QPushButton::clicked, this, &MainWindow::computeReferences);
-  refLayout->addWidget(compute);
-  references_ = new QLabel("not computed");
-  references_->setTextFormat(Qt::RichText);
-  refLayout->addWidget(references_);
-  layout->addWidget(references);
+  references_ = new ReferencesPanel(config_);
+  layout->addWidget(references_);
   layout->addWidget(buildSetupPanel());
 
   auto* plant = new QGroupBox("Plant (Apply restarts)");
@@ -435,8 +425,7 @@ QString MainWindow::applySetup() {
   }
   session_ = std::move(next);
   config_ = c;
-  referencesStale_ = referencesJob_.valid();  // a job under way computes the old setup's
-  if (!referencesStale_) references_->setText("not computed (the setup changed)");
+  references_->setExperiment(config_, plant_->currentIndex() == 0);
   pushesBox_->setEnabled(plant_->currentIndex() == 0);  // a board's pushes are people's
   stage_state_ = Stage::kFree;
   attachReaders();
@@ -535,45 +524,6 @@ void MainWindow::stop() {
 
 void MainWindow::showTab(int index) { tabs_->setCurrentIndex(index); }
 
-void MainWindow::computeReferences() {
-  if (referencesJob_.valid()) return;  // one at a time
-  if (plant_->currentIndex() != 0) {
-    references_->setText("none over the link: the pushes are people's");
-    return;
-  }
-  references_->setText("computing ...");
-  referencesStale_ = false;
-  referencesJob_ = std::async(std::launch::async, [config = config_] { return run_references(config); });
-}
-
-void MainWindow::showReferences() {
-  if (!referencesJob_.valid() ||
-      referencesJob_.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
-    return;
-  try {
-    const References r = referencesJob_.get();
-    QString html =
-        "<table cellspacing=4><tr><th></th><th>RMS X</th><th>Y</th><th>Z (N)</th><th>removed X</th>"
-        "<th>Z</th></tr>";
-    auto row = [&](const QString& name, const ForceFigures& f) {
-      html += QString("<tr><td>%1</td><td>%2</td><td>%3</td><td>%4</td><td>%5 %</td><td>%6 %</td></tr>")
-                  .arg(name)
-                  .arg(f.rms[0], 0, 'f', 3)
-                  .arg(f.rms[1], 0, 'f', 3)
-                  .arg(f.rms[2], 0, 'f', 3)
-                  .arg(reduction_pct(r.none.rms[0], f.rms[0]), 0, 'f', 1)
-                  .arg(reduction_pct(r.none.rms[2], f.rms[2]), 0, 'f', 1);
-    };
-    row("none", r.none);
-    row(r.reflex_design.certified() ? "reflex" : "reflex (not certified)", r.reflex);
-    row(r.oracle_certified ? "oracle" : "oracle (not certified)", r.oracle);
-    references_->setText(html + "</table>" +
-                         (referencesStale_ ? "for the previous setup: compute again" : ""));
-  } catch (const std::exception& e) {
-    references_->setText(QString("failed: %1").arg(QString::fromUtf8(e.what())));
-  }
-}
-
 void MainWindow::runExperiment() {
   stop();
   learn_->setChecked(false);  // stand still first
@@ -616,7 +566,6 @@ void MainWindow::applyLearnerSettings() {
 }
 
 void MainWindow::drainTelemetry() {
-  showReferences();
   if (session_->generation() != generation_) attachReaders();
   advanceStage();
   const int window = std::max(1, session_->controller().effective_window());

@@ -10,12 +10,10 @@
 #include <QMainWindow>
 #include <QString>
 #include <QStringList>
-#include <future>
 #include <memory>
 #include <optional>
 
 #include "engine/runtime/experiment.h"
-#include "engine/runtime/references.h"
 #include "engine/runtime/session.h"
 
 class QAction;
@@ -37,6 +35,7 @@ class QTimer;
 namespace robian {
 
 class NetworkView;
+class ReferencesPanel;
 class Scope;
 class TimingLanes;
 
@@ -66,12 +65,8 @@ class MainWindow : public QMainWindow {
   QSpinBox* windowBox() const { return window_; }
   QLabel* parameterMessage() const { return parameterMessage_; }
   QLabel* statusText() const { return status_; }
-  // The experiment's references on its steering schedule (none, the reflex, the oracle: what
-  // robian run compares the learned controller with), computed on a worker thread; the table
-  // fills in when they are done.
-  void computeReferences();
-  bool referencesPending() const { return referencesJob_.valid(); }
-  QLabel* referencesTable() const { return references_; }
+  // The references panel (none, the reflex, the oracle on the steering schedule).
+  ReferencesPanel* references() const { return references_; }
   // Applies the setup panel (network shape, periods, initialisation, error injection): a new
   // session, or the error to show with nothing changed.
   QString applySetup();
@@ -118,7 +113,6 @@ class MainWindow : public QMainWindow {
   void attachReaders();
   void advanceStage();
   void markSettingsChange(const QString& text);
-  void showReferences();
 
   ExperimentConfig config_;
   std::unique_ptr<EngineSession> session_;
@@ -142,9 +136,7 @@ class MainWindow : public QMainWindow {
   QLineEdit *boardAddress_ = nullptr, *keyFile_ = nullptr;
   QGroupBox* pushesBox_ = nullptr;
   QLabel *parameterMessage_ = nullptr, *status_ = nullptr, *stage_ = nullptr, *recordLabel_ = nullptr;
-  QLabel* references_ = nullptr;
-  std::future<References> referencesJob_;
-  bool referencesStale_ = false;
+  ReferencesPanel* references_ = nullptr;
   QPushButton *startButton_ = nullptr, *pauseButton_ = nullptr, *stopButton_ = nullptr;
   QMenu* recentMenu_ = nullptr;
   SetupEditors setup_;

@@ -15,6 +15,7 @@
 #include <QLineEdit>
 #include <thread>
 #include "app/workbench/main_window.h"
+#include "app/workbench/references_panel.h"
 #include "engine/network_file.h"
 #include "plant/board_server.h"
 #include "plant/link_plant.h"
@@ -43,15 +44,15 @@ class WorkbenchTest : public QObject {
     w.setPromptOnClose(false);
     w.show();
     QVERIFY(QTest::qWaitForWindowExposed(&w));
-    QCOMPARE(w.referencesTable()->text(), QString("not computed"));
-    w.computeReferences();
-    QVERIFY(w.referencesPending());
-    QTRY_VERIFY_WITH_TIMEOUT(w.referencesTable()->text().contains("oracle"), 60000);
-    const QString table = w.referencesTable()->text();
+    QCOMPARE(w.references()->table()->text(), QString("not computed"));
+    w.references()->compute();
+    QVERIFY(w.references()->pending());
+    QTRY_VERIFY_WITH_TIMEOUT(w.references()->table()->text().contains("oracle"), 60000);
+    const QString table = w.references()->table()->text();
     QVERIFY2(table.contains("<td>none</td>") && table.contains("<td>reflex</td>") &&
                  table.contains("<td>oracle</td>"),
              qPrintable(table));
-    QVERIFY(!w.referencesPending());
+    QVERIFY(!w.references()->pending());
   }
 
   void startsStopsAndPlotsReceiveData() {

@@ -1,0 +1,43 @@
+// The workbench's references panel: the experiment's references on its steering schedule
+// (none, the reflex, the oracle: what robian run compares the learned controller with),
+// computed on a worker thread by run_references and shown as a table when done. It polls the
+// job on a timer of its own, so the GUI thread never waits for it.
+#pragma once
+
+#include <QGroupBox>
+#include <future>
+
+#include "engine/runtime/experiment.h"
+#include "engine/runtime/references.h"
+
+class QLabel;
+class QTimer;
+
+namespace robian {
+
+class ReferencesPanel : public QGroupBox {
+  Q_OBJECT
+
+ public:
+  ReferencesPanel(const ExperimentConfig& config, QWidget* parent = nullptr);
+  ~ReferencesPanel() override;
+
+  // A new experiment to compute for (the setup changed), and whether its plant is the
+  // simulated torso (over the link the pushes are people's: no references). A job under way
+  // keeps its own copy.
+  void setExperiment(const ExperimentConfig& config, bool simulated);
+  void compute();
+  bool pending() const { return job_.valid(); }
+  QLabel* table() const { return table_; }
+
+ private:
+  void poll();
+
+  ExperimentConfig config_;
+  bool simulated_ = true, stale_ = false;
+  QLabel* table_ = nullptr;
+  QTimer* timer_ = nullptr;
+  std::future<References> job_;
+};
+
+}  // namespace robian
