@@ -2,22 +2,30 @@
 
 #include <cmath>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "engine/format.h"
 
 namespace robian {
 
 nlohmann::json parse_json(std::string_view text) {
-  const auto bounded = [](int depth, nlohmann::json::parse_event_t event, nlohmann::json&) {
-    if ((event == nlohmann::json::parse_event_t::object_start ||
-         event == nlohmann::json::parse_event_t::array_start) &&
-        depth >= kMaxJsonDepth)
+  using Event = nlohmann::json::parse_event_t;
+  // The keys seen in each open object, innermost last: a key given twice is an error (the
+  // JSON library would keep the last one silently).
+  std::vector<std::set<std::string>> keys;
+  const auto checked = [&keys](int depth, Event event, nlohmann::json& parsed) {
+    if ((event == Event::object_start || event == Event::array_start) && depth >= kMaxJsonDepth)
       throw std::invalid_argument(cat("nested deeper than ", kMaxJsonDepth, " levels"));
+    if (event == Event::object_start) keys.emplace_back();
+    if (event == Event::object_end && !keys.empty()) keys.pop_back();
+    if (event == Event::key && !keys.empty() && !keys.back().insert(parsed.get<std::string>()).second)
+      throw std::invalid_argument(cat("key \"", parsed.get<std::string>(), "\" given twice in one object"));
     return true;
   };
-  return nlohmann::json::parse(text.begin(), text.end(), bounded);
+  return nlohmann::json::parse(text.begin(), text.end(), checked);
 }
 
 ConfigReader::Json ConfigReader::load(const std::filesystem::path& path) {

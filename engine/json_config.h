@@ -17,8 +17,9 @@ namespace robian {
 
 // Parses JSON text, refusing documents nested deeper than kMaxJsonDepth (arrays and objects):
 // no file of ours needs more than a few levels, and a deeply nested one would exhaust the stack
-// of every code that walks it recursively (printing it, for one). Throws std::invalid_argument
-// for the depth, nlohmann's exceptions for syntax.
+// of every code that walks it recursively (printing it, for one); and refusing a key given
+// twice in one object, which would otherwise keep its last value silently. Throws
+// std::invalid_argument for either, nlohmann's exceptions for syntax.
 constexpr int kMaxJsonDepth = 64;
 nlohmann::json parse_json(std::string_view text);
 

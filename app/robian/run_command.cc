@@ -78,14 +78,16 @@ int run_run(const RunOptions& o) {
   options.eta = o.eta;
   options.window = o.window;
   options.learn_s = o.learn_seconds;
-  if (o.eta && !(*o.eta > 0)) throw std::invalid_argument(cat("--eta ", *o.eta, ": must be > 0"));
+  // The same ranges as the experiment file's (docs/experiment.md).
+  if (o.eta && !(*o.eta > 0 && *o.eta <= 1e3))
+    throw std::invalid_argument(cat("--eta ", *o.eta, ": must be > 0 and at most 1e3"));
   if (o.window && *o.window < 1) throw std::invalid_argument(cat("--window ", *o.window, ": must be >= 1"));
-  if (o.learn_seconds && !(*o.learn_seconds > 0))
-    throw std::invalid_argument(cat("--learn-seconds ", *o.learn_seconds, ": must be > 0"));
-  if (o.steer_seconds && !(*o.steer_seconds > 0))
-    throw std::invalid_argument(cat("--steer-seconds ", *o.steer_seconds, ": must be > 0"));
-  if (o.stand_seconds && !(*o.stand_seconds >= 0))
-    throw std::invalid_argument(cat("--stand-seconds ", *o.stand_seconds, ": must be >= 0"));
+  if (o.learn_seconds && !(*o.learn_seconds > 0 && *o.learn_seconds <= 1e5))
+    throw std::invalid_argument(cat("--learn-seconds ", *o.learn_seconds, ": must be > 0 and at most 1e5"));
+  if (o.steer_seconds && !(*o.steer_seconds > 0 && *o.steer_seconds <= 1e5))
+    throw std::invalid_argument(cat("--steer-seconds ", *o.steer_seconds, ": must be > 0 and at most 1e5"));
+  if (o.stand_seconds && !(*o.stand_seconds >= 0 && *o.stand_seconds <= 1e5))
+    throw std::invalid_argument(cat("--stand-seconds ", *o.stand_seconds, ": must be >= 0 and at most 1e5"));
   options.steer_s = o.steer_seconds;
   options.stand_s = o.stand_seconds;
   if (o.error_mode) options.error_mode = parse_error_mode(*o.error_mode);

@@ -97,6 +97,11 @@ TEST_F(RunCli, BadOptionsAndFilesAreNamedAndNothingRuns) {
       {"run --config " + kConfig + " --out " + path("x") + " --network " + path("missing.json"),
        "missing.json", 1},
       {"run --out " + path("x"), "--config", 106},
+      // The file's ranges hold for the options too.
+      {"run --config " + kConfig + " --out " + path("x") + " --eta 1e308",
+       "--eta 1e+308: must be > 0 and at most 1e3", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --learn-seconds 1e12", "--learn-seconds 1e+12",
+       1},
       // Seeds are whole numbers of at most 2^53, never wrapped.
       {"run --config " + kConfig + " --out " + path("x") + " --seed -1", "a seed is a whole number", 105},
       {"run --config " + kConfig + " --out " + path("x") + " --seed 18446744073709551616",

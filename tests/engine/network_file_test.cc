@@ -228,6 +228,14 @@ TEST(JsonDepth, DeeplyNestedDocumentsAreRefusedWithTheFileNamed) {
     EXPECT_NE(std::string(e.what()).find("nested deeper than 64 levels"), std::string::npos) << e.what();
   }
   std::filesystem::remove(path);
+  // A key given twice in one object (at any depth) is refused; the same key in two objects is not.
+  try {
+    parse_json(R"({"a": {"b": 1, "c": 2, "b": 3}})");
+    ADD_FAILURE() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("key \"b\" given twice"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(parse_json(R"({"a": {"b": 1}, "c": {"b": 2}, "d": [{"b": 1}, {"b": 2}]})"));
   // 64 levels are fine.
   EXPECT_NO_THROW(parse_json(std::string(63, '[') + std::string(63, ']')));
   EXPECT_THROW(parse_json(std::string(65, '[') + std::string(65, ']')), std::invalid_argument);
