@@ -1,7 +1,6 @@
 #include "engine/runtime/experiment.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -12,6 +11,7 @@
 
 #include "engine/format.h"
 #include "engine/json_config.h"
+#include "engine/monotonic_clock.h"
 #include "engine/runtime/force_stats.h"
 #include "engine/runtime/references.h"
 #include "plant/ode_torso.h"
@@ -19,11 +19,6 @@
 
 namespace robian {
 namespace {
-
-double wall_now() {
-  using namespace std::chrono;
-  return duration<double>(steady_clock::now().time_since_epoch()).count();
-}
 
 // The CSV trace: one row per propagation step (docs/experiment.md).
 class TraceWriter {
@@ -133,8 +128,6 @@ struct ControllerRun {
   }
 };
 
-// A reference controller on the steering schedule: always lockstep, called at the sensor rate
-// (the reflex acts once per propagation period, as the network does).
 // The plant of a learned-controller run: a fresh ODE torso each time, or the options' (a board
 // over the link), made once and kept for every stage: a board has one session, and its torso
 // is the robot's, never fresh.
@@ -493,7 +486,7 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   ExperimentReport report;
   report.realtime = options.realtime;
   report.steer_only = options.steer_network.has_value();
-  const double start = wall_now();
+  const double start = monotonic_s();
   TraceWriter trace(options.trace_csv);
 
   // Every schedule is drawn (and so checked) before anything runs.
@@ -517,7 +510,7 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   if (!references) c.compare_mode.reset();
   std::exception_ptr reference_error, primary_error;
   std::optional<ModeRun> compared, primary;
-  const double section_start = wall_now();
+  const double section_start = monotonic_s();
   {
     // The reference thread designs the reflex and runs it and the oracle; this thread runs the
     // learned controller, then none: about the same time each.
@@ -542,7 +535,7 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
       primary_error = std::current_exception();
     }
   }  // joined
-  const double section_wall = wall_now() - section_start;
+  const double section_wall = monotonic_s() - section_start;
   for (const auto& e : {primary_error, reference_error})
     if (e) std::rethrow_exception(e);
   // The compared mode afterwards, always in lockstep, so that it does not share the CPU with
@@ -558,7 +551,7 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   // (the reflex's design included).
   report.simulated_s = primary->simulated_s + (references ? 3.0 * c.steer_s : 0.0);
   report.wall_s = section_wall;
-  report.total_wall_s = wall_now() - start;
+  report.total_wall_s = monotonic_s() - start;
   return report;
 }
 

@@ -1,34 +1,13 @@
 #include "engine/runtime/references.h"
 
-#include <chrono>
 #include <cmath>
 
+#include "engine/monotonic_clock.h"
 #include "engine/runtime/force_stats.h"
 #include "plant/ode_torso.h"
 #include "plant/reference_controllers.h"
 
 namespace robian {
-
-namespace {
-
-template <typename Controller>
-ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso, Controller&& controller);
-
-double wall_now() {
-  using namespace std::chrono;
-  return duration<double>(steady_clock::now().time_since_epoch()).count();
-}
-
-}  // namespace
-
-ForceFigures run_on_steering(const ExperimentConfig& c, const TorsoConfig& torso,
-                             const std::function<Command(const Measurement&)>& controller) {
-  struct Wrapped {
-    const std::function<Command(const Measurement&)>& f;
-    Command command(const Measurement& m) const { return f(m); }
-  };
-  return run_reference(c, torso, Wrapped{controller});
-}
 
 namespace {
 
@@ -50,6 +29,15 @@ ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso, 
 
 }  // namespace
 
+ForceFigures run_on_steering(const ExperimentConfig& c, const TorsoConfig& torso,
+                             const std::function<Command(const Measurement&)>& controller) {
+  struct Wrapped {
+    const std::function<Command(const Measurement&)>& f;
+    Command command(const Measurement& m) const { return f(m); }
+  };
+  return run_reference(c, torso, Wrapped{controller});
+}
+
 PushScheduleConfig learning_schedule(const ExperimentConfig& c) {
   PushScheduleConfig s = c.pushes;
   s.length_s = c.stand_s + c.learn_s;  // the schedule's clock starts with the stand
@@ -66,14 +54,14 @@ PushScheduleConfig steering_schedule(const ExperimentConfig& c) {
 
 References run_references(const ExperimentConfig& c, ReferenceRuns runs) {
   References out;
-  const double t0 = wall_now();
+  const double t0 = monotonic_s();
   const TorsoConfig torso = experiment_torso(c);
   const PushScheduleConfig learning = learning_schedule(c);
   ReflexOptions reflex_options = c.reflex;
   reflex_options.period_s = c.schedule.propagation_period_s();
   out.reflex_design =
       design_reflex(torso, PushSchedule(learning).pushes(), learning.length_s, reflex_options);
-  out.design_wall_s = wall_now() - t0;
+  out.design_wall_s = monotonic_s() - t0;
   const std::vector<Push> steering = PushSchedule(steering_schedule(c)).pushes();
   OracleController oracle(torso, steering);
   out.oracle_certified = true;
@@ -88,7 +76,7 @@ References run_references(const ExperimentConfig& c, ReferenceRuns runs) {
   out.oracle = run_reference(c, streamed, oracle);
   if (runs.onset_oracle)
     out.onset_oracle = run_reference(c, streamed, OracleController(torso, steering, 0.0));
-  out.wall_s = wall_now() - t0;
+  out.wall_s = monotonic_s() - t0;
   return out;
 }
 
