@@ -70,6 +70,13 @@ void TdbpttLearner::prepare_slot(int s) {
   kept_driven_w_[s].topLeftCorner(d_, d_) = kept_[s].weights().bottomRightCorner(d_, d_);
 }
 
+void TdbpttLearner::set_loop_model(const LoopModel& model) {
+  model.validate(spec_.topology);
+  loop_ = model;
+  lambda_.setZero(spec_.topology.inputs, max_window_);
+  closed_loop_ = true;
+}
+
 void TdbpttLearner::set_settings(const LearnerSettings& settings) {
   settings.validate(spec_, max_window_);
   settings_ = settings;
@@ -130,7 +137,19 @@ LearnOutcome TdbpttLearner::backpropagate_costs() {
     // eq. 15: Z = Z^1 + Z^3 (carried from step i+1) + Z^2 = dt * e on the outputs (B2).
     for (int b = 0; b < rows; b += kLanes)
       for (int l = 0; l < kLanes; ++l) z[b + l] = carry[b + l];
-    for (int j = 0; j < m; ++j) z[first_out + j] += dt * e[j];
+    if (closed_loop_) {
+      // Z^2 through the plant: output j at step i moves input u at steps i+1+l, whose whole
+      // cost dE/du (its own and through the network after) the later columns already hold.
+      const int lags = std::min(loop_.lags, window_ - 1 - i);
+      for (int j = 0; j < m; ++j) {
+        double sum = 0.0;
+        for (int l = 0; l < lags; ++l)
+          sum += loop_.response.col(j * loop_.lags + l).dot(lambda_.col(i + 1 + l));
+        z[first_out + j] += sum;
+      }
+    } else {
+      for (int j = 0; j < m; ++j) z[first_out + j] += dt * e[j];
+    }
     // Z_k S_k f'(x_k), the factor eq. 12, 13 and B1 share; f' from the stored f(x).
     for (int b = 0; b < rows; b += kLanes)
       for (int l = 0; l < kLanes; ++l) {
@@ -138,6 +157,12 @@ LearnOutcome TdbpttLearner::backpropagate_costs() {
         const double fprime = tanh ? 1.0 - f[j] * f[j] : f[j] * (1.0 - f[j]);
         delta[j] = z[j] * s[j] * fprime;
       }
+    if (closed_loop_) {
+      // dE/du(i): the input's own cost, and what it does to the driven neurons at step i (eq. 6).
+      const int k = spec_.topology.inputs;
+      lambda_.col(i).noalias() = kept_[step_slot_[i]].weights().topRightCorner(k, d) * delta_.col(i).head(d);
+      lambda_.col(i).array() += dt * loop_.input_cost.array() * y_prev_.col(i).head(k).array();
+    }
     if (i == 0) break;
 
     // B1: sum_k Z_k(t) S_k f'(x_k) w_jk, through the weights of the step that consumed
@@ -207,6 +232,10 @@ void TdbpttLearner::compute_gradient() {
       }
     // y_prev has d driven rows (no padding): a plain loop.
     for (int j = 0; j < d; ++j) grad_tau[j] -= s[j] * s[j] * z[j] * (f[j] - y_prev[j]);
+    if (closed_loop_) {  // the model's cost on the measured inputs
+      for (int j = 0; j < k; ++j) loss += 0.5 * loop_.input_cost[j] * y_prev_(j, i) * y_prev_(j, i);
+      continue;
+    }
     // The outputs the step produced, y = S f + (1 - S) y(t-1) (eq. 8), weighted by e.
     for (int j = 0; j < m; ++j) {
       const int o = d - m + j;

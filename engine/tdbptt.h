@@ -14,6 +14,11 @@
 // produced it (the learner keeps the recent sets it made); assuming one constant set along
 // the window makes the gradient blow up (Scesa et al., ICANN 2006).
 //
+// With a loop model (engine/loop_model.h) the learner is in the closed-loop mode: E is the
+// model's quadratic cost on the measured inputs, and stage B adds to each output's Z the path
+// through the plant to the later inputs and on through the network again; the injected errors
+// are then unused.
+//
 // The learner owns the parameters' evolution: it starts from a set, and each applied update
 // makes the next version. Every stage allocates nothing and never throws; the constructor and
 // set_settings() throw std::invalid_argument on bad settings.
@@ -26,6 +31,7 @@
 
 #include "engine/ctrnn.h"
 #include "engine/history.h"
+#include "engine/loop_model.h"
 
 namespace robian {
 
@@ -73,6 +79,12 @@ class TdbpttLearner {
   // The newest parameter set: what propagation should use, tagged with version().
   const Parameters& parameters() const { return kept_[slot(version_)]; }
   std::uint64_t version() const { return version_; }
+  // Switches to the closed-loop mode with this model (validated; throws and changes nothing if
+  // it does not fit). Allocates: call it before learning starts, not from a real-time task.
+  void set_loop_model(const LoopModel& model);
+  bool closed_loop() const { return closed_loop_; }
+  const LoopModel& loop_model() const { return loop_; }
+
   // Replaces the parameters (network reset or load) as a new version; validates first.
   void reset_parameters(const Parameters& p);
 
@@ -130,6 +142,11 @@ class TdbpttLearner {
   Eigen::MatrixXd delta_;              // Z_j(t) S_j f'(x_j): shared by eq. 12, 13 and B1
   Eigen::VectorXd carry_;              // Z^1 + Z^3 flowing to the step before (rows_)
   Eigen::VectorXd grad_b_, grad_tau_;  // padded accumulators (rows_)
+  // The closed-loop mode: the model, and dE/du_i(t) of every photographed input (inputs x max_window).
+  LoopModel loop_;
+  bool closed_loop_ = false;
+  Eigen::MatrixXd lambda_;
+
   Parameters gradient_;
   Parameters candidate_;  // stage D's result before it is published
   double loss_ = 0.0;

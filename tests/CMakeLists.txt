@@ -10,6 +10,7 @@ function(robian_test name)
 endfunction()
 
 robian_test(engine_tests
+  engine/closed_loop_test.cc
   engine/ctrnn_test.cc
   engine/error_signal_test.cc
   engine/learning_test.cc
