@@ -58,8 +58,20 @@ void InitRanges::validate(double dt) const {
   };
   check("weight", weight_min, weight_max);
   check("bias", bias_min, bias_max);
+  if (!(std::isfinite(gain) && gain >= 0.0))
+    throw std::invalid_argument(cat("gain must be >= 0, got ", gain));
   if (!(std::isfinite(tau_max) && tau_max > dt))
     throw std::invalid_argument(cat("tau_max must be > dt = ", dt, ", got ", tau_max));
+  if (!(std::isfinite(tau_min) && tau_min >= 0.0 && tau_min <= tau_max))
+    throw std::invalid_argument(cat("tau_min must be in [0, tau_max = ", tau_max, "], got ", tau_min));
+}
+
+std::string_view to_string(InitRule rule) { return rule == InitRule::kTable3 ? "table3" : "scaled"; }
+
+InitRule parse_init_rule(std::string_view name) {
+  if (name == "table3") return InitRule::kTable3;
+  if (name == "scaled") return InitRule::kScaled;
+  throw std::invalid_argument(cat("unknown initialisation rule \"", name, "\" (expected table3 or scaled)"));
 }
 
 namespace {
@@ -76,18 +88,24 @@ Parameters initial_parameters(const NetworkSpec& spec, const InitRanges& ranges,
   std::mt19937_64 rng(seed);
   auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * unit_uniform(rng); };
 
+  const bool scaled = ranges.rule == InitRule::kScaled;
+  const double spread = ranges.gain / std::sqrt(static_cast<double>(n));
+  const double w_lo = scaled ? -spread : ranges.weight_min, w_hi = scaled ? spread : ranges.weight_max;
+  const double tau_lo = std::max(ranges.tau_min, spec.dt);
   Parameters p(n);
   auto w = p.weights();
   for (int j = k; j < n; ++j)
-    for (int i = 0; i < n; ++i) w(i, j) = uniform(ranges.weight_min, ranges.weight_max);
+    for (int i = 0; i < n; ++i) w(i, j) = uniform(w_lo, w_hi);
   for (int j = 0; j < n; ++j) {
     if (j < k) {
       p.tau()[j] = spec.dt;
       continue;
     }
     p.bias()[j] = uniform(ranges.bias_min, ranges.bias_max);
-    // ]dt, tau_max]: 1 - u lies in ]0, 1].
-    p.tau()[j] = spec.dt + (ranges.tau_max - spec.dt) * (1.0 - unit_uniform(rng));
+    // ]tau_lo, tau_max]: 1 - u lies in ]0, 1].
+    const double u = 1.0 - unit_uniform(rng);
+    p.tau()[j] =
+        scaled ? tau_lo * std::pow(ranges.tau_max / tau_lo, u) : tau_lo + (ranges.tau_max - tau_lo) * u;
   }
   return p;
 }

@@ -83,18 +83,33 @@ class Parameters {
 // Throws std::invalid_argument naming the first offending entry.
 void validate_parameters(const NetworkSpec& spec, const Parameters& p);
 
+// How the initial parameters are drawn, every entry independently.
+enum class InitRule {
+  // Table III: weights uniform in [weight_min, weight_max], T_j uniform in ]tau_min, tau_max].
+  kTable3,
+  // Ours, the generic start (docs/engine.md): weights uniform in +-gain / sqrt(n), n the neurons
+  // every driven neuron sums over (eq. 6), so that x_j has the same spread whatever the
+  // topology; T_j log-uniform in [tau_min, tau_max], as many slow neurons as fast ones.
+  kScaled,
+};
+std::string_view to_string(InitRule rule);
+InitRule parse_init_rule(std::string_view name);  // "table3" or "scaled"; throws otherwise
+
 // Initial parameter ranges; defaults per Table III. The table is silent on biases: we draw
 // them from [-1, 1].
 struct InitRanges {
-  double weight_min = -5.0, weight_max = 5.0;
+  InitRule rule = InitRule::kTable3;
+  double weight_min = -5.0, weight_max = 5.0;  // kTable3
+  double gain = 1.0;                           // kScaled
   double bias_min = -1.0, bias_max = 1.0;
-  double tau_max = 1.0;  // T_j is drawn from ]dt, tau_max]
+  double tau_min = 0.0;  // T_j >= max(tau_min, dt); Table III's draw is from ]dt, tau_max]
+  double tau_max = 1.0;
   void validate(double dt) const;
 };
 
-// Table III initialisation from a seed. The draw uses our own mapping of std::mt19937_64's
-// raw output, so the same seed gives the same network on every standard library.
-// Weights into input neurons are 0, input neurons' bias 0 and tau dt.
+// The initialisation from a seed, by ranges.rule. The draw uses our own mapping of
+// std::mt19937_64's raw output, so the same seed gives the same network on every standard
+// library. Weights into input neurons are 0, input neurons' bias 0 and tau dt.
 Parameters initial_parameters(const NetworkSpec& spec, const InitRanges& ranges, std::uint64_t seed);
 
 // Caller-owned workspace of one propagation step.

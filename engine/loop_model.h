@@ -5,8 +5,12 @@
 //
 // The model is linear and time-invariant, a finite impulse response per (input, output) pair:
 //   d u_i(t + 1 + l) / d y_j(t) = response(i, j * lags + l),   l = 0 .. lags - 1,
-// with u_i(t) the input neuron i clamped at step t and y_j(t) the output j produced at step t.
-// The window's cost is a quadratic on the inputs, E = sum_t dt sum_i (q_i / 2) u_i(t)^2.
+// with u_i(t) the input neuron i clamped at step t and y_j(t) the output j produced at step t;
+// and the same for the loop's cost signals c_k(t), one per output, which need not be inputs
+// (the stored state's error slot carries them: History::errors in this mode):
+//   d c_k(t + 1 + l) / d y_j(t) = signal_response(k, j * lags + l).
+// The window's cost is a quadratic on both,
+//   E = sum_t dt [ sum_k (r_k / 2) c_k(t)^2 + sum_i (q_i / 2) u_i(t)^2 ].
 // Only the derivatives come from the model: the forward pass, and so every u, f(x) and y in
 // the backward pass, is the measured trajectory (Abbeel, Quigley and Ng, 2006).
 #pragma once
@@ -22,8 +26,10 @@ namespace robian {
 
 struct LoopModel {
   int lags = 0;
-  Eigen::MatrixXd response;    // inputs x (outputs * lags)
-  Eigen::VectorXd input_cost;  // q_i >= 0, one per input
+  Eigen::MatrixXd response;         // inputs x (outputs * lags)
+  Eigen::MatrixXd signal_response;  // outputs x (outputs * lags)
+  Eigen::VectorXd input_cost;       // q_i >= 0, one per input
+  Eigen::VectorXd signal_cost;      // r_k >= 0, one per signal
 
   // Throws std::invalid_argument naming what does not fit the topology or is not finite.
   void validate(const Topology& t) const {
@@ -32,14 +38,23 @@ struct LoopModel {
     if (response.rows() != t.inputs || response.cols() != static_cast<Eigen::Index>(t.outputs) * lags)
       throw std::invalid_argument(cat("loop model: response is ", response.rows(), " x ", response.cols(),
                                       ", the network needs ", t.inputs, " x ", t.outputs * lags));
-    if (input_cost.size() != t.inputs)
-      throw std::invalid_argument(
-          cat("loop model: ", input_cost.size(), " input costs for ", t.inputs, " inputs"));
-    if (!response.allFinite()) throw std::invalid_argument("loop model: the response has a non-finite entry");
-    for (int i = 0; i < t.inputs; ++i)
-      if (!(input_cost[i] >= 0) || !std::isfinite(input_cost[i]))
-        throw std::invalid_argument(
-            cat("loop model: input_cost[", i, "] = ", input_cost[i], ": must be >= 0"));
+    if (signal_response.rows() != t.outputs || signal_response.cols() != response.cols())
+      throw std::invalid_argument(cat("loop model: signal_response is ", signal_response.rows(), " x ",
+                                      signal_response.cols(), ", the network needs ", t.outputs, " x ",
+                                      t.outputs * lags));
+    if (input_cost.size() != t.inputs || signal_cost.size() != t.outputs)
+      throw std::invalid_argument(cat("loop model: ", input_cost.size(), " input costs and ",
+                                      signal_cost.size(), " signal costs for ", t.inputs, " inputs and ",
+                                      t.outputs, " outputs"));
+    if (!response.allFinite() || !signal_response.allFinite())
+      throw std::invalid_argument("loop model: a response has a non-finite entry");
+    auto check = [](const Eigen::VectorXd& cost, const char* what) {
+      for (Eigen::Index i = 0; i < cost.size(); ++i)
+        if (!(cost[i] >= 0) || !std::isfinite(cost[i]))
+          throw std::invalid_argument(cat("loop model: ", what, "[", i, "] = ", cost[i], ": must be >= 0"));
+    };
+    check(input_cost, "input_cost");
+    check(signal_cost, "signal_cost");
   }
 };
 

@@ -16,6 +16,14 @@ constexpr int kSmallDriven = 32;
 
 }  // namespace
 
+std::string_view to_string(StepRule rule) { return rule == StepRule::kGradient ? "gradient" : "normalized"; }
+
+StepRule parse_step_rule(std::string_view name) {
+  if (name == "gradient") return StepRule::kGradient;
+  if (name == "normalized") return StepRule::kNormalized;
+  throw std::invalid_argument(cat("unknown step rule \"", name, "\" (expected gradient or normalized)"));
+}
+
 void LearnerSettings::validate(const NetworkSpec& spec, int max_window) const {
   if (!(std::isfinite(eta) && eta > 0.0))
     throw std::invalid_argument(cat("eta (learning step) must be a finite value > 0, got ", eta));
@@ -25,8 +33,12 @@ void LearnerSettings::validate(const NetworkSpec& spec, int max_window) const {
         cat("window W_T = ", window, " exceeds the learner's capacity of ", max_window, " stored states"));
   if (!(std::isfinite(clip_norm) && clip_norm >= 0.0))
     throw std::invalid_argument(cat("clip_norm must be >= 0 (0 disables clipping), got ", clip_norm));
+  if (!(beta1 >= 0.0 && beta1 < 1.0) || !(beta2 >= 0.0 && beta2 < 1.0))
+    throw std::invalid_argument(cat("beta1 and beta2 must be in [0, 1[, got ", beta1, " and ", beta2));
   if (!(tau_max >= spec.dt))  // also rejects NaN; +inf means no ceiling
     throw std::invalid_argument(cat("tau_max must be >= dt = ", spec.dt, ", got ", tau_max));
+  if (!(tau_min >= 0.0 && tau_min <= tau_max))
+    throw std::invalid_argument(cat("tau_min must be in [0, tau_max = ", tau_max, "], got ", tau_min));
 }
 
 TdbpttLearner::TdbpttLearner(const NetworkSpec& spec, const Parameters& initial,
@@ -63,6 +75,8 @@ TdbpttLearner::TdbpttLearner(const NetworkSpec& spec, const Parameters& initial,
   grad_tau_.setZero(rows_);
   gradient_ = Parameters(n);
   candidate_ = Parameters(n);
+  moment1_.setZero(n * n + 2 * n);
+  moment2_.setZero(n * n + 2 * n);
 }
 
 void TdbpttLearner::prepare_slot(int s) {
@@ -73,7 +87,18 @@ void TdbpttLearner::prepare_slot(int s) {
 void TdbpttLearner::set_loop_model(const LoopModel& model) {
   model.validate(spec_.topology);
   loop_ = model;
-  lambda_.setZero(spec_.topology.inputs, max_window_);
+  // The photograph grows by the model's lags (see photograph()).
+  const int columns = max_window_ + model.lags;
+  const int n = spec_.size();
+  y_prev_.setZero(n, columns);
+  f_.setZero(rows_, columns);
+  e_.setZero(spec_.topology.outputs, columns);
+  step_version_.assign(static_cast<std::size_t>(columns), 0);
+  step_slot_.assign(static_cast<std::size_t>(columns), 0);
+  s_.setZero(rows_, columns);
+  z_.setZero(rows_, columns);
+  delta_.setZero(rows_, columns);
+  lambda_.setZero(spec_.topology.inputs, columns);
   closed_loop_ = true;
 }
 
@@ -96,7 +121,10 @@ const Parameters* TdbpttLearner::find(std::uint64_t version) const {
 }
 
 bool TdbpttLearner::photograph(const History& history) {
-  const int w = settings_.window;
+  // In the closed-loop mode the W_T credited steps are followed by the model's lags, so that
+  // every credited output's cost is whole: the window's cost counts every force it causes
+  // (cutting the response would credit the push of a target change and not its pull-back).
+  const int w = settings_.window + (closed_loop_ ? loop_.lags : 0);
   if (history.size() < w) {
     window_ = 0;
     return false;
@@ -138,14 +166,20 @@ LearnOutcome TdbpttLearner::backpropagate_costs() {
     for (int b = 0; b < rows; b += kLanes)
       for (int l = 0; l < kLanes; ++l) z[b + l] = carry[b + l];
     if (closed_loop_) {
-      // Z^2 through the plant: output j at step i moves input u at steps i+1+l, whose whole
-      // cost dE/du (its own and through the network after) the later columns already hold.
-      const int lags = std::min(loop_.lags, window_ - 1 - i);
-      for (int j = 0; j < m; ++j) {
-        double sum = 0.0;
-        for (int l = 0; l < lags; ++l)
-          sum += loop_.response.col(j * loop_.lags + l).dot(lambda_.col(i + 1 + l));
-        z[first_out + j] += sum;
+      if (i < settings_.window) {
+        // Z^2 through the plant: output j at step i moves input u at steps i+1+l, whose whole
+        // cost dE/du (its own and through the network after) the later columns already hold.
+        const int lags = loop_.lags;  // i + lags < window_: the photograph holds them
+        for (int j = 0; j < m; ++j) {
+          double sum = 0.0;
+          for (int l = 0; l < lags; ++l) {
+            const int c = j * loop_.lags + l, later = i + 1 + l;
+            sum += loop_.response.col(c).dot(lambda_.col(later));
+            for (int q = 0; q < m; ++q)
+              sum += loop_.signal_response(q, c) * dt * loop_.signal_cost[q] * e_(q, later);
+          }
+          z[first_out + j] += sum;
+        }
       }
     } else {
       for (int j = 0; j < m; ++j) z[first_out + j] += dt * e[j];
@@ -232,8 +266,9 @@ void TdbpttLearner::compute_gradient() {
       }
     // y_prev has d driven rows (no padding): a plain loop.
     for (int j = 0; j < d; ++j) grad_tau[j] -= s[j] * s[j] * z[j] * (f[j] - y_prev[j]);
-    if (closed_loop_) {  // the model's cost on the measured inputs
+    if (closed_loop_) {  // the model's cost on the measured signals and inputs
       for (int j = 0; j < k; ++j) loss += 0.5 * loop_.input_cost[j] * y_prev_(j, i) * y_prev_(j, i);
+      for (int j = 0; j < m; ++j) loss += 0.5 * loop_.signal_cost[j] * e[j] * e[j];
       continue;
     }
     // The outputs the step produced, y = S f + (1 - S) y(t-1) (eq. 8), weighted by e.
@@ -272,7 +307,22 @@ LearnOutcome TdbpttLearner::update(LearnReport* report) {
 
   // eq. 10 into a candidate, published as the next version only if all of it is sound.
   const Parameters& now = parameters();
-  if (everything) {
+  if (ls.step_rule == StepRule::kNormalized) {
+    // The moments see the (clipped) gradient; the kinds not learnt keep a zero step.
+    const double c = clip ? ls.clip_norm / norm : 1.0;
+    moment1_ = ls.beta1 * moment1_ + (1.0 - ls.beta1) * c * g.flat();
+    moment2_ = ls.beta2 * moment2_ + (1.0 - ls.beta2) * (c * g.flat()).cwiseAbs2();
+    ++moment_updates_;
+    const double k1 = 1.0 - std::pow(ls.beta1, static_cast<double>(moment_updates_));
+    const double k2 = 1.0 - std::pow(ls.beta2, static_cast<double>(moment_updates_));
+    constexpr double kEps = 1e-12;
+    candidate_.flat() =
+        now.flat().array() - ls.eta * (moment1_.array() / k1) / ((moment2_.array() / k2).sqrt() + kEps);
+    if (!ls.learn_weights) candidate_.weights() = now.weights();
+    if (!ls.learn_bias) candidate_.bias() = now.bias();
+    if (!ls.learn_tau) candidate_.tau() = now.tau();
+    // Entries that do not exist (into the inputs) have zero moments: 0 / eps keeps them 0.
+  } else if (everything) {
     candidate_.flat() = now.flat() - step * g.flat();
   } else {
     candidate_.flat() = now.flat();
@@ -281,7 +331,8 @@ LearnOutcome TdbpttLearner::update(LearnReport* report) {
     if (ls.learn_tau) candidate_.tau() -= step * g.tau();
   }
   // T_j >= dt keeps S_j in ]0, 1] (eq. 7); inputs' entries are unused and left alone.
-  candidate_.tau().tail(d_) = candidate_.tau().tail(d_).cwiseMax(spec_.dt).cwiseMin(ls.tau_max);
+  candidate_.tau().tail(d_) =
+      candidate_.tau().tail(d_).cwiseMax(std::max(spec_.dt, ls.tau_min)).cwiseMin(ls.tau_max);
   // The step itself may overflow: x * 0 is 0 for every finite x and NaN otherwise.
   if (std::isnan((candidate_.flat().array() * 0.0).sum())) return reject();
 

@@ -17,7 +17,9 @@
 // With a loop model (engine/loop_model.h) the learner is in the closed-loop mode: E is the
 // model's quadratic cost on the measured inputs, and stage B adds to each output's Z the path
 // through the plant to the later inputs and on through the network again; the injected errors
-// are then unused.
+// are then unused. The photograph then holds W_T credited steps and the model's lags after them,
+// so that each credited output is charged every later cost it causes; the lags' own outputs
+// are not credited (their consequences fall beyond the photograph).
 //
 // The learner owns the parameters' evolution: it starts from a set, and each applied update
 // makes the next version. Every stage allocates nothing and never throws; the constructor and
@@ -27,6 +29,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <string_view>
 #include <vector>
 
 #include "engine/ctrnn.h"
@@ -35,14 +38,29 @@
 
 namespace robian {
 
+// How stage D turns the gradient into a step.
+enum class StepRule {
+  kGradient,  // eq. 10: theta -= eta * grad
+  // Ours: each parameter's step normalised by running moments of its gradient (Adam: Kingma
+  // and Ba, 2015), theta -= eta * m / (sqrt(v) + eps); a step is then at most about eta per
+  // parameter whatever the gradient's scale, which differs by orders of magnitude between
+  // weights, biases and time constants, and between a push and a quiet stretch.
+  kNormalized,
+};
+std::string_view to_string(StepRule rule);
+StepRule parse_step_rule(std::string_view name);  // "gradient" or "normalized"; throws otherwise
+
 struct LearnerSettings {
-  double eta = 0.001;      // learning step eta (eq. 10; Table III)
-  int window = 10;         // W_T, stored states back-propagated through (Table III)
-  double clip_norm = 0.0;  // clip the gradient's 2-norm to this; 0 disables
+  double eta = 0.001;  // learning step eta (eq. 10; Table III)
+  StepRule step_rule = StepRule::kGradient;
+  double beta1 = 0.9, beta2 = 0.999;  // kNormalized: the moments' forgetting factors, in [0, 1[
+  int window = 10;                    // W_T, stored states back-propagated through (Table III)
+  double clip_norm = 0.0;             // clip the gradient's 2-norm to this; 0 disables
   bool learn_weights = true;
   bool learn_bias = true;
   bool learn_tau = true;
   double tau_max = std::numeric_limits<double>::infinity();  // optional ceiling on T_j
+  double tau_min = 0.0;  // optional floor on T_j (dt is always one, eq. 7)
 
   // Throws std::invalid_argument naming the bad field. max_window is the learner's capacity.
   void validate(const NetworkSpec& spec, int max_window) const;
@@ -88,7 +106,7 @@ class TdbpttLearner {
   // Replaces the parameters (network reset or load) as a new version; validates first.
   void reset_parameters(const Parameters& p);
 
-  // Stage A. False if the history holds fewer than W_T steps.
+  // Stage A. False if the history holds fewer than W_T steps (W_T + lags in the closed-loop mode).
   [[nodiscard]] bool photograph(const History& history);
   // Stage B. kMissingParameters if a photographed step's version is no longer kept.
   [[nodiscard]] LearnOutcome backpropagate_costs();
@@ -148,7 +166,10 @@ class TdbpttLearner {
   Eigen::MatrixXd lambda_;
 
   Parameters gradient_;
-  Parameters candidate_;  // stage D's result before it is published
+  Parameters candidate_;
+  // kNormalized: the gradient's running first and second moments, and how many updates made them.
+  Eigen::VectorXd moment1_, moment2_;
+  std::uint64_t moment_updates_ = 0;  // stage D's result before it is published
   double loss_ = 0.0;
 
   std::uint64_t applied_ = 0, rejected_ = 0, missing_ = 0;

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "engine/format.h"
 #include "plant/linear_loop.h"
@@ -22,38 +23,116 @@ std::uint64_t bits(double v) {
 
 }  // namespace
 
-// The response of the period-mean force to a unit target held for one propagation period, in
-// the following periods, through the boards' linearised loop (plant/linear_loop.h: command
-// path, PD, the mass integrated as the plant integrates it), scaled so that s_0 = 1 (the
-// paper's signal is s = 1, 0, 0, ...). The masses cancel: each axis has the same loop. The
-// full response sums to zero: a target change moves impulse between periods, never adds it.
-std::array<double, 6> loop_sensitivity(const ControllerConfig& c) {
-  TorsoConfig loop_config;
-  loop_config.step_s = c.sensor_period_s;
-  loop_config.mass = {1.0, 1.0, 1.0};
-  loop_config.command_path = c.command_path;
-  loop_config.command_period_s = c.sensor_period_s * c.sensor_steps_per_propagation;
-  loop_config.actuator[0].bandwidth_hz = c.loop_bandwidth_hz;
-  loop_config.actuator[0].damping = c.loop_damping;
-  LinearAxisLoop loop(loop_config, 0);
+namespace {
+
+// The axis's loop (plant/linear_loop.h) on the controller's model, with the boards' command tick
+// at the propagation period; `period_force` and `period_position` get, for each period from the
+// one the target is held in, the period-mean m a and the end-of-period position.
+void pulse_response(const ControllerConfig& c, int axis, int periods, std::vector<double>& period_force,
+                    std::vector<double>& period_position) {
+  TorsoConfig model = c.loop_model;
+  model.command_period_s = model.step_s * c.sensor_steps_per_propagation;
+  LinearAxisLoop loop(model, axis);
   const int steps = c.sensor_steps_per_propagation;
-  std::array<double, 6> s{};
-  for (int period = 0; period < static_cast<int>(s.size()); ++period) {
+  period_force.assign(static_cast<std::size_t>(periods), 0.0);
+  period_position.assign(static_cast<std::size_t>(periods), 0.0);
+  for (int period = 0; period < periods; ++period) {
     double sum = 0.0;
     for (int i = 0; i < steps; ++i) sum += loop.step(period == 0 ? 1.0 : 0.0);
-    s[period] = sum / steps;
+    period_force[period] = sum / steps;
+    period_position[period] = loop.position();
   }
-  const double first = s[0];
-  for (double& value : s) value /= first;
+}
+
+// The axis's loop as the push estimate models it: with the motor's limits and the stops, to stay
+// with the plant when it saturates.
+LinearAxisLoop model_axis(const ControllerConfig& c, int axis) {
+  TorsoConfig model = c.loop_model;
+  model.command_period_s = model.step_s * c.sensor_steps_per_propagation;
+  return LinearAxisLoop(model, axis, true);
+}
+
+}  // namespace
+
+// The response of the period-mean force to a unit target held for one propagation period, in
+// the following periods, through the boards' linearised loop, scaled so that s_0 = 1 (the
+// paper's signal is s = 1, 0, 0, ...). The full response sums to zero: a target change moves
+// impulse between periods, never adds it.
+std::array<double, 6> loop_sensitivity(const ControllerConfig& c) {
+  std::vector<double> force, position;
+  pulse_response(c, 0, 6, force, position);
+  std::array<double, 6> s{};
+  for (int period = 0; period < 6; ++period) s[period] = force[period] / force[0];
   return s;
 }
 
-std::string_view to_string(ErrorMode mode) { return mode == ErrorMode::kPaper ? "paper" : "sensitivity"; }
+LoopModel closed_loop_model(const ControllerConfig& c) {
+  constexpr double kLongest_s = 2.0;
+  const int periods = std::max(1, static_cast<int>(std::lround(kLongest_s / c.spec.dt)));
+  std::array<std::vector<double>, 3> force, position;
+  int lags = 1;
+  for (int a = 0; a < 3; ++a) {
+    pulse_response(c, a, periods, force[a], position[a]);
+    // Keep the response until it has died out: every later entry below 1e-6 of its peak.
+    double peak_f = 0.0, peak_x = 0.0;
+    for (int l = 0; l < periods; ++l) {
+      peak_f = std::max(peak_f, std::abs(force[a][l]));
+      peak_x = std::max(peak_x, std::abs(position[a][l]));
+    }
+    for (int l = periods - 1; l >= 0; --l)
+      if (std::abs(force[a][l]) > 1e-6 * peak_f || std::abs(position[a][l]) > 1e-6 * peak_x) {
+        lags = std::max(lags, l + 1);
+        break;
+      }
+  }
+  const Topology& t = c.spec.topology;
+  LoopModel m;
+  m.lags = lags;
+  m.response = Eigen::MatrixXd::Zero(t.inputs, t.outputs * lags);
+  m.signal_response = Eigen::MatrixXd::Zero(t.outputs, t.outputs * lags);
+  for (int a = 0; a < 3; ++a)
+    for (int l = 0; l < lags; ++l) {
+      // output -> target y * stroke -> force / force_scale (the cost signal, and the input when
+      // it is the measured force; a push estimate does not move) and position / stroke.
+      const double f = c.stroke_m[a] * force[a][l] / c.force_scale_N;
+      m.signal_response(a, a * lags + l) = f;
+      if (c.force_input == ForceInput::kMeasured) m.response(a, a * lags + l) = f;
+      m.response(3 + a, a * lags + l) = position[a][l];
+    }
+  m.input_cost = Eigen::VectorXd::Zero(t.inputs);
+  m.input_cost.tail(3).setConstant(c.position_cost);
+  m.signal_cost = Eigen::VectorXd::Ones(t.outputs);
+  return m;
+}
+
+std::string_view to_string(ErrorMode mode) {
+  switch (mode) {
+    case ErrorMode::kPaper:
+      return "paper";
+    case ErrorMode::kSensitivity:
+      return "sensitivity";
+    case ErrorMode::kClosedLoop:
+      return "closed_loop";
+  }
+  return "?";
+}
+
+std::string_view to_string(ForceInput input) {
+  return input == ForceInput::kMeasured ? "measured" : "push_estimate";
+}
+
+ForceInput parse_force_input(std::string_view name) {
+  if (name == "measured") return ForceInput::kMeasured;
+  if (name == "push_estimate") return ForceInput::kPushEstimate;
+  throw std::invalid_argument(cat("unknown force input \"", name, "\" (expected measured or push_estimate)"));
+}
 
 ErrorMode parse_error_mode(std::string_view name) {
   if (name == "paper") return ErrorMode::kPaper;
   if (name == "sensitivity") return ErrorMode::kSensitivity;
-  throw std::invalid_argument(cat("unknown error mode \"", name, "\" (expected paper or sensitivity)"));
+  if (name == "closed_loop") return ErrorMode::kClosedLoop;
+  throw std::invalid_argument(
+      cat("unknown error mode \"", name, "\" (expected paper, sensitivity or closed_loop)"));
 }
 
 void ControllerConfig::validate() const {
@@ -73,11 +152,16 @@ void ControllerConfig::validate() const {
     if (!(stroke_m[a] > 0))
       throw std::invalid_argument(cat("stroke_m[", a, "]: ", stroke_m[a], ": must be > 0"));
   }
-  if (!(loop_bandwidth_hz > 0) || !(loop_damping > 0))
-    throw std::invalid_argument(cat("position loop: bandwidth ", loop_bandwidth_hz, " Hz, damping ",
-                                    loop_damping, ": both must be > 0"));
-  if (!(sensor_period_s > 0))
-    throw std::invalid_argument(cat("sensor_period_s: ", sensor_period_s, ": must be > 0"));
+  for (int a = 0; a < 3; ++a)
+    if (!(loop_model.mass[a] > 0) || !(loop_model.actuator[a].bandwidth_hz > 0) ||
+        !(loop_model.actuator[a].damping > 0))
+      throw std::invalid_argument(cat("loop model, axis ", a, ": mass ", loop_model.mass[a],
+                                      " kg, bandwidth ", loop_model.actuator[a].bandwidth_hz, " Hz, damping ",
+                                      loop_model.actuator[a].damping, ": all must be > 0"));
+  if (!(position_cost >= 0) || !std::isfinite(position_cost))
+    throw std::invalid_argument(cat("position_cost: ", position_cost, ": must be >= 0"));
+  if (!(loop_model.step_s > 0))
+    throw std::invalid_argument(cat("loop model: step_s ", loop_model.step_s, ": must be > 0"));
   if (sensor_steps_per_propagation < 1)
     throw std::invalid_argument(
         cat("sensor_steps_per_propagation: ", sensor_steps_per_propagation, ": must be >= 1"));
@@ -90,6 +174,7 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       o_(config.spec.topology.outputs),
       state_(config.spec),
       inputs_(Eigen::VectorXd::Zero(config.spec.topology.inputs)),
+      model_{model_axis(config, 0), model_axis(config, 1), model_axis(config, 2)},
       parameters_(Published{initial, 0}),
       observed_(Published{initial, 0}),
       states_(kStateRingCapacity,
@@ -100,7 +185,9 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       replace_mailbox_(initial),
       learner_(config.spec, (validate_parameters(config.spec, initial), initial), config.learner,
                config.max_window),
-      history_(config.spec, config.max_window + 8) {
+      history_(config.spec,
+               config.max_window + 8 +
+                   (config.error_mode == ErrorMode::kClosedLoop ? closed_loop_model(config).lags : 0)) {
   effective_window_.store(config_.learner.window);
   effective_eta_.store(config_.learner.eta);
   parameters_.update();  // P's front: the initial set
@@ -111,6 +198,7 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
   }
   record_.assign(states_.words(), 0);
   read_buffer_.assign(states_.words(), 0);
+  if (config_.error_mode == ErrorMode::kClosedLoop) learner_.set_loop_model(closed_loop_model(config_));
   if (config_.error_mode == ErrorMode::kSensitivity) {
     sensitivity_ = loop_sensitivity(config_);
     lookahead_ = static_cast<int>(sensitivity_.size()) - 1;
@@ -129,6 +217,17 @@ void BalanceController::measure(const Measurement& m) {
     wrench_sum_[a] += m.wrench.force[a];
     wrench_sum_[3 + a] += m.wrench.moment[a];
   }
+  // The model takes the physics steps the plant took since the last measurement, with the target
+  // it had; by the measurement's time, so that the first one (the plant at rest, before any step)
+  // and a lost one keep the model in phase with the boards' command ticks.
+  if (config_.force_input == ForceInput::kPushEstimate) {
+    const double h = config_.loop_model.step_s;
+    if (m.time - model_time_ > 100 * h) model_time_ = m.time - h;  // a long gap: resume in phase
+    while (model_time_ + 0.5 * h < m.time) {
+      for (int a = 0; a < 3; ++a) model_sum_[a] += model_[a].step(last_command_.target[a]);
+      model_time_ += h;
+    }
+  }
   encoder_ = m.encoder;
   ++measured_;
 }
@@ -140,6 +239,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     // gap in the stored states and learns from none of this (its window restarts after).
     link_lost_ = false;
     wrench_sum_ = {};
+    model_sum_ = {};
     measured_ = 0;
     ++step_;
     first_valid_step_ = step_;
@@ -174,9 +274,11 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
 
   // eq. 5-8: inputs are the period-mean forces and the encoders, scaled to about [-1, 1].
   for (int a = 0; a < 3; ++a) {
-    inputs_[a] = sample.force[a] * scale;
+    const double predicted = config_.force_input == ForceInput::kPushEstimate ? model_sum_[a] * k : 0.0;
+    inputs_[a] = (sample.force[a] - predicted) * scale;
     inputs_[3 + a] = encoder_[a] / config_.stroke_m[a];
   }
+  model_sum_ = {};
   robian::propagate(config_.spec, p.parameters, inputs_, state_);
   const int slot = static_cast<int>(step_ % kDelaySlots);
   pending_y_prev_[slot] = state_.y_prev;
@@ -217,8 +319,14 @@ void BalanceController::record_state(std::uint64_t step) {
   for (int i = 0; i < d_; ++i) r[2 + n_ + i] = bits(pending_f_[slot][i]);
   for (int j = 0; j < o_; ++j) {
     double e = 0.0;
-    for (int l = 0; l <= lookahead_; ++l) e += sensitivity_[l] * force_[(step + 1 + l) % kDelaySlots][j];
-    r[2 + n_ + d_ + j] = bits(config_.error_gain[j] * e);
+    if (config_.error_mode == ErrorMode::kClosedLoop) {
+      // The cost signal of the step (engine/loop_model.h): its own period-mean force, scaled as the inputs.
+      e = force_[step % kDelaySlots][j] / config_.force_scale_N;
+    } else {
+      for (int l = 0; l <= lookahead_; ++l) e += sensitivity_[l] * force_[(step + 1 + l) % kDelaySlots][j];
+      e *= config_.error_gain[j];
+    }
+    r[2 + n_ + d_ + j] = bits(e);
   }
   states_.write(r);
 }

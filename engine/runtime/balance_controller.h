@@ -25,9 +25,11 @@
 
 #include "engine/ctrnn.h"
 #include "engine/history.h"
+#include "engine/loop_model.h"
 #include "engine/runtime/lockfree.h"
 #include "engine/runtime/telemetry.h"
 #include "engine/tdbptt.h"
+#include "plant/linear_loop.h"
 #include "plant/plant.h"
 #include "plant/torso_config.h"
 
@@ -43,9 +45,25 @@ enum class ErrorMode {
   // six periods of future forces weighted by the loop's response to that target, so that the
   // learner is told both the push of a target change and the pull-back that follows it.
   kSensitivity,
+  // Ours, the closed-loop learning mode (docs/experiment.md, "Closed-loop learning"): no injected
+  // error; the window's cost is the measured forces' squares, and the backward pass runs through
+  // a model of the loop (closed_loop_model) from each output to the later forces and encoders.
+  kClosedLoop,
 };
 std::string_view to_string(ErrorMode mode);
-ErrorMode parse_error_mode(std::string_view name);  // "paper" or "sensitivity"; throws otherwise
+
+// What the network's three force inputs are.
+enum class ForceInput {
+  kMeasured,  // the paper's: the period-mean sensor forces (F_Y less the weight)
+  // Ours: the push the forces reveal, F less the model's prediction of what the sent targets
+  // did (m a through the boards' loop on loop_model, plant/linear_loop.h): an internal model
+  // control estimate, as the reflex reference's (plant/reflex.h). With an exact model it does
+  // not depend on the outputs at all, so no gain of the network can make the loop unstable.
+  kPushEstimate,
+};
+std::string_view to_string(ForceInput input);
+ForceInput parse_force_input(std::string_view name);  // "measured" or "push_estimate"; throws otherwise
+ErrorMode parse_error_mode(std::string_view name);  // "paper", "sensitivity", "closed_loop"; throws otherwise
 
 struct ControllerConfig {
   NetworkSpec spec{Topology{6, 5, 3}, Activation::kTanh, 0.01};
@@ -55,15 +73,16 @@ struct ControllerConfig {
   std::array<double, 3> error_gain{1.0, 1.0, 1.0};  // per axis; sign = which way the mass must move
   double force_scale_N = 20.0;                      // inputs and errors are forces divided by this
   double weight_N = 127.53;  // subtracted from F_Y (§6.2: "to weight the value for the Y-axis")
-  std::array<double, 3> stroke_m{
-      0.08, 0.04,
-      0.08};  // output y in [-1, 1] -> target y * stroke
-              // The boards' command path and position loop (plant/client_board.h), for the sensitivity
-  // mode's model of the loop.
-  CommandPath command_path = CommandPath::kHold;
-  double loop_bandwidth_hz = 5.0;
-  double loop_damping = 1.0;
-  double sensor_period_s = 0.001;
+  std::array<double, 3> stroke_m{0.08, 0.04, 0.08};  // output y in [-1, 1] -> target y * stroke
+  // The torso the sensitivity and closed-loop modes take as their model of the loop: masses,
+  // the boards' command path and position loop, the physics step. A model, so it may differ
+  // from the plant (an experiment's "model" scales it).
+  TorsoConfig loop_model;
+  // The closed-loop mode's cost on the encoders, beside the forces' (weight 1): keeps the masses
+  // near neutral, which the linear model alone has no reason to (a mass's offset costs no force
+  // there, but it leaves the stroke on one side and ends in a stop).
+  double position_cost = 0.0;
+  ForceInput force_input = ForceInput::kMeasured;
   int sensor_steps_per_propagation = 10;
 
   // Throws std::invalid_argument naming the field.
@@ -74,6 +93,12 @@ struct ControllerConfig {
 // target held for one propagation period, in that period and the five after, through the
 // boards' linear position loop, scaled to s_0 = 1.
 std::array<double, 6> loop_sensitivity(const ControllerConfig& config);
+
+// The closed-loop mode's model (engine/loop_model.h): per axis, the response of the period-mean
+// force and of the encoder to the output held for one period, through the boards' linearised
+// loop (plant/linear_loop.h) on loop_model, in the network's units (forces / force_scale_N,
+// positions / stroke), until it has died out (at most 2 s); the cost weighs the three forces.
+LoopModel closed_loop_model(const ControllerConfig& config);
 
 // The counters a supervisor shows; each written by one task, read by anyone.
 struct ControllerCounters {
@@ -156,6 +181,10 @@ class BalanceController {
   std::array<double, 6> sensitivity_{};  // s_0..s_5 of the sensitivity mode
   int lookahead_ = 0;                    // periods of future force the error needs
   std::vector<std::uint64_t> record_;    // one stored-state record, preallocated
+  // kPushEstimate: the loop's model, stepped with the sent targets, and its period's m a.
+  std::array<LinearAxisLoop, 3> model_;
+  std::array<double, 3> model_sum_{};
+  double model_time_ = 0.0;  // the plant time the model has reached
 
   // Shared.
   TripleBuffer<Published> parameters_;        // learner -> P

@@ -64,10 +64,11 @@ ControllerConfig controller_for(const ExperimentConfig& c, ErrorMode mode) {
   k.sensor_steps_per_propagation = c.schedule.sensor_per_propagation;
   k.weight_N = c.torso.total_mass() * c.torso.gravity;
   for (int a = 0; a < 3; ++a) k.stroke_m[a] = c.torso.actuator[a].stroke_m;
-  k.command_path = c.torso.command_path;
-  k.loop_bandwidth_hz = c.torso.actuator[0].bandwidth_hz;
-  k.loop_damping = c.torso.actuator[0].damping;
-  k.sensor_period_s = c.torso.step_s;
+  k.loop_model = experiment_torso(c);
+  for (int a = 0; a < 3; ++a) {
+    k.loop_model.mass[a] *= c.model_mass_scale;
+    k.loop_model.actuator[a].bandwidth_hz *= c.model_bandwidth_scale;
+  }
   return k;
 }
 
@@ -341,7 +342,14 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   c.schedule.propagation_per_learning = multiple("learning_s", learning, propagation, "propagation period");
 
   const auto& network = r.object(root, "", "network");
-  r.only_keys(network, "network", {"topology", "activation", "init"});
+  r.only_keys(network, "network", {"topology", "activation", "init", "force_input"});
+  if (network.contains("force_input")) {
+    try {
+      c.controller.force_input = parse_force_input(r.string(network, "network", "force_input"));
+    } catch (const std::invalid_argument& ex) {
+      r.fail("network.force_input", ex.what());
+    }
+  }
   const auto& topology = network.contains("topology") ? network["topology"] : nlohmann::json();
   if (!topology.is_array() || topology.size() != 3 || !topology[0].is_number_integer() ||
       !topology[1].is_number_integer() || !topology[2].is_number_integer())
@@ -361,17 +369,31 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   }
   c.controller.spec.dt = propagation;
   const auto& init = r.object(network, "network", "init");
-  r.only_keys(init, "network.init", {"weights", "bias", "tau_max_s"});
-  const auto w = r.range(init, "network.init", "weights", -1e3, 1e3);
+  r.only_keys(init, "network.init", {"rule", "weights", "gain", "bias", "tau_min_s", "tau_max_s"});
+  if (init.contains("rule")) {
+    try {
+      c.init.rule = parse_init_rule(r.string(init, "network.init", "rule"));
+    } catch (const std::invalid_argument& e) {
+      r.fail("network.init.rule", e.what());
+    }
+  }
+  if (c.init.rule == InitRule::kTable3) {
+    const auto w = r.range(init, "network.init", "weights", -1e3, 1e3);
+    c.init.weight_min = w[0];
+    c.init.weight_max = w[1];
+  } else {
+    c.init.gain = r.number(init, "network.init", "gain", 0.0, 1e3, true);
+  }
   const auto b = r.range(init, "network.init", "bias", -1e3, 1e3);
-  c.init.weight_min = w[0];
-  c.init.weight_max = w[1];
+  c.init.tau_min = r.number_or(init, "network.init", "tau_min_s", 0.0, 0.0, 1e4);
   c.init.bias_min = b[0];
   c.init.bias_max = b[1];
   c.init.tau_max = r.number(init, "network.init", "tau_max_s", propagation, 1e4, true);
 
   const auto& learning_json = r.object(root, "", "learning");
-  r.only_keys(learning_json, "learning", {"eta", "window", "max_window", "clip_norm", "tau_max_s", "learn"});
+  r.only_keys(learning_json, "learning",
+              {"eta", "window", "max_window", "clip_norm", "tau_min_s", "tau_max_s", "learn", "step_rule",
+               "position_cost"});
   LearnerSettings& s = c.controller.learner;
   s.eta = r.number(learning_json, "learning", "eta", 0.0, 1e3, true);
   c.controller.max_window = static_cast<int>(r.integer(learning_json, "learning", "max_window", 1, 10000));
@@ -380,6 +402,15 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
     r.fail("learning.window",
            cat(s.window, ": larger than the history (max_window = ", c.controller.max_window, ")"));
   s.clip_norm = r.number_or(learning_json, "learning", "clip_norm", 0.0, 0.0, 1e9);
+  c.controller.position_cost = r.number_or(learning_json, "learning", "position_cost", 0.0, 0.0, 1e6);
+  s.tau_min = r.number_or(learning_json, "learning", "tau_min_s", 0.0, 0.0, 1e9);
+  if (learning_json.contains("step_rule")) {
+    try {
+      s.step_rule = parse_step_rule(r.string(learning_json, "learning", "step_rule"));
+    } catch (const std::invalid_argument& e) {
+      r.fail("learning.step_rule", e.what());
+    }
+  }
   s.tau_max = r.number_or(learning_json, "learning", "tau_max_s", 1e4, propagation, 1e9);
   if (learning_json.contains("learn")) {
     const auto& learn = r.object(learning_json, "learning", "learn");
@@ -390,7 +421,13 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   }
 
   const auto& error = r.object(root, "", "error");
-  r.only_keys(error, "error", {"mode", "compare_with", "gain", "force_scale_N"});
+  r.only_keys(error, "error", {"mode", "compare_with", "gain", "force_scale_N", "model"});
+  if (error.contains("model")) {  // the loop model's error, for studies: it scales the torso file's
+    const auto& model = r.object(error, "error", "model");
+    r.only_keys(model, "error.model", {"mass_scale", "bandwidth_scale"});
+    c.model_mass_scale = r.number_or(model, "error.model", "mass_scale", 1.0, 0.1, 10.0);
+    c.model_bandwidth_scale = r.number_or(model, "error.model", "bandwidth_scale", 1.0, 0.1, 10.0);
+  }
   try {
     c.controller.error_mode = parse_error_mode(r.string(error, "error", "mode"));
     if (error.contains("compare_with") && !error["compare_with"].is_null())

@@ -3,7 +3,6 @@
 // iterations allocate nothing once constructed.
 #include <gtest/gtest.h>
 
-
 #include "engine/error_signal.h"
 #include "engine/history.h"
 #include "engine/tdbptt.h"

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <tuple>
 #include <vector>
@@ -25,16 +26,25 @@ LoopModel random_loop(const Topology& t, int lags, std::uint64_t seed) {
   for (int i = 0; i < t.inputs; ++i)
     for (int j = 0; j < t.outputs; ++j)
       for (int l = 0; l < lags; ++l) m.response(i, j * lags + l) = 0.6 * u(rng) * std::exp(-0.3 * l);
+  m.signal_response.resize(t.outputs, t.outputs * lags);
+  for (int k = 0; k < t.outputs; ++k)
+    for (int j = 0; j < t.outputs; ++j)
+      for (int l = 0; l < lags; ++l) m.signal_response(k, j * lags + l) = 0.8 * u(rng) * std::exp(-0.2 * l);
   m.input_cost.resize(t.inputs);
   for (int i = 0; i < t.inputs; ++i) m.input_cost[i] = 0.5 + 0.5 * (i % 2);
+  m.signal_cost.resize(t.outputs);
+  for (int k = 0; k < t.outputs; ++k) m.signal_cost[k] = 1.0 + k;
   return m;
 }
 
-// The loop simulated exactly: the inputs at step t are a disturbance plus the model's
-// response to the outputs produced inside the window (those before it are in the
-// disturbance, held constant). Returns E; with `history`, stores every step.
+// The loop simulated exactly: the inputs and the cost signals at step t are a disturbance plus
+// the model's response to the outputs produced inside the photograph (those before it are in the
+// disturbance, held constant). The first `credited` steps run the network with p; after them
+// the outputs are `replayed` (what the reference run produced): the learner's lags, whose
+// outputs it does not credit. Returns E; with `history`, stores every step and the outputs.
 double closed_loop_cost(const NetworkSpec& spec, const Parameters& p, const LoopModel& model,
-                        const Eigen::VectorXd& y0, const Eigen::MatrixXd& disturbance, History* history) {
+                        const Eigen::VectorXd& y0, const Eigen::MatrixXd& disturbance, int credited,
+                        Eigen::MatrixXd& replayed, History* history) {
   const Topology& t = spec.topology;
   const int steps = static_cast<int>(disturbance.cols());
   PropagationState s(spec);
@@ -42,14 +52,20 @@ double closed_loop_cost(const NetworkSpec& spec, const Parameters& p, const Loop
   Eigen::MatrixXd outputs = Eigen::MatrixXd::Zero(t.outputs, steps);
   double cost = 0.0;
   for (int r = 0; r < steps; ++r) {
-    Eigen::VectorXd u = disturbance.col(r);
+    Eigen::VectorXd u = disturbance.col(r).head(t.inputs);
+    Eigen::VectorXd c = disturbance.col(r).tail(t.outputs);
     for (int l = 0; l < model.lags && r - 1 - l >= 0; ++l)
-      for (int j = 0; j < t.outputs; ++j) u += model.response.col(j * model.lags + l) * outputs(j, r - 1 - l);
+      for (int j = 0; j < t.outputs; ++j) {
+        u += model.response.col(j * model.lags + l) * outputs(j, r - 1 - l);
+        c += model.signal_response.col(j * model.lags + l) * outputs(j, r - 1 - l);
+      }
     cost += spec.dt * 0.5 * (model.input_cost.array() * u.array().square()).sum();
+    cost += spec.dt * 0.5 * (model.signal_cost.array() * c.array().square()).sum();
     propagate(spec, p, u, s);
-    outputs.col(r) = s.y.tail(t.outputs);
-    if (history) history->push(s.y_prev, s.f, Eigen::VectorXd::Zero(t.outputs), 0);
+    outputs.col(r) = r < credited || history ? Eigen::VectorXd(s.y.tail(t.outputs)) : replayed.col(r);
+    if (history) history->push(s.y_prev, s.f, c, 0);
   }
+  if (history) replayed = outputs;
   return cost;
 }
 
@@ -64,14 +80,17 @@ TEST_P(ClosedLoopGradient, MatchesFiniteDifferencesForEveryParameterKind) {
   const LoopModel model = random_loop(t, lags, 17);
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Eigen::MatrixXd disturbance(t.inputs, window);
-  for (int r = 0; r < window; ++r)
-    for (int i = 0; i < t.inputs; ++i) disturbance(i, r) = 0.8 * std::sin(0.25 * r + i) + 0.1 * u(rng);
+  const int steps = window + lags;
+  Eigen::MatrixXd disturbance(t.inputs + t.outputs, steps);
+  for (int r = 0; r < steps; ++r)
+    for (int i = 0; i < t.inputs + t.outputs; ++i)
+      disturbance(i, r) = 0.8 * std::sin(0.25 * r + i) + 0.1 * u(rng);
   Eigen::VectorXd y0 = Eigen::VectorXd::Zero(spec.size());
   for (int i = t.inputs; i < spec.size(); ++i) y0[i] = 0.3 * u(rng);
 
-  History history(spec, window);
-  const double cost = closed_loop_cost(spec, p, model, y0, disturbance, &history);
+  History history(spec, steps);
+  Eigen::MatrixXd replayed;
+  const double cost = closed_loop_cost(spec, p, model, y0, disturbance, window, replayed, &history);
   LearnerSettings settings;
   settings.window = window;
   TdbpttLearner learner(spec, p, settings, window);
@@ -97,8 +116,8 @@ TEST_P(ClosedLoopGradient, MatchesFiniteDifferencesForEveryParameterKind) {
     Parameters plus = p, minus = p;
     plus.flat()[index] += h;
     minus.flat()[index] -= h;
-    const double fd = (closed_loop_cost(spec, plus, model, y0, disturbance, nullptr) -
-                       closed_loop_cost(spec, minus, model, y0, disturbance, nullptr)) /
+    const double fd = (closed_loop_cost(spec, plus, model, y0, disturbance, window, replayed, nullptr) -
+                       closed_loop_cost(spec, minus, model, y0, disturbance, window, replayed, nullptr)) /
                       (2 * h);
     EXPECT_NEAR(g.flat()[index], fd, 1e-7 * scale + 1e-10) << name;
   }
@@ -117,9 +136,11 @@ TEST(ClosedLoop, ZeroResponseGivesZeroGradient) {
   const Parameters p = testing::moderate_parameters(spec, 1);
   LoopModel model = random_loop(spec.topology, 4, 1);
   model.response.setZero();
-  Eigen::MatrixXd disturbance = Eigen::MatrixXd::Constant(6, 20, 0.5);
-  History history(spec, 20);
-  closed_loop_cost(spec, p, model, Eigen::VectorXd::Zero(spec.size()), disturbance, &history);
+  model.signal_response.setZero();
+  Eigen::MatrixXd disturbance = Eigen::MatrixXd::Constant(9, 24, 0.5);
+  History history(spec, 24);
+  Eigen::MatrixXd replayed;
+  closed_loop_cost(spec, p, model, Eigen::VectorXd::Zero(spec.size()), disturbance, 20, replayed, &history);
   LearnerSettings settings;
   settings.window = 20;
   TdbpttLearner learner(spec, p, settings, 20);
@@ -144,6 +165,12 @@ TEST(ClosedLoop, AModelThatDoesNotFitIsRefusedAndChangesNothing) {
   LoopModel negative = random_loop(spec.topology, 4, 1);
   negative.input_cost[0] = -1.0;
   EXPECT_THROW(learner.set_loop_model(negative), std::invalid_argument);
+  LoopModel signals = random_loop(spec.topology, 4, 1);
+  signals.signal_response.resize(2, 12);
+  EXPECT_THROW(learner.set_loop_model(signals), std::invalid_argument);
+  LoopModel signal_cost = random_loop(spec.topology, 4, 1);
+  signal_cost.signal_cost[2] = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(learner.set_loop_model(signal_cost), std::invalid_argument);
   LoopModel no_lags = random_loop(spec.topology, 4, 1);
   no_lags.lags = 0;
   EXPECT_THROW(learner.set_loop_model(no_lags), std::invalid_argument);

@@ -68,7 +68,8 @@ TEST(RealtimeUnderTsan, TenSecondsWithLiveChangesAndObservers) {
   done = true;
   commander.join();
   EXPECT_NEAR(r.simulated_s, seconds, 1e-9);
-  EXPECT_EQ(controller.counters().propagations.load(), static_cast<std::uint64_t>(std::lround(seconds * 100)));
+  EXPECT_EQ(controller.counters().propagations.load(),
+            static_cast<std::uint64_t>(std::lround(seconds * 100)));
   EXPECT_GT(controller.counters().applied.load(), 0u);
   EXPECT_GT(changes, 0);
   EXPECT_GT(seen, 0u);

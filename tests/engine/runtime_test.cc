@@ -395,9 +395,7 @@ TEST(SensitivityMode, TheLoopModelMatchesTheSimulatedTorso) {
   torso.sensor.force_noise_N = 0.0;
   OdeTorso plant(torso);
   ControllerConfig k;
-  k.loop_bandwidth_hz = torso.actuator[0].bandwidth_hz;
-  k.loop_damping = torso.actuator[0].damping;
-  k.sensor_period_s = torso.step_s;
+  k.loop_model = torso;
   const auto model = loop_sensitivity(k);
   std::array<double, 6> measured{};
   for (int period = 0; period < 6; ++period) {
@@ -416,6 +414,47 @@ TEST(SensitivityMode, TheLoopModelMatchesTheSimulatedTorso) {
   }
   EXPECT_GT(measured[0], 0.0);  // a target ahead pushes the sensor forward first
   EXPECT_LT(model[1], 0.0);     // then pulls it back
+}
+
+// The closed-loop mode's model against the simulated torso, every axis, the default scenario's
+// interpolating boards: the network's output held at 0.01 for one period (inside the motors' limits), then 0;
+// the period-mean force and the end-of-period encoder, in the network's units, for the next 40 periods.
+TEST(ClosedLoopMode, TheLoopModelMatchesTheSimulatedTorso) {
+  TorsoConfig torso = load_torso_config(std::string(ROBIAN_RESOURCES) + "/plant/robian-torso.json");
+  torso.sensor.force_noise_N = 0.0;
+  torso.sensor.encoder_resolution_m = 1e-9;
+  ControllerConfig k;
+  k.loop_model = torso;
+  for (int a = 0; a < 3; ++a) k.stroke_m[a] = torso.actuator[a].stroke_m;
+  const LoopModel model = closed_loop_model(k);
+  ASSERT_GE(model.lags, 40);
+  EXPECT_LE(model.lags, 200);
+  for (int a = 0; a < 3; ++a) {
+    OdeTorso plant(torso);
+    const double weight = a == 1 ? torso.total_mass() * torso.gravity : 0.0;
+    for (int i = 0; i < 200; ++i) plant.advance(Command{});  // settle the Y board under its load
+    double rest = 0.0;
+    for (int i = 0; i < 10; ++i) rest += plant.exact_wrench().force[a] / 10.0, plant.advance(Command{});
+    double worst = 0.0, peak = 0.0;
+    for (int period = 0; period < 40; ++period) {
+      double sum = 0.0;
+      for (int i = 0; i < 10; ++i) {
+        Command c;
+        c.target[a] = period == 0 ? 0.01 * torso.actuator[a].stroke_m : 0.0;
+        plant.advance(c);
+        sum += plant.exact_wrench().force[a];
+      }
+      const double force = (sum / 10.0 - rest) / k.force_scale_N;
+      const double predicted = 0.01 * model.response(a, a * model.lags + period);
+      worst = std::max(worst, std::abs(force - predicted));
+      peak = std::max(peak, std::abs(predicted));
+      const double encoder = plant.measure().encoder[a] / torso.actuator[a].stroke_m;
+      EXPECT_NEAR(encoder, 0.01 * model.response(3 + a, a * model.lags + period), 2e-4) << "axis " << a;
+    }
+    std::printf("axis %d: worst force error %.2g of a %.2g peak (network units)\n", a, worst, peak);
+    EXPECT_LT(worst, 1e-4 * peak) << "axis " << a;
+    (void)weight;
+  }
 }
 
 }  // namespace

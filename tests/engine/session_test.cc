@@ -60,7 +60,9 @@ TEST(EngineSession, PauseKeepsTheStateAndStopStartsOver) {
   s.window = 20;
   session.controller().set_learner_settings(s);
   session.start();
-  wait_for([&] { return session.plant_time() > paused_at + 0.3 && session.controller().effective_window() == 20; });
+  wait_for([&] {
+    return session.plant_time() > paused_at + 0.3 && session.controller().effective_window() == 20;
+  });
   EXPECT_GT(session.plant_time(), paused_at);  // resumed, not restarted
   EXPECT_EQ(session.controller().effective_window(), 20);
   EXPECT_GT(session.controller().parameter_version(), version);
