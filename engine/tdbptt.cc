@@ -33,6 +33,8 @@ void LearnerSettings::validate(const NetworkSpec& spec, int max_window) const {
         cat("window W_T = ", window, " exceeds the learner's capacity of ", max_window, " stored states"));
   if (!(std::isfinite(clip_norm) && clip_norm >= 0.0))
     throw std::invalid_argument(cat("clip_norm must be >= 0 (0 disables clipping), got ", clip_norm));
+  if (!(eta_decay_updates >= 0.0) || !std::isfinite(eta_decay_updates))
+    throw std::invalid_argument(cat("eta_decay_updates must be >= 0 (0: no decay), got ", eta_decay_updates));
   if (!(beta1 >= 0.0 && beta1 < 1.0) || !(beta2 >= 0.0 && beta2 < 1.0))
     throw std::invalid_argument(cat("beta1 and beta2 must be in [0, 1[, got ", beta1, " and ", beta2));
   if (!(tau_max >= spec.dt))  // also rejects NaN; +inf means no ceiling
@@ -98,7 +100,13 @@ void TdbpttLearner::set_loop_model(const LoopModel& model) {
   s_.setZero(rows_, columns);
   z_.setZero(rows_, columns);
   delta_.setZero(rows_, columns);
-  lambda_.setZero(spec_.topology.inputs, columns);
+  // Inputs' and signals' adjoints stacked, against the responses stacked the same way, so that
+  // stage B's plant path is one elementwise product of two blocks per output.
+  const int k = spec_.topology.inputs, m = spec_.topology.outputs;
+  lambda_.setZero(k + m, columns);
+  stacked_response_.resize(k + m, model.response.cols());
+  stacked_response_.topRows(k) = model.response;
+  stacked_response_.bottomRows(m) = model.signal_response;
   closed_loop_ = true;
 }
 
@@ -154,6 +162,10 @@ LearnOutcome TdbpttLearner::backpropagate_costs() {
   // Newest to oldest. Columns are short (d neurons), so the loops below run over whole
   // blocks of kLanes rows (the padding is zero throughout) rather than chains of small Eigen
   // expressions; the compiler turns each block into single vector instructions.
+  if (closed_loop_) {  // the cost signals' adjoints dE/dc = dt r c: nothing in the network moves them
+    for (int i = 0; i < window_; ++i)
+      lambda_.col(i).tail(m) = dt * loop_.signal_cost.cwiseProduct(e_.col(i).head(m));
+  }
   double* __restrict carry = carry_.data();
   for (int j = 0; j < rows; ++j) carry[j] = 0.0;  // nothing flows back from after the newest step
   for (int i = window_ - 1; i >= 0; --i) {
@@ -170,16 +182,10 @@ LearnOutcome TdbpttLearner::backpropagate_costs() {
         // Z^2 through the plant: output j at step i moves input u at steps i+1+l, whose whole
         // cost dE/du (its own and through the network after) the later columns already hold.
         const int lags = loop_.lags;  // i + lags < window_: the photograph holds them
-        for (int j = 0; j < m; ++j) {
-          double sum = 0.0;
-          for (int l = 0; l < lags; ++l) {
-            const int c = j * loop_.lags + l, later = i + 1 + l;
-            sum += loop_.response.col(c).dot(lambda_.col(later));
-            for (int q = 0; q < m; ++q)
-              sum += loop_.signal_response(q, c) * dt * loop_.signal_cost[q] * e_(q, later);
-          }
-          z[first_out + j] += sum;
-        }
+        for (int j = 0; j < m; ++j)
+          z[first_out + j] += stacked_response_.middleCols(j * lags, lags)
+                                  .cwiseProduct(lambda_.middleCols(i + 1, lags))
+                                  .sum();
       }
     } else {
       for (int j = 0; j < m; ++j) z[first_out + j] += dt * e[j];
@@ -194,8 +200,9 @@ LearnOutcome TdbpttLearner::backpropagate_costs() {
     if (closed_loop_) {
       // dE/du(i): the input's own cost, and what it does to the driven neurons at step i (eq. 6).
       const int k = spec_.topology.inputs;
-      lambda_.col(i).noalias() = kept_[step_slot_[i]].weights().topRightCorner(k, d) * delta_.col(i).head(d);
-      lambda_.col(i).array() += dt * loop_.input_cost.array() * y_prev_.col(i).head(k).array();
+      lambda_.col(i).head(k).noalias() =
+          kept_[step_slot_[i]].weights().topRightCorner(k, d) * delta_.col(i).head(d);
+      lambda_.col(i).head(k).array() += dt * loop_.input_cost.array() * y_prev_.col(i).head(k).array();
     }
     if (i == 0) break;
 
@@ -303,7 +310,10 @@ LearnOutcome TdbpttLearner::update(LearnReport* report) {
                                              (ls.learn_tau ? g.tau().squaredNorm() : 0.0));
   if (!std::isfinite(norm)) return reject();
   const bool clip = ls.clip_norm > 0.0 && norm > ls.clip_norm;
-  const double step = clip ? ls.eta * ls.clip_norm / norm : ls.eta;
+  const double eta = ls.eta_decay_updates > 0.0
+                         ? ls.eta / (1.0 + static_cast<double>(applied_) / ls.eta_decay_updates)
+                         : ls.eta;
+  const double step = clip ? eta * ls.clip_norm / norm : eta;
 
   // eq. 10 into a candidate, published as the next version only if all of it is sound.
   const Parameters& now = parameters();
@@ -317,7 +327,7 @@ LearnOutcome TdbpttLearner::update(LearnReport* report) {
     const double k2 = 1.0 - std::pow(ls.beta2, static_cast<double>(moment_updates_));
     constexpr double kEps = 1e-12;
     candidate_.flat() =
-        now.flat().array() - ls.eta * (moment1_.array() / k1) / ((moment2_.array() / k2).sqrt() + kEps);
+        now.flat().array() - eta * (moment1_.array() / k1) / ((moment2_.array() / k2).sqrt() + kEps);
     if (!ls.learn_weights) candidate_.weights() = now.weights();
     if (!ls.learn_bias) candidate_.bias() = now.bias();
     if (!ls.learn_tau) candidate_.tau() = now.tau();

@@ -54,8 +54,10 @@ struct LearnerSettings {
   double eta = 0.001;  // learning step eta (eq. 10; Table III)
   StepRule step_rule = StepRule::kGradient;
   double beta1 = 0.9, beta2 = 0.999;  // kNormalized: the moments' forgetting factors, in [0, 1[
-  int window = 10;                    // W_T, stored states back-propagated through (Table III)
-  double clip_norm = 0.0;             // clip the gradient's 2-norm to this; 0 disables
+  // The step decays as eta / (1 + k / eta_decay_updates) over the k applied updates; 0: constant.
+  double eta_decay_updates = 0.0;
+  int window = 10;         // W_T, stored states back-propagated through (Table III)
+  double clip_norm = 0.0;  // clip the gradient's 2-norm to this; 0 disables
   bool learn_weights = true;
   bool learn_bias = true;
   bool learn_tau = true;
@@ -163,7 +165,10 @@ class TdbpttLearner {
   // The closed-loop mode: the model, and dE/du_i(t) of every photographed input (inputs x max_window).
   LoopModel loop_;
   bool closed_loop_ = false;
+  // dE/du_i(t) of every photographed input, then dE/dc_k(t) of every cost signal ((inputs +
+  // outputs) x columns); the responses stacked the same way.
   Eigen::MatrixXd lambda_;
+  Eigen::MatrixXd stacked_response_;
 
   Parameters gradient_;
   Parameters candidate_;

@@ -158,6 +158,11 @@ void ControllerConfig::validate() const {
       throw std::invalid_argument(cat("loop model, axis ", a, ": mass ", loop_model.mass[a],
                                       " kg, bandwidth ", loop_model.actuator[a].bandwidth_hz, " Hz, damping ",
                                       loop_model.actuator[a].damping, ": all must be > 0"));
+  if (!(guard_window_s >= 0) || !std::isfinite(guard_window_s) || guard_window_s > 1e6)
+    throw std::invalid_argument(
+        cat("guard window: ", guard_window_s, " s: must be in [0, 1e6] (0: no guard)"));
+  if (!(guard_revert_above > 0) || !std::isfinite(guard_revert_above))
+    throw std::invalid_argument(cat("guard revert_above: ", guard_revert_above, ": must be > 0"));
   if (!(position_cost >= 0) || !std::isfinite(position_cost))
     throw std::invalid_argument(cat("position_cost: ", position_cost, ": must be >= 0"));
   if (!(loop_model.step_s > 0))
@@ -178,7 +183,7 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       parameters_(Published{initial, 0}),
       observed_(Published{initial, 0}),
       states_(kStateRingCapacity,
-              2 + config.spec.size() + config.spec.topology.driven() + config.spec.topology.outputs),
+              8 + config.spec.size() + config.spec.topology.driven() + config.spec.topology.outputs),
       samples_(1 << 14),
       settings_mailbox_(config.learner),
       settings_requested_(config.learner),
@@ -197,6 +202,11 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
     pending_f_[i] = Eigen::VectorXd::Zero(d_);
   }
   record_.assign(states_.words(), 0);
+  guard_best_ = initial;
+  guard_window_steps_ =
+      config_.guard_window_s > 0
+          ? std::max(1, static_cast<int>(std::lround(config_.guard_window_s / config_.spec.dt)))
+          : 0;
   read_buffer_.assign(states_.words(), 0);
   if (config_.error_mode == ErrorMode::kClosedLoop) learner_.set_loop_model(closed_loop_model(config_));
   if (config_.error_mode == ErrorMode::kSensitivity) {
@@ -219,8 +229,9 @@ void BalanceController::measure(const Measurement& m) {
   }
   // The model takes the physics steps the plant took since the last measurement, with the target
   // it had; by the measurement's time, so that the first one (the plant at rest, before any step)
-  // and a lost one keep the model in phase with the boards' command ticks.
-  if (config_.force_input == ForceInput::kPushEstimate) {
+  // and a lost one keep the model in phase with the boards' command ticks. It always runs: the
+  // guard's estimate of the no-control cost needs it too.
+  {
     const double h = config_.loop_model.step_s;
     if (m.time - model_time_ > 100 * h) model_time_ = m.time - h;  // a long gap: resume in phase
     while (model_time_ + 0.5 * h < m.time) {
@@ -273,12 +284,17 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     record_state(step_ - 1 - lookahead_);
 
   // eq. 5-8: inputs are the period-mean forces and the encoders, scaled to about [-1, 1].
+  const int cslot = static_cast<int>(step_ % kDelaySlots);
   for (int a = 0; a < 3; ++a) {
-    const double predicted = config_.force_input == ForceInput::kPushEstimate ? model_sum_[a] * k : 0.0;
-    inputs_[a] = (sample.force[a] - predicted) * scale;
+    const double push = (sample.force[a] - model_sum_[a] * k) * scale;  // -P / scale, by the model
+    const double measured = sample.force[a] * scale;
+    step_cost_[cslot][a] = measured * measured;
+    step_none_cost_[cslot][a] = push * push;
+    inputs_[a] = config_.force_input == ForceInput::kPushEstimate ? push : sample.force[a] * scale;
     inputs_[3 + a] = encoder_[a] / config_.stroke_m[a];
   }
   model_sum_ = {};
+
   robian::propagate(config_.spec, p.parameters, inputs_, state_);
   const int slot = static_cast<int>(step_ % kDelaySlots);
   pending_y_prev_[slot] = state_.y_prev;
@@ -328,6 +344,10 @@ void BalanceController::record_state(std::uint64_t step) {
     }
     r[2 + n_ + d_ + j] = bits(e);
   }
+  for (int a = 0; a < 3; ++a) {
+    r[2 + n_ + d_ + o_ + a] = bits(step_cost_[step % kDelaySlots][a]);
+    r[5 + n_ + d_ + o_ + a] = bits(step_none_cost_[step % kDelaySlots][a]);
+  }
   states_.write(r);
 }
 
@@ -355,7 +375,46 @@ void BalanceController::take_stored_states() {
     const Eigen::Map<const Eigen::VectorXd> f(reinterpret_cast<const double*>(r + 2 + n_), d_);
     const Eigen::Map<const Eigen::VectorXd> e(reinterpret_cast<const double*>(r + 2 + n_ + d_), o_);
     history_.push(y_prev, f, e, r[1]);
+    std::array<double, 6> costs;
+    std::memcpy(costs.data(), r + 2 + n_ + d_ + o_, sizeof(double) * costs.size());
+    if (guard_window_steps_ > 0) guard(costs);
   }
+}
+
+void BalanceController::guard(const std::array<double, 6>& costs) {
+  for (int a = 0; a < 3; ++a) {
+    guard_cost_[a] += costs[a];
+    guard_none_[a] += costs[3 + a];
+  }
+  if (++guard_steps_ < guard_window_steps_) return;
+  // Each axis is judged only when its stretch had pushes to speak of: an estimated no-control
+  // RMS force above 0.5 N. The window's ratio is its worst judged axis's.
+  const double floor = 0.25 / (config_.force_scale_N * config_.force_scale_N) * guard_steps_;
+  double ratio = -1.0;
+  for (int a = 0; a < 3; ++a)
+    if (guard_none_[a] > floor) ratio = std::max(ratio, guard_cost_[a] / guard_none_[a]);
+  if (ratio >= 0.0) {
+    counters_.guard_windows.fetch_add(1, std::memory_order_relaxed);
+    counters_.guard_last_ratio.store(ratio, std::memory_order_relaxed);
+    if (ratio > config_.guard_revert_above) {
+      guard_revert_pending_ = true;
+    } else if (ratio < guard_best_ratio_) {
+      guard_best_ratio_ = ratio;
+      guard_best_ = learner_.parameters();
+      counters_.guard_new_best.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+  guard_cost_ = guard_none_ = {};
+  guard_steps_ = 0;
+}
+
+bool BalanceController::apply_guard() {
+  if (!guard_revert_pending_) return false;
+  guard_revert_pending_ = false;
+  learner_.reset_parameters(guard_best_);
+  history_.clear();
+  counters_.guard_reverts.fetch_add(1, std::memory_order_relaxed);
+  return true;
 }
 
 void BalanceController::publish_learner_parameters() {

@@ -20,6 +20,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <mutex>
 
@@ -83,6 +84,13 @@ struct ControllerConfig {
   // there, but it leaves the stroke on one side and ends in a stop).
   double position_cost = 0.0;
   ForceInput force_input = ForceInput::kMeasured;
+  // The fallback guard (docs/experiment.md, "Guards"): over every window of guard_window_s, the
+  // measured cost sum F^2 against the model's estimate of what no control would have cost on the
+  // same stretch (the push estimate's sum d^2). A window worse than revert_above times that
+  // puts back the best parameter set a window has ended with so far (the initial one at first);
+  // a window better than every earlier one makes its final set the best. 0 disables the guard.
+  double guard_window_s = 0.0;
+  double guard_revert_above = 1.0;
   int sensor_steps_per_propagation = 10;
 
   // Throws std::invalid_argument naming the field.
@@ -108,6 +116,10 @@ struct ControllerCounters {
   std::atomic<std::uint64_t> non_finite_outputs{0};  // P held the last command instead
   std::atomic<std::uint64_t> history_gaps{0};        // stored states lost to a lapping writer
   std::atomic<std::uint64_t> link_lost_steps{0};     // P held the command: the plant link was lost
+  // The fallback guard: windows judged, reverts to the best set, new best sets; and the last
+  // judged window's cost over the estimated no-control cost (NaN before the first).
+  std::atomic<std::uint64_t> guard_windows{0}, guard_reverts{0}, guard_new_best{0};
+  std::atomic<double> guard_last_ratio{std::numeric_limits<double>::quiet_NaN()};
 };
 
 class BalanceController {
@@ -185,6 +197,8 @@ class BalanceController {
   std::array<LinearAxisLoop, 3> model_;
   std::array<double, 3> model_sum_{};
   double model_time_ = 0.0;  // the plant time the model has reached
+  // Per axis, (F / scale)^2 and (d / scale)^2 of each recent step: what the guard judges by.
+  std::array<std::array<double, 3>, kDelaySlots> step_cost_{}, step_none_cost_{};
 
   // Shared.
   TripleBuffer<Published> parameters_;        // learner -> P
@@ -208,6 +222,14 @@ class BalanceController {
   std::uint64_t next_state_ = 0;  // next stored-state record to read
   std::uint64_t last_seq_ = 0;
   std::vector<std::uint64_t> read_buffer_;
+  // The fallback guard's window and best set.
+  void guard(const std::array<double, 6>& costs);  // one stored step's costs and no-control costs
+  bool apply_guard();  // puts back the best set if the guard asked; true if it did
+  std::array<double, 3> guard_cost_{}, guard_none_{};
+  int guard_steps_ = 0, guard_window_steps_ = 0;
+  double guard_best_ratio_ = std::numeric_limits<double>::infinity();
+  Parameters guard_best_;
+  bool guard_revert_pending_ = false;
 };
 
 template <typename Clock>
@@ -227,6 +249,7 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times) {
   LearnOutcome outcome = LearnOutcome::kShortHistory;
   // A: the temporal photograph.
   take_stored_states();
+  if (apply_guard()) publish_learner_parameters();
   const bool enough = learning() && learner_.photograph(history_);
   t.a = clock();
   if (enough) {

@@ -196,6 +196,9 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     result.rejected = k.rejected;
     result.missing = k.missing_parameters;
     result.history_gaps = k.history_gaps;
+    result.guard_windows = k.guard_windows;
+    result.guard_reverts = k.guard_reverts;
+    result.guard_new_best = k.guard_new_best;
     result.non_finite = k.non_finite_outputs;
     out.simulated_s += stand.simulated_s + learn.simulated_s;
     out.wall_s += stand.wall_s + learn.wall_s;
@@ -251,9 +254,15 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
   j["reduction_peak_pct"] = xyz(reductions(none.peak, m.steering.peak));
   j["fraction_of_oracle_reduction"] = fractions(red, reductions(none.rms, oracle.rms));
   j["fraction_of_reflex_reduction"] = fractions(red, reductions(none.rms, reflex.rms));
-  j["learning"] = {{"iterations", m.iterations},     {"applied", m.applied},
-                   {"rejected", m.rejected},         {"missing_parameters", m.missing},
-                   {"history_gaps", m.history_gaps}, {"non_finite_outputs", m.non_finite}};
+  j["learning"] = {
+      {"iterations", m.iterations},
+      {"applied", m.applied},
+      {"rejected", m.rejected},
+      {"missing_parameters", m.missing},
+      {"history_gaps", m.history_gaps},
+      {"non_finite_outputs", m.non_finite},
+      {"guard",
+       {{"windows", m.guard_windows}, {"reverts", m.guard_reverts}, {"new_best", m.guard_new_best}}}};
   nlohmann::json curve = {{"t_s", m.curve_t}};
   curve["rms_force_N"] = {{"x", m.curve_rms[0]}, {"y", m.curve_rms[1]}, {"z", m.curve_rms[2]}};
   j["learning_curve"] = curve;
@@ -393,7 +402,7 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   const auto& learning_json = r.object(root, "", "learning");
   r.only_keys(learning_json, "learning",
               {"eta", "window", "max_window", "clip_norm", "tau_min_s", "tau_max_s", "learn", "step_rule",
-               "position_cost"});
+               "position_cost", "eta_decay_s", "beta1", "beta2", "guard"});
   LearnerSettings& s = c.controller.learner;
   s.eta = r.number(learning_json, "learning", "eta", 0.0, 1e3, true);
   c.controller.max_window = static_cast<int>(r.integer(learning_json, "learning", "max_window", 1, 10000));
@@ -404,6 +413,16 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   s.clip_norm = r.number_or(learning_json, "learning", "clip_norm", 0.0, 0.0, 1e9);
   c.controller.position_cost = r.number_or(learning_json, "learning", "position_cost", 0.0, 0.0, 1e6);
   s.tau_min = r.number_or(learning_json, "learning", "tau_min_s", 0.0, 0.0, 1e9);
+  s.eta_decay_updates = r.number_or(learning_json, "learning", "eta_decay_s", 0.0, 0.0, 1e9) / learning;
+  if (learning_json.contains("guard")) {
+    const auto& guard = r.object(learning_json, "learning", "guard");
+    r.only_keys(guard, "learning.guard", {"window_s", "revert_above"});
+    c.controller.guard_window_s = r.number(guard, "learning.guard", "window_s", propagation, 1e6);
+    c.controller.guard_revert_above =
+        r.number_or(guard, "learning.guard", "revert_above", 1.0, 0.0, 1e6, true);
+  }
+  s.beta1 = r.number_or(learning_json, "learning", "beta1", s.beta1, 0.0, 0.999999);
+  s.beta2 = r.number_or(learning_json, "learning", "beta2", s.beta2, 0.0, 0.999999);
   if (learning_json.contains("step_rule")) {
     try {
       s.step_rule = parse_step_rule(r.string(learning_json, "learning", "step_rule"));

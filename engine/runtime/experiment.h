@@ -84,6 +84,7 @@ struct ModeResult {
   std::array<std::vector<double>, 3> curve_rms;  // RMS force per window, per axis
   Parameters network;                            // frozen after learning
   std::uint64_t iterations = 0, applied = 0, rejected = 0, missing = 0, history_gaps = 0, non_finite = 0;
+  std::uint64_t guard_windows = 0, guard_reverts = 0, guard_new_best = 0;  // the fallback guard
   TimingSummary timing;
   std::uint64_t lost_telemetry = 0;
   std::vector<std::string> warnings;
