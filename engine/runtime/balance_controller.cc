@@ -163,6 +163,8 @@ void ControllerConfig::validate() const {
         cat("guard window: ", guard_window_s, " s: must be in [0, 1e6] (0: no guard)"));
   if (!(guard_revert_above > 0) || !std::isfinite(guard_revert_above))
     throw std::invalid_argument(cat("guard revert_above: ", guard_revert_above, ": must be > 0"));
+  if (!(average_updates >= 0) || !std::isfinite(average_updates))
+    throw std::invalid_argument(cat("average_updates: ", average_updates, ": must be >= 0 (0: no average)"));
   if (!(position_cost >= 0) || !std::isfinite(position_cost))
     throw std::invalid_argument(cat("position_cost: ", position_cost, ": must be >= 0"));
   if (!(loop_model.step_s > 0))
@@ -180,8 +182,8 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       state_(config.spec),
       inputs_(Eigen::VectorXd::Zero(config.spec.topology.inputs)),
       model_{model_axis(config, 0), model_axis(config, 1), model_axis(config, 2)},
-      parameters_(Published{initial, 0}),
-      observed_(Published{initial, 0}),
+      parameters_(Published{initial, initial, 0}),
+      observed_(Published{initial, initial, 0}),
       states_(kStateRingCapacity,
               8 + config.spec.size() + config.spec.topology.driven() + config.spec.topology.outputs),
       samples_(1 << 14),
@@ -203,6 +205,7 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
   }
   record_.assign(states_.words(), 0);
   guard_best_ = initial;
+  average_ = initial;
   guard_window_steps_ =
       config_.guard_window_s > 0
           ? std::max(1, static_cast<int>(std::lround(config_.guard_window_s / config_.spec.dt)))
@@ -413,6 +416,7 @@ bool BalanceController::apply_guard() {
   guard_revert_pending_ = false;
   learner_.reset_parameters(guard_best_);
   history_.clear();
+  averaged_ = 0;  // the sets that made the bad stretch leave the average
   counters_.guard_reverts.fetch_add(1, std::memory_order_relaxed);
   return true;
 }
@@ -421,6 +425,14 @@ void BalanceController::publish_learner_parameters() {
   Published& next = parameters_.back();
   next.parameters = learner_.parameters();
   next.version = learner_.version();
+  if (config_.average_updates > 0) {
+    ++averaged_;
+    const double alpha = std::max(1.0 / config_.average_updates, 1.0 / static_cast<double>(averaged_));
+    average_.flat() += alpha * (next.parameters.flat() - average_.flat());
+    next.average = average_;
+  } else {
+    next.average = next.parameters;
+  }
   parameters_.publish();
   observed_.back() = next;
   observed_.publish();
@@ -450,6 +462,12 @@ Parameters BalanceController::parameters() const {
   std::lock_guard lock(command_mutex_);
   observed_.update();
   return observed_.front().parameters;
+}
+
+Parameters BalanceController::frozen_parameters() const {
+  std::lock_guard lock(command_mutex_);
+  observed_.update();
+  return observed_.front().average;
 }
 
 }  // namespace robian

@@ -91,6 +91,10 @@ struct ControllerConfig {
   // a window better than every earlier one makes its final set the best. 0 disables the guard.
   double guard_window_s = 0.0;
   double guard_revert_above = 1.0;
+  // The learner's running average of its parameter sets over about this many updates (a mean
+  // over the first ones, then exponential; Polyak averaging), for freezing: the last set carries
+  // the noise of its last few windows, the average much less of it. 0: no average.
+  double average_updates = 0.0;
   int sensor_steps_per_propagation = 10;
 
   // Throws std::invalid_argument naming the field.
@@ -156,6 +160,9 @@ class BalanceController {
   void replace_parameters(const Parameters& p);
   // The newest parameter set the learner has published (a copy; any thread).
   Parameters parameters() const;
+  // What to freeze after learning: the running average of the published sets if the config asks
+  // for one (average_updates), else parameters(). Any thread.
+  Parameters frozen_parameters() const;
   std::uint64_t parameter_version() const { return published_version_.load(std::memory_order_acquire); }
 
   const ControllerCounters& counters() const { return counters_; }
@@ -164,6 +171,7 @@ class BalanceController {
  private:
   struct Published {
     Parameters parameters;
+    Parameters average;  // average_updates > 0: the running average, else a copy of parameters
     std::uint64_t version = 0;
   };
   void record_state(std::uint64_t step);
@@ -230,6 +238,8 @@ class BalanceController {
   double guard_best_ratio_ = std::numeric_limits<double>::infinity();
   Parameters guard_best_;
   bool guard_revert_pending_ = false;
+  Parameters average_;  // the running average of the learner's sets
+  std::uint64_t averaged_ = 0;
 };
 
 template <typename Clock>
@@ -243,6 +253,7 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times) {
     replace_mailbox_.update();
     learner_.reset_parameters(replace_mailbox_.front());
     history_.clear();
+    averaged_ = 0;  // the average restarts from the new set
     publish_learner_parameters();
   }
   StageTimes t;

@@ -187,7 +187,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     const RunResult learn = runner.run(plant, controller, pushes, c.learn_s, true, learn_stats, 1, 0.0,
                                        "learn" + suffix, result, true);
     controller.set_learning(false);
-    network = controller.parameters();
+    network = controller.frozen_parameters();
     result.curve_t = learn_stats.curve_t;
     result.curve_rms = learn_stats.curve;
     const auto& k = controller.counters();
@@ -402,7 +402,7 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   const auto& learning_json = r.object(root, "", "learning");
   r.only_keys(learning_json, "learning",
               {"eta", "window", "max_window", "clip_norm", "tau_min_s", "tau_max_s", "learn", "step_rule",
-               "position_cost", "eta_decay_s", "beta1", "beta2", "guard"});
+               "position_cost", "eta_decay_s", "beta1", "beta2", "guard", "average_s"});
   LearnerSettings& s = c.controller.learner;
   s.eta = r.number(learning_json, "learning", "eta", 0.0, 1e3, true);
   c.controller.max_window = static_cast<int>(r.integer(learning_json, "learning", "max_window", 1, 10000));
@@ -421,6 +421,8 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
     c.controller.guard_revert_above =
         r.number_or(guard, "learning.guard", "revert_above", 1.0, 0.0, 1e6, true);
   }
+  c.controller.average_updates =
+      r.number_or(learning_json, "learning", "average_s", 0.0, 0.0, 1e9) / learning;
   s.beta1 = r.number_or(learning_json, "learning", "beta1", s.beta1, 0.0, 0.999999);
   s.beta2 = r.number_or(learning_json, "learning", "beta2", s.beta2, 0.0, 0.999999);
   if (learning_json.contains("step_rule")) {
