@@ -34,7 +34,8 @@ robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant Pk
 robian_test(runtime_tests engine/runtime_test.cc engine/session_test.cc LIBS robian_runtime)
 target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
-robian_test(experiment_tests engine/experiment_result_test.cc engine/reflex_experiment_test.cc LIBS robian_runtime)
+robian_test(experiment_tests engine/experiment_result_test.cc engine/reflex_experiment_test.cc
+  engine/closed_loop_experiment_test.cc LIBS robian_runtime)
 target_compile_definitions(experiment_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(runtime_allocation_tests engine/runtime_allocation_test.cc LIBS robian_runtime)

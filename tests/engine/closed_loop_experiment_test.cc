@@ -1,0 +1,168 @@
+// The closed-loop learning mode in the experiment (resources/experiments/improved*.json): what it
+// reaches on seeds it was not tuned on (1-5 were used for tuning), with a model of the loop 30 %
+// off, and the fallback guard. Every threshold sits below the worst figure measured on the same
+// seeds (docs/experiment.md, "Closed-loop learning", has the measurements).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <string>
+
+#include "engine/runtime/experiment.h"
+
+namespace robian {
+namespace {
+
+ExperimentConfig improved(const char* file) {
+  ExperimentConfig c = load_experiment(std::string(ROBIAN_RESOURCES) + "/experiments/" + file);
+  c.compare_mode.reset();  // the paper mode's side run is not what these tests look at
+  return c;
+}
+
+ExperimentReport run(const ExperimentConfig& c, std::uint64_t seed) {
+  ExperimentOptions o;
+  o.seed = seed;
+  return run_experiment(c, o);
+}
+
+std::array<double, 3> reductions(const ExperimentReport& r) {
+  std::array<double, 3> out{};
+  for (int a = 0; a < 3; ++a) out[a] = reduction_pct(r.none.rms[a], r.primary.steering.rms[a]);
+  return out;
+}
+
+struct Claim {
+  const char* file;
+  double min_xz_pct;     // every seed, X and Z
+  double min_y_pct;      // every seed
+  double min_mean_frac;  // mean over the seeds of learned / reflex reduction, X and Z each
+};
+
+class ImprovedExperiment : public testing::TestWithParam<Claim> {};
+
+// Measured, seeds 11-14: default X 12.8-21.1 %, Z 6.9-24.0 %, Y 2.6-8.4 %, mean fractions of the
+// reflex 0.80 (X) and 0.78 (Z); small X 3.0-7.4 %, Z 5.2-6.3 %, Y 0.5-5.8 %, 0.73 and 0.78.
+TEST_P(ImprovedExperiment, LearnsOnSeedsItWasNotTunedOn) {
+  const Claim claim = GetParam();
+  const ExperimentConfig c = improved(claim.file);
+  std::array<double, 3> fraction_sum{};
+  const std::array<std::uint64_t, 4> seeds{11, 12, 13, 14};
+  for (std::uint64_t seed : seeds) {
+    const ExperimentReport r = run(c, seed);
+    const auto learned = reductions(r);
+    std::array<double, 3> reflex{};
+    for (int a = 0; a < 3; ++a) reflex[a] = reduction_pct(r.none.rms[a], r.reflex.rms[a]);
+    std::printf("%s seed %llu: learned X %.1f Y %.1f Z %.1f %%, reflex X %.1f Z %.1f %%\n", claim.file,
+                static_cast<unsigned long long>(seed), learned[0], learned[1], learned[2], reflex[0], reflex[2]);
+    EXPECT_GE(learned[0], claim.min_xz_pct) << "seed " << seed;
+    EXPECT_GE(learned[2], claim.min_xz_pct) << "seed " << seed;
+    EXPECT_GE(learned[1], claim.min_y_pct) << "seed " << seed;
+    EXPECT_EQ(r.primary.rejected, 0u);
+    for (int a : {0, 2}) fraction_sum[a] += learned[a] / reflex[a];
+  }
+  for (int a : {0, 2}) EXPECT_GE(fraction_sum[a] / seeds.size(), claim.min_mean_frac) << "axis " << a;
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenarios, ImprovedExperiment,
+                         testing::Values(Claim{"improved.json", 5.0, -2.0, 0.65},
+                                         Claim{"improved-small.json", 2.0, -1.0, 0.6}));
+
+// Measured, seeds 11-12: mass +30 % and bandwidth -30 %: X 14.6-17.1 %, Z 7.6-16.7 %; mass -30 %
+// and bandwidth +30 %: X 14.6-17.6 %, Z 20.0-22.1 %.
+TEST(ClosedLoopModelError, LearningWithAModelThirtyPercentOffStillLowersTheForces) {
+  for (const auto& [mass, bandwidth] : {std::pair{1.3, 0.7}, std::pair{0.7, 1.3}}) {
+    ExperimentConfig c = improved("improved.json");
+    c.model_mass_scale = mass;
+    c.model_bandwidth_scale = bandwidth;
+    for (std::uint64_t seed : {11u, 12u}) {
+      const auto learned = reductions(run(c, seed));
+      std::printf("model mass x%.1f, bandwidth x%.1f, seed %llu: X %.1f Y %.1f Z %.1f %%\n", mass, bandwidth,
+                  static_cast<unsigned long long>(seed), learned[0], learned[1], learned[2]);
+      EXPECT_GE(learned[0], 5.0);
+      EXPECT_GE(learned[2], 5.0);
+    }
+  }
+}
+
+// The paper's settings on the default scenario make the controller far worse than none from the
+// first window (learning-stage RMS on X about 19.5 N against about 2.5 N uncontrolled, seed 11):
+// with the guard, nothing is ever better than the limit, so it holds the masses at neutral.
+TEST(FallbackGuard, HoldsAtNeutralWhenNothingWasBetterThanNone) {
+  ExperimentConfig c = load_experiment(std::string(ROBIAN_RESOURCES) + "/experiments/paper.json");
+  c.compare_mode.reset();
+  c.learn_s = 40.0;
+  const ExperimentReport without = run(c, 11);
+  c.controller.guard_window_s = 10.0;
+  c.controller.guard_revert_above = 1.5;
+  const ExperimentReport with = run(c, 11);
+  EXPECT_EQ(without.primary.guard_windows, 0u);
+  EXPECT_EQ(with.primary.guard_holds, 1u);
+  EXPECT_GT(with.primary.guard_held_steps, 2500u);  // the 30 s after the first window
+  // After the first window the learning stage is at the no-control level, not 8 times above it.
+  const auto& w = with.primary.curve_rms[0];
+  const auto& wo = without.primary.curve_rms[0];
+  ASSERT_EQ(w.size(), wo.size());
+  for (std::size_t i = 1; i < w.size(); ++i) EXPECT_LT(w[i], 0.3 * wo[i]) << "window " << i;
+}
+
+// A tight limit (no worse than none at all) makes the guard act on improved.json: reverts to the
+// best set, or holds; at the file's 1.5 it never acted on seeds 11-14.
+TEST(FallbackGuard, ATightLimitActsAndTheFilesLimitDoesNot) {
+  ExperimentConfig c = improved("improved.json");
+  c.learn_s = 60.0;
+  const ExperimentReport loose = run(c, 11);
+  EXPECT_GT(loose.primary.guard_windows, 0u);
+  EXPECT_EQ(loose.primary.guard_reverts + loose.primary.guard_holds, 0u);
+  c.controller.guard_revert_above = 0.5;
+  const ExperimentReport tight = run(c, 11);
+  EXPECT_GT(tight.primary.guard_reverts + tight.primary.guard_holds, 0u);
+}
+
+TEST(ImprovedFile, BadLearningKeysNameTheField) {
+  const std::string dir = testing::TempDir();
+  auto write = [&](const std::string& name, const std::string& from, const std::string& to) {
+    std::string text;
+    {
+      std::FILE* f = std::fopen((std::string(ROBIAN_RESOURCES) + "/experiments/improved.json").c_str(), "r");
+      char buf[4096];
+      std::size_t got;
+      while ((got = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, got);
+      std::fclose(f);
+    }
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+    for (const char* rel : {"\"../plant/", "\"../pushes/"}) {
+      const auto p = text.find(rel);
+      text.replace(p, 4, "\"" + std::string(ROBIAN_RESOURCES) + "/");
+    }
+    const std::string path = dir + "/" + name;
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fwrite(text.data(), 1, text.size(), f);
+    std::fclose(f);
+    return path;
+  };
+  auto message = [](const std::string& path) {
+    try {
+      load_experiment(path);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_NE(message(write("a.json", "\"normalized\"", "\"adam\"")).find("learning.step_rule"), std::string::npos);
+  EXPECT_NE(message(write("b.json", "\"push_estimate\"", "\"pushes\"")).find("network.force_input"), std::string::npos);
+  EXPECT_NE(message(write("c.json", "\"scaled\"", "\"xavier\"")).find("network.init.rule"), std::string::npos);
+  EXPECT_NE(message(write("d.json", "\"closed_loop\"", "\"closed\"")).find("error.mode"), std::string::npos);
+  EXPECT_NE(message(write("e.json", "\"revert_above\": 1.5", "\"revert_above\": -1")).find("revert_above"),
+            std::string::npos);
+  EXPECT_NE(message(write("f.json", "\"position_cost\": 0.03", "\"position_cost\": -0.1")).find("position_cost"),
+            std::string::npos);
+  EXPECT_NE(message(write("g.json", "\"gain\": 1.0", "\"gain\": 1e9")).find("gain"), std::string::npos);
+  EXPECT_NE(message(write("h.json", "\"eta_decay_s\": 20.0", "\"eta_decay_s\": \"soon\"")).find("eta_decay_s"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace robian
