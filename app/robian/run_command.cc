@@ -25,7 +25,7 @@ namespace {
 
 struct RunOptions {
   std::string config, out, network, plant = "sim", board, key;
-  bool lockstep = false, realtime = false, steer_only = false, quiet = false;
+  bool lockstep = false, realtime = false, steer_only = false, quiet = false, reference_curves = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
   std::optional<int> window;
@@ -89,6 +89,7 @@ int run_run(const RunOptions& o) {
   if (o.stand_seconds && !(*o.stand_seconds >= 0 && *o.stand_seconds <= 1e5))
     throw std::invalid_argument(cat("--stand-seconds ", *o.stand_seconds, ": must be >= 0 and at most 1e5"));
   options.steer_s = o.steer_seconds;
+  options.reference_curves = o.reference_curves;
   options.stand_s = o.stand_seconds;
   if (o.error_mode) options.error_mode = parse_error_mode(*o.error_mode);
   if (o.plant != "sim" && o.plant != "link")
@@ -215,7 +216,7 @@ Runner add_run_command(CLI::App& app) {
   run->add_option("--learn-seconds", o->learn_seconds, "length of the learning stage");
   run->add_option("--steer-seconds", o->steer_seconds, "length of each steering run");
   run->add_option("--stand-seconds", o->stand_seconds, "standing still before learning");
-  run->add_option("--error-mode", o->error_mode, "paper or sensitivity");
+  run->add_option("--error-mode", o->error_mode, "paper, sensitivity or closed_loop");
   run->add_option("--network", o->network,
                   "start learning from this stored network (or, with --steer-only, steer with it)");
   run->add_flag("--steer-only", o->steer_only, "no learning: steer with --network frozen");
@@ -225,6 +226,9 @@ Runner add_run_command(CLI::App& app) {
                   "with --plant link: the board's ADDRESS:PORT (robian-board, or the robot)");
   run->add_option("--key", o->key, "with --plant link: the pre-shared key file");
   run->add_flag("--quiet", o->quiet, "no progress bar");
+  run->add_flag(
+      "--reference-curves", o->reference_curves,
+      "also run none, the reflex and the oracle on the learning schedule (learning_curve.references)");
   return [run, o]() -> int {
     if (!run->parsed()) return -1;
     return run_run(*o);

@@ -316,6 +316,10 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     command = last_command_;
     counters_.non_finite_outputs.fetch_add(1, std::memory_order_relaxed);
   }
+  if (guard_hold_.load(std::memory_order_relaxed)) {  // the guard found nothing better than none
+    command = Command{};
+    counters_.guard_held_steps.fetch_add(1, std::memory_order_relaxed);
+  }
   last_command_ = command;
   sample.target = command.target;
   sample.position = encoder_;
@@ -390,6 +394,11 @@ void BalanceController::guard(const std::array<double, 6>& costs) {
     guard_none_[a] += costs[3 + a];
   }
   if (++guard_steps_ < guard_window_steps_) return;
+  if (guard_hold_.load(std::memory_order_relaxed)) {  // holding: nothing of the network to judge
+    guard_cost_ = guard_none_ = {};
+    guard_steps_ = 0;
+    return;
+  }
   // Each axis is judged only when its stretch had pushes to speak of: an estimated no-control
   // RMS force above 0.5 N. The window's ratio is its worst judged axis's.
   const double floor = 0.25 / (config_.force_scale_N * config_.force_scale_N) * guard_steps_;
@@ -414,6 +423,14 @@ void BalanceController::guard(const std::array<double, 6>& costs) {
 bool BalanceController::apply_guard() {
   if (!guard_revert_pending_) return false;
   guard_revert_pending_ = false;
+  if (!(guard_best_ratio_ <= config_.guard_revert_above)) {
+    // No set has been better than the limit, the initial one included: hold the masses at
+    // neutral (the no-control level) and stop learning, until a reset or a load.
+    guard_hold_.store(true, std::memory_order_relaxed);
+    set_learning(false);
+    counters_.guard_holds.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
   learner_.reset_parameters(guard_best_);
   history_.clear();
   averaged_ = 0;  // the sets that made the bad stretch leave the average

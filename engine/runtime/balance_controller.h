@@ -87,8 +87,10 @@ struct ControllerConfig {
   // The fallback guard (docs/experiment.md, "Guards"): over every window of guard_window_s, the
   // measured cost sum F^2 against the model's estimate of what no control would have cost on the
   // same stretch (the push estimate's sum d^2). A window worse than revert_above times that
-  // puts back the best parameter set a window has ended with so far (the initial one at first);
-  // a window better than every earlier one makes its final set the best. 0 disables the guard.
+  // puts back the best parameter set a window has ended with so far, or, when no window was ever
+  // within the limit (not even the initial set's), holds the masses at neutral and stops
+  // learning until a reset or a load; a window better than every earlier one makes its final
+  // set the best. 0 disables the guard.
   double guard_window_s = 0.0;
   double guard_revert_above = 1.0;
   // The learner's running average of its parameter sets over about this many updates (a mean
@@ -120,9 +122,11 @@ struct ControllerCounters {
   std::atomic<std::uint64_t> non_finite_outputs{0};  // P held the last command instead
   std::atomic<std::uint64_t> history_gaps{0};        // stored states lost to a lapping writer
   std::atomic<std::uint64_t> link_lost_steps{0};     // P held the command: the plant link was lost
-  // The fallback guard: windows judged, reverts to the best set, new best sets; and the last
+  // The fallback guard: windows judged, reverts to the best set, new best sets, holds at neutral
+  // (nothing better than none was ever seen) and the steps P held; and the last
   // judged window's cost over the estimated no-control cost (NaN before the first).
   std::atomic<std::uint64_t> guard_windows{0}, guard_reverts{0}, guard_new_best{0};
+  std::atomic<std::uint64_t> guard_holds{0}, guard_held_steps{0};  // holds at neutral, P steps held
   std::atomic<double> guard_last_ratio{std::numeric_limits<double>::quiet_NaN()};
 };
 
@@ -238,7 +242,8 @@ class BalanceController {
   double guard_best_ratio_ = std::numeric_limits<double>::infinity();
   Parameters guard_best_;
   bool guard_revert_pending_ = false;
-  Parameters average_;  // the running average of the learner's sets
+  std::atomic<bool> guard_hold_{false};  // learner -> P: send neutral targets
+  Parameters average_;                   // the running average of the learner's sets
   std::uint64_t averaged_ = 0;
 };
 
@@ -253,6 +258,9 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times) {
     replace_mailbox_.update();
     learner_.reset_parameters(replace_mailbox_.front());
     history_.clear();
+    guard_hold_.store(false, std::memory_order_relaxed);
+    guard_best_ = replace_mailbox_.front();
+    guard_best_ratio_ = std::numeric_limits<double>::infinity();
     averaged_ = 0;  // the average restarts from the new set
     publish_learner_parameters();
   }

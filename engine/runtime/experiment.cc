@@ -199,6 +199,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     result.guard_windows = k.guard_windows;
     result.guard_reverts = k.guard_reverts;
     result.guard_new_best = k.guard_new_best;
+    result.guard_holds = k.guard_holds;
+    result.guard_held_steps = k.guard_held_steps;
     result.non_finite = k.non_finite_outputs;
     out.simulated_s += stand.simulated_s + learn.simulated_s;
     out.wall_s += stand.wall_s + learn.wall_s;
@@ -254,15 +256,18 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
   j["reduction_peak_pct"] = xyz(reductions(none.peak, m.steering.peak));
   j["fraction_of_oracle_reduction"] = fractions(red, reductions(none.rms, oracle.rms));
   j["fraction_of_reflex_reduction"] = fractions(red, reductions(none.rms, reflex.rms));
-  j["learning"] = {
-      {"iterations", m.iterations},
-      {"applied", m.applied},
-      {"rejected", m.rejected},
-      {"missing_parameters", m.missing},
-      {"history_gaps", m.history_gaps},
-      {"non_finite_outputs", m.non_finite},
-      {"guard",
-       {{"windows", m.guard_windows}, {"reverts", m.guard_reverts}, {"new_best", m.guard_new_best}}}};
+  j["learning"] = {{"iterations", m.iterations},
+                   {"applied", m.applied},
+                   {"rejected", m.rejected},
+                   {"missing_parameters", m.missing},
+                   {"history_gaps", m.history_gaps},
+                   {"non_finite_outputs", m.non_finite},
+                   {"guard",
+                    {{"windows", m.guard_windows},
+                     {"reverts", m.guard_reverts},
+                     {"new_best", m.guard_new_best},
+                     {"holds", m.guard_holds},
+                     {"held_steps", m.guard_held_steps}}}};
   nlohmann::json curve = {{"t_s", m.curve_t}};
   curve["rms_force_N"] = {{"x", m.curve_rms[0]}, {"y", m.curve_rms[1]}, {"z", m.curve_rms[2]}};
   j["learning_curve"] = curve;
@@ -575,11 +580,13 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
     std::jthread reference_thread([&] {
       if (!references) return;
       try {
-        const References r = run_references(c, ReferenceRuns{.none = false});
+        const References r =
+            run_references(c, ReferenceRuns{.none = false, .learning_curves = options.reference_curves});
         report.reflex = r.reflex;
         report.oracle = r.oracle;
         report.oracle_certified = r.oracle_certified;
         report.reflex_design = r.reflex_design;
+        report.reference_curves = r.learning_curves;
       } catch (...) {
         reference_error = std::current_exception();
       }
@@ -673,6 +680,14 @@ nlohmann::json ExperimentReport::to_json() const {
   j["fraction_of_oracle_reduction"] = m["fraction_of_oracle_reduction"];
   j["learning"] = m["learning"];
   j["learning_curve"] = m["learning_curve"];
+  if (reference_curves) {  // none, the reflex and the oracle on the same windows of the learning stage
+    const ReferenceCurves& rc = *reference_curves;
+    auto axes = [](const std::array<std::vector<double>, 3>& v) {
+      return nlohmann::json{{"x", v[0]}, {"y", v[1]}, {"z", v[2]}};
+    };
+    j["learning_curve"]["references"] = {
+        {"t_s", rc.t}, {"none", axes(rc.none)}, {"reflex", axes(rc.reflex)}, {"oracle", axes(rc.oracle)}};
+  }
   j["rejected_steps"] = primary.rejected;
   j["modes"] = nlohmann::json::object();
   j["modes"][std::string(to_string(primary.mode))] = m;

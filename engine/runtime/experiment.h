@@ -56,6 +56,9 @@ ExperimentConfig load_experiment(const std::filesystem::path& path);
 
 struct ExperimentOptions {
   bool realtime = false;
+  // Also run none, the reflex and the oracle on the learning schedule, for the learning curve's
+  // reference levels (report.json: learning_curve.references); about 1.5 s more of one core.
+  bool reference_curves = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta;
   std::optional<int> window;
@@ -73,6 +76,13 @@ struct ExperimentOptions {
   std::function<void(const std::string&, double)> progress;
 };
 
+// RMS force per window of the learning stage, per axis, of none, the reflex and the oracle on the
+// learning schedule (engine/runtime/references.h computes them).
+struct ReferenceCurves {
+  std::vector<double> t;  // end of each window, from the learning stage's start (s)
+  std::array<std::vector<double>, 3> none, reflex, oracle;
+};
+
 struct ForceFigures {
   std::array<double, 3> rms{}, peak{};  // N, per axis; Y less the weight
 };
@@ -85,6 +95,7 @@ struct ModeResult {
   Parameters network;                            // frozen after learning
   std::uint64_t iterations = 0, applied = 0, rejected = 0, missing = 0, history_gaps = 0, non_finite = 0;
   std::uint64_t guard_windows = 0, guard_reverts = 0, guard_new_best = 0;  // the fallback guard
+  std::uint64_t guard_holds = 0, guard_held_steps = 0;
   TimingSummary timing;
   std::uint64_t lost_telemetry = 0;
   std::vector<std::string> warnings;
@@ -99,9 +110,10 @@ struct ExperimentReport {
   ForceFigures none, reflex, oracle;
   bool oracle_certified = false;
   ReflexDesign reflex_design;
-  bool references = true;                  // none, reflex and oracle ran (not over the link)
-  double simulated_s = 0.0, wall_s = 0.0;  // the primary experiment: learning and three steerings
-  double total_wall_s = 0.0;               // everything, the compared mode included
+  std::optional<ReferenceCurves> reference_curves;  // none, reflex, oracle per learning-curve window
+  bool references = true;                           // none, reflex and oracle ran (not over the link)
+  double simulated_s = 0.0, wall_s = 0.0;           // the primary experiment: learning and three steerings
+  double total_wall_s = 0.0;                        // everything, the compared mode included
 
   nlohmann::json to_json() const;
 };

@@ -1,6 +1,7 @@
 #include "engine/runtime/references.h"
 
 #include <cmath>
+#include <utility>
 
 #include "engine/monotonic_clock.h"
 #include "engine/runtime/force_stats.h"
@@ -11,20 +12,40 @@ namespace robian {
 
 namespace {
 
+// A controller on a fresh torso under `schedule` for `seconds`, lockstep at the sensor rate.
+// With `curve`, also the RMS per learning-curve window from `curve_from` on, the windows closed
+// as the experiment closes the learned controller's.
 template <typename Controller>
-ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso, Controller&& controller) {
+ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso,
+                           const PushScheduleConfig& schedule, double seconds, Controller&& controller,
+                           ForceAccumulator* curve = nullptr, double curve_from = 0.0) {
   OdeTorso plant(torso);
-  PushSchedule pushes(steering_schedule(c));
+  PushSchedule pushes(schedule);
   ForceAccumulator stats;
   stats.weight = c.torso.total_mass() * c.torso.gravity;
-  const long ticks = std::lround(c.steer_s / c.torso.step_s);
+  if (curve) curve->weight = stats.weight;
+  double next_window = curve_from + c.learning_curve_window_s;
+  const long ticks = std::lround(seconds / c.torso.step_s);
   for (long k = 0; k < ticks; ++k) {
     const Measurement m = plant.measure();
     plant.set_external_force({ExternalForce::Body::kTrunk, pushes.force_at(m.time)});
     stats.add(m);
+    if (curve && m.time >= curve_from - 1e-9) {
+      curve->add(m);
+      if (m.time >= next_window - 1e-9) {
+        curve->close_window(m.time - curve_from);
+        next_window += c.learning_curve_window_s;
+      }
+    }
     plant.advance(controller.command(m));
   }
+  if (curve) curve->close_window(plant.measure().time - curve_from);
   return stats.figures();
+}
+
+template <typename Controller>
+ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso, Controller&& controller) {
+  return run_reference(c, torso, steering_schedule(c), c.steer_s, std::forward<Controller>(controller));
 }
 
 }  // namespace
@@ -76,6 +97,22 @@ References run_references(const ExperimentConfig& c, ReferenceRuns runs) {
   out.oracle = run_reference(c, streamed, oracle);
   if (runs.onset_oracle)
     out.onset_oracle = run_reference(c, streamed, OracleController(torso, steering, 0.0));
+  if (runs.learning_curves) {
+    // The learning stage as the learned controller lives it: the stand, then the stage, on one
+    // torso; the windows from the stage's start.
+    const double length = c.stand_s + c.learn_s;
+    ForceAccumulator none, reflex, oracle_curve;
+    run_reference(c, torso, learning, length, NeutralController{}, &none, c.stand_s);
+    run_reference(c, torso, learning, length, ReflexController(torso, out.reflex_design), &reflex, c.stand_s);
+    run_reference(c, streamed, learning, length, OracleController(torso, PushSchedule(learning).pushes()),
+                  &oracle_curve, c.stand_s);
+    ReferenceCurves curves;
+    curves.t = none.curve_t;
+    curves.none = none.curve;
+    curves.reflex = reflex.curve;
+    curves.oracle = oracle_curve.curve;
+    out.learning_curves = std::move(curves);
+  }
   out.wall_s = monotonic_s() - t0;
   return out;
 }

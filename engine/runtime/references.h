@@ -4,8 +4,10 @@
 // workbench's references table all run exactly this.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <optional>
+#include <vector>
 
 #include "engine/runtime/experiment.h"
 #include "plant/plant.h"
@@ -21,16 +23,22 @@ namespace robian {
 // streams its plan to the position loops at the sensor rate, past the boards' command path:
 // the limit of the actuators). The experiment and the room study (bench/room_study.cc) run
 // exactly this.
+
 struct References {
   ForceFigures none, reflex, oracle;
+  // RMS per window of the learning stage (ExperimentConfig::learning_curve_window_s, from the
+  // stage's start, as the experiment's learning curve), on the learning schedule: the levels a
+  // learning curve is read against. If asked (ReferenceRuns::learning_curves).
+  std::optional<ReferenceCurves> learning_curves;
   std::optional<ForceFigures> onset_oracle;  // the oracle without lead (OracleController), if asked
   ReflexDesign reflex_design;
   bool oracle_certified = false;
   double design_wall_s = 0.0, wall_s = 0.0;
 };
 struct ReferenceRuns {
-  bool none = true;           // run none too (the experiment runs it on its other thread)
-  bool onset_oracle = false;  // and the onset oracle (the room study)
+  bool none = true;             // run none too (the experiment runs it on its other thread)
+  bool onset_oracle = false;    // and the onset oracle (the room study)
+  bool learning_curves = true;  // and none, the reflex and the oracle on the learning schedule
 };
 References run_references(const ExperimentConfig& config, ReferenceRuns runs = {});
 // Any controller on the steering schedule, as the references run: a fresh torso, lockstep,
