@@ -41,22 +41,27 @@ void NetworkView::paintEvent(QPaintEvent*) {
   painter.drawText(QRectF(margin + (n + 2) * cell, 2, cell, margin - 4), Qt::AlignCenter, "T");
   const int inputs = spec_.topology.inputs, hidden = spec_.topology.hidden;
   auto name = [&](int i) {  // neurons: inputs, hidden, outputs
-    return i < inputs ? QString("i%1").arg(i) : i < inputs + hidden ? QString("h%1").arg(i - inputs)
-                                                                     : QString("o%1").arg(i - inputs - hidden);
+    return i < inputs            ? QString("i%1").arg(i)
+           : i < inputs + hidden ? QString("h%1").arg(i - inputs)
+                                 : QString("o%1").arg(i - inputs - hidden);
   };
   if (cell >= 14)
     for (int j = 0; j < n; ++j)
       painter.drawText(QRectF(margin + j * cell, margin + n * cell + 16, cell, 14), Qt::AlignCenter, name(j));
   for (int i = 0; i < n; ++i) {
-    painter.drawText(QRectF(0, margin + i * cell, margin - 2, cell), Qt::AlignRight | Qt::AlignVCenter, name(i));
+    painter.drawText(QRectF(0, margin + i * cell, margin - 2, cell), Qt::AlignRight | Qt::AlignVCenter,
+                     name(i));
     for (int j = 0; j < n; ++j)
-      painter.fillRect(QRectF(margin + j * cell, margin + i * cell, cell - 1, cell - 1), diverging(w(i, j) / scale));
+      painter.fillRect(QRectF(margin + j * cell, margin + i * cell, cell - 1, cell - 1),
+                       diverging(w(i, j) / scale));
     painter.fillRect(QRectF(margin + (n + 1) * cell, margin + i * cell, cell - 1, cell - 1),
                      diverging(parameters_.bias()[i] / bias_scale));
     // log scale: dt -> white, tau_max -> dark green
-    const double u = std::log(std::max(parameters_.tau()[i], spec_.dt) / spec_.dt) / std::log(tau_max / spec_.dt);
+    const double u =
+        std::log(std::max(parameters_.tau()[i], spec_.dt) / spec_.dt) / std::log(tau_max / spec_.dt);
     const int k = static_cast<int>(255 * (1.0 - std::clamp(u, 0.0, 1.0)));
-    painter.fillRect(QRectF(margin + (n + 2) * cell, margin + i * cell, cell - 1, cell - 1), QColor(k, 255 - (255 - k) / 3, k));
+    painter.fillRect(QRectF(margin + (n + 2) * cell, margin + i * cell, cell - 1, cell - 1),
+                     QColor(k, 255 - (255 - k) / 3, k));
   }
   painter.drawText(QRectF(margin, margin + n * cell + 2, n * cell, 16), Qt::AlignLeft,
                    QString("|w| max %1, |b| max %2, T %3 to %4 s")

@@ -29,7 +29,8 @@ namespace {
 class ReadoutPicker : public QwtPlotPicker {
  public:
   ReadoutPicker(Scope* scope, QWidget* canvas)
-      : QwtPlotPicker(QwtAxis::XBottom, QwtAxis::YLeft, QwtPicker::CrossRubberBand, QwtPicker::AlwaysOn, canvas),
+      : QwtPlotPicker(QwtAxis::XBottom, QwtAxis::YLeft, QwtPicker::CrossRubberBand, QwtPicker::AlwaysOn,
+                      canvas),
         scope_(scope) {
     setStateMachine(new QwtPickerTrackerMachine);
     setTrackerPen(QPen(Qt::black));
@@ -181,7 +182,8 @@ void Scope::setWindowSeconds(double seconds) {
 void Scope::setChannelVisible(int channel, bool on) {
   channels_[channel].curve->setVisible(on);
   if (auto* legend = qobject_cast<QwtLegend*>(this->legend()))
-    if (auto* label = qobject_cast<QwtLegendLabel*>(legend->legendWidget(itemToInfo(channels_[channel].curve))))
+    if (auto* label =
+            qobject_cast<QwtLegendLabel*>(legend->legendWidget(itemToInfo(channels_[channel].curve))))
       label->setChecked(on);
   replot();
 }
@@ -202,7 +204,8 @@ void Scope::setPaused(bool paused) {
   emit pausedChanged(paused);
 }
 
-void Scope::copyVisible(const Channel& c, double t0, double t1, QVector<double>& x, QVector<double>& y) const {
+void Scope::copyVisible(const Channel& c, double t0, double t1, QVector<double>& x,
+                        QVector<double>& y) const {
   x.clear();
   y.clear();
   for (int i = 0; i < c.size; ++i) {

@@ -13,10 +13,10 @@
 //   entry shows or hides its channel.
 #pragma once
 
+#include <qwt_plot.h>
 #include <QString>
 #include <QVector>
 #include <QWidget>
-#include <qwt_plot.h>
 #include <vector>
 
 class QwtPlotCurve;

@@ -18,7 +18,10 @@ class TimingLanes : public QWidget {
   explicit TimingLanes(QWidget* parent = nullptr);
 
   void append(const TaskEvent& e);
-  void setWindowSeconds(double seconds) { window_s_ = seconds; update(); }
+  void setWindowSeconds(double seconds) {
+    window_s_ = seconds;
+    update();
+  }
   double windowSeconds() const { return window_s_; }
   int eventCount() const { return size_; }
   int overrunCount() const { return overruns_; }

@@ -29,8 +29,9 @@ int main(int argc, char** argv) {
   QCommandLineOption after("after", "seconds before --screenshot", "seconds", "5");
   QCommandLineOption pushAt("push-at", "with --screenshot: a +X push of 15 N this many seconds in",
                             "seconds");
-  QCommandLineOption tab("tab", "show this tab (0 oscilloscopes, 1 moments, 2 task timing, 3 network)",
-                         "index", "0");
+  QCommandLineOption tab(
+      "tab", "show this tab (0 oscilloscopes, 1 moments, 2 task timing, 3 network, 4 learning curve)",
+      "index", "0");
   QCommandLineOption references("references", "compute the references (none, reflex, oracle) at once");
   parser.addOptions({config, start, screenshot, after, pushAt, tab, references});
   parser.process(app);

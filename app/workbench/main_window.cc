@@ -1,6 +1,7 @@
 #include "app/workbench/main_window.h"
 
 #include "app/workbench/references_panel.h"
+#include "widgets/learning_curve.h"
 
 #include <QAction>
 #include <QApplication>
@@ -128,6 +129,23 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
 
   network_ = new NetworkView;
   tabs->addTab(network_, "Network");
+
+  auto* curveTab = new QWidget;
+  auto* curveLayout = new QVBoxLayout(curveTab);
+  curveAxis_ = new QComboBox;
+  curveAxis_->addItems({"X", "Y", "Z"});
+  curve_ = new LearningCurve;
+  curve_->setWindowSeconds(config_.learning_curve_window_s);
+  connect(curveAxis_, qOverload<int>(&QComboBox::currentIndexChanged), curve_, &LearningCurve::setAxis);
+  auto* curveHead = new QHBoxLayout;
+  curveHead->addWidget(
+      new QLabel("The experiment's learning stage (Experiment button). None, the reflex and the "
+                 "oracle on the same windows come with the references (Compute). Axis:"));
+  curveHead->addWidget(curveAxis_);
+  curveHead->addStretch();
+  curveLayout->addLayout(curveHead);
+  curveLayout->addWidget(curve_, 1);
+  tabs->addTab(curveTab, "Learning curve");
   splitter->addWidget(tabs);
   splitter->setStretchFactor(1, 4);
   setCentralWidget(splitter);
@@ -220,6 +238,9 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   layout->addWidget(algorithm);
 
   references_ = new ReferencesPanel(config_);
+  connect(references_, &ReferencesPanel::computed, this, [this](const References& r) {
+    if (r.learning_curves) curve_->setReferences(*r.learning_curves);
+  });
   layout->addWidget(references_);
   layout->addWidget(buildSetupPanel());
 
@@ -348,18 +369,33 @@ QWidget* MainWindow::buildSetupPanel() {
   weights->addWidget(setup_.weightMin);
   weights->addWidget(setup_.weightMax);
   form->addRow("initial weights", weights);
+  setup_.initRule = new QComboBox;
+  setup_.initRule->addItems({"table3", "scaled"});
+  setup_.initRule->setCurrentText(QString::fromUtf8(to_string(config_.init.rule).data()));
+  setup_.initRule->setToolTip(
+      "table3: weights uniform in the range above (Table III); scaled: the generic start, weights uniform in "
+      "+-gain / sqrt(n), T log-uniform");
+  form->addRow("initialisation", setup_.initRule);
+  setup_.initGain = range(0, 100, config_.init.gain, 2);
+  form->addRow("scaled: gain", setup_.initGain);
+  setup_.tauMin = range(0, 100, config_.init.tau_min, 3);
+  setup_.tauMin->setSuffix(" s");
   setup_.tauMax = range(0.002, 100, config_.init.tau_max, 3);
   setup_.tauMax->setSuffix(" s");
-  form->addRow("initial T up to", setup_.tauMax);
+  auto* taus = new QHBoxLayout;
+  taus->addWidget(setup_.tauMin);
+  taus->addWidget(setup_.tauMax);
+  form->addRow("initial T from, to", taus);
   setup_.seed = new QSpinBox;
   setup_.seed->setRange(0, 1000000);
   setup_.seed->setValue(static_cast<int>(config_.seed));
   form->addRow("seed", setup_.seed);
   setup_.errorMode = new QComboBox;
-  setup_.errorMode->addItems({"paper", "sensitivity"});
+  setup_.errorMode->addItems({"paper", "sensitivity", "closed_loop"});
   setup_.errorMode->setCurrentText(QString::fromUtf8(to_string(k.error_mode).data()));
   setup_.errorMode->setToolTip(
-      "paper: e = F (eq. 4); sensitivity: F weighted by the position loop's response");
+      "paper: e = F (eq. 4); sensitivity: F weighted by the position loop's response; closed_loop: "
+      "the backward pass through a model of the loop (docs/experiment.md)");
   form->addRow("error injection", setup_.errorMode);
   auto* gains = new QHBoxLayout;
   for (int a = 0; a < 3; ++a) {
@@ -370,6 +406,13 @@ QWidget* MainWindow::buildSetupPanel() {
   setup_.forceScale = range(0.1, 1000, k.force_scale_N, 1);
   setup_.forceScale->setSuffix(" N");
   form->addRow("force input scale", setup_.forceScale);
+  setup_.forceInput = new QComboBox;
+  setup_.forceInput->addItems({"measured", "push_estimate"});
+  setup_.forceInput->setCurrentText(QString::fromUtf8(to_string(k.force_input).data()));
+  setup_.forceInput->setToolTip(
+      "measured: the sensor's forces (the paper); push_estimate: the forces less the "
+      "loop model's prediction of what the targets did");
+  form->addRow("force inputs", setup_.forceInput);
   auto* apply = new QPushButton("Apply (restarts)");
   connect(apply, &QPushButton::clicked, this, [this] {
     if (const QString error = applySetup(); !error.isEmpty()) setup_.message->setText(error);
@@ -394,6 +437,10 @@ QString MainWindow::applySetup() {
   c.init.weight_min = setup_.weightMin->value();
   c.init.weight_max = setup_.weightMax->value();
   c.init.tau_max = setup_.tauMax->value();
+  c.init.tau_min = setup_.tauMin->value();
+  c.init.gain = setup_.initGain->value();
+  c.init.rule = parse_init_rule(setup_.initRule->currentText().toStdString());
+  k.force_input = parse_force_input(setup_.forceInput->currentText().toStdString());
   c.seed = static_cast<std::uint64_t>(setup_.seed->value());
   c.pushes.seed = c.seed;
   k.error_mode = parse_error_mode(setup_.errorMode->currentText().toStdString());
@@ -426,6 +473,8 @@ QString MainWindow::applySetup() {
   session_ = std::move(next);
   config_ = c;
   references_->setExperiment(config_, plant_->currentIndex() == 0);
+  curve_->clearReferences();
+  curve_->setWindowSeconds(config_.learning_curve_window_s);
   pushesBox_->setEnabled(plant_->currentIndex() == 0);  // a board's pushes are people's
   stage_state_ = Stage::kFree;
   attachReaders();
@@ -537,6 +586,7 @@ void MainWindow::advanceStage() {
   if (stage_state_ == Stage::kStand && t >= config_.stand_s) {
     learn_->setChecked(true);
     stage_state_ = Stage::kLearn;
+    curve_->restart();
     markSettingsChange("learning on");
   } else if (stage_state_ == Stage::kLearn && t >= config_.stand_s + config_.learn_s) {
     learn_->setChecked(false);
@@ -580,7 +630,9 @@ void MainWindow::drainTelemetry() {
   }
   const double dt = session_->controller().config().spec.dt;
   const int stage = stage_state_ == Stage::kStand ? 0 : session_->controller().learning() ? 1 : 2;
-  samples_->drain([this, dt, stage](const StepSample& s) {
+  const bool learning_stage = stage_state_ == Stage::kLearn;
+  samples_->drain([this, dt, stage, learning_stage](const StepSample& s) {
+    if (learning_stage) curve_->addSample(s.time - config_.stand_s, s.force);
     for (int a = 0; a < 3; ++a) {
       forces_->append(a, s.time, s.force[a]);
       moments_->append(a, s.time, s.moment[a]);
@@ -659,6 +711,12 @@ void MainWindow::updateStatus() {
                 .arg(k.malformed.load())
                 .arg(k.auth_failures.load());
   }
+  if (session_->controller().config().guard_window_s > 0)
+    text += QString("   guard: %1 windows, %2 reverts, %3 holds, last %4 of none")
+                .arg(counters.guard_windows.load())
+                .arg(counters.guard_reverts.load())
+                .arg(counters.guard_holds.load())
+                .arg(counters.guard_last_ratio.load(), 0, 'f', 2);
   for (const auto& w : session_->warnings()) text += "   warning: " + QString::fromStdString(w);
   status_->setText(text);
   for (int t = 0; t < static_cast<int>(Task::kCount); ++t) {

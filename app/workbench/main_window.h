@@ -34,6 +34,7 @@ class QTimer;
 
 namespace robian {
 
+class LearningCurve;
 class NetworkView;
 class ReferencesPanel;
 class Scope;
@@ -67,13 +68,17 @@ class MainWindow : public QMainWindow {
   QLabel* statusText() const { return status_; }
   // The references panel (none, the reflex, the oracle on the steering schedule).
   ReferencesPanel* references() const { return references_; }
+  // The learning-curve tab (filled during the experiment's learning stage) and its axis chooser.
+  LearningCurve* learningCurve() const { return curve_; }
+  QComboBox* learningCurveAxis() const { return curveAxis_; }
   // Applies the setup panel (network shape, periods, initialisation, error injection): a new
   // session, or the error to show with nothing changed.
   QString applySetup();
   struct SetupEditors {
     QSpinBox *hidden = nullptr, *propagation = nullptr, *learning = nullptr, *seed = nullptr;
-    QComboBox *activation = nullptr, *errorMode = nullptr;
+    QComboBox *activation = nullptr, *errorMode = nullptr, *initRule = nullptr, *forceInput = nullptr;
     QDoubleSpinBox *weightMin = nullptr, *weightMax = nullptr, *tauMax = nullptr, *forceScale = nullptr;
+    QDoubleSpinBox *initGain = nullptr, *tauMin = nullptr;
     QDoubleSpinBox* gain[3] = {nullptr, nullptr, nullptr};
     QLabel* message = nullptr;
   };
@@ -93,7 +98,8 @@ class MainWindow : public QMainWindow {
   // The experiment of §6 from the start: stand (learning off), learn, then steer frozen, with
   // the stages' lengths from the experiment file. Start/Pause/Stop still apply.
   void runExperiment();
-  // Shows one of the right-hand tabs: 0 oscilloscopes, 1 moments, 2 task timing, 3 network.
+  // Shows one of the right-hand tabs: 0 oscilloscopes, 1 moments, 2 task timing, 3 network,
+  // 4 learning curve.
   void showTab(int index);
   void push(int axis, int sign);
   // Drains the telemetry and refreshes the views (the display timer calls it).
@@ -137,6 +143,8 @@ class MainWindow : public QMainWindow {
   QGroupBox* pushesBox_ = nullptr;
   QLabel *parameterMessage_ = nullptr, *status_ = nullptr, *stage_ = nullptr, *recordLabel_ = nullptr;
   ReferencesPanel* references_ = nullptr;
+  LearningCurve* curve_ = nullptr;
+  QComboBox* curveAxis_ = nullptr;
   QPushButton *startButton_ = nullptr, *pauseButton_ = nullptr, *stopButton_ = nullptr;
   QMenu* recentMenu_ = nullptr;
   SetupEditors setup_;

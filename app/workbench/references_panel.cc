@@ -71,6 +71,7 @@ void ReferencesPanel::poll() {
     row(r.reflex_design.certified() ? "reflex" : "reflex (not certified)", r.reflex);
     row(r.oracle_certified ? "oracle" : "oracle (not certified)", r.oracle);
     table_->setText(html + "</table>" + (stale_ ? "for the previous setup: compute again" : ""));
+    if (!stale_) emit computed(r);
   } catch (const std::exception& e) {
     table_->setText(QString("failed: %1").arg(QString::fromUtf8(e.what())));
   }

@@ -30,6 +30,10 @@ class ReferencesPanel : public QGroupBox {
   bool pending() const { return job_.valid(); }
   QLabel* table() const { return table_; }
 
+ signals:
+  // A computation finished (not for a setup that changed meanwhile).
+  void computed(const robian::References& references);
+
  private:
   void poll();
 

@@ -427,7 +427,6 @@ bool BalanceController::apply_guard() {
     // No set has been better than the limit, the initial one included: hold the masses at
     // neutral (the no-control level) and stop learning, until a reset or a load.
     guard_hold_.store(true, std::memory_order_relaxed);
-    set_learning(false);
     counters_.guard_holds.fetch_add(1, std::memory_order_relaxed);
     return false;
   }

@@ -158,7 +158,11 @@ class BalanceController {
   int effective_window() const { return effective_window_.load(std::memory_order_relaxed); }
   double effective_eta() const { return effective_eta_.load(std::memory_order_relaxed); }
   void set_learning(bool on) { learning_.store(on, std::memory_order_relaxed); }
-  bool learning() const { return learning_.load(std::memory_order_relaxed); }
+  // Learning is on when asked and the fallback guard is not holding (a hold ends with a reset or a load).
+  bool learning() const {
+    return learning_.load(std::memory_order_relaxed) && !guard_hold_.load(std::memory_order_relaxed);
+  }
+  bool guard_holding() const { return guard_hold_.load(std::memory_order_relaxed); }
   // A new parameter set (reset or load), applied by the learner at its next iteration, or at
   // once by P if learning is off. Validated here.
   void replace_parameters(const Parameters& p);

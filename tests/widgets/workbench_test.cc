@@ -19,6 +19,7 @@
 #include "engine/network_file.h"
 #include "plant/board_server.h"
 #include "plant/link_plant.h"
+#include "widgets/learning_curve.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
 
@@ -273,6 +274,75 @@ class WorkbenchTest : public QObject {
     QVERIFY(w.session().controller().counters().applied.load() > 0);
     QVERIFY(w.forceScope()->markerCount() >= 2);  // the stage changes show on the plots
     w.pause();
+  }
+
+  void theLearningCurveFillsDuringTheLearningStageWithTheReferencesUnderIt() {
+    auto c = robian::load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
+    c.stand_s = 0.3;
+    c.learn_s = 9.0;  // the schedule's first push comes at 6 s
+    c.steer_s = 2.0;
+    c.learning_curve_window_s = 3.0;
+    MainWindow w(c);
+    w.setPromptOnClose(false);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    QCOMPARE(w.session().controller().config().error_mode, robian::ErrorMode::kClosedLoop);
+    w.references()->compute();
+    w.runExperiment();
+    QTRY_COMPARE_WITH_TIMEOUT(w.stage(), MainWindow::Stage::kSteer, 20000);
+    QVERIFY2(w.learningCurve()->windowEnds().size() >= 2,
+             qPrintable(QString::number(w.learningCurve()->windowEnds().size())));
+    QCOMPARE(w.learningCurve()->windowEnds().front(), 3.0);
+    QTRY_VERIFY_WITH_TIMEOUT(!w.references()->pending(), 60000);
+    QVERIFY2(w.learningCurve()->hasReferences(), qPrintable(w.references()->table()->text()));
+    QVERIFY(std::isfinite(w.learningCurve()->meanRatioToReflex(0)));
+    w.learningCurveAxis()->setCurrentIndex(2);
+    QCOMPARE(w.learningCurve()->axis(), 2);
+    w.showTab(4);
+    w.pause();
+  }
+
+  void theLearningCurveClosesWindowsAndIgnoresBadTimes() {
+    robian::LearningCurve curve;
+    curve.setWindowSeconds(2.0);
+    for (int i = 0; i < 500; ++i) curve.addSample(i * 0.01, {1.0, 2.0, 0.0});  // up to 4.99 s
+    curve.addSample(std::nan(""), {100.0, 100.0, 100.0});
+    curve.addSample(-1.0, {100.0, 100.0, 100.0});
+    QCOMPARE(curve.windowEnds().size(), std::size_t{2});
+    QCOMPARE(curve.windowRms()[1][1], 2.0);
+    QVERIFY(!std::isfinite(curve.meanRatioToReflex(0)));
+    robian::ReferenceCurves refs;
+    refs.t = {2.0, 4.0};
+    for (int a = 0; a < 3; ++a) refs.none[a] = refs.reflex[a] = refs.oracle[a] = {0.5, 0.5};
+    curve.setReferences(refs);
+    QCOMPARE(curve.meanRatioToReflex(0), 2.0);
+    curve.restart();
+    QVERIFY(curve.windowEnds().empty());
+    QVERIFY(curve.hasReferences());
+  }
+
+  void theSetupPanelSelectsTheClosedLoopModeAndTheGenericStart() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    auto& s = w.setup();
+    s.errorMode->setCurrentText("closed_loop");
+    s.initRule->setCurrentText("scaled");
+    s.initGain->setValue(0.5);
+    s.tauMin->setValue(0.05);
+    s.forceInput->setCurrentText("push_estimate");
+    QCOMPARE(w.applySetup(), QString());
+    const auto& k = w.session().controller().config();
+    QCOMPARE(k.error_mode, robian::ErrorMode::kClosedLoop);
+    QCOMPARE(k.force_input, robian::ForceInput::kPushEstimate);
+    // The scaled rule's weights: within +-gain / sqrt(n), n the 14 neurons.
+    const auto p = w.session().controller().parameters();
+    QVERIFY(p.weights().cwiseAbs().maxCoeff() <= 0.5 / std::sqrt(14.0));
+    QVERIFY(p.tau().tail(8).minCoeff() >= 0.05);
+    // A minimum above the maximum is refused, nothing changed.
+    s.tauMin->setValue(5.0);
+    s.tauMax->setValue(1.0);
+    QVERIFY(!w.applySetup().isEmpty());
+    QCOMPARE(w.session().controller().config().force_input, robian::ForceInput::kPushEstimate);
   }
 
   void scopesPauseOnZoomAndResumeOnDoubleClick() {
