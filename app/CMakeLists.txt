@@ -6,7 +6,8 @@ target_link_libraries(robian PRIVATE robian_engine robian_runtime robian_plant C
 # The supervision workbench: its window as a library (the GUI tests drive it), and the program.
 if(ROBIAN_BUILD_GUI)
   add_library(robian_workbench STATIC workbench/main_window.cc workbench/main_window.h
-              workbench/references_panel.cc workbench/references_panel.h)
+              workbench/references_panel.cc workbench/references_panel.h workbench/setup_panel.cc
+              workbench/setup_panel.h)
   set_target_properties(robian_workbench PROPERTIES AUTOMOC ON)
   target_include_directories(robian_workbench PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(robian_workbench PUBLIC robian_widgets PRIVATE robian_warnings)

@@ -1,6 +1,7 @@
 #include "app/workbench/main_window.h"
 
 #include "app/workbench/references_panel.h"
+#include "app/workbench/setup_panel.h"
 #include "widgets/learning_curve.h"
 
 #include <QAction>
@@ -242,7 +243,11 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
     if (r.learning_curves) curve_->setReferences(*r.learning_curves);
   });
   layout->addWidget(references_);
-  layout->addWidget(buildSetupPanel());
+  setupPanel_ = new SetupPanel(config_);
+  connect(setupPanel_, &SetupPanel::applyRequested, this, [this] {
+    if (const QString error = applySetup(); !error.isEmpty()) setupPanel_->editors().message->setText(error);
+  });
+  layout->addWidget(setupPanel_);
 
   auto* plant = new QGroupBox("Plant (Apply restarts)");
   auto* plantForm = new QFormLayout(plant);
@@ -330,122 +335,9 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   layout->addStretch(1);
 }
 
-// The parameters that shape the network and its schedule: edited here, applied together by
-// Apply, which restarts the session (a different network cannot take over a running one).
-QWidget* MainWindow::buildSetupPanel() {
-  const ControllerConfig& k = config_.controller;
-  auto* box = new QGroupBox("Network and schedule (Apply restarts)");
-  auto* form = new QFormLayout(box);
-  setup_.hidden = new QSpinBox;
-  setup_.hidden->setRange(0, 200);
-  setup_.hidden->setValue(k.spec.topology.hidden);
-  form->addRow("hidden neurons (6 in, 3 out)", setup_.hidden);
-  setup_.activation = new QComboBox;
-  setup_.activation->addItems({"tanh", "logistic"});
-  setup_.activation->setCurrentText(QString::fromUtf8(to_string(k.spec.activation).data()));
-  form->addRow("activation", setup_.activation);
-  setup_.propagation = new QSpinBox;
-  setup_.propagation->setRange(1, 100);
-  setup_.propagation->setSuffix(" ms");
-  setup_.propagation->setValue(config_.schedule.sensor_per_propagation);
-  setup_.propagation->setToolTip("A whole number of 1 ms sensor periods");
-  form->addRow("propagation period", setup_.propagation);
-  setup_.learning = new QSpinBox;
-  setup_.learning->setRange(1, 1000);
-  setup_.learning->setSuffix(" x P");
-  setup_.learning->setValue(config_.schedule.propagation_per_learning);
-  setup_.learning->setToolTip("A whole number of propagation periods (1: learn after every P)");
-  form->addRow("learning period", setup_.learning);
-  auto range = [](double lo, double hi, double value, int decimals) {
-    auto* b = new QDoubleSpinBox;
-    b->setDecimals(decimals);
-    b->setRange(lo, hi);
-    b->setValue(value);
-    return b;
-  };
-  setup_.weightMin = range(-100, 100, config_.init.weight_min, 2);
-  setup_.weightMax = range(-100, 100, config_.init.weight_max, 2);
-  auto* weights = new QHBoxLayout;
-  weights->addWidget(setup_.weightMin);
-  weights->addWidget(setup_.weightMax);
-  form->addRow("initial weights", weights);
-  setup_.initRule = new QComboBox;
-  setup_.initRule->addItems({"table3", "scaled"});
-  setup_.initRule->setCurrentText(QString::fromUtf8(to_string(config_.init.rule).data()));
-  setup_.initRule->setToolTip(
-      "table3: weights uniform in the range above (Table III); scaled: the generic start, weights uniform in "
-      "+-gain / sqrt(n), T log-uniform");
-  form->addRow("initialisation", setup_.initRule);
-  setup_.initGain = range(0, 100, config_.init.gain, 2);
-  form->addRow("scaled: gain", setup_.initGain);
-  setup_.tauMin = range(0, 100, config_.init.tau_min, 3);
-  setup_.tauMin->setSuffix(" s");
-  setup_.tauMax = range(0.002, 100, config_.init.tau_max, 3);
-  setup_.tauMax->setSuffix(" s");
-  auto* taus = new QHBoxLayout;
-  taus->addWidget(setup_.tauMin);
-  taus->addWidget(setup_.tauMax);
-  form->addRow("initial T from, to", taus);
-  setup_.seed = new QSpinBox;
-  setup_.seed->setRange(0, 1000000);
-  setup_.seed->setValue(static_cast<int>(config_.seed));
-  form->addRow("seed", setup_.seed);
-  setup_.errorMode = new QComboBox;
-  setup_.errorMode->addItems({"paper", "sensitivity", "closed_loop"});
-  setup_.errorMode->setCurrentText(QString::fromUtf8(to_string(k.error_mode).data()));
-  setup_.errorMode->setToolTip(
-      "paper: e = F (eq. 4); sensitivity: F weighted by the position loop's response; closed_loop: "
-      "the backward pass through a model of the loop (docs/experiment.md)");
-  form->addRow("error injection", setup_.errorMode);
-  auto* gains = new QHBoxLayout;
-  for (int a = 0; a < 3; ++a) {
-    setup_.gain[a] = range(-100, 100, k.error_gain[a], 3);
-    gains->addWidget(setup_.gain[a]);
-  }
-  form->addRow("gains X Y Z", gains);
-  setup_.forceScale = range(0.1, 1000, k.force_scale_N, 1);
-  setup_.forceScale->setSuffix(" N");
-  form->addRow("force input scale", setup_.forceScale);
-  setup_.forceInput = new QComboBox;
-  setup_.forceInput->addItems({"measured", "push_estimate"});
-  setup_.forceInput->setCurrentText(QString::fromUtf8(to_string(k.force_input).data()));
-  setup_.forceInput->setToolTip(
-      "measured: the sensor's forces (the paper); push_estimate: the forces less the "
-      "loop model's prediction of what the targets did");
-  form->addRow("force inputs", setup_.forceInput);
-  auto* apply = new QPushButton("Apply (restarts)");
-  connect(apply, &QPushButton::clicked, this, [this] {
-    if (const QString error = applySetup(); !error.isEmpty()) setup_.message->setText(error);
-  });
-  form->addRow(apply);
-  setup_.message = new QLabel;
-  setup_.message->setWordWrap(true);
-  setup_.message->setStyleSheet("color: #c0392b;");
-  form->addRow(setup_.message);
-  return box;
-}
-
 QString MainWindow::applySetup() {
-  ExperimentConfig c = config_;
+  ExperimentConfig c = setupPanel_->edited(config_);
   ControllerConfig& k = c.controller;
-  k.spec.topology.hidden = setup_.hidden->value();
-  k.spec.activation = parse_activation(setup_.activation->currentText().toStdString());
-  c.schedule.sensor_per_propagation = setup_.propagation->value();
-  c.schedule.propagation_per_learning = setup_.learning->value();
-  k.spec.dt = c.schedule.propagation_period_s();
-  k.sensor_steps_per_propagation = c.schedule.sensor_per_propagation;
-  c.init.weight_min = setup_.weightMin->value();
-  c.init.weight_max = setup_.weightMax->value();
-  c.init.tau_max = setup_.tauMax->value();
-  c.init.tau_min = setup_.tauMin->value();
-  c.init.gain = setup_.initGain->value();
-  c.init.rule = parse_init_rule(setup_.initRule->currentText().toStdString());
-  k.force_input = parse_force_input(setup_.forceInput->currentText().toStdString());
-  c.seed = static_cast<std::uint64_t>(setup_.seed->value());
-  c.pushes.seed = c.seed;
-  k.error_mode = parse_error_mode(setup_.errorMode->currentText().toStdString());
-  for (int a = 0; a < 3; ++a) k.error_gain[a] = setup_.gain[a]->value();
-  k.force_scale_N = setup_.forceScale->value();
   k.learner.eta = eta_->value();
   k.learner.window = window_->value();
   std::unique_ptr<EngineSession> next;
@@ -483,7 +375,7 @@ QString MainWindow::applySetup() {
   session_->controller().set_learning(learn_->isChecked());
   session_->set_scheduled_pushes(autoPushes_->isChecked());
   network_->setParameters(session_->controller().config().spec, session_->controller().parameters());
-  setup_.message->clear();
+  setupPanel_->editors().message->clear();
   statusBar()->showMessage("applied: a fresh network, the torso at rest; press Start", 5000);
   updateStatus();
   return {};

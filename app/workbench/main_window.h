@@ -13,6 +13,7 @@
 #include <memory>
 #include <optional>
 
+#include "app/workbench/setup_panel.h"
 #include "engine/runtime/experiment.h"
 #include "engine/runtime/session.h"
 
@@ -74,15 +75,7 @@ class MainWindow : public QMainWindow {
   // Applies the setup panel (network shape, periods, initialisation, error injection): a new
   // session, or the error to show with nothing changed.
   QString applySetup();
-  struct SetupEditors {
-    QSpinBox *hidden = nullptr, *propagation = nullptr, *learning = nullptr, *seed = nullptr;
-    QComboBox *activation = nullptr, *errorMode = nullptr, *initRule = nullptr, *forceInput = nullptr;
-    QDoubleSpinBox *weightMin = nullptr, *weightMax = nullptr, *tauMax = nullptr, *forceScale = nullptr;
-    QDoubleSpinBox *initGain = nullptr, *tauMin = nullptr;
-    QDoubleSpinBox* gain[3] = {nullptr, nullptr, nullptr};
-    QLabel* message = nullptr;
-  };
-  SetupEditors& setup() { return setup_; }
+  SetupPanel::Editors& setup() { return setupPanel_->editors(); }
   QComboBox* plantChooser() const { return plant_; }
   QLineEdit* boardAddress() const { return boardAddress_; }
   enum class Stage { kFree, kStand, kLearn, kSteer };
@@ -110,7 +103,6 @@ class MainWindow : public QMainWindow {
 
  private:
   void buildParameterPanel(QWidget* panel);
-  QWidget* buildSetupPanel();
   void buildMenus();
   void applyLearnerSettings();
   void updateStatus();
@@ -147,7 +139,7 @@ class MainWindow : public QMainWindow {
   QComboBox* curveAxis_ = nullptr;
   QPushButton *startButton_ = nullptr, *pauseButton_ = nullptr, *stopButton_ = nullptr;
   QMenu* recentMenu_ = nullptr;
-  SetupEditors setup_;
+  SetupPanel* setupPanel_ = nullptr;
   QTimer* timer_ = nullptr;
   QTabWidget* tabs_ = nullptr;
 
