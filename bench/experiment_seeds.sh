@@ -1,9 +1,11 @@
 #!/bin/sh
-# The paper's experiment in lockstep over several seeds: per seed, the RMS force reduction
-# against no control on X and Z for the paper's error mode and the sensitivity mode, the
-# reflex's and the oracle's (with their certificates), and the speed.
+# An experiment in lockstep over several seeds: per seed, the RMS force reduction against no
+# control on X, Y and Z for each error mode the file runs (the primary and its compare_with)
+# with its fraction of the reflex's, the reflex's and the oracle's (with their certificates),
+# and the speed.
 # Usage: bench/experiment_seeds.sh [SEEDS...]; CONFIG=resources/experiments/paper-small.json
-# for the small scenario (default: paper.json).
+# for the small scenario, CONFIG=resources/experiments/improved.json for the closed-loop mode
+# (default: paper.json).
 set -eu
 root=$(cd "$(dirname "$0")/.." && pwd)
 config=${CONFIG:-$root/resources/experiments/paper.json}
@@ -15,13 +17,19 @@ done
 python3 - "$out" $seeds <<'PY'
 import json, sys
 out, seeds = sys.argv[1], sys.argv[2:]
-print("seed | paper X | paper Z | sensitivity X | sensitivity Z | reflex X | reflex Z | oracle X | oracle Z | certified | x real time")
-print("---|---|---|---|---|---|---|---|---|---|---")
-for s in seeds:
-    r = json.load(open(f"{out}/seed{s}/report.json"))
-    p, q = r["modes"]["paper"]["reduction_rms_pct"], r["modes"]["sensitivity"]["reduction_rms_pct"]
+reports = {s: json.load(open(f"{out}/seed{s}/report.json")) for s in seeds}
+modes = list(next(iter(reports.values()))["modes"])  # the primary mode first
+head = " | ".join(f"{m} X | {m} Y | {m} Z | {m} / reflex X | {m} / reflex Z" for m in modes)
+print(f"seed | {head} | reflex X | reflex Z | oracle X | oracle Z | certified | x real time")
+print("|".join(["---"] * (1 + 5 * len(modes) + 6)))
+fmt = lambda v: "-" if v is None else f"{v:.2f}"
+for s, r in reports.items():
+    cells = []
+    for m in modes:
+        red, frac = r["modes"][m]["reduction_rms_pct"], r["modes"][m]["fraction_of_reflex_reduction"]
+        cells += [f"{red['x']:.1f} %", f"{red['y']:.1f} %", f"{red['z']:.1f} %", fmt(frac["x"]), fmt(frac["z"])]
     f, o = r["reflex_reduction_rms_pct"], r["oracle_reduction_rms_pct"]
     cert = "yes" if r["reflex"]["certified"] and r["oracle"]["certified"] else "NO"
-    print(f"{s} | {p['x']:.1f} % | {p['z']:.1f} % | {q['x']:.1f} % | {q['z']:.1f} % | {f['x']:.1f} % | {f['z']:.1f} % "
-          f"| {o['x']:.1f} % | {o['z']:.1f} % | {cert} | {r['speed']['times_realtime']:.0f}")
+    print(f"{s} | {' | '.join(cells)} | {f['x']:.1f} % | {f['z']:.1f} % | {o['x']:.1f} % | {o['z']:.1f} % | {cert} "
+          f"| {r['speed']['times_realtime']:.0f}")
 PY

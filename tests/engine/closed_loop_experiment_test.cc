@@ -66,7 +66,10 @@ TEST_P(ImprovedExperiment, LearnsOnSeedsItWasNotTunedOn) {
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, ImprovedExperiment,
                          testing::Values(Claim{"improved.json", 5.0, -2.0, 0.65},
-                                         Claim{"improved-small.json", 2.0, -1.0, 0.6}));
+                                         Claim{"improved-small.json", 2.0, -1.0, 0.6}),
+                         [](const testing::TestParamInfo<Claim>& info) {
+                           return std::string(info.index == 0 ? "default" : "small");
+                         });
 
 // Measured, seeds 11-12: mass +30 % and bandwidth -30 %: X 14.6-17.1 %, Z 7.6-16.7 %; mass -30 %
 // and bandwidth +30 %: X 14.6-17.6 %, Z 20.0-22.1 %.
