@@ -20,6 +20,7 @@ find_package(Threads REQUIRED)
 add_library(robian_runtime STATIC
   runtime/balance_controller.cc
   runtime/experiment.cc
+  runtime/experiment_file.cc
   runtime/references.cc
   runtime/schedulers.cc
   runtime/session.cc

@@ -64,14 +64,7 @@ TdbpttLearner::TdbpttLearner(const NetworkSpec& spec, const Parameters& initial,
   kept_version_[0] = 0;
   prepare_slot(0);
 
-  y_prev_.setZero(n, max_window);
-  f_.setZero(rows_, max_window);
-  e_.setZero(spec_.topology.outputs, max_window);
-  step_version_.assign(static_cast<std::size_t>(max_window), 0);
-  step_slot_.assign(static_cast<std::size_t>(max_window), 0);
-  s_.setZero(rows_, max_window);
-  z_.setZero(rows_, max_window);
-  delta_.setZero(rows_, max_window);
+  size_photograph(max_window);
   carry_.setZero(rows_);
   grad_b_.setZero(rows_);
   grad_tau_.setZero(rows_);
@@ -79,6 +72,17 @@ TdbpttLearner::TdbpttLearner(const NetworkSpec& spec, const Parameters& initial,
   candidate_ = Parameters(n);
   moment1_.setZero(n * n + 2 * n);
   moment2_.setZero(n * n + 2 * n);
+}
+
+void TdbpttLearner::size_photograph(int columns) {
+  y_prev_.setZero(spec_.size(), columns);
+  f_.setZero(rows_, columns);
+  e_.setZero(spec_.topology.outputs, columns);
+  step_version_.assign(static_cast<std::size_t>(columns), 0);
+  step_slot_.assign(static_cast<std::size_t>(columns), 0);
+  s_.setZero(rows_, columns);
+  z_.setZero(rows_, columns);
+  delta_.setZero(rows_, columns);
 }
 
 void TdbpttLearner::prepare_slot(int s) {
@@ -91,15 +95,7 @@ void TdbpttLearner::set_loop_model(const LoopModel& model) {
   loop_ = model;
   // The photograph grows by the model's lags (see photograph()).
   const int columns = max_window_ + model.lags;
-  const int n = spec_.size();
-  y_prev_.setZero(n, columns);
-  f_.setZero(rows_, columns);
-  e_.setZero(spec_.topology.outputs, columns);
-  step_version_.assign(static_cast<std::size_t>(columns), 0);
-  step_slot_.assign(static_cast<std::size_t>(columns), 0);
-  s_.setZero(rows_, columns);
-  z_.setZero(rows_, columns);
-  delta_.setZero(rows_, columns);
+  size_photograph(columns);
   // Inputs' and signals' adjoints stacked, against the responses stacked the same way, so that
   // stage B's plant path is one elementwise product of two blocks per output.
   const int k = spec_.topology.inputs, m = spec_.topology.outputs;

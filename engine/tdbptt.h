@@ -131,6 +131,8 @@ class TdbpttLearner {
  private:
   int slot(std::uint64_t version) const { return static_cast<int>(version % kept_.size()); }
   const Parameters* find(std::uint64_t version) const;
+  // Sizes stages A to C's workspace for photographs of up to `columns` steps.
+  void size_photograph(int columns);
   // Prepares what stage B needs of the set in slot `s` (the padded driven-to-driven weights).
   void prepare_slot(int s);
 

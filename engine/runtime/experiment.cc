@@ -10,7 +10,6 @@
 #include <thread>
 
 #include "engine/format.h"
-#include "engine/json_config.h"
 #include "engine/monotonic_clock.h"
 #include "engine/runtime/force_stats.h"
 #include "engine/runtime/references.h"
@@ -56,21 +55,6 @@ class TraceWriter {
  private:
   std::ofstream out_;
 };
-
-ControllerConfig controller_for(const ExperimentConfig& c, ErrorMode mode) {
-  ControllerConfig k = c.controller;
-  k.error_mode = mode;
-  k.spec.dt = c.schedule.propagation_period_s();
-  k.sensor_steps_per_propagation = c.schedule.sensor_per_propagation;
-  k.weight_N = c.torso.total_mass() * c.torso.gravity;
-  for (int a = 0; a < 3; ++a) k.stroke_m[a] = c.torso.actuator[a].stroke_m;
-  k.loop_model = experiment_torso(c);
-  for (int a = 0; a < 3; ++a) {
-    k.loop_model.mass[a] *= c.model_mass_scale;
-    k.loop_model.actuator[a].bandwidth_hz *= c.model_bandwidth_scale;
-  }
-  return k;
-}
 
 // One run of the learned controller on a plant: the scheduler chosen by `realtime`, the
 // trace and statistics drained on the observer.
@@ -160,7 +144,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   ModeRun out;
   ModeResult& result = out.result;
   result.mode = mode;
-  const ControllerConfig controller_config = controller_for(c, mode);
+  const ControllerConfig settings = controller_config(c, mode);
   ControllerRun runner{c, realtime, trace, progress};
   const double weight = c.torso.total_mass() * c.torso.gravity;
   const std::string suffix = mode == ErrorMode::kPaper ? "" : cat(" (", to_string(mode), ")");
@@ -171,10 +155,9 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     network = *options.steer_network;
   } else {
     // Stand, then learn, on one torso; the network is frozen at the end.
-    const Parameters initial = options.initial_network
-                                   ? *options.initial_network
-                                   : initial_parameters(controller_config.spec, c.init, c.seed);
-    BalanceController controller(controller_config, initial);
+    const Parameters initial = options.initial_network ? *options.initial_network
+                                                       : initial_parameters(settings.spec, c.init, c.seed);
+    BalanceController controller(settings, initial);
     Plant& plant = plants.next();
     PushSchedule schedule(learning_schedule(c));
     PushSchedule* pushes = options.plant_factory ? nullptr : &schedule;  // a board's pushes are its own
@@ -208,7 +191,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   result.network = network;
 
   // Steering: the frozen network on a fresh torso, from rest, under the steering schedule.
-  BalanceController controller(controller_config, network);
+  BalanceController controller(settings, network);
   controller.set_learning(false);
   Plant& plant = plants.next();
   PushSchedule schedule(steering_schedule(c));
@@ -291,233 +274,6 @@ double reduction_pct(double without, double with) {
   return without > 0 ? 100.0 * (1.0 - with / without) : 0.0;
 }
 
-void ExperimentConfig::validate() const {
-  torso.validate();
-  pushes.validate();
-  controller.validate();
-  init.validate(schedule.propagation_period_s());
-  schedule.validate();
-  auto positive = [](const char* what, double v) {
-    if (!(v > 0) || !std::isfinite(v)) throw std::invalid_argument(cat(what, ": ", v, ": must be > 0"));
-  };
-  if (!(stand_s >= 0) || !std::isfinite(stand_s))
-    throw std::invalid_argument(cat("stages.stand_s: ", stand_s, ": must be >= 0"));
-  positive("stages.learn_s", learn_s);
-  positive("stages.steer_s", steer_s);
-  positive("learning_curve_window_s", learning_curve_window_s);
-  if (!(steer_quiet_s >= 0) || steer_quiet_s >= steer_s)
-    throw std::invalid_argument(cat("stages.steer_quiet_s: ", steer_quiet_s, ": must be in [0, steer_s)"));
-  if (std::abs(schedule.sensor_period_s - torso.step_s) > 1e-12)
-    throw std::invalid_argument("the schedule's sensor period must be the plant's step");
-  ReflexOptions r = reflex;
-  r.period_s = schedule.propagation_period_s();
-  r.validate();
-}
-
-ExperimentConfig load_experiment(const std::filesystem::path& path) {
-  const ConfigReader r(path.filename());
-  const auto root = ConfigReader::load(path);
-  r.header(root, "robian-experiment", 1);
-  r.only_keys(
-      root, "",
-      {"comment", "seed", "plant", "pushes", "stages", "periods", "network", "learning", "error", "reflex"});
-  ExperimentConfig c;
-  c.source = path;
-  c.seed = static_cast<std::uint64_t>(r.integer(root, "", "seed", 0, std::int64_t{1} << 53));
-  const auto dir = path.parent_path();
-  c.torso = load_torso_config(dir / r.string(root, "", "plant"));
-  c.pushes = load_push_schedule(dir / r.string(root, "", "pushes"));
-  c.pushes.seed = c.seed;
-
-  const auto& stages = r.object(root, "", "stages");
-  r.only_keys(stages, "stages", {"stand_s", "learn_s", "steer_s", "steer_quiet_s"});
-  c.stand_s = r.number(stages, "stages", "stand_s", 0.0, 1e5);
-  c.learn_s = r.number(stages, "stages", "learn_s", 0.0, 1e5, true);
-  c.steer_s = r.number(stages, "stages", "steer_s", 0.0, 1e5, true);
-  c.steer_quiet_s = r.number_or(stages, "stages", "steer_quiet_s", 1.0, 0.0, 1e5);
-  if (c.steer_quiet_s >= c.steer_s)
-    r.fail("stages.steer_quiet_s", cat(c.steer_quiet_s, ": must be below steer_s"));
-
-  // Periods must be whole multiples: the sensor runs at the plant's step, P at a multiple of
-  // it, learning at a multiple of P.
-  const auto& periods = r.object(root, "", "periods");
-  r.only_keys(periods, "periods", {"propagation_s", "learning_s"});
-  const double sensor = c.torso.step_s;
-  const double propagation = r.number(periods, "periods", "propagation_s", 0.0, 10.0, true);
-  const double learning = r.number(periods, "periods", "learning_s", 0.0, 1000.0, true);
-  auto multiple = [&](const char* field, double value, double of, const char* of_name) {
-    const double ratio = value / of;
-    if (std::abs(ratio - std::round(ratio)) > 1e-9 * std::max(1.0, ratio) || std::round(ratio) < 1)
-      r.fail(cat("periods.", field), cat(value, ": not a whole multiple of the ", of_name, " (", of, " s)"));
-    return static_cast<int>(std::lround(ratio));
-  };
-  c.schedule.sensor_period_s = sensor;
-  c.schedule.sensor_per_propagation = multiple("propagation_s", propagation, sensor, "sensor period");
-  c.schedule.propagation_per_learning = multiple("learning_s", learning, propagation, "propagation period");
-
-  const auto& network = r.object(root, "", "network");
-  r.only_keys(network, "network", {"topology", "activation", "init", "force_input"});
-  if (network.contains("force_input")) {
-    try {
-      c.controller.force_input = parse_force_input(r.string(network, "network", "force_input"));
-    } catch (const std::invalid_argument& ex) {
-      r.fail("network.force_input", ex.what());
-    }
-  }
-  const auto& topology = network.contains("topology") ? network["topology"] : nlohmann::json();
-  if (!topology.is_array() || topology.size() != 3 || !topology[0].is_number_integer() ||
-      !topology[1].is_number_integer() || !topology[2].is_number_integer())
-    r.fail("network.topology", cat(topology.dump(), ": expected [inputs, hidden, outputs]"));
-  // Read wide, so that a value beyond int's range is refused rather than wrapped (an unsigned
-  // beyond int64 reads negative: refused too).
-  const std::int64_t inputs = topology[0].get<std::int64_t>(), hidden = topology[1].get<std::int64_t>(),
-                     outputs = topology[2].get<std::int64_t>();
-  if (inputs != 6 || outputs != 3 || hidden < 0 || hidden > 500)
-    r.fail("network.topology",
-           cat(topology.dump(), ": the torso needs 6 inputs, 0-500 hidden and 3 outputs"));
-  c.controller.spec.topology = Topology{6, static_cast<int>(hidden), 3};
-  try {
-    c.controller.spec.activation = parse_activation(r.string(network, "network", "activation"));
-  } catch (const std::invalid_argument& e) {
-    r.fail("network.activation", e.what());
-  }
-  c.controller.spec.dt = propagation;
-  const auto& init = r.object(network, "network", "init");
-  r.only_keys(init, "network.init", {"rule", "weights", "gain", "bias", "tau_min_s", "tau_max_s"});
-  if (init.contains("rule")) {
-    try {
-      c.init.rule = parse_init_rule(r.string(init, "network.init", "rule"));
-    } catch (const std::invalid_argument& e) {
-      r.fail("network.init.rule", e.what());
-    }
-  }
-  if (c.init.rule == InitRule::kTable3) {
-    const auto w = r.range(init, "network.init", "weights", -1e3, 1e3);
-    c.init.weight_min = w[0];
-    c.init.weight_max = w[1];
-  } else {
-    c.init.gain = r.number(init, "network.init", "gain", 0.0, 1e3, true);
-  }
-  const auto b = r.range(init, "network.init", "bias", -1e3, 1e3);
-  c.init.tau_min = r.number_or(init, "network.init", "tau_min_s", 0.0, 0.0, 1e4);
-  c.init.bias_min = b[0];
-  c.init.bias_max = b[1];
-  c.init.tau_max = r.number(init, "network.init", "tau_max_s", propagation, 1e4, true);
-
-  const auto& learning_json = r.object(root, "", "learning");
-  r.only_keys(learning_json, "learning",
-              {"eta", "window", "max_window", "clip_norm", "tau_min_s", "tau_max_s", "learn", "step_rule",
-               "position_cost", "eta_decay_s", "beta1", "beta2", "guard", "average_s"});
-  LearnerSettings& s = c.controller.learner;
-  s.eta = r.number(learning_json, "learning", "eta", 0.0, 1e3, true);
-  c.controller.max_window = static_cast<int>(r.integer(learning_json, "learning", "max_window", 1, 10000));
-  s.window = static_cast<int>(r.integer(learning_json, "learning", "window", 1, 10000));
-  if (s.window > c.controller.max_window)
-    r.fail("learning.window",
-           cat(s.window, ": larger than the history (max_window = ", c.controller.max_window, ")"));
-  s.clip_norm = r.number_or(learning_json, "learning", "clip_norm", 0.0, 0.0, 1e9);
-  c.controller.position_cost = r.number_or(learning_json, "learning", "position_cost", 0.0, 0.0, 1e6);
-  s.tau_min = r.number_or(learning_json, "learning", "tau_min_s", 0.0, 0.0, 1e9);
-  s.eta_decay_updates = r.number_or(learning_json, "learning", "eta_decay_s", 0.0, 0.0, 1e9) / learning;
-  if (learning_json.contains("guard")) {
-    const auto& guard = r.object(learning_json, "learning", "guard");
-    r.only_keys(guard, "learning.guard", {"window_s", "revert_above"});
-    c.controller.guard_window_s = r.number(guard, "learning.guard", "window_s", propagation, 1e6);
-    c.controller.guard_revert_above =
-        r.number_or(guard, "learning.guard", "revert_above", 1.0, 0.0, 1e6, true);
-  }
-  c.controller.average_updates =
-      r.number_or(learning_json, "learning", "average_s", 0.0, 0.0, 1e9) / learning;
-  s.beta1 = r.number_or(learning_json, "learning", "beta1", s.beta1, 0.0, 0.999999);
-  s.beta2 = r.number_or(learning_json, "learning", "beta2", s.beta2, 0.0, 0.999999);
-  if (learning_json.contains("step_rule")) {
-    try {
-      s.step_rule = parse_step_rule(r.string(learning_json, "learning", "step_rule"));
-    } catch (const std::invalid_argument& e) {
-      r.fail("learning.step_rule", e.what());
-    }
-  }
-  s.tau_max = r.number_or(learning_json, "learning", "tau_max_s", 1e4, propagation, 1e9);
-  if (learning_json.contains("learn")) {
-    const auto& learn = r.object(learning_json, "learning", "learn");
-    r.only_keys(learn, "learning.learn", {"weights", "bias", "tau"});
-    s.learn_weights = r.boolean(learn, "learning.learn", "weights");
-    s.learn_bias = r.boolean(learn, "learning.learn", "bias");
-    s.learn_tau = r.boolean(learn, "learning.learn", "tau");
-  }
-
-  const auto& error = r.object(root, "", "error");
-  r.only_keys(error, "error", {"mode", "compare_with", "gain", "force_scale_N", "model"});
-  if (error.contains("model")) {  // the loop model's error, for studies: it scales the torso file's
-    const auto& model = r.object(error, "error", "model");
-    r.only_keys(model, "error.model", {"mass_scale", "bandwidth_scale"});
-    c.model_mass_scale = r.number_or(model, "error.model", "mass_scale", 1.0, 0.1, 10.0);
-    c.model_bandwidth_scale = r.number_or(model, "error.model", "bandwidth_scale", 1.0, 0.1, 10.0);
-  }
-  try {
-    c.controller.error_mode = parse_error_mode(r.string(error, "error", "mode"));
-    if (error.contains("compare_with") && !error["compare_with"].is_null())
-      c.compare_mode = parse_error_mode(r.string(error, "error", "compare_with"));
-  } catch (const std::invalid_argument& e) {
-    r.fail("error.mode", e.what());
-  }
-  if (c.compare_mode == c.controller.error_mode) c.compare_mode.reset();
-  c.controller.error_gain = r.vector3(error, "error", "gain", -1e6, 1e6);
-  c.controller.force_scale_N = r.number(error, "error", "force_scale_N", 0.0, 1e6, true);
-  c.controller = controller_for(c, c.controller.error_mode);
-  c.reflex.period_s = propagation;
-  if (root.contains("reflex")) {  // optional: the reflex reference's class
-    const auto& reflex = r.object(root, "", "reflex");
-    r.only_keys(reflex, "reflex",
-                {"memory_s", "limit_fraction", "saturations_N", "impulse_levels_Ns", "impulse_window_s",
-                 "admittances"});
-    c.reflex.memory_s = r.number_or(reflex, "reflex", "memory_s", c.reflex.memory_s, propagation, 10.0);
-    c.reflex.limit_fraction =
-        r.number_or(reflex, "reflex", "limit_fraction", c.reflex.limit_fraction, 0.0, 1.0, true);
-    c.reflex.impulse_window_s =
-        r.number_or(reflex, "reflex", "impulse_window_s", c.reflex.impulse_window_s, propagation, 10.0);
-    auto levels = [&](const char* key, std::vector<double>& out) {
-      if (!reflex.contains(key)) return;
-      const auto& list = reflex[key];
-      if (!list.is_array() || list.size() > 16)
-        r.fail(cat("reflex.", key), cat(list.dump(), ": expected a list of at most 16 levels"));
-      out.clear();
-      for (std::size_t i = 0; i < list.size(); ++i) {
-        if (!list[i].is_number() || !(list[i].get<double>() > 0) || !std::isfinite(list[i].get<double>()))
-          r.fail(cat("reflex.", key, "[", i, "]"), cat(list[i].dump(), ": must be a number > 0"));
-        out.push_back(list[i].get<double>());
-      }
-    };
-    levels("saturations_N", c.reflex.saturations_N);
-    levels("impulse_levels_Ns", c.reflex.impulse_levels_Ns);
-    if (reflex.contains("admittances")) {  // [[M kg, B N s/m, K N/m], ...]
-      const auto& list = reflex["admittances"];
-      if (!list.is_array() || list.size() > 64)
-        r.fail("reflex.admittances", cat(list.dump(), ": expected a list of at most 64 [M, B, K] laws"));
-      c.reflex.admittances.clear();
-      for (std::size_t i = 0; i < list.size(); ++i) {
-        const auto& law = list[i];
-        const std::string where = cat("reflex.admittances[", i, "]");
-        if (!law.is_array() || law.size() != 3 || !law[0].is_number() || !law[1].is_number() ||
-            !law[2].is_number())
-          r.fail(where, cat(law.dump(), ": expected [M kg, B N s/m, K N/m]"));
-        const Admittance a{law[0].get<double>(), law[1].get<double>(), law[2].get<double>()};
-        if (!(a.mass_kg > 0 && a.damping_Ns_per_m >= 0 && a.stiffness_N_per_m >= 0 &&
-              std::isfinite(a.mass_kg) && std::isfinite(a.damping_Ns_per_m) &&
-              std::isfinite(a.stiffness_N_per_m)))
-          r.fail(where, cat(law.dump(), ": need M > 0, B >= 0, K >= 0"));
-        c.reflex.admittances.push_back(a);
-      }
-    }
-  }
-  try {
-    c.validate();
-  } catch (const std::invalid_argument& e) {
-    r.fail("", e.what());
-  }
-  return c;
-}
-
 ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOptions& options) {
   ExperimentConfig c = base;
   if (options.seed) {
@@ -538,13 +294,13 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
                                     c.controller.max_window, ")"));
   c.validate();
   if (options.steer_network) {
-    validate_parameters(controller_for(c, c.controller.error_mode).spec, *options.steer_network);
+    validate_parameters(controller_config(c, c.controller.error_mode).spec, *options.steer_network);
     c.compare_mode.reset();
   }
   if (options.plant_factory && !options.realtime)
     throw std::invalid_argument("a board over the link runs in real time only (--realtime)");
   if (options.initial_network)
-    validate_parameters(controller_for(c, c.controller.error_mode).spec, *options.initial_network);
+    validate_parameters(controller_config(c, c.controller.error_mode).spec, *options.initial_network);
 
   ExperimentReport report;
   report.realtime = options.realtime;

@@ -50,6 +50,10 @@ struct ExperimentConfig {
   void validate() const;  // throws std::invalid_argument naming the field
 };
 
+// The controller's settings for a run of `config` with error mode `mode`: the file's, with what
+// the torso and the schedule imply (periods, weight, strokes, the loop model, its error scales).
+ControllerConfig controller_config(const ExperimentConfig& config, ErrorMode mode);
+
 // Reads a "robian-experiment" file (docs/experiment.md); the plant and push files it names are
 // read relative to it. Throws FileError naming the file, the field and the value.
 ExperimentConfig load_experiment(const std::filesystem::path& path);

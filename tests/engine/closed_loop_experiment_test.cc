@@ -54,7 +54,8 @@ TEST_P(ImprovedExperiment, LearnsOnSeedsItWasNotTunedOn) {
     std::array<double, 3> reflex{};
     for (int a = 0; a < 3; ++a) reflex[a] = reduction_pct(r.none.rms[a], r.reflex.rms[a]);
     std::printf("%s seed %llu: learned X %.1f Y %.1f Z %.1f %%, reflex X %.1f Z %.1f %%\n", claim.file,
-                static_cast<unsigned long long>(seed), learned[0], learned[1], learned[2], reflex[0], reflex[2]);
+                static_cast<unsigned long long>(seed), learned[0], learned[1], learned[2], reflex[0],
+                reflex[2]);
     EXPECT_GE(learned[0], claim.min_xz_pct) << "seed " << seed;
     EXPECT_GE(learned[2], claim.min_xz_pct) << "seed " << seed;
     EXPECT_GE(learned[1], claim.min_y_pct) << "seed " << seed;
@@ -67,8 +68,8 @@ TEST_P(ImprovedExperiment, LearnsOnSeedsItWasNotTunedOn) {
 INSTANTIATE_TEST_SUITE_P(Scenarios, ImprovedExperiment,
                          testing::Values(Claim{"improved.json", 5.0, -2.0, 0.65},
                                          Claim{"improved-small.json", 2.0, -1.0, 0.6}),
-                         [](const testing::TestParamInfo<Claim>& info) {
-                           return std::string(info.index == 0 ? "default" : "small");
+                         [](const testing::TestParamInfo<Claim>& param) {
+                           return std::string(param.index == 0 ? "default" : "small");
                          });
 
 // Measured, seeds 11-12: mass +30 % and bandwidth -30 %: X 14.6-17.1 %, Z 7.6-16.7 %; mass -30 %
@@ -154,17 +155,22 @@ TEST(ImprovedFile, BadLearningKeysNameTheField) {
     }
     return std::string("(accepted)");
   };
-  EXPECT_NE(message(write("a.json", "\"normalized\"", "\"adam\"")).find("learning.step_rule"), std::string::npos);
-  EXPECT_NE(message(write("b.json", "\"push_estimate\"", "\"pushes\"")).find("network.force_input"), std::string::npos);
-  EXPECT_NE(message(write("c.json", "\"scaled\"", "\"xavier\"")).find("network.init.rule"), std::string::npos);
+  EXPECT_NE(message(write("a.json", "\"normalized\"", "\"adam\"")).find("learning.step_rule"),
+            std::string::npos);
+  EXPECT_NE(message(write("b.json", "\"push_estimate\"", "\"pushes\"")).find("network.force_input"),
+            std::string::npos);
+  EXPECT_NE(message(write("c.json", "\"scaled\"", "\"xavier\"")).find("network.init.rule"),
+            std::string::npos);
   EXPECT_NE(message(write("d.json", "\"closed_loop\"", "\"closed\"")).find("error.mode"), std::string::npos);
   EXPECT_NE(message(write("e.json", "\"revert_above\": 1.5", "\"revert_above\": -1")).find("revert_above"),
             std::string::npos);
-  EXPECT_NE(message(write("f.json", "\"position_cost\": 0.03", "\"position_cost\": -0.1")).find("position_cost"),
-            std::string::npos);
+  EXPECT_NE(
+      message(write("f.json", "\"position_cost\": 0.03", "\"position_cost\": -0.1")).find("position_cost"),
+      std::string::npos);
   EXPECT_NE(message(write("g.json", "\"gain\": 1.0", "\"gain\": 1e9")).find("gain"), std::string::npos);
-  EXPECT_NE(message(write("h.json", "\"eta_decay_s\": 20.0", "\"eta_decay_s\": \"soon\"")).find("eta_decay_s"),
-            std::string::npos);
+  EXPECT_NE(
+      message(write("h.json", "\"eta_decay_s\": 20.0", "\"eta_decay_s\": \"soon\"")).find("eta_decay_s"),
+      std::string::npos);
 }
 
 }  // namespace
