@@ -23,9 +23,7 @@ void EngineSession::build() {
     plant_ = std::make_unique<OdeTorso>(torso);
   else if (!plant_)
     plant_ = plant_factory_();
-  ControllerConfig k = config_.controller;
-  k.spec.dt = config_.schedule.propagation_period_s();
-  k.sensor_steps_per_propagation = config_.schedule.sensor_per_propagation;
+  const ControllerConfig k = controller_config(config_, config_.controller.error_mode);
   controller_ =
       std::make_unique<BalanceController>(k, initial_parameters(k.spec, config_.init, config_.seed));
   streams_ = std::make_unique<EngineStreams>();
