@@ -6,6 +6,7 @@ add_library(robian_engine STATIC
   json_config.cc
   network_file.cc
   paper_loops.cc
+  text_file.cc
   tdbptt.cc
   trajectory.cc)
 target_include_directories(robian_engine PUBLIC ${PROJECT_SOURCE_DIR})

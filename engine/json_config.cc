@@ -1,13 +1,12 @@
 #include "engine/json_config.h"
 
 #include <cmath>
-#include <fstream>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 #include <vector>
 
 #include "engine/format.h"
+#include "engine/text_file.h"
 
 namespace robian {
 
@@ -29,12 +28,9 @@ nlohmann::json parse_json(std::string_view text) {
 }
 
 ConfigReader::Json ConfigReader::load(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw FileError(path, "cannot open for reading");
-  std::ostringstream text;
-  text << in.rdbuf();
+  const std::string text = read_text_file(path);
   try {
-    return parse_json(text.str());
+    return parse_json(text);
   } catch (const Json::exception& e) {
     throw FileError(path, cat("not valid JSON (", e.what(), ")"));
   } catch (const std::invalid_argument& e) {

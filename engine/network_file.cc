@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "engine/format.h"
+#include "engine/text_file.h"
 
 namespace robian {
 namespace {
@@ -146,12 +147,7 @@ NetworkDocument parse_network(std::string_view text, const std::filesystem::path
 }
 
 NetworkDocument load_network(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw FileError(path, "cannot open for reading");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw FileError(path, "read error");
-  return parse_network(text.str(), path);
+  return parse_network(read_text_file(path), path);
 }
 
 std::string serialize_network(const NetworkDocument& doc) {

@@ -2,8 +2,6 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -12,6 +10,7 @@
 #include "engine/history.h"
 #include "engine/network_file.h"
 #include "engine/tdbptt.h"
+#include "engine/text_file.h"
 
 namespace robian {
 namespace {
@@ -109,11 +108,7 @@ Trajectory parse_trajectory_csv(std::string_view text, const std::filesystem::pa
 }
 
 Trajectory load_trajectory_csv(const std::filesystem::path& path, int inputs, int outputs) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw FileError(path, "cannot open for reading");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_trajectory_csv(text.str(), path, inputs, outputs);
+  return parse_trajectory_csv(read_text_file(path), path, inputs, outputs);
 }
 
 WindowGradient window_gradient(const NetworkSpec& spec, const Parameters& parameters,

@@ -288,6 +288,12 @@ std::string_view schema(Type type) {
 }
 
 Key load_key(const std::filesystem::path& path) {
+  // Only a small regular file: a FIFO would block and a device such as /dev/zero never ends.
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw std::runtime_error(path.string() + ": not a regular file (the key file must be one)");
+  if (std::filesystem::file_size(path, ec) > 4096 || ec)
+    throw std::runtime_error(path.string() + ": a key file holds one line of 64 hexadecimal digits");
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path.string() + ": cannot open the key file");
   std::string text;

@@ -1,7 +1,10 @@
 #include "engine/network_file.h"
 #include "engine/json_config.h"
+#include "engine/text_file.h"
+#include "engine/trajectory.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <filesystem>
 #include <fstream>
@@ -239,6 +242,38 @@ TEST(JsonDepth, DeeplyNestedDocumentsAreRefusedWithTheFileNamed) {
   // 64 levels are fine.
   EXPECT_NO_THROW(parse_json(std::string(63, '[') + std::string(63, ']')));
   EXPECT_THROW(parse_json(std::string(65, '[') + std::string(65, ']')), std::invalid_argument);
+}
+
+// Every file a parser reads is a regular file of bounded size: a FIFO would block, /dev/zero
+// never ends, a directory is not a file; each is a FileError naming the file, at once.
+TEST(TextFiles, OnlyBoundedRegularFilesAreRead) {
+  auto problem = [](const std::filesystem::path& path, std::size_t limit = kMaxTextFileBytes) {
+    try {
+      read_text_file(path, limit);
+    } catch (const FileError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(read)");
+  };
+  EXPECT_NE(problem("/dev/zero").find("/dev/zero: not a regular file"), std::string::npos);
+  const auto dir = std::filesystem::temp_directory_path() / "robian-text-files";
+  std::filesystem::create_directories(dir);
+  EXPECT_NE(problem(dir).find("not a regular file"), std::string::npos);
+  const auto fifo = dir / "fifo";
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_NE(problem(fifo).find("not a regular file"), std::string::npos);  // returns, does not block
+  EXPECT_NE(problem(dir / "missing.json").find("no such file"), std::string::npos);
+  const auto small = dir / "small.json";
+  std::ofstream(small) << "0123456789";
+  EXPECT_EQ(read_text_file(small), "0123456789");
+  EXPECT_NE(problem(small, 9).find("10 bytes: larger than the limit of 9 bytes"), std::string::npos);
+  EXPECT_EQ(read_text_file(small, 10), "0123456789");
+  // The parsers go through it.
+  EXPECT_THROW(load_network("/dev/zero"), FileError);
+  EXPECT_THROW(ConfigReader::load(fifo), FileError);
+  EXPECT_THROW(load_trajectory_csv(dir, 1, 1), FileError);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -39,10 +39,10 @@ TEST(LinkProtocol, TheCommandLayoutIsTheDocumentedOne) {
   const auto d = wire(Message{0x0102030405060708ull, sample_command()});
   ASSERT_EQ(d.size(), kHeaderSize + 48 + kCrcSize);
   EXPECT_EQ(std::string(d.begin(), d.begin() + 4), "ROB1");
-  EXPECT_EQ(d[4], 1);  // version
-  EXPECT_EQ(d[5], 3);  // command
+  EXPECT_EQ(d[4], 1);              // version
+  EXPECT_EQ(d[5], 3);              // command
   EXPECT_EQ(d[6] | d[7] << 8, 0);  // untagged
-  EXPECT_EQ(d[8], 0x08);  // counter, little-endian
+  EXPECT_EQ(d[8], 0x08);           // counter, little-endian
   EXPECT_EQ(d[15], 0x01);
   EXPECT_EQ(d[16], 42);  // seq
   double target_y;
@@ -63,16 +63,21 @@ TEST(LinkProtocol, EveryTypeRoundTripsWithAndWithoutAKey) {
   Error err;
   err.code = 7;
   std::strncpy(err.text.data(), "watchdog: hold", err.text.size() - 1);
-  const std::vector<Payload> payloads = {Hello{77, 0.01, 0.001, kAxesXYZ, kUnitsSI},
-                                         HelloAck{77, 0.001, 0.05, 0.5, kAxesXYZ, kUnitsSI, BoardState::kStopped},
-                                         sample_command(), meas, Heartbeat{5, 2.0}, err};
+  const std::vector<Payload> payloads = {
+      Hello{77, 0.01, 0.001, kAxesXYZ, kUnitsSI},
+      HelloAck{77, 0.001, 0.05, 0.5, kAxesXYZ, kUnitsSI, BoardState::kStopped},
+      sample_command(),
+      meas,
+      Heartbeat{5, 2.0},
+      err};
   const Key key = test_key(3);
   for (const Key* k : {static_cast<const Key*>(nullptr), &key}) {
     std::uint64_t counter = 1;
     for (const Payload& p : payloads) {
       const Message m{counter++, p};
       const auto d = wire(m, k);
-      ASSERT_EQ(d.size(), kHeaderSize + payload_size(static_cast<Type>(p.index() + 1)) + kCrcSize + (k ? kTagSize : 0));
+      ASSERT_EQ(d.size(),
+                kHeaderSize + payload_size(static_cast<Type>(p.index() + 1)) + kCrcSize + (k ? kTagSize : 0));
       Message back;
       ASSERT_EQ(decode(d, k, back), DecodeError::kOk) << "type " << p.index() + 1;
       EXPECT_EQ(back.counter, m.counter);
@@ -100,7 +105,11 @@ TEST(LinkProtocol, MalformedDatagramsAreRefusedWithTheirReason) {
   EXPECT_EQ(with([](auto& d) { d[5] = 0; }), DecodeError::kBadType);
   EXPECT_EQ(with([](auto& d) { d[20] ^= 1; }), DecodeError::kBadCrc);
   // A datagram of another type's size and a consistent header still fails on its schema CRC.
-  EXPECT_EQ(with([](auto& d) { d[5] = 5; d.resize(kHeaderSize + 16 + kCrcSize); }), DecodeError::kBadCrc);
+  EXPECT_EQ(with([](auto& d) {
+              d[5] = 5;
+              d.resize(kHeaderSize + 16 + kCrcSize);
+            }),
+            DecodeError::kBadCrc);
   // Every single-bit flip anywhere is caught.
   for (std::size_t byte = 0; byte < good.size(); ++byte)
     for (int bit = 0; bit < 8; ++bit) {
@@ -117,13 +126,15 @@ TEST(LinkProtocol, AbsurdValuesAreRefusedEvenWithAGoodCrc) {
     change(c);
     return Message{1, c};
   };
-  EXPECT_EQ(decode(wire(command([](Command& c) { c.target[0] = std::nan(""); })), nullptr, out), DecodeError::kAbsurd);
+  EXPECT_EQ(decode(wire(command([](Command& c) { c.target[0] = std::nan(""); })), nullptr, out),
+            DecodeError::kAbsurd);
   EXPECT_EQ(decode(wire(command([](Command& c) { c.target[2] = 2.0; })), nullptr, out), DecodeError::kAbsurd);
   EXPECT_EQ(decode(wire(command([](Command& c) { c.flags = 8; })), nullptr, out), DecodeError::kAbsurd);
   EXPECT_EQ(decode(wire(command([](Command& c) { c.seq = 0; })), nullptr, out), DecodeError::kAbsurd);
   EXPECT_EQ(decode(wire(command([](Command& c) { c.time_s = -1; })), nullptr, out), DecodeError::kAbsurd);
   EXPECT_EQ(decode(wire(Message{0, sample_command()}), nullptr, out), DecodeError::kAbsurd);  // counter 0
-  EXPECT_EQ(decode(wire(Message{1, Hello{1, 0.0, 0.001, kAxesXYZ, kUnitsSI}}), nullptr, out), DecodeError::kAbsurd);
+  EXPECT_EQ(decode(wire(Message{1, Hello{1, 0.0, 0.001, kAxesXYZ, kUnitsSI}}), nullptr, out),
+            DecodeError::kAbsurd);
   EXPECT_EQ(decode(wire(Message{1, Hello{1, 0.01, 0.001, 0, kUnitsSI}}), nullptr, out), DecodeError::kAbsurd);
   EXPECT_EQ(decode(wire(Message{1, Hello{1, 0.01, 0.001, kAxesXYZ, 3}}), nullptr, out), DecodeError::kAbsurd);
   Measurement m;
@@ -160,7 +171,7 @@ TEST(ReplayWindow, EachCounterPassesOnceAndOldOnesAreRefused) {
   EXPECT_TRUE(w.accept(1));
   EXPECT_FALSE(w.accept(1));  // replayed
   EXPECT_TRUE(w.accept(5));
-  EXPECT_TRUE(w.accept(3));   // late but new: reordering within the window is fine
+  EXPECT_TRUE(w.accept(3));  // late but new: reordering within the window is fine
   EXPECT_FALSE(w.accept(3));
   EXPECT_TRUE(w.accept(100));
   EXPECT_FALSE(w.accept(5));   // 95 behind: outside the window
@@ -193,6 +204,11 @@ TEST(KeyFile, ReadsSixtyFourHexDigitsAndNamesEveryProblem) {
             std::string::npos);
   EXPECT_NE(message(dir / "missing.key").find("missing.key"), std::string::npos);
   EXPECT_NE(message(write("two.key", std::string(64, 'a') + "\nmore")).find("one line"), std::string::npos);
+  // Not a regular file, or too long to be a key: refused at once (a FIFO or /dev/zero would
+  // block or never end).
+  EXPECT_NE(message("/dev/zero").find("not a regular file"), std::string::npos);
+  EXPECT_NE(message(dir).find("not a regular file"), std::string::npos);
+  EXPECT_NE(message(write("long.key", std::string(5000, 'a'))).find("one line of 64"), std::string::npos);
 }
 
 // Random bytes, and random corruptions of good datagrams: decoding never crashes, and never
@@ -209,7 +225,8 @@ TEST(LinkProtocol, RandomBytesNeverPass) {
       for (auto& b : d) b = static_cast<std::uint8_t>(rng());
     } else {
       d = good;
-      for (int k = 0; k < 1 + static_cast<int>(rng() % 4); ++k) d[rng() % d.size()] ^= static_cast<std::uint8_t>(1 + rng() % 255);
+      for (int k = 0; k < 1 + static_cast<int>(rng() % 4); ++k)
+        d[rng() % d.size()] ^= static_cast<std::uint8_t>(1 + rng() % 255);
     }
     if (d == good) continue;  // two corruptions of one byte can cancel out
     accepted += decode(d, nullptr, out) == DecodeError::kOk;
