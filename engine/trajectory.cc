@@ -59,7 +59,9 @@ Trajectory parse_trajectory_csv(std::string_view text, const std::filesystem::pa
     int index = -1, slot = -1;
     auto parse_index = [&](std::string_view digits) {
       const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), index);
-      return ec == std::errc() && end == digits.data() + digits.size() && index >= 0;
+      // A name is written exactly: "in_1", not "in_01" (leading zeros would alias two names).
+      const bool canonical = !digits.empty() && (digits.size() == 1 || digits[0] != '0');
+      return canonical && ec == std::errc() && end == digits.data() + digits.size() && index >= 0;
     };
     if (name.starts_with("in_") && parse_index(name.substr(3)) && index < inputs)
       slot = index;

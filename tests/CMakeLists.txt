@@ -52,6 +52,11 @@ if(ROBIAN_BUILD_GUI)
   set_tests_properties(qwt_render_test PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
 
   # The workbench under a real X display (Xvfb) when xvfb-run is there, offscreen otherwise.
+  # robian-workbench's command line, on Qt's offscreen platform.
+  robian_test(workbench_cli_tests app/workbench_cli_test.cc)
+  target_compile_definitions(workbench_cli_tests PRIVATE ROBIAN_CLI="QT_QPA_PLATFORM=offscreen $<TARGET_FILE:robian-workbench>")
+  add_dependencies(workbench_cli_tests robian-workbench)
+
   add_executable(workbench_tests widgets/workbench_test.cc)
   set_target_properties(workbench_tests PROPERTIES AUTOMOC ON)
   target_include_directories(workbench_tests PRIVATE ${PROJECT_SOURCE_DIR})

@@ -11,6 +11,7 @@
 #include <QMessageBox>
 #include <QPixmap>
 #include <QTimer>
+#include <cmath>
 #include <cstdio>
 
 #include "app/workbench/main_window.h"
@@ -43,29 +44,47 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "robian-workbench: %s\n", e.what());
     return 1;
   }
+  // Options checked like the CLI's, before anything shows: a number in its range or exit 2.
+  auto seconds_of = [&](const QCommandLineOption& option, const char* name, double& out) {
+    bool ok = false;
+    out = parser.value(option).toDouble(&ok);
+    if (ok && std::isfinite(out) && out >= 0 && out <= 86400) return true;
+    std::fprintf(stderr, "robian-workbench: --%s %s: expected seconds in [0, 86400]\n", name,
+                 qPrintable(parser.value(option)));
+    return false;
+  };
+  double seconds = 0.0, push_at = 0.0;
+  if (parser.isSet(screenshot) && !seconds_of(after, "after", seconds)) return 2;
+  if (parser.isSet(pushAt) && !seconds_of(pushAt, "push-at", push_at)) return 2;
+  if (parser.isSet(pushAt) && !parser.isSet(screenshot)) {
+    std::fprintf(stderr, "robian-workbench: --push-at goes with --screenshot\n");
+    return 2;
+  }
+  bool tab_ok = false;
+  const int tab_index = parser.value(tab).toInt(&tab_ok);
+  if (!tab_ok || tab_index < 0 || tab_index > 4) {
+    std::fprintf(stderr, "robian-workbench: --tab %s: expected 0 to 4\n", qPrintable(parser.value(tab)));
+    return 2;
+  }
   robian::MainWindow window(experiment);
   window.show();
-  window.showTab(parser.value(tab).toInt());
+  window.showTab(tab_index);
   if (parser.isSet(start)) window.runExperiment();
   if (parser.isSet(references)) window.references()->compute();
+  int status = 0;
   if (parser.isSet(screenshot)) {
     window.setPromptOnClose(false);
-    bool ok = false;
-    const double seconds = parser.value(after).toDouble(&ok);
-    if (!ok || !(seconds >= 0)) {
-      std::fprintf(stderr, "robian-workbench: --after %s: expected seconds\n",
-                   qPrintable(parser.value(after)));
-      return 2;
-    }
     if (parser.isSet(pushAt))
-      QTimer::singleShot(static_cast<int>(1000 * parser.value(pushAt).toDouble()), &window,
-                         [&] { window.push(0, +1); });
+      QTimer::singleShot(static_cast<int>(1000 * push_at), &window, [&] { window.push(0, +1); });
     QTimer::singleShot(static_cast<int>(1000 * seconds), &window, [&] {
       const QString path = parser.value(screenshot);
-      if (!window.grab().save(path))
+      if (!window.grab().save(path)) {
         std::fprintf(stderr, "robian-workbench: cannot write %s\n", qPrintable(path));
+        status = 1;
+      }
       window.close();
     });
   }
-  return app.exec();
+  const int code = app.exec();
+  return status != 0 ? status : code;
 }

@@ -41,6 +41,11 @@ TEST(TrajectoryCsv, BadFilesAreNamedPrecisely) {
   EXPECT_NE(csv_error("in_0,in_1,e_0\n1,2,3\n1,abc,3\n").find("line 3, column \"in_1\""), std::string::npos);
   EXPECT_NE(csv_error("in_0,in_1,e_0\n1,nan,3\n").find("not finite"), std::string::npos);
   EXPECT_NE(csv_error("in_0,in_1,e_0\n1,,3\n").find("is not a number"), std::string::npos);
+  // Names are exact: a leading zero or sign would alias another column.
+  EXPECT_NE(csv_error("in_0,in_01,e_0\n1,2,3\n").find("\"in_01\" is not one of"), std::string::npos);
+  EXPECT_NE(csv_error("in_00,in_1,e_0\n1,2,3\n").find("\"in_00\""), std::string::npos);
+  EXPECT_NE(csv_error("in_0,in_1,e_+0\n1,2,3\n").find("\"e_+0\""), std::string::npos);
+  EXPECT_NE(csv_error("in_0,in_1,e_\n1,2,3\n").find("\"e_\""), std::string::npos);
 }
 
 TEST(WindowGradient, RejectsBadWindowAndShapes) {
