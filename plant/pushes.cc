@@ -1,6 +1,8 @@
 #include "plant/pushes.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <stdexcept>
 
@@ -44,6 +46,12 @@ void PushScheduleConfig::validate() const {
   if (!(std::isfinite(toppling_limit_N) && toppling_limit_N > 0))
     throw std::invalid_argument(cat("toppling_limit_N = ", toppling_limit_N, ": must be > 0"));
   if (phases.empty()) throw std::invalid_argument("phases: at least one phase is needed");
+  // Bounded before anything is drawn: at most kMaxPushes pushes fit in the schedule, whatever
+  // the draws.
+  if (length_s > longest_length_s())
+    throw std::invalid_argument(cat("length_s = ", length_s, ": more than ", kMaxPushes,
+                                    " pushes could fit (the longest schedule of these phases is ",
+                                    longest_length_s(), " s)"));
   for (std::size_t i = 0; i < phases.size(); ++i) {
     const PushPhase& p = phases[i];
     const std::string where = cat("phases[", i, "]");
@@ -62,6 +70,13 @@ void PushScheduleConfig::validate() const {
     if (!(p.pull_fraction >= 0 && p.pull_fraction <= 1))
       throw std::invalid_argument(cat(where, ".pull_fraction = ", p.pull_fraction, ": must lie in [0, 1]"));
   }
+}
+
+double PushScheduleConfig::longest_length_s() const {
+  // Each push and its gap take at least the shortest phase's minimum.
+  double shortest = std::numeric_limits<double>::infinity();
+  for (const PushPhase& p : phases) shortest = std::min(shortest, p.duration_s[0] + p.gap_s[0]);
+  return shortest > 0 ? start_s + static_cast<double>(kMaxPushes) * shortest : start_s;
 }
 
 PushScheduleConfig load_push_schedule(const std::filesystem::path& path) {

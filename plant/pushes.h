@@ -48,6 +48,11 @@ struct PushPhase {
 };
 
 struct PushScheduleConfig {
+  // The most pushes a schedule may hold (about 160 MB); validate() refuses a length that could
+  // hold more, before anything is drawn.
+  static constexpr long kMaxPushes = 4'000'000;
+  // The longest length_s whose schedule cannot exceed kMaxPushes, whatever the draws.
+  double longest_length_s() const;
   std::uint64_t seed = 1;
   double start_s = 2.0;            // quiet time before the first phase
   double toppling_limit_N = 40.0;  // no amplitude may exceed it

@@ -31,7 +31,9 @@ void TorsoConfig::validate() const {
     if (!(std::isfinite(v) && v > 0.0)) throw std::invalid_argument(cat(what, " = ", v, ": must be > 0"));
   };
   positive("gravity", gravity);
-  positive("step_s", step_s);
+  // The board announces its step as the measurement period, which the link protocol bounds.
+  if (!(step_s >= 1e-4 && step_s <= 0.01))
+    throw std::invalid_argument(cat("step_s = ", step_s, ": must lie in [1e-4, 0.01] s"));
   positive("l1", l1);
   positive("l2", l2);
   positive("masses.c0", m0);
@@ -74,7 +76,7 @@ TorsoConfig load_torso_config(const std::filesystem::path& path) {
                "push_point_m", "actuators", "sensor", "command_path"});
   TorsoConfig c;
   c.gravity = r.number(root, "", "gravity", 0.0, 100.0, true);
-  c.step_s = r.number(root, "", "step_s", 0.0, 0.01, true);
+  c.step_s = r.number(root, "", "step_s", 1e-4, 0.01);
 
   const Json& geometry = r.object(root, "", "geometry");
   r.only_keys(geometry, "geometry", {"l1", "l2"});

@@ -1,5 +1,6 @@
 #include "engine/runtime/session.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -29,7 +30,7 @@ void EngineSession::build() {
   streams_ = std::make_unique<EngineStreams>();
   // The experiment's schedule, repeated for as long as the session runs.
   PushScheduleConfig p = config_.pushes;
-  p.length_s = 1e6;
+  p.length_s = std::min(1e6, p.longest_length_s());
   scheduled_ = PushSchedule(p);
   live_ = PushSchedule();
   requests_ = std::make_unique<RecordStream<PushRequest>>(64);

@@ -250,6 +250,14 @@ TEST_F(TorsoFile, ShippedFileLoadsWithTableOneValues) {
 }
 
 TEST_F(TorsoFile, BadValuesAreNamed) {
+  // The step is the board's measurement period, which the link protocol holds to [1e-4, 1] s.
+  EXPECT_NE(error_for(with("\"step_s\": 0.001", "\"step_s\": 1e-300")).find("step_s: 1e-300"),
+            std::string::npos);
+  {
+    TorsoConfig tiny;
+    tiny.step_s = 1e-6;
+    EXPECT_THROW(tiny.validate(), std::invalid_argument);
+  }
   EXPECT_NE(error_for(with("\"x\": 2.0", "\"x\": -2.0")).find("masses_kg.x: -2: must be > 0"),
             std::string::npos);
   EXPECT_NE(error_for(with("\"x\": {\"stroke_m\": 0.08", "\"x\": {\"stroke_m\": 0"))

@@ -106,6 +106,29 @@ TEST(PushScheduleFile, BadValuesAreNamed) {
             std::string::npos);
 }
 
+// A schedule is bounded before anything is drawn: pushes of 1 ms with no gaps over 1e6 s would be
+// 1e9 pushes (40 GB); refused, naming the length and the limit.
+TEST(PushSchedule, ALengthThatCouldHoldTooManyPushesIsRefused) {
+  PushScheduleConfig c;
+  PushPhase p;
+  p.duration_s = {1e-3, 1e-3};
+  p.gap_s = {0.0, 0.0};
+  c.phases = {p};
+  c.start_s = 0.0;
+  c.length_s = 1e6;
+  try {
+    c.validate();
+    ADD_FAILURE() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("more than 4000000 pushes could fit"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_DOUBLE_EQ(c.longest_length_s(), 4000.0);
+  c.length_s = 4000.0;
+  EXPECT_NO_THROW(c.validate());
+  EXPECT_LE(PushSchedule(c).pushes().size(), std::size_t{4'000'000});
+}
+
 // A smooth push rises and falls as sin^2 within its duration: zero at both ends, the full
 // force at the middle, half the rectangular push's impulse.
 TEST(Push, TheSmoothProfileRisesAndFallsWithinTheDuration) {
