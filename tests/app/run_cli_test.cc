@@ -96,17 +96,19 @@ TEST_F(RunCli, BadOptionsAndFilesAreNamedAndNothingRuns) {
       {"run --config " + path("missing.json") + " --out " + path("x"), "missing.json", 1},
       {"run --config " + kConfig + " --out " + path("x") + " --network " + path("missing.json"),
        "missing.json", 1},
-      {"run --out " + path("x"), "--config", 106},
+      {"run --out " + path("x"), "--config", 2},  // a usage error (docs/cli.md)
+      {"run --config " + kConfig + " --out " + path("x") + " --bogus", "--bogus", 2},
+      {"run --config " + kConfig + " --out " + path("x") + " --eta fast", "--eta", 1},
       // The file's ranges hold for the options too.
       {"run --config " + kConfig + " --out " + path("x") + " --eta 1e308",
        "--eta 1e+308: must be > 0 and at most 1e3", 1},
       {"run --config " + kConfig + " --out " + path("x") + " --learn-seconds 1e12", "--learn-seconds 1e+12",
        1},
       // Seeds are whole numbers of at most 2^53, never wrapped.
-      {"run --config " + kConfig + " --out " + path("x") + " --seed -1", "a seed is a whole number", 105},
+      {"run --config " + kConfig + " --out " + path("x") + " --seed -1", "a seed is a whole number", 1},
       {"run --config " + kConfig + " --out " + path("x") + " --seed 18446744073709551616",
-       "a seed is a whole number", 105},
-      {"init --out " + path("n.json") + " --seed 9007199254740993", "a seed is a whole number", 105},
+       "a seed is a whole number", 1},
+      {"init --out " + path("n.json") + " --seed 9007199254740993", "a seed is a whole number", 1},
   };
   for (const Case& c : cases) {
     const Result r = run(c.args);
