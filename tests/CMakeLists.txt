@@ -44,6 +44,10 @@ robian_test(app_tests app/grad_cli_test.cc app/run_cli_test.cc LIBS nlohmann_jso
 target_compile_definitions(app_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian>" ROBIAN_TESTS="${PROJECT_SOURCE_DIR}/tests")
 add_dependencies(app_tests robian)
 
+robian_test(board_cli_tests app/board_cli_test.cc)
+target_compile_definitions(board_cli_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian-board>")
+add_dependencies(board_cli_tests robian-board)
+
 if(ROBIAN_BUILD_GUI)
   add_executable(qwt_render_test widgets/qwt_render_test.cc)
   set_target_properties(qwt_render_test PROPERTIES AUTOMOC ON)

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <thread>
 
+#include "app/cli_status.h"
 #include "plant/board_server.h"
 
 namespace {
@@ -18,16 +19,24 @@ void on_signal(int) { g_stop.store(true); }
 int main(int argc, char** argv) {
   CLI::App app{"robian-board: an emulator of the ROBIAN server board, over UDP"};
   int port = 0;
-  std::string address = "127.0.0.1", key_file, plant_file = ROBIAN_RESOURCES "/plant/robian-torso.json", pushes_file;
+  std::string address = "127.0.0.1", key_file, plant_file = ROBIAN_RESOURCES "/plant/robian-torso.json",
+              pushes_file;
   robian::BoardOptions options;
   app.add_option("--port", port, "UDP port to serve on")->required()->check(CLI::Range(1, 65535));
   app.add_option("--address", address, "address to bind (loopback by default)")->capture_default_str();
-  app.add_option("--key", key_file, "pre-shared key file (64 hexadecimal digits): authenticate every datagram");
-  app.add_option("--hold", options.watchdog_hold_s, "no valid command this long: HOLD (s)")->capture_default_str();
-  app.add_option("--stop", options.watchdog_stop_s, "no valid command this long: safe stop (s)")->capture_default_str();
+  app.add_option("--key", key_file,
+                 "pre-shared key file (64 hexadecimal digits): authenticate every datagram");
+  app.add_option("--hold", options.watchdog_hold_s, "no valid command this long: HOLD (s)")
+      ->capture_default_str();
+  app.add_option("--stop", options.watchdog_stop_s, "no valid command this long: safe stop (s)")
+      ->capture_default_str();
   app.add_option("--plant", plant_file, "torso parameters (robian-torso file)")->capture_default_str();
   app.add_option("--pushes", pushes_file, "a push schedule the emulated people apply to the trunk");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return robian::cli::exit_status(app, e);
+  }
   try {
     options.bind = robian::Endpoint::parse(address + ":" + std::to_string(port));
     if (!key_file.empty()) options.key = robian::link::load_key(key_file);
@@ -38,18 +47,21 @@ int main(int argc, char** argv) {
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     std::printf("robian-board: serving on %s%s, watchdog hold %.3g s, stop %.3g s\n",
-                server.endpoint().to_string().c_str(), options.key ? " (authenticated)" : "", options.watchdog_hold_s,
-                options.watchdog_stop_s);
+                server.endpoint().to_string().c_str(), options.key ? " (authenticated)" : "",
+                options.watchdog_hold_s, options.watchdog_stop_s);
     std::fflush(stdout);
     server.run(g_stop);
     const auto& c = server.counters();
-    std::printf("robian-board: %llu datagrams, %llu commands applied, %llu stale, %llu malformed, %llu bad tags, "
-                "%llu replayed, %llu from unexpected senders; %llu holds, %llu stops\n",
-                static_cast<unsigned long long>(c.received.load()), static_cast<unsigned long long>(c.commands_applied.load()),
-                static_cast<unsigned long long>(c.commands_stale.load()), static_cast<unsigned long long>(c.malformed.load()),
-                static_cast<unsigned long long>(c.bad_tag.load()), static_cast<unsigned long long>(c.replayed.load()),
-                static_cast<unsigned long long>(c.unexpected_source.load()), static_cast<unsigned long long>(c.holds.load()),
-                static_cast<unsigned long long>(c.stops.load()));
+    std::printf(
+        "robian-board: %llu datagrams, %llu commands applied, %llu stale, %llu malformed, %llu bad tags, "
+        "%llu replayed, %llu from unexpected senders; %llu holds, %llu stops\n",
+        static_cast<unsigned long long>(c.received.load()),
+        static_cast<unsigned long long>(c.commands_applied.load()),
+        static_cast<unsigned long long>(c.commands_stale.load()),
+        static_cast<unsigned long long>(c.malformed.load()),
+        static_cast<unsigned long long>(c.bad_tag.load()), static_cast<unsigned long long>(c.replayed.load()),
+        static_cast<unsigned long long>(c.unexpected_source.load()),
+        static_cast<unsigned long long>(c.holds.load()), static_cast<unsigned long long>(c.stops.load()));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "robian-board: %s\n", e.what());
     return 1;

@@ -4,6 +4,7 @@
 #include <iostream>
 #include <vector>
 
+#include "app/cli_status.h"
 #include "app/robian/commands.h"
 
 int main(int argc, char** argv) {
@@ -21,12 +22,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    // CLI11 prints the message; the status is docs/cli.md's: 0 for --help, 1 for a bad value
-    // (a validator or a conversion refused it), 2 for any other usage problem.
-    if (app.exit(e) == 0) return 0;
-    const bool bad_value = dynamic_cast<const CLI::ValidationError*>(&e) != nullptr ||
-                           dynamic_cast<const CLI::ConversionError*>(&e) != nullptr;
-    return bad_value ? 1 : 2;
+    return robian::cli::exit_status(app, e);
   }
   try {
     for (const auto& run : commands)
