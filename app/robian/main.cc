@@ -1,5 +1,6 @@
 // robian: the headless ROBIAN Workbench tool (see README.md and docs/cli.md).
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <exception>
 #include <iostream>
 #include <vector>
@@ -24,12 +25,19 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return robian::cli::exit_status(app, e);
   }
+  int status = 0;
   try {
     for (const auto& run : commands)
-      if (const int status = run(); status >= 0) return status;
+      if (status = run(); status >= 0) break;
   } catch (const std::exception& e) {
     std::cerr << "robian: " << e.what() << "\n";
     return 1;
   }
-  return 0;
+  // What was printed must have reached its destination (a closed pipe, a full disk, /dev/full).
+  std::cout.flush();
+  if (std::fflush(stdout) != 0 || std::ferror(stdout) || !std::cout) {
+    std::cerr << "robian: standard output: write error (output lost)\n";
+    return 1;
+  }
+  return status < 0 ? 0 : status;
 }

@@ -6,6 +6,8 @@
 // DIR/trace.csv (docs/cli.md, docs/experiment.md).
 #include <unistd.h>
 
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -51,15 +53,26 @@ class ProgressBar {
   bool enabled_;
 };
 
+// Through a temporary file and a rename: the file is whole or not there; a failed write (a full
+// disk) leaves no temporary behind.
 void write_text(const std::filesystem::path& path, const std::string& text) {
   const auto tmp = path.string() + ".tmp";
+  bool written = false;
   {
     std::ofstream out(tmp);
     out << text;
-    if (!out.flush()) throw std::runtime_error(cat(path.string(), ": cannot write"));
+    written = static_cast<bool>(out.flush());
+  }
+  if (!written) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw std::runtime_error(cat(path.string(), ": cannot write (disk full?)"));
   }
   std::filesystem::rename(tmp, path);
 }
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void on_interrupt(int) { g_interrupted.store(true); }
 
 int run_run(const RunOptions& o) {
   if (o.lockstep && o.realtime) {
@@ -122,13 +135,39 @@ int run_run(const RunOptions& o) {
     else
       options.initial_network = doc.parameters;
   }
+  // The run writes as a set: the trace goes to trace.csv.partial while it runs, and trace.csv,
+  // network.json and report.json (last: it says the set is complete) replace an earlier run's only
+  // once this one has finished. Interrupted or failed, the earlier set stays whole beside the
+  // partial trace, which ends with a line saying why.
   const std::filesystem::path out = o.out;
   std::filesystem::create_directories(out);
-  options.trace_csv = out / "trace.csv";
+  const std::filesystem::path partial = out / "trace.csv.partial";
+  options.trace_csv = partial;
   ProgressBar bar(!o.quiet);
   options.progress = [&bar](const std::string& stage, double fraction) { bar.show(stage, fraction); };
-
-  const ExperimentReport report = run_experiment(config, options);
+  g_interrupted.store(false);
+  options.stop = &g_interrupted;
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+  auto mark_partial = [&](const std::string& why) {
+    std::ofstream(partial, std::ios::app) << "# " << why << "\n";
+  };
+  ExperimentReport report;
+  try {
+    report = run_experiment(config, options);
+  } catch (const ExperimentInterrupted&) {
+    bar.done();
+    mark_partial("interrupted: the run was stopped by a signal before it finished");
+    std::cerr << "robian run: interrupted; " << partial.string()
+              << " holds the trace so far; an earlier run's files in " << out.string() << " are untouched\n";
+    return 130;
+  } catch (const std::exception& e) {
+    bar.done();
+    if (std::filesystem::exists(partial)) mark_partial(cat("failed: ", e.what()));
+    throw;
+  }
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
   bar.done();
 
   NetworkDocument net;
@@ -138,8 +177,9 @@ int run_run(const RunOptions& o) {
   net.metadata["experiment"] = nlohmann::json(o.config).dump();
   net.metadata["seed"] = nlohmann::json(report.config.seed).dump();
   net.metadata["error_mode"] = nlohmann::json(std::string(to_string(report.primary.mode))).dump();
-  save_network(out / "network.json", net);
   const nlohmann::json j = report.to_json();
+  if (std::filesystem::exists(partial)) std::filesystem::rename(partial, out / "trace.csv");
+  save_network(out / "network.json", net);
   write_text(out / "report.json", j.dump(2) + "\n");
 
   for (const auto& w : report.primary.warnings) std::cerr << "robian run: warning: " << w << "\n";

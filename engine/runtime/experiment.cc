@@ -63,6 +63,7 @@ struct ControllerRun {
   bool realtime;
   TraceWriter* trace;
   const std::function<void(const std::string&, double)>* progress;
+  const std::atomic<bool>* stop;
 
   RunResult run(Plant& plant, BalanceController& controller, PushSchedule* pushes, double seconds, bool learn,
                 ForceAccumulator& stats, int stage, double trace_offset, const std::string& name,
@@ -98,12 +99,13 @@ struct ControllerRun {
     plan.observer = [&](double at) {
       drain();
       if (progress && *progress) (*progress)(name, std::min(1.0, at / seconds));
-      return true;
+      return !(stop && stop->load());
     };
     plan.observe_every_s = realtime ? 0.05 : 0.1;
     const RunResult r = realtime ? run_realtime(plant, controller, config.schedule, plan, streams)
                                  : run_lockstep(plant, controller, config.schedule, plan, streams);
     drain();
+    if (stop && stop->load()) throw ExperimentInterrupted();
     if (curve) stats.close_window(plant.measure().time - t_begin);
     result.lost_telemetry += samples.lost() + p_events.lost() + l_events.lost();
     for (const auto& w : r.warnings)
@@ -145,7 +147,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   ModeResult& result = out.result;
   result.mode = mode;
   const ControllerConfig settings = controller_config(c, mode);
-  ControllerRun runner{c, realtime, trace, progress};
+  ControllerRun runner{c, realtime, trace, progress, options.stop};
   const double weight = c.torso.total_mass() * c.torso.gravity;
   const std::string suffix = mode == ErrorMode::kPaper ? "" : cat(" (", to_string(mode), ")");
 

@@ -11,12 +11,14 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -78,6 +80,9 @@ struct ExperimentOptions {
   std::function<std::unique_ptr<Plant>()> plant_factory;
   // stage ("stand", "learn", "steer", ...) and its completed fraction, from the caller's thread
   std::function<void(const std::string&, double)> progress;
+  // Set from anywhere (a signal handler) to stop the run: run_experiment then throws
+  // ExperimentInterrupted at the next observation (every 0.1 s of simulated time at most).
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // RMS force per window of the learning stage, per axis, of none, the reflex and the oracle on the
@@ -120,6 +125,11 @@ struct ExperimentReport {
   double total_wall_s = 0.0;                        // everything, the compared mode included
 
   nlohmann::json to_json() const;
+};
+
+// Thrown by run_experiment when ExperimentOptions::stop was set.
+struct ExperimentInterrupted : std::runtime_error {
+  ExperimentInterrupted() : std::runtime_error("the experiment was interrupted") {}
 };
 
 ExperimentReport run_experiment(const ExperimentConfig& config, const ExperimentOptions& options);

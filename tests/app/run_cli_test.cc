@@ -64,6 +64,40 @@ TEST_F(RunCli, OptionsOverrideTheFileAndTheSameSeedGivesTheSameNetwork) {
   EXPECT_EQ(slurp(dir_ / "a" / "trace.csv"), slurp(dir_ / "b" / "trace.csv"));
 }
 
+// A run writes its directory as a set: interrupted (SIGINT), the earlier run's report, network
+// and trace stay whole, and the new trace is trace.csv.partial with a last line saying why.
+TEST_F(RunCli, AnInterruptedRunLeavesTheEarlierSetWholeAndMarksItsPartialTrace) {
+  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("set") + " --quiet").status, 0);
+  const std::string report = slurp(dir_ / "set" / "report.json"), trace = slurp(dir_ / "set" / "trace.csv");
+  const std::string cmd = "timeout --preserve-status -s INT 0.5 " + std::string(ROBIAN_CLI) +
+                          " run --config " + kConfig + " --out " + path("set") +
+                          " --learn-seconds 200 --quiet 2>" + path("err");
+  const int raw = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(raw));
+  EXPECT_EQ(WEXITSTATUS(raw), 130) << slurp(dir_ / "err");
+  EXPECT_NE(slurp(dir_ / "err").find("interrupted"), std::string::npos);
+  EXPECT_EQ(slurp(dir_ / "set" / "report.json"), report);
+  EXPECT_EQ(slurp(dir_ / "set" / "trace.csv"), trace);
+  const std::string partial = slurp(dir_ / "set" / "trace.csv.partial");
+  EXPECT_NE(partial.find("\n# interrupted"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "set" / "report.json.tmp"));
+  // The next complete run replaces the set and leaves no partial trace.
+  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("set") + " --quiet").status, 0);
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "set" / "trace.csv.partial"));
+}
+
+// Output that cannot be written is an error, not a silent exit 0.
+TEST_F(RunCli, AClosedOrFullStandardOutputIsAnError) {
+  for (const std::string args : {"run --config " + kConfig + " --out " + path("full") + " --quiet",
+                                 "init --out " + path("n.json") + " --force"}) {
+    const std::string cmd = std::string(ROBIAN_CLI) + " " + args + " >/dev/full 2>" + path("err");
+    const int raw = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(raw));
+    EXPECT_EQ(WEXITSTATUS(raw), 1) << args;
+    EXPECT_NE(slurp(dir_ / "err").find("standard output: write error"), std::string::npos) << args;
+  }
+}
+
 TEST_F(RunCli, SteerOnlyRunsAStoredNetworkFrozen) {
   ASSERT_EQ(run("run --config " + kConfig + " --out " + path("learned")).status, 0);
   const Result r = run("run --config " + kConfig + " --out " + path("steer") + " --network " +
