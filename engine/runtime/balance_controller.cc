@@ -25,14 +25,19 @@ std::uint64_t bits(double v) {
 
 namespace {
 
-// The axis's loop (plant/linear_loop.h) on the controller's model, with the boards' command tick
-// at the propagation period; `period_force` and `period_position` get, for each period from the
-// one the target is held in, the period-mean m a and the end-of-period position.
-void pulse_response(const ControllerConfig& c, int axis, int periods, std::vector<double>& period_force,
-                    std::vector<double>& period_position) {
+// The controller's model of the torso, with the boards' command tick at the propagation period.
+TorsoConfig loop_torso(const ControllerConfig& c) {
   TorsoConfig model = c.loop_model;
   model.command_period_s = model.step_s * c.sensor_steps_per_propagation;
-  LinearAxisLoop loop(model, axis);
+  return model;
+}
+
+// The axis's loop (plant/linear_loop.h) on the controller's model; `period_force` and
+// `period_position` get, for each period from the one the target is held in, the period-mean
+// m a and the end-of-period position.
+void pulse_response(const ControllerConfig& c, int axis, int periods, std::vector<double>& period_force,
+                    std::vector<double>& period_position) {
+  LinearAxisLoop loop(loop_torso(c), axis);
   const int steps = c.sensor_steps_per_propagation;
   period_force.assign(static_cast<std::size_t>(periods), 0.0);
   period_position.assign(static_cast<std::size_t>(periods), 0.0);
@@ -46,10 +51,16 @@ void pulse_response(const ControllerConfig& c, int axis, int periods, std::vecto
 
 // The axis's loop as the push estimate models it: with the motor's limits and the stops, to stay
 // with the plant when it saturates.
+// The learner, in the closed-loop mode with its model when the config asks for it.
+TdbpttLearner make_learner(const ControllerConfig& c, const Parameters& initial) {
+  validate_parameters(c.spec, initial);
+  TdbpttLearner learner(c.spec, initial, c.learner, c.max_window);
+  if (c.error_mode == ErrorMode::kClosedLoop) learner.set_loop_model(closed_loop_model(c));
+  return learner;
+}
+
 LinearAxisLoop model_axis(const ControllerConfig& c, int axis) {
-  TorsoConfig model = c.loop_model;
-  model.command_period_s = model.step_s * c.sensor_steps_per_propagation;
-  return LinearAxisLoop(model, axis, true);
+  return LinearAxisLoop(loop_torso(c), axis, true);
 }
 
 }  // namespace
@@ -190,11 +201,9 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       settings_mailbox_(config.learner),
       settings_requested_(config.learner),
       replace_mailbox_(initial),
-      learner_(config.spec, (validate_parameters(config.spec, initial), initial), config.learner,
-               config.max_window),
+      learner_(make_learner(config, initial)),
       history_(config.spec,
-               config.max_window + 8 +
-                   (config.error_mode == ErrorMode::kClosedLoop ? closed_loop_model(config).lags : 0)) {
+               config.max_window + 8 + (learner_.closed_loop() ? learner_.loop_model().lags : 0)) {
   effective_window_.store(config_.learner.window);
   effective_eta_.store(config_.learner.eta);
   parameters_.update();  // P's front: the initial set
@@ -211,7 +220,7 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
           ? std::max(1, static_cast<int>(std::lround(config_.guard_window_s / config_.spec.dt)))
           : 0;
   read_buffer_.assign(states_.words(), 0);
-  if (config_.error_mode == ErrorMode::kClosedLoop) learner_.set_loop_model(closed_loop_model(config_));
+
   if (config_.error_mode == ErrorMode::kSensitivity) {
     sensitivity_ = loop_sensitivity(config_);
     lookahead_ = static_cast<int>(sensitivity_.size()) - 1;
