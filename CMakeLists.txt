@@ -36,6 +36,10 @@ pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET GLOBAL libsodium)
 # The reflex reference's convex programme (plant/dense_qp.cc): Debian's coinor-libipopt-dev.
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET GLOBAL ipopt>=3.11)
 
+include(GNUInstallDirs)
+# Private libraries the install carries itself (a Qwt built for Qt 6 where the distribution has none).
+set(ROBIAN_PRIVATE_LIBDIR lib/robian)
+
 add_subdirectory(engine)
 add_subdirectory(plant)
 
@@ -52,6 +56,13 @@ if(ROBIAN_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
+
+# The build tree is laid out like an install for the tools' resource rule (app/support/install_paths.h):
+# build/app/robian finds build/share/robian, a link to the sources' resources/.
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/share)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/resources ${PROJECT_BINARY_DIR}/share/robian SYMBOLIC)
+
+include(packaging)
 
 if(ROBIAN_BUILD_BENCH)
   find_package(benchmark REQUIRED)

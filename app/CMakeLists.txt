@@ -1,7 +1,21 @@
+# What every tool shares about its install: where its resources are, its version and commit
+# (app/support/install_paths.h). The commit is written at every build, the file only when it changes.
+set(build_info ${PROJECT_BINARY_DIR}/generated/app/support/build_info.h)
+add_custom_target(robian_build_info
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+          -DTEMPLATE=${CMAKE_CURRENT_SOURCE_DIR}/support/build_info.h.in -DOUTPUT=${build_info}
+          -P ${PROJECT_SOURCE_DIR}/cmake/build_info.cmake
+  BYPRODUCTS ${build_info} VERBATIM)
+add_library(robian_app_support STATIC support/install_paths.cc support/install_paths.h)
+add_dependencies(robian_app_support robian_build_info)
+target_include_directories(robian_app_support PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(robian_app_support PRIVATE robian_warnings)
+
 # The headless command-line tool.
 add_executable(robian robian/main.cc robian/grad_command.cc robian/init_command.cc robian/run_command.cc)
 target_include_directories(robian PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(robian PRIVATE robian_engine robian_runtime robian_plant CLI11::CLI11 nlohmann_json::nlohmann_json robian_warnings)
+target_link_libraries(robian PRIVATE robian_engine robian_runtime robian_plant robian_app_support CLI11::CLI11
+                      nlohmann_json::nlohmann_json robian_warnings)
 
 # The supervision workbench: its window as a library (the GUI tests drive it), and the program.
 if(ROBIAN_BUILD_GUI)
@@ -12,12 +26,17 @@ if(ROBIAN_BUILD_GUI)
   target_include_directories(robian_workbench PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(robian_workbench PUBLIC robian_widgets PRIVATE robian_warnings)
   add_executable(robian-workbench workbench/main.cc)
-  target_compile_definitions(robian-workbench PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
-  target_link_libraries(robian-workbench PRIVATE robian_workbench robian_warnings)
+  target_link_libraries(robian-workbench PRIVATE robian_workbench robian_app_support robian_warnings)
+  # Installed, it finds a private Qwt beside itself (cmake/packaging.cmake), wherever the prefix moves.
+  set_target_properties(robian-workbench PROPERTIES INSTALL_RPATH "$ORIGIN/../${ROBIAN_PRIVATE_LIBDIR}")
+  install(TARGETS robian-workbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(FILES workbench/robian-workbench.desktop DESTINATION ${CMAKE_INSTALL_DATADIR}/applications)
+  install(FILES workbench/robian-workbench.svg DESTINATION ${CMAKE_INSTALL_DATADIR}/icons/hicolor/scalable/apps)
 endif()
 
 # The board emulator: the ODE torso behind the link protocol.
 add_executable(robian-board board/main.cc)
 target_include_directories(robian-board PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_definitions(robian-board PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
-target_link_libraries(robian-board PRIVATE robian_plant CLI11::CLI11 robian_warnings)
+target_link_libraries(robian-board PRIVATE robian_plant robian_app_support CLI11::CLI11 robian_warnings)
+
+install(TARGETS robian robian-board RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

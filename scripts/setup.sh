@@ -34,6 +34,7 @@ packages=(
   xvfb xauth
   libtsan2 rt-tests libsodium-dev clang libclang-rt-14-dev
   coinor-libipopt-dev libopenblas0-serial python3-matplotlib
+  desktop-file-utils dpkg-dev file man-db
 )
 
 # -- 1. Debian packages ------------------------------------------------------------

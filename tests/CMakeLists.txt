@@ -114,3 +114,19 @@ if(ROBIAN_FUZZ_TESTS AND CLANGXX)
   add_test(NAME link_decode_fuzz COMMAND ${fuzz_out} -max_total_time=20 -seed=1 -print_final_stats=1)
   set_tests_properties(link_decode_fuzz PROPERTIES TIMEOUT 120)
 endif()
+
+# The install (cmake --install, a moved prefix), the man pages against --help, and the Debian
+# package (cpack, dpkg into a throw-away root). They read the whole build tree, so the test command
+# runs them after everything is built; they share the build tree's install manifest, hence the lock.
+set(gui_flag 0)
+if(ROBIAN_BUILD_GUI)
+  set(gui_flag 1)
+endif()
+add_test(NAME install_tree COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh
+         ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${gui_flag})
+add_test(NAME man_pages COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/man_pages_test.sh
+         ${PROJECT_SOURCE_DIR}/docs/man $<TARGET_FILE:robian> $<TARGET_FILE:robian-board>
+         $<$<BOOL:${ROBIAN_BUILD_GUI}>:$<TARGET_FILE:robian-workbench>>)
+add_test(NAME debian_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/package_test.sh
+         ${PROJECT_BINARY_DIR} ${gui_flag})
+set_tests_properties(install_tree debian_package PROPERTIES RESOURCE_LOCK build_tree_install TIMEOUT 300)

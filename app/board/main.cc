@@ -2,13 +2,14 @@
 // torso in real time and serves one client at a time over UDP, with the watchdog.
 //
 //   robian-board --port 9000 [--address 127.0.0.1] [--key FILE] [--hold 0.05] [--stop 0.5]
-//                [--plant resources/plant/robian-torso.json] [--pushes FILE]
+//                [--plant FILE] [--pushes FILE]
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <thread>
 
 #include "app/cli_status.h"
+#include "app/support/install_paths.h"
 #include "plant/board_server.h"
 
 namespace {
@@ -19,9 +20,9 @@ void on_signal(int) { g_stop.store(true); }
 int main(int argc, char** argv) {
   CLI::App app{"robian-board: an emulator of the ROBIAN server board, over UDP"};
   int port = 0;
-  std::string address = "127.0.0.1", key_file, plant_file = ROBIAN_RESOURCES "/plant/robian-torso.json",
-              pushes_file;
+  std::string address = "127.0.0.1", key_file, plant_file, pushes_file;
   robian::BoardOptions options;
+  app.set_version_flag("--version", robian::app::version_line("robian-board"));
   app.add_option("--port", port, "UDP port to serve on")->required()->check(CLI::Range(1, 65535));
   app.add_option("--address", address, "address to bind (loopback by default)")->capture_default_str();
   app.add_option("--key", key_file,
@@ -30,7 +31,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--stop", options.watchdog_stop_s, "no valid command this long: safe stop (s)")
       ->capture_default_str();
-  app.add_option("--plant", plant_file, "torso parameters (robian-torso file)")->capture_default_str();
+  app.add_option("--plant", plant_file,
+                 "torso parameters (robian-torso file; default: plant/robian-torso.json of the resources)");
   app.add_option("--pushes", pushes_file, "a push schedule the emulated people apply to the trunk");
   try {
     app.parse(argc, argv);
@@ -42,6 +44,7 @@ int main(int argc, char** argv) {
     if (!key_file.empty()) options.key = robian::link::load_key(key_file);
     if (!(options.watchdog_hold_s > 0) || !(options.watchdog_stop_s >= options.watchdog_hold_s))
       throw std::invalid_argument("--hold must be > 0 and --stop at least --hold");
+    if (plant_file.empty()) plant_file = robian::app::resource("plant/robian-torso.json").string();
     if (!pushes_file.empty()) options.pushes = robian::load_push_schedule(pushes_file);
     robian::BoardServer server(robian::load_torso_config(plant_file), options);
     std::signal(SIGINT, on_signal);

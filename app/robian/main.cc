@@ -7,9 +7,11 @@
 
 #include "app/cli_status.h"
 #include "app/robian/commands.h"
+#include "app/support/install_paths.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"robian: headless CTRNN / TDBPTT engine of the ROBIAN Workbench"};
+  app.set_version_flag("--version", robian::app::version_line("robian"));
   app.require_subcommand(1);
   std::vector<robian::cli::Runner> commands{robian::cli::add_init_command(app),
                                             robian::cli::add_grad_command(app),

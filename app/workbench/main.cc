@@ -14,17 +14,22 @@
 #include <cmath>
 #include <cstdio>
 
+#include "app/support/install_paths.h"
 #include "app/workbench/main_window.h"
 #include "app/workbench/references_panel.h"
 
 int main(int argc, char** argv) {
   QApplication app(argc, argv);
   QApplication::setApplicationName("robian-workbench");
+  QApplication::setApplicationVersion(QString::fromStdString(
+      std::string(robian::app::version()) + " (commit " + std::string(robian::app::commit()) + ")"));
+  QGuiApplication::setDesktopFileName("robian-workbench");
   QCommandLineParser parser;
   parser.setApplicationDescription("ROBIAN Workbench: on-line learning of robot balance");
   parser.addHelpOption();
-  QCommandLineOption config({"c", "config"}, "experiment file", "file",
-                            ROBIAN_RESOURCES "/experiments/paper.json");
+  parser.addVersionOption();
+  QCommandLineOption config({"c", "config"},
+                            "experiment file (default: experiments/paper.json of the resources)", "file");
   QCommandLineOption start("start", "start the experiment at once");
   QCommandLineOption screenshot("screenshot", "save a PNG of the window and quit", "file");
   QCommandLineOption after("after", "seconds before --screenshot", "seconds", "5");
@@ -39,7 +44,9 @@ int main(int argc, char** argv) {
 
   robian::ExperimentConfig experiment;
   try {
-    experiment = robian::load_experiment(parser.value(config).toStdString());
+    const std::string file = parser.isSet(config) ? parser.value(config).toStdString()
+                                                  : robian::app::resource("experiments/paper.json").string();
+    experiment = robian::load_experiment(file);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "robian-workbench: %s\n", e.what());
     return 1;
