@@ -24,6 +24,24 @@ std::string_view to_string(LinkState s) {
   return "?";
 }
 
+std::string_view to_string(RearmPolicy p) {
+  switch (p) {
+    case RearmPolicy::kManual:
+      return "manual";
+    case RearmPolicy::kAfterHold:
+      return "hold";
+    case RearmPolicy::kAfterStop:
+      return "stop";
+  }
+  return "?";
+}
+
+RearmPolicy parse_rearm_policy(std::string_view text) {
+  for (RearmPolicy p : {RearmPolicy::kManual, RearmPolicy::kAfterHold, RearmPolicy::kAfterStop})
+    if (text == to_string(p)) return p;
+  throw std::invalid_argument("re-arm policy \"" + std::string(text) + "\": expected manual, hold or stop");
+}
+
 LinkPlant::LinkPlant(const LinkOptions& options) : options_(options), socket_(Endpoint{0x7F000001, 0}) {
   // A session id that differs between runs (the board refuses ids it has seen).
   client_id_ = static_cast<std::uint32_t>(std::chrono::steady_clock::now().time_since_epoch().count()) ^
@@ -38,17 +56,39 @@ void LinkPlant::send(const link::Payload& p) {
   if (socket_.send_to(options_.board, {buffer, n})) ++counters_.sent;
 }
 
+void LinkPlant::send_hello() {
+  link::Hello hello;
+  hello.client_id = client_id_;
+  hello.command_period_s = options_.command_period_s;
+  hello.measurement_period_s = options_.measurement_period_s;
+  hello.cookie = cookie_;
+  send(hello);
+}
+
+bool LinkPlant::rearm_by_policy(link::BoardState board) const {
+  return (board == link::BoardState::kHold && options_.rearm != RearmPolicy::kManual) ||
+         (board == link::BoardState::kStopped && options_.rearm == RearmPolicy::kAfterStop);
+}
+
+std::string LinkPlant::status() const {
+  std::string text = "link " + std::string(to_string(state())) + " (board " +
+                     (board_state() == link::BoardState::kRunning ? "running"
+                      : board_state() == link::BoardState::kHold  ? "hold"
+                                                                  : "stopped") +
+                     "): rtt " + std::to_string(static_cast<long>(1e6 * counters_.rtt_s.load())) + " us";
+  counters_.for_each([&](const char* name, const std::atomic<std::uint64_t>& value) {
+    text += ", " + std::string(name) + " " + std::to_string(value.load());
+  });
+  return text;
+}
+
 void LinkPlant::connect() {
   state_.store(LinkState::kConnecting);
   const double deadline = monotonic_s() + options_.connect_timeout_s;
   std::uint8_t buffer[link::kMaxDatagram + 1];
   std::string last_error = "no answer";
   while (monotonic_s() < deadline) {
-    link::Hello hello;
-    hello.client_id = client_id_;
-    hello.command_period_s = options_.command_period_s;
-    hello.measurement_period_s = options_.measurement_period_s;
-    send(hello);
+    send_hello();
     const double retry = monotonic_s() + 0.1;
     while (monotonic_s() < retry) {
       Endpoint from;
@@ -66,6 +106,12 @@ void LinkPlant::connect() {
       }
       const auto* ack = std::get_if<link::HelloAck>(&m.payload);
       if (!ack || ack->client_id != client_id_) continue;
+      cookie_ = ack->cookie;
+      if (!(ack->flags & link::HelloAck::kOpen)) {  // the board's challenge: say hello with its cookie
+        ++counters_.challenges;
+        last_error = "the board's cookie challenge went unanswered";
+        break;
+      }
       replay_.reset();
       (void)replay_.accept(m.counter);
       board_state_.store(ack->state);
@@ -118,6 +164,7 @@ void LinkPlant::send_command(const Command& c, double now) {
 void LinkPlant::take_measurements(double now) {
   std::uint8_t buffer[link::kMaxDatagram + 1];
   Endpoint from;
+  bool measured = false;
   for (;;) {
     const std::size_t n = socket_.receive({buffer, sizeof buffer}, from, 0);
     if (n == 0) break;
@@ -142,6 +189,12 @@ void LinkPlant::take_measurements(double now) {
     }
     if (const auto* ack = std::get_if<link::HelloAck>(&m.payload); ack && ack->client_id == client_id_) {
       board_state_.store(ack->state);  // a reconnection answered
+      cookie_ = ack->cookie;
+      if (!(ack->flags & link::HelloAck::kOpen)) {  // a new cookie (the board restarted): answer it
+        ++counters_.challenges;
+        send_hello();
+        continue;
+      }
       last_measurement_time_ = now;
       continue;
     }
@@ -168,11 +221,17 @@ void LinkPlant::take_measurements(double now) {
     if (arming_ && meas->state == link::BoardState::kRunning &&
         meas->last_applied_command >= first_armed_seq_)
       arming_ = false;  // armed
-    if (options_.rearm_after_hold && meas->state == link::BoardState::kHold && !arming_) {
-      arming_ = true;
-      first_armed_seq_ = command_seq_ + 1;
-    }
     last_measurement_time_ = now;
+    measured = true;
+  }
+  // The policy judges the newest state, and only when this thread kept up: after a stall of it
+  // the backlog is old, and when it overflowed it lost the newest (the safe stop after a HOLD).
+  const bool kept_up = now - last_take_ <= options_.lost_after_periods * options_.measurement_period_s;
+  last_take_ = now;
+  if (measured && kept_up && rearm_by_policy(board_state_.load()) && !arming_) {
+    arming_ = true;
+    first_armed_seq_ = command_seq_ + 1;
+    ++counters_.rearms;
   }
   const double silent = now - last_measurement_time_;
   const LinkState s = silent > options_.lost_after_periods * options_.measurement_period_s ? LinkState::kLost
@@ -183,11 +242,7 @@ void LinkPlant::take_measurements(double now) {
   // Lost: ask again for the session, ten times a second (same session id, so the board knows
   // us; it will not resume motion until rearm()).
   if (s == LinkState::kLost && now - last_hello_ >= 0.1) {
-    link::Hello hello;
-    hello.client_id = client_id_;
-    hello.command_period_s = options_.command_period_s;
-    hello.measurement_period_s = options_.measurement_period_s;
-    send(hello);
+    send_hello();
     last_hello_ = now;
     ++counters_.reconnect_attempts;
   }

@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <string_view>
 
 #include "plant/link_protocol.h"
@@ -18,6 +19,17 @@
 #include "plant/udp_socket.h"
 
 namespace robian {
+
+// When the client re-arms the board by itself. A board stops on its own (HOLD when commands stop
+// coming for its hold time, a safe stop after its stop time); resuming is the client's decision.
+enum class RearmPolicy {
+  kManual,     // only on rearm(): an operator decides
+  kAfterHold,  // after a HOLD while the link is up (transient loss or a stall of either end)
+  kAfterStop,  // after a HOLD or a safe stop (the masses went back to neutral): for unattended runs
+};
+std::string_view to_string(RearmPolicy p);
+// "manual", "hold" or "stop"; throws std::invalid_argument naming the value otherwise.
+RearmPolicy parse_rearm_policy(std::string_view text);
 
 struct LinkOptions {
   Endpoint board;
@@ -27,9 +39,7 @@ struct LinkOptions {
   double connect_timeout_s = 5.0;
   int degraded_after_periods = 3;  // no measurement for this many measurement periods
   int lost_after_periods = 30;
-  // Re-arm by itself when the board reports HOLD while the link is up: a policy for a client
-  // that accepts resuming after transient loss. Never from a safe stop, which needs rearm().
-  bool rearm_after_hold = false;
+  RearmPolicy rearm = RearmPolicy::kManual;
 };
 
 enum class LinkState { kConnecting, kConnected, kDegraded, kLost };
@@ -42,7 +52,17 @@ struct LinkCounters {
   std::atomic<std::uint64_t> sent{0}, received{0}, lost{0}, reordered{0};
   std::atomic<std::uint64_t> malformed{0}, auth_failures{0}, replayed{0}, unexpected_source{0};
   std::atomic<double> rtt_s{0.0};  // the newest round trip: command sent -> measurement echoing it
-  std::atomic<std::uint64_t> reconnect_attempts{0};
+  std::atomic<std::uint64_t> reconnect_attempts{0}, challenges{0}, rearms{0};
+
+  // Every counter with its name, in the order the link status shows them (the workbench's
+  // status bar, the report's "link" block).
+  template <class F>
+  void for_each(F&& f) const {
+    f("sent", sent), f("received", received), f("lost", lost), f("reordered", reordered);
+    f("replayed", replayed), f("malformed", malformed), f("auth_failures", auth_failures);
+    f("unexpected_source", unexpected_source), f("reconnect_attempts", reconnect_attempts);
+    f("challenges", challenges), f("rearms", rearms);
+  }
 };
 
 class LinkPlant : public Plant {
@@ -66,6 +86,8 @@ class LinkPlant : public Plant {
   LinkState state() const { return state_.load(std::memory_order_relaxed); }
   link::BoardState board_state() const { return board_state_.load(std::memory_order_relaxed); }
   const LinkCounters& counters() const { return counters_; }
+  // One line for a status bar: the link's state, the board's, the round trip and every counter.
+  std::string status() const;
   // Sets ARM on the commands from the next one on, until the board reports running (after its
   // watchdog held or stopped it).
   void rearm() { rearm_request_.store(true, std::memory_order_relaxed); }
@@ -74,11 +96,14 @@ class LinkPlant : public Plant {
   void send_command(const Command& c, double now);
   void take_measurements(double now);
   void send(const link::Payload& p);
+  void send_hello();
+  bool rearm_by_policy(link::BoardState board) const;
 
   LinkOptions options_;
   UdpSocket socket_;
   std::uint64_t counter_ = 0;
   std::uint32_t client_id_ = 0;
+  std::uint64_t cookie_ = 0;  // the board's cookie for our address, from its hello_ack
   link::ReplayWindow replay_;
   std::uint64_t command_seq_ = 0;
   Command last_sent_;
@@ -87,6 +112,7 @@ class LinkPlant : public Plant {
   std::uint64_t newest_measurement_ = 0, newest_echo_ = 0;
   double last_measurement_time_ = 0.0;
   double last_hello_ = 0.0;
+  double last_take_ = 0.0;  // the previous take_measurements()
   Measurement measurement_;
   std::atomic<LinkState> state_{LinkState::kConnecting};
   std::atomic<link::BoardState> board_state_{link::BoardState::kStopped};

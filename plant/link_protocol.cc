@@ -39,11 +39,10 @@ constexpr std::uint32_t crc_of(std::string_view s) {
 // its CRC, so mismatched ends reject each other's datagrams instead of misreading them.
 constexpr std::string_view kSchema[] = {
     "",
-    "hello v1: u32 client_id, f64 command_period_s, f64 measurement_period_s, u8 axes, u8 units, u16 "
-    "reserved",
-    "hello_ack v1: u32 client_id, f64 measurement_period_s, f64 watchdog_hold_s, f64 watchdog_stop_s, u8 "
-    "axes, "
-    "u8 units, u16 state",
+    "hello v2: u32 client_id, f64 command_period_s, f64 measurement_period_s, u8 axes, u8 units, u16 "
+    "reserved, u64 cookie, u8x32 padding",
+    "hello_ack v2: u32 client_id, f64 measurement_period_s, f64 watchdog_hold_s, f64 watchdog_stop_s, u8 "
+    "axes, u8 units, u16 state, u64 cookie, u32 flags, u32 reserved",
     "command v1: u64 seq, f64 time_s, f64 target_x, f64 target_y, f64 target_z, u32 flags, u32 reserved",
     "measurement v1: u64 seq, u64 last_applied_command, f64 board_time_s, f64 force_x, f64 force_y, f64 "
     "force_z, "
@@ -52,7 +51,8 @@ constexpr std::string_view kSchema[] = {
     "heartbeat v1: u64 seq, f64 time_s",
     "error v1: u32 code, u32 detail, char56 text",
 };
-constexpr std::size_t kPayload[] = {0, 24, 32, 48, 104, 16, 64};
+constexpr std::size_t kPayload[] = {0, 64, 48, 48, 104, 16, 64};
+constexpr std::size_t kHelloPadding = 32;
 // Their CRCs, the CRC_EXTRA of each type, computed once at compile time.
 constexpr std::array<std::uint32_t, 7> kSchemaCrc = {
     crc_of(kSchema[0]), crc_of(kSchema[1]), crc_of(kSchema[2]), crc_of(kSchema[3]),
@@ -117,11 +117,12 @@ void write_payload(const Payload& payload, Writer& w) {
         using T = std::decay_t<decltype(m)>;
         if constexpr (std::is_same_v<T, Hello>) {
           w.u32(m.client_id), w.f64(m.command_period_s), w.f64(m.measurement_period_s), w.u8(m.axes),
-              w.u8(m.units), w.u16(0);
+              w.u8(m.units), w.u16(0), w.u64(m.cookie);
+          for (std::size_t i = 0; i < kHelloPadding; ++i) w.u8(0);
         } else if constexpr (std::is_same_v<T, HelloAck>) {
           w.u32(m.client_id), w.f64(m.measurement_period_s), w.f64(m.watchdog_hold_s),
               w.f64(m.watchdog_stop_s), w.u8(m.axes), w.u8(m.units),
-              w.u16(static_cast<std::uint16_t>(m.state));
+              w.u16(static_cast<std::uint16_t>(m.state)), w.u64(m.cookie), w.u32(m.flags), w.u32(0);
         } else if constexpr (std::is_same_v<T, Command>) {
           w.u64(m.seq), w.f64(m.time_s), w.f64x3(m.target), w.u32(m.flags), w.u32(0);
         } else if constexpr (std::is_same_v<T, Measurement>) {
@@ -153,9 +154,12 @@ bool read_payload(Type type, Reader& r, Payload& out) {
       m.client_id = r.u32(), m.command_period_s = r.f64(), m.measurement_period_s = r.f64();
       m.axes = r.u8(), m.units = r.u8();
       const std::uint16_t reserved = r.u16();
+      m.cookie = r.u64();
+      bool padding_zero = true;
+      for (std::size_t i = 0; i < kHelloPadding; ++i) padding_zero = r.u8() == 0 && padding_zero;
       out = m;
       return finite_in(m.command_period_s, 1e-4, 1.0) && finite_in(m.measurement_period_s, 1e-4, 1.0) &&
-             m.axes != 0 && (m.axes & ~kAxesXYZ) == 0 && m.units == kUnitsSI && reserved == 0;
+             m.axes != 0 && (m.axes & ~kAxesXYZ) == 0 && m.units == kUnitsSI && reserved == 0 && padding_zero;
     }
     case Type::kHelloAck: {
       HelloAck m;
@@ -163,10 +167,13 @@ bool read_payload(Type type, Reader& r, Payload& out) {
       m.watchdog_stop_s = r.f64(), m.axes = r.u8(), m.units = r.u8();
       const std::uint16_t state = r.u16();
       m.state = static_cast<BoardState>(state);
+      m.cookie = r.u64(), m.flags = r.u32();
+      const std::uint32_t reserved = r.u32();
       out = m;
       return finite_in(m.measurement_period_s, 1e-4, 1.0) && finite_in(m.watchdog_hold_s, 1e-4, 60.0) &&
              finite_in(m.watchdog_stop_s, m.watchdog_hold_s, 600.0) && m.axes != 0 &&
-             (m.axes & ~kAxesXYZ) == 0 && m.units == kUnitsSI && state <= 2;
+             (m.axes & ~kAxesXYZ) == 0 && m.units == kUnitsSI && state <= 2 && m.cookie != 0 &&
+             (m.flags & ~HelloAck::kOpen) == 0 && reserved == 0;
     }
     case Type::kCommand: {
       Command m;

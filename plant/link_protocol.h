@@ -21,7 +21,7 @@
 namespace robian::link {
 
 inline constexpr std::uint32_t kMagic = 0x31424F52;  // "ROB1" in little-endian byte order
-inline constexpr std::uint8_t kVersion = 1;
+inline constexpr std::uint8_t kVersion = 2;
 inline constexpr std::size_t kHeaderSize = 16, kCrcSize = 4, kTagSize = 16;
 
 enum class Type : std::uint8_t {
@@ -37,17 +37,21 @@ std::string_view to_string(Type type);
 inline constexpr std::uint8_t kAxesXYZ = 0b111;
 inline constexpr std::uint8_t kUnitsSI = 0;  // m, N, N m, s
 
+// A hello is padded to the size of the largest reply it can draw (an error), so that the board
+// never sends more bytes than it received to an address that has not proved it is there.
 struct Hello {
   std::uint32_t client_id = 0;          // a nonce the board echoes
   double command_period_s = 0.01;       // how often the client will command
   double measurement_period_s = 0.001;  // how often it wants measurements
   std::uint8_t axes = kAxesXYZ;
   std::uint8_t units = kUnitsSI;
+  std::uint64_t cookie = 0;  // 0, or the cookie of the board's hello_ack: proves the address
 };
 
 enum class BoardState : std::uint16_t { kRunning = 0, kHold = 1, kStopped = 2 };
 
 struct HelloAck {
+  static constexpr std::uint32_t kOpen = 1;  // the session is open: measurements follow
   std::uint32_t client_id = 0;
   double measurement_period_s = 0.001;
   double watchdog_hold_s = 0.05;  // no valid command this long: HOLD
@@ -55,6 +59,8 @@ struct HelloAck {
   std::uint8_t axes = kAxesXYZ;
   std::uint8_t units = kUnitsSI;
   BoardState state = BoardState::kStopped;
+  std::uint64_t cookie = 0;  // what the client's next hello must carry from this address
+  std::uint32_t flags = 0;   // kOpen, or 0: a challenge (say hello again with the cookie)
 };
 
 struct Command {

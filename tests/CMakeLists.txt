@@ -22,7 +22,7 @@ robian_test(engine_tests
 robian_test(engine_allocation_tests engine/allocation_test.cc)
 
 robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc plant/reference_controllers_test.cc
-  plant/reflex_test.cc plant/link_protocol_test.cc plant/link_loopback_test.cc
+  plant/reflex_test.cc plant/link_protocol_test.cc plant/link_loopback_test.cc plant/link_session_test.cc
   LIBS robian_plant)
 target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
@@ -43,6 +43,10 @@ robian_test(runtime_allocation_tests engine/runtime_allocation_test.cc LIBS robi
 robian_test(app_tests app/grad_cli_test.cc app/run_cli_test.cc LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(app_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian>" ROBIAN_TESTS="${PROJECT_SOURCE_DIR}/tests")
 add_dependencies(app_tests robian)
+
+robian_test(board_stall_tests app/board_stall_test.cc LIBS robian_plant)
+target_compile_definitions(board_stall_tests PRIVATE ROBIAN_BOARD="$<TARGET_FILE:robian-board>")
+add_dependencies(board_stall_tests robian-board)
 
 robian_test(board_cli_tests app/board_cli_test.cc)
 target_compile_definitions(board_cli_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian-board>")

@@ -54,17 +54,7 @@ int main(int argc, char** argv) {
                 options.watchdog_hold_s, options.watchdog_stop_s);
     std::fflush(stdout);
     server.run(g_stop);
-    const auto& c = server.counters();
-    std::printf(
-        "robian-board: %llu datagrams, %llu commands applied, %llu stale, %llu malformed, %llu bad tags, "
-        "%llu replayed, %llu from unexpected senders; %llu holds, %llu stops\n",
-        static_cast<unsigned long long>(c.received.load()),
-        static_cast<unsigned long long>(c.commands_applied.load()),
-        static_cast<unsigned long long>(c.commands_stale.load()),
-        static_cast<unsigned long long>(c.malformed.load()),
-        static_cast<unsigned long long>(c.bad_tag.load()), static_cast<unsigned long long>(c.replayed.load()),
-        static_cast<unsigned long long>(c.unexpected_source.load()),
-        static_cast<unsigned long long>(c.holds.load()), static_cast<unsigned long long>(c.stops.load()));
+    std::printf("robian-board: %s\n", server.summary().c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "robian-board: %s\n", e.what());
     return 1;

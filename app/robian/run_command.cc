@@ -26,7 +26,7 @@ namespace robian::cli {
 namespace {
 
 struct RunOptions {
-  std::string config, out, network, plant = "sim", board, key;
+  std::string config, out, network, plant = "sim", board, key, rearm;
   bool lockstep = false, realtime = false, steer_only = false, quiet = false, reference_curves = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
@@ -109,13 +109,16 @@ int run_run(const RunOptions& o) {
     throw std::invalid_argument(cat("--plant ", o.plant, ": expected sim or link"));
   if ((o.plant == "link") != !o.board.empty())
     throw std::invalid_argument("--plant link needs --board ADDRESS:PORT, and --board needs --plant link");
+  if (!o.rearm.empty() && o.plant != "link") throw std::invalid_argument("--rearm goes with --plant link");
   if (o.plant == "link") {
     if (!o.realtime) throw std::invalid_argument("--plant link runs in real time only: add --realtime");
     LinkOptions link;
     link.board = Endpoint::parse(o.board);
     if (!o.key.empty()) link.key = link::load_key(o.key);
     link.command_period_s = config.schedule.propagation_period_s();
-    link.rearm_after_hold = true;  // a burst of loss may hold the board; a safe stop needs an operator
+    // By default a burst of loss or a stall may hold the board and the run goes on; a safe stop
+    // needs an operator unless --rearm stop says the run is unattended.
+    link.rearm = o.rearm.empty() ? RearmPolicy::kAfterHold : parse_rearm_policy(o.rearm);
     options.plant_factory = [link]() -> std::unique_ptr<Plant> {
       auto plant = std::make_unique<LinkPlant>(link);
       plant->connect();
@@ -217,6 +220,7 @@ int run_run(const RunOptions& o) {
         "steering RMS force over the link: X %.2f N, Y %.2f N, Z %.2f N (no references: the board's "
         "pushes)\n",
         rms["x"].get<double>(), rms["y"].get<double>(), rms["z"].get<double>());
+    if (report.primary.link) std::printf("%s\n", report.primary.link->status.c_str());
   }
   if (report.compared) {
     const auto& cm = j["modes"][std::string(to_string(report.compared->mode))]["reduction_rms_pct"];
@@ -265,6 +269,9 @@ Runner add_run_command(CLI::App& app) {
   run->add_option("--board", o->board,
                   "with --plant link: the board's ADDRESS:PORT (robian-board, or the robot)");
   run->add_option("--key", o->key, "with --plant link: the pre-shared key file");
+  run->add_option("--rearm", o->rearm,
+                  "with --plant link: re-arm the board after a hold (hold, the default), also after a "
+                  "safe stop (stop), or never (manual)");
   run->add_flag("--quiet", o->quiet, "no progress bar");
   run->add_flag(
       "--reference-curves", o->reference_curves,

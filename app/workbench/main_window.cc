@@ -349,7 +349,7 @@ QString MainWindow::applySetup() {
       link.board = Endpoint::parse(boardAddress_->text().toStdString());
       if (!keyFile_->text().isEmpty()) link.key = link::load_key(keyFile_->text().toStdString());
       link.command_period_s = c.schedule.propagation_period_s();
-      link.rearm_after_hold = true;
+      link.rearm = RearmPolicy::kAfterHold;
       link.connect_timeout_s = 2.0;
       factory = [link]() -> std::unique_ptr<Plant> {
         auto plant = std::make_unique<LinkPlant>(link);
@@ -590,18 +590,7 @@ void MainWindow::updateStatus() {
           .arg(summary_.total_deadline_misses())
           .arg(lostTelemetry_);
   if (const auto* link = dynamic_cast<const LinkPlant*>(&session_->plant())) {
-    const LinkCounters& k = link->counters();
-    text += QString(
-                "   link %1 (board %2): rtt %3 us, lost %4, reordered %5, duplicated or replayed %6, "
-                "malformed %7, auth failures %8")
-                .arg(QString::fromUtf8(to_string(link->state()).data()))
-                .arg(static_cast<int>(link->board_state()))
-                .arg(1e6 * k.rtt_s.load(), 0, 'f', 0)
-                .arg(k.lost.load())
-                .arg(k.reordered.load())
-                .arg(k.replayed.load())
-                .arg(k.malformed.load())
-                .arg(k.auth_failures.load());
+    text += "   " + QString::fromStdString(link->status());
   }
   if (session_->controller().config().guard_window_s > 0)
     text += QString("   guard: %1 windows, %2 reverts, %3 holds, last %4 of none")

@@ -13,6 +13,7 @@
 #include "engine/monotonic_clock.h"
 #include "engine/runtime/force_stats.h"
 #include "engine/runtime/references.h"
+#include "plant/link_plant.h"
 #include "plant/ode_torso.h"
 #include "plant/reference_controllers.h"
 
@@ -141,6 +142,20 @@ struct ModeRun {
   double simulated_s = 0.0, wall_s = 0.0;
 };
 
+LinkSummary link_summary(const LinkPlant& plant) {
+  LinkSummary s;
+  s.state = std::string(to_string(plant.state()));
+  s.board_state = plant.board_state() == link::BoardState::kRunning ? "running"
+                  : plant.board_state() == link::BoardState::kHold  ? "hold"
+                                                                    : "stopped";
+  s.status = plant.status();
+  s.rtt_s = plant.counters().rtt_s.load();
+  plant.counters().for_each([&](const char* name, const std::atomic<std::uint64_t>& value) {
+    s.counters.emplace_back(name, value.load());
+  });
+  return s;
+}
+
 ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const ExperimentOptions& options,
                  TraceWriter* trace, const std::function<void(const std::string&, double)>* progress) {
   ModeRun out;
@@ -205,6 +220,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
                                      "steer" + suffix, result, false);
   result.non_finite += controller.counters().non_finite_outputs;
   result.steering = steer_stats.figures();
+  if (const auto* link = dynamic_cast<const LinkPlant*>(&plant)) result.link = link_summary(*link);
   out.simulated_s += steer.simulated_s;
   out.wall_s += steer.wall_s;
   return out;
@@ -465,6 +481,14 @@ nlohmann::json ExperimentReport::to_json() const {
                 {"times_realtime", wall_s > 0 ? simulated_s / wall_s : 0.0},
                 {"total_wall_s", total_wall_s}};
   j["warnings"] = primary.warnings;
+  if (primary.link) {
+    nlohmann::json counters = nlohmann::json::object();
+    for (const auto& [name, value] : primary.link->counters) counters[name] = value;
+    j["link"] = {{"state", primary.link->state},
+                 {"board_state", primary.link->board_state},
+                 {"rtt_s", primary.link->rtt_s},
+                 {"counters", counters}};
+  }
   if (!references) {  // over the link: the pushes were the board's, so nothing to compare with
     j["references"] = "not run: the pushes were the board's";
     for (const char* key :

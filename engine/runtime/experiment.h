@@ -96,6 +96,13 @@ struct ForceFigures {
   std::array<double, 3> rms{}, peak{};  // N, per axis; Y less the weight
 };
 
+// The link's state and counters at the end of a run over a board (LinkPlant::status's figures).
+struct LinkSummary {
+  std::string state, board_state, status;
+  double rtt_s = 0.0;
+  std::vector<std::pair<std::string, std::uint64_t>> counters;
+};
+
 struct ModeResult {
   ErrorMode mode = ErrorMode::kPaper;
   ForceFigures steering;
@@ -108,6 +115,7 @@ struct ModeResult {
   TimingSummary timing;
   std::uint64_t lost_telemetry = 0;
   std::vector<std::string> warnings;
+  std::optional<LinkSummary> link;  // over the link: the client's view after steering
 };
 
 struct ExperimentReport {

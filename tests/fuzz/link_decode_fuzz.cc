@@ -24,8 +24,13 @@ void check(const std::uint8_t* data, std::size_t size, const Key* key) {
 
 Message valid_message(std::uint8_t pick) {
   switch (pick % 6) {
-    case 0: return {1, Hello{}};
-    case 1: return {1, HelloAck{}};
+    case 0:
+      return {1, Hello{}};
+    case 1: {
+      HelloAck a;
+      a.cookie = 1;
+      return {1, a};
+    }
     case 2: {
       Command c;
       c.seq = 1;
@@ -36,8 +41,10 @@ Message valid_message(std::uint8_t pick) {
       m.seq = 1;
       return {1, m};
     }
-    case 4: return {1, Heartbeat{1, 0.5}};
-    default: return {1, Error{}};
+    case 4:
+      return {1, Heartbeat{1, 0.5}};
+    default:
+      return {1, Error{}};
   }
 }
 

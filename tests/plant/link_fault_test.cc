@@ -20,18 +20,20 @@ namespace {
 using namespace std::chrono_literals;
 
 struct Rig {
-  Rig() : server(TorsoConfig{}, [] {
-            BoardOptions o;
-            o.watchdog_hold_s = 0.03;  // three command periods
-            o.watchdog_stop_s = 1.0;
-            PushScheduleConfig p;
-            p.start_s = 0.3;
-            p.length_s = 100.0;
-            p.phases = {PushPhase{Axis::kX, 4, {6, 20}, {0.1, 0.3}, {0.3, 0.6}, 0.5}};
-            o.pushes = p;
-            return o;
-          }()),
-          relay(server.endpoint(), 5) {
+  Rig()
+      : server(TorsoConfig{},
+               [] {
+                 BoardOptions o;
+                 o.watchdog_hold_s = 0.03;  // three command periods
+                 o.watchdog_stop_s = 1.0;
+                 PushScheduleConfig p;
+                 p.start_s = 0.3;
+                 p.length_s = 100.0;
+                 p.phases = {PushPhase{Axis::kX, 4, {6, 20}, {0.1, 0.3}, {0.3, 0.6}, 0.5}};
+                 o.pushes = p;
+                 return o;
+               }()),
+        relay(server.endpoint(), 5) {
     board = std::thread([this] { server.run(stop); });
   }
   ~Rig() {
@@ -52,10 +54,14 @@ struct Rig {
 
 TEST(LinkFaults, TheControllerRunsOverFivePercentLossWithJitterDuplicatesAndCorruption) {
   Rig rig;
-  rig.relay.set_faults({.loss = 0.05, .burst_start = 0.002, .burst_length = 5, .jitter_s = 0.002,
-                        .duplicate = 0.02, .corrupt = 0.01});
+  rig.relay.set_faults({.loss = 0.05,
+                        .burst_start = 0.002,
+                        .burst_length = 5,
+                        .jitter_s = 0.002,
+                        .duplicate = 0.02,
+                        .corrupt = 0.01});
   LinkOptions options = rig.options();
-  options.rearm_after_hold = true;  // a burst longer than the 30 ms watchdog holds the board
+  options.rearm = RearmPolicy::kAfterHold;  // a burst longer than the 30 ms watchdog holds the board
   LinkPlant plant(options);
   plant.connect();
   ControllerConfig k;
@@ -72,22 +78,24 @@ TEST(LinkFaults, TheControllerRunsOverFivePercentLossWithJitterDuplicatesAndCorr
   const auto& board = rig.server.counters();
   const auto& client = plant.counters();
   EXPECT_GT(rig.relay.dropped(), 0u);
-  EXPECT_GT(client.lost.load(), 0u);       // measurements lost on the way...
-  EXPECT_GT(board.malformed.load() + client.malformed.load(), 0u);  // ...corrupted...
+  EXPECT_GT(client.lost.load(), 0u);                                     // measurements lost on the way...
+  EXPECT_GT(board.malformed.load() + client.malformed.load(), 0u);       // ...corrupted...
   EXPECT_GT(board.commands_stale.load() + client.reordered.load(), 0u);  // ...reordered...
   EXPECT_GT(client.replayed.load(), 0u);  // ...and duplicated: the replay window drops the copies
   // Every command was applied at most once, in order: the board applies a seq only above the
   // last one, so applied + stale + late + dropped never exceeds what was sent.
   EXPECT_LE(board.commands_applied.load(), client.sent.load());
   EXPECT_GT(board.commands_applied.load(), 100u);
-  std::printf("client sent %llu, board applied %llu, stale %llu, late %llu; measurements lost %llu, reordered %llu, "
-              "duplicated (replayed) %llu\n",
-              static_cast<unsigned long long>(client.sent.load()),
-              static_cast<unsigned long long>(board.commands_applied.load()),
-              static_cast<unsigned long long>(board.commands_stale.load()),
-              static_cast<unsigned long long>(board.commands_late.load()),
-              static_cast<unsigned long long>(client.lost.load()), static_cast<unsigned long long>(client.reordered.load()),
-              static_cast<unsigned long long>(client.replayed.load()));
+  std::printf(
+      "client sent %llu, board applied %llu, stale %llu, late %llu; measurements lost %llu, reordered %llu, "
+      "duplicated (replayed) %llu\n",
+      static_cast<unsigned long long>(client.sent.load()),
+      static_cast<unsigned long long>(board.commands_applied.load()),
+      static_cast<unsigned long long>(board.commands_stale.load()),
+      static_cast<unsigned long long>(board.commands_late.load()),
+      static_cast<unsigned long long>(client.lost.load()),
+      static_cast<unsigned long long>(client.reordered.load()),
+      static_cast<unsigned long long>(client.replayed.load()));
 }
 
 TEST(LinkFaults, ABlackoutHoldsTheBoardAndTheClientReconnects) {
@@ -149,6 +157,11 @@ TEST(LinkFaults, LateCommandsAreNeverApplied) {
 namespace robian {
 namespace {
 
+template <class F>
+void plant_counters_names(F&& f) {
+  LinkCounters().for_each([&](const char* name, const auto&) { f(name); });
+}
+
 // The paper's experiment, shortened, over the link at 5 % loss: stand, learn and steer all run
 // to their end on the board, with the network learning.
 TEST(LinkFaults, TheExperimentCompletesOverFivePercentLoss) {
@@ -163,7 +176,7 @@ TEST(LinkFaults, TheExperimentCompletesOverFivePercentLoss) {
   ExperimentOptions o;
   o.realtime = true;
   LinkOptions link = rig.options();
-  link.rearm_after_hold = true;
+  link.rearm = RearmPolicy::kAfterHold;
   o.plant_factory = [link]() -> std::unique_ptr<Plant> {
     auto plant = std::make_unique<LinkPlant>(link);
     plant->connect();
@@ -184,6 +197,16 @@ TEST(LinkFaults, TheExperimentCompletesOverFivePercentLoss) {
   const auto j = r.to_json();
   EXPECT_TRUE(j["baseline"].is_null());
   EXPECT_TRUE(j["steering"]["rms_force_N"]["x"].is_number());
+  // The link's status in the report: its state and every counter the client keeps.
+  ASSERT_TRUE(j["link"].is_object());
+  EXPECT_TRUE(j["link"]["state"].is_string());
+  std::size_t counters = 0;
+  plant_counters_names([&](const char* name) {
+    ++counters;
+    EXPECT_TRUE(j["link"]["counters"][name].is_number_unsigned()) << name;
+  });
+  EXPECT_EQ(j["link"]["counters"].size(), counters);
+  EXPECT_GT(j["link"]["counters"]["sent"].get<std::uint64_t>(), 400u);
 }
 
 }  // namespace

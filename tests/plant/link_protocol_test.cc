@@ -39,7 +39,7 @@ TEST(LinkProtocol, TheCommandLayoutIsTheDocumentedOne) {
   const auto d = wire(Message{0x0102030405060708ull, sample_command()});
   ASSERT_EQ(d.size(), kHeaderSize + 48 + kCrcSize);
   EXPECT_EQ(std::string(d.begin(), d.begin() + 4), "ROB1");
-  EXPECT_EQ(d[4], 1);              // version
+  EXPECT_EQ(d[4], 2);              // version
   EXPECT_EQ(d[5], 3);              // command
   EXPECT_EQ(d[6] | d[7] << 8, 0);  // untagged
   EXPECT_EQ(d[8], 0x08);           // counter, little-endian
@@ -48,6 +48,15 @@ TEST(LinkProtocol, TheCommandLayoutIsTheDocumentedOne) {
   double target_y;
   std::memcpy(&target_y, &d[16 + 8 + 8 + 8], 8);  // IEEE 754, little-endian on this host
   EXPECT_EQ(target_y, -0.02);
+}
+
+TEST(LinkProtocol, TheHelloLayoutIsTheDocumentedOne) {
+  const auto d = wire(Message{1, Hello{7, 0.01, 0.001, kAxesXYZ, kUnitsSI, 0x1122334455667788ull}});
+  ASSERT_EQ(d.size(), kHeaderSize + 64 + kCrcSize);  // padded to the size of an error
+  EXPECT_EQ(d[16], 7);                               // client_id
+  EXPECT_EQ(d[16 + 24], 0x88);                       // cookie, little-endian, after u16 reserved
+  EXPECT_EQ(d[16 + 31], 0x11);
+  for (std::size_t i = 16 + 32; i < 16 + 64; ++i) EXPECT_EQ(d[i], 0) << "padding byte " << i;
 }
 
 TEST(LinkProtocol, EveryTypeRoundTripsWithAndWithoutAKey) {
@@ -63,13 +72,13 @@ TEST(LinkProtocol, EveryTypeRoundTripsWithAndWithoutAKey) {
   Error err;
   err.code = 7;
   std::strncpy(err.text.data(), "watchdog: hold", err.text.size() - 1);
-  const std::vector<Payload> payloads = {
-      Hello{77, 0.01, 0.001, kAxesXYZ, kUnitsSI},
-      HelloAck{77, 0.001, 0.05, 0.5, kAxesXYZ, kUnitsSI, BoardState::kStopped},
-      sample_command(),
-      meas,
-      Heartbeat{5, 2.0},
-      err};
+  const std::vector<Payload> payloads = {Hello{77, 0.01, 0.001, kAxesXYZ, kUnitsSI, 0x0123456789ABCDEFull},
+                                         HelloAck{77, 0.001, 0.05, 0.5, kAxesXYZ, kUnitsSI,
+                                                  BoardState::kStopped, 0xFEDCBA98ull, HelloAck::kOpen},
+                                         sample_command(),
+                                         meas,
+                                         Heartbeat{5, 2.0},
+                                         err};
   const Key key = test_key(3);
   for (const Key* k : {static_cast<const Key*>(nullptr), &key}) {
     std::uint64_t counter = 1;
@@ -100,7 +109,8 @@ TEST(LinkProtocol, MalformedDatagramsAreRefusedWithTheirReason) {
   EXPECT_EQ(with([](auto& d) { d.pop_back(); }), DecodeError::kShort);
   EXPECT_EQ(with([](auto& d) { d.push_back(0); }), DecodeError::kLong);
   EXPECT_EQ(with([](auto& d) { d[0] = 'X'; }), DecodeError::kBadMagic);
-  EXPECT_EQ(with([](auto& d) { d[4] = 2; }), DecodeError::kBadVersion);
+  EXPECT_EQ(with([](auto& d) { d[4] = 1; }), DecodeError::kBadVersion);  // version 1's layouts
+  EXPECT_EQ(with([](auto& d) { d[4] = 3; }), DecodeError::kBadVersion);
   EXPECT_EQ(with([](auto& d) { d[5] = 9; }), DecodeError::kBadType);
   EXPECT_EQ(with([](auto& d) { d[5] = 0; }), DecodeError::kBadType);
   EXPECT_EQ(with([](auto& d) { d[20] ^= 1; }), DecodeError::kBadCrc);
@@ -137,6 +147,11 @@ TEST(LinkProtocol, AbsurdValuesAreRefusedEvenWithAGoodCrc) {
             DecodeError::kAbsurd);
   EXPECT_EQ(decode(wire(Message{1, Hello{1, 0.01, 0.001, 0, kUnitsSI}}), nullptr, out), DecodeError::kAbsurd);
   EXPECT_EQ(decode(wire(Message{1, Hello{1, 0.01, 0.001, kAxesXYZ, 3}}), nullptr, out), DecodeError::kAbsurd);
+  HelloAck ack;
+  ack.cookie = 0;  // a challenge always carries a cookie
+  EXPECT_EQ(decode(wire(Message{1, ack}), nullptr, out), DecodeError::kAbsurd);
+  ack.cookie = 5, ack.flags = 2;
+  EXPECT_EQ(decode(wire(Message{1, ack}), nullptr, out), DecodeError::kAbsurd);
   Measurement m;
   m.seq = 1;
   m.force[1] = INFINITY;
@@ -144,6 +159,13 @@ TEST(LinkProtocol, AbsurdValuesAreRefusedEvenWithAGoodCrc) {
   Error e;
   e.text.fill('x');  // not NUL-terminated
   EXPECT_EQ(decode(wire(Message{1, e}), nullptr, out), DecodeError::kAbsurd);
+}
+
+// No amplification: whatever a board answers to a hello (hello_ack or error) is no larger than
+// the hello, so a spoofed source gains nothing by sending hellos in someone else's name.
+TEST(LinkProtocol, NoReplyToAHelloIsLargerThanTheHello) {
+  EXPECT_LE(payload_size(Type::kHelloAck), payload_size(Type::kHello));
+  EXPECT_LE(payload_size(Type::kError), payload_size(Type::kHello));
 }
 
 TEST(LinkProtocol, AuthenticationRefusesForgedAndUntaggedDatagrams) {

@@ -1,0 +1,129 @@
+// Stalls of the board: a real robian-board process is stopped (SIGSTOP) for a while, as a
+// scheduler or a debugger would stop it, then continued, while a link plant drives it. The late
+// rule and the watchdog run on the board's own clock, so after the stall the board applies the
+// fresh commands again at once: no HOLD for good, no manual re-arm. Its summary at exit names
+// every counter it keeps.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "plant/link_plant.h"
+
+namespace robian {
+namespace {
+
+using namespace std::chrono_literals;
+
+// robian-board on a random port, its output in a file; stopped by SIGINT when done.
+class BoardProcess {
+ public:
+  BoardProcess() {
+    std::random_device rd;
+    port_ = static_cast<int>(20000 + rd() % 30000);
+    log_ = testing::TempDir() + "board-stall-" + std::to_string(port_) + ".log";
+    std::fflush(stdout);  // or the child's freopen writes the parent's pending output again
+    pid_ = fork();
+    if (pid_ == 0) {
+      std::freopen(log_.c_str(), "w", stdout);
+      execl(ROBIAN_BOARD, ROBIAN_BOARD, "--port", std::to_string(port_).c_str(), "--hold", "0.05", "--stop",
+            "0.5", static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    for (int i = 0; i < 100 && output().find("serving") == std::string::npos; ++i)
+      std::this_thread::sleep_for(20ms);
+  }
+  ~BoardProcess() {
+    if (pid_ > 0) finish();
+  }
+  Endpoint endpoint() const { return Endpoint{0x7F000001, static_cast<std::uint16_t>(port_)}; }
+  void pause() { kill(pid_, SIGSTOP); }
+  void resume() { kill(pid_, SIGCONT); }
+  // Stops it and returns its exit status; output() then holds its summary.
+  int finish() {
+    kill(pid_, SIGINT);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  std::string output() const {
+    std::ifstream in(log_);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+  // The number before `name` in the summary ("..., 123 commands applied, ...").
+  long counter(const std::string& name) const {
+    const std::string text = output();
+    const auto at = text.find(" " + name + ",");
+    if (at == std::string::npos) return -1;
+    const auto start = text.rfind(' ', at - 1);
+    return std::stol(text.substr(start + 1, at - start - 1));
+  }
+
+ private:
+  int port_ = 0;
+  pid_t pid_ = -1;
+  std::string log_;
+};
+
+void drive(LinkPlant& plant, int ms) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+  Command c;
+  while (std::chrono::steady_clock::now() < until) {
+    c.target[0] = c.target[0] > 0 ? -0.01 : 0.01;  // a new command every call
+    plant.advance(c);
+    std::this_thread::sleep_for(1ms);
+  }
+}
+
+TEST(BoardStall, TheBoardKeepsApplyingCommandsAfterItsThreadStalls) {
+  for (int stall_ms : {100, 1000}) {  // beyond the hold time; beyond the stop time
+    SCOPED_TRACE("stall " + std::to_string(stall_ms) + " ms");
+    BoardProcess board;
+    LinkOptions o;
+    o.board = board.endpoint();
+    LinkPlant plant(o);  // the manual policy: nothing re-arms the board but the first command
+    plant.connect();
+    drive(plant, 300);
+    ASSERT_EQ(plant.board_state(), link::BoardState::kRunning);
+    const auto sent_before_stall = plant.counters().sent.load();
+    board.pause();
+    drive(plant, stall_ms);
+    board.resume();
+    const long sent_in_stall = static_cast<long>(plant.counters().sent.load() - sent_before_stall);
+    const auto sent_before = plant.counters().sent.load();
+    drive(plant, 1000);
+    const auto sent_after = plant.counters().sent.load() - sent_before;
+    EXPECT_EQ(plant.board_state(), link::BoardState::kRunning);
+    EXPECT_EQ(plant.state(), LinkState::kConnected);
+    ASSERT_EQ(board.finish(), 0);
+    const std::string summary = board.output();
+    std::printf("stall %d ms: %lu commands sent after it; board: %s", stall_ms,
+                static_cast<unsigned long>(sent_after), summary.substr(summary.find('\n') + 1).c_str());
+    // Every counter the board keeps is in its summary.
+    for (const char* name : {"datagrams", "commands applied", "stale", "late", "malformed", "bad tags",
+                             "replayed", "from unexpected senders", "measurements sent", "holds", "stops",
+                             "re-arms", "sessions", "cookie challenges", "busy", "replies suppressed",
+                             "streams ended", "stalls", "receive budget hits"})
+      EXPECT_NE(summary.find(std::string(" ") + name), std::string::npos) << name;
+    // All but the commands that waited out the stall in the board's socket were applied: those
+    // are late (older than the hold time when the board read them), the rest went through.
+    EXPECT_GE(board.counter("commands applied"), static_cast<long>(sent_after) * 9 / 10);
+    EXPECT_LE(board.counter("late"), sent_in_stall);
+    EXPECT_EQ(board.counter("holds"), 0);
+    EXPECT_GE(board.counter("stalls"), 1);
+  }
+}
+
+}  // namespace
+}  // namespace robian
