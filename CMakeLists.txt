@@ -19,9 +19,27 @@ option(ROBIAN_NATIVE "Tune the numerical code for this machine's CPU (-march=nat
 
 add_library(robian_warnings INTERFACE)
 target_compile_options(robian_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-                                                 -Wno-sign-conversion
-                                                 # GCC 12 reports false positives inside Eigen's AVX-512 kernels
-                                                 -Wno-maybe-uninitialized)
+                                                 -Wno-sign-conversion)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports false positives inside Eigen's AVX-512 kernels
+  target_compile_options(robian_warnings INTERFACE -Wno-maybe-uninitialized)
+endif()
+
+# The sanitizer tree (scripts/sanitizers.sh): every target with AddressSanitizer and
+# UndefinedBehaviorSanitizer, and with clang the libFuzzer targets of tests/fuzz/.
+option(ROBIAN_SANITIZE "build every target with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ROBIAN_FUZZERS "build the libFuzzer targets (needs clang and ROBIAN_SANITIZE)" OFF)
+if(ROBIAN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(ROBIAN_SANITIZED=1)  # what measures throughput knows it runs 2-3x slower
+  if(ROBIAN_FUZZERS)
+    if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+      message(FATAL_ERROR "ROBIAN_FUZZERS needs clang (CMAKE_CXX_COMPILER=clang++)")
+    endif()
+    add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for the fuzzers, in every library
+  endif()
+endif()
 add_library(robian_tuning INTERFACE)
 if(ROBIAN_NATIVE)
   target_compile_options(robian_tuning INTERFACE -march=native)

@@ -19,14 +19,17 @@ std::string read_text_file(const std::filesystem::path& path, std::size_t limit)
     throw FileError(path, cat(size, " bytes: larger than the limit of ", limit, " bytes"));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw FileError(path, "cannot open for reading");
+  // Read by chunks up to the limit: the size above is only a hint (the file may grow while
+  // read), and a buffer of the limit's size would cost every small file 64 MiB.
   std::string text;
-  text.resize(limit + 1);
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.reserve(ec ? 0 : static_cast<std::size_t>(size));
+  char chunk[1 << 16];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+    text.append(chunk, static_cast<std::size_t>(in.gcount()));
+    if (text.size() > limit)
+      throw FileError(path, cat("larger than the limit of ", limit, " bytes (it grew while read)"));
+  }
   if (in.bad()) throw FileError(path, "read error");
-  const auto got = static_cast<std::size_t>(in.gcount());
-  if (got > limit)
-    throw FileError(path, cat("larger than the limit of ", limit, " bytes (it grew while read)"));
-  text.resize(got);
   return text;
 }
 

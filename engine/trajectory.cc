@@ -135,7 +135,9 @@ WindowGradient window_gradient(const NetworkSpec& spec, const Parameters& parame
   state.y = initial_state;
   Eigen::VectorXd inputs(t.inputs), errors(t.outputs);
   for (int r = 0; r < trajectory.steps(); ++r) {
-    inputs = trajectory.inputs.row(r).transpose();
+    // A network without inputs has an empty (null) input matrix: a row of it would offset a null
+    // pointer inside Eigen (undefined behaviour), so it is not taken.
+    if (t.inputs > 0) inputs = trajectory.inputs.row(r).transpose();
     errors = trajectory.errors.row(r).transpose();
     propagate(spec, parameters, inputs, state);
     history.push(state.y_prev, state.f, errors, learner.version());

@@ -34,7 +34,7 @@ packages=(
   xvfb xauth
   libtsan2 rt-tests libsodium-dev clang libclang-rt-14-dev
   coinor-libipopt-dev libopenblas0-serial python3-matplotlib
-  desktop-file-utils dpkg-dev file man-db
+  desktop-file-utils dpkg-dev file man-db stress-ng
 )
 
 # -- 1. Debian packages ------------------------------------------------------------

@@ -100,23 +100,18 @@ if(ROBIAN_TSAN_TESTS)
     ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1:exitcode=66:second_deadlock_stack=1" TIMEOUT 600)
 endif()
 
-# A libFuzzer target for the board link's decoder, built with clang (Debian's clang and
-# libclang-rt) beside the main build, and run for a bounded time by ctest.
-find_program(CLANGXX clang++)
-option(ROBIAN_FUZZ_TESTS "build and run the libFuzzer target with clang" ON)
-if(ROBIAN_FUZZ_TESTS AND CLANGXX)
-  set(fuzz_out ${CMAKE_CURRENT_BINARY_DIR}/fuzz/link_decode_fuzz)
-  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fuzz)
-  add_custom_command(OUTPUT ${fuzz_out}
-    COMMAND ${CLANGXX} -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
-            -I${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests/fuzz/link_decode_fuzz.cc
-            ${PROJECT_SOURCE_DIR}/plant/link_protocol.cc -lsodium -o ${fuzz_out}
-    DEPENDS ${PROJECT_SOURCE_DIR}/tests/fuzz/link_decode_fuzz.cc ${PROJECT_SOURCE_DIR}/plant/link_protocol.cc
-            ${PROJECT_SOURCE_DIR}/plant/link_protocol.h
-    COMMENT "libFuzzer target for the link decoder (clang)")
-  add_custom_target(link_decode_fuzz_build ALL DEPENDS ${fuzz_out})
-  add_test(NAME link_decode_fuzz COMMAND ${fuzz_out} -max_total_time=20 -seed=1 -print_final_stats=1)
-  set_tests_properties(link_decode_fuzz PROPERTIES TIMEOUT 120)
+# The libFuzzer targets, in the sanitizer tree (scripts/sanitizers.sh, run by the sanitizer_suite
+# test below).
+if(ROBIAN_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
+
+# The whole suite again, every target built with AddressSanitizer and UBSan by clang, with the
+# fuzzers (docs/testing.md): a build tree of its own in build/sanitize, run alone since it builds.
+option(ROBIAN_SANITIZER_SUITE "run the sanitizer tree (build/sanitize) as part of the tests" ON)
+if(ROBIAN_SANITIZER_SUITE AND NOT ROBIAN_SANITIZE)
+  add_test(NAME sanitizer_suite COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/sanitizers.sh ${PROJECT_BINARY_DIR}/sanitize)
+  set_tests_properties(sanitizer_suite PROPERTIES RUN_SERIAL TRUE TIMEOUT 2400)
 endif()
 
 # The install (cmake --install, a moved prefix), the man pages against --help, and the Debian
@@ -126,6 +121,7 @@ set(gui_flag 0)
 if(ROBIAN_BUILD_GUI)
   set(gui_flag 1)
 endif()
+if(NOT ROBIAN_SANITIZE)  # a sanitizer build carries debug paths and is never installed
 add_test(NAME install_tree COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh
          ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${gui_flag})
 add_test(NAME man_pages COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/man_pages_test.sh
@@ -134,3 +130,4 @@ add_test(NAME man_pages COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/man_pag
 add_test(NAME debian_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/package_test.sh
          ${PROJECT_BINARY_DIR} ${gui_flag})
 set_tests_properties(install_tree debian_package PROPERTIES RESOURCE_LOCK build_tree_install TIMEOUT 300)
+endif()

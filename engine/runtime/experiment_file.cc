@@ -60,8 +60,17 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   c.source = path;
   c.seed = static_cast<std::uint64_t>(r.integer(root, "", "seed", 0, std::int64_t{1} << 53));
   const auto dir = path.parent_path();
-  c.torso = load_torso_config(dir / r.string(root, "", "plant"));
-  c.pushes = load_push_schedule(dir / r.string(root, "", "pushes"));
+  // The files it names are read here; their errors say which key of this file named them.
+  auto named = [&](const char* key, auto load) {
+    const std::string file = r.string(root, "", key);
+    try {
+      return load(dir / file);
+    } catch (const std::exception& e) {
+      throw FileError(path, cat(key, " (", file, "): ", e.what()));
+    }
+  };
+  c.torso = named("plant", [](const std::filesystem::path& p) { return load_torso_config(p); });
+  c.pushes = named("pushes", [](const std::filesystem::path& p) { return load_push_schedule(p); });
   c.pushes.seed = c.seed;
 
   const auto& stages = r.object(root, "", "stages");

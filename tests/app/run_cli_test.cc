@@ -88,8 +88,8 @@ TEST_F(RunCli, AnInterruptedRunLeavesTheEarlierSetWholeAndMarksItsPartialTrace) 
 
 // Output that cannot be written is an error, not a silent exit 0.
 TEST_F(RunCli, AClosedOrFullStandardOutputIsAnError) {
-  for (const std::string args : {"run --config " + kConfig + " --out " + path("full") + " --quiet",
-                                 "init --out " + path("n.json") + " --force"}) {
+  for (const std::string& args : {"run --config " + kConfig + " --out " + path("full") + " --quiet",
+                                  "init --out " + path("n.json") + " --force"}) {
     const std::string cmd = std::string(ROBIAN_CLI) + " " + args + " >/dev/full 2>" + path("err");
     const int raw = std::system(cmd.c_str());
     ASSERT_TRUE(WIFEXITED(raw));

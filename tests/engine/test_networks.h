@@ -60,8 +60,9 @@ inline double window_cost(const NetworkSpec& spec, const std::vector<Parameters>
   const int first_window_row = traj.steps() - window;
   const int m = spec.topology.outputs;
   double cost = 0.0;
+  Eigen::VectorXd u(spec.topology.inputs);
   for (int r = 0; r < traj.steps(); ++r) {
-    const Eigen::VectorXd u = traj.inputs.row(r).transpose();
+    if (u.size() > 0) u = traj.inputs.row(r).transpose();  // (a row of an empty matrix is UB in Eigen)
     propagate(spec, r < first_window_row ? base[r] : params[r], u, s);
     if (r >= first_window_row) cost += spec.dt * traj.errors.row(r).dot(s.y.tail(m));
   }

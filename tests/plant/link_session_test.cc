@@ -18,6 +18,12 @@ namespace {
 
 using namespace std::chrono_literals;
 
+#ifdef ROBIAN_SANITIZED
+constexpr int kFloodPerSecond = 50000;
+#else
+constexpr int kFloodPerSecond = 200000;
+#endif
+
 struct Board {
   explicit Board(BoardOptions o = {}) : server(TorsoConfig{}, o) {
     thread = std::thread([this] { server.run(stop); });
@@ -151,9 +157,10 @@ TEST(LinkSession, AClientStallRecoversByThePolicy) {
 }
 
 // A bounded loopback flood: valid hellos (each a new client id, half with a made-up cookie) and
-// garbage, as fast as one thread sends them (aimed at 200 000 a second), for 1.5 s, while a
-// client drives its session. The session keeps running and the flooder gets back at most the
-// rate-limited replies, never more bytes than it sent.
+// garbage, 200 000 a second for 1.5 s, while a client drives its session. (Built with the
+// sanitizers, which make decoding several times slower, the flood is 50 000 a second: that build
+// checks the board's memory under a flood; this one, its throughput.) The session keeps running and the
+// flooder gets back at most the rate-limited replies, never more bytes than it sent.
 TEST(LinkSession, AFloodOfHellosAndGarbageDoesNotStopARunningSession) {
   Board board;  // the default watchdog: hold 50 ms, stop 0.5 s
   LinkOptions o;
@@ -175,8 +182,9 @@ TEST(LinkSession, AFloodOfHellosAndGarbageDoesNotStopARunningSession) {
     const auto start = std::chrono::steady_clock::now();
     const auto until = start + 1500ms;
     for (std::uint64_t i = 0; std::chrono::steady_clock::now() < until; ++i) {
-      // 200 000 a second at most: wait when ahead of that.
-      while (std::chrono::steady_clock::now() < start + std::chrono::nanoseconds(5000 * i)) {
+      // kFloodPerSecond at most: wait when ahead of that.
+      while (std::chrono::steady_clock::now() <
+             start + std::chrono::nanoseconds(static_cast<std::int64_t>(i) * 1000000000 / kFloodPerSecond)) {
       }
       if (i % 2 == 0) {
         link::Hello h;
@@ -198,8 +206,9 @@ TEST(LinkSession, AFloodOfHellosAndGarbageDoesNotStopARunningSession) {
     EXPECT_LE(reply_bytes, flood_bytes);
     std::printf("flood: %llu datagrams in %.2f s (%.0f a second), %llu replies back (%llu bytes for %llu)\n",
                 static_cast<unsigned long long>(flood_datagrams), flood_seconds,
-                flood_datagrams / flood_seconds, static_cast<unsigned long long>(replies),
-                static_cast<unsigned long long>(reply_bytes), static_cast<unsigned long long>(flood_bytes));
+                static_cast<double>(flood_datagrams) / flood_seconds,
+                static_cast<unsigned long long>(replies), static_cast<unsigned long long>(reply_bytes),
+                static_cast<unsigned long long>(flood_bytes));
     flooding = false;
   });
   int lost_samples = 0, not_running = 0;
@@ -221,7 +230,8 @@ TEST(LinkSession, AFloodOfHellosAndGarbageDoesNotStopARunningSession) {
       static_cast<unsigned long long>(sent), static_cast<unsigned long long>(applied),
       static_cast<unsigned long long>(k.commands_late.load()), lost_samples, not_running,
       board.server.summary().c_str());
-  EXPECT_GT(flood_datagrams / flood_seconds, 20000.0);  // a flood, even on a loaded machine
+  // A flood, even on a loaded machine (the sending thread shares two cores with the board's).
+  EXPECT_GT(static_cast<double>(flood_datagrams) / flood_seconds, kFloodPerSecond / 10.0);
   EXPECT_EQ(board.server.state(), link::BoardState::kRunning);
   EXPECT_EQ(k.sessions.load(), 1u);  // nobody took it
   EXPECT_EQ(lost_samples, 0);

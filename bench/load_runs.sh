@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# The suite under load (issue 12, item 6): RUNS times `ctest -j2` on a quiet machine, then RUNS
+# times beside `stress-ng --cpu 2` (two CPU hogs on this machine's two cores), the sanitizer tree
+# left out (it builds). Prints each run's result and time, and every test that failed, with the
+# count of runs it failed in.
+#   bench/load_runs.sh [RUNS] [BUILD_DIR]        (defaults 20, build)
+set -uo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+runs=${1:-20}
+build=${2:-$root/build}
+logs=$(mktemp -d /tmp/robian-load.XXXXXX)
+command -v stress-ng > /dev/null || { echo "load_runs.sh: stress-ng is missing (apt-get install stress-ng)" >&2; exit 1; }
+
+one() {  # one() LABEL INDEX
+  local log=$logs/$1-$2.log start end status
+  start=$(date +%s)
+  ctest --test-dir "$build" -j2 -E sanitizer_suite --output-on-failure > "$log" 2>&1
+  status=$?
+  end=$(date +%s)
+  printf '%-6s run %2d: %s in %d s\n' "$1" "$2" "$([ $status -eq 0 ] && echo passed || echo FAILED)" $((end - start))
+  grep -E '^\s+[0-9]+ - ' "$log" | sed 's/^ *[0-9]* - //' >> "$logs/$1-failures.txt"
+  [ $status -eq 0 ]
+}
+
+summary() {  # summary() LABEL PASSED
+  echo "$1: $2 of $runs passed"
+  [ -s "$logs/$1-failures.txt" ] && sort "$logs/$1-failures.txt" | uniq -c | sort -rn
+}
+
+quiet=0
+for i in $(seq "$runs"); do one quiet "$i" && quiet=$((quiet + 1)); done
+stress-ng --cpu 2 --timeout 0 --quiet &
+hog=$!
+trap 'kill $hog 2>/dev/null' EXIT
+loaded=0
+for i in $(seq "$runs"); do one loaded "$i" && loaded=$((loaded + 1)); done
+kill $hog
+summary quiet $quiet
+summary loaded $loaded
+echo "logs: $logs"
