@@ -2,13 +2,15 @@
 # Jitter of the propagation task's start in real time, next to cyclictest on the same machine.
 # Propagation at 1 kHz with a learning iteration after every propagation step
 # (resources/experiments/realtime-1khz.json), then cyclictest at the same period and priority.
+# The references do not run (--no-references): their thread would load the machine during the
+# real-time run and not during cyclictest's.
 # Run as root for SCHED_FIFO and memory locking; figures land in docs/benchmarks.md by hand.
 set -eu
 root=$(cd "$(dirname "$0")/.." && pwd)
 out=${1:-/tmp/robian-jitter}
 seconds=${SECONDS_OF_RUN:-30}
 "$root/build/app/robian" run --config "$root/resources/experiments/realtime-1khz.json" --out "$out" \
-  --realtime --learn-seconds "$seconds" --quiet
+  --realtime --learn-seconds "$seconds" --quiet --no-references
 python3 - "$out/report.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))

@@ -27,7 +27,8 @@ namespace {
 
 struct RunOptions {
   std::string config, out, network, plant = "sim", board, key, rearm;
-  bool lockstep = false, realtime = false, steer_only = false, quiet = false, reference_curves = false;
+  bool lockstep = false, realtime = false, steer_only = false, quiet = false, reference_curves = false,
+       no_references = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
   std::optional<int> window;
@@ -103,6 +104,9 @@ int run_run(const RunOptions& o) {
     throw std::invalid_argument(cat("--stand-seconds ", *o.stand_seconds, ": must be >= 0 and at most 1e5"));
   options.steer_s = o.steer_seconds;
   options.reference_curves = o.reference_curves;
+  options.references = !o.no_references;
+  if (o.no_references && o.reference_curves)
+    throw std::invalid_argument("--reference-curves needs the references: drop --no-references");
   options.stand_s = o.stand_seconds;
   if (o.error_mode) options.error_mode = parse_error_mode(*o.error_mode);
   if (o.plant != "sim" && o.plant != "link")
@@ -216,10 +220,9 @@ int run_run(const RunOptions& o) {
                 ratio(fr["y"]).c_str(), ratio(fr["z"]).c_str());
   } else {
     const auto& rms = j["steering"]["rms_force_N"];
-    std::printf(
-        "steering RMS force over the link: X %.2f N, Y %.2f N, Z %.2f N (no references: the board's "
-        "pushes)\n",
-        rms["x"].get<double>(), rms["y"].get<double>(), rms["z"].get<double>());
+    std::printf("steering RMS force%s: X %.2f N, Y %.2f N, Z %.2f N (no references: %s)\n",
+                report.primary.link ? " over the link" : "", rms["x"].get<double>(), rms["y"].get<double>(),
+                rms["z"].get<double>(), report.primary.link ? "the board's pushes" : "--no-references");
     if (report.primary.link) std::printf("%s\n", report.primary.link->status.c_str());
   }
   if (report.compared) {
@@ -273,6 +276,8 @@ Runner add_run_command(CLI::App& app) {
                   "with --plant link: re-arm the board after a hold (hold, the default), also after a "
                   "safe stop (stop), or never (manual)");
   run->add_flag("--quiet", o->quiet, "no progress bar");
+  run->add_flag("--no-references", o->no_references,
+                "run the learned controller alone, without none, the reflex and the oracle beside it");
   run->add_flag(
       "--reference-curves", o->reference_curves,
       "also run none, the reflex and the oracle on the learning schedule (learning_curve.references)");

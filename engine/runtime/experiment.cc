@@ -342,7 +342,7 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   // controller runs. The thread hands its exceptions back, so a failure anywhere is reported
   // once both have stopped.
   // Over the link the pushes are the board's (people's), unknown here: no references then.
-  const bool references = !options.plant_factory;
+  const bool references = !options.plant_factory && options.references;
   report.references = references;
   if (!references) c.compare_mode.reset();
   std::exception_ptr reference_error, primary_error;

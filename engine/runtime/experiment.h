@@ -65,6 +65,10 @@ struct ExperimentOptions {
   // Also run none, the reflex and the oracle on the learning schedule, for the learning curve's
   // reference levels (report.json: learning_curve.references); about 1.5 s more of one core.
   bool reference_curves = false;
+  // None, the reflex and the oracle beside the learned controller (never over the link, whose
+  // pushes are the board's). Off for measurements of the real-time tasks alone: the references'
+  // thread shares the machine with them.
+  bool references = true;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta;
   std::optional<int> window;

@@ -1,14 +1,17 @@
 #include "engine/runtime/schedulers.h"
 
+#include <fcntl.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -164,6 +167,31 @@ void make_realtime(std::thread& thread, int priority, int cpu, std::vector<std::
   }
 }
 
+// Keeps the CPUs out of deep idle states while it lives (the kernel's PM QoS request through
+// /dev/cpu_dma_latency, as cyclictest makes): waking from them adds tens of microseconds to every
+// release. The request holds while the file stays open.
+class NoDeepIdle {
+ public:
+  explicit NoDeepIdle(std::vector<std::string>& warnings) {
+    fd_ = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+    const std::int32_t zero = 0;
+    if (fd_ < 0 || ::write(fd_, &zero, sizeof zero) != static_cast<ssize_t>(sizeof zero)) {
+      warnings.push_back(cat("/dev/cpu_dma_latency refused (", std::strerror(errno),
+                             "): deep idle states may add wake-up latency"));
+      if (fd_ >= 0) ::close(fd_);
+      fd_ = -1;
+    }
+  }
+  ~NoDeepIdle() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  NoDeepIdle(const NoDeepIdle&) = delete;
+  NoDeepIdle& operator=(const NoDeepIdle&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 }  // namespace
 
 RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedule& schedule,
@@ -179,6 +207,8 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
     if (lock_state.load() == 0) lock_state.store(mlockall(MCL_CURRENT | MCL_FUTURE) == 0 ? 1 : 2);
     if (lock_state.load() == 2) result.warnings.push_back("mlockall refused; memory may page");
   }
+  std::optional<NoDeepIdle> no_deep_idle;
+  if (plan.realtime_privileges) no_deep_idle.emplace(result.warnings);
 
   const long ticks = std::lround(plan.seconds / schedule.sensor_period_s);
   const double sensor = schedule.sensor_period_s, learning = schedule.learning_period_s();
