@@ -103,14 +103,19 @@ void BoardServer::handle_hello(const link::Message& m, const link::Hello& hello,
   if (session_alive(now) && !(*client_ == from)) {  // one client at a time
     ++counters_.busy;
     link::Error e;
-    e.code = 1;
+    e.code = link::Error::kBusy;
     std::strncpy(e.text.data(), "busy: another client holds the session", e.text.size() - 1);
     reply_to_stranger(e, from, now);
     return;
   }
   // A client id opens a session once per board run: a replayed hello cannot reset the window.
+  // The peer has proved its address, so it is told, and may ask again under a new id.
   if (std::find(used_ids_.begin(), used_ids_.end(), hello.client_id) != used_ids_.end()) {
     ++counters_.replayed;
+    link::Error e;
+    e.code = link::Error::kClientIdUsed;
+    std::strncpy(e.text.data(), "client_id already used: say hello with a new one", e.text.size() - 1);
+    reply_to_stranger(e, from, now);
     return;
   }
   if (used_ids_.size() == 4096) used_ids_.erase(used_ids_.begin());

@@ -43,10 +43,18 @@ RearmPolicy parse_rearm_policy(std::string_view text) {
 }
 
 LinkPlant::LinkPlant(const LinkOptions& options) : options_(options), socket_(Endpoint{0x7F000001, 0}) {
-  // A session id that differs between runs (the board refuses ids it has seen).
-  client_id_ = static_cast<std::uint32_t>(std::chrono::steady_clock::now().time_since_epoch().count()) ^
-               static_cast<std::uint32_t>(::getpid()) << 16;
-  if (client_id_ == 0) client_id_ = 1;
+  renew_client_id();
+}
+
+// A session id that differs between runs and between sessions (the board refuses ids it has seen).
+void LinkPlant::renew_client_id() {
+  const std::uint32_t previous = client_id_;
+  do {
+    client_id_ = static_cast<std::uint32_t>(std::chrono::steady_clock::now().time_since_epoch().count()) ^
+                 static_cast<std::uint32_t>(::getpid()) << 16;
+  } while (client_id_ == 0 || client_id_ == previous);
+  cookie_ = 0;
+  rechallenged_ = true;  // the session it opens is a new one
 }
 
 void LinkPlant::send(const link::Payload& p) {
@@ -102,6 +110,10 @@ void LinkPlant::connect() {
         continue;
       }
       if (const auto* err = std::get_if<link::Error>(&m.payload)) {
+        if (err->code == link::Error::kClientIdUsed) {  // (a clash with an earlier session's id)
+          renew_client_id();
+          break;
+        }
         throw std::runtime_error(options_.board.to_string() + ": the board refused: " + err->text.data());
       }
       const auto* ack = std::get_if<link::HelloAck>(&m.payload);
@@ -114,6 +126,7 @@ void LinkPlant::connect() {
       }
       replay_.reset();
       (void)replay_.accept(m.counter);
+      rechallenged_ = false;
       board_state_.store(ack->state);
       options_.measurement_period_s = ack->measurement_period_s;
       last_measurement_time_ = monotonic_s();
@@ -183,19 +196,39 @@ void LinkPlant::take_measurements(double now) {
       ++counters_.malformed;
       continue;
     }
+    // A challenge carries no state and is answered before the replay window: a board that
+    // restarted counts its messages from 1 again. The session it then opens starts a new window
+    // and new sequence numbers.
+    const auto* ack = std::get_if<link::HelloAck>(&m.payload);
+    if (ack && ack->client_id == client_id_ && !(ack->flags & link::HelloAck::kOpen)) {
+      ++counters_.challenges;
+      cookie_ = ack->cookie;
+      rechallenged_ = true;
+      send_hello();
+      continue;
+    }
+    if (ack && ack->client_id == client_id_ && rechallenged_) {
+      rechallenged_ = false;
+      replay_.reset();
+      newest_measurement_ = newest_echo_ = 0;
+      arming_ = options_.rearm == RearmPolicy::kAfterStop;  // a new session starts stopped
+      first_armed_seq_ = command_seq_ + 1;
+    }
     if (!replay_.accept(m.counter)) {
       ++counters_.replayed;
       continue;
     }
-    if (const auto* ack = std::get_if<link::HelloAck>(&m.payload); ack && ack->client_id == client_id_) {
-      board_state_.store(ack->state);  // a reconnection answered
+    if (ack && ack->client_id == client_id_) {  // a reconnection answered
+      board_state_.store(ack->state);
       cookie_ = ack->cookie;
-      if (!(ack->flags & link::HelloAck::kOpen)) {  // a new cookie (the board restarted): answer it
-        ++counters_.challenges;
-        send_hello();
-        continue;
-      }
       last_measurement_time_ = now;
+      continue;
+    }
+    if (const auto* err = std::get_if<link::Error>(&m.payload)) {
+      ++counters_.refusals;
+      // The board has seen this id in an earlier session (it lost us to another client
+      // meanwhile): ask again under a new one.
+      if (err->code == link::Error::kClientIdUsed) renew_client_id();
       continue;
     }
     const auto* meas = std::get_if<link::Measurement>(&m.payload);

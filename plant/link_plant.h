@@ -52,7 +52,7 @@ struct LinkCounters {
   std::atomic<std::uint64_t> sent{0}, received{0}, lost{0}, reordered{0};
   std::atomic<std::uint64_t> malformed{0}, auth_failures{0}, replayed{0}, unexpected_source{0};
   std::atomic<double> rtt_s{0.0};  // the newest round trip: command sent -> measurement echoing it
-  std::atomic<std::uint64_t> reconnect_attempts{0}, challenges{0}, rearms{0};
+  std::atomic<std::uint64_t> reconnect_attempts{0}, challenges{0}, rearms{0}, refusals{0};
 
   // Every counter with its name, in the order the link status shows them (the workbench's
   // status bar, the report's "link" block).
@@ -61,7 +61,7 @@ struct LinkCounters {
     f("sent", sent), f("received", received), f("lost", lost), f("reordered", reordered);
     f("replayed", replayed), f("malformed", malformed), f("auth_failures", auth_failures);
     f("unexpected_source", unexpected_source), f("reconnect_attempts", reconnect_attempts);
-    f("challenges", challenges), f("rearms", rearms);
+    f("challenges", challenges), f("rearms", rearms), f("refusals", refusals);
   }
 };
 
@@ -97,13 +97,15 @@ class LinkPlant : public Plant {
   void take_measurements(double now);
   void send(const link::Payload& p);
   void send_hello();
+  void renew_client_id();
   bool rearm_by_policy(link::BoardState board) const;
 
   LinkOptions options_;
   UdpSocket socket_;
   std::uint64_t counter_ = 0;
   std::uint32_t client_id_ = 0;
-  std::uint64_t cookie_ = 0;  // the board's cookie for our address, from its hello_ack
+  std::uint64_t cookie_ = 0;   // the board's cookie for our address, from its hello_ack
+  bool rechallenged_ = false;  // the next open hello_ack starts a new session (a restarted board)
   link::ReplayWindow replay_;
   std::uint64_t command_seq_ = 0;
   Command last_sent_;

@@ -87,6 +87,8 @@ struct Heartbeat {
 };
 
 struct Error {
+  static constexpr std::uint32_t kBusy = 1;          // another client holds the session
+  static constexpr std::uint32_t kClientIdUsed = 2;  // an earlier session had this client_id
   std::uint32_t code = 0;
   std::uint32_t detail = 0;
   std::array<char, 56> text{};  // NUL-padded

@@ -30,6 +30,9 @@ export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:halt_on_error=1:detect_stac
 export LSAN_OPTIONS="suppressions=$here/tests/sanitizer-suppressions.txt:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 status=0
-ctest --test-dir "$tree" -j "$JOBS" --output-on-failure || status=$?
+# The suite first, then the fuzzers (each busy on a core), so that they never run beside the
+# suite's real-time and link tests.
+ctest --test-dir "$tree" -j "$JOBS" -LE fuzz --output-on-failure || status=$?
+ctest --test-dir "$tree" -j "$JOBS" -L fuzz --output-on-failure || status=$?
 echo "sanitizers.sh: built in $((built - start)) s, tested in $(( $(date +%s) - built )) s"
 exit $status

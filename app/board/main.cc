@@ -10,6 +10,7 @@
 
 #include "app/cli_status.h"
 #include "app/support/install_paths.h"
+#include "engine/format.h"
 #include "plant/board_server.h"
 
 namespace {
@@ -42,8 +43,13 @@ int main(int argc, char** argv) {
   try {
     options.bind = robian::Endpoint::parse(address + ":" + std::to_string(port));
     if (!key_file.empty()) options.key = robian::link::load_key(key_file);
-    if (!(options.watchdog_hold_s > 0) || !(options.watchdog_stop_s >= options.watchdog_hold_s))
-      throw std::invalid_argument("--hold must be > 0 and --stop at least --hold");
+    // The ranges a hello_ack may carry (docs/link-protocol.md): a client refuses any other.
+    if (!(options.watchdog_hold_s >= 1e-4 && options.watchdog_hold_s <= 60))
+      throw std::invalid_argument(
+          robian::cat("--hold ", options.watchdog_hold_s, ": must lie in [1e-4, 60] s"));
+    if (!(options.watchdog_stop_s >= options.watchdog_hold_s && options.watchdog_stop_s <= 600))
+      throw std::invalid_argument(
+          robian::cat("--stop ", options.watchdog_stop_s, ": must lie in [--hold, 600] s"));
     if (plant_file.empty()) plant_file = robian::app::resource("plant/robian-torso.json").string();
     if (!pushes_file.empty()) options.pushes = robian::load_push_schedule(pushes_file);
     robian::BoardServer server(robian::load_torso_config(plant_file), options);

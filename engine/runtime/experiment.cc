@@ -489,8 +489,8 @@ nlohmann::json ExperimentReport::to_json() const {
                  {"rtt_s", primary.link->rtt_s},
                  {"counters", counters}};
   }
-  if (!references) {  // over the link: the pushes were the board's, so nothing to compare with
-    j["references"] = "not run: the pushes were the board's";
+  if (!references) {  // over the link (the pushes were the board's) or --no-references
+    j["references"] = primary.link ? "not run: the pushes were the board's" : "not run: asked not to";
     for (const char* key :
          {"baseline", "reflex", "oracle", "reduction_rms_pct", "reduction_peak_pct",
           "reflex_reduction_rms_pct", "reflex_reduction_peak_pct", "fraction_of_reflex_reduction",

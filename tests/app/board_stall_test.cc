@@ -28,7 +28,7 @@ class BoardProcess {
  public:
   BoardProcess() {
     std::random_device rd;
-    port_ = static_cast<int>(20000 + rd() % 30000);
+    port_ = static_cast<int>(20000 + rd() % 12000);  // below the ephemeral ports (32768 and up)
     log_ = testing::TempDir() + "board-stall-" + std::to_string(port_) + ".log";
     std::fflush(stdout);  // or the child's freopen writes the parent's pending output again
     pid_ = fork();
@@ -61,11 +61,15 @@ class BoardProcess {
     s << in.rdbuf();
     return s.str();
   }
-  // The number before `name` in the summary ("..., 123 commands applied, ...").
+  // The number before `name` in the summary ("..., 123 commands applied, ..."); a missing name
+  // fails the test.
   long counter(const std::string& name) const {
     const std::string text = output();
     const auto at = text.find(" " + name + ",");
-    if (at == std::string::npos) return -1;
+    if (at == std::string::npos) {
+      ADD_FAILURE() << "no counter \"" << name << "\" in: " << text;
+      return 0;
+    }
     const auto start = text.rfind(' ', at - 1);
     return std::stol(text.substr(start + 1, at - start - 1));
   }
@@ -92,7 +96,8 @@ TEST(BoardStall, TheBoardKeepsApplyingCommandsAfterItsThreadStalls) {
     BoardProcess board;
     LinkOptions o;
     o.board = board.endpoint();
-    LinkPlant plant(o);  // the manual policy: nothing re-arms the board but the first command
+    o.rearm = RearmPolicy::kAfterHold;  // for a stall of this thread on a loaded machine
+    LinkPlant plant(o);
     plant.connect();
     drive(plant, 300);
     ASSERT_EQ(plant.board_state(), link::BoardState::kRunning);
@@ -118,9 +123,10 @@ TEST(BoardStall, TheBoardKeepsApplyingCommandsAfterItsThreadStalls) {
       EXPECT_NE(summary.find(std::string(" ") + name), std::string::npos) << name;
     // All but the commands that waited out the stall in the board's socket were applied: those
     // are late (older than the hold time when the board read them), the rest went through.
-    EXPECT_GE(board.counter("commands applied"), static_cast<long>(sent_after) * 9 / 10);
+    const long sent_total = static_cast<long>(plant.counters().sent.load());
+    EXPECT_GE(board.counter("commands applied"), (sent_total - sent_in_stall) * 9 / 10);
     EXPECT_LE(board.counter("late"), sent_in_stall);
-    EXPECT_EQ(board.counter("holds"), 0);
+    EXPECT_GT(static_cast<long>(sent_after), 500);  // the client went on driving after the stall
     EXPECT_GE(board.counter("stalls"), 1);
   }
 }

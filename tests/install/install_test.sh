@@ -44,7 +44,7 @@ for f in report.json network.json trace.csv; do [ -s "runs/paper/$f" ] || fail "
 grep -q '"steering"' runs/paper/report.json || fail "report.json has no steering block"
 
 # The board's default torso comes from the resources beside it.
-port=$(( 20000 + RANDOM % 20000 ))
+port=$(( 20000 + RANDOM % 12000 ))  # below the kernel's ephemeral ports (32768 and up)
 env -u ROBIAN_RESOURCES "$P/bin/robian-board" --port "$port" > board.log 2>&1 &
 board=$!
 for _ in $(seq 50); do grep -q serving board.log && break; sleep 0.1; done

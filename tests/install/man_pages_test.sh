@@ -19,14 +19,25 @@ check() {
   [ -z "$warnings" ] || fail "$(basename "$page") renders with warnings: $warnings"
 }
 
-help=$("$robian" --help)
-for command in init grad run; do help+=$'\n'$("$robian" "$command" --help); done
+# help_of TOOL ARGS...: the tool's help text in HELP; a failure or no text fails the test.
+help_of() {
+  HELP=$(QT_QPA_PLATFORM=offscreen "$@" 2>/dev/null) || { fail "$* failed"; HELP=; }
+  [ -n "$HELP" ] || fail "$* printed nothing"
+}
+help_of "$robian" --help
+help=$HELP
+for command in init grad run; do
+  help_of "$robian" "$command" --help
+  help+=$'\n'$HELP
+done
 check "$man_dir/robian.1" "$help"
 for command in init grad run; do
   grep -q "^\.SS robian $command" "$man_dir/robian.1" || fail "robian.1 has no section for $command"
 done
-check "$man_dir/robian-board.1" "$("$board" --help)"
+help_of "$board" --help
+check "$man_dir/robian-board.1" "$HELP"
 if [ -n "$workbench" ]; then
-  check "$man_dir/robian-workbench.1" "$(QT_QPA_PLATFORM=offscreen "$workbench" --help 2>/dev/null)"
+  help_of "$workbench" --help
+  check "$man_dir/robian-workbench.1" "$HELP"
 fi
 exit $status

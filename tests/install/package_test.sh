@@ -51,7 +51,7 @@ done
 root=$tmp/root admin=$tmp/admin
 mkdir -p "$root" "$admin"/{info,updates,triggers}
 touch "$admin/status"
-dpkg_=(dpkg --admindir="$admin" --instdir="$root" --force-script-chrootless --force-depends)
+dpkg_=(dpkg --admindir="$admin" --instdir="$root" --force-script-chrootless --force-depends --force-not-root)
 "${dpkg_[@]}" -i "$deb" > "$tmp/dpkg.log" 2>&1 || fail "dpkg -i failed: $(cat "$tmp/dpkg.log")"
 "$root/usr/bin/robian" --version | grep -q '^robian ' || fail "installed robian --version"
 (cd "$tmp" && env -u ROBIAN_RESOURCES "$root/usr/bin/robian" run \

@@ -198,15 +198,18 @@ TEST(LinkFaults, TheExperimentCompletesOverFivePercentLoss) {
   EXPECT_TRUE(j["baseline"].is_null());
   EXPECT_TRUE(j["steering"]["rms_force_N"]["x"].is_number());
   // The link's status in the report: its state and every counter the client keeps.
-  ASSERT_TRUE(j["link"].is_object());
-  EXPECT_TRUE(j["link"]["state"].is_string());
+  ASSERT_TRUE(j.contains("link") && j.at("link").contains("counters"));
+  const auto& link_block = j.at("link");
+  EXPECT_TRUE(link_block.contains("state") && link_block.at("state").is_string());
   std::size_t counters = 0;
   plant_counters_names([&](const char* name) {
     ++counters;
-    EXPECT_TRUE(j["link"]["counters"][name].is_number_unsigned()) << name;
+    EXPECT_TRUE(link_block.at("counters").contains(name) &&
+                link_block.at("counters").at(name).is_number_unsigned())
+        << name;
   });
-  EXPECT_EQ(j["link"]["counters"].size(), counters);
-  EXPECT_GT(j["link"]["counters"]["sent"].get<std::uint64_t>(), 400u);
+  EXPECT_EQ(link_block.at("counters").size(), counters);
+  EXPECT_GT(link_block.at("counters").value("sent", std::uint64_t{0}), 400u);
 }
 
 }  // namespace
