@@ -22,6 +22,9 @@ BoardServer::BoardServer(const TorsoConfig& torso, const BoardOptions& options)
       socket_(options.bind),
       pushes_(options.pushes ? PushSchedule(*options.pushes) : PushSchedule()) {
   if (sodium_init() < 0) throw std::runtime_error("robian-board: libsodium cannot be initialised");
+  // Room for a few tens of milliseconds of a 200 000 a second flood, so that a board thread the
+  // system did not schedule for a moment still finds its client's commands among it.
+  socket_.set_receive_buffer(4 << 20);
   randombytes_buf(cookie_key_.data(), cookie_key_.size());
 }
 

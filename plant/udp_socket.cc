@@ -70,6 +70,15 @@ bool UdpSocket::send_to(const Endpoint& to, std::span<const std::uint8_t> datagr
   return n == static_cast<ssize_t>(datagram.size());
 }
 
+int UdpSocket::set_receive_buffer(int bytes) {
+  if (::setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &bytes, sizeof bytes) != 0)
+    (void)::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &bytes, sizeof bytes);  // within rmem_max
+  int granted = 0;
+  socklen_t length = sizeof granted;
+  (void)::getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &granted, &length);
+  return granted;
+}
+
 std::size_t UdpSocket::receive(std::span<std::uint8_t> buffer, Endpoint& from, int timeout_ms) {
   pollfd p{fd_, POLLIN, 0};
   if (::poll(&p, 1, timeout_ms) <= 0 || !(p.revents & POLLIN)) return 0;

@@ -28,6 +28,10 @@ class UdpSocket {
   UdpSocket& operator=(const UdpSocket&) = delete;
 
   Endpoint local() const { return local_; }
+  // Asks the system for a receive buffer of `bytes` (beyond net.core.rmem_max where the process
+  // may); returns the size granted. Datagrams that arrive while the owner is not scheduled wait
+  // there instead of being dropped.
+  int set_receive_buffer(int bytes);
   // False if the datagram could not be handed to the system (its buffer full, no route...).
   bool send_to(const Endpoint& to, std::span<const std::uint8_t> datagram);
   // Waits up to timeout_ms (0: only what is there) for one datagram; returns its size (0 if none),

@@ -99,8 +99,8 @@ TEST(LinkSession, OneHelloDrawsOneReplyNoLargerThanItselfAndNoStream) {
   // Echoing the cookie proves the address: the session opens and measurements flow...
   hello.cookie = ack->cookie;
   peer.send(board.server.endpoint(), hello);
-  const auto streamed = peer.receive_for(100);
-  EXPECT_GT(streamed.size(), 50u);
+  const auto streamed = peer.receive_for(200);
+  EXPECT_GT(streamed.size(), 20u);  // 1 kHz: about 200 (46 in 100 ms under ctest -j2 once)
   EXPECT_EQ(board.server.counters().sessions.load(), 1u);
   // ...until the peer has been silent for the stop time (0.3 s): then the stream ends.
   std::this_thread::sleep_for(400ms);
@@ -180,7 +180,7 @@ TEST(LinkSession, AClientFindsARestartedBoardAgain) {
   EXPECT_EQ(board->server.counters().sessions.load(), 1u);
   EXPECT_EQ(board->server.state(), link::BoardState::kRunning);
   EXPECT_GT(board->server.counters().commands_applied.load(), 20u);  // one every 10 ms
-  EXPECT_GE(plant.counters().challenges.load(), 2u);  // at connect, and from the new board
+  EXPECT_GE(plant.counters().challenges.load(), 2u);                 // at connect, and from the new board
 }
 
 // A client silent past the stop time loses the board to another; when that one goes, the first
@@ -289,6 +289,9 @@ TEST(LinkSession, AFloodOfHellosAndGarbageDoesNotStopARunningSession) {
   // for a loaded one, where this thread itself may miss 30 ms.
   EXPECT_LE(lost_samples, samples / 20);
   EXPECT_LE(not_running, samples / 20);
+  // Applied of those sent: 99-100 % quiet, 100 % beside stress-ng --cpu 2 (three runs). With the
+  // system's default receive buffer, before the board asked for 4 MiB, the kernel dropped part of
+  // the flood there, commands among it: 69-88 % in four runs.
   EXPECT_GE(applied, sent * 9 / 10);
 }
 
