@@ -6,35 +6,19 @@
 #include <chrono>
 #include <thread>
 
-#include "plant/board_server.h"
-#include "plant/link_plant.h"
+#include "tests/plant/board_thread.h"
 
 namespace robian {
 namespace {
 
 using namespace std::chrono_literals;
 
-struct Board {
-  explicit Board(BoardOptions o = {}) : server(TorsoConfig{}, (o.watchdog_hold_s = 0.05, o.watchdog_stop_s = 0.3, o)) {
-    thread = std::thread([this] { server.run(stop); });
-  }
-  ~Board() {
-    stop = true;
-    thread.join();
-  }
-  BoardServer server;
-  std::atomic<bool> stop{false};
-  std::thread thread;
-};
+using testing::drive;
 
-// Drives the plant at about 1 kHz for `ms` with a fixed target.
-void drive(LinkPlant& plant, const Command& c, int ms) {
-  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-  while (std::chrono::steady_clock::now() < until) {
-    plant.advance(c);
-    std::this_thread::sleep_for(1ms);
-  }
-}
+// The board with a quick watchdog: hold after 50 ms, safe stop after 0.3 s.
+struct Board : testing::BoardThread {
+  explicit Board(BoardOptions o = {}) : BoardThread((o.watchdog_hold_s = 0.05, o.watchdog_stop_s = 0.3, o)) {}
+};
 
 LinkOptions options_for(const Board& b) {
   LinkOptions o;

@@ -11,8 +11,7 @@
 #include <random>
 #include <thread>
 
-#include "plant/board_server.h"
-#include "plant/link_plant.h"
+#include "tests/plant/board_thread.h"
 
 namespace robian {
 namespace {
@@ -25,18 +24,7 @@ constexpr int kFloodPerSecond = 50000;
 constexpr int kFloodPerSecond = 200000;
 #endif
 
-struct Board {
-  explicit Board(BoardOptions o = {}) : server(TorsoConfig{}, o) {
-    thread = std::thread([this] { server.run(stop); });
-  }
-  ~Board() {
-    stop = true;
-    thread.join();
-  }
-  BoardServer server;
-  std::atomic<bool> stop{false};
-  std::thread thread;
-};
+using Board = testing::BoardThread;
 
 BoardOptions quick_watchdog() {
   BoardOptions o;
@@ -46,13 +34,9 @@ BoardOptions quick_watchdog() {
 }
 
 void drive(LinkPlant& plant, int ms) {
-  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
   Command c;
   c.target = {0.01, 0.0, 0.0};
-  while (std::chrono::steady_clock::now() < until) {
-    plant.advance(c);
-    std::this_thread::sleep_for(1ms);
-  }
+  testing::drive(plant, c, ms);
 }
 
 // A peer speaking the protocol by hand.
