@@ -11,11 +11,19 @@ add_dependencies(robian_app_support robian_build_info)
 target_include_directories(robian_app_support PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(robian_app_support PRIVATE robian_warnings)
 
+# Sweeps (docs/sweeps.md): grids, the point runner, the GNU parallel and Slurm backends, results.
+add_library(robian_sweep STATIC sweep/grid.cc sweep/grid.h sweep/process.cc sweep/process.h sweep/results.cc
+            sweep/results.h sweep/sweep.cc sweep/sweep.h)
+target_include_directories(robian_sweep PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(robian_sweep PUBLIC robian_runtime nlohmann_json::nlohmann_json PRIVATE robian_app_support
+                      robian_warnings)
+
 # The headless command-line tool.
-add_executable(robian robian/main.cc robian/grad_command.cc robian/init_command.cc robian/run_command.cc)
+add_executable(robian robian/main.cc robian/grad_command.cc robian/init_command.cc robian/run_command.cc
+               robian/sweep_command.cc)
 target_include_directories(robian PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(robian PRIVATE robian_engine robian_runtime robian_plant robian_app_support CLI11::CLI11
-                      nlohmann_json::nlohmann_json robian_warnings)
+target_link_libraries(robian PRIVATE robian_engine robian_runtime robian_plant robian_sweep robian_app_support
+                      CLI11::CLI11 nlohmann_json::nlohmann_json robian_warnings)
 
 # The supervision workbench: its window as a library (the GUI tests drive it), and the program.
 if(ROBIAN_BUILD_GUI)

@@ -28,7 +28,7 @@ namespace {
 struct RunOptions {
   std::string config, out, network, plant = "sim", board, key, rearm;
   bool lockstep = false, realtime = false, steer_only = false, quiet = false, reference_curves = false,
-       no_references = false;
+       no_references = false, no_trace = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
   std::optional<int> window;
@@ -149,7 +149,7 @@ int run_run(const RunOptions& o) {
   const std::filesystem::path out = o.out;
   std::filesystem::create_directories(out);
   const std::filesystem::path partial = out / "trace.csv.partial";
-  options.trace_csv = partial;
+  if (!o.no_trace) options.trace_csv = partial;
   ProgressBar bar(!o.quiet);
   options.progress = [&bar](const std::string& stage, double fraction) { bar.show(stage, fraction); };
   g_interrupted.store(false);
@@ -164,6 +164,10 @@ int run_run(const RunOptions& o) {
     report = run_experiment(config, options);
   } catch (const ExperimentInterrupted&) {
     bar.done();
+    if (o.no_trace) {
+      std::cerr << "robian run: interrupted; an earlier run's files in " << out.string() << " are untouched\n";
+      return 130;
+    }
     mark_partial("interrupted: the run was stopped by a signal before it finished");
     std::cerr << "robian run: interrupted; " << partial.string()
               << " holds the trace so far; an earlier run's files in " << out.string() << " are untouched\n";
@@ -186,6 +190,7 @@ int run_run(const RunOptions& o) {
   net.metadata["error_mode"] = nlohmann::json(std::string(to_string(report.primary.mode))).dump();
   const nlohmann::json j = report.to_json();
   if (std::filesystem::exists(partial)) std::filesystem::rename(partial, out / "trace.csv");
+  if (o.no_trace) std::filesystem::remove(out / "trace.csv");  // an earlier run's: not of this set
   save_network(out / "network.json", net);
   write_text(out / "report.json", j.dump(2) + "\n");
 
@@ -241,9 +246,9 @@ int run_run(const RunOptions& o) {
   }
   std::printf("deadline misses %llu, overruns %llu\n", j["deadline_misses"].get<unsigned long long>(),
               j["overruns"].get<unsigned long long>());
-  std::printf("%.0f s simulated in %.2f s (%.0fx real time); wrote %s/report.json, network.json, trace.csv\n",
+  std::printf("%.0f s simulated in %.2f s (%.0fx real time); wrote %s/report.json, network.json%s\n",
               report.simulated_s, report.wall_s, report.wall_s > 0 ? report.simulated_s / report.wall_s : 0.0,
-              o.out.c_str());
+              o.out.c_str(), o.no_trace ? "" : ", trace.csv");
   return 0;
 }
 
@@ -276,6 +281,7 @@ Runner add_run_command(CLI::App& app) {
                   "with --plant link: re-arm the board after a hold (hold, the default), also after a "
                   "safe stop (stop), or never (manual)");
   run->add_flag("--quiet", o->quiet, "no progress bar");
+  run->add_flag("--no-trace", o->no_trace, "write no trace.csv (report.json and network.json only)");
   run->add_flag("--no-references", o->no_references,
                 "run the learned controller alone, without none, the reflex and the oracle beside it");
   run->add_flag(

@@ -59,6 +59,9 @@ ControllerConfig controller_config(const ExperimentConfig& config, ErrorMode mod
 // Reads a "robian-experiment" file (docs/experiment.md); the plant and push files it names are
 // read relative to it. Throws FileError naming the file, the field and the value.
 ExperimentConfig load_experiment(const std::filesystem::path& path);
+// The same for a document already parsed (robian sweep checks each point's before it runs):
+// `path` names it in errors and its directory is where relative file names are read from.
+ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesystem::path& path);
 
 struct ExperimentOptions {
   bool realtime = false;

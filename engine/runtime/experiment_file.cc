@@ -50,8 +50,11 @@ void ExperimentConfig::validate() const {
 }
 
 ExperimentConfig load_experiment(const std::filesystem::path& path) {
+  return parse_experiment(ConfigReader::load(path), path);
+}
+
+ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesystem::path& path) {
   const ConfigReader r(path.filename());
-  const auto root = ConfigReader::load(path);
   r.header(root, "robian-experiment", 1);
   r.only_keys(
       root, "",

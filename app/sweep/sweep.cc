@@ -1,0 +1,349 @@
+#include "app/sweep/sweep.h"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include "app/sweep/process.h"
+#include "app/support/install_paths.h"
+#include "engine/format.h"
+#include "engine/json_config.h"
+#include "engine/text_file.h"
+
+namespace robian::sweep {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::string quote_sh(const std::string& word) {
+  std::string out = "'";
+  for (char c : word) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+fs::path point_dir(const fs::path& dir, const std::string& id) { return dir / "runs" / id; }
+
+std::string hostname() {
+  char name[256] = {};
+  return gethostname(name, sizeof name - 1) == 0 ? std::string(name) : std::string("unknown");
+}
+
+std::string iso_time() {
+  const std::time_t now = std::time(nullptr);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  return text;
+}
+
+Json read_json(const fs::path& path) { return parse_json(read_text_file(path)); }
+
+std::vector<std::string> command_of(const Grid& grid, const fs::path& dir, const fs::path& robian,
+                                    const Point& point) {
+  const fs::path at = point_dir(dir, point.id);
+  std::vector<std::string> cmd{robian.string(), "run", "--config", (at / "experiment.json").string(),
+                               "--out", at.string(), "--quiet"};
+  if (!grid.run.trace) cmd.push_back("--no-trace");
+  if (!grid.run.references) cmd.push_back("--no-references");
+  if (grid.run.reference_curves) cmd.push_back("--reference-curves");
+  return cmd;
+}
+
+// Writes text unless the file already holds it (a rerun leaves a finished point's files as they were).
+void write_if_changed(const fs::path& path, const std::string& text) {
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) {
+    try {
+      if (read_text_file(path) == text) return;
+    } catch (const std::exception&) {
+    }
+  }
+  write_file_atomically(path, text);
+}
+
+struct Counts {
+  std::size_t ok = 0, failed = 0, running = 0, pending = 0;
+};
+Counts count(const Grid& grid, const fs::path& dir) {
+  Counts c;
+  for (const auto& point : grid.points) switch (read_point_status(dir, point.id).state) {
+      case PointState::kOk: ++c.ok; break;
+      case PointState::kFailed: ++c.failed; break;
+      case PointState::kRunning: ++c.running; break;
+      default: ++c.pending;
+    }
+  return c;
+}
+
+std::string duration_text(double s) {
+  if (s < 60) return cat(static_cast<int>(s + 0.5), " s");
+  if (s < 3600) return cat(static_cast<int>(s / 60), " min ", static_cast<int>(s) % 60, " s");
+  return cat(static_cast<int>(s / 3600), " h ", static_cast<int>(s / 60) % 60, " min");
+}
+
+}  // namespace
+
+const char* to_string(PointState s) {
+  switch (s) {
+    case PointState::kPending: return "pending";
+    case PointState::kRunning: return "running";
+    case PointState::kOk: return "ok";
+    case PointState::kFailed: return "failed";
+    case PointState::kInterrupted: return "interrupted";
+  }
+  return "?";
+}
+
+void write_file_atomically(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  bool written = false;
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << text;
+    written = static_cast<bool>(out.flush());
+  }
+  if (!written) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw std::runtime_error(cat(path.string(), ": cannot write (disk full, or no permission?)"));
+  }
+  fs::rename(tmp, path);
+}
+
+PointStatus read_point_status(const fs::path& dir, const std::string& id) {
+  PointStatus s;
+  const fs::path at = point_dir(dir, id);
+  std::error_code ec;
+  if (!fs::exists(at / "status.json", ec)) return s;
+  try {
+    const Json j = read_json(at / "status.json");
+    const std::string state = j.at("state").get<std::string>();
+    s.exit_status = j.value("exit_status", 0);
+    s.message = j.value("message", std::string());
+    s.wall_s = j.value("wall_s", 0.0);
+    s.host = j.value("host", std::string());
+    if (state == "running") s.state = PointState::kRunning;
+    if (state == "failed") s.state = PointState::kFailed;
+    if (state == "interrupted") s.state = PointState::kInterrupted;
+    if (state == "ok") {
+      // Whole and ours: the report is written last by robian run, through a rename.
+      const Json report = read_json(at / "report.json");
+      s.state = report.value("format", "") == "robian-report" ? PointState::kOk : PointState::kPending;
+    }
+  } catch (const std::exception&) {
+    s = PointStatus{};  // unreadable or cut: run it again
+  }
+  return s;
+}
+
+void write_sweep(const Grid& grid, const fs::path& dir, const fs::path& robian, const std::string& backend) {
+  fs::create_directories(dir / "runs");
+  Json record{{"format", "robian-sweep-record"},
+              {"version", 1},
+              {"created_by", app::version_line("robian")},
+              {"grid_file", fs::absolute(grid.source).lexically_normal().string()},
+              {"grid", grid.document},
+              {"experiment", grid.experiment.string()},
+              {"backend", backend},
+              {"run", {{"trace", grid.run.trace},
+                       {"references", grid.run.references},
+                       {"reference_curves", grid.run.reference_curves}}}};
+  Json axes = Json::array();
+  for (const auto& axis : grid.axes) axes.push_back({{"name", axis.name}, {"values", axis.labels}});
+  record["axes"] = axes;
+  Json points = Json::array();
+  for (const auto& point : grid.points) {
+    const auto labels = point_labels(grid, point);
+    Json settings = Json::object();
+    for (std::size_t a = 0; a < grid.axes.size(); ++a) settings[grid.axes[a].name] = labels[a];
+    const auto command = command_of(grid, dir, robian, point);
+    const fs::path at = point_dir(dir, point.id);
+    fs::create_directories(at);
+    write_if_changed(at / "experiment.json", point.experiment.dump(2) + "\n");
+    const Json entry{{"id", point.id}, {"settings", settings}, {"command", command}};
+    write_if_changed(at / "point.json",
+                     Json{{"format", "robian-sweep-point"}, {"version", 1}, {"point", entry}}.dump(2) + "\n");
+    points.push_back(entry);
+  }
+  record["points"] = points;
+  write_file_atomically(dir / "sweep.json", record.dump(2) + "\n");
+}
+
+std::vector<std::string> pending_points(const Grid& grid, const fs::path& dir) {
+  std::vector<std::string> ids;
+  for (const auto& point : grid.points)
+    if (read_point_status(dir, point.id).state != PointState::kOk) ids.push_back(point.id);
+  return ids;
+}
+
+int run_point(const fs::path& dir, const std::string& id) {
+  if (id.empty() || id.find_first_not_of("0123456789abcdef") != std::string::npos)
+    throw std::invalid_argument(cat("point ", id, ": not a point id (12 hexadecimal digits)"));
+  const fs::path at = point_dir(dir, id);
+  const Json point = read_json(at / "point.json");
+  if (point.value("format", "") != "robian-sweep-point")
+    throw FileError(at / "point.json", "not a robian-sweep-point file");
+  const auto command = point.at("point").at("command").get<std::vector<std::string>>();
+  if (command.empty()) throw FileError(at / "point.json", "point.command: empty");
+  catch_stop_signals();
+  Json status{{"format", "robian-sweep-status"}, {"version", 1}, {"id", id}, {"state", "running"},
+              {"host", hostname()}, {"pid", static_cast<long>(getpid())}, {"started", iso_time()}};
+  write_file_atomically(at / "status.json", status.dump(2) + "\n");
+  const auto start = Clock::now();
+  int exit_status = 127;
+  std::string message;
+  try {
+    const pid_t pid = spawn(command, at / "stdout.txt", at / "stderr.txt");
+    exit_status = wait_passing_signals(pid);
+    if (exit_status != 0) message = last_line(at / "stderr.txt");
+    if (exit_status > 128 && message.empty()) message = cat("killed by signal ", exit_status - 128);
+  } catch (const std::exception& e) {
+    message = e.what();
+  }
+  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  const bool interrupted = stop_signal() != 0 || exit_status == 130;
+  status["state"] = exit_status == 0 ? "ok" : interrupted ? "interrupted" : "failed";
+  status["exit_status"] = exit_status;
+  status["message"] = message;
+  status["wall_s"] = wall;
+  status["finished"] = iso_time();
+  status.erase("pid");
+  write_file_atomically(at / "status.json", status.dump(2) + "\n");
+  return exit_status;
+}
+
+int run_task(const fs::path& dir, long task) {
+  const fs::path tasks = dir / "slurm" / "tasks.txt";
+  std::istringstream in(read_text_file(tasks));
+  std::string id;
+  for (long i = 0; i <= task && std::getline(in, id);) ++i;
+  if (task < 0 || !in) throw FileError(tasks, cat("task ", task, ": there is no such line"));
+  return run_point(dir, id);
+}
+
+int run_local(const Grid& grid, const fs::path& dir, const fs::path& robian, const LocalOptions& options) {
+  const auto pending = pending_points(grid, dir);
+  const std::size_t total = grid.points.size();
+  if (pending.empty()) {
+    std::cerr << "robian sweep: all " << total << " points are complete; nothing to run\n";
+    return 0;
+  }
+  std::string list;
+  for (const auto& id : pending) list += id + "\n";
+  write_file_atomically(dir / "pending.txt", list);
+  std::vector<std::string> argv{"parallel", "--will-cite", "--quote", "--halt", "never", "--joblog",
+                                (options.joblog.empty() ? dir / "joblog.txt" : options.joblog).string()};
+  if (options.jobs > 0) argv.insert(argv.end(), {"--jobs", std::to_string(options.jobs)});
+  if (!options.sshloginfile.empty()) argv.insert(argv.end(), {"--sshloginfile", options.sshloginfile.string()});
+  argv.insert(argv.end(), {"--arg-file", (dir / "pending.txt").string(), robian.string(), "sweep", "point",
+                           dir.string(), "{}"});
+  std::cerr << "robian sweep: " << pending.size() << " of " << total << " points to run"
+            << (pending.size() < total ? " (the others are complete)" : "") << "\n";
+
+  catch_stop_signals();
+  const bool bar = options.progress && isatty(STDERR_FILENO);
+  const auto start = Clock::now();
+  auto last_draw = start - std::chrono::seconds(10);
+  const std::size_t done_before = total - pending.size();
+  auto draw = [&] {
+    if (!bar || Clock::now() - last_draw < std::chrono::milliseconds(500)) return;
+    last_draw = Clock::now();
+    const Counts c = count(grid, dir);
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    const std::size_t finished_now = c.ok + c.failed - std::min(c.ok + c.failed, done_before);
+    const std::size_t left = total - c.ok - c.failed;
+    const std::string eta = finished_now == 0 ? "ETA -" : "ETA " + duration_text(elapsed / static_cast<double>(finished_now) * static_cast<double>(left));
+    const int width = 24, filled = static_cast<int>(width * (c.ok + c.failed) / std::max<std::size_t>(total, 1));
+    std::fprintf(stderr, "\r[%s%s] %zu/%zu done, %zu failed, %zu running, %s   ", std::string(filled, '#').c_str(),
+                 std::string(width - filled, '.').c_str(), c.ok + c.failed, total, c.failed, c.running,
+                 eta.c_str());
+    std::fflush(stderr);
+  };
+  const pid_t pid = spawn(argv, {}, {});
+  const int parallel_status = wait_passing_signals(pid, draw);
+  if (bar) std::fprintf(stderr, "\r%100s\r", "");
+  const bool stopped = stop_signal() != 0;
+  restore_stop_signals();
+
+  const Counts c = count(grid, dir);
+  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  std::cerr << "robian sweep: " << c.ok << " of " << total << " points ok, " << c.failed << " failed";
+  if (c.pending + c.running > 0) std::cerr << ", " << c.pending + c.running << " not finished";
+  std::cerr << " (" << duration_text(elapsed) << ")\n";
+  if (stopped) {
+    std::cerr << "robian sweep: stopped; run the same command again to resume\n";
+    return 130;
+  }
+  if (parallel_status == 127 || parallel_status == 255)
+    throw std::runtime_error(cat("GNU parallel failed (exit status ", parallel_status,
+                                 "); is it installed (Debian package parallel)?"));
+  if (c.failed > 0) {
+    for (const auto& point : grid.points)
+      if (const auto s = read_point_status(dir, point.id); s.state == PointState::kFailed)
+        std::cerr << "robian sweep: point " << point.id << " failed (exit status " << s.exit_status
+                  << "): " << s.message << "\n";
+  }
+  return c.ok == total ? 0 : 1;
+}
+
+int run_slurm(const Grid& grid, const fs::path& dir, const fs::path& robian, const SlurmOptions& options) {
+  const auto pending = pending_points(grid, dir);
+  if (pending.empty()) {
+    std::cerr << "robian sweep: all " << grid.points.size() << " points are complete; nothing to submit\n";
+    return 0;
+  }
+  fs::create_directories(dir / "slurm");
+  std::string list;
+  for (const auto& id : pending) list += id + "\n";
+  write_file_atomically(dir / "slurm" / "tasks.txt", list);
+  std::ostringstream script;
+  script << "#!/bin/sh\n"
+         << "# robian sweep: one Slurm array task per point still to run (" << pending.size() << " of "
+         << grid.points.size() << "); written by " << app::version_line("robian") << ".\n"
+         << "# Submit with: sbatch " << (dir / "sweep.sbatch").string() << "\n"
+         << "# Then, once the array is done: robian sweep collect " << dir.string() << "\n"
+         << "#SBATCH --job-name=robian-sweep\n"
+         << "#SBATCH --array=0-" << pending.size() - 1;
+  if (options.throttle > 0) script << "%" << options.throttle;
+  script << "\n#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=" << options.cpus_per_task << "\n"
+         << "#SBATCH --output=" << (dir / "slurm" / "%A_%a.log").string() << "\n";
+  if (!options.partition.empty()) script << "#SBATCH --partition=" << options.partition << "\n";
+  if (!options.time.empty()) script << "#SBATCH --time=" << options.time << "\n";
+  if (!options.mem.empty()) script << "#SBATCH --mem=" << options.mem << "\n";
+  for (const auto& arg : options.sbatch_args) script << "#SBATCH " << arg << "\n";
+  script << "exec " << quote_sh(robian.string()) << " sweep point " << quote_sh(dir.string())
+         << " --task \"$SLURM_ARRAY_TASK_ID\"\n";
+  const fs::path sbatch = dir / "sweep.sbatch";
+  write_file_atomically(sbatch, script.str());
+  fs::permissions(sbatch, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
+  if (options.dry_run) {
+    std::cout << "wrote " << sbatch.string() << " (" << pending.size() << " array tasks); submit it with: sbatch "
+              << sbatch.string() << "\n";
+    return 0;
+  }
+  std::vector<std::string> argv{"sbatch", "--parsable"};
+  if (options.wait) argv.push_back("--wait");
+  argv.push_back(sbatch.string());
+  const fs::path answer = dir / "slurm" / "sbatch.out";
+  catch_stop_signals();
+  const int status = wait_passing_signals(spawn(argv, answer, {}));
+  restore_stop_signals();
+  std::string job = last_line(answer);
+  if (job.empty() && status != 0) throw std::runtime_error(cat("sbatch failed (exit status ", status, ")"));
+  std::cout << "submitted " << pending.size() << " array tasks as Slurm job " << job << "\n";
+  if (!options.wait) std::cout << "once it is done: robian sweep collect " << dir.string() << "\n";
+  return status;
+}
+
+}  // namespace robian::sweep
