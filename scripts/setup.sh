@@ -35,6 +35,7 @@ packages=(
   libtsan2 rt-tests libsodium-dev clang libclang-rt-14-dev
   coinor-libipopt-dev libopenblas0-serial python3-matplotlib
   desktop-file-utils dpkg-dev file man-db stress-ng
+  parallel slurmctld slurmd slurm-client munge python3-pandas
 )
 
 # -- 1. Debian packages ------------------------------------------------------------

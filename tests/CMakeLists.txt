@@ -44,6 +44,17 @@ robian_test(app_tests app/grad_cli_test.cc app/run_cli_test.cc LIBS nlohmann_jso
 target_compile_definitions(app_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian>" ROBIAN_TESTS="${PROJECT_SOURCE_DIR}/tests")
 add_dependencies(app_tests robian)
 
+robian_test(sweep_tests app/sweep_grid_test.cc LIBS robian_sweep)
+target_compile_definitions(sweep_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+
+# robian sweep end to end: the local backend (GNU parallel), and a real single-node Slurm (as root).
+add_test(NAME local_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/local_sweep_test.sh $<TARGET_FILE:robian>
+         ${PROJECT_SOURCE_DIR})
+add_test(NAME slurm_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/slurm_sweep_test.sh $<TARGET_FILE:robian>
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(local_sweep slurm_sweep PROPERTIES TIMEOUT 600 COST 60)
+set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77)
+
 robian_test(board_stall_tests app/board_stall_test.cc LIBS robian_plant)
 target_compile_definitions(board_stall_tests PRIVATE ROBIAN_BOARD="$<TARGET_FILE:robian-board>")
 add_dependencies(board_stall_tests robian-board)

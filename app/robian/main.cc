@@ -13,10 +13,9 @@ int main(int argc, char** argv) {
   CLI::App app{"robian: headless CTRNN / TDBPTT engine of the ROBIAN Workbench"};
   app.set_version_flag("--version", robian::app::version_line("robian"));
   app.require_subcommand(1);
-  std::vector<robian::cli::Runner> commands{robian::cli::add_init_command(app),
-                                            robian::cli::add_grad_command(app),
-                                            robian::cli::add_run_command(app),
-                                            robian::cli::add_sweep_command(app)};
+  std::vector<robian::cli::Runner> commands{
+      robian::cli::add_init_command(app), robian::cli::add_grad_command(app),
+      robian::cli::add_run_command(app), robian::cli::add_sweep_command(app)};
   // CLI11 would only say "a subcommand is required" for a mistyped one: name it.
   if (argc > 1 && argv[1][0] != '-' &&
       app.get_subcommands([&](const CLI::App* s) { return s->get_name() == argv[1]; }).empty()) {

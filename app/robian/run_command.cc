@@ -165,7 +165,8 @@ int run_run(const RunOptions& o) {
   } catch (const ExperimentInterrupted&) {
     bar.done();
     if (o.no_trace) {
-      std::cerr << "robian run: interrupted; an earlier run's files in " << out.string() << " are untouched\n";
+      std::cerr << "robian run: interrupted; an earlier run's files in " << out.string()
+                << " are untouched\n";
       return 130;
     }
     mark_partial("interrupted: the run was stopped by a signal before it finished");

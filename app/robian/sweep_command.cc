@@ -45,7 +45,8 @@ class DirectoryLock {
     if (fd_ < 0) throw std::runtime_error(cat(lock.string(), ": cannot open (", std::strerror(errno), ")"));
     if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
       ::close(fd_);
-      throw std::runtime_error(cat(dir.string(), ": another robian sweep is running there (", lock.string(), ")"));
+      throw std::runtime_error(
+          cat(dir.string(), ": another robian sweep is running there (", lock.string(), ")"));
     }
   }
   ~DirectoryLock() { ::close(fd_); }
@@ -72,15 +73,18 @@ int run_sweep(SweepOptions& o) {
   const bool slurm = o.backend == "slurm";
   if (slurm && (o.local.jobs > 0 || !o.joblog.empty() || !o.sshloginfile.empty()))
     throw std::invalid_argument("--jobs, --joblog and --sshloginfile go with --backend local");
-  if (!slurm && (o.slurm.throttle > 0 || o.slurm.cpus_per_task != 1 || !o.slurm.partition.empty() ||
-                 !o.slurm.time.empty() || !o.slurm.mem.empty() || !o.slurm.sbatch_args.empty() || o.slurm.wait))
+  if (!slurm &&
+      (o.slurm.throttle > 0 || o.slurm.cpus_per_task != 1 || !o.slurm.partition.empty() ||
+       !o.slurm.time.empty() || !o.slurm.mem.empty() || !o.slurm.sbatch_args.empty() || o.slurm.wait))
     throw std::invalid_argument(
-        "--throttle, --cpus-per-task, --partition, --time, --mem, --sbatch-arg and --wait go with --backend slurm");
+        "--throttle, --cpus-per-task, --partition, --time, --mem, --sbatch-arg and --wait go with --backend "
+        "slurm");
   if (!o.sshloginfile.empty() && !fs::is_regular_file(o.sshloginfile))
     throw std::invalid_argument(cat("--sshloginfile ", o.sshloginfile, ": not a file"));
   for (const auto& arg : o.slurm.sbatch_args)
     if (arg.rfind("--", 0) != 0 || arg.find('\n') != std::string::npos)
-      throw std::invalid_argument(cat("--sbatch-arg ", arg, ": expected one sbatch option, such as --account=lab"));
+      throw std::invalid_argument(
+          cat("--sbatch-arg ", arg, ": expected one sbatch option, such as --account=lab"));
   for (const auto* value : {&o.slurm.partition, &o.slurm.time, &o.slurm.mem})
     if (value->find_first_of(" \t\n'\"") != std::string::npos)
       throw std::invalid_argument(cat("\"", *value, "\": a Slurm value has no spaces or quotes"));
@@ -92,8 +96,8 @@ int run_sweep(SweepOptions& o) {
   const DirectoryLock lock(dir);
   const fs::path robian = app::executable_path();
   sweep::write_sweep(grid, dir, robian, o.backend);
-  std::cerr << "robian sweep: " << grid.points.size() << " points over " << grid.axes.size() << " axes in "
-            << dir.string() << "\n";
+  std::cerr << "robian sweep: " << grid.points.size() << " points over " << grid.axes.size()
+            << (grid.axes.size() == 1 ? " axis in " : " axes in ") << dir.string() << "\n";
   if (slurm) {
     o.slurm.dry_run = o.dry_run;
     const int status = sweep::run_slurm(grid, dir, robian, o.slurm);
@@ -106,7 +110,8 @@ int run_sweep(SweepOptions& o) {
   if (o.dry_run) {
     const auto pending = sweep::pending_points(grid, dir);
     std::cout << pending.size() << " of " << grid.points.size() << " points to run; each runs:\n";
-    for (const auto& id : pending) std::cout << "  " << robian.string() << " sweep point " << dir.string() << " " << id << "\n";
+    for (const auto& id : pending)
+      std::cout << "  " << robian.string() << " sweep point " << dir.string() << " " << id << "\n";
     return 0;
   }
   o.local.joblog = o.joblog;
@@ -125,13 +130,18 @@ Runner add_sweep_command(CLI::App& app) {
   CLI::App* sweep = app.add_subcommand(
       "sweep", "Run an experiment over a grid of settings (GNU parallel or Slurm) and gather the results");
   sweep->add_option("--grid", o->grid, "grid file (resources/sweeps/example.json; docs/sweeps.md)");
-  sweep->add_option("--out", o->out, "directory of the sweep: sweep.json, runs/, results.csv, summary.md, figures/");
-  sweep->add_option("--backend", o->backend, "local (GNU parallel) or slurm (a job array)")->capture_default_str();
-  sweep->add_option("--jobs", o->local.jobs, "local: points at once (GNU parallel --jobs; default one per core)")
+  sweep->add_option("--out", o->out,
+                    "directory of the sweep: sweep.json, runs/, results.csv, summary.md, figures/");
+  sweep->add_option("--backend", o->backend, "local (GNU parallel) or slurm (a job array)")
+      ->capture_default_str();
+  sweep
+      ->add_option("--jobs", o->local.jobs,
+                   "local: points at once (GNU parallel --jobs; default one per core)")
       ->check(CLI::Range(1, 4096));
   sweep->add_option("--joblog", o->joblog, "local: GNU parallel's job log (default DIR/joblog.txt)");
-  sweep->add_option("--sshloginfile", o->sshloginfile,
-                    "local: run on these ssh hosts (GNU parallel --sshloginfile; DIR on a shared file system)");
+  sweep->add_option(
+      "--sshloginfile", o->sshloginfile,
+      "local: run on these ssh hosts (GNU parallel --sshloginfile; DIR on a shared file system)");
   sweep->add_option("--throttle", o->slurm.throttle, "slurm: at most this many array tasks at once (%N)")
       ->check(CLI::Range(1, 100000));
   sweep->add_option("--cpus-per-task", o->slurm.cpus_per_task, "slurm: CPUs per array task")
@@ -150,7 +160,9 @@ Runner add_sweep_command(CLI::App& app) {
   CLI::App* point = sweep->add_subcommand("point", "Run one point of DIR (what GNU parallel and Slurm run)");
   point->add_option("DIR", o->point_dir, "the sweep's directory")->required();
   point->add_option("ID", o->point_id, "the point's id (its directory under DIR/runs)");
-  point->add_option("--task", o->task, "the point on this line of DIR/slurm/tasks.txt, from 0 (a Slurm array index)")
+  point
+      ->add_option("--task", o->task,
+                   "the point on this line of DIR/slurm/tasks.txt, from 0 (a Slurm array index)")
       ->check(CLI::Range(0L, 100000L));
 
   return [sweep, collect, point, o]() -> int {

@@ -89,7 +89,8 @@ class GridReader {
     } else if (spec.is_object()) {
       out = range(where, spec);
     } else {
-      fail(where, cat(spec.dump(), ": expected a list of values or a range {\"from\", \"to\", \"step\" or \"count\"}"));
+      fail(where, cat(spec.dump(),
+                      ": expected a list of values or a range {\"from\", \"to\", \"step\" or \"count\"}"));
     }
     for (auto& v : out) {
       if (v.is_number() && whole) {
@@ -118,7 +119,8 @@ class GridReader {
       const double step = r_.number(spec, where, "step", 0.0, 1e300, true);
       const double n = std::floor((to - from) / step * (1 + 1e-12)) + 1;
       if (!(n <= static_cast<double>(kMaxAxisValues)))
-        fail(where, cat("from ", from, " to ", to, " by ", step, " is ", n, " values: at most ", kMaxAxisValues));
+        fail(where,
+             cat("from ", from, " to ", to, " by ", step, " is ", n, " values: at most ", kMaxAxisValues));
       for (int i = 0; i < static_cast<int>(n); ++i) grid.push_back(from + i * step);
     } else {
       const auto count = r_.integer(spec, where, "count", 1, kMaxAxisValues);
@@ -190,7 +192,8 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path) {
     r.only_keys(run, "run", {"trace", "references", "reference_curves"});
     if (run.contains("trace")) grid.run.trace = r.boolean(run, "run", "trace");
     if (run.contains("references")) grid.run.references = r.boolean(run, "run", "references");
-    if (run.contains("reference_curves")) grid.run.reference_curves = r.boolean(run, "run", "reference_curves");
+    if (run.contains("reference_curves"))
+      grid.run.reference_curves = r.boolean(run, "run", "reference_curves");
     if (grid.run.reference_curves && !grid.run.references)
       g.fail("run.reference_curves", "needs references: true");
   }
@@ -202,7 +205,8 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path) {
   for (const auto& named : named_axes())
     if (axes.contains(named.name) && std::string(named.name) != "seed") order.push_back(named.name);
   for (const auto& [key, spec] : axes.items()) {
-    if (std::any_of(named_axes().begin(), named_axes().end(), [&](const auto& n) { return key == n.name; })) continue;
+    if (std::any_of(named_axes().begin(), named_axes().end(), [&](const auto& n) { return key == n.name; }))
+      continue;
     order.push_back(key);
   }
   if (axes.contains("seed")) order.push_back("seed");
@@ -213,17 +217,19 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path) {
     Axis axis;
     axis.name = name;
     bool whole = false;
-    const auto named = std::find_if(named_axes().begin(), named_axes().end(),
-                                    [&](const auto& n) { return name == n.name; });
+    const auto named =
+        std::find_if(named_axes().begin(), named_axes().end(), [&](const auto& n) { return name == n.name; });
     if (named != named_axes().end()) {
       axis.path = named->path;
       whole = named->whole;
     } else {
-      if (name.empty() || name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.") !=
-                              std::string::npos ||
+      if (name.empty() ||
+          name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.") !=
+              std::string::npos ||
           name.front() == '.' || name.back() == '.' || name.find("..") != std::string::npos)
-        g.fail(where, "not an axis name (seed, eta, window, error_mode, learn_seconds, steer_seconds, init, "
-                      "scenario) nor an experiment key by its path, such as learning.clip_norm");
+        g.fail(where,
+               "not an axis name (seed, eta, window, error_mode, learn_seconds, steer_seconds, init, "
+               "scenario) nor an experiment key by its path, such as learning.clip_norm");
       axis.path = split_path(name);
       if (axis.path[0] == "format" || axis.path[0] == "version" || axis.path[0] == "comment")
         g.fail(where, "not a setting of the experiment");
@@ -233,8 +239,8 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path) {
     const std::string key = name == "scenario" ? "plant+pushes" : join(axis.path, ".");
     for (const auto& other : written)
       if (other == key || (key == "plant+pushes" && (other == "plant" || other == "pushes")) ||
-          (other == "plant+pushes" && (key == "plant" || key == "pushes")) || other.rfind(key + ".", 0) == 0 ||
-          key.rfind(other + ".", 0) == 0)
+          (other == "plant+pushes" && (key == "plant" || key == "pushes")) ||
+          other.rfind(key + ".", 0) == 0 || key.rfind(other + ".", 0) == 0)
         g.fail(where, cat("sets ", key, ", which another axis sets too (", other, ")"));
     written.insert(key);
 
@@ -253,7 +259,8 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path) {
       }
       if (name == "scenario") {
         for (const auto& [k, file] : v.items()) {
-          if (k != "plant" && k != "pushes") g.fail(where, cat(k, ": a scenario names plant and pushes files only"));
+          if (k != "plant" && k != "pushes")
+            g.fail(where, cat(k, ": a scenario names plant and pushes files only"));
           if (!file.is_string()) g.fail(where, cat(file.dump(), ": expected a file name"));
           file = absolute_from(grid_dir, file.get<std::string>()).string();
         }
@@ -267,7 +274,8 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path) {
     }
     for (std::size_t i = 0; i < axis.labels.size(); ++i)
       for (std::size_t j = 0; j < i; ++j)
-        if (axis.labels[i] == axis.labels[j]) g.fail(where, cat("two values share the label ", axis.labels[i]));
+        if (axis.labels[i] == axis.labels[j])
+          g.fail(where, cat("two values share the label ", axis.labels[i]));
     grid.axes.push_back(std::move(axis));
   }
 
@@ -292,8 +300,9 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path) {
       }
       Json* at = &point.experiment;
       for (std::size_t i = 0; i + 1 < axis.path.size(); ++i) {
-        if (!at->is_object()) g.fail("axes." + axis.name, cat(join({axis.path.begin(), axis.path.begin() + i}, "."),
-                                                                " of the experiment is not an object"));
+        if (!at->is_object())
+          g.fail("axes." + axis.name, cat(join({axis.path.begin(), axis.path.begin() + i}, "."),
+                                          " of the experiment is not an object"));
         at = &(*at)[axis.path[i]];
         if (at->is_null()) *at = Json::object();
       }
@@ -308,7 +317,8 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path) {
     const auto labels = point_labels(grid, point);
     auto describe = [&] {
       std::vector<std::string> parts;
-      for (std::size_t a = 0; a < grid.axes.size(); ++a) parts.push_back(grid.axes[a].name + " = " + labels[a]);
+      for (std::size_t a = 0; a < grid.axes.size(); ++a)
+        parts.push_back(grid.axes[a].name + " = " + labels[a]);
       return parts.empty() ? std::string("the base experiment") : "the point {" + join(parts, ", ") + "}";
     };
     Json identity{{"experiment", point.experiment},

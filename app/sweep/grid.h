@@ -21,10 +21,10 @@ using Json = nlohmann::json;
 
 // One axis: the experiment key it sets (a path of object keys, "learning.eta") and its values.
 struct Axis {
-  std::string name;                // as in the grid: "eta", "scenario", "learning.clip_norm"
-  std::vector<std::string> path;   // where in the experiment it writes; empty for "scenario"
-  std::vector<Json> values;        // as they go into the experiment (paths made absolute)
-  std::vector<std::string> labels; // as results.csv shows them
+  std::string name;                 // as in the grid: "eta", "scenario", "learning.clip_norm"
+  std::vector<std::string> path;    // where in the experiment it writes; empty for "scenario"
+  std::vector<Json> values;         // as they go into the experiment (paths made absolute)
+  std::vector<std::string> labels;  // as results.csv shows them
 };
 
 // What every point's `robian run` is asked for beyond its experiment file.
@@ -46,7 +46,7 @@ struct Grid {
   Json document;                     // the grid file as read
   std::vector<Axis> axes;            // in the canonical order (see docs/sweeps.md)
   RunSettings run;
-  std::vector<Point> points;         // the product of the axes, the last axis varying fastest
+  std::vector<Point> points;  // the product of the axes, the last axis varying fastest
 };
 
 constexpr std::size_t kMaxAxisValues = 10000;

@@ -56,7 +56,7 @@ std::string number(const Json* v) {
 
 struct Row {
   std::string id;
-  std::vector<std::string> settings;      // one per axis
+  std::vector<std::string> settings;         // one per axis
   std::map<std::string, std::string> cells;  // every other column
   std::optional<Json> report;
   PointStatus status;
@@ -115,11 +115,16 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
   } catch (const std::exception& e) {
     throw FileError(record_path, cat("not valid JSON (", e.what(), ")"));
   }
-  if (!record.is_object() || record.value("format", "") != "robian-sweep-record" || !record.contains("points") ||
-      !record["points"].is_array() || !record.contains("axes") || !record["axes"].is_array())
+  if (!record.is_object() || record.value("format", "") != "robian-sweep-record" ||
+      !record.contains("points") || !record["points"].is_array() || !record.contains("axes") ||
+      !record["axes"].is_array())
     throw FileError(record_path, "not a sweep record (written by robian sweep)");
-  std::vector<std::string> axes;
-  for (const auto& axis : record["axes"]) axes.push_back(axis.at("name").get<std::string>());
+  std::vector<std::string> axes, fixed;  // fixed: the axes with a single value
+  for (const auto& axis : record["axes"]) {
+    axes.push_back(axis.at("name").get<std::string>());
+    if (axis.at("values").size() == 1)
+      fixed.push_back(axes.back() + " = " + axis["values"][0].get<std::string>());
+  }
 
   Collected out;
   std::vector<Row> rows;
@@ -143,9 +148,12 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
       row.status.message = e.what();
     }
     ++out.points;
-    if (row.status.state == PointState::kOk) ++out.ok;
-    else if (row.status.state == PointState::kFailed || row.status.state == PointState::kInterrupted) ++out.failed;
-    else ++out.unfinished;
+    if (row.status.state == PointState::kOk)
+      ++out.ok;
+    else if (row.status.state == PointState::kFailed || row.status.state == PointState::kInterrupted)
+      ++out.failed;
+    else
+      ++out.unfinished;
     if (row.report)
       if (const Json* modes = at(*row.report, {"modes"}); modes && modes->is_object())
         for (const auto& [m, _] : modes->items())
@@ -153,7 +161,9 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
     rows.push_back(std::move(row));
   }
   std::sort(modes_seen.begin(), modes_seen.end(), [](const std::string& a, const std::string& b) {
-    auto rank = [](const std::string& m) { return std::find(kModes.begin(), kModes.end(), m) - kModes.begin(); };
+    auto rank = [](const std::string& m) {
+      return std::find(kModes.begin(), kModes.end(), m) - kModes.begin();
+    };
     return rank(a) != rank(b) ? rank(a) < rank(b) : a < b;
   });
 
@@ -162,12 +172,13 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
   auto per_axis = [&](const std::string& prefix) {
     for (const char* a : kAxes) figure_columns.push_back(prefix + "_" + a);
   };
-  for (const char* f : {"rms", "reduction", "fraction_of_reflex", "fraction_of_oracle"}) per_axis(cat("learned_", f));
+  for (const char* f : {"rms", "reduction", "fraction_of_reflex", "fraction_of_oracle"})
+    per_axis(cat("learned_", f));
   for (const auto& m : modes_seen)
     for (const char* f : {"reduction", "fraction_of_reflex"}) per_axis(cat(m, "_", f));
   for (const char* f : {"none_rms", "reflex_reduction", "oracle_reduction"}) per_axis(f);
-  for (const char* c : {"reflex_certified", "oracle_certified", "rejected_steps", "guard_reverts", "guard_holds",
-                        "simulated_s", "run_wall_s"})
+  for (const char* c : {"reflex_certified", "oracle_certified", "rejected_steps", "guard_reverts",
+                        "guard_holds", "simulated_s", "run_wall_s"})
     figure_columns.push_back(c);
   for (auto& row : rows) {
     if (!row.report) continue;
@@ -186,7 +197,8 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
       for (const auto& mode : modes_seen)
         if (const Json* m = at(r, {"modes"}); m && m->contains(mode)) {
           row.cells[mode + "_reduction" + x] = number(at((*m)[mode], {"reduction_rms_pct", a}));
-          row.cells[mode + "_fraction_of_reflex" + x] = number(at((*m)[mode], {"fraction_of_reflex_reduction", a}));
+          row.cells[mode + "_fraction_of_reflex" + x] =
+              number(at((*m)[mode], {"fraction_of_reflex_reduction", a}));
         }
       row.cells["none_rms" + x] = number(at(r, {"baseline", "rms_force_N", a}));
       row.cells["reflex_reduction" + x] = number(at(r, {"reflex_reduction_rms_pct", a}));
@@ -233,7 +245,7 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
   // summary.md: per setting (the axes but the seed), over the seeds that ran.
   std::vector<std::size_t> group_axes;
   for (std::size_t a = 0; a < axes.size(); ++a)
-    if (axes[a] != "seed") group_axes.push_back(a);
+    if (axes[a] != "seed" && record["axes"][a]["values"].size() > 1) group_axes.push_back(a);
   std::vector<std::pair<std::vector<std::string>, std::vector<const Row*>>> groups;
   for (const auto& row : rows) {
     std::vector<std::string> key;
@@ -245,10 +257,16 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
   std::ostringstream md;
   md << "# Sweep summary\n\n"
      << "Grid: `" << record.value("grid_file", std::string()) << "`; experiment: `"
-     << record.value("experiment", std::string()) << "`; " << record.value("created_by", std::string()) << ".\n\n"
+     << record.value("experiment", std::string()) << "`; " << record.value("created_by", std::string())
+     << ".\n\n"
      << out.points << " points: " << out.ok << " ok, " << out.failed << " failed, " << out.unfinished
-     << " not finished.\n\n"
-     << "RMS force removed in the steering stage against no control, in % (mean [min, max] over the "
+     << " not finished.\n\n";
+  if (!fixed.empty()) {
+    md << "Every point:";
+    for (std::size_t i = 0; i < fixed.size(); ++i) md << (i ? ", " : " ") << fixed[i];
+    md << ".\n\n";
+  }
+  md << "RMS force removed in the steering stage against no control, in % (mean [min, max] over the "
      << (std::find(axes.begin(), axes.end(), "seed") != axes.end() ? "seeds" : "points") << " that ran); "
      << "learned is each point's own error mode.\n\n|";
   for (auto a : group_axes) md << " " << axes[a] << " |";
@@ -259,7 +277,8 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
     auto column = [&](const std::string& c) {
       std::vector<double> v;
       for (const Row* row : members)
-        if (row->report && row->cells.count(c) && !row->cells.at(c).empty()) v.push_back(std::stod(row->cells.at(c)));
+        if (row->report && row->cells.count(c) && !row->cells.at(c).empty())
+          v.push_back(std::stod(row->cells.at(c)));
       return stat_text(stats(v));
     };
     std::size_t ok = 0;
@@ -267,8 +286,9 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
     md << "|";
     for (const auto& k : key) md << " " << k << " |";
     md << " " << ok << "/" << members.size() << " |";
-    for (const char* c : {"learned_reduction_x", "learned_reduction_y", "learned_reduction_z", "reflex_reduction_x",
-                          "reflex_reduction_z", "oracle_reduction_x", "oracle_reduction_z"})
+    for (const char* c :
+         {"learned_reduction_x", "learned_reduction_y", "learned_reduction_z", "reflex_reduction_x",
+          "reflex_reduction_z", "oracle_reduction_x", "oracle_reduction_z"})
       md << " " << column(c) << " |";
     md << "\n";
   }
@@ -277,10 +297,12 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
     for (const auto& row : rows) {
       if (row.status.state != PointState::kFailed && row.status.state != PointState::kInterrupted) continue;
       std::string settings;
-      for (std::size_t a = 0; a < axes.size(); ++a) settings += (a ? ", " : "") + axes[a] + " = " + row.settings[a];
+      for (std::size_t a = 0; a < axes.size(); ++a)
+        settings += (a ? ", " : "") + axes[a] + " = " + row.settings[a];
       std::string message = row.status.message;
       std::replace(message.begin(), message.end(), '|', '/');
-      md << "| " << row.id << " | " << settings << " | " << row.status.exit_status << " | " << message << " |\n";
+      md << "| " << row.id << " | " << settings << " | " << row.status.exit_status << " | " << message
+         << " |\n";
     }
   }
   write_file_atomically(dir / "summary.md", md.str());
@@ -297,8 +319,8 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
   out.figures = status == 0;
   if (!out.figures) {
     const std::string last = last_line(log);
-    out.figures_problem = cat("the figures were not drawn (", last.empty() ? cat("exit status ", status) : last,
-                              "; see ", log.string(), ")");
+    out.figures_problem = cat("the figures were not drawn (",
+                              last.empty() ? cat("exit status ", status) : last, "; see ", log.string(), ")");
   }
   return out;
 }

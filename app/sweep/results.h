@@ -13,8 +13,8 @@ namespace robian::sweep {
 
 struct Collected {
   std::size_t points = 0, ok = 0, failed = 0, unfinished = 0;
-  bool figures = false;          // the figures were drawn
-  std::string figures_problem;   // why not
+  bool figures = false;         // the figures were drawn
+  std::string figures_problem;  // why not
 };
 
 // Writes results.csv and summary.md, then the figures with `python3 script DIR` (python is

@@ -15,8 +15,8 @@
 #include <sstream>
 #include <thread>
 
-#include "app/sweep/process.h"
 #include "app/support/install_paths.h"
+#include "app/sweep/process.h"
 #include "engine/format.h"
 #include "engine/json_config.h"
 #include "engine/text_file.h"
@@ -52,8 +52,8 @@ Json read_json(const fs::path& path) { return parse_json(read_text_file(path)); 
 std::vector<std::string> command_of(const Grid& grid, const fs::path& dir, const fs::path& robian,
                                     const Point& point) {
   const fs::path at = point_dir(dir, point.id);
-  std::vector<std::string> cmd{robian.string(), "run", "--config", (at / "experiment.json").string(),
-                               "--out", at.string(), "--quiet"};
+  std::vector<std::string> cmd{robian.string(), "run",       "--config", (at / "experiment.json").string(),
+                               "--out",         at.string(), "--quiet"};
   if (!grid.run.trace) cmd.push_back("--no-trace");
   if (!grid.run.references) cmd.push_back("--no-references");
   if (grid.run.reference_curves) cmd.push_back("--reference-curves");
@@ -78,10 +78,17 @@ struct Counts {
 Counts count(const Grid& grid, const fs::path& dir) {
   Counts c;
   for (const auto& point : grid.points) switch (read_point_status(dir, point.id).state) {
-      case PointState::kOk: ++c.ok; break;
-      case PointState::kFailed: ++c.failed; break;
-      case PointState::kRunning: ++c.running; break;
-      default: ++c.pending;
+      case PointState::kOk:
+        ++c.ok;
+        break;
+      case PointState::kFailed:
+        ++c.failed;
+        break;
+      case PointState::kRunning:
+        ++c.running;
+        break;
+      default:
+        ++c.pending;
     }
   return c;
 }
@@ -96,11 +103,16 @@ std::string duration_text(double s) {
 
 const char* to_string(PointState s) {
   switch (s) {
-    case PointState::kPending: return "pending";
-    case PointState::kRunning: return "running";
-    case PointState::kOk: return "ok";
-    case PointState::kFailed: return "failed";
-    case PointState::kInterrupted: return "interrupted";
+    case PointState::kPending:
+      return "pending";
+    case PointState::kRunning:
+      return "running";
+    case PointState::kOk:
+      return "ok";
+    case PointState::kFailed:
+      return "failed";
+    case PointState::kInterrupted:
+      return "interrupted";
   }
   return "?";
 }
@@ -156,9 +168,10 @@ void write_sweep(const Grid& grid, const fs::path& dir, const fs::path& robian, 
               {"grid", grid.document},
               {"experiment", grid.experiment.string()},
               {"backend", backend},
-              {"run", {{"trace", grid.run.trace},
-                       {"references", grid.run.references},
-                       {"reference_curves", grid.run.reference_curves}}}};
+              {"run",
+               {{"trace", grid.run.trace},
+                {"references", grid.run.references},
+                {"reference_curves", grid.run.reference_curves}}}};
   Json axes = Json::array();
   for (const auto& axis : grid.axes) axes.push_back({{"name", axis.name}, {"values", axis.labels}});
   record["axes"] = axes;
@@ -197,8 +210,13 @@ int run_point(const fs::path& dir, const std::string& id) {
   const auto command = point.at("point").at("command").get<std::vector<std::string>>();
   if (command.empty()) throw FileError(at / "point.json", "point.command: empty");
   catch_stop_signals();
-  Json status{{"format", "robian-sweep-status"}, {"version", 1}, {"id", id}, {"state", "running"},
-              {"host", hostname()}, {"pid", static_cast<long>(getpid())}, {"started", iso_time()}};
+  Json status{{"format", "robian-sweep-status"},
+              {"version", 1},
+              {"id", id},
+              {"state", "running"},
+              {"host", hostname()},
+              {"pid", static_cast<long>(getpid())},
+              {"started", iso_time()}};
   write_file_atomically(at / "status.json", status.dump(2) + "\n");
   const auto start = Clock::now();
   int exit_status = 127;
@@ -242,10 +260,19 @@ int run_local(const Grid& grid, const fs::path& dir, const fs::path& robian, con
   std::string list;
   for (const auto& id : pending) list += id + "\n";
   write_file_atomically(dir / "pending.txt", list);
-  std::vector<std::string> argv{"parallel", "--will-cite", "--quote", "--halt", "never", "--joblog",
+  // A stopped point gets 10 s to stop cleanly (robian run may finish a reference run first).
+  std::vector<std::string> argv{"parallel",
+                                "--will-cite",
+                                "--quote",
+                                "--halt",
+                                "never",
+                                "--termseq",
+                                "TERM,10000,KILL,25",
+                                "--joblog",
                                 (options.joblog.empty() ? dir / "joblog.txt" : options.joblog).string()};
   if (options.jobs > 0) argv.insert(argv.end(), {"--jobs", std::to_string(options.jobs)});
-  if (!options.sshloginfile.empty()) argv.insert(argv.end(), {"--sshloginfile", options.sshloginfile.string()});
+  if (!options.sshloginfile.empty())
+    argv.insert(argv.end(), {"--sshloginfile", options.sshloginfile.string()});
   argv.insert(argv.end(), {"--arg-file", (dir / "pending.txt").string(), robian.string(), "sweep", "point",
                            dir.string(), "{}"});
   std::cerr << "robian sweep: " << pending.size() << " of " << total << " points to run"
@@ -263,11 +290,15 @@ int run_local(const Grid& grid, const fs::path& dir, const fs::path& robian, con
     const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     const std::size_t finished_now = c.ok + c.failed - std::min(c.ok + c.failed, done_before);
     const std::size_t left = total - c.ok - c.failed;
-    const std::string eta = finished_now == 0 ? "ETA -" : "ETA " + duration_text(elapsed / static_cast<double>(finished_now) * static_cast<double>(left));
-    const int width = 24, filled = static_cast<int>(width * (c.ok + c.failed) / std::max<std::size_t>(total, 1));
-    std::fprintf(stderr, "\r[%s%s] %zu/%zu done, %zu failed, %zu running, %s   ", std::string(filled, '#').c_str(),
-                 std::string(width - filled, '.').c_str(), c.ok + c.failed, total, c.failed, c.running,
-                 eta.c_str());
+    const std::string eta =
+        finished_now == 0
+            ? "ETA -"
+            : "ETA " + duration_text(elapsed / static_cast<double>(finished_now) * static_cast<double>(left));
+    const int width = 24,
+              filled = static_cast<int>(width * (c.ok + c.failed) / std::max<std::size_t>(total, 1));
+    std::fprintf(stderr, "\r[%s%s] %zu/%zu done, %zu failed, %zu running, %s   ",
+                 std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), c.ok + c.failed,
+                 total, c.failed, c.running, eta.c_str());
     std::fflush(stderr);
   };
   const pid_t pid = spawn(argv, {}, {});
@@ -328,8 +359,8 @@ int run_slurm(const Grid& grid, const fs::path& dir, const fs::path& robian, con
   write_file_atomically(sbatch, script.str());
   fs::permissions(sbatch, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
   if (options.dry_run) {
-    std::cout << "wrote " << sbatch.string() << " (" << pending.size() << " array tasks); submit it with: sbatch "
-              << sbatch.string() << "\n";
+    std::cout << "wrote " << sbatch.string() << " (" << pending.size()
+              << " array tasks); submit it with: sbatch " << sbatch.string() << "\n";
     return 0;
   }
   std::vector<std::string> argv{"sbatch", "--parsable"};

@@ -49,19 +49,19 @@ int run_point(const std::filesystem::path& dir, const std::string& id);
 int run_task(const std::filesystem::path& dir, long task);
 
 struct LocalOptions {
-  int jobs = 0;                     // 0: GNU parallel's default (one per core)
-  std::filesystem::path joblog;     // default DIR/joblog.txt
+  int jobs = 0;                  // 0: GNU parallel's default (one per core)
+  std::filesystem::path joblog;  // default DIR/joblog.txt
   std::filesystem::path sshloginfile;
-  bool progress = true;             // the progress bar, on a terminal only
+  bool progress = true;  // the progress bar, on a terminal only
 };
 
 struct SlurmOptions {
-  int throttle = 0;                 // at most this many tasks at once (%N); 0: no limit
+  int throttle = 0;  // at most this many tasks at once (%N); 0: no limit
   int cpus_per_task = 1;
   std::string partition, time, mem;
   std::vector<std::string> sbatch_args;  // more #SBATCH lines, e.g. --account=lab
-  bool dry_run = false;             // write DIR/sweep.sbatch only
-  bool wait = false;                // sbatch --wait: return when the array is done
+  bool dry_run = false;                  // write DIR/sweep.sbatch only
+  bool wait = false;                     // sbatch --wait: return when the array is done
 };
 
 // Runs the pending points through GNU parallel; returns 0 when every point of the grid is kOk,

@@ -77,7 +77,7 @@ def heatmaps(rows, out):
 
 def learning_curves(sweep_dir, record, rows, out):
     status = {r["point"]: r["status"] for r in rows}
-    names = [a["name"] for a in record["axes"] if a["name"] != "seed"]
+    names = [a["name"] for a in record["axes"] if a["name"] != "seed" and len(a["values"]) > 1]
     groups = {}
     for p in record["points"]:
         if status.get(p["id"]) != "ok":
