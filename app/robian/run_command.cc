@@ -28,7 +28,7 @@ namespace {
 struct RunOptions {
   std::string config, out, network, plant = "sim", board, key, rearm;
   bool lockstep = false, realtime = false, steer_only = false, quiet = false, reference_curves = false,
-       no_references = false, no_trace = false;
+       no_references = false, no_trace = false, single_thread = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
   std::optional<int> window;
@@ -105,6 +105,10 @@ int run_run(const RunOptions& o) {
   options.steer_s = o.steer_seconds;
   options.reference_curves = o.reference_curves;
   options.references = !o.no_references;
+  options.single_thread = o.single_thread;
+  if (o.single_thread && o.realtime)
+    throw std::invalid_argument(
+        "--single-thread goes with --lockstep: a real-time run has its two tasks' threads");
   if (o.no_references && o.reference_curves)
     throw std::invalid_argument("--reference-curves needs the references: drop --no-references");
   options.stand_s = o.stand_seconds;
@@ -283,6 +287,8 @@ Runner add_run_command(CLI::App& app) {
                   "safe stop (stop), or never (manual)");
   run->add_flag("--quiet", o->quiet, "no progress bar");
   run->add_flag("--no-trace", o->no_trace, "write no trace.csv (report.json and network.json only)");
+  run->add_flag("--single-thread", o->single_thread,
+                "run the references after the learned controller, not beside it: one core (sweeps)");
   run->add_flag("--no-references", o->no_references,
                 "run the learned controller alone, without none, the reflex and the oracle beside it");
   run->add_flag(

@@ -28,7 +28,8 @@ namespace {
 namespace fs = std::filesystem;
 
 struct SweepOptions {
-  std::string grid, out, backend = "local", collect_dir, point_dir, point_id;
+  std::string grid, out, backend = "local", collect_dir, point_dir;
+  std::vector<std::string> point_ids;
   std::optional<long> task;
   sweep::LocalOptions local;
   sweep::SlurmOptions slurm;
@@ -71,8 +72,8 @@ int run_sweep(SweepOptions& o) {
   if (o.backend != "local" && o.backend != "slurm")
     throw std::invalid_argument(cat("--backend ", o.backend, ": expected local or slurm"));
   const bool slurm = o.backend == "slurm";
-  if (slurm && (o.local.jobs > 0 || !o.joblog.empty() || !o.sshloginfile.empty()))
-    throw std::invalid_argument("--jobs, --joblog and --sshloginfile go with --backend local");
+  if (slurm && (o.local.jobs > 0 || o.local.batch > 0 || !o.joblog.empty() || !o.sshloginfile.empty()))
+    throw std::invalid_argument("--jobs, --batch, --joblog and --sshloginfile go with --backend local");
   if (!slurm &&
       (o.slurm.throttle > 0 || o.slurm.cpus_per_task != 1 || !o.slurm.partition.empty() ||
        !o.slurm.time.empty() || !o.slurm.mem.empty() || !o.slurm.sbatch_args.empty() || o.slurm.wait))
@@ -138,6 +139,10 @@ Runner add_sweep_command(CLI::App& app) {
       ->add_option("--jobs", o->local.jobs,
                    "local: points at once (GNU parallel --jobs; default one per core)")
       ->check(CLI::Range(1, 4096));
+  sweep
+      ->add_option("--batch", o->local.batch,
+                   "local: points per GNU parallel job (default: by the points per job slot, 1 to 16)")
+      ->check(CLI::Range(1, 10000));
   sweep->add_option("--joblog", o->joblog, "local: GNU parallel's job log (default DIR/joblog.txt)");
   sweep->add_option(
       "--sshloginfile", o->sshloginfile,
@@ -159,7 +164,7 @@ Runner add_sweep_command(CLI::App& app) {
   collect->add_option("DIR", o->collect_dir, "the sweep's directory")->required();
   CLI::App* point = sweep->add_subcommand("point", "Run one point of DIR (what GNU parallel and Slurm run)");
   point->add_option("DIR", o->point_dir, "the sweep's directory")->required();
-  point->add_option("ID", o->point_id, "the point's id (its directory under DIR/runs)");
+  point->add_option("ID", o->point_ids, "the points' ids (their directories under DIR/runs), run in turn");
   point
       ->add_option("--task", o->task,
                    "the point on this line of DIR/slurm/tasks.txt, from 0 (a Slurm array index)")
@@ -169,12 +174,12 @@ Runner add_sweep_command(CLI::App& app) {
     if (!sweep->parsed()) return -1;
     if (collect->parsed()) return report_collected(fs::absolute(o->collect_dir).lexically_normal());
     if (point->parsed()) {
-      if (o->point_id.empty() == !o->task) {
+      if (o->point_ids.empty() == !o->task) {
         std::cerr << "robian sweep point: give either ID or --task N\n";
         return 2;
       }
       const fs::path dir = fs::absolute(o->point_dir).lexically_normal();
-      return o->task ? sweep::run_task(dir, *o->task) : sweep::run_point(dir, o->point_id);
+      return o->task ? sweep::run_task(dir, *o->task) : sweep::run_points(dir, o->point_ids);
     }
     if (o->grid.empty() || o->out.empty()) {
       std::cerr << "robian sweep: --grid GRID.json and --out DIR are required (or: sweep collect DIR)\n";

@@ -189,7 +189,8 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path) {
 
   if (document.contains("run")) {
     const auto& run = r.object(document, "", "run");
-    r.only_keys(run, "run", {"trace", "references", "reference_curves"});
+    r.only_keys(run, "run", {"trace", "references", "reference_curves", "single_thread"});
+    if (run.contains("single_thread")) grid.run.single_thread = r.boolean(run, "run", "single_thread");
     if (run.contains("trace")) grid.run.trace = r.boolean(run, "run", "trace");
     if (run.contains("references")) grid.run.references = r.boolean(run, "run", "references");
     if (run.contains("reference_curves"))

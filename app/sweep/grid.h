@@ -32,6 +32,7 @@ struct RunSettings {
   bool trace = true;              // keep trace.csv
   bool references = true;         // none, reflex and oracle beside the learned controller
   bool reference_curves = false;  // and on the learning schedule
+  bool single_thread = true;      // the references after the learned controller: one core per point
 };
 
 struct Point {

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <csignal>
@@ -57,6 +58,7 @@ std::vector<std::string> command_of(const Grid& grid, const fs::path& dir, const
   if (!grid.run.trace) cmd.push_back("--no-trace");
   if (!grid.run.references) cmd.push_back("--no-references");
   if (grid.run.reference_curves) cmd.push_back("--reference-curves");
+  if (grid.run.single_thread && grid.run.references) cmd.push_back("--single-thread");
   return cmd;
 }
 
@@ -171,7 +173,8 @@ void write_sweep(const Grid& grid, const fs::path& dir, const fs::path& robian, 
               {"run",
                {{"trace", grid.run.trace},
                 {"references", grid.run.references},
-                {"reference_curves", grid.run.reference_curves}}}};
+                {"reference_curves", grid.run.reference_curves},
+                {"single_thread", grid.run.single_thread}}}};
   Json axes = Json::array();
   for (const auto& axis : grid.axes) axes.push_back({{"name", axis.name}, {"values", axis.labels}});
   record["axes"] = axes;
@@ -200,16 +203,15 @@ std::vector<std::string> pending_points(const Grid& grid, const fs::path& dir) {
   return ids;
 }
 
-int run_point(const fs::path& dir, const std::string& id) {
-  if (id.empty() || id.find_first_not_of("0123456789abcdef") != std::string::npos)
-    throw std::invalid_argument(cat("point ", id, ": not a point id (12 hexadecimal digits)"));
+namespace {
+
+int run_one(const fs::path& dir, const std::string& id) {
   const fs::path at = point_dir(dir, id);
   const Json point = read_json(at / "point.json");
   if (point.value("format", "") != "robian-sweep-point")
     throw FileError(at / "point.json", "not a robian-sweep-point file");
   const auto command = point.at("point").at("command").get<std::vector<std::string>>();
   if (command.empty()) throw FileError(at / "point.json", "point.command: empty");
-  catch_stop_signals();
   Json status{{"format", "robian-sweep-status"},
               {"version", 1},
               {"id", id},
@@ -241,13 +243,28 @@ int run_point(const fs::path& dir, const std::string& id) {
   return exit_status;
 }
 
+}  // namespace
+
+int run_points(const fs::path& dir, const std::vector<std::string>& ids) {
+  for (const auto& id : ids)
+    if (id.empty() || id.size() > 64 || id.find_first_not_of("0123456789abcdef") != std::string::npos)
+      throw std::invalid_argument(cat("point ", id, ": not a point id (12 hexadecimal digits)"));
+  catch_stop_signals();
+  int worst = 0;
+  for (const auto& id : ids) {
+    if (stop_signal() != 0) return 130;  // the rest stay pending: the next run resumes them
+    if (const int status = run_one(dir, id); status != 0) worst = status;
+  }
+  return stop_signal() != 0 ? 130 : worst;
+}
+
 int run_task(const fs::path& dir, long task) {
   const fs::path tasks = dir / "slurm" / "tasks.txt";
   std::istringstream in(read_text_file(tasks));
   std::string id;
   for (long i = 0; i <= task && std::getline(in, id);) ++i;
   if (task < 0 || !in) throw FileError(tasks, cat("task ", task, ": there is no such line"));
-  return run_point(dir, id);
+  return run_points(dir, {id});
 }
 
 int run_local(const Grid& grid, const fs::path& dir, const fs::path& robian, const LocalOptions& options) {
@@ -271,10 +288,17 @@ int run_local(const Grid& grid, const fs::path& dir, const fs::path& robian, con
                                 "--joblog",
                                 (options.joblog.empty() ? dir / "joblog.txt" : options.joblog).string()};
   if (options.jobs > 0) argv.insert(argv.end(), {"--jobs", std::to_string(options.jobs)});
+  // Points in batches (GNU parallel -N) when there are many per job slot: GNU parallel takes 0.1 to
+  // 0.3 s to notice that a job of a few seconds has ended and start the next (docs/sweeps.md).
+  const std::size_t slots = options.jobs > 0 ? static_cast<std::size_t>(options.jobs)
+                                             : std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t batch = options.batch > 0 ? static_cast<std::size_t>(options.batch)
+                                              : std::clamp<std::size_t>(pending.size() / (4 * slots), 1, 16);
+  if (batch > 1) argv.insert(argv.end(), {"-N", std::to_string(batch)});
   if (!options.sshloginfile.empty())
     argv.insert(argv.end(), {"--sshloginfile", options.sshloginfile.string()});
   argv.insert(argv.end(), {"--arg-file", (dir / "pending.txt").string(), robian.string(), "sweep", "point",
-                           dir.string(), "{}"});
+                           dir.string()});
   std::cerr << "robian sweep: " << pending.size() << " of " << total << " points to run"
             << (pending.size() < total ? " (the others are complete)" : "") << "\n";
 

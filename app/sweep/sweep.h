@@ -42,14 +42,17 @@ void write_sweep(const Grid& grid, const std::filesystem::path& dir, const std::
 // The points whose result is not complete (not kOk), in grid order.
 std::vector<std::string> pending_points(const Grid& grid, const std::filesystem::path& dir);
 
-// Runs one point's command with its output in the point's directory and records its status; the
+// Runs a point's command with its output in the point's directory and records its status; the
 // exit status is robian run's. SIGINT and SIGTERM are passed on to robian run, which stops cleanly.
-int run_point(const std::filesystem::path& dir, const std::string& id);
+// Several in turn (a batch); after a stop signal the rest stay pending. Returns 130 when stopped,
+// else the last non-zero exit status, else 0.
+int run_points(const std::filesystem::path& dir, const std::vector<std::string>& ids);
 // The same for line `task` (from 0) of DIR/slurm/tasks.txt: a Slurm array task's index.
 int run_task(const std::filesystem::path& dir, long task);
 
 struct LocalOptions {
   int jobs = 0;                  // 0: GNU parallel's default (one per core)
+  int batch = 0;                 // points per GNU parallel job; 0: by the points per job slot
   std::filesystem::path joblog;  // default DIR/joblog.txt
   std::filesystem::path sshloginfile;
   bool progress = true;  // the progress bar, on a terminal only

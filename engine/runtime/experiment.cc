@@ -351,7 +351,7 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   {
     // The reference thread designs the reflex and runs it and the oracle; this thread runs the
     // learned controller, then none: about the same time each.
-    std::jthread reference_thread([&] {
+    auto run_reference_controllers = [&] {
       if (!references) return;
       try {
         const References r =
@@ -364,7 +364,9 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
       } catch (...) {
         reference_error = std::current_exception();
       }
-    });
+    };
+    std::jthread reference_thread;
+    if (!options.single_thread) reference_thread = std::jthread(run_reference_controllers);
     try {
       primary = run_mode(c, c.controller.error_mode, options.realtime, options, &trace, &options.progress);
       if (references)
@@ -373,6 +375,7 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
     } catch (...) {
       primary_error = std::current_exception();
     }
+    if (options.single_thread && !primary_error) run_reference_controllers();
   }  // joined
   const double section_wall = monotonic_s() - section_start;
   for (const auto& e : {primary_error, reference_error})

@@ -72,6 +72,9 @@ struct ExperimentOptions {
   // pushes are the board's). Off for measurements of the real-time tasks alone: the references'
   // thread shares the machine with them.
   bool references = true;
+  // The references after the learned controller on the caller's thread instead of beside it on a
+  // thread of their own: the same results on one core (a sweep runs one point per core).
+  bool single_thread = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta;
   std::optional<int> window;

@@ -67,6 +67,14 @@ before=$(stamps)
 grep -q "all 4 points are complete; nothing to run" "$tmp/err" || fail "rerun: $(cat "$tmp/err")"
 [ "$before" = "$(stamps)" ] || fail "a complete point was run again"
 
+echo "== batches: --batch 2 runs the four points as two GNU parallel jobs"
+"$robian" sweep --grid "$grid" --out "$tmp/b" --jobs 2 --batch 2 >"$tmp/out" 2>"$tmp/err" || fail "batched sweep exited $?"
+grep -q "results: 4 of 4 points ok" "$tmp/out" || fail "batched: $(cat "$tmp/out")"
+[ "$(tail -n +2 "$tmp/b/joblog.txt" | wc -l)" -eq 2 ] || fail "not two jobs: $(cat "$tmp/b/joblog.txt")"
+cut -d, -f1 --complement "$tmp/b/results.csv" | sed 's/,[^,]*,ok,0,$//' >"$tmp/b.csv"
+cut -d, -f1 --complement "$tmp/s/results.csv" | sed 's/,[^,]*,ok,0,$//' >"$tmp/s.csv"
+diff <(cut -d, -f1-40 "$tmp/b.csv") <(cut -d, -f1-40 "$tmp/s.csv") >/dev/null || fail "batched results differ"
+
 echo "== a point killed mid-run is rerun"
 setsid "$robian" sweep --grid "$grid" --out "$tmp/k" --jobs 1 >/dev/null 2>&1 &
 group=$!
@@ -174,7 +182,7 @@ expect 2 "--grid GRID.json and --out DIR are required" sweep --out "$tmp/x"
 expect 1 "--backend pbs: expected local or slurm" sweep --grid "$grid" --out "$tmp/x" --backend pbs
 expect 1 "--jobs" sweep --grid "$grid" --out "$tmp/x" --jobs 0
 expect 1 "--throttle, --cpus-per-task" sweep --grid "$grid" --out "$tmp/x" --throttle 3
-expect 1 "--jobs, --joblog and --sshloginfile go with --backend local" sweep --grid "$grid" --out "$tmp/x" --backend slurm --jobs 2
+expect 1 "--jobs, --batch, --joblog and --sshloginfile go with --backend local" sweep --grid "$grid" --out "$tmp/x" --backend slurm --jobs 2
 expect 1 "--sshloginfile $tmp/none: not a file" sweep --grid "$grid" --out "$tmp/x" --sshloginfile "$tmp/none"
 expect 1 "--sbatch-arg account=lab: expected one sbatch option" sweep --grid "$grid" --out "$tmp/x" --backend slurm --sbatch-arg account=lab
 expect 2 "give either ID or --task N" sweep point "$tmp/s"
