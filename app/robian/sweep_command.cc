@@ -140,8 +140,9 @@ Runner add_sweep_command(CLI::App& app) {
                    "local: points at once (GNU parallel --jobs; default one per core)")
       ->check(CLI::Range(1, 4096));
   sweep
-      ->add_option("--batch", o->local.batch,
-                   "local: points per GNU parallel job (default: by the points per job slot, 1 to 16)")
+      ->add_option(
+          "--batch", o->local.batch,
+          "local: points per GNU parallel job (default: the points per job slot over 2, from 1 to 64)")
       ->check(CLI::Range(1, 10000));
   sweep->add_option("--joblog", o->joblog, "local: GNU parallel's job log (default DIR/joblog.txt)");
   sweep->add_option(

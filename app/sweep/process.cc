@@ -82,7 +82,7 @@ int wait_passing_signals(pid_t pid, const std::function<void()>& tick) {
     }
     if (tick) {
       tick();
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
   }
 }

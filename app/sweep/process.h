@@ -23,7 +23,7 @@ pid_t spawn(const std::vector<std::string>& argv, const std::filesystem::path& o
             const std::filesystem::path& err);
 
 // Waits for the child, passing a caught stop signal on to it once, calling tick every 200 ms if
-// given; returns the exit status in the shell's convention (128 + N for a signal N).
+// given (every 50 ms); returns the exit status in the shell's convention (128 + N for a signal N).
 int wait_passing_signals(pid_t pid, const std::function<void()>& tick = {});
 
 // The last non-blank line of a text file (cut at 500 characters), empty if none or unreadable.

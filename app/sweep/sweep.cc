@@ -274,8 +274,21 @@ int run_local(const Grid& grid, const fs::path& dir, const fs::path& robian, con
     std::cerr << "robian sweep: all " << total << " points are complete; nothing to run\n";
     return 0;
   }
+  // Points in batches when there are many per job slot: GNU parallel notices that a job has ended
+  // only after a sleep that grows with the job's length (about a tenth of it, at most 1 s), so a
+  // point per job costs 0.1 to 0.3 s each for points of a few seconds (docs/sweeps.md). Each line
+  // of pending.txt is one job; its points are interleaved over the grid (job j takes points j,
+  // j + jobs, ...) so that slow and fast settings mix and the slots finish together.
+  const std::size_t slots = options.jobs > 0 ? static_cast<std::size_t>(options.jobs)
+                                             : std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t batch = options.batch > 0 ? static_cast<std::size_t>(options.batch)
+                                              : std::clamp<std::size_t>(pending.size() / (2 * slots), 1, 64);
+  const std::size_t jobs = (pending.size() + batch - 1) / batch;
   std::string list;
-  for (const auto& id : pending) list += id + "\n";
+  for (std::size_t j = 0; j < jobs; ++j) {
+    for (std::size_t i = j; i < pending.size(); i += jobs) list += (i == j ? "" : " ") + pending[i];
+    list += "\n";
+  }
   write_file_atomically(dir / "pending.txt", list);
   // A stopped point gets 10 s to stop cleanly (robian run may finish a reference run first).
   std::vector<std::string> argv{"parallel",
@@ -285,16 +298,11 @@ int run_local(const Grid& grid, const fs::path& dir, const fs::path& robian, con
                                 "never",
                                 "--termseq",
                                 "TERM,10000,KILL,25",
+                                "--colsep",
+                                " ",
                                 "--joblog",
                                 (options.joblog.empty() ? dir / "joblog.txt" : options.joblog).string()};
   if (options.jobs > 0) argv.insert(argv.end(), {"--jobs", std::to_string(options.jobs)});
-  // Points in batches (GNU parallel -N) when there are many per job slot: GNU parallel takes 0.1 to
-  // 0.3 s to notice that a job of a few seconds has ended and start the next (docs/sweeps.md).
-  const std::size_t slots = options.jobs > 0 ? static_cast<std::size_t>(options.jobs)
-                                             : std::max(1u, std::thread::hardware_concurrency());
-  const std::size_t batch = options.batch > 0 ? static_cast<std::size_t>(options.batch)
-                                              : std::clamp<std::size_t>(pending.size() / (4 * slots), 1, 16);
-  if (batch > 1) argv.insert(argv.end(), {"-N", std::to_string(batch)});
   if (!options.sshloginfile.empty())
     argv.insert(argv.end(), {"--sshloginfile", options.sshloginfile.string()});
   argv.insert(argv.end(), {"--arg-file", (dir / "pending.txt").string(), robian.string(), "sweep", "point",
