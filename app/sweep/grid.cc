@@ -163,9 +163,11 @@ std::uint64_t fnv1a(std::string_view bytes, std::uint64_t h) {
   return h;
 }
 
-Grid load_grid(const std::filesystem::path& path) { return parse_grid(ConfigReader::load(path), path); }
+Grid load_grid(const std::filesystem::path& path, std::size_t max_points) {
+  return parse_grid(ConfigReader::load(path), path, max_points);
+}
 
-Grid parse_grid(const Json& document, const std::filesystem::path& path) {
+Grid parse_grid(const Json& document, const std::filesystem::path& path, std::size_t max_points) {
   const ConfigReader r(path.filename());
   const GridReader g(path);
   r.header(document, "robian-sweep", 1);
@@ -205,7 +207,8 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path) {
   std::vector<std::string> order;
   for (const auto& named : named_axes())
     if (axes.contains(named.name) && std::string(named.name) != "seed") order.push_back(named.name);
-  for (const auto& [key, spec] : axes.items()) {
+  for (const auto& item : axes.items()) {
+    const std::string key = item.key();  // (clang 14 cannot capture a structured binding)
     if (std::any_of(named_axes().begin(), named_axes().end(), [&](const auto& n) { return key == n.name; }))
       continue;
     order.push_back(key);
@@ -282,7 +285,7 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path) {
 
   double count = 1;
   for (const auto& axis : grid.axes) count *= static_cast<double>(axis.values.size());
-  if (count > static_cast<double>(kMaxPoints)) g.fail("axes", cat(count, " points: at most ", kMaxPoints));
+  if (count > static_cast<double>(max_points)) g.fail("axes", cat(count, " points: at most ", max_points));
 
   // The product of the axes, each point checked by the experiment's own reader.
   ContentHashes hashes;

@@ -55,11 +55,11 @@ constexpr std::size_t kMaxPoints = 100000;
 
 // Reads, expands and checks a grid file; throws FileError naming the grid file, the axis and the
 // value for anything wrong, including a point the experiment's reader refuses.
-Grid load_grid(const std::filesystem::path& path);
+Grid load_grid(const std::filesystem::path& path, std::size_t max_points = kMaxPoints);
 
 // The same for a grid document already parsed; relative file names are read from `path`'s
 // directory.
-Grid parse_grid(const Json& document, const std::filesystem::path& path);
+Grid parse_grid(const Json& document, const std::filesystem::path& path, std::size_t max_points = kMaxPoints);
 
 // The label of each axis's value at the point, in Grid::axes order.
 std::vector<std::string> point_labels(const Grid& grid, const Point& point);

@@ -22,7 +22,7 @@ int stop_signal();  // the last one caught, 0 if none
 pid_t spawn(const std::vector<std::string>& argv, const std::filesystem::path& out,
             const std::filesystem::path& err);
 
-// Waits for the child, passing a caught stop signal on to it once, calling tick every 200 ms if
+// Waits for the child, passing a caught stop signal on to it once, calling tick every 50 ms if
 // given (every 50 ms); returns the exit status in the shell's convention (128 + N for a signal N).
 int wait_passing_signals(pid_t pid, const std::function<void()>& tick = {});
 

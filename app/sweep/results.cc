@@ -273,10 +273,11 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
   md << " ok | learned X | learned Y | learned Z | reflex X | reflex Z | oracle X | oracle Z |\n|";
   for (std::size_t i = 0; i < group_axes.size() + 8; ++i) md << "---|";
   md << "\n";
-  for (const auto& [key, members] : groups) {
+  for (const auto& group : groups) {
+    const auto& [key, members] = group;
     auto column = [&](const std::string& c) {
       std::vector<double> v;
-      for (const Row* row : members)
+      for (const Row* row : group.second)
         if (row->report && row->cells.count(c) && !row->cells.at(c).empty())
           v.push_back(std::stod(row->cells.at(c)));
       return stat_text(stats(v));

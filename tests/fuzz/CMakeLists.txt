@@ -29,3 +29,4 @@ robian_fuzzer(trajectory_csv_fuzz trajectory_csv_fuzz.cc ${trajectory_seeds} rob
 robian_fuzzer(torso_config_fuzz torso_config_fuzz.cc ${res}/plant robian_plant)
 robian_fuzzer(push_schedule_fuzz push_schedule_fuzz.cc ${res}/pushes robian_plant)
 robian_fuzzer(experiment_fuzz experiment_fuzz.cc ${res}/experiments robian_runtime)
+robian_fuzzer(sweep_grid_fuzz sweep_grid_fuzz.cc ${res}/sweeps robian_sweep)
