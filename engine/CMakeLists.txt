@@ -20,6 +20,7 @@ target_link_libraries(robian_engine PUBLIC robian_tuning)
 find_package(Threads REQUIRED)
 add_library(robian_runtime STATIC
   runtime/balance_controller.cc
+  runtime/clocked_plant.cc
   runtime/experiment.cc
   runtime/experiment_file.cc
   runtime/references.cc

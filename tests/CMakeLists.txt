@@ -31,7 +31,7 @@ target_compile_definitions(link_fault_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_
 
 robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant PkgConfig::ODE)
 
-robian_test(runtime_tests engine/runtime_test.cc engine/session_test.cc LIBS robian_runtime)
+robian_test(runtime_tests engine/runtime_test.cc engine/session_test.cc engine/clocked_plant_test.cc LIBS robian_runtime)
 target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(experiment_tests engine/experiment_result_test.cc engine/reflex_experiment_test.cc
@@ -98,7 +98,7 @@ option(ROBIAN_TSAN_TESTS "build and run the ThreadSanitizer tests" ON)
 if(ROBIAN_TSAN_TESTS)
   file(GLOB tsan_engine_sources ${PROJECT_SOURCE_DIR}/engine/*.cc ${PROJECT_SOURCE_DIR}/engine/runtime/*.cc)
   file(GLOB tsan_plant_sources ${PROJECT_SOURCE_DIR}/plant/*.cc)
-  add_executable(runtime_tsan_tests engine/realtime_tsan_test.cc engine/runtime_test.cc
+  add_executable(runtime_tsan_tests engine/realtime_tsan_test.cc engine/runtime_test.cc engine/clocked_plant_test.cc
                  ${tsan_engine_sources} ${tsan_plant_sources})
   target_compile_options(runtime_tsan_tests PRIVATE -fsanitize=thread -O1 -g)
   target_link_options(runtime_tsan_tests PRIVATE -fsanitize=thread)

@@ -31,6 +31,7 @@ struct SweepOptions {
   std::string grid, out, backend = "local", collect_dir, point_dir;
   std::vector<std::string> point_ids;
   std::optional<long> task;
+  std::string tasks;
   sweep::LocalOptions local;
   sweep::SlurmOptions slurm;
   std::string joblog, sshloginfile;
@@ -42,7 +43,9 @@ class DirectoryLock {
  public:
   explicit DirectoryLock(const fs::path& dir) {
     const fs::path lock = dir / "sweep.lock";
-    fd_ = ::open(lock.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    // Not close-on-exec: GNU parallel and its jobs inherit the lock, so that it holds while any of
+    // them runs, even if this process is killed.
+    fd_ = ::open(lock.c_str(), O_CREAT | O_RDWR, 0644);
     if (fd_ < 0) throw std::runtime_error(cat(lock.string(), ": cannot open (", std::strerror(errno), ")"));
     if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
       ::close(fd_);
@@ -88,21 +91,23 @@ int run_sweep(SweepOptions& o) {
           cat("--sbatch-arg ", arg, ": expected one sbatch option, such as --account=lab"));
   for (const auto* value : {&o.slurm.partition, &o.slurm.time, &o.slurm.mem})
     if (value->find_first_of(" \t\n'\"") != std::string::npos)
-      throw std::invalid_argument(cat("\"", *value, "\": a Slurm value has no spaces or quotes"));
+      throw std::invalid_argument(
+          cat("--partition, --time, --mem \"", *value, "\": a Slurm value has no blanks or quotes"));
 
   // Everything is read and checked before anything is written or runs.
   const sweep::Grid grid = sweep::load_grid(o.grid);
   const fs::path dir = fs::absolute(o.out).lexically_normal();
+  const fs::path robian = app::executable_path();
+  sweep::check_backend_paths(o.backend, dir, robian);
   fs::create_directories(dir);
   const DirectoryLock lock(dir);
-  const fs::path robian = app::executable_path();
   sweep::write_sweep(grid, dir, robian, o.backend);
   std::cerr << "robian sweep: " << grid.points.size() << " points over " << grid.axes.size()
             << (grid.axes.size() == 1 ? " axis in " : " axes in ") << dir.string() << "\n";
   if (slurm) {
     o.slurm.dry_run = o.dry_run;
     const int status = sweep::run_slurm(grid, dir, robian, o.slurm);
-    if (o.slurm.wait && !o.dry_run) {
+    if (o.slurm.wait && !o.dry_run && status != 130) {
       const int collected = report_collected(dir);
       return status != 0 ? status : collected;
     }
@@ -168,8 +173,9 @@ Runner add_sweep_command(CLI::App& app) {
   point->add_option("ID", o->point_ids, "the points' ids (their directories under DIR/runs), run in turn");
   point
       ->add_option("--task", o->task,
-                   "the point on this line of DIR/slurm/tasks.txt, from 0 (a Slurm array index)")
+                   "the point on this line of the tasks file, from 0 (a Slurm array index)")
       ->check(CLI::Range(0L, 100000L));
+  point->add_option("--tasks", o->tasks, "with --task: the tasks file (default DIR/slurm/tasks-1.txt)");
 
   return [sweep, collect, point, o]() -> int {
     if (!sweep->parsed()) return -1;
@@ -180,7 +186,12 @@ Runner add_sweep_command(CLI::App& app) {
         return 2;
       }
       const fs::path dir = fs::absolute(o->point_dir).lexically_normal();
-      return o->task ? sweep::run_task(dir, *o->task) : sweep::run_points(dir, o->point_ids);
+      if (!o->tasks.empty() && !o->task) {
+        std::cerr << "robian sweep point: --tasks goes with --task N\n";
+        return 2;
+      }
+      const fs::path tasks = o->tasks.empty() ? dir / "slurm" / "tasks-1.txt" : fs::path(o->tasks);
+      return o->task ? sweep::run_task(dir, tasks, *o->task) : sweep::run_points(dir, o->point_ids);
     }
     if (o->grid.empty() || o->out.empty()) {
       std::cerr << "robian sweep: --grid GRID.json and --out DIR are required (or: sweep collect DIR)\n";

@@ -87,7 +87,7 @@ class GridReader {
       if (spec.size() > kMaxAxisValues) fail(where, cat(spec.size(), " values: at most ", kMaxAxisValues));
       out.assign(spec.begin(), spec.end());
     } else if (spec.is_object()) {
-      out = range(where, spec);
+      out = range(where, spec, whole);
     } else {
       fail(where, cat(spec.dump(),
                       ": expected a list of values or a range {\"from\", \"to\", \"step\" or \"count\"}"));
@@ -107,7 +107,7 @@ class GridReader {
   }
 
  private:
-  std::vector<Json> range(const std::string& where, const Json& spec) const {
+  std::vector<Json> range(const std::string& where, const Json& spec, bool whole) const {
     r_.only_keys(spec, where, {"from", "to", "step", "count", "scale"});
     const double from = r_.number(spec, where, "from", -1e300, 1e300);
     const double to = r_.number(spec, where, "to", -1e300, 1e300);
@@ -117,10 +117,19 @@ class GridReader {
     if (spec.contains("step")) {
       if (spec.contains("scale")) fail(where + ".scale", "goes with count, not step");
       const double step = r_.number(spec, where, "step", 0.0, 1e300, true);
-      const double n = std::floor((to - from) / step * (1 + 1e-12)) + 1;
+      // The last value counts when it is within rounding of `to` (0.1 to 0.3 by 0.1 is 3 values).
+      const double q = (to - from) / step;
+      const double n = std::floor(q + 1e-9 * std::max(1.0, std::abs(q))) + 1;
       if (!(n <= static_cast<double>(kMaxAxisValues)))
         fail(where,
              cat("from ", from, " to ", to, " by ", step, " is ", n, " values: at most ", kMaxAxisValues));
+      if (whole && from == std::floor(from) && step == std::floor(step) &&
+          std::abs(to) < 9007199254740992.0) {
+        std::vector<Json> out;  // whole numbers counted as such: no rounding of large seeds
+        for (std::int64_t i = 0; i < static_cast<std::int64_t>(n); ++i)
+          out.push_back(static_cast<std::int64_t>(from) + i * static_cast<std::int64_t>(step));
+        return out;
+      }
       for (int i = 0; i < static_cast<int>(n); ++i) grid.push_back(from + i * step);
     } else {
       const auto count = r_.integer(spec, where, "count", 1, kMaxAxisValues);
@@ -133,8 +142,13 @@ class GridReader {
         grid.push_back(scale == "log" ? from * std::pow(to / from, f) : from + f * (to - from));
       }
     }
+    // As printed with 12 significant digits (0.3, not 0.30000000000000004) when that is the same
+    // number to 1e-9 of it; else as computed.
     std::vector<Json> out;
-    for (double v : grid) out.push_back(std::stod(cat(v)));  // 12 significant digits, as printed
+    for (double v : grid) {
+      const double printed = std::strtod(cat(v).c_str(), nullptr);
+      out.push_back(std::isfinite(printed) && std::abs(printed - v) <= 1e-9 * std::abs(v) ? printed : v);
+    }
     return out;
   }
 
@@ -337,6 +351,7 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path, std::si
     }
     char id[17];
     std::snprintf(id, sizeof id, "%016llx", static_cast<unsigned long long>(fnv1a(identity.dump())));
+    id[0] = 'p';  // a letter first: never read as a number
     point.id = std::string(id, 12);
     if (const auto [it, fresh] = ids.try_emplace(point.id, n); !fresh)
       g.fail("axes", cat(describe(), " runs the same experiment as point ", it->second + 1, " of the grid"));

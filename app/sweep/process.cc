@@ -73,16 +73,18 @@ int wait_passing_signals(pid_t pid, const std::function<void()>& tick) {
   bool passed = false;
   for (;;) {
     int raw = 0;
-    const pid_t r = tick ? waitpid(pid, &raw, WNOHANG) : waitpid(pid, &raw, 0);
+    // Polled, never blocking: a stop signal that came just before a blocking wait would not be
+    // passed on until the child ended by itself.
+    const pid_t r = waitpid(pid, &raw, WNOHANG);
     if (r == pid) return WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
     if (r < 0 && errno != EINTR) return 127;
     if (const int sig = g_signal.load(); sig != 0 && !passed) {
       kill(pid, sig);
       passed = true;
     }
-    if (tick) {
-      tick();
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (r == 0) {
+      if (tick) tick();
+      std::this_thread::sleep_for(std::chrono::milliseconds(tick ? 50 : 5));
     }
   }
 }

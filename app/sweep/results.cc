@@ -1,6 +1,7 @@
 #include "app/sweep/results.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -90,6 +91,21 @@ std::string stat_text(const Stat& s) {
   return text;
 }
 
+// A finite number, or nothing (an empty cell, "true", text a damaged report put there).
+std::optional<double> parse_number(const std::string& text) {
+  if (text.empty()) return std::nullopt;
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end != text.c_str() + text.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+// A table cell of summary.md: a | would end the cell.
+std::string md_cell(std::string text) {
+  for (std::size_t at = 0; (at = text.find('|', at)) != std::string::npos; at += 2) text.insert(at, 1, '\\');
+  return text;
+}
+
 std::string python() {
   if (const char* p = std::getenv("ROBIAN_PYTHON"); p && *p) return p;
   std::error_code ec;
@@ -119,20 +135,32 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
       !record.contains("points") || !record["points"].is_array() || !record.contains("axes") ||
       !record["axes"].is_array())
     throw FileError(record_path, "not a sweep record (written by robian sweep)");
-  std::vector<std::string> axes, fixed;  // fixed: the axes with a single value
-  for (const auto& axis : record["axes"]) {
-    axes.push_back(axis.at("name").get<std::string>());
-    if (axis.at("values").size() == 1)
-      fixed.push_back(axes.back() + " = " + axis["values"][0].get<std::string>());
+  std::vector<std::string> axes, fixed;              // fixed: the axes with a single value
+  std::vector<std::pair<std::string, Json>> points;  // id, settings
+  try {
+    for (const auto& axis : record["axes"]) {
+      axes.push_back(axis.at("name").get<std::string>());
+      if (axis.at("values").size() == 1)
+        fixed.push_back(axes.back() + " = " + axis["values"][0].get<std::string>());
+    }
+    for (const auto& p : record["points"]) {
+      const std::string id = p.at("id").get<std::string>();
+      if (id.empty() || id.find_first_of("/\\.") != std::string::npos)
+        throw std::invalid_argument(cat("\"", id, "\" is not a point id"));
+      points.emplace_back(id, p.at("settings"));
+      for (const auto& axis : axes) (void)points.back().second.at(axis).get<std::string>();
+    }
+  } catch (const std::exception& e) {
+    throw FileError(record_path, cat("not a sweep record as robian sweep writes it (", e.what(), ")"));
   }
 
   Collected out;
   std::vector<Row> rows;
   std::vector<std::string> modes_seen;
-  for (const auto& p : record["points"]) {
+  for (const auto& [id, settings] : points) {
     Row row;
-    row.id = p.at("id").get<std::string>();
-    for (const auto& axis : axes) row.settings.push_back(p.at("settings").value(axis, std::string()));
+    row.id = id;
+    for (const auto& axis : axes) row.settings.push_back(settings.at(axis).get<std::string>());
     row.status = read_point_status(dir, row.id);
     try {
       const Json experiment = parse_json(read_text_file(dir / "runs" / row.id / "experiment.json"));
@@ -150,7 +178,7 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
     ++out.points;
     if (row.status.state == PointState::kOk)
       ++out.ok;
-    else if (row.status.state == PointState::kFailed || row.status.state == PointState::kInterrupted)
+    else if (row.status.state == PointState::kFailed)
       ++out.failed;
     else
       ++out.unfinished;
@@ -278,14 +306,14 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
     auto column = [&](const std::string& c) {
       std::vector<double> v;
       for (const Row* row : group.second)
-        if (row->report && row->cells.count(c) && !row->cells.at(c).empty())
-          v.push_back(std::stod(row->cells.at(c)));
+        if (row->report && row->cells.count(c))
+          if (const auto x = parse_number(row->cells.at(c))) v.push_back(*x);
       return stat_text(stats(v));
     };
     std::size_t ok = 0;
     for (const Row* row : members) ok += row->report ? 1 : 0;
     md << "|";
-    for (const auto& k : key) md << " " << k << " |";
+    for (const auto& k : key) md << " " << md_cell(k) << " |";
     md << " " << ok << "/" << members.size() << " |";
     for (const char* c :
          {"learned_reduction_x", "learned_reduction_y", "learned_reduction_z", "reflex_reduction_x",
@@ -296,14 +324,12 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
   if (out.failed > 0) {
     md << "\n## Failed points\n\n| point | settings | exit status | message |\n|---|---|---|---|\n";
     for (const auto& row : rows) {
-      if (row.status.state != PointState::kFailed && row.status.state != PointState::kInterrupted) continue;
+      if (row.status.state != PointState::kFailed) continue;
       std::string settings;
       for (std::size_t a = 0; a < axes.size(); ++a)
         settings += (a ? ", " : "") + axes[a] + " = " + row.settings[a];
-      std::string message = row.status.message;
-      std::replace(message.begin(), message.end(), '|', '/');
-      md << "| " << row.id << " | " << settings << " | " << row.status.exit_status << " | " << message
-         << " |\n";
+      md << "| " << row.id << " | " << md_cell(settings) << " | " << row.status.exit_status << " | "
+         << md_cell(row.status.message) << " |\n";
     }
   }
   write_file_atomically(dir / "summary.md", md.str());

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -77,9 +78,10 @@ void write_if_changed(const fs::path& path, const std::string& text) {
 struct Counts {
   std::size_t ok = 0, failed = 0, running = 0, pending = 0;
 };
-Counts count(const Grid& grid, const fs::path& dir) {
+// From the status files alone when `check_reports` is false (the progress bar, every 500 ms).
+Counts count(const Grid& grid, const fs::path& dir, bool check_reports = true) {
   Counts c;
-  for (const auto& point : grid.points) switch (read_point_status(dir, point.id).state) {
+  for (const auto& point : grid.points) switch (read_point_status(dir, point.id, check_reports).state) {
       case PointState::kOk:
         ++c.ok;
         break;
@@ -101,6 +103,33 @@ std::string duration_text(double s) {
   return cat(static_cast<int>(s / 3600), " h ", static_cast<int>(s / 60) % 60, " min");
 }
 
+// The Slurm jobs this sweep submitted, oldest first (DIR/slurm/jobs.txt).
+std::vector<std::string> slurm_jobs(const fs::path& dir) {
+  std::vector<std::string> jobs;
+  const fs::path file = dir / "slurm" / "jobs.txt";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return jobs;
+  std::istringstream in(read_text_file(file));
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) jobs.push_back(line);
+  return jobs;
+}
+
+// The newest of them if squeue still lists it (queued or running); nothing without squeue.
+std::optional<std::string> queued_job(const fs::path& dir) {
+  const auto jobs = slurm_jobs(dir);
+  if (jobs.empty()) return std::nullopt;
+  const fs::path answer = dir / "slurm" / "squeue.out";
+  try {
+    const int status =
+        wait_passing_signals(spawn({"squeue", "-h", "-o", "%i", "-j", jobs.back()}, answer, answer));
+    if (status == 0 && !last_line(answer).empty()) return jobs.back();
+  } catch (const std::exception&) {
+    // no squeue on this machine: no Slurm job can be running from here
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 const char* to_string(PointState s) {
@@ -120,7 +149,7 @@ const char* to_string(PointState s) {
 }
 
 void write_file_atomically(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
+  const fs::path tmp = cat(path.string(), ".tmp.", getpid());  // two writers never share one
   bool written = false;
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
@@ -135,7 +164,7 @@ void write_file_atomically(const fs::path& path, const std::string& text) {
   fs::rename(tmp, path);
 }
 
-PointStatus read_point_status(const fs::path& dir, const std::string& id) {
+PointStatus read_point_status(const fs::path& dir, const std::string& id, bool check_report) {
   PointStatus s;
   const fs::path at = point_dir(dir, id);
   std::error_code ec;
@@ -150,7 +179,8 @@ PointStatus read_point_status(const fs::path& dir, const std::string& id) {
     if (state == "running") s.state = PointState::kRunning;
     if (state == "failed") s.state = PointState::kFailed;
     if (state == "interrupted") s.state = PointState::kInterrupted;
-    if (state == "ok") {
+    if (state == "ok" && !check_report) s.state = PointState::kOk;
+    if (state == "ok" && check_report) {
       // Whole and ours: the report is written last by robian run, through a rename.
       const Json report = read_json(at / "report.json");
       s.state = report.value("format", "") == "robian-report" ? PointState::kOk : PointState::kPending;
@@ -205,13 +235,32 @@ std::vector<std::string> pending_points(const Grid& grid, const fs::path& dir) {
 
 namespace {
 
+// The point's command, from its point.json; throws FileError naming the file.
+std::vector<std::string> point_command(const fs::path& file) {
+  try {
+    const Json point = read_json(file);
+    if (!point.is_object() || point.value("format", "") != "robian-sweep-point")
+      throw FileError(file, "not a robian-sweep-point file");
+    const auto command = point.at("point").at("command").get<std::vector<std::string>>();
+    if (command.empty()) throw FileError(file, "point.command: empty");
+    return command;
+  } catch (const FileError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw FileError(file, cat("not a valid point file (", e.what(), ")"));
+  }
+}
+
 int run_one(const fs::path& dir, const std::string& id) {
   const fs::path at = point_dir(dir, id);
-  const Json point = read_json(at / "point.json");
-  if (point.value("format", "") != "robian-sweep-point")
-    throw FileError(at / "point.json", "not a robian-sweep-point file");
-  const auto command = point.at("point").at("command").get<std::vector<std::string>>();
-  if (command.empty()) throw FileError(at / "point.json", "point.command: empty");
+  std::vector<std::string> command;
+  std::string problem;
+  try {
+    command = point_command(at / "point.json");
+  } catch (const std::exception& e) {
+    problem = e.what();  // recorded as the point's failure; the batch goes on
+  }
+  if (!problem.empty() && !fs::is_directory(at)) throw std::invalid_argument(problem);
   Json status{{"format", "robian-sweep-status"},
               {"version", 1},
               {"id", id},
@@ -221,16 +270,16 @@ int run_one(const fs::path& dir, const std::string& id) {
               {"started", iso_time()}};
   write_file_atomically(at / "status.json", status.dump(2) + "\n");
   const auto start = Clock::now();
-  int exit_status = 127;
-  std::string message;
-  try {
-    const pid_t pid = spawn(command, at / "stdout.txt", at / "stderr.txt");
-    exit_status = wait_passing_signals(pid);
-    if (exit_status != 0) message = last_line(at / "stderr.txt");
-    if (exit_status > 128 && message.empty()) message = cat("killed by signal ", exit_status - 128);
-  } catch (const std::exception& e) {
-    message = e.what();
-  }
+  int exit_status = problem.empty() ? 127 : 1;
+  std::string message = problem;
+  if (problem.empty()) try {
+      const pid_t pid = spawn(command, at / "stdout.txt", at / "stderr.txt");
+      exit_status = wait_passing_signals(pid);
+      if (exit_status != 0) message = last_line(at / "stderr.txt");
+      if (exit_status > 128 && message.empty()) message = cat("killed by signal ", exit_status - 128);
+    } catch (const std::exception& e) {
+      message = e.what();
+    }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
   const bool interrupted = stop_signal() != 0 || exit_status == 130;
   status["state"] = exit_status == 0 ? "ok" : interrupted ? "interrupted" : "failed";
@@ -247,8 +296,8 @@ int run_one(const fs::path& dir, const std::string& id) {
 
 int run_points(const fs::path& dir, const std::vector<std::string>& ids) {
   for (const auto& id : ids)
-    if (id.empty() || id.size() > 64 || id.find_first_not_of("0123456789abcdef") != std::string::npos)
-      throw std::invalid_argument(cat("point ", id, ": not a point id (12 hexadecimal digits)"));
+    if (id.size() != 12 || id[0] != 'p' || id.find_first_not_of("0123456789abcdef", 1) != std::string::npos)
+      throw std::invalid_argument(cat("point ", id, ": not a point id (p and 11 hexadecimal digits)"));
   catch_stop_signals();
   int worst = 0;
   for (const auto& id : ids) {
@@ -258,16 +307,38 @@ int run_points(const fs::path& dir, const std::vector<std::string>& ids) {
   return stop_signal() != 0 ? 130 : worst;
 }
 
-int run_task(const fs::path& dir, long task) {
-  const fs::path tasks = dir / "slurm" / "tasks.txt";
+int run_task(const fs::path& dir, const fs::path& tasks, long task) {
   std::istringstream in(read_text_file(tasks));
   std::string id;
   for (long i = 0; i <= task && std::getline(in, id);) ++i;
+  if (!id.empty() && id.back() == '\r') id.pop_back();
   if (task < 0 || !in) throw FileError(tasks, cat("task ", task, ": there is no such line"));
   return run_points(dir, {id});
 }
 
+void check_backend_paths(const std::string& backend, const fs::path& dir, const fs::path& robian) {
+  if (backend == "local") {
+    for (const auto& path : {dir, robian})
+      if (path.string().find('{') != std::string::npos)
+        throw std::invalid_argument(cat(path.string(),
+                                        ": a path with '{' in it, which GNU parallel would take for a "
+                                        "replacement string; use another directory"));
+  } else {
+    // Slurm reads DIR in #SBATCH lines, which it splits at blanks and where it expands %.
+    for (const auto& path : {dir, robian})
+      if (path.string().find_first_not_of(
+              "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789/._-+=@,:~") !=
+          std::string::npos)
+        throw std::invalid_argument(cat(path.string(),
+                                        ": Slurm's #SBATCH lines cannot hold this path (a blank, %, a "
+                                        "quote or another special character); use a plain one"));
+  }
+}
+
 int run_local(const Grid& grid, const fs::path& dir, const fs::path& robian, const LocalOptions& options) {
+  if (const auto queued = queued_job(dir))
+    throw std::runtime_error(cat("Slurm job ", *queued, " of this sweep is still in the queue (squeue -j ",
+                                 *queued, "): its points would run twice"));
   const auto pending = pending_points(grid, dir);
   const std::size_t total = grid.points.size();
   if (pending.empty()) {
@@ -281,8 +352,11 @@ int run_local(const Grid& grid, const fs::path& dir, const fs::path& robian, con
   // j + jobs, ...) so that slow and fast settings mix and the slots finish together.
   const std::size_t slots = options.jobs > 0 ? static_cast<std::size_t>(options.jobs)
                                              : std::max(1u, std::thread::hardware_concurrency());
+  // Over ssh hosts the slots are unknown here: a point per job.
   const std::size_t batch = options.batch > 0 ? static_cast<std::size_t>(options.batch)
-                                              : std::clamp<std::size_t>(pending.size() / (2 * slots), 1, 64);
+                            : !options.sshloginfile.empty()
+                                ? 1
+                                : std::clamp<std::size_t>(pending.size() / (2 * slots), 1, 64);
   const std::size_t jobs = (pending.size() + batch - 1) / batch;
   std::string list;
   for (std::size_t j = 0; j < jobs; ++j) {
@@ -318,7 +392,7 @@ int run_local(const Grid& grid, const fs::path& dir, const fs::path& robian, con
   auto draw = [&] {
     if (!bar || Clock::now() - last_draw < std::chrono::milliseconds(500)) return;
     last_draw = Clock::now();
-    const Counts c = count(grid, dir);
+    const Counts c = count(grid, dir, false);
     const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     const std::size_t finished_now = c.ok + c.failed - std::min(c.ok + c.failed, done_before);
     const std::size_t left = total - c.ok - c.failed;
@@ -367,9 +441,17 @@ int run_slurm(const Grid& grid, const fs::path& dir, const fs::path& robian, con
     return 0;
   }
   fs::create_directories(dir / "slurm");
+  // A queued array reads its own tasks file: a second submission must not change the points of the
+  // first. So each has its own, and none is made while the last one is still in the queue.
+  const std::vector<std::string> jobs = slurm_jobs(dir);
+  if (!options.dry_run)
+    if (const auto queued = queued_job(dir))
+      throw std::runtime_error(cat("Slurm job ", *queued, " of this sweep is still in the queue (squeue -j ",
+                                   *queued, "); wait for it, or scancel it, before submitting again"));
+  const fs::path tasks = dir / "slurm" / cat("tasks-", jobs.size() + 1, ".txt");
   std::string list;
   for (const auto& id : pending) list += id + "\n";
-  write_file_atomically(dir / "slurm" / "tasks.txt", list);
+  write_file_atomically(tasks, list);
   std::ostringstream script;
   script << "#!/bin/sh\n"
          << "# robian sweep: one Slurm array task per point still to run (" << pending.size() << " of "
@@ -385,8 +467,8 @@ int run_slurm(const Grid& grid, const fs::path& dir, const fs::path& robian, con
   if (!options.time.empty()) script << "#SBATCH --time=" << options.time << "\n";
   if (!options.mem.empty()) script << "#SBATCH --mem=" << options.mem << "\n";
   for (const auto& arg : options.sbatch_args) script << "#SBATCH " << arg << "\n";
-  script << "exec " << quote_sh(robian.string()) << " sweep point " << quote_sh(dir.string())
-         << " --task \"$SLURM_ARRAY_TASK_ID\"\n";
+  script << "exec " << quote_sh(robian.string()) << " sweep point " << quote_sh(dir.string()) << " --tasks "
+         << quote_sh(tasks.string()) << " --task \"$SLURM_ARRAY_TASK_ID\"\n";
   const fs::path sbatch = dir / "sweep.sbatch";
   write_file_atomically(sbatch, script.str());
   fs::permissions(sbatch, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
@@ -402,8 +484,17 @@ int run_slurm(const Grid& grid, const fs::path& dir, const fs::path& robian, con
   catch_stop_signals();
   const int status = wait_passing_signals(spawn(argv, answer, {}));
   restore_stop_signals();
+  if (stop_signal() != 0) {
+    std::cerr << "robian sweep: stopped while waiting for the array; it goes on in Slurm's queue\n";
+    return 130;
+  }
   std::string job = last_line(answer);
   if (job.empty() && status != 0) throw std::runtime_error(cat("sbatch failed (exit status ", status, ")"));
+  if (const auto semicolon = job.find(';'); semicolon != std::string::npos)
+    job.resize(semicolon);  // ;cluster
+  std::string record;
+  for (const auto& j : jobs) record += j + "\n";
+  write_file_atomically(dir / "slurm" / "jobs.txt", record + job + "\n");
   std::cout << "submitted " << pending.size() << " array tasks as Slurm job " << job << "\n";
   if (!options.wait) std::cout << "once it is done: robian sweep collect " << dir.string() << "\n";
   return status;

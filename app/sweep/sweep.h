@@ -32,7 +32,9 @@ struct PointStatus {
 
 // Reads DIR/runs/<id>/status.json; a point is kOk only when its report.json is there and whole.
 // A status left "running" by a process that is gone reads as kRunning: only the backends know.
-PointStatus read_point_status(const std::filesystem::path& dir, const std::string& id);
+// With check_report false, "ok" is taken from status.json alone (cheap: for progress counts).
+PointStatus read_point_status(const std::filesystem::path& dir, const std::string& id,
+                              bool check_report = true);
 
 // Writes DIR/sweep.json and each point's experiment.json and point.json (each through a temporary
 // file and a rename). `robian` is the executable the points run; `backend` is recorded.
@@ -47,8 +49,8 @@ std::vector<std::string> pending_points(const Grid& grid, const std::filesystem:
 // Several in turn (a batch); after a stop signal the rest stay pending. Returns 130 when stopped,
 // else the last non-zero exit status, else 0.
 int run_points(const std::filesystem::path& dir, const std::vector<std::string>& ids);
-// The same for line `task` (from 0) of DIR/slurm/tasks.txt: a Slurm array task's index.
-int run_task(const std::filesystem::path& dir, long task);
+// The same for line `task` (from 0) of a tasks file (DIR/slurm/tasks-N.txt): a Slurm array index.
+int run_task(const std::filesystem::path& dir, const std::filesystem::path& tasks, long task);
 
 struct LocalOptions {
   int jobs = 0;                  // 0: GNU parallel's default (one per core)
@@ -66,6 +68,11 @@ struct SlurmOptions {
   bool dry_run = false;                  // write DIR/sweep.sbatch only
   bool wait = false;                     // sbatch --wait: return when the array is done
 };
+
+// Refuses a DIR or robian path the backend would misread (a '{' for GNU parallel, a blank or % in
+// an #SBATCH line), naming it; run_local and run_slurm assume it passed.
+void check_backend_paths(const std::string& backend, const std::filesystem::path& dir,
+                         const std::filesystem::path& robian);
 
 // Runs the pending points through GNU parallel; returns 0 when every point of the grid is kOk,
 // 1 when some failed, 130 when stopped by SIGINT or SIGTERM (the running points stop cleanly and

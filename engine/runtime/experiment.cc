@@ -1,5 +1,7 @@
 #include "engine/runtime/experiment.h"
 
+#include "engine/runtime/clocked_plant.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -83,6 +85,13 @@ struct ControllerRun {
     plan.seconds = seconds;
     plan.pushes = pushes;
     plan.learn = learn;
+    // In real time a simulated torso runs on its own clock and applies the pushes itself.
+    if (auto* clocked = dynamic_cast<ClockedPlant*>(&plant); clocked && realtime) {
+      clocked->set_disturbance(
+          [pushes](double t) { return pushes ? pushes->force_at(t) : std::array<double, 3>{}; });
+      plan.clocked_plant = clocked;
+      plan.pushes = nullptr;
+    }
     plan.on_measurement = [&](const Measurement& m, const std::array<double, 3>&) {
       stats.add(m);
       if (curve && m.time >= next_window - 1e-9) {
@@ -116,24 +125,30 @@ struct ControllerRun {
   }
 };
 
-// The plant of a learned-controller run: a fresh ODE torso each time, or the options' (a board
-// over the link), made once and kept for every stage: a board has one session, and its torso
-// is the robot's, never fresh.
+// The plant of a learned-controller run: a fresh ODE torso each time (in real time on its own
+// clock, as the robot would be), or the options' (a board over the link), made once and kept for
+// every stage: a board has one session, and its torso is the robot's, never fresh.
 class PlantSource {
  public:
-  PlantSource(const ExperimentConfig& c, const ExperimentOptions& o) : config_(c), options_(o) {}
+  PlantSource(const ExperimentConfig& c, const ExperimentOptions& o, bool realtime)
+      : config_(c), options_(o), realtime_(realtime) {}
   Plant& next() {
     if (options_.plant_factory) {
       if (!link_) link_ = options_.plant_factory();
       return *link_;
     }
-    torso_ = std::make_unique<OdeTorso>(experiment_torso(config_));
+    auto torso = std::make_unique<OdeTorso>(experiment_torso(config_));
+    if (realtime_)
+      torso_ = std::make_unique<ClockedPlant>(std::move(torso));
+    else
+      torso_ = std::move(torso);
     return *torso_;
   }
 
  private:
   const ExperimentConfig& config_;
   const ExperimentOptions& options_;
+  bool realtime_;
   std::unique_ptr<Plant> link_, torso_;
 };
 
@@ -166,7 +181,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   const double weight = c.torso.total_mass() * c.torso.gravity;
   const std::string suffix = mode == ErrorMode::kPaper ? "" : cat(" (", to_string(mode), ")");
 
-  PlantSource plants(c, options);
+  PlantSource plants(c, options, realtime);
   Parameters network;
   if (options.steer_network) {
     network = *options.steer_network;

@@ -33,14 +33,16 @@ struct Tick {
   const Schedule& schedule;
   const RunPlan& plan;
   Command command;
+  const ClockedPlant* clocked = nullptr;  // real time with the plant on its own thread
 
   // Measure, and P if due; P's event is filled in.
   bool run(long k, double release, TaskEvent* p_event, double (*clock)()) {
     const Measurement m = plant.measure();
-    const std::array<double, 3> external = plan.disturbance ? plan.disturbance(m.time)
-                                           : plan.pushes    ? plan.pushes->force_at(m.time)
-                                                            : std::array<double, 3>{};
-    plant.set_external_force({ExternalForce::Body::kTrunk, external});
+    const std::array<double, 3> external = clocked            ? clocked->applied_push()
+                                           : plan.disturbance ? plan.disturbance(m.time)
+                                           : plan.pushes      ? plan.pushes->force_at(m.time)
+                                                              : std::array<double, 3>{};
+    if (!clocked) plant.set_external_force({ExternalForce::Body::kTrunk, external});
     controller.measure(m);
     if (plan.on_measurement) plan.on_measurement(m, external);
     const bool due = k % schedule.sensor_per_propagation == 0;
@@ -220,7 +222,7 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
     go.wait(false,
             std::memory_order_acquire);  // blocks: a spinning SCHED_FIFO thread would starve the caller
     const unsigned float_mode = enable_flush_to_zero();
-    Tick tick{plant, controller, schedule, plan, Command{}};
+    Tick tick{plant, controller, schedule, plan, Command{}, plan.clocked_plant};
     for (long k = 0; k < ticks && !stop.load(std::memory_order_relaxed); ++k) {
       const double release = t0 + static_cast<double>(k) * sensor;
       sleep_until(release);
@@ -235,6 +237,21 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
     stop.store(true, std::memory_order_release);
     restore_float_mode(float_mode);
   });
+  // The plant's own clock: step j half a sensor period after the propagation thread's release j, so
+  // that release k finds the measurement of plant time k sensor periods (after k steps) and its
+  // command is taken by step k, as in lockstep. Exactly `ticks` steps unless the run is stopped.
+  std::atomic<bool> halt{false};
+  std::thread plant_thread;
+  if (plan.clocked_plant)
+    plant_thread = std::thread([&] {
+      go.wait(false, std::memory_order_acquire);
+      const unsigned float_mode = enable_flush_to_zero();
+      for (long j = 0; j < ticks && !halt.load(std::memory_order_relaxed); ++j) {
+        sleep_until(t0 + (static_cast<double>(j) + 0.5) * sensor);
+        plan.clocked_plant->step();
+      }
+      restore_float_mode(float_mode);
+    });
   std::thread learner([&] {
     go.wait(false,
             std::memory_order_acquire);  // blocks: a spinning SCHED_FIFO thread would starve the caller
@@ -256,6 +273,8 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
   if (plan.realtime_privileges) {
     make_realtime(propagation, 80, cpus >= 2 ? cpus - 1 : -1, result.warnings, "propagation");
     make_realtime(learner, 70, cpus >= 2 ? 0 : -1, result.warnings, "learning");
+    if (plant_thread.joinable())
+      make_realtime(plant_thread, 85, cpus >= 2 ? 0 : -1, result.warnings, "plant");
   }
 
   t0 = monotonic_s() + 0.01;
@@ -267,11 +286,13 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
     const double at = static_cast<double>(reached.load(std::memory_order_relaxed)) * sensor;
     if (plan.observer && !stop.load(std::memory_order_acquire) && !plan.observer(at)) {
       result.stopped_early = true;
+      halt.store(true, std::memory_order_relaxed);
       stop.store(true, std::memory_order_release);
     }
   }
   propagation.join();
   learner.join();
+  if (plant_thread.joinable()) plant_thread.join();
   result.simulated_s = static_cast<double>(reached.load()) * sensor;
   result.wall_s = monotonic_s() - wall_start;
   return result;

@@ -7,7 +7,10 @@
 //                  propagation thread (Measure every sensor period, P every propagation
 //                  period) and the learning thread (A-D every learning period). SCHED_FIFO,
 //                  memory locking and CPU pinning when permitted, a warning in the result
-//                  otherwise. The propagation thread never waits on the learner.
+//                  otherwise. The propagation thread never waits on the learner. With a
+//                  ClockedPlant (a simulated torso), a third thread steps the plant on its own
+//                  clock, half a sensor period after each propagation release, and applies its
+//                  pushes, as the robot's board does; the propagation thread only reads it.
 //
 // Both write a TaskEvent for every task instance and call the observer from a thread that is
 // neither of the two (lockstep: between periods, on its only thread), which is where
@@ -20,6 +23,7 @@
 #include <vector>
 
 #include "engine/runtime/balance_controller.h"
+#include "engine/runtime/clocked_plant.h"
 #include "engine/runtime/lockfree.h"
 #include "engine/runtime/telemetry.h"
 #include "plant/plant.h"
@@ -59,6 +63,11 @@ struct RunPlan {
   // Real time only: ask for SCHED_FIFO, CPU pinning and locked memory (off under sanitizers,
   // whose shadow memory cannot be locked).
   bool realtime_privileges = true;
+  // Real time only: the plant (the one run_realtime is given) steps on its own thread and applies
+  // its own disturbance; `pushes` and `disturbance` are then not used, and the external force a
+  // measurement is recorded with is the plant's (ClockedPlant::applied_push). Lockstep runs
+  // ignore it and step the plant on their only thread as always.
+  ClockedPlant* clocked_plant = nullptr;
 };
 
 struct RunResult {

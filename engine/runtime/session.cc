@@ -18,10 +18,11 @@ EngineSession::~EngineSession() { pause(); }
 
 void EngineSession::build() {
   const TorsoConfig torso = experiment_torso(config_);
-  // A fresh torso at rest each time; a board (the factory's plant) is connected once and kept:
-  // it cannot be put back at rest from here, and reconnecting could fail on a Stop.
+  // A fresh torso at rest each time, on its own clock as the robot is; a board (the factory's
+  // plant) is connected once and kept: it cannot be put back at rest from here, and reconnecting
+  // could fail on a Stop.
   if (!plant_factory_)
-    plant_ = std::make_unique<OdeTorso>(torso);
+    plant_ = std::make_unique<ClockedPlant>(std::make_unique<OdeTorso>(torso));
   else if (!plant_)
     plant_ = plant_factory_();
   const ControllerConfig k = controller_config(config_, config_.controller.error_mode);
@@ -48,7 +49,7 @@ void EngineSession::start() {
     plan.seconds = 1e7;  // until paused
     plan.learn = true;
     plan.observe_every_s = 0.02;
-    plan.disturbance = [this](double t) {
+    auto disturbance = [this](double t) {
       request_reader_->drain([&](const PushRequest& r) {
         live_.push_now(static_cast<Axis>(r.axis), r.force_N, r.duration_s, t);
       });
@@ -60,6 +61,13 @@ void EngineSession::start() {
       plant_time_.store(t, std::memory_order_relaxed);
       return f;
     };
+    // The simulated torso applies the pushes on its own thread; a board's are its own.
+    if (auto* clocked = dynamic_cast<ClockedPlant*>(plant_.get())) {
+      clocked->set_disturbance(disturbance);
+      plan.clocked_plant = clocked;
+    } else {
+      plan.disturbance = disturbance;
+    }
     plan.observer = [this](double) { return !stop_requested_.load(std::memory_order_acquire); };
     const RunResult r = run_realtime(*plant_, *controller_, config_.schedule, plan, *streams_);
     std::lock_guard w(warnings_mutex_);

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "engine/runtime/balance_controller.h"
+#include "engine/runtime/clocked_plant.h"
 #include "engine/runtime/experiment.h"
 #include "engine/runtime/lockfree.h"
 #include "engine/runtime/schedulers.h"
@@ -29,8 +30,8 @@ namespace robian {
 
 class EngineSession {
  public:
-  // The plant is the ODE torso, or what `plant_factory` makes (a board over the link: its
-  // pushes are its own, so push() and the schedule then do nothing).
+  // The plant is the ODE torso on its own clock (a ClockedPlant), or what `plant_factory` makes (a board over
+  // the link: its pushes are its own, so push() and the schedule then do nothing).
   using PlantFactory = std::function<std::unique_ptr<Plant>()>;
   explicit EngineSession(const ExperimentConfig& config, PlantFactory plant_factory = {});
   ~EngineSession();  // stops the threads
@@ -50,8 +51,8 @@ class EngineSession {
   std::uint64_t generation() const { return generation_.load(std::memory_order_acquire); }
   bool running() const { return running_.load(std::memory_order_acquire); }
 
-  // A push on the trunk now, for `duration_s`: queued here, applied by the propagation thread
-  // at its next sensor period. False (nothing queued) for a non-finite or non-positive value.
+  // A push on the trunk now, for `duration_s`: queued here, applied by the torso's thread at its
+  // next step. False (nothing queued) for a non-finite or non-positive value.
   bool push(Axis axis, double force_N, double duration_s);
   // The experiment's push schedule (repeating) on or off.
   void set_scheduled_pushes(bool on) { scheduled_on_.store(on, std::memory_order_relaxed); }
@@ -62,7 +63,7 @@ class EngineSession {
   const BalanceController& controller() const { return *controller_; }
   EngineStreams& streams() { return *streams_; }
 
-  // The plant's clock as the propagation thread last left it (s), and the run's warnings.
+  // The plant's clock as its thread last left it (s), and the run's warnings.
   double plant_time() const { return plant_time_.load(std::memory_order_relaxed); }
   std::vector<std::string> warnings() const;
 

@@ -79,6 +79,18 @@ TEST_F(SweepGrid, RangesByStepAndByCountOnLinearAndLogScales) {
   EXPECT_EQ(g.points.size(), 27u);
 }
 
+TEST_F(SweepGrid, RangesKeepTheirEndsAndWholeNumbersExactly) {
+  const Grid g = load_grid(write(R"({"learning.clip_norm": {"from": 0.1, "to": 0.3, "step": 0.1},
+      "stages.stand_s": {"from": 99999.1, "to": 99999.4, "step": 0.1},
+      "seed": {"from": 1234567890123, "to": 1234567890143, "step": 10}})"));
+  ASSERT_EQ(g.axes.size(), 3u);
+  EXPECT_EQ(g.axes[0].labels, (std::vector<std::string>{"0.1", "0.2", "0.3"}));
+  EXPECT_EQ(g.axes[1].labels.size(), 4u) << "the last value is within rounding of `to`";
+  EXPECT_EQ(g.axes[2].labels, (std::vector<std::string>{"1234567890123", "1234567890133", "1234567890143"}));
+  EXPECT_EQ(g.points[0].experiment["seed"].get<std::int64_t>(), 1234567890123);
+  EXPECT_EQ(g.points[0].id[0], 'p');  // ids never read as numbers
+}
+
 TEST_F(SweepGrid, ScenarioInitAndErrorModeAxes) {
   const std::string res = ROBIAN_RESOURCES;
   const Grid g = load_grid(write(R"({"error_mode": ["paper", "sensitivity"],

@@ -139,16 +139,31 @@ PATH=/nonexistent "$robian" sweep --grid "$grid" --out "$tmp/d" --backend slurm 
 script=$tmp/d/sweep.sbatch
 for line in "#SBATCH --array=0-3%2" "#SBATCH --partition=short" "#SBATCH --time=00:05:00" "#SBATCH --mem=1G" \
   "#SBATCH --account=lab" "#SBATCH --cpus-per-task=1" "#SBATCH --output=$tmp/d/slurm/%A_%a.log" \
-  "sweep point '$tmp/d' --task \"\$SLURM_ARRAY_TASK_ID\""; do
+  "sweep point '$tmp/d' --tasks '$tmp/d/slurm/tasks-1.txt' --task \"\$SLURM_ARRAY_TASK_ID\""; do
   grep -qF -- "$line" "$script" || fail "sweep.sbatch lacks: $line"
 done
-[ "$(wc -l <"$tmp/d/slurm/tasks.txt")" -eq 4 ] || fail "tasks.txt"
+[ "$(wc -l <"$tmp/d/slurm/tasks-1.txt")" -eq 4 ] || fail "tasks-1.txt"
 [ -x "$script" ] || fail "sweep.sbatch is not executable"
 # A task runs the point on its line of tasks.txt, as Slurm would start it.
 "$robian" sweep point "$tmp/d" --task 3 || fail "task 3 exited $?"
 [ "$(count_state "$tmp/d" ok)" -eq 1 ] || fail "task 3 did not run its point"
 "$robian" sweep point "$tmp/d" --task 4 2>"$tmp/err" && fail "task 4 (no such line) exited 0"
-grep -q "tasks.txt: task 4: there is no such line" "$tmp/err" || fail "task 4: $(cat "$tmp/err")"
+grep -q "tasks-1.txt: task 4: there is no such line" "$tmp/err" || fail "task 4: $(cat "$tmp/err")"
+# A damaged point file fails its point, naming the file, and the batch goes on.
+good=$(sed -n 2p "$tmp/d/slurm/tasks-1.txt")
+bad=$(sed -n 1p "$tmp/d/slurm/tasks-1.txt")
+echo '{"format": "robian-sweep-point", "version": 1, "point": {"command": "robian run"}}' >"$tmp/d/runs/$bad/point.json"
+status=0
+"$robian" sweep point "$tmp/d" "$bad" "$good" || status=$?
+[ "$status" -eq 1 ] || fail "a batch with a damaged point exited $status"
+grep -q "point.json: not a valid point file" "$tmp/d/runs/$bad/status.json" || fail "the damaged point's message"
+grep -q '"state": "ok"' "$tmp/d/runs/$good/status.json" || fail "the batch stopped at the damaged point"
+# Paths GNU parallel or Slurm would misread are refused.
+mkdir -p "$tmp/a{}b" "$tmp/a b"
+"$robian" sweep --grid "$grid" --out "$tmp/a{}b/s" 2>"$tmp/err" && fail "a DIR with {} ran"
+grep -q "GNU parallel would take for a replacement string" "$tmp/err" || fail "DIR with {}: $(cat "$tmp/err")"
+"$robian" sweep --grid "$grid" --out "$tmp/a b/s" --backend slurm --dry-run 2>"$tmp/err" && fail "a slurm DIR with a blank ran"
+grep -q "Slurm's #SBATCH lines cannot hold this path" "$tmp/err" || fail "slurm DIR with a blank: $(cat "$tmp/err")"
 
 echo "== the progress bar, on a terminal"
 if command -v script >/dev/null; then

@@ -115,6 +115,24 @@ assert len(slurm) == 4 and (slurm["status"] == "ok").all()
 pandas.testing.assert_frame_equal(slurm, local, check_exact=True)
 PY
 
+echo "== while an array of the sweep is in the queue, nothing else submits or runs its points"
+"$robian" sweep --grid "$grid" --out "$tmp/held" --backend slurm --sbatch-arg=--hold >"$tmp/out" 2>"$tmp/err" ||
+  fail "held submission exited $?: $(cat "$tmp/err")"
+held=$(tail -1 "$tmp/held/slurm/jobs.txt")
+[ -n "$held" ] || fail "no job recorded in slurm/jobs.txt"
+"$robian" sweep --grid "$grid" --out "$tmp/held" --backend slurm >"$tmp/out" 2>"$tmp/err" && fail "a second submission ran"
+grep -q "Slurm job $held of this sweep is still in the queue" "$tmp/err" || fail "second submission: $(cat "$tmp/err")"
+"$robian" sweep --grid "$grid" --out "$tmp/held" >"$tmp/out" 2>"$tmp/err" && fail "a local sweep ran beside the array"
+grep -q "its points would run twice" "$tmp/err" || fail "local beside the array: $(cat "$tmp/err")"
+scancel "$held"
+for _ in $(seq 100); do
+  [ -z "$(squeue -h -j "$held" -o %i 2>/dev/null)" ] && break
+  sleep 0.1
+done
+"$robian" sweep --grid "$grid" --out "$tmp/held" --backend slurm --dry-run >"$tmp/out" 2>"$tmp/err" ||
+  fail "dry run after scancel exited $?"
+[ -f "$tmp/held/slurm/tasks-2.txt" ] || fail "a new submission does not get a tasks file of its own"
+
 echo "== a rerun submits nothing"
 "$robian" sweep --grid "$grid" --out "$tmp/slurm" --backend slurm >"$tmp/out" 2>"$tmp/err" || fail "rerun exited $?"
 grep -q "all 4 points are complete; nothing to submit" "$tmp/err" || fail "rerun: $(cat "$tmp/err")"

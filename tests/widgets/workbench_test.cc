@@ -244,7 +244,7 @@ class WorkbenchTest : public QObject {
     w.plantChooser()->setCurrentIndex(1);
     w.boardAddress()->setText("127.0.0.1:1");  // nobody there
     QVERIFY(!w.applySetup().isEmpty());
-    QVERIFY(dynamic_cast<robian::OdeTorso*>(&w.session().plant()) != nullptr);  // unchanged
+    QVERIFY(dynamic_cast<robian::ClockedPlant*>(&w.session().plant()) != nullptr);  // unchanged: the torso
     w.boardAddress()->setText(QString::fromStdString(board.endpoint().to_string()));
     QCOMPARE(w.applySetup(), QString());
     QVERIFY(dynamic_cast<robian::LinkPlant*>(&w.session().plant()) != nullptr);
