@@ -1,6 +1,8 @@
-// Error injection: the signal e_j that couples the controlled system to the learner
-// (appendix B2: "this calculation depends on the criterion to minimize"). Kept apart from
-// the network so that modes can be swapped and tested alone.
+// Error signals e_j that couple a controlled system to the learner (appendix B2: "this
+// calculation depends on the criterion to minimize"), stand-alone, for tests and tools; and the
+// Axis and Wrench types. The product's error injection (eq. 4 with the period-mean forces, the
+// sensitivity and closed-loop modes) is BalanceController::record_state's
+// (engine/runtime/balance_controller.cc), which does not call these.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,4 +1,5 @@
-// The two reference controllers every learned controller is measured against (issue: plant).
+// Two of the three references every learned controller is measured against (the third, the
+// reflex, is plant/reflex.h):
 //
 //   NeutralController  "none": the masses held at neutral.
 //   OracleController   knows the external pushes in advance and moves the masses as well as
@@ -18,8 +19,10 @@
 // constraints, and certified: each plan carries a lower bound on J from weak duality, and is
 // accepted when it is within the limits (1e-9) and its cost is within 1e-6 (relative) of
 // that bound. Within this discretisation and the episodes' rest-at-neutral boundaries, no
-// plan can do better. The oracle follows its plan through the same position loop as every
-// controller: target = x + v_plan / gain.
+// plan can do better. The oracle follows its plan through the boards' PD position loop, which
+// asks for F = m (w^2 (T - x) - 2 zeta w v): it streams, at the sensor rate and past the
+// boards' command path, the target T = x_plan + (a_plan + 2 zeta w v_plan) / w^2 that asks for
+// the plan's acceleration, with feedback on any drift from it.
 #pragma once
 
 #include <array>

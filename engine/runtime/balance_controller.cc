@@ -220,6 +220,7 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
           ? std::max(1, static_cast<int>(std::lround(config_.guard_window_s / config_.spec.dt)))
           : 0;
   read_buffer_.assign(states_.words(), 0);
+  record_values_.assign(static_cast<std::size_t>(n_ + d_ + o_), 0.0);
 
   if (config_.error_mode == ErrorMode::kSensitivity) {
     sensitivity_ = loop_sensitivity(config_);
@@ -387,9 +388,13 @@ void BalanceController::take_stored_states() {
       counters_.history_gaps.fetch_add(1, std::memory_order_relaxed);
     }
     last_seq_ = step;
-    const Eigen::Map<const Eigen::VectorXd> y_prev(reinterpret_cast<const double*>(r + 2), n_);
-    const Eigen::Map<const Eigen::VectorXd> f(reinterpret_cast<const double*>(r + 2 + n_), d_);
-    const Eigen::Map<const Eigen::VectorXd> e(reinterpret_cast<const double*>(r + 2 + n_ + d_), o_);
+    // The record's words hold doubles' bits: copied out, not read through a double pointer (which
+    // strict aliasing forbids).
+    std::memcpy(record_values_.data(), r + 2, sizeof(double) * record_values_.size());
+    const double* values = record_values_.data();
+    const Eigen::Map<const Eigen::VectorXd> y_prev(values, n_);
+    const Eigen::Map<const Eigen::VectorXd> f(values + n_, d_);
+    const Eigen::Map<const Eigen::VectorXd> e(values + n_ + d_, o_);
     history_.push(y_prev, f, e, r[1]);
     std::array<double, 6> costs;
     std::memcpy(costs.data(), r + 2 + n_ + d_ + o_, sizeof(double) * costs.size());

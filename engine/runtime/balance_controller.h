@@ -163,8 +163,10 @@ class BalanceController {
     return learning_.load(std::memory_order_relaxed) && !guard_hold_.load(std::memory_order_relaxed);
   }
   bool guard_holding() const { return guard_hold_.load(std::memory_order_relaxed); }
-  // A new parameter set (reset or load), applied by the learner at its next iteration, or at
-  // once by P if learning is off. Validated here.
+  // A new parameter set (reset or load), validated here and taken by the learning task at its
+  // next instance, with learning on or off (the task runs either way; P uses it from the
+  // learner's next publication). A run whose RunPlan::learn is false has no learning task and
+  // never takes it.
   void replace_parameters(const Parameters& p);
   // The newest parameter set the learner has published (a copy; any thread).
   Parameters parameters() const;
@@ -238,6 +240,7 @@ class BalanceController {
   std::uint64_t next_state_ = 0;  // next stored-state record to read
   std::uint64_t last_seq_ = 0;
   std::vector<std::uint64_t> read_buffer_;
+  std::vector<double> record_values_;  // a stored state's y_prev, f and e, copied out of read_buffer_
   // The fallback guard's window and best set.
   void guard(const std::array<double, 6>& costs);  // one stored step's costs and no-control costs
   bool apply_guard();  // puts back the best set if the guard asked; true if it did
