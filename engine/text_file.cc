@@ -1,5 +1,7 @@
 #include "engine/text_file.h"
 
+#include <unistd.h>
+
 #include <fstream>
 #include <system_error>
 
@@ -7,6 +9,22 @@
 #include "engine/network_file.h"
 
 namespace robian {
+
+void write_text_file(const std::filesystem::path& path, const std::string& text) {
+  const std::filesystem::path tmp = cat(path.string(), ".tmp.", ::getpid());  // two writers never share one
+  bool written = false;
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << text;
+    written = static_cast<bool>(out.flush());
+  }
+  if (!written) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw std::runtime_error(cat(path.string(), ": cannot write (disk full, or no permission?)"));
+  }
+  std::filesystem::rename(tmp, path);
+}
 
 std::string read_text_file(const std::filesystem::path& path, std::size_t limit) {
   std::error_code ec;

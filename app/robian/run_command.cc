@@ -20,6 +20,7 @@
 #include "engine/format.h"
 #include "engine/network_file.h"
 #include "engine/runtime/experiment.h"
+#include "engine/text_file.h"
 #include "plant/link_plant.h"
 
 namespace robian::cli {
@@ -53,24 +54,6 @@ class ProgressBar {
  private:
   bool enabled_;
 };
-
-// Through a temporary file and a rename: the file is whole or not there; a failed write (a full
-// disk) leaves no temporary behind.
-void write_text(const std::filesystem::path& path, const std::string& text) {
-  const auto tmp = path.string() + ".tmp";
-  bool written = false;
-  {
-    std::ofstream out(tmp);
-    out << text;
-    written = static_cast<bool>(out.flush());
-  }
-  if (!written) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw std::runtime_error(cat(path.string(), ": cannot write (disk full?)"));
-  }
-  std::filesystem::rename(tmp, path);
-}
 
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted.store(true); }
@@ -197,7 +180,7 @@ int run_run(const RunOptions& o) {
   if (std::filesystem::exists(partial)) std::filesystem::rename(partial, out / "trace.csv");
   if (o.no_trace) std::filesystem::remove(out / "trace.csv");  // an earlier run's: not of this set
   save_network(out / "network.json", net);
-  write_text(out / "report.json", j.dump(2) + "\n");
+  write_text_file(out / "report.json", j.dump(2) + "\n");
 
   for (const auto& w : report.primary.warnings) std::cerr << "robian run: warning: " << w << "\n";
   if (report.references) {

@@ -268,7 +268,7 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
     for (std::size_t i = 0; i < fields.size(); ++i) csv << (i ? "," : "") << csv_field(fields[i]);
     csv << "\n";
   }
-  write_file_atomically(dir / "results.csv", csv.str());
+  write_text_file(dir / "results.csv", csv.str());
 
   // summary.md: per setting (the axes but the seed), over the seeds that ran.
   std::vector<std::size_t> group_axes;
@@ -332,7 +332,7 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
          << md_cell(row.status.message) << " |\n";
     }
   }
-  write_file_atomically(dir / "summary.md", md.str());
+  write_text_file(dir / "summary.md", md.str());
 
   // The figures, from results.csv and the reports, in a process of their own.
   fs::create_directories(dir / "figures");
@@ -341,7 +341,7 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
   try {
     status = wait_passing_signals(spawn({python(), figures_script.string(), dir.string()}, log, log));
   } catch (const std::exception& e) {
-    write_file_atomically(log, std::string(e.what()) + "\n");
+    write_text_file(log, std::string(e.what()) + "\n");
   }
   out.figures = status == 0;
   if (!out.figures) {

@@ -72,7 +72,7 @@ void write_if_changed(const fs::path& path, const std::string& text) {
     } catch (const std::exception&) {
     }
   }
-  write_file_atomically(path, text);
+  write_text_file(path, text);
 }
 
 struct Counts {
@@ -148,22 +148,6 @@ const char* to_string(PointState s) {
   return "?";
 }
 
-void write_file_atomically(const fs::path& path, const std::string& text) {
-  const fs::path tmp = cat(path.string(), ".tmp.", getpid());  // two writers never share one
-  bool written = false;
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    written = static_cast<bool>(out.flush());
-  }
-  if (!written) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw std::runtime_error(cat(path.string(), ": cannot write (disk full, or no permission?)"));
-  }
-  fs::rename(tmp, path);
-}
-
 PointStatus read_point_status(const fs::path& dir, const std::string& id, bool check_report) {
   PointStatus s;
   const fs::path at = point_dir(dir, id);
@@ -223,7 +207,7 @@ void write_sweep(const Grid& grid, const fs::path& dir, const fs::path& robian, 
     points.push_back(entry);
   }
   record["points"] = points;
-  write_file_atomically(dir / "sweep.json", record.dump(2) + "\n");
+  write_text_file(dir / "sweep.json", record.dump(2) + "\n");
 }
 
 std::vector<std::string> pending_points(const Grid& grid, const fs::path& dir) {
@@ -268,7 +252,7 @@ int run_one(const fs::path& dir, const std::string& id) {
               {"host", hostname()},
               {"pid", static_cast<long>(getpid())},
               {"started", iso_time()}};
-  write_file_atomically(at / "status.json", status.dump(2) + "\n");
+  write_text_file(at / "status.json", status.dump(2) + "\n");
   const auto start = Clock::now();
   int exit_status = problem.empty() ? 127 : 1;
   std::string message = problem;
@@ -288,7 +272,7 @@ int run_one(const fs::path& dir, const std::string& id) {
   status["wall_s"] = wall;
   status["finished"] = iso_time();
   status.erase("pid");
-  write_file_atomically(at / "status.json", status.dump(2) + "\n");
+  write_text_file(at / "status.json", status.dump(2) + "\n");
   return exit_status;
 }
 
@@ -363,7 +347,7 @@ int run_local(const Grid& grid, const fs::path& dir, const fs::path& robian, con
     for (std::size_t i = j; i < pending.size(); i += jobs) list += (i == j ? "" : " ") + pending[i];
     list += "\n";
   }
-  write_file_atomically(dir / "pending.txt", list);
+  write_text_file(dir / "pending.txt", list);
   // A stopped point gets 10 s to stop cleanly (robian run may finish a reference run first).
   std::vector<std::string> argv{"parallel",
                                 "--will-cite",
@@ -451,7 +435,7 @@ int run_slurm(const Grid& grid, const fs::path& dir, const fs::path& robian, con
   const fs::path tasks = dir / "slurm" / cat("tasks-", jobs.size() + 1, ".txt");
   std::string list;
   for (const auto& id : pending) list += id + "\n";
-  write_file_atomically(tasks, list);
+  write_text_file(tasks, list);
   std::ostringstream script;
   script << "#!/bin/sh\n"
          << "# robian sweep: one Slurm array task per point still to run (" << pending.size() << " of "
@@ -470,7 +454,7 @@ int run_slurm(const Grid& grid, const fs::path& dir, const fs::path& robian, con
   script << "exec " << quote_sh(robian.string()) << " sweep point " << quote_sh(dir.string()) << " --tasks "
          << quote_sh(tasks.string()) << " --task \"$SLURM_ARRAY_TASK_ID\"\n";
   const fs::path sbatch = dir / "sweep.sbatch";
-  write_file_atomically(sbatch, script.str());
+  write_text_file(sbatch, script.str());
   fs::permissions(sbatch, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
   if (options.dry_run) {
     std::cout << "wrote " << sbatch.string() << " (" << pending.size()
@@ -494,7 +478,7 @@ int run_slurm(const Grid& grid, const fs::path& dir, const fs::path& robian, con
     job.resize(semicolon);  // ;cluster
   std::string record;
   for (const auto& j : jobs) record += j + "\n";
-  write_file_atomically(dir / "slurm" / "jobs.txt", record + job + "\n");
+  write_text_file(dir / "slurm" / "jobs.txt", record + job + "\n");
   std::cout << "submitted " << pending.size() << " array tasks as Slurm job " << job << "\n";
   if (!options.wait) std::cout << "once it is done: robian sweep collect " << dir.string() << "\n";
   return status;

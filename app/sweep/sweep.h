@@ -85,7 +85,4 @@ int run_local(const Grid& grid, const std::filesystem::path& dir, const std::fil
 int run_slurm(const Grid& grid, const std::filesystem::path& dir, const std::filesystem::path& robian,
               const SlurmOptions& options);
 
-// Writes a file through a temporary name and a rename; throws naming the file on a write error.
-void write_file_atomically(const std::filesystem::path& path, const std::string& text);
-
 }  // namespace robian::sweep

@@ -75,6 +75,14 @@ cut -d, -f1 --complement "$tmp/b/results.csv" | sed 's/,[^,]*,ok,0,$//' >"$tmp/b
 cut -d, -f1 --complement "$tmp/s/results.csv" | sed 's/,[^,]*,ok,0,$//' >"$tmp/s.csv"
 diff <(cut -d, -f1-40 "$tmp/b.csv") <(cut -d, -f1-40 "$tmp/s.csv") >/dev/null || fail "batched results differ"
 
+echo "== --sshloginfile goes to GNU parallel (':' is this machine; a point per job over hosts)"
+echo ":" >"$tmp/hosts"
+"$robian" sweep --grid "$grid" --out "$tmp/h" --sshloginfile "$tmp/hosts" --jobs 2 >"$tmp/out" 2>"$tmp/err" ||
+  fail "sweep over the ssh login file exited $?: $(cat "$tmp/err")"
+grep -q "results: 4 of 4 points ok" "$tmp/out" || fail "sshloginfile: $(cat "$tmp/out")"
+[ "$(tail -n +2 "$tmp/h/joblog.txt" | cut -f2 | sort -u)" = ":" ] || fail "joblog hosts: $(cat "$tmp/h/joblog.txt")"
+[ "$(tail -n +2 "$tmp/h/joblog.txt" | wc -l)" -eq 4 ] || fail "not a point per job over hosts"
+
 echo "== a point killed mid-run is rerun"
 setsid "$robian" sweep --grid "$grid" --out "$tmp/k" --jobs 1 >/dev/null 2>&1 &
 group=$!
