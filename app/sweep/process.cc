@@ -44,8 +44,6 @@ void restore_stop_signals() {
 
 int stop_signal() { return g_signal.load(); }
 
-// Starts argv with stdout and stderr to the given files (empty: inherited); throws naming the
-// program when it cannot start.
 pid_t spawn(const std::vector<std::string>& argv, const fs::path& out, const fs::path& err) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
@@ -67,8 +65,6 @@ pid_t spawn(const std::vector<std::string>& argv, const fs::path& out, const fs:
   return pid;
 }
 
-// Waits for the child, passing SIGINT or SIGTERM on to it once; returns its exit status in the
-// shell's convention (128 + N for a signal N).
 int wait_passing_signals(pid_t pid, const std::function<void()>& tick) {
   bool passed = false;
   for (;;) {

@@ -1,17 +1,11 @@
 #include "app/sweep/sweep.h"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
+#include <ctime>
 #include <iostream>
 #include <optional>
 #include <sstream>

@@ -117,9 +117,18 @@ class WorkbenchTest : public QObject {
     w.setPromptOnClose(false);
     w.show();
     w.session().set_scheduled_pushes(false);
+    // Still masses (a network whose outputs are all 0, learning off): the force on Z is then the
+    // push's alone, not mixed with the Table III network's own oscillation (tens of N on this
+    // torso), against whose peak the push failed to stand out 5 N in 1 of 5 runs of load_runs.sh.
+    robian::Parameters still = w.session().controller().parameters();
+    still.weights().setZero();
+    still.bias().setZero();
+    w.session().controller().set_learning(false);
+    w.session().controller().replace_parameters(still);
     w.start();
     QTRY_VERIFY_WITH_TIMEOUT(w.session().plant_time() > 0.5, 10000);
     runFor(300);
+    QVERIFY(w.session().controller().parameters() == still);
     const double quiet_from = w.session().plant_time() - 0.3;
     const double before = w.forceScope()->peakIn(2, quiet_from, 1e9);
     w.push(2, +1);  // +Z, 15 N for 0.3 s
