@@ -25,8 +25,9 @@ namespace robian {
 
 class ClockedPlant final : public Plant {
  public:
-  // The force on the trunk (world frame, N) at plant time t; called on the plant's thread only,
-  // so it may keep state (live pushes) without locks.
+  // The force on the trunk (world frame, N) at plant time t; called by step() on the plant's
+  // thread, and by set_disturbance() and reset() on the caller's while no thread steps the plant:
+  // never from two threads at once, so it may keep state (live pushes) without locks.
   using Disturbance = std::function<std::array<double, 3>(double t)>;
 
   explicit ClockedPlant(std::unique_ptr<Plant> inner);
