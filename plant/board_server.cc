@@ -176,12 +176,16 @@ void BoardServer::handle_command(const link::Command& c, double now) {
   ++counters_.commands_applied;
 }
 
-void BoardServer::receive_all(double now) {
+// Each datagram is timed when it is read, not at the step's start: the board may be stopped
+// between the two (a loaded machine, SIGSTOP), and a command sent meanwhile would then look
+// quicker than any real delivery and make every fresh command late for late_reference_s.
+void BoardServer::receive_all() {
   std::uint8_t buffer[link::kMaxDatagram + 1];
   Endpoint from;
   for (int i = 0; i < options_.receive_budget; ++i) {
     const std::size_t n = socket_.receive({buffer, sizeof buffer}, from, 0);
     if (n == 0) return;
+    const double now = monotonic_s();
     ++counters_.received;
     link::Message m;
     const auto result =
@@ -252,7 +256,7 @@ void BoardServer::run(const std::atomic<bool>& stop) {
     // The torso catches up after a stall, step by step; beyond the stop time it resumes from now
     // instead, as the robot's world would have gone on without its board.
     if (now - due > options_.watchdog_stop_s) base += now - due;
-    receive_all(now);
+    receive_all();
     const bool stream_ends = watchdog(now);
     const double t = torso_.measure().time;
     torso_.set_external_force({ExternalForce::Body::kTrunk, pushes_.force_at(t)});

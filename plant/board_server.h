@@ -78,7 +78,7 @@ class BoardServer {
   std::string summary() const;
 
  private:
-  void receive_all(double now);
+  void receive_all();
   void handle_hello(const link::Message& m, const link::Hello& hello, const Endpoint& from, double now);
   void handle_command(const link::Command& c, double now);
   void send(const link::Payload& p, const Endpoint& to);

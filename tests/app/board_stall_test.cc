@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -17,6 +18,7 @@
 #include <thread>
 
 #include "plant/link_plant.h"
+#include "plant/udp_socket.h"
 
 namespace robian {
 namespace {
@@ -129,6 +131,53 @@ TEST(BoardStall, TheBoardKeepsApplyingCommandsAfterItsThreadStalls) {
     EXPECT_GT(static_cast<long>(sent_after), 500);  // the client went on driving after the stall
     EXPECT_GE(board.counter("stalls"), 1);
   }
+}
+
+// A stall that stops the board in the middle of a step, between reading its clock and reading
+// its socket, once made every fresh command look late for the late rule's whole reference time
+// (seen under ctest -j2 beside stress-ng: 900 of 901 late, then HOLD and safe stop). A flood of
+// garbage keeps the board reading its socket for most of each step, so stalls land there; it
+// pauses with the board, so the commands sent in the stall find room in the board's socket.
+TEST(BoardStall, StallsInTheMiddleOfAStepDoNotMakeFreshCommandsLate) {
+  BoardProcess board;
+  LinkOptions o;
+  o.board = board.endpoint();
+  o.rearm = RearmPolicy::kAfterHold;
+  LinkPlant plant(o);
+  plant.connect();
+  std::atomic<bool> flooding{true}, paused{false};
+  std::thread flooder([&] {
+    UdpSocket socket{Endpoint{0x7F000001, 0}};
+    std::mt19937 rng(11);
+    std::uint8_t garbage[84];
+    while (flooding.load()) {
+      if (paused.load()) continue;
+      for (auto& b : garbage) b = static_cast<std::uint8_t>(rng());
+      socket.send_to(board.endpoint(), garbage);
+    }
+  });
+  drive(plant, 200);
+  long sent_in_stalls = 0;
+  for (int i = 0; i < 8; ++i) {
+    const auto before = plant.counters().sent.load();
+    paused = true;
+    board.pause();
+    drive(plant, 100);
+    board.resume();
+    paused = false;
+    sent_in_stalls += static_cast<long>(plant.counters().sent.load() - before);
+    drive(plant, 150);
+  }
+  drive(plant, 300);  // the last commands are fresh: the board follows them
+  flooding = false;
+  flooder.join();
+  EXPECT_EQ(plant.board_state(), link::BoardState::kRunning);
+  ASSERT_EQ(board.finish(), 0);
+  const std::string summary = board.output();
+  std::printf("%ld commands sent in the stalls; board: %s", sent_in_stalls,
+              summary.substr(summary.find('\n') + 1).c_str());
+  EXPECT_LE(board.counter("late"), sent_in_stalls);
+  EXPECT_EQ(board.counter("stops"), 0);
 }
 
 }  // namespace
