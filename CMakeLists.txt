@@ -40,9 +40,11 @@ if(ROBIAN_SANITIZE)
     add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for the fuzzers, in every library
   endif()
 endif()
-add_library(robian_tuning INTERFACE)
+# For every target at once: Eigen's objects differ in alignment and vector width with the
+# instruction set, so one piece built for the native CPU beside one that is not is undefined
+# behaviour (a crash inside Eigen, seen when the reference controllers lost the flag).
 if(ROBIAN_NATIVE)
-  target_compile_options(robian_tuning INTERFACE -march=native)
+  add_compile_options(-march=native)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -51,10 +53,11 @@ find_package(CLI11 2.0 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET GLOBAL ode>=0.16)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET GLOBAL libsodium)
-# The reflex reference's convex programme (plant/dense_qp.cc): Debian's coinor-libipopt-dev.
+# The reflex reference's convex programme (plant/reference/dense_qp.cc): Debian's coinor-libipopt-dev.
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET GLOBAL ipopt>=3.11)
 
 include(GNUInstallDirs)
+include(layers)
 # Private libraries the install carries itself (a Qwt built for Qt 6 where the distribution has none).
 set(ROBIAN_PRIVATE_LIBDIR lib/robian)
 

@@ -6,33 +6,31 @@ add_custom_target(robian_build_info
           -DTEMPLATE=${CMAKE_CURRENT_SOURCE_DIR}/support/build_info.h.in -DOUTPUT=${build_info}
           -P ${PROJECT_SOURCE_DIR}/cmake/build_info.cmake
   BYPRODUCTS ${build_info} VERBATIM)
-add_library(robian_app_support STATIC support/install_paths.cc support/install_paths.h)
+robian_library(robian_app_support cli_status.h support/install_paths.cc support/install_paths.h)
 add_dependencies(robian_app_support robian_build_info)
-target_include_directories(robian_app_support PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${PROJECT_BINARY_DIR}/generated)
-target_link_libraries(robian_app_support PRIVATE robian_warnings)
+target_include_directories(robian_app_support PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
 # Sweeps (docs/sweeps.md): grids, the point runner, the GNU parallel and Slurm backends, results.
-add_library(robian_sweep STATIC sweep/grid.cc sweep/grid.h sweep/process.cc sweep/process.h sweep/results.cc
-            sweep/results.h sweep/sweep.cc sweep/sweep.h)
-target_include_directories(robian_sweep PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(robian_sweep PUBLIC robian_runtime nlohmann_json::nlohmann_json PRIVATE robian_app_support
-                      robian_warnings)
+robian_library(robian_sweep
+  sweep/grid.cc sweep/grid.h sweep/process.cc sweep/process.h sweep/results.cc sweep/results.h sweep/sweep.cc
+  sweep/sweep.h
+  PUBLIC robian_runtime nlohmann_json::nlohmann_json
+  PRIVATE robian_app_support)
 
 # The headless command-line tool.
 add_executable(robian robian/main.cc robian/grad_command.cc robian/init_command.cc robian/run_command.cc
                robian/sweep_command.cc)
 target_include_directories(robian PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(robian PRIVATE robian_engine robian_runtime robian_plant robian_sweep robian_app_support
+target_link_libraries(robian PRIVATE robian_runtime robian_sweep robian_app_support
                       CLI11::CLI11 nlohmann_json::nlohmann_json robian_warnings)
 
 # The supervision workbench: its window as a library (the GUI tests drive it), and the program.
 if(ROBIAN_BUILD_GUI)
-  add_library(robian_workbench STATIC workbench/main_window.cc workbench/main_window.h
-              workbench/references_panel.cc workbench/references_panel.h workbench/setup_panel.cc
-              workbench/setup_panel.h)
+  robian_library(robian_workbench
+    workbench/main_window.cc workbench/main_window.h workbench/references_panel.cc workbench/references_panel.h
+    workbench/setup_panel.cc workbench/setup_panel.h
+    PUBLIC robian_runtime robian_widgets)
   set_target_properties(robian_workbench PROPERTIES AUTOMOC ON)
-  target_include_directories(robian_workbench PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(robian_workbench PUBLIC robian_widgets PRIVATE robian_warnings)
   add_executable(robian-workbench workbench/main.cc)
   target_link_libraries(robian-workbench PRIVATE robian_workbench robian_app_support robian_warnings)
   # Installed, it finds a private Qwt beside itself (cmake/packaging.cmake), wherever the prefix moves.
@@ -45,6 +43,6 @@ endif()
 # The board emulator: the ODE torso behind the link protocol.
 add_executable(robian-board board/main.cc)
 target_include_directories(robian-board PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(robian-board PRIVATE robian_plant robian_app_support CLI11::CLI11 robian_warnings)
+target_link_libraries(robian-board PRIVATE robian_link robian_app_support CLI11::CLI11 robian_warnings)
 
 install(TARGETS robian robian-board RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

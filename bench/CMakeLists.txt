@@ -2,7 +2,7 @@ add_executable(engine_bench engine_bench.cc)
 target_link_libraries(engine_bench PRIVATE robian_engine benchmark::benchmark robian_warnings)
 
 add_executable(plant_bench plant_bench.cc)
-target_link_libraries(plant_bench PRIVATE robian_plant benchmark::benchmark robian_warnings)
+target_link_libraries(plant_bench PRIVATE robian_reference robian_link benchmark::benchmark robian_warnings)
 target_compile_definitions(plant_bench PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 if(ROBIAN_BUILD_GUI)
@@ -12,7 +12,7 @@ if(ROBIAN_BUILD_GUI)
 endif()
 
 add_executable(link_bench link_bench.cc)
-target_link_libraries(link_bench PRIVATE robian_plant Threads::Threads robian_warnings)
+target_link_libraries(link_bench PRIVATE robian_link Threads::Threads robian_warnings)
 
 add_executable(room_study room_study.cc)
 target_link_libraries(room_study PRIVATE robian_runtime CLI11::CLI11 robian_warnings)

@@ -8,8 +8,8 @@
 #include <thread>
 #include <vector>
 
-#include "plant/link_protocol.h"
-#include "plant/udp_socket.h"
+#include "plant/link/link_protocol.h"
+#include "plant/link/udp_socket.h"
 
 using namespace robian;
 
@@ -48,12 +48,15 @@ int main() {
       const std::size_t n = client.receive({in, sizeof in}, from, 100);
       link::Message m;
       if (n == 0 || link::decode({in, n}, k, m) != link::DecodeError::kOk) continue;
-      if (i > 1000) rtt.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+      if (i > 1000)
+        rtt.push_back(
+            std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
     }
     stop = true;
     echo.join();
     std::sort(rtt.begin(), rtt.end());
-    std::printf("loopback round trip%s: p50 %.1f us, p99 %.1f us, max %.1f us over %zu (target p99 <= 200 us)\n",
-                keyed ? " with HMAC" : "", rtt[rtt.size() / 2], rtt[rtt.size() * 99 / 100], rtt.back(), rtt.size());
+    std::printf(
+        "loopback round trip%s: p50 %.1f us, p99 %.1f us, max %.1f us over %zu (target p99 <= 200 us)\n",
+        keyed ? " with HMAC" : "", rtt[rtt.size() / 2], rtt[rtt.size() * 99 / 100], rtt.back(), rtt.size());
   }
 }

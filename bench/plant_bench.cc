@@ -4,10 +4,10 @@
 
 #include <cmath>
 
-#include "plant/link_protocol.h"
+#include "plant/link/link_protocol.h"
 #include "plant/ode_torso.h"
 #include "plant/pushes.h"
-#include "plant/reference_controllers.h"
+#include "plant/reference/reference_controllers.h"
 
 namespace robian {
 namespace {

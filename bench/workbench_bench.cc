@@ -24,7 +24,8 @@ int main(int argc, char** argv) {
   // Fill every ring, so that each replot draws as much as it ever will.
   for (robian::Scope* s : {w.forceScope(), w.outputScope(), w.costScope(), w.externalScope()})
     for (int c = 0; c < s->channelCount(); ++c)
-      for (int i = 0; i < robian::Scope::kCapacity; ++i) s->append(c, -120.0 + i * 0.01, std::sin(i * 0.01 + c));
+      for (int i = 0; i < robian::Scope::kCapacity; ++i)
+        s->append(c, -120.0 + i * 0.01, std::sin(i * 0.01 + c));
   w.start();
   robian::RecordStream<robian::TaskEvent>::Reader events(w.session().streams().propagation_events);
   robian::TimingSummary engine;
@@ -43,17 +44,18 @@ int main(int argc, char** argv) {
   w.pause();
   std::sort(ticks.begin(), ticks.end());
   const double median = ticks[ticks.size() / 2], p99 = ticks[ticks.size() * 99 / 100];
-  std::printf("display tick (drain + replot, full rings): median %.2f ms, p99 %.2f ms over %zu ticks\n", median, p99,
-              ticks.size());
+  std::printf("display tick (drain + replot, full rings): median %.2f ms, p99 %.2f ms over %zu ticks\n",
+              median, p99, ticks.size());
   std::printf("frame rate the tick allows: median %.0f fps, p99 %.0f fps (target >= 30)\n", 1000.0 / median,
               1000.0 / p99);
   const auto& counters = w.session().controller().counters();
-  std::printf("engine meanwhile: %llu propagations, %llu learning iterations; P start lateness p50 %.0f us, "
-              "p99 %.0f us, max %.0f us; %llu late starts\n",
-              static_cast<unsigned long long>(counters.propagations.load()),
-              static_cast<unsigned long long>(counters.learning_iterations.load()),
-              1e6 * engine.propagation_lateness.percentile(0.5), 1e6 * engine.propagation_lateness.percentile(0.99),
-              1e6 * engine.propagation_lateness.max(),
-              static_cast<unsigned long long>(engine.deadline_misses[static_cast<int>(robian::Task::kPropagation)]));
+  std::printf(
+      "engine meanwhile: %llu propagations, %llu learning iterations; P start lateness p50 %.0f us, "
+      "p99 %.0f us, max %.0f us; %llu late starts\n",
+      static_cast<unsigned long long>(counters.propagations.load()),
+      static_cast<unsigned long long>(counters.learning_iterations.load()),
+      1e6 * engine.propagation_lateness.percentile(0.5), 1e6 * engine.propagation_lateness.percentile(0.99),
+      1e6 * engine.propagation_lateness.max(),
+      static_cast<unsigned long long>(engine.deadline_misses[static_cast<int>(robian::Task::kPropagation)]));
   return 0;
 }

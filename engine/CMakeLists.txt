@@ -1,31 +1,30 @@
-# The numerical engine: C++20, Eigen and a JSON library; no Qt.
-add_library(robian_engine STATIC
-  ctrnn.cc
-  error_signal.cc
-  history.cc
-  json_config.cc
-  network_file.cc
-  paper_loops.cc
-  text_file.cc
-  tdbptt.cc
-  trajectory.cc)
-target_include_directories(robian_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(robian_engine
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE robian_warnings)
-target_link_libraries(robian_engine PUBLIC robian_tuning)
+# The base: formatting, the strict JSON reader and file errors, atomic text files, the monotonic
+# clock. Depends on nothing of ours.
+robian_library(robian_base
+  base/file_error.h base/format.h base/json_config.cc base/json_config.h base/monotonic_clock.h
+  base/text_file.cc base/text_file.h
+  PUBLIC nlohmann_json::nlohmann_json)
 
-# The real-time engine: the balance controller's tasks, the two schedulers, telemetry and the
-# paper's experiment. Drives a plant, so it sits above plant/; still no Qt.
+# The numerical engine: the CTRNN (eq. 5-8), TDBPTT (eq. 9-16, appendices A and B), network files,
+# trajectories, the paper's loops. C++20 and Eigen; no Qt, no plant.
+robian_library(robian_engine
+  ctrnn.cc ctrnn.h history.cc history.h loop_model.h network_file.cc network_file.h paper_loops.cc
+  paper_loops.h tdbptt.cc tdbptt.h trajectory.cc trajectory.h
+  PUBLIC robian_base Eigen3::Eigen)
+
+# Telemetry: the lock-free rings and triple buffer, the samples and task events observers read,
+# the reference curves. A leaf: the widgets use it without the runtime.
+robian_library(robian_telemetry
+  telemetry/lockfree.h telemetry/reference_curves.h telemetry/telemetry.cc telemetry/telemetry.h)
+
+# The runtime joins engine and plant: error injection (eq. 4) and the balance controller's tasks,
+# the schedulers, the torso on its own clock, the experiment and its references, the session a
+# supervisor drives. Still no Qt.
 find_package(Threads REQUIRED)
-add_library(robian_runtime STATIC
-  runtime/balance_controller.cc
-  runtime/clocked_plant.cc
-  runtime/experiment.cc
-  runtime/experiment_file.cc
-  runtime/references.cc
-  runtime/schedulers.cc
-  runtime/session.cc
-  runtime/telemetry.cc)
-target_include_directories(robian_runtime PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(robian_runtime PUBLIC robian_engine robian_plant Threads::Threads nlohmann_json::nlohmann_json PRIVATE robian_warnings)
+robian_library(robian_runtime
+  runtime/balance_controller.cc runtime/balance_controller.h runtime/clocked_plant.cc
+  runtime/clocked_plant.h runtime/experiment.cc runtime/experiment.h runtime/experiment_file.cc
+  runtime/force_stats.h runtime/references.cc runtime/references.h runtime/schedulers.cc
+  runtime/schedulers.h runtime/session.cc runtime/session.h
+  PUBLIC robian_engine robian_plant robian_reference robian_link robian_telemetry Threads::Threads
+         nlohmann_json::nlohmann_json)

@@ -4,7 +4,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "engine/format.h"
+#include "engine/base/format.h"
 
 namespace robian {
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "engine/format.h"
+#include "engine/base/format.h"
 
 namespace robian {
 

@@ -19,8 +19,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "engine/base/format.h"
 #include "engine/ctrnn.h"
-#include "engine/format.h"
 
 namespace robian {
 

@@ -1,14 +1,14 @@
 #include "engine/network_file.h"
 
-#include "engine/json_config.h"
+#include "engine/base/json_config.h"
 
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "engine/format.h"
-#include "engine/text_file.h"
+#include "engine/base/format.h"
+#include "engine/base/text_file.h"
 
 namespace robian {
 namespace {

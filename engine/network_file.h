@@ -15,20 +15,10 @@
 #include <string>
 #include <string_view>
 
+#include "engine/base/file_error.h"
 #include "engine/ctrnn.h"
 
 namespace robian {
-
-// A file that cannot be read or is not what it should be. what() starts with the file's name.
-class FileError : public std::runtime_error {
- public:
-  FileError(const std::filesystem::path& path, const std::string& problem)
-      : std::runtime_error(path.string() + ": " + problem), path_(path) {}
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
 
 struct NetworkDocument {
   NetworkSpec spec;

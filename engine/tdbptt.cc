@@ -4,7 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "engine/format.h"
+#include "engine/base/format.h"
 
 namespace robian {
 namespace {

@@ -6,11 +6,11 @@
 #include <string>
 #include <vector>
 
-#include "engine/format.h"
+#include "engine/base/format.h"
+#include "engine/base/text_file.h"
 #include "engine/history.h"
 #include "engine/network_file.h"
 #include "engine/tdbptt.h"
-#include "engine/text_file.h"
 
 namespace robian {
 namespace {

@@ -1,15 +1,23 @@
-# The plant layer: the plant interface and the ODE torso. Qt-free.
-add_library(robian_plant STATIC
-  board_server.cc
-  dense_qp.cc
-  link_plant.cc
-  link_protocol.cc
-  ode_torso.cc
-  pushes.cc
-  reference_controllers.cc
-  reflex.cc
-  torso_config.cc
-  udp_socket.cc)
-target_include_directories(robian_plant PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(robian_plant PUBLIC robian_engine PRIVATE PkgConfig::ODE PkgConfig::SODIUM PkgConfig::IPOPT nlohmann_json::nlohmann_json
-                      robian_warnings)
+# The plant: its data types (Axis, Wrench, Command, Measurement), the Plant interface, the ODE
+# torso and its client boards, torso files, push schedules. Qt-free; knows nothing of the engine.
+robian_library(robian_plant
+  client_board.h linear_loop.h ode_torso.cc ode_torso.h plant.cc plant.h pushes.cc pushes.h
+  torso_config.cc torso_config.h
+  PUBLIC robian_base
+  PRIVATE PkgConfig::ODE)
+
+# The reference controllers the learner is measured against: none, the oracle (a box-constrained
+# QP per period, plant/reference/dense_qp.h) and the certified reflex (a convex programme, IPOPT).
+robian_library(robian_reference
+  reference/dense_qp.cc reference/dense_qp.h reference/reference_controllers.cc
+  reference/reference_controllers.h reference/reflex.cc reference/reflex.h
+  PUBLIC robian_plant Eigen3::Eigen
+  PRIVATE PkgConfig::IPOPT)
+
+# The board link (docs/link-protocol.md): the protocol, the link plant, the board emulator, UDP.
+# The only user of libsodium.
+robian_library(robian_link
+  link/board_server.cc link/board_server.h link/link_plant.cc link/link_plant.h link/link_protocol.cc
+  link/link_protocol.h link/udp_socket.cc link/udp_socket.h
+  PUBLIC robian_plant
+  PRIVATE PkgConfig::SODIUM)

@@ -8,7 +8,7 @@
 #include <mutex>
 #include <stdexcept>
 
-#include "engine/format.h"
+#include "engine/base/format.h"
 
 namespace robian {
 namespace {

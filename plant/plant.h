@@ -8,10 +8,20 @@
 
 #include <array>
 #include <cstdint>
-
-#include "engine/error_signal.h"  // Axis, Wrench
+#include <string_view>
 
 namespace robian {
+
+enum class Axis { kX = 0, kY = 1, kZ = 2 };
+std::string_view to_string(Axis axis);
+// "x", "y", "z" (either case); throws std::invalid_argument otherwise.
+Axis parse_axis(std::string_view name);
+
+// The 6-axis wrench measured at O0 in the sensor frame: forces in N, moments in N m.
+struct Wrench {
+  std::array<double, 3> force{};   // F_X, F_Y, F_Z
+  std::array<double, 3> moment{};  // M_X, M_Y, M_Z
+};
 
 // Target positions of the X, Y and Z masses along their prismatic joints, in metres from
 // their neutral positions (§2: "the outputs of the network are positions (X, Y, Z)").

@@ -6,8 +6,8 @@
 #include <random>
 #include <stdexcept>
 
-#include "engine/format.h"
-#include "engine/json_config.h"
+#include "engine/base/format.h"
+#include "engine/base/json_config.h"
 
 namespace robian {
 

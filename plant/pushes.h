@@ -10,7 +10,7 @@
 #include <string_view>
 #include <vector>
 
-#include "engine/error_signal.h"  // Axis
+#include "plant/plant.h"  // Axis
 
 namespace robian {
 

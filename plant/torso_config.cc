@@ -5,8 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "engine/format.h"
-#include "engine/json_config.h"
+#include "engine/base/format.h"
+#include "engine/base/json_config.h"
 
 namespace robian {
 

@@ -32,7 +32,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev
   xvfb xauth
-  libtsan2 rt-tests libsodium-dev clang libclang-rt-14-dev
+  libtsan2 rt-tests libsodium-dev clang libclang-rt-14-dev clang-format
   coinor-libipopt-dev libopenblas0-serial python3-matplotlib
   desktop-file-utils dpkg-dev file man-db stress-ng
   parallel slurmctld slurmd slurm-client munge python3-pandas

@@ -1,18 +1,32 @@
 include(GoogleTest)
 
-# robian_test(NAME SOURCES... [LIBS ...]): one GoogleTest executable, its cases registered with ctest.
+# Labels (docs/testing.md), so that `ctest -L` picks a kind and `-LE` skips one; the README's
+# test command runs them all: unit, results (the slow experiment results), link, realtime, gui,
+# cli, sweep, install, architecture, sanitizer (and fuzz, in the sanitizer tree).
+
+# robian_test(NAME SOURCES... [LIBS ...] [LABELS ...]): one GoogleTest executable, its cases
+# registered with ctest (label unit unless told).
 function(robian_test name)
-  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "" "LIBS;LABELS" ${ARGN})
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
   add_executable(${name} ${T_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE robian_engine GTest::gtest GTest::gtest_main robian_warnings ${T_LIBS})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
 endfunction()
+
+# The layers of docs/architecture.md on every include, and the repository's .clang-format.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME architecture_layers COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/architecture/layers_test.py
+         ${PROJECT_SOURCE_DIR})
+add_test(NAME clang_format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/architecture/format_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(architecture_layers clang_format PROPERTIES LABELS architecture)
 
 robian_test(engine_tests
   engine/closed_loop_test.cc
   engine/ctrnn_test.cc
-  engine/error_signal_test.cc
   engine/learning_test.cc
   engine/network_file_test.cc
   engine/tdbptt_test.cc
@@ -21,30 +35,34 @@ robian_test(engine_tests
 # Counts every heap allocation, so it gets an executable of its own.
 robian_test(engine_allocation_tests engine/allocation_test.cc)
 
-robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc plant/reference_controllers_test.cc
-  plant/reflex_test.cc plant/link_protocol_test.cc plant/link_loopback_test.cc plant/link_session_test.cc
-  LIBS robian_plant)
+robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc plant/reference/reference_controllers_test.cc
+  plant/reference/reflex_test.cc LIBS robian_reference)
 target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
-robian_test(link_fault_tests plant/link_fault_test.cc LIBS robian_runtime)
+robian_test(link_tests plant/link/link_protocol_test.cc plant/link/link_loopback_test.cc plant/link/link_session_test.cc
+  LIBS robian_link LABELS link)
+target_compile_definitions(link_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+
+robian_test(link_fault_tests engine/runtime/link_fault_test.cc LIBS robian_runtime LABELS link)
 target_compile_definitions(link_fault_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant PkgConfig::ODE)
 
-robian_test(runtime_tests engine/runtime_test.cc engine/session_test.cc engine/clocked_plant_test.cc LIBS robian_runtime)
+robian_test(runtime_tests engine/runtime/runtime_test.cc engine/runtime/session_test.cc engine/runtime/clocked_plant_test.cc
+  LIBS robian_runtime LABELS realtime)
 target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
-robian_test(experiment_tests engine/experiment_result_test.cc engine/reflex_experiment_test.cc
-  engine/closed_loop_experiment_test.cc LIBS robian_runtime)
+robian_test(experiment_tests engine/runtime/experiment_result_test.cc engine/runtime/reflex_experiment_test.cc
+  engine/runtime/closed_loop_experiment_test.cc LIBS robian_runtime LABELS results)
 target_compile_definitions(experiment_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
-robian_test(runtime_allocation_tests engine/runtime_allocation_test.cc LIBS robian_runtime)
+robian_test(runtime_allocation_tests engine/runtime/allocation_test.cc LIBS robian_runtime)
 
-robian_test(app_tests app/grad_cli_test.cc app/run_cli_test.cc LIBS nlohmann_json::nlohmann_json)
+robian_test(app_tests app/grad_cli_test.cc app/run_cli_test.cc LIBS nlohmann_json::nlohmann_json LABELS cli)
 target_compile_definitions(app_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian>" ROBIAN_TESTS="${PROJECT_SOURCE_DIR}/tests")
 add_dependencies(app_tests robian)
 
-robian_test(sweep_tests app/sweep_grid_test.cc LIBS robian_sweep)
+robian_test(sweep_tests app/sweep/grid_test.cc LIBS robian_sweep)
 target_compile_definitions(sweep_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 # robian sweep end to end: the local backend (GNU parallel), and a real single-node Slurm (as root).
@@ -52,14 +70,14 @@ add_test(NAME local_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/local_s
          ${PROJECT_SOURCE_DIR})
 add_test(NAME slurm_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/slurm_sweep_test.sh $<TARGET_FILE:robian>
          ${PROJECT_SOURCE_DIR})
-set_tests_properties(local_sweep slurm_sweep PROPERTIES TIMEOUT 600 COST 60)
+set_tests_properties(local_sweep slurm_sweep PROPERTIES TIMEOUT 600 COST 60 LABELS sweep)
 set_tests_properties(slurm_sweep PROPERTIES SKIP_RETURN_CODE 77)
 
-robian_test(board_stall_tests app/board_stall_test.cc LIBS robian_plant)
+robian_test(board_stall_tests app/board_stall_test.cc LIBS robian_link LABELS link)
 target_compile_definitions(board_stall_tests PRIVATE ROBIAN_BOARD="$<TARGET_FILE:robian-board>")
 add_dependencies(board_stall_tests robian-board)
 
-robian_test(board_cli_tests app/board_cli_test.cc)
+robian_test(board_cli_tests app/board_cli_test.cc LABELS cli)
 target_compile_definitions(board_cli_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian-board>")
 add_dependencies(board_cli_tests robian-board)
 
@@ -68,11 +86,11 @@ if(ROBIAN_BUILD_GUI)
   set_target_properties(qwt_render_test PROPERTIES AUTOMOC ON)
   target_link_libraries(qwt_render_test PRIVATE Qwt::Qwt Qt6::Widgets Qt6::Test)
   add_test(NAME qwt_render_test COMMAND qwt_render_test)
-  set_tests_properties(qwt_render_test PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
+  set_tests_properties(qwt_render_test PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen" LABELS gui)
 
   # The workbench under a real X display (Xvfb) when xvfb-run is there, offscreen otherwise.
   # robian-workbench's command line, on Qt's offscreen platform.
-  robian_test(workbench_cli_tests app/workbench_cli_test.cc)
+  robian_test(workbench_cli_tests app/workbench_cli_test.cc LABELS gui)
   target_compile_definitions(workbench_cli_tests PRIVATE ROBIAN_CLI="QT_QPA_PLATFORM=offscreen $<TARGET_FILE:robian-workbench>")
   add_dependencies(workbench_cli_tests robian-workbench)
 
@@ -88,7 +106,7 @@ if(ROBIAN_BUILD_GUI)
     add_test(NAME workbench_tests COMMAND workbench_tests)
     set_tests_properties(workbench_tests PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
   endif()
-  set_tests_properties(workbench_tests PROPERTIES TIMEOUT 300)
+  set_tests_properties(workbench_tests PROPERTIES TIMEOUT 300 LABELS gui)
 endif()
 
 # The real-time engine again, every source built with ThreadSanitizer: the lock-free schemes and
@@ -96,19 +114,20 @@ endif()
 # cannot share objects with the normal one.
 option(ROBIAN_TSAN_TESTS "build and run the ThreadSanitizer tests" ON)
 if(ROBIAN_TSAN_TESTS)
-  file(GLOB tsan_engine_sources ${PROJECT_SOURCE_DIR}/engine/*.cc ${PROJECT_SOURCE_DIR}/engine/runtime/*.cc)
-  file(GLOB tsan_plant_sources ${PROJECT_SOURCE_DIR}/plant/*.cc)
-  add_executable(runtime_tsan_tests engine/realtime_tsan_test.cc engine/runtime_test.cc engine/clocked_plant_test.cc
+  file(GLOB_RECURSE tsan_engine_sources ${PROJECT_SOURCE_DIR}/engine/*.cc)
+  file(GLOB_RECURSE tsan_plant_sources ${PROJECT_SOURCE_DIR}/plant/*.cc)
+  add_executable(runtime_tsan_tests engine/runtime/realtime_tsan_test.cc engine/runtime/runtime_test.cc
+                 engine/runtime/clocked_plant_test.cc
                  ${tsan_engine_sources} ${tsan_plant_sources})
   target_compile_options(runtime_tsan_tests PRIVATE -fsanitize=thread -O1 -g)
   target_link_options(runtime_tsan_tests PRIVATE -fsanitize=thread)
   target_include_directories(runtime_tsan_tests PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(runtime_tsan_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
   target_link_libraries(runtime_tsan_tests PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::ODE PkgConfig::SODIUM PkgConfig::IPOPT
-                        Threads::Threads GTest::gtest GTest::gtest_main robian_tuning)
+                        Threads::Threads GTest::gtest GTest::gtest_main)
   add_test(NAME runtime_tsan_tests COMMAND runtime_tsan_tests)
   set_tests_properties(runtime_tsan_tests PROPERTIES
-    ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1:exitcode=66:second_deadlock_stack=1" TIMEOUT 600)
+    ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1:exitcode=66:second_deadlock_stack=1" TIMEOUT 600 LABELS "realtime;sanitizer")
 endif()
 
 # The libFuzzer targets, in the sanitizer tree (scripts/sanitizers.sh, run by the sanitizer_suite
@@ -122,7 +141,7 @@ endif()
 option(ROBIAN_SANITIZER_SUITE "run the sanitizer tree (build/sanitize) as part of the tests" ON)
 if(ROBIAN_SANITIZER_SUITE AND NOT ROBIAN_SANITIZE)
   add_test(NAME sanitizer_suite COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/sanitizers.sh ${PROJECT_BINARY_DIR}/sanitize)
-  set_tests_properties(sanitizer_suite PROPERTIES RUN_SERIAL TRUE TIMEOUT 2400)
+  set_tests_properties(sanitizer_suite PROPERTIES RUN_SERIAL TRUE TIMEOUT 2400 LABELS sanitizer)
 endif()
 
 # The install (cmake --install, a moved prefix), the man pages against --help, and the Debian
@@ -141,4 +160,5 @@ add_test(NAME man_pages COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/man_pag
 add_test(NAME debian_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/package_test.sh
          ${PROJECT_BINARY_DIR} ${gui_flag})
 set_tests_properties(install_tree debian_package PROPERTIES RESOURCE_LOCK build_tree_install TIMEOUT 300)
+set_tests_properties(install_tree man_pages debian_package PROPERTIES LABELS install)
 endif()

@@ -1,5 +1,7 @@
 # The workbench's widgets: oscilloscope, task-timing lanes, network view, learning curve (Qt 6 + Qwt).
-add_library(robian_widgets STATIC scope.cc timing_lanes.cc network_view.cc learning_curve.cc)
+# They read telemetry and parameters, never the runtime.
+robian_library(robian_widgets
+  learning_curve.cc learning_curve.h network_view.cc network_view.h scope.cc scope.h timing_lanes.cc
+  timing_lanes.h
+  PUBLIC robian_engine robian_telemetry Qwt::Qwt Qt6::Widgets)
 set_target_properties(robian_widgets PROPERTIES AUTOMOC ON)
-target_include_directories(robian_widgets PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(robian_widgets PUBLIC robian_runtime Qwt::Qwt Qt6::Widgets PRIVATE robian_warnings)

@@ -15,7 +15,7 @@
 #include <optional>
 #include <vector>
 
-#include "engine/runtime/experiment.h"
+#include "engine/telemetry/reference_curves.h"
 
 class QwtPlotCurve;
 

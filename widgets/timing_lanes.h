@@ -7,7 +7,7 @@
 #include <array>
 #include <vector>
 
-#include "engine/runtime/telemetry.h"
+#include "engine/telemetry/telemetry.h"
 
 namespace robian {
 

@@ -10,8 +10,8 @@
 
 #include "app/cli_status.h"
 #include "app/support/install_paths.h"
-#include "engine/format.h"
-#include "plant/board_server.h"
+#include "engine/base/format.h"
+#include "plant/link/board_server.h"
 
 namespace {
 std::atomic<bool> g_stop{false};

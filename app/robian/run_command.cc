@@ -17,11 +17,11 @@
 #include <string>
 
 #include "app/robian/commands.h"
-#include "engine/format.h"
+#include "engine/base/format.h"
+#include "engine/base/text_file.h"
 #include "engine/network_file.h"
 #include "engine/runtime/experiment.h"
-#include "engine/text_file.h"
-#include "plant/link_plant.h"
+#include "plant/link/link_plant.h"
 
 namespace robian::cli {
 namespace {

@@ -5,10 +5,10 @@
 #include <map>
 #include <set>
 
-#include "engine/format.h"
-#include "engine/json_config.h"
+#include "engine/base/format.h"
+#include "engine/base/json_config.h"
+#include "engine/base/text_file.h"
 #include "engine/runtime/experiment.h"
-#include "engine/text_file.h"
 
 namespace robian::sweep {
 namespace {

@@ -41,7 +41,7 @@
 #include <cmath>
 
 #include "engine/network_file.h"
-#include "plant/link_plant.h"
+#include "plant/link/link_plant.h"
 #include "widgets/network_view.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/format.h"
+#include "engine/base/format.h"
 #include "plant/linear_loop.h"
 
 namespace robian {

@@ -27,9 +27,9 @@
 #include "engine/ctrnn.h"
 #include "engine/history.h"
 #include "engine/loop_model.h"
-#include "engine/runtime/lockfree.h"
-#include "engine/runtime/telemetry.h"
 #include "engine/tdbptt.h"
+#include "engine/telemetry/lockfree.h"
+#include "engine/telemetry/telemetry.h"
 #include "plant/linear_loop.h"
 #include "plant/plant.h"
 #include "plant/torso_config.h"
@@ -58,7 +58,7 @@ enum class ForceInput {
   kMeasured,  // the paper's: the period-mean sensor forces (F_Y less the weight)
   // Ours: the push the forces reveal, F less the model's prediction of what the sent targets
   // did (m a through the boards' loop on loop_model, plant/linear_loop.h): an internal model
-  // control estimate, as the reflex reference's (plant/reflex.h). With an exact model it does
+  // control estimate, as the reflex reference's (plant/reference/reflex.h). With an exact model it does
   // not depend on the outputs at all, so no gain of the network can make the loop unstable.
   kPushEstimate,
 };

@@ -18,7 +18,7 @@
 #include <functional>
 #include <memory>
 
-#include "engine/runtime/lockfree.h"
+#include "engine/telemetry/lockfree.h"
 #include "plant/plant.h"
 
 namespace robian {

@@ -11,13 +11,13 @@
 #include <stdexcept>
 #include <thread>
 
-#include "engine/format.h"
-#include "engine/monotonic_clock.h"
+#include "engine/base/format.h"
+#include "engine/base/monotonic_clock.h"
 #include "engine/runtime/force_stats.h"
 #include "engine/runtime/references.h"
-#include "plant/link_plant.h"
+#include "plant/link/link_plant.h"
 #include "plant/ode_torso.h"
-#include "plant/reference_controllers.h"
+#include "plant/reference/reference_controllers.h"
 
 namespace robian {
 namespace {

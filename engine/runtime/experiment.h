@@ -5,7 +5,7 @@
 //   3. freeze and store the network;
 //   4. steering: the frozen network on a fresh torso under a fresh schedule of the same kind;
 //   5. the same steering schedule with no controller (the masses at neutral) and with the
-//      oracle (plant/reference_controllers.h).
+//      oracle (plant/reference/reference_controllers.h).
 // Every figure is taken from the 1 kHz sensor (F_Y less the trunk's weight). A second error-
 // injection mode can run alongside (learning and steering again), for a side-by-side report.
 #pragma once
@@ -25,10 +25,11 @@
 #include "engine/ctrnn.h"
 #include "engine/runtime/balance_controller.h"
 #include "engine/runtime/schedulers.h"
-#include "engine/runtime/telemetry.h"
+#include "engine/telemetry/reference_curves.h"
+#include "engine/telemetry/telemetry.h"
 #include "plant/plant.h"
 #include "plant/pushes.h"
-#include "plant/reflex.h"
+#include "plant/reference/reflex.h"
 #include "plant/torso_config.h"
 
 namespace robian {
@@ -93,13 +94,6 @@ struct ExperimentOptions {
   // Set from anywhere (a signal handler) to stop the run: run_experiment then throws
   // ExperimentInterrupted at the next observation (every 0.1 s of simulated time at most).
   const std::atomic<bool>* stop = nullptr;
-};
-
-// RMS force per window of the learning stage, per axis, of none, the reflex and the oracle on the
-// learning schedule (engine/runtime/references.h computes them).
-struct ReferenceCurves {
-  std::vector<double> t;  // end of each window, from the learning stage's start (s)
-  std::array<std::vector<double>, 3> none, reflex, oracle;
 };
 
 struct ForceFigures {

@@ -4,8 +4,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "engine/format.h"
-#include "engine/json_config.h"
+#include "engine/base/format.h"
+#include "engine/base/json_config.h"
 #include "engine/runtime/experiment.h"
 #include "engine/runtime/references.h"
 

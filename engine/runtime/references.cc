@@ -3,10 +3,10 @@
 #include <cmath>
 #include <utility>
 
-#include "engine/monotonic_clock.h"
+#include "engine/base/monotonic_clock.h"
 #include "engine/runtime/force_stats.h"
 #include "plant/ode_torso.h"
-#include "plant/reference_controllers.h"
+#include "plant/reference/reference_controllers.h"
 
 namespace robian {
 

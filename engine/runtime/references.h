@@ -12,14 +12,14 @@
 #include "engine/runtime/experiment.h"
 #include "plant/plant.h"
 #include "plant/pushes.h"
-#include "plant/reflex.h"
+#include "plant/reference/reflex.h"
 #include "plant/torso_config.h"
 
 namespace robian {
 
 // The references on the steering schedule, each on a fresh torso at the sensor rate, in
-// lockstep: none (the masses held), the reflex (plant/reflex.h: designed on the learning
-// stage's pushes, then run closed-loop) and the oracle (plant/reference_controllers.h, which
+// lockstep: none (the masses held), the reflex (plant/reference/reflex.h: designed on the learning
+// stage's pushes, then run closed-loop) and the oracle (plant/reference/reference_controllers.h, which
 // streams its plan to the position loops at the sensor rate, past the boards' command path:
 // the limit of the actuators). The experiment and the room study (bench/room_study.cc) run
 // exactly this.

@@ -15,8 +15,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "engine/format.h"
-#include "engine/monotonic_clock.h"
+#include "engine/base/format.h"
+#include "engine/base/monotonic_clock.h"
 
 #if defined(__SSE__)
 #include <xmmintrin.h>

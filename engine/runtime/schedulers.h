@@ -24,8 +24,8 @@
 
 #include "engine/runtime/balance_controller.h"
 #include "engine/runtime/clocked_plant.h"
-#include "engine/runtime/lockfree.h"
-#include "engine/runtime/telemetry.h"
+#include "engine/telemetry/lockfree.h"
+#include "engine/telemetry/telemetry.h"
 #include "plant/plant.h"
 #include "plant/pushes.h"
 

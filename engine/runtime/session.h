@@ -21,8 +21,8 @@
 #include "engine/runtime/balance_controller.h"
 #include "engine/runtime/clocked_plant.h"
 #include "engine/runtime/experiment.h"
-#include "engine/runtime/lockfree.h"
 #include "engine/runtime/schedulers.h"
+#include "engine/telemetry/lockfree.h"
 #include "plant/ode_torso.h"
 #include "plant/pushes.h"
 

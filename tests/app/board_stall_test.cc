@@ -17,8 +17,8 @@
 #include <string>
 #include <thread>
 
-#include "plant/link_plant.h"
-#include "plant/udp_socket.h"
+#include "plant/link/link_plant.h"
+#include "plant/link/udp_socket.h"
 
 namespace robian {
 namespace {

@@ -1,5 +1,5 @@
-// Running the real `robian` binary from a test: a scratch directory per test, the exit status,
-// and what it printed.
+// Running a real tool (robian, robian-board, robian-workbench) from a test: a scratch directory
+// per test, which also holds its settings; the exit status, and what it printed.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -37,9 +37,11 @@ class CliTest : public ::testing::Test {
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
 
+  // The tool's settings (the workbench's recent networks) land in the scratch directory, never
+  // in the user's own (XDG_CONFIG_HOME is where Qt and everything else on Linux keep them).
   Result run(const std::string& args) const {
-    const std::string cmd = std::string(ROBIAN_CLI) + " " + args + " >" + (dir_ / "out").string() + " 2>" +
-                            (dir_ / "err").string();
+    const std::string cmd = "XDG_CONFIG_HOME=" + (dir_ / "config").string() + " " + std::string(ROBIAN_CLI) +
+                            " " + args + " >" + (dir_ / "out").string() + " 2>" + (dir_ / "err").string();
     const int raw = std::system(cmd.c_str());
     return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(dir_ / "out"), slurp(dir_ / "err")};
   }

@@ -3,7 +3,8 @@
 // iterations allocate nothing once constructed.
 #include <gtest/gtest.h>
 
-#include "engine/error_signal.h"
+#include <cmath>
+
 #include "engine/history.h"
 #include "engine/tdbptt.h"
 #include "tests/counting_allocator.h"
@@ -27,11 +28,9 @@ TEST_P(SteadyState, PropagationAndLearningAllocateNothing) {
   TdbpttLearner learner(spec, initial_parameters(spec, InitRanges{}, 1), ls, s.window);
   History history(spec, s.window);
   PropagationState state(spec);
-  ForceErrorSignal signal;
-  signal.channels.assign(static_cast<std::size_t>(s.outputs), {Axis::kX, 1.0});
   Eigen::VectorXd u = Eigen::VectorXd::Constant(s.inputs, 0.1);
   Eigen::VectorXd e(s.outputs);
-  Wrench w;
+  double force = 0.0;
 
   // Malloc counting works at all (guards against an optimised-away check).
   const long probe = robian::testing::heap_allocations.load();
@@ -40,8 +39,8 @@ TEST_P(SteadyState, PropagationAndLearningAllocateNothing) {
 
   const long before = robian::testing::heap_allocations.load();
   for (int t = 0; t < 5 * s.window; ++t) {
-    w.force[0] = 0.5 * std::sin(0.1 * t);
-    signal.compute(w, e);
+    force = 0.5 * std::sin(0.1 * t);
+    e.setConstant(force);
     propagate(spec, learner.parameters(), u, state);
     history.push(state.y_prev, state.f, e, learner.version());
     if (t % 3 == 2) (void)learner.iterate(history);

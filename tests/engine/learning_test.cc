@@ -4,7 +4,6 @@
 
 #include <cmath>
 
-#include "engine/error_signal.h"
 #include "engine/history.h"
 #include "engine/tdbptt.h"
 #include "tests/engine/test_networks.h"
@@ -28,7 +27,7 @@ double track(TdbpttLearner& learner, int steps, int measure, int learn_every, bo
     input(time, u);
     propagate(spec, learner.parameters(), u, state);
     target(time, goal);
-    TrackingErrorSignal::compute(state.y.tail(m), goal, e);
+    e = state.y.tail(m) - goal;  // supervised tracking: the derivative of 0.5 |y - goal|^2
     history.push(state.y_prev, state.f, e, learner.version());
     if (learn && t % learn_every == learn_every - 1) (void)learner.iterate(history);
     if (t >= steps - measure) cost += 0.5 * e.squaredNorm();

@@ -8,7 +8,7 @@
 #include <cstring>
 #include <vector>
 
-#include "plant/link_protocol.h"
+#include "plant/link/link_protocol.h"
 
 using namespace robian::link;
 

@@ -25,7 +25,6 @@ void* ode_realloc(void* p, dsizeint, dsizeint size) {
 void ode_free(void* p, dsizeint) { std::free(p); }
 }  // namespace
 
-
 namespace robian {
 namespace {
 

@@ -8,17 +8,18 @@
 #include <QDoubleSpinBox>
 #include <QFile>
 #include <QLabel>
+#include <QLineEdit>
+#include <QSettings>
 #include <QSpinBox>
 #include <QTemporaryDir>
 #include <QtTest/QtTest>
-
-#include <QLineEdit>
 #include <thread>
+
 #include "app/workbench/main_window.h"
 #include "app/workbench/references_panel.h"
 #include "engine/network_file.h"
-#include "plant/board_server.h"
-#include "plant/link_plant.h"
+#include "plant/link/board_server.h"
+#include "plant/link/link_plant.h"
 #include "widgets/learning_curve.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
@@ -36,7 +37,14 @@ class WorkbenchTest : public QObject {
   // Lets the engine run and the display timer drain, for about `ms` of wall time.
   static void runFor(int ms) { QTest::qWait(ms); }
 
+  // The window's settings (recent networks) go here, never into the user's own.
+  QTemporaryDir settings_;
+
  private slots:
+  void initTestCase() {
+    QVERIFY(settings_.isValid());
+    QSettings::setPath(QSettings::NativeFormat, QSettings::UserScope, settings_.path());
+  }
   void theReferencesTableShowsNoneReflexAndOracle() {
     auto c = config();
     c.learn_s = 30.0;  // the reflex is fitted on a shorter learning stage: a quicker test
@@ -148,6 +156,9 @@ class WorkbenchTest : public QObject {
     const QString path = dir.filePath("net.json");
     QCOMPARE(w.saveNetworkTo(path), QString());
     QVERIFY(!w.hasUnsavedNetwork());
+    // Remembered among the recent networks, in the tests' private settings.
+    QVERIFY(QFile::exists(settings_.filePath("ROBIAN/Workbench.conf")));
+    QCOMPARE(QSettings("ROBIAN", "Workbench").value("recentNetworks").toStringList().value(0), path);
     const robian::NetworkDocument saved = robian::load_network(path.toStdString());
     QVERIFY(saved.parameters == w.session().controller().parameters());
 

@@ -1,0 +1,216 @@
+// The link under faults, through an in-process relay (tests/engine/runtime/fault_relay.h), in real time:
+// the controller runs over 5 % loss with jitter, duplication and corruption; no command is
+// applied twice or out of order; a blackout holds the board within three command periods and
+// the client reconnects. Counts and states are asserted, not durations.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "engine/runtime/balance_controller.h"
+#include "engine/runtime/experiment.h"
+#include "engine/runtime/schedulers.h"
+#include "plant/link/board_server.h"
+#include "plant/link/link_plant.h"
+#include "tests/engine/runtime/fault_relay.h"
+
+namespace robian {
+namespace {
+
+using namespace std::chrono_literals;
+
+struct Rig {
+  Rig()
+      : server(TorsoConfig{},
+               [] {
+                 BoardOptions o;
+                 o.watchdog_hold_s = 0.03;  // three command periods
+                 o.watchdog_stop_s = 1.0;
+                 PushScheduleConfig p;
+                 p.start_s = 0.3;
+                 p.length_s = 100.0;
+                 p.phases = {PushPhase{Axis::kX, 4, {6, 20}, {0.1, 0.3}, {0.3, 0.6}, 0.5}};
+                 o.pushes = p;
+                 return o;
+               }()),
+        relay(server.endpoint(), 5) {
+    board = std::thread([this] { server.run(stop); });
+  }
+  ~Rig() {
+    stop = true;
+    board.join();
+  }
+  LinkOptions options() const {
+    LinkOptions o;
+    o.board = relay.endpoint();
+    o.connect_timeout_s = 3.0;
+    return o;
+  }
+  BoardServer server;
+  testing::FaultRelay relay;
+  std::atomic<bool> stop{false};
+  std::thread board;
+};
+
+TEST(LinkFaults, TheControllerRunsOverFivePercentLossWithJitterDuplicatesAndCorruption) {
+  Rig rig;
+  rig.relay.set_faults({.loss = 0.05,
+                        .burst_start = 0.002,
+                        .burst_length = 5,
+                        .jitter_s = 0.002,
+                        .duplicate = 0.02,
+                        .corrupt = 0.01});
+  LinkOptions options = rig.options();
+  options.rearm = RearmPolicy::kAfterHold;  // a burst longer than the 30 ms watchdog holds the board
+  LinkPlant plant(options);
+  plant.connect();
+  ControllerConfig k;
+  k.weight_N = 13.0 * 9.81;
+  BalanceController controller(k, initial_parameters(k.spec, InitRanges{}, 3));
+  EngineStreams streams;
+  RunPlan plan;
+  plan.seconds = 3.0;
+  plan.realtime_privileges = false;
+  const RunResult r = run_realtime(plant, controller, Schedule{}, plan, streams);
+  EXPECT_NEAR(r.simulated_s, 3.0, 1e-9);
+  EXPECT_EQ(controller.counters().propagations.load(), 300u);
+  EXPECT_GT(controller.counters().applied.load(), 5u);  // it learned, over the faulty link
+  const auto& board = rig.server.counters();
+  const auto& client = plant.counters();
+  EXPECT_GT(rig.relay.dropped(), 0u);
+  EXPECT_GT(client.lost.load(), 0u);                                     // measurements lost on the way...
+  EXPECT_GT(board.malformed.load() + client.malformed.load(), 0u);       // ...corrupted...
+  EXPECT_GT(board.commands_stale.load() + client.reordered.load(), 0u);  // ...reordered...
+  EXPECT_GT(client.replayed.load(), 0u);  // ...and duplicated: the replay window drops the copies
+  // Every command was applied at most once, in order: the board applies a seq only above the
+  // last one, so applied + stale + late + dropped never exceeds what was sent.
+  EXPECT_LE(board.commands_applied.load(), client.sent.load());
+  EXPECT_GT(board.commands_applied.load(), 100u);
+  std::printf(
+      "client sent %llu, board applied %llu, stale %llu, late %llu; measurements lost %llu, reordered %llu, "
+      "duplicated (replayed) %llu\n",
+      static_cast<unsigned long long>(client.sent.load()),
+      static_cast<unsigned long long>(board.commands_applied.load()),
+      static_cast<unsigned long long>(board.commands_stale.load()),
+      static_cast<unsigned long long>(board.commands_late.load()),
+      static_cast<unsigned long long>(client.lost.load()),
+      static_cast<unsigned long long>(client.reordered.load()),
+      static_cast<unsigned long long>(client.replayed.load()));
+}
+
+TEST(LinkFaults, ABlackoutHoldsTheBoardAndTheClientReconnects) {
+  Rig rig;
+  LinkPlant plant(rig.options());
+  plant.connect();
+  Command c;
+  c.target = {0.02, 0.0, 0.0};
+  auto drive = [&](int ms) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+    while (std::chrono::steady_clock::now() < until) {
+      plant.advance(c);
+      std::this_thread::sleep_for(1ms);
+    }
+  };
+  drive(300);
+  ASSERT_EQ(rig.server.state(), link::BoardState::kRunning);
+  rig.relay.set_faults({.blackout = true});
+  const auto holds = rig.server.counters().holds.load();
+  drive(300);
+  EXPECT_EQ(rig.server.state(), link::BoardState::kHold);  // within its 30 ms watchdog
+  EXPECT_GT(rig.server.counters().holds.load(), holds);
+  EXPECT_EQ(plant.state(), LinkState::kLost);
+  EXPECT_TRUE(plant.measure().status & kStatusLinkLost);
+  rig.relay.set_faults({});
+  drive(400);  // the plant asks for the session again
+  EXPECT_NE(plant.state(), LinkState::kLost);
+  EXPECT_GT(plant.counters().reconnect_attempts.load(), 0u);
+  EXPECT_EQ(rig.server.state(), link::BoardState::kHold);  // packets back are not enough
+  plant.rearm();
+  drive(100);
+  EXPECT_EQ(rig.server.state(), link::BoardState::kRunning);
+}
+
+TEST(LinkFaults, LateCommandsAreNeverApplied) {
+  Rig rig;
+  LinkPlant plant(rig.options());
+  plant.connect();
+  auto drive = [&](int ms) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+    Command c;
+    while (std::chrono::steady_clock::now() < until) {
+      c.target[0] = c.target[0] > 0 ? -0.01 : 0.01;  // a new command every call
+      plant.advance(c);
+      std::this_thread::sleep_for(1ms);
+    }
+  };
+  drive(200);
+  const auto applied = rig.server.counters().commands_applied.load();
+  rig.relay.set_faults({.delay_s = 0.1});  // every command now 100 ms late (> the 30 ms hold time)
+  drive(300);
+  EXPECT_GT(rig.server.counters().commands_late.load(), 0u);
+  EXPECT_LE(rig.server.counters().commands_applied.load(), applied + 5);  // those already on their way
+}
+
+}  // namespace
+}  // namespace robian
+
+namespace robian {
+namespace {
+
+template <class F>
+void plant_counters_names(F&& f) {
+  LinkCounters().for_each([&](const char* name, const auto&) { f(name); });
+}
+
+// The paper's experiment, shortened, over the link at 5 % loss: stand, learn and steer all run
+// to their end on the board, with the network learning.
+TEST(LinkFaults, TheExperimentCompletesOverFivePercentLoss) {
+  Rig rig;
+  rig.relay.set_faults({.loss = 0.05, .jitter_s = 0.001});
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  c.stand_s = 0.5;
+  c.learn_s = 2.5;
+  c.steer_s = 1.5;
+  c.steer_quiet_s = 0.2;
+  c.pushes.start_s = 0.6;
+  ExperimentOptions o;
+  o.realtime = true;
+  LinkOptions link = rig.options();
+  link.rearm = RearmPolicy::kAfterHold;
+  o.plant_factory = [link]() -> std::unique_ptr<Plant> {
+    auto plant = std::make_unique<LinkPlant>(link);
+    plant->connect();
+    return plant;
+  };
+  const ExperimentReport r = run_experiment(c, o);
+  EXPECT_FALSE(r.references);
+  EXPECT_EQ(r.primary.timing.duration[static_cast<int>(Task::kPropagation)].count(), 450u);  // every P ran
+  EXPECT_GT(r.primary.applied, 5u);
+  EXPECT_GT(rig.relay.dropped(), 0u);
+  // Measured 333-439 of the 450 commands applied (the fewest with the machine loaded): the 5 %
+  // lost, and those between a watchdog hold
+  // (a stage change, a burst) and the re-arm the client sends when it sees the hold.
+  std::printf("board applied %llu commands, %llu holds\n",
+              static_cast<unsigned long long>(rig.server.counters().commands_applied.load()),
+              static_cast<unsigned long long>(rig.server.counters().holds.load()));
+  EXPECT_GT(rig.server.counters().commands_applied.load(), 225u);  // at least half
+  const auto j = r.to_json();
+  EXPECT_TRUE(j["baseline"].is_null());
+  EXPECT_TRUE(j["steering"]["rms_force_N"]["x"].is_number());
+  // The link's status in the report: its state and every counter the client keeps.
+  ASSERT_TRUE(j.contains("link") && j.at("link").contains("counters"));
+  const auto& link_block = j.at("link");
+  EXPECT_TRUE(link_block.contains("state") && link_block.at("state").is_string());
+  std::size_t counters = 0;
+  plant_counters_names([&](const char* name) {
+    ++counters;
+    EXPECT_TRUE(link_block.at("counters").contains(name) &&
+                link_block.at("counters").at(name).is_number_unsigned())
+        << name;
+  });
+  EXPECT_EQ(link_block.at("counters").size(), counters);
+  EXPECT_GT(link_block.at("counters").value("sent", std::uint64_t{0}), 400u);
+}
+
+}  // namespace
+}  // namespace robian

@@ -1,0 +1,461 @@
+// The real-time engine: lock-free publication under stress, the two schedulers, live settings,
+// reproducibility and configuration errors.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "engine/runtime/balance_controller.h"
+#include "engine/runtime/experiment.h"
+#include "engine/runtime/references.h"
+#include "engine/runtime/schedulers.h"
+#include "engine/telemetry/lockfree.h"
+#include "plant/ode_torso.h"
+
+namespace robian {
+namespace {
+
+// ---- lock-free publication ----
+
+// Every published vector holds one value throughout; a torn read would mix two.
+TEST(TripleBuffer, ReaderNeverSeesAHalfWrittenValue) {
+  constexpr int kSize = 4096;
+  TripleBuffer<std::vector<double>> buffer(std::vector<double>(kSize, 0.0));
+  std::atomic<bool> done{false};
+  std::thread writer([&] {
+    for (int v = 1; v <= 20000; ++v) {
+      auto& back = buffer.back();
+      for (double& x : back) x = v;
+      buffer.publish();
+    }
+    done = true;
+  });
+  long torn = 0, reads = 0;
+  double last = 0.0;
+  bool regressed = false;
+  while (!done.load()) {
+    if (!buffer.update()) continue;
+    const auto& front = buffer.front();
+    ++reads;
+    for (double x : front) torn += x != front[0];
+    regressed = regressed || front[0] < last;
+    last = front[0];
+  }
+  writer.join();
+  buffer.update();
+  EXPECT_EQ(torn, 0);
+  EXPECT_FALSE(regressed);
+  EXPECT_GT(reads, 0);
+  EXPECT_EQ(buffer.front()[0], 20000.0);  // the newest value is never lost
+}
+
+TEST(BroadcastRing, ReadersGetWholeRecordsInOrderAndCountWhatTheyLost) {
+  struct Record {
+    std::uint64_t index;
+    std::uint64_t copies[15];
+  };
+  RecordStream<Record> stream(64);
+  constexpr std::uint64_t kRecords = 200000;
+  std::thread writer([&] {
+    for (std::uint64_t i = 0; i < kRecords; ++i) {
+      Record r{i, {}};
+      for (auto& c : r.copies) c = i;
+      stream.write(r);
+    }
+  });
+  RecordStream<Record>::Reader reader(stream);
+  std::uint64_t got = 0, torn = 0, next_min = 0;
+  bool out_of_order = false;
+  while (got + reader.lost() < kRecords) {
+    reader.drain([&](const Record& r) {
+      for (auto c : r.copies) torn += c != r.index;
+      out_of_order = out_of_order || r.index < next_min;
+      next_min = r.index + 1;
+      ++got;
+    });
+    if (got > 0 && next_min == kRecords) break;
+  }
+  writer.join();
+  EXPECT_EQ(torn, 0u);
+  EXPECT_FALSE(out_of_order);
+  EXPECT_GT(got, 0u);
+  EXPECT_EQ(next_min, kRecords);  // the last record always arrives
+  EXPECT_LE(got + reader.lost(), kRecords + 1);
+}
+
+TEST(BroadcastRing, AReaderThatKeepsUpLosesNothing) {
+  RecordStream<TaskEvent> stream(16);
+  RecordStream<TaskEvent>::Reader reader(stream);
+  std::uint64_t seen = 0;
+  for (std::uint64_t i = 0; i < 100; ++i) {
+    stream.write(TaskEvent{i, Task::kPropagation, 0, 0, 0, 0});
+    reader.drain([&](const TaskEvent& e) { EXPECT_EQ(e.index, seen++); });
+  }
+  EXPECT_EQ(seen, 100u);
+  EXPECT_EQ(reader.lost(), 0u);
+}
+
+// ---- experiments ----
+
+ExperimentConfig short_experiment() {
+  ExperimentConfig c;
+  c.source = "short";
+  c.torso.sensor.force_noise_N = 0.05;
+  c.pushes.start_s = 0.5;
+  c.pushes.phases = {PushPhase{Axis::kX, 3, {6, 20}, {0.1, 0.4}, {0.3, 0.6}, 0.5},
+                     PushPhase{Axis::kZ, 3, {6, 20}, {0.1, 0.4}, {0.3, 0.6}, 0.5}};
+  c.stand_s = 0.3;
+  c.learn_s = 3.0;
+  c.steer_s = 2.0;
+  c.steer_quiet_s = 0.3;
+  c.controller.spec = NetworkSpec{Topology{6, 5, 3}, Activation::kTanh, 0.01};
+  c.controller.learner.eta = 0.01;
+  c.controller.max_window = 40;
+  c.controller.weight_N = c.torso.total_mass() * c.torso.gravity;
+  c.compare_mode = ErrorMode::kSensitivity;
+  return c;
+}
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(Experiment, LockstepRunsAreReproducibleBitForBit) {
+  const auto dir = std::filesystem::temp_directory_path() / "robian_runtime_test";
+  std::filesystem::create_directories(dir);
+  const ExperimentConfig c = short_experiment();
+  ExperimentOptions o;
+  o.trace_csv = dir / "a.csv";
+  const ExperimentReport a = run_experiment(c, o);
+  o.trace_csv = dir / "b.csv";
+  const ExperimentReport b = run_experiment(c, o);
+  EXPECT_EQ(a.primary.network, b.primary.network);
+  ASSERT_TRUE(a.compared && b.compared);
+  EXPECT_EQ(a.compared->network, b.compared->network);
+  EXPECT_EQ(a.primary.steering.rms, b.primary.steering.rms);
+  EXPECT_EQ(a.oracle.rms, b.oracle.rms);
+  const std::string trace = slurp(dir / "a.csv");
+  EXPECT_EQ(trace, slurp(dir / "b.csv"));
+  // One row per propagation step of the stand, learning and steering stages, plus the header.
+  const auto rows = std::count(trace.begin(), trace.end(), '\n');
+  EXPECT_EQ(rows, 1 + std::lround((c.stand_s + c.learn_s + c.steer_s) / 0.01));
+  EXPECT_GT(a.primary.applied, 0u);
+  EXPECT_EQ(a.primary.applied, a.primary.iterations - 0);  // every iteration had a full window
+  // A different seed is a different experiment.
+  o.seed = 7;
+  o.trace_csv.clear();
+  EXPECT_FALSE(run_experiment(c, o).primary.network == a.primary.network);
+}
+
+TEST(Experiment, SteerOnlyWithTheStoredNetworkReproducesTheSteeringStage) {
+  const ExperimentConfig c = short_experiment();
+  const ExperimentReport full = run_experiment(c, {});
+  ExperimentOptions steer;
+  steer.steer_network = full.primary.network;
+  const ExperimentReport again = run_experiment(c, steer);
+  EXPECT_TRUE(again.steer_only);
+  EXPECT_EQ(again.primary.steering.rms, full.primary.steering.rms);
+  EXPECT_EQ(again.primary.applied, 0u);
+}
+
+TEST(Experiment, ReportHasTheFieldsScriptsRelyOn) {
+  const ExperimentReport r = run_experiment(short_experiment(), {});
+  const auto j = r.to_json();
+  for (const char* key : {"reduction_rms_pct", "oracle_reduction_rms_pct", "steering", "baseline", "timing",
+                          "deadline_misses", "rejected_steps", "seed", "settings", "learning_curve", "modes"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  for (const char* axis : {"x", "y", "z"}) {
+    EXPECT_TRUE(j["steering"]["rms_force_N"].contains(axis));
+    EXPECT_TRUE(j["baseline"]["rms_force_N"].contains(axis));
+  }
+  for (const char* task : {"propagation", "photograph", "backprop_costs", "gradient", "update"})
+    for (const char* stat : {"mean_us", "p99_us", "max_us"}) EXPECT_TRUE(j["timing"][task].contains(stat));
+  EXPECT_TRUE(j["modes"].contains("paper"));
+  EXPECT_TRUE(j["modes"].contains("sensitivity"));
+  EXPECT_EQ(j["timing"]["propagation"]["count"].get<int>(), std::lround((0.3 + 3.0 + 2.0) / 0.01));
+  EXPECT_TRUE(j["oracle"]["certified"].get<bool>());
+}
+
+// ---- live settings ----
+
+struct Rig {
+  ExperimentConfig c = short_experiment();
+  OdeTorso plant{c.torso};
+  PushSchedule pushes{[&] {
+    PushScheduleConfig p = c.pushes;
+    p.length_s = 20.0;
+    return p;
+  }()};
+  ControllerConfig k = [&] {
+    ControllerConfig config = c.controller;
+    config.weight_N = c.torso.total_mass() * c.torso.gravity;
+    return config;
+  }();
+  BalanceController controller{k, initial_parameters(k.spec, c.init, 3)};
+  EngineStreams streams;
+};
+
+TEST(LiveSettings, EtaAndWindowChangeWhileLockstepRunsAndOnlyFromThenOn) {
+  Rig changed, steady;
+  RunPlan plan;
+  plan.seconds = 2.0;
+  plan.observe_every_s = 0.05;
+  std::vector<Parameters> before_change;
+  plan.pushes = &changed.pushes;
+  plan.observer = [&](double t) {
+    if (std::abs(t - 1.0) < 1e-9) {
+      LearnerSettings s = changed.controller.learner_settings();
+      s.eta = 0.05;
+      s.window = 25;
+      changed.controller.set_learner_settings(s);
+    }
+    return true;
+  };
+  std::vector<std::uint64_t> versions;
+  run_lockstep(changed.plant, changed.controller, changed.c.schedule, plan, changed.streams);
+  RunPlan plain = plan;
+  plain.pushes = &steady.pushes;
+  plain.observer = nullptr;
+  run_lockstep(steady.plant, steady.controller, steady.c.schedule, plain, steady.streams);
+
+  EXPECT_EQ(changed.controller.effective_window(), 25);
+  EXPECT_DOUBLE_EQ(changed.controller.effective_eta(), 0.05);
+  EXPECT_EQ(steady.controller.effective_window(), 10);
+  // Propagation never stopped: every step ran.
+  EXPECT_EQ(changed.controller.counters().propagations.load(), 200u);
+  EXPECT_FALSE(changed.controller.parameters() == steady.controller.parameters());
+
+  // Before the change both runs are the same, bit for bit: compare their first second of
+  // telemetry.
+  RecordStream<StepSample>::Reader a(changed.controller.samples()), b(steady.controller.samples());
+  std::vector<StepSample> sa, sb;
+  a.drain([&](const StepSample& s) { sa.push_back(s); });
+  b.drain([&](const StepSample& s) { sb.push_back(s); });
+  ASSERT_EQ(sa.size(), 200u);
+  ASSERT_EQ(sb.size(), 200u);
+  for (int i = 0; i <= 100; ++i) EXPECT_EQ(sa[i].output, sb[i].output) << "step " << i;
+  int differ = 0;
+  for (int i = 101; i < 200; ++i) differ += sa[i].output != sb[i].output;
+  EXPECT_GT(differ, 50);
+}
+
+TEST(LiveSettings, InvalidChangesAreRefusedAndChangeNothing) {
+  Rig rig;
+  const LearnerSettings before = rig.controller.learner_settings();
+  LearnerSettings bad = before;
+  bad.eta = 0.0;
+  EXPECT_THROW(rig.controller.set_learner_settings(bad), std::invalid_argument);
+  bad = before;
+  bad.window = 0;
+  EXPECT_THROW(rig.controller.set_learner_settings(bad), std::invalid_argument);
+  bad.window = rig.k.max_window + 1;
+  EXPECT_THROW(rig.controller.set_learner_settings(bad), std::invalid_argument);
+  EXPECT_EQ(rig.controller.learner_settings().window, before.window);
+  EXPECT_EQ(rig.controller.learner_settings().eta, before.eta);
+  Parameters wrong(3);
+  EXPECT_THROW(rig.controller.replace_parameters(wrong), std::invalid_argument);
+}
+
+// A short real-time run: both threads, the live change taken without stopping propagation.
+// Timing is not asserted (the machine is shared); the counts are.
+TEST(RealtimeScheduler, RunsBothTasksAndTakesLiveChanges) {
+  Rig rig;
+  RunPlan plan;
+  plan.seconds = 1.0;
+  plan.pushes = &rig.pushes;
+  plan.observe_every_s = 0.02;
+#if defined(__SANITIZE_THREAD__)
+  plan.realtime_privileges = false;  // the sanitizer's shadow memory cannot be locked
+#endif
+  bool changed = false;
+  plan.observer = [&](double t) {
+    if (!changed && t > 0.4) {
+      LearnerSettings s = rig.controller.learner_settings();
+      s.window = 30;
+      rig.controller.set_learner_settings(s);
+      changed = true;
+    }
+    return true;
+  };
+  const RunResult r = run_realtime(rig.plant, rig.controller, rig.c.schedule, plan, rig.streams);
+  EXPECT_NEAR(r.simulated_s, 1.0, 1e-9);
+  EXPECT_EQ(rig.controller.counters().propagations.load(), 100u);
+  EXPECT_GE(rig.controller.counters().learning_iterations.load(), 8u);
+  EXPECT_EQ(rig.controller.effective_window(), 30);
+  TimingSummary summary;
+  RecordStream<TaskEvent>::Reader p(rig.streams.propagation_events), l(rig.streams.learning_events);
+  p.drain([&](const TaskEvent& e) { summary.add(e); });
+  l.drain([&](const TaskEvent& e) { summary.add(e); });
+  EXPECT_EQ(summary.duration[static_cast<int>(Task::kPropagation)].count(), 100u);
+  EXPECT_GE(summary.duration[static_cast<int>(Task::kGradient)].count(), 8u);
+  for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
+}
+
+TEST(Scheduler, RejectsBadPeriods) {
+  Schedule s;
+  s.sensor_per_propagation = 0;
+  EXPECT_THROW(s.validate(), std::invalid_argument);
+  s = Schedule{};
+  s.propagation_per_learning = 0;
+  EXPECT_THROW(s.validate(), std::invalid_argument);
+}
+
+// ---- configuration files ----
+
+std::string paper_text() { return slurp(ROBIAN_RESOURCES "/experiments/paper.json"); }
+
+std::string config_error(const std::string& from, const std::string& to) {
+  std::string text = paper_text();
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at == std::string::npos) return "";
+  text.replace(at, from.size(), to);
+  const auto path = std::filesystem::path(ROBIAN_RESOURCES) / "experiments" / "bad-test.json";
+  { std::ofstream(path) << text; }
+  std::string message;
+  try {
+    load_experiment(path);
+  } catch (const std::exception& e) {
+    message = e.what();
+  }
+  std::filesystem::remove(path);
+  return message;
+}
+
+TEST(ExperimentFile, ThePaperConfigurationLoads) {
+  const ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  EXPECT_EQ(c.controller.spec.topology.size(), 14);
+  EXPECT_EQ(c.controller.learner.window, 10);
+  EXPECT_DOUBLE_EQ(c.controller.learner.eta, 0.001);
+  EXPECT_EQ(c.schedule.sensor_per_propagation, 10);
+  EXPECT_EQ(c.schedule.propagation_per_learning, 10);
+  EXPECT_DOUBLE_EQ(c.learn_s, 120.0);
+  EXPECT_NEAR(c.controller.weight_N, 13.0 * 9.81, 1e-9);
+}
+
+TEST(ExperimentFile, BadValuesAreNamedBeforeAnythingRuns) {
+  auto has = [](const std::string& message, const std::string& part) {
+    EXPECT_NE(message.find(part), std::string::npos) << "message: " << message << "\nexpected: " << part;
+  };
+  has(config_error("\"eta\": 0.001", "\"eta\": 0"), "learning.eta: 0");
+  has(config_error("\"eta\": 0.001", "\"eta\": -1"), "learning.eta: -1");
+  has(config_error("\"window\": 10", "\"window\": 0"), "learning.window: 0");
+  has(config_error("\"window\": 10", "\"window\": 500"), "larger than the history");
+  has(config_error("\"propagation_s\": 0.01", "\"propagation_s\": 0.0105"),
+      "periods.propagation_s: 0.0105: not a whole multiple of the sensor period");
+  has(config_error("\"learning_s\": 0.1", "\"learning_s\": 0.015"),
+      "periods.learning_s: 0.015: not a whole multiple of the propagation period");
+  has(config_error("\"stages\"", "\"stagse\""), "stagse: unknown key");
+  has(config_error("\"mode\": \"paper\"", "\"mode\": \"magic\""), "unknown error mode \"magic\"");
+  has(config_error("\"topology\": [6, 5, 3]", "\"topology\": [4, 5, 3]"), "network.topology");
+  has(config_error("\"topology\": [6, 5, 3]", "\"topology\": [6, 4294967301, 3]"), "network.topology");
+  has(config_error("\"topology\": [6, 5, 3]", "\"topology\": [6, 18446744073709551615, 3]"),
+      "network.topology");
+  has(config_error("\"plant\": \"../plant/robian-torso.json\"", "\"plant\": \"../plant/none.json\""),
+      "none.json");
+  has(config_error("\"steer_s\": 60.0", "\"steer_s\": -3"), "stages.steer_s: -3");
+  // The reflex reference's class.
+  has(config_error("\"memory_s\": 0.5", "\"memory_s\": -1"), "reflex.memory_s: -1");
+  has(config_error("\"memory_s\": 0.5", "\"memory_s\": \"long\""), "reflex.memory_s");
+  has(config_error("\"impulse_levels_Ns\": [0.25, 0.5, 1.0]", "\"impulse_levels_Ns\": [0.25, 0]"),
+      "reflex.impulse_levels_Ns[1]: 0: must be a number > 0");
+  has(config_error("\"impulse_levels_Ns\": [0.25, 0.5, 1.0]", "\"impulse_levels_Ns\": 0.5"),
+      "reflex.impulse_levels_Ns: 0.5: expected a list");
+  has(config_error("\"impulse_window_s\": 0.5", "\"impulse_window_s\": 0.001"),
+      "reflex.impulse_window_s: 0.001");
+  has(config_error("\"impulse_window_s\": 0.5", "\"impulse_windows\": 0.5"),
+      "reflex.impulse_windows: unknown key");
+}
+
+TEST(ExperimentFile, TheBoardsTakeOneTargetPerPropagationPeriod) {
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  EXPECT_EQ(c.torso.command_path, CommandPath::kInterpolate);
+  c.schedule.sensor_per_propagation = 5;
+  EXPECT_DOUBLE_EQ(experiment_torso(c).command_period_s, 0.005);
+  EXPECT_EQ(experiment_torso(c).sensor.seed, c.seed);
+}
+
+}  // namespace
+}  // namespace robian
+
+namespace robian {
+namespace {
+
+// The sensitivity mode's model against the simulated torso itself: a 1 mm target pulse held
+// for one propagation period, and the period-mean force of that period and the next five.
+TEST(SensitivityMode, TheLoopModelMatchesTheSimulatedTorso) {
+  TorsoConfig torso;
+  torso.sensor.force_noise_N = 0.0;
+  OdeTorso plant(torso);
+  ControllerConfig k;
+  k.loop_model = torso;
+  const auto model = loop_sensitivity(k);
+  std::array<double, 6> measured{};
+  for (int period = 0; period < 6; ++period) {
+    double sum = 0.0;
+    for (int i = 0; i < 10; ++i) {
+      Command c;
+      c.target[0] = period == 0 ? 0.001 : 0.0;
+      plant.advance(c);
+      sum += plant.exact_wrench().force[0];
+    }
+    measured[period] = sum / 10.0;
+  }
+  for (int l = 0; l < 6; ++l) {
+    std::printf("s_%d: model %+.4f, torso %+.4f\n", l, model[l], measured[l] / measured[0]);
+    EXPECT_NEAR(measured[l] / measured[0], model[l], 0.02) << "period " << l;
+  }
+  EXPECT_GT(measured[0], 0.0);  // a target ahead pushes the sensor forward first
+  EXPECT_LT(model[1], 0.0);     // then pulls it back
+}
+
+// The closed-loop mode's model against the simulated torso, every axis, the default scenario's
+// interpolating boards: the network's output held at 0.01 for one period (inside the motors' limits), then 0;
+// the period-mean force and the end-of-period encoder, in the network's units, for the next 40 periods.
+TEST(ClosedLoopMode, TheLoopModelMatchesTheSimulatedTorso) {
+  TorsoConfig torso = load_torso_config(std::string(ROBIAN_RESOURCES) + "/plant/robian-torso.json");
+  torso.sensor.force_noise_N = 0.0;
+  torso.sensor.encoder_resolution_m = 1e-9;
+  ControllerConfig k;
+  k.loop_model = torso;
+  for (int a = 0; a < 3; ++a) k.stroke_m[a] = torso.actuator[a].stroke_m;
+  const LoopModel model = closed_loop_model(k);
+  ASSERT_GE(model.lags, 40);
+  EXPECT_LE(model.lags, 200);
+  for (int a = 0; a < 3; ++a) {
+    OdeTorso plant(torso);
+    const double weight = a == 1 ? torso.total_mass() * torso.gravity : 0.0;
+    for (int i = 0; i < 200; ++i) plant.advance(Command{});  // settle the Y board under its load
+    double rest = 0.0;
+    for (int i = 0; i < 10; ++i) rest += plant.exact_wrench().force[a] / 10.0, plant.advance(Command{});
+    double worst = 0.0, peak = 0.0;
+    for (int period = 0; period < 40; ++period) {
+      double sum = 0.0;
+      for (int i = 0; i < 10; ++i) {
+        Command c;
+        c.target[a] = period == 0 ? 0.01 * torso.actuator[a].stroke_m : 0.0;
+        plant.advance(c);
+        sum += plant.exact_wrench().force[a];
+      }
+      const double force = (sum / 10.0 - rest) / k.force_scale_N;
+      const double predicted = 0.01 * model.response(a, a * model.lags + period);
+      worst = std::max(worst, std::abs(force - predicted));
+      peak = std::max(peak, std::abs(predicted));
+      const double encoder = plant.measure().encoder[a] / torso.actuator[a].stroke_m;
+      EXPECT_NEAR(encoder, 0.01 * model.response(3 + a, a * model.lags + period), 2e-4) << "axis " << a;
+    }
+    std::printf("axis %d: worst force error %.2g of a %.2g peak (network units)\n", a, worst, peak);
+    EXPECT_LT(worst, 1e-4 * peak) << "axis " << a;
+    (void)weight;
+  }
+}
+
+}  // namespace
+}  // namespace robian

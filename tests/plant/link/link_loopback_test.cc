@@ -1,0 +1,130 @@
+// The link plant against the board emulator, on loopback, in real time: the handshake,
+// commands applied and measurements flowing, the watchdog's hold and safe stop with an explicit
+// re-arm, one client at a time, and authentication. Counts and states are asserted, never times.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "tests/plant/link/board_thread.h"
+
+namespace robian {
+namespace {
+
+using namespace std::chrono_literals;
+
+using testing::drive;
+
+// The board with a quick watchdog: hold after 50 ms, safe stop after 0.3 s.
+struct Board : testing::BoardThread {
+  explicit Board(BoardOptions o = {}) : BoardThread((o.watchdog_hold_s = 0.05, o.watchdog_stop_s = 0.3, o)) {}
+};
+
+LinkOptions options_for(const Board& b) {
+  LinkOptions o;
+  o.board = b.server.endpoint();
+  o.connect_timeout_s = 2.0;
+  return o;
+}
+
+TEST(LinkLoopback, CommandsMoveTheMassesAndMeasurementsComeBack) {
+  Board board;
+  LinkPlant plant(options_for(board));
+  plant.connect();
+  EXPECT_EQ(plant.state(), LinkState::kConnected);
+  Command c;
+  c.target = {0.02, 0.0, -0.01};
+  drive(plant, c, 600);
+  EXPECT_EQ(plant.board_state(), link::BoardState::kRunning);
+  EXPECT_GT(plant.counters().received.load(), 300u);
+  EXPECT_NEAR(plant.measure().encoder[0], 0.02, 2e-3);
+  EXPECT_NEAR(plant.measure().encoder[2], -0.01, 2e-3);
+  EXPECT_NEAR(plant.measure().wrench.force[1], 13.0 * 9.81, 1.0);  // the trunk's weight
+  EXPECT_GT(plant.counters().rtt_s.load(), 0.0);
+  EXPECT_GT(board.server.counters().commands_applied.load(), 30u);
+  EXPECT_EQ(board.server.counters().malformed.load(), 0u);
+}
+
+TEST(LinkLoopback, TheWatchdogHoldsThenStopsAndOnlyAReArmResumes) {
+  Board board;
+  LinkPlant plant(options_for(board));
+  plant.connect();
+  Command c;
+  c.target = {0.03, 0.0, 0.0};
+  drive(plant, c, 300);
+  ASSERT_EQ(board.server.state(), link::BoardState::kRunning);
+  std::this_thread::sleep_for(150ms);  // commands stop: past the 50 ms hold time
+  EXPECT_NE(board.server.state(), link::BoardState::kRunning);
+  EXPECT_GE(board.server.counters().holds.load(), 1u);
+  std::this_thread::sleep_for(400ms);  // past the 300 ms stop time
+  EXPECT_EQ(board.server.state(), link::BoardState::kStopped);
+  const auto applied = board.server.counters().commands_applied.load();
+  drive(plant, c, 200);  // commands again, without ARM: still stopped
+  EXPECT_EQ(board.server.state(), link::BoardState::kStopped);
+  EXPECT_EQ(board.server.counters().commands_applied.load(), applied);
+  plant.rearm();
+  drive(plant, c, 200);
+  EXPECT_EQ(board.server.state(), link::BoardState::kRunning);
+  EXPECT_GT(board.server.counters().commands_applied.load(), applied);
+  EXPECT_EQ(board.server.counters().rearms.load(), 2u);  // the first command armed it too
+}
+
+// While a session is alive another client is refused; once it has ended in a safe stop, the
+// board may be taken over.
+TEST(LinkLoopback, OneClientAtATime) {
+  Board board;
+  LinkPlant first(options_for(board));
+  first.connect();
+  std::thread commanding([&] { drive(first, Command{}, 800); });
+  std::this_thread::sleep_for(100ms);
+  LinkPlant second(options_for(board));
+  try {
+    second.connect();
+    ADD_FAILURE() << "a second client got a session";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("busy"), std::string::npos) << e.what();
+  }
+  commanding.join();
+  std::this_thread::sleep_for(450ms);  // the first client is gone: hold, then safe stop
+  ASSERT_EQ(board.server.state(), link::BoardState::kStopped);
+  LinkPlant third(options_for(board));
+  third.connect();
+  drive(third, Command{}, 100);
+  EXPECT_GT(third.counters().received.load(), 30u);
+}
+
+TEST(LinkLoopback, WithAKeyUntaggedAndWronglyTaggedClientsAreRefused) {
+  link::Key key;
+  key.bytes.fill(0x11);
+  BoardOptions o;
+  o.key = key;
+  Board board(o);
+  LinkOptions untagged = options_for(board);
+  untagged.connect_timeout_s = 0.4;
+  EXPECT_THROW(LinkPlant(untagged).connect(), std::runtime_error);
+  EXPECT_GT(board.server.counters().bad_tag.load(), 0u);
+  LinkOptions wrong = untagged;
+  wrong.key = link::Key{};
+  EXPECT_THROW(LinkPlant(wrong).connect(), std::runtime_error);
+  LinkOptions right = options_for(board);
+  right.key = key;
+  LinkPlant plant(right);
+  plant.connect();
+  drive(plant, Command{}, 200);
+  EXPECT_GT(plant.counters().received.load(), 100u);
+  EXPECT_EQ(plant.counters().auth_failures.load(), 0u);
+}
+
+TEST(Endpoint, ParsesAndNamesBadAddresses) {
+  const Endpoint e = Endpoint::parse("127.0.0.1:9000");
+  EXPECT_EQ(e.port, 9000);
+  EXPECT_EQ(e.to_string(), "127.0.0.1:9000");
+  EXPECT_THROW(Endpoint::parse("localhost"), std::invalid_argument);
+  EXPECT_THROW(Endpoint::parse("1.2.3:80"), std::invalid_argument);
+  EXPECT_THROW(Endpoint::parse("127.0.0.1:0"), std::invalid_argument);
+  EXPECT_THROW(Endpoint::parse("127.0.0.1:70000"), std::invalid_argument);
+  EXPECT_THROW(Endpoint::parse("127.0.0.1:12ab"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace robian

@@ -1,0 +1,283 @@
+// The board's session rules against peers that are not its client (docs/link-protocol.md,
+// "Session"): a hello from an address that has not proved itself draws one reply no larger than
+// itself and no stream; a stream ends when its client goes silent; a flood of hellos and garbage
+// does not disturb a running session; stalls of the client recover by the re-arm policy. On
+// loopback, in real time; counts and states are asserted, never durations.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <random>
+#include <thread>
+
+#include "tests/plant/link/board_thread.h"
+
+namespace robian {
+namespace {
+
+using namespace std::chrono_literals;
+
+#ifdef ROBIAN_SANITIZED
+constexpr int kFloodPerSecond = 50000;
+#else
+constexpr int kFloodPerSecond = 200000;
+#endif
+
+using Board = testing::BoardThread;
+
+BoardOptions quick_watchdog() {
+  BoardOptions o;
+  o.watchdog_hold_s = 0.05;
+  o.watchdog_stop_s = 0.3;
+  return o;
+}
+
+void drive(LinkPlant& plant, int ms) {
+  Command c;
+  c.target = {0.01, 0.0, 0.0};
+  testing::drive(plant, c, ms);
+}
+
+// A peer speaking the protocol by hand.
+struct Peer {
+  UdpSocket socket{Endpoint{0x7F000001, 0}};
+  std::uint64_t counter = 0;
+  std::size_t send(const Endpoint& to, const link::Payload& p) {
+    std::uint8_t buffer[link::kMaxDatagram];
+    const std::size_t n = link::encode(link::Message{++counter, p}, nullptr, buffer);
+    socket.send_to(to, {buffer, n});
+    return n;
+  }
+  // Every datagram that arrives within `ms`: their sizes and decoded messages.
+  std::vector<std::pair<std::size_t, link::Message>> receive_for(int ms) {
+    std::vector<std::pair<std::size_t, link::Message>> got;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+    std::uint8_t buffer[link::kMaxDatagram + 1];
+    while (std::chrono::steady_clock::now() < until) {
+      Endpoint from;
+      const std::size_t n = socket.receive({buffer, sizeof buffer}, from, 5);
+      if (n == 0) continue;
+      link::Message m;
+      if (link::decode({buffer, n}, nullptr, m) == link::DecodeError::kOk) got.emplace_back(n, m);
+    }
+    return got;
+  }
+};
+
+TEST(LinkSession, OneHelloDrawsOneReplyNoLargerThanItselfAndNoStream) {
+  Board board(quick_watchdog());
+  Peer peer;
+  link::Hello hello;
+  hello.client_id = 4242;
+  const std::size_t sent = peer.send(board.server.endpoint(), hello);
+  const auto got = peer.receive_for(400);
+  ASSERT_EQ(got.size(), 1u);  // the challenge, and nothing after it
+  EXPECT_LE(got[0].first, sent);
+  const auto* ack = std::get_if<link::HelloAck>(&got[0].second.payload);
+  ASSERT_NE(ack, nullptr);
+  EXPECT_EQ(ack->flags & link::HelloAck::kOpen, 0u);
+  EXPECT_EQ(board.server.counters().sessions.load(), 0u);
+  EXPECT_EQ(board.server.counters().measurements_sent.load(), 0u);
+
+  // Echoing the cookie proves the address: the session opens and measurements flow...
+  hello.cookie = ack->cookie;
+  peer.send(board.server.endpoint(), hello);
+  const auto streamed = peer.receive_for(200);
+  EXPECT_GT(streamed.size(), 20u);  // 1 kHz: about 200 (46 in 100 ms under ctest -j2 once)
+  EXPECT_EQ(board.server.counters().sessions.load(), 1u);
+  // ...until the peer has been silent for the stop time (0.3 s): then the stream ends.
+  std::this_thread::sleep_for(400ms);
+  (void)peer.receive_for(20);  // what was on its way
+  EXPECT_TRUE(peer.receive_for(200).empty());
+  EXPECT_EQ(board.server.counters().streams_ended.load(), 1u);
+}
+
+TEST(LinkSession, TheStreamEndsOnASafeStopAndTheClientResumesIt) {
+  Board board(quick_watchdog());
+  LinkOptions o;
+  o.board = board.server.endpoint();
+  LinkPlant plant(o);
+  plant.connect();
+  drive(plant, 200);
+  ASSERT_EQ(board.server.state(), link::BoardState::kRunning);
+  std::this_thread::sleep_for(700ms);  // the client silent past the stop time (0.3 s)
+  EXPECT_EQ(board.server.state(), link::BoardState::kStopped);
+  const auto sent = board.server.counters().measurements_sent.load();
+  std::this_thread::sleep_for(200ms);
+  EXPECT_EQ(board.server.counters().measurements_sent.load(), sent);  // no stream to a silent client
+  EXPECT_GE(board.server.counters().streams_ended.load(), 1u);
+  drive(plant, 300);  // it comes back: the stream resumes, the board stays stopped (manual policy)
+  EXPECT_GT(board.server.counters().measurements_sent.load(), sent + 100);
+  EXPECT_EQ(plant.board_state(), link::BoardState::kStopped);
+}
+
+// A stall of the client (its thread not scheduled) past the hold time holds the board; past the
+// stop time it stops it. The policy says whether the client re-arms by itself.
+TEST(LinkSession, AClientStallRecoversByThePolicy) {
+  struct Case {
+    RearmPolicy policy;
+    int stall_ms;
+    link::BoardState after;
+  };
+  for (const Case& c : {Case{RearmPolicy::kManual, 120, link::BoardState::kHold},
+                        Case{RearmPolicy::kAfterHold, 120, link::BoardState::kRunning},
+                        Case{RearmPolicy::kAfterHold, 500, link::BoardState::kStopped},
+                        Case{RearmPolicy::kAfterStop, 500, link::BoardState::kRunning}}) {
+    SCOPED_TRACE(std::string(to_string(c.policy)) + ", stall " + std::to_string(c.stall_ms) + " ms");
+    Board board(quick_watchdog());
+    LinkOptions o;
+    o.board = board.server.endpoint();
+    o.rearm = c.policy;
+    LinkPlant plant(o);
+    plant.connect();
+    drive(plant, 200);
+    ASSERT_EQ(board.server.state(), link::BoardState::kRunning);
+    std::this_thread::sleep_for(std::chrono::milliseconds(c.stall_ms));
+    EXPECT_NE(board.server.state(), link::BoardState::kRunning);  // the watchdog saw the stall
+    drive(plant, 300);
+    EXPECT_EQ(board.server.state(), c.after) << board.server.summary() << " / " << plant.status();
+    EXPECT_EQ(plant.board_state(), c.after);
+  }
+}
+
+// The board process restarts (a new cookie key, its counters from 1): the client is challenged
+// again, answers, and a new session starts, re-armed by the stop policy.
+TEST(LinkSession, AClientFindsARestartedBoardAgain) {
+  auto board = std::make_unique<Board>(quick_watchdog());
+  const Endpoint at = board->server.endpoint();
+  LinkOptions o;
+  o.board = at;
+  o.rearm = RearmPolicy::kAfterStop;
+  LinkPlant plant(o);
+  plant.connect();
+  drive(plant, 200);
+  ASSERT_EQ(board->server.state(), link::BoardState::kRunning);
+  board.reset();
+  drive(plant, 200);  // nobody there: lost
+  EXPECT_EQ(plant.state(), LinkState::kLost);
+  BoardOptions again = quick_watchdog();
+  again.bind = at;
+  board = std::make_unique<Board>(again);
+  drive(plant, 600);
+  EXPECT_EQ(plant.state(), LinkState::kConnected);
+  EXPECT_EQ(board->server.counters().sessions.load(), 1u);
+  EXPECT_EQ(board->server.state(), link::BoardState::kRunning);
+  EXPECT_GT(board->server.counters().commands_applied.load(), 20u);  // one every 10 ms
+  EXPECT_GE(plant.counters().challenges.load(), 2u);                 // at connect, and from the new board
+}
+
+// A client silent past the stop time loses the board to another; when that one goes, the first
+// is told its id belongs to an old session and comes back under a new one.
+TEST(LinkSession, AClientThatLostTheBoardToAnotherComesBackUnderANewId) {
+  Board board(quick_watchdog());
+  LinkOptions o;
+  o.board = board.server.endpoint();
+  LinkPlant first(o);
+  first.connect();
+  drive(first, 100);
+  std::this_thread::sleep_for(500ms);  // silent: the session is dormant
+  {
+    LinkPlant second(o);
+    second.connect();
+    drive(second, 100);
+  }
+  std::this_thread::sleep_for(500ms);  // the second is gone too
+  drive(first, 600);
+  EXPECT_EQ(first.state(), LinkState::kConnected);
+  EXPECT_GE(first.counters().refusals.load(), 1u);  // "client_id already used"
+  EXPECT_EQ(board.server.counters().sessions.load(), 3u);
+}
+
+// A bounded loopback flood: valid hellos (each a new client id, half with a made-up cookie) and
+// garbage, 200 000 a second for 1.5 s, while a client drives its session. (Built with the
+// sanitizers, which make decoding several times slower, the flood is 50 000 a second: that build
+// checks the board's memory under a flood; this one, its throughput.) The session keeps running and the
+// flooder gets back at most the rate-limited replies, never more bytes than it sent.
+TEST(LinkSession, AFloodOfHellosAndGarbageDoesNotStopARunningSession) {
+  Board board;  // the default watchdog: hold 50 ms, stop 0.5 s
+  LinkOptions o;
+  o.board = board.server.endpoint();
+  o.rearm = RearmPolicy::kAfterHold;  // a stall of this thread on a loaded machine is not the flood's
+  LinkPlant plant(o);
+  plant.connect();
+  drive(plant, 200);
+  ASSERT_EQ(board.server.state(), link::BoardState::kRunning);
+  const auto applied_before = board.server.counters().commands_applied.load();
+  const auto sent_before = plant.counters().sent.load();
+
+  std::atomic<bool> flooding{true};
+  std::uint64_t flood_datagrams = 0, flood_bytes = 0;
+  double flood_seconds = 0;
+  std::thread flooder([&] {
+    Peer peer;
+    std::mt19937 rng(7);
+    std::uint8_t garbage[84];
+    const auto start = std::chrono::steady_clock::now();
+    const auto until = start + 1500ms;
+    for (std::uint64_t i = 0; std::chrono::steady_clock::now() < until; ++i) {
+      // kFloodPerSecond at most: wait when ahead of that.
+      while (std::chrono::steady_clock::now() <
+             start + std::chrono::nanoseconds(static_cast<std::int64_t>(i) * 1000000000 / kFloodPerSecond)) {
+      }
+      if (i % 2 == 0) {
+        link::Hello h;
+        h.client_id = static_cast<std::uint32_t>(i + 1000);
+        h.cookie = i % 4 == 0 ? rng() : 0;
+        flood_bytes += peer.send(board.server.endpoint(), h);
+      } else {
+        for (auto& b : garbage) b = static_cast<std::uint8_t>(rng());
+        peer.socket.send_to(board.server.endpoint(), {garbage, sizeof garbage});
+        flood_bytes += sizeof garbage;
+      }
+      ++flood_datagrams;
+    }
+    flood_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    // What came back to the flooder: the challenges and refusals the rate limit let through.
+    std::uint64_t replies = 0, reply_bytes = 0;
+    for (const auto& [n, m] : peer.receive_for(50)) ++replies, reply_bytes += n;
+    EXPECT_LE(replies, static_cast<std::uint64_t>(100 * flood_seconds + 20 + 1));
+    EXPECT_LE(reply_bytes, flood_bytes);
+    std::printf("flood: %llu datagrams in %.2f s (%.0f a second), %llu replies back (%llu bytes for %llu)\n",
+                static_cast<unsigned long long>(flood_datagrams), flood_seconds,
+                static_cast<double>(flood_datagrams) / flood_seconds,
+                static_cast<unsigned long long>(replies), static_cast<unsigned long long>(reply_bytes),
+                static_cast<unsigned long long>(flood_bytes));
+    flooding = false;
+  });
+  int lost_samples = 0, not_running = 0, samples = 0;
+  while (flooding.load()) {
+    Command c;
+    c.target = {0.01, 0.0, 0.0};
+    plant.advance(c);
+    lost_samples += plant.state() == LinkState::kLost;
+    not_running += board.server.state() != link::BoardState::kRunning;
+    ++samples;
+    std::this_thread::sleep_for(1ms);
+  }
+  flooder.join();
+  const auto& k = board.server.counters();
+  const auto applied = k.commands_applied.load() - applied_before;
+  const auto sent = plant.counters().sent.load() - sent_before;
+  std::printf(
+      "during the flood: client sent %llu, board applied %llu (late %llu), session samples lost %d, "
+      "board not running %d; board: %s\n",
+      static_cast<unsigned long long>(sent), static_cast<unsigned long long>(applied),
+      static_cast<unsigned long long>(k.commands_late.load()), lost_samples, not_running,
+      board.server.summary().c_str());
+  // A flood, even on a loaded machine (the sending thread shares two cores with the board's).
+  EXPECT_GT(static_cast<double>(flood_datagrams) / flood_seconds, kFloodPerSecond / 10.0);
+  EXPECT_EQ(board.server.state(), link::BoardState::kRunning);
+  EXPECT_EQ(k.sessions.load(), 1u);  // nobody took it
+  // Measured on a quiet machine: no sample lost, the board running throughout. The margins are
+  // for a loaded one, where this thread itself may miss 30 ms.
+  EXPECT_LE(lost_samples, samples / 20);
+  EXPECT_LE(not_running, samples / 20);
+  // Applied of those sent: 99-100 % quiet, 100 % beside stress-ng --cpu 2 (three runs). With the
+  // system's default receive buffer, before the board asked for 4 MiB, the kernel dropped part of
+  // the flood there, commands among it: 69-88 % in four runs.
+  EXPECT_GE(applied, sent * 9 / 10);
+}
+
+}  // namespace
+}  // namespace robian
