@@ -87,12 +87,19 @@ echo "== a point killed mid-run is rerun"
 setsid "$robian" sweep --grid "$grid" --out "$tmp/k" --jobs 1 >/dev/null 2>&1 &
 group=$!
 wait_running "$tmp/k"
-# Everything at once, as a crash would: the sweep, GNU parallel and the point (in a group of its own).
-pkill -9 -f "sweep point $tmp/k" || true
-pkill -9 -f "run --config $tmp/k/" || true
+# Everything, as a crash would: the sweep and GNU parallel first, so that no new point starts,
+# then the points (each in a group of its own); then wait until none is left, since a point
+# still exiting holds the sweep's lock (seen once under ctest -j2: the resume found it held).
 kill -9 -- -"$group"
 wait "$group" 2>/dev/null || true
 group=
+for _ in $(seq 100); do
+  pkill -9 -f "sweep point $tmp/k" || true
+  pkill -9 -f "run --config $tmp/k/" || true
+  pgrep -f "$tmp/k" > /dev/null || break
+  sleep 0.1
+done
+pgrep -f "$tmp/k" > /dev/null && fail "processes of the killed sweep are still running: $(pgrep -af "$tmp/k")"
 ok_before=$(count_state "$tmp/k" ok)
 [ "$(count_state "$tmp/k" running)" -ge 1 ] || fail "no point was left running by the kill"
 "$robian" sweep --grid "$grid" --out "$tmp/k" >"$tmp/out" 2>"$tmp/err" || fail "resume exited $?: $(cat "$tmp/err")"
