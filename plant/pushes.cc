@@ -100,11 +100,7 @@ PushScheduleConfig load_push_schedule(const std::filesystem::path& path) {
                 {"axis", "count", "amplitude_N", "duration_s", "gap_s", "pull_fraction", "profile"});
     PushPhase p;
     const std::string axis = r.string(j, where, "axis");
-    try {
-      p.axis = parse_axis(axis);
-    } catch (const std::invalid_argument& e) {
-      r.fail(where + ".axis", e.what());
-    }
+    p.axis = r.checked(where + ".axis", [&] { return parse_axis(axis); });
     p.count = static_cast<int>(r.integer(j, where, "count", 1, 100000));
     p.amplitude_N = r.range(j, where, "amplitude_N", 0.0, 1e4);
     p.duration_s = r.range(j, where, "duration_s", 1e-3, 1e3);
@@ -112,19 +108,11 @@ PushScheduleConfig load_push_schedule(const std::filesystem::path& path) {
     p.pull_fraction = r.number_or(j, where, "pull_fraction", 0.5, 0.0, 1.0);
     if (j.contains("profile")) {
       const std::string profile = r.string(j, where, "profile");
-      try {
-        p.profile = parse_push_profile(profile);
-      } catch (const std::invalid_argument& e) {
-        r.fail(where + ".profile", e.what());
-      }
+      p.profile = r.checked(where + ".profile", [&] { return parse_push_profile(profile); });
     }
     c.phases.push_back(p);
   }
-  try {
-    c.validate();
-  } catch (const std::invalid_argument& e) {
-    r.fail("", e.what());
-  }
+  r.checked("", [&] { c.validate(); });
   return c;
 }
 

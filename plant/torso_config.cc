@@ -114,11 +114,7 @@ TorsoConfig load_torso_config(const std::filesystem::path& path) {
     const Json& command = r.object(root, "", "command_path");
     r.only_keys(command, "command_path", {"mode", "period_s"});
     const std::string mode = r.string(command, "command_path", "mode");
-    try {
-      c.command_path = parse_command_path(mode);
-    } catch (const std::invalid_argument& e) {
-      r.fail("command_path.mode", e.what());
-    }
+    c.command_path = r.checked("command_path.mode", [&] { return parse_command_path(mode); });
     c.command_period_s = r.number(command, "command_path", "period_s", 0.0, 1.0, true);
   }
 
@@ -132,11 +128,7 @@ TorsoConfig load_torso_config(const std::filesystem::path& path) {
   c.sensor.moment_bias_Nm = r.vector3(sensor, "sensor", "moment_bias_Nm", -1e3, 1e3);
   c.sensor.encoder_resolution_m = r.number(sensor, "sensor", "encoder_resolution_m", 0.0, 0.01, true);
   c.sensor.seed = static_cast<std::uint64_t>(r.integer(sensor, "sensor", "seed", 0, INT64_MAX));
-  try {
-    c.validate();
-  } catch (const std::invalid_argument& e) {
-    r.fail("", e.what());
-  }
+  r.checked("", [&] { c.validate(); });
   return c;
 }
 

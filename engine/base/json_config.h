@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 
@@ -33,6 +34,16 @@ class ConfigReader {
   explicit ConfigReader(std::filesystem::path source) : source_(std::move(source)) {}
 
   [[noreturn]] void fail(const std::string& field, const std::string& problem) const;
+  // Runs f (a parse of a name, a validation) and reports its std::invalid_argument as the
+  // failure of `field` ("" for the whole file); returns what f returns.
+  template <class F>
+  auto checked(const std::string& field, F&& f) const -> decltype(f()) {
+    try {
+      return f();
+    } catch (const std::invalid_argument& e) {
+      fail(field, e.what());
+    }
+  }
 
   // Checks `format` and `version`, then that obj has only the listed keys (and those two).
   void header(const Json& root, std::string_view format, int version) const;

@@ -123,20 +123,14 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
     r.fail("network.topology",
            cat(topology.dump(), ": the torso needs 6 inputs, 0-500 hidden and 3 outputs"));
   c.controller.spec.topology = Topology{6, static_cast<int>(hidden), 3};
-  try {
-    c.controller.spec.activation = parse_activation(r.string(network, "network", "activation"));
-  } catch (const std::invalid_argument& e) {
-    r.fail("network.activation", e.what());
-  }
+  c.controller.spec.activation = r.checked(
+      "network.activation", [&] { return parse_activation(r.string(network, "network", "activation")); });
   c.controller.spec.dt = propagation;
   const auto& init = r.object(network, "network", "init");
   r.only_keys(init, "network.init", {"rule", "weights", "gain", "bias", "tau_min_s", "tau_max_s"});
   if (init.contains("rule")) {
-    try {
-      c.init.rule = parse_init_rule(r.string(init, "network.init", "rule"));
-    } catch (const std::invalid_argument& e) {
-      r.fail("network.init.rule", e.what());
-    }
+    c.init.rule = r.checked("network.init.rule",
+                            [&] { return parse_init_rule(r.string(init, "network.init", "rule")); });
   }
   if (c.init.rule == InitRule::kTable3) {
     const auto w = r.range(init, "network.init", "weights", -1e3, 1e3);
@@ -178,11 +172,9 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   s.beta1 = r.number_or(learning_json, "learning", "beta1", s.beta1, 0.0, 0.999999);
   s.beta2 = r.number_or(learning_json, "learning", "beta2", s.beta2, 0.0, 0.999999);
   if (learning_json.contains("step_rule")) {
-    try {
-      s.step_rule = parse_step_rule(r.string(learning_json, "learning", "step_rule"));
-    } catch (const std::invalid_argument& e) {
-      r.fail("learning.step_rule", e.what());
-    }
+    s.step_rule = r.checked("learning.step_rule", [&] {
+      return parse_step_rule(r.string(learning_json, "learning", "step_rule"));
+    });
   }
   s.tau_max = r.number_or(learning_json, "learning", "tau_max_s", 1e4, propagation, 1e9);
   if (learning_json.contains("learn")) {
@@ -257,11 +249,7 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
       }
     }
   }
-  try {
-    c.validate();
-  } catch (const std::invalid_argument& e) {
-    r.fail("", e.what());
-  }
+  r.checked("", [&] { c.validate(); });
   return c;
 }
 

@@ -19,6 +19,7 @@
 
 #include "plant/link/link_plant.h"
 #include "plant/link/udp_socket.h"
+#include "tests/plant/link/board_thread.h"
 
 namespace robian {
 namespace {
@@ -31,7 +32,7 @@ class BoardProcess {
   BoardProcess() {
     std::random_device rd;
     port_ = static_cast<int>(20000 + rd() % 12000);  // below the ephemeral ports (32768 and up)
-    log_ = testing::TempDir() + "board-stall-" + std::to_string(port_) + ".log";
+    log_ = ::testing::TempDir() + "board-stall-" + std::to_string(port_) + ".log";
     std::fflush(stdout);  // or the child's freopen writes the parent's pending output again
     pid_ = fork();
     if (pid_ == 0) {
@@ -82,15 +83,7 @@ class BoardProcess {
   std::string log_;
 };
 
-void drive(LinkPlant& plant, int ms) {
-  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-  Command c;
-  while (std::chrono::steady_clock::now() < until) {
-    c.target[0] = c.target[0] > 0 ? -0.01 : 0.01;  // a new command every call
-    plant.advance(c);
-    std::this_thread::sleep_for(1ms);
-  }
-}
+void drive(LinkPlant& plant, int ms) { testing::drive_changing(plant, ms); }
 
 TEST(BoardStall, TheBoardKeepsApplyingCommandsAfterItsThreadStalls) {
   for (int stall_ms : {100, 1000}) {  // beyond the hold time; beyond the stop time

@@ -13,6 +13,7 @@
 #include "plant/link/board_server.h"
 #include "plant/link/link_plant.h"
 #include "tests/engine/runtime/fault_relay.h"
+#include "tests/plant/link/board_thread.h"
 
 namespace robian {
 namespace {
@@ -134,15 +135,7 @@ TEST(LinkFaults, LateCommandsAreNeverApplied) {
   Rig rig;
   LinkPlant plant(rig.options());
   plant.connect();
-  auto drive = [&](int ms) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-    Command c;
-    while (std::chrono::steady_clock::now() < until) {
-      c.target[0] = c.target[0] > 0 ? -0.01 : 0.01;  // a new command every call
-      plant.advance(c);
-      std::this_thread::sleep_for(1ms);
-    }
-  };
+  auto drive = [&](int ms) { testing::drive_changing(plant, ms); };
   drive(200);
   const auto applied = rig.server.counters().commands_applied.load();
   rig.relay.set_faults({.delay_s = 0.1});  // every command now 100 ms late (> the 30 ms hold time)
