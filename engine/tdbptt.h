@@ -70,7 +70,7 @@ struct LearnerSettings {
 
 enum class LearnOutcome {
   kApplied,            // parameters updated, version incremented
-  kShortHistory,       // fewer than W_T stored steps: nothing done
+  kShortHistory,       // fewer than W_T stored steps (W_T + the loop's lags, closed loop): nothing done
   kMissingParameters,  // a stored step's parameter version is no longer kept: nothing done
   kRejectedNonFinite,  // non-finite gradient or result: parameters untouched, step counted
 };
@@ -121,7 +121,8 @@ class TdbpttLearner {
 
   const Parameters& gradient() const { return gradient_; }
   double loss() const { return loss_; }
-  // Back-propagated costs of the photograph: driven x W_T, column 0 the oldest step.
+  // Back-propagated costs of the photograph: driven x W_T (W_T + the loop model's lags in the
+  // closed-loop mode), column 0 the oldest step.
   Eigen::Ref<const Eigen::MatrixXd> costs() const { return z_.topLeftCorner(d_, window_); }
 
   std::uint64_t applied_steps() const { return applied_; }
@@ -164,7 +165,7 @@ class TdbpttLearner {
   Eigen::MatrixXd delta_;              // Z_j(t) S_j f'(x_j): shared by eq. 12, 13 and B1
   Eigen::VectorXd carry_;              // Z^1 + Z^3 flowing to the step before (rows_)
   Eigen::VectorXd grad_b_, grad_tau_;  // padded accumulators (rows_)
-  // The closed-loop mode: the model, and dE/du_i(t) of every photographed input (inputs x max_window).
+  // The closed-loop mode's model of the loop.
   LoopModel loop_;
   bool closed_loop_ = false;
   // dE/du_i(t) of every photographed input, then dE/dc_k(t) of every cost signal ((inputs +
@@ -173,10 +174,10 @@ class TdbpttLearner {
   Eigen::MatrixXd stacked_response_;
 
   Parameters gradient_;
-  Parameters candidate_;
+  Parameters candidate_;  // stage D's result before it is published
   // kNormalized: the gradient's running first and second moments, and how many updates made them.
   Eigen::VectorXd moment1_, moment2_;
-  std::uint64_t moment_updates_ = 0;  // stage D's result before it is published
+  std::uint64_t moment_updates_ = 0;
   double loss_ = 0.0;
 
   std::uint64_t applied_ = 0, rejected_ = 0, missing_ = 0;

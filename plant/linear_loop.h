@@ -3,8 +3,8 @@
 // integrates it (semi-implicit Euler at the physics step). With the trunk locked the axes are
 // decoupled and the sensor force along the axis is exactly  F = m a - P  (eq. 18), so for
 // motions inside the stroke, speed and force limits this model is the ODE torso's axis
-// (tests/plant/linear_loop_test.cc). The reflex reference is designed on it, and runs it as
-// its internal model.
+// (Reflex.LinearLoopMatchesOde in tests/plant/reference/reflex_test.cc). The reflex reference is designed on
+// it, and runs it as its internal model.
 #pragma once
 
 #include <cmath>

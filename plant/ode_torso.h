@@ -1,4 +1,4 @@
-// The ROBIAN R3P trunk simulated with ODE (paper §4.1, Fig. 6-7, Table I, eq. 17-18).
+// The ROBIAN R3P trunk simulated with ODE (paper §4.1, Fig. 6-7, Table I, eq. 18).
 //
 // Bodies: C0 (the sensor mount) welded to the lower body through the 6-axis force sensor at
 // O0; C1 (the trunk) on C0 through the revolute joint about Y0, locked as in the paper's

@@ -1,9 +1,11 @@
-// The plant: what the engine controls. The ODE torso simulation implements it, and so will
-// the Ethernet link to the robot's server board, so that the engine, the experiment and the
-// tools run unchanged against either.
+// The plant: what the engine controls. The ODE torso (OdeTorso), the torso on its own clock
+// (ClockedPlant, engine/runtime/) and the Ethernet link to the robot's server board (LinkPlant,
+// plant/link/) implement it, so that the engine, the experiment and the tools run unchanged
+// against any of them.
 //
-// Plain data in and out. Every call on a constructed plant is allocation-free and does not
-// throw; configuration errors are thrown by the constructors.
+// Plain data in and out. advance() and measure() are allocation-free and do not throw (ODE
+// allocates its per-thread data once, at the first step on each thread); reset() may rebuild
+// a simulation; configuration errors are thrown by the constructors.
 #pragma once
 
 #include <array>
@@ -61,8 +63,9 @@ class Plant {
 
   // Back to the initial state: masses at neutral, no external force, time 0.
   virtual void reset() = 0;
-  // Advances by one sensor period (period() seconds) towards the commanded positions.
-  // A non-finite target is refused and counted; the plant then holds its positions.
+  // Hands the plant its commanded positions for the next sensor period (period() seconds): the
+  // ODE torso steps at once; a clocked torso or a board takes the command and steps on its own
+  // clock. A non-finite target is refused and counted; the plant then holds its positions.
   virtual void advance(const Command& command) = 0;
   virtual Measurement measure() const = 0;
   virtual double period() const = 0;

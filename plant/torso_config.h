@@ -14,8 +14,9 @@ struct ActuatorConfig {
   double stroke_m = 0.08;      // travel each side of neutral
   double max_force_N = 80.0;   // motor force limit
   double max_speed_mps = 0.8;  // velocity limit
-  // The client board's local position loop, a PD on the motor force:
-  //   F = m (w^2 (target - x) - 2 zeta w v)  (+ m g on Y, the board holds the weight),
+  // The client board's local position loop, a PD on the motor force with the command path's
+  // reference r, velocity v_ff and acceleration a_ff fed forward (plant/client_board.h):
+  //   F = m (a_ff + w^2 (r - x) + 2 zeta w (v_ff - v))  (+ m g on Y, the board holds the weight),
   // w = 2 pi bandwidth_hz; then the DC motor's limits (ActuatorConfig::available_force).
   double bandwidth_hz = 5.0;
   double damping = 1.0;
@@ -66,7 +67,8 @@ struct TorsoConfig {
   std::array<std::array<double, 3>, 3> mass_neutral{};  // set from l1, l2 by default
   std::array<ActuatorConfig, 3> actuator{};
   CommandPath command_path = CommandPath::kHold;
-  double command_period_s = 0.01;  // the board's command tick (kInterpolate), a whole number of steps
+  double command_period_s =
+      0.01;  // the board's command tick (the interpolating and spline paths), whole steps
   SensorConfig sensor;
 
   TorsoConfig() { place_masses(); }

@@ -1,5 +1,5 @@
 // The task-timing oscilloscope of Fig. 9 and 11: one logic-analyser lane per task (P, A', A,
-// B, C, D', D), a bar where the task ran, overruns in red, over the newest few hundred
+// B, C, D', D), a bar where the task ran, overruns and deadline misses in red, over the newest few hundred
 // milliseconds of wall time. Fed with TaskEvents by its owner; keeps a bounded ring of them.
 #pragma once
 

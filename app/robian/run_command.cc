@@ -91,7 +91,7 @@ int run_run(const RunOptions& o) {
   options.single_thread = o.single_thread;
   if (o.single_thread && o.realtime)
     throw std::invalid_argument(
-        "--single-thread goes with --lockstep: a real-time run has its two tasks' threads");
+        "--single-thread goes with --lockstep: a real-time run has its tasks' threads");
   if (o.no_references && o.reference_curves)
     throw std::invalid_argument("--reference-curves needs the references: drop --no-references");
   options.stand_s = o.stand_seconds;
@@ -248,7 +248,8 @@ Runner add_run_command(CLI::App& app) {
   run->add_option("--config", o->config, "experiment file (resources/experiments/paper.json)")->required();
   run->add_option("--out", o->out, "directory for report.json, network.json and trace.csv")->required();
   run->add_flag("--lockstep", o->lockstep, "one thread, virtual clock, deterministic (the default)");
-  run->add_flag("--realtime", o->realtime, "two threads on the monotonic clock, at the paper's periods");
+  run->add_flag("--realtime", o->realtime,
+                "the tasks' threads on the monotonic clock (and the torso's own), at the paper's periods");
   run->add_option("--seed", o->seed, "seed of the network, the push schedules and the sensor noise")
       ->check(kSeed);
   run->add_option("--eta", o->eta, "learning step eta");

@@ -75,13 +75,14 @@ void check_backend_paths(const std::string& backend, const std::filesystem::path
                          const std::filesystem::path& robian);
 
 // Runs the pending points through GNU parallel; returns 0 when every point of the grid is kOk,
-// 1 when some failed, 130 when stopped by SIGINT or SIGTERM (the running points stop cleanly and
-// the next run resumes). Prints a one-line summary on stderr.
+// 1 when any is not (failed, or left unfinished), 130 when stopped by SIGINT or SIGTERM (the running points
+// stop cleanly and the next run resumes). Prints a one-line summary on stderr.
 int run_local(const Grid& grid, const std::filesystem::path& dir, const std::filesystem::path& robian,
               const LocalOptions& options);
 
-// Writes DIR/sweep.sbatch (one array task per pending point) and submits it with sbatch unless
-// dry_run; returns sbatch's exit status (0 when written only).
+// Writes DIR/sweep.sbatch (one array task per pending point) and DIR/slurm/tasks-N.txt, and
+// submits it with sbatch unless dry_run; returns sbatch's exit status (0 when written only),
+// or with wait, 130 when stopped while waiting. Throws when sbatch gives no job id.
 int run_slurm(const Grid& grid, const std::filesystem::path& dir, const std::filesystem::path& robian,
               const SlurmOptions& options);
 

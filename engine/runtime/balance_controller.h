@@ -5,7 +5,9 @@
 //   measure(m)       Measure task, every sensor period: accumulates the sensor readings.
 //   propagate(...)   P, every propagation period: the period's mean wrench and the encoders
 //                    in, eq. 5-8 one step, target positions out. Publishes the stored state of
-//                    the step before (with its injected error) and a telemetry sample.
+//                    the step before (six steps before in the sensitivity mode, whose error
+//                    waits for the loop's answer), with its injected error, and a telemetry
+//                    sample.
 //   learn(...)       A, B, C, D, every learning period: photograph the stored states, back-
 //                    propagate, compute the gradient, publish the new parameter set.
 //
@@ -168,10 +170,11 @@ class BalanceController {
   // learner's next publication). A run whose RunPlan::learn is false has no learning task and
   // never takes it.
   void replace_parameters(const Parameters& p);
-  // The newest parameter set the learner has published (a copy; any thread).
+  // The newest parameter set the learner has published (a copy). Any thread but P and L: it
+  // takes the command mutex, which a GUI command may hold.
   Parameters parameters() const;
   // What to freeze after learning: the running average of the published sets if the config asks
-  // for one (average_updates), else parameters(). Any thread.
+  // for one (average_updates), else parameters(). Any thread but P and L, as parameters().
   Parameters frozen_parameters() const;
   std::uint64_t parameter_version() const { return published_version_.load(std::memory_order_acquire); }
 

@@ -4,8 +4,9 @@
 //   2. the learning stage under the push schedule (default 120 s);
 //   3. freeze and store the network;
 //   4. steering: the frozen network on a fresh torso under a fresh schedule of the same kind;
-//   5. the same steering schedule with no controller (the masses at neutral) and with the
-//      oracle (plant/reference/reference_controllers.h).
+//   5. the same steering schedule with no controller (the masses at neutral), with the
+//      certified reflex (plant/reference/reflex.h) and with the oracle
+//      (plant/reference/reference_controllers.h).
 // Every figure is taken from the 1 kHz sensor (F_Y less the trunk's weight). A second error-
 // injection mode can run alongside (learning and steering again), for a side-by-side report.
 #pragma once
@@ -92,7 +93,9 @@ struct ExperimentOptions {
   // stage ("stand", "learn", "steer", ...) and its completed fraction, from the caller's thread
   std::function<void(const std::string&, double)> progress;
   // Set from anywhere (a signal handler) to stop the run: run_experiment then throws
-  // ExperimentInterrupted at the next observation (every 0.1 s of simulated time at most).
+  // ExperimentInterrupted at the next observation of the learned controller's run (every 0.1 s
+  // of simulated time at most in lockstep, 0.05 s of wall time in real time), once the
+  // references, which run beside it on a thread of their own, have finished.
   const std::atomic<bool>* stop = nullptr;
 };
 
@@ -132,9 +135,11 @@ struct ExperimentReport {
   bool oracle_certified = false;
   ReflexDesign reflex_design;
   std::optional<ReferenceCurves> reference_curves;  // none, reflex, oracle per learning-curve window
-  bool references = true;                           // none, reflex and oracle ran (not over the link)
-  double simulated_s = 0.0, wall_s = 0.0;           // the primary experiment: learning and three steerings
-  double total_wall_s = 0.0;                        // everything, the compared mode included
+  bool references = true;  // none, reflex and oracle ran (false over the link, or turned off)
+  // The primary experiment: stand, learning and the learned controller's steering, plus the
+  // three reference steerings when they ran.
+  double simulated_s = 0.0, wall_s = 0.0;
+  double total_wall_s = 0.0;  // everything, the compared mode included
 
   nlohmann::json to_json() const;
 };

@@ -9,8 +9,9 @@
 //                  memory locking and CPU pinning when permitted, a warning in the result
 //                  otherwise. The propagation thread never waits on the learner. With a
 //                  ClockedPlant (a simulated torso), a third thread steps the plant on its own
-//                  clock, half a sensor period after each propagation release, and applies its
-//                  pushes, as the robot's board does; the propagation thread only reads it.
+//                  clock, every sensor period, half a period after each release of the
+//                  propagation thread, and applies its pushes, as the robot's board does; the
+//                  propagation thread only reads its newest measurement and posts commands.
 //
 // Both write a TaskEvent for every task instance and call the observer from a thread that is
 // neither of the two (lockstep: between periods, on its only thread), which is where

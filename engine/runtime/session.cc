@@ -61,12 +61,16 @@ void EngineSession::start() {
       plant_time_.store(t, std::memory_order_relaxed);
       return f;
     };
-    // The simulated torso applies the pushes on its own thread; a board's are its own.
+    // The simulated torso applies the pushes on its own thread. A board's pushes are the people's
+    // around the robot, never ours: none is reported as applied, only the board's clock is kept.
     if (auto* clocked = dynamic_cast<ClockedPlant*>(plant_.get())) {
       clocked->set_disturbance(disturbance);
       plan.clocked_plant = clocked;
     } else {
-      plan.disturbance = disturbance;
+      plan.disturbance = [this](double t) {
+        plant_time_.store(t, std::memory_order_relaxed);
+        return std::array<double, 3>{};
+      };
     }
     plan.observer = [this](double) { return !stop_requested_.load(std::memory_order_acquire); };
     const RunResult r = run_realtime(*plant_, *controller_, config_.schedule, plan, *streams_);
@@ -94,6 +98,7 @@ void EngineSession::stop() {
 }
 
 bool EngineSession::push(Axis axis, double force_N, double duration_s) {
+  if (plant_factory_) return false;  // a board: its pushes are not ours to make
   if (!std::isfinite(force_N) || !(duration_s > 0) || !std::isfinite(duration_s)) return false;
   std::lock_guard lock(command_mutex_);
   requests_->write(PushRequest{force_N, duration_s, static_cast<std::uint64_t>(axis)});

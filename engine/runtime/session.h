@@ -1,10 +1,12 @@
-// A live engine for a supervisor: the torso, the balance controller and the real-time thread
-// pair, started, paused and commanded from another thread (the workbench's GUI thread, or a
-// test). Qt-free. Observers read the controller's telemetry streams at their own pace.
+// A live engine for a supervisor: the torso, the balance controller and the engine's real-time
+// threads (propagation, learning and, for the simulated torso, the plant's clock), run by a
+// thread of the session's own and started, paused and commanded from another thread (the
+// workbench's GUI thread, or a test). Qt-free. Observers read the controller's telemetry
+// streams at their own pace.
 //
 //   EngineSession s(load_experiment("resources/experiments/paper.json"));
-//   s.start();                       // the two real-time threads run until pause() or stop()
-//   s.push(Axis::kX, 15.0, 0.3);     // a push now, taken by the propagation thread
+//   s.start();                       // the real-time threads run until pause() or stop()
+//   s.push(Axis::kX, 15.0, 0.3);     // a push now, applied by the plant's clock thread
 //   s.controller().set_learner_settings(...);   // eta, W_T: taken without stopping
 //   s.pause(); s.start();            // resumes where it was
 //   s.stop();                        // back to a torso at rest and a fresh network
@@ -30,8 +32,9 @@ namespace robian {
 
 class EngineSession {
  public:
-  // The plant is the ODE torso on its own clock (a ClockedPlant), or what `plant_factory` makes (a board over
-  // the link: its pushes are its own, so push() and the schedule then do nothing).
+  // The plant is the ODE torso on its own clock (a ClockedPlant), or what `plant_factory` makes (a
+  // board over the link: its pushes are the people's around the robot, so push() refuses, the
+  // schedule does nothing, and the external force in the telemetry is zero).
   using PlantFactory = std::function<std::unique_ptr<Plant>()>;
   explicit EngineSession(const ExperimentConfig& config, PlantFactory plant_factory = {});
   ~EngineSession();  // stops the threads
@@ -52,7 +55,8 @@ class EngineSession {
   bool running() const { return running_.load(std::memory_order_acquire); }
 
   // A push on the trunk now, for `duration_s`: queued here, applied by the torso's thread at its
-  // next step. False (nothing queued) for a non-finite or non-positive value.
+  // next step. False (nothing queued) for a non-finite or non-positive value, or over a board.
+  // At most 8 pushes act at once and 64 wait in the queue; beyond that one is dropped.
   bool push(Axis axis, double force_N, double duration_s);
   // The experiment's push schedule (repeating) on or off.
   void set_scheduled_pushes(bool on) { scheduled_on_.store(on, std::memory_order_relaxed); }
@@ -83,7 +87,7 @@ class EngineSession {
     double force_N, duration_s;
     std::uint64_t axis;
   };
-  std::unique_ptr<RecordStream<PushRequest>> requests_;  // command thread -> propagation thread
+  std::unique_ptr<RecordStream<PushRequest>> requests_;  // command thread -> the plant's clock thread
   std::unique_ptr<RecordStream<PushRequest>::Reader> request_reader_;
   std::mutex command_mutex_;  // orders the command callers among themselves
 

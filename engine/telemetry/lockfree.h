@@ -1,12 +1,17 @@
-// The two lock-free publication schemes between the propagation thread and everyone else.
+// The two lock-free publication schemes between the real-time threads and everyone else.
 //
 //   TripleBuffer<T>  one writer publishes whole values, one reader takes the newest; neither
-//                    ever waits, and the reader never sees a half-written value (the learner's
-//                    parameter sets to propagation; settings to the learner).
-//   BroadcastRing<T> one writer appends fixed-size records that any number of readers follow,
+//                    ever waits, and the reader never sees a half-written value: the learner's
+//                    parameter sets to propagation and to observers, settings and replacement
+//                    sets to the learner, commands to the plant's clock thread and its
+//                    measurements back. Where several threads may write (GUI commands), a
+//                    mutex of the caller's makes them one writer at a time.
+//   BroadcastRing    one writer appends fixed-size records that any number of readers follow,
 //                    each at its own pace. The writer never waits: a reader that falls behind
-//                    by more than the capacity loses the oldest records and is told how many
-//                    (telemetry; the stored states the learner photographs).
+//                    by more than the capacity loses the oldest records (telemetry; the stored
+//                    states the learner photographs; the session's pushes). RecordStream<T> is
+//                    its typed view, whose reader counts what it lost (about: a record being
+//                    overwritten while read counts as one).
 //
 // Both allocate only at construction. The ring's records are copied through atomic words
 // (release stores, acquire loads: no fences, which ThreadSanitizer cannot model) under a

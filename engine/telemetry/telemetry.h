@@ -1,5 +1,6 @@
 // What the engine tells its observers (GUI, CLI, recorder), as fixed-size records in lock-free
-// broadcast rings (runtime/lockfree.h): one StepSample per propagation step, one TaskEvent per
+// broadcast rings (engine/telemetry/lockfree.h): one StepSample per propagation step (none for
+// a step the link had lost, which propagates nothing), one TaskEvent per
 // task instance (Fig. 9-11: P, A, B, C, D and the waits A', D'), and the Fig. 10 table made
 // from them.
 #pragma once
@@ -42,8 +43,11 @@ struct TaskEvent {
   std::uint32_t flags = 0;
   double release = 0.0;  // s, when the instance was due
   double start = 0.0, end = 0.0;
-  static constexpr std::uint32_t kOverrun = 1;       // ended after the next release
-  static constexpr std::uint32_t kDeadlineMiss = 2;  // started a whole period late or more
+  static constexpr std::uint32_t kOverrun = 1;  // ended after the next release
+  // P: started a sensor period or more after its release; D: ended after the next learning
+  // release (the parameters came too late for it); A': the photograph waited a whole learning
+  // period or more.
+  static constexpr std::uint32_t kDeadlineMiss = 2;
 };
 
 // Running statistics of task durations: mean, an upper percentile from a log-spaced histogram

@@ -1,5 +1,5 @@
 // A UDP socket for the board link: bind, send to an endpoint, receive with a timeout. IPv4.
-// Construction and bind() throw std::runtime_error naming the address; send and receive never
+// Construction (which binds) throws std::runtime_error naming the address; send and receive never
 // throw or block longer than asked.
 #pragma once
 

@@ -18,7 +18,7 @@
 // force, speed and torque-speed curve, plant/torso_config.h, each kept to limit_fraction)
 // are linear rows at every step. The programme is solved by Ipopt on a growing set of rows
 // (the rows the current filter exceeds are added until none is) and certified: the filter is
-// within every row of the whole schedule, and its cost is within 1e-4 of a lower bound from
+// within every row of the whole schedule, and its cost is within 0.1 % (relative) of a lower bound from
 // weak duality valid for every filter of the class within the limits. No causal controller of
 // this class does better on the learning schedule. The filter is then run, unchanged,
 // closed-loop on the ODE torso over the steering schedule, like none and the oracle.
@@ -81,13 +81,13 @@ struct ReflexCertificate {       // one axis
 struct ReflexDesign {
   ReflexOptions options;
   int steps_per_period = 10;
-  std::array<std::vector<double>, 3> taps;  // q_fj per axis, feature-major (m per N, or per m)
+  std::array<std::vector<double>, 3> taps;  // q_fj per axis, feature-major (m per N, per N s or per m)
   std::array<ReflexCertificate, 3> certificate;
   bool certified() const;
 };
 
 // The class's features: short-memory ones first (d, the saturations, the impulses), then the
-// admittance bank; and each one's number of taps.
+// admittance bank, then the tail blocks; and each one's number of taps.
 int reflex_features(const ReflexOptions& options);
 int reflex_taps(const ReflexOptions& options, int feature);
 

@@ -6,6 +6,8 @@
 #include <thread>
 
 #include "engine/runtime/session.h"
+#include "plant/link/link_plant.h"
+#include "tests/plant/link/board_thread.h"
 
 namespace robian {
 namespace {
@@ -44,6 +46,39 @@ TEST(EngineSession, PushesReachThePlantAndShowInTheTelemetry) {
   EXPECT_LT(strongest, -1.0);         // and the sensor felt it
   EXPECT_FALSE(session.push(Axis::kX, std::nan(""), 0.1));
   EXPECT_FALSE(session.push(Axis::kX, 5.0, 0.0));
+}
+
+// Over a board, the pushes are the people's around the robot: the session makes none, and
+// reports none as applied (its schedule once showed on the external-force scope, though the
+// robot never felt it).
+TEST(EngineSession, OverABoardNoPushIsMadeOrReported) {
+  testing::BoardThread board;
+  ExperimentConfig c = quiet_config();
+  c.pushes.start_s = 0.0;  // the schedule would push at once
+  EngineSession session(c, [&] {
+    LinkOptions o;
+    o.board = board.server.endpoint();
+    auto plant = std::make_unique<LinkPlant>(o);
+    plant->connect();
+    return plant;
+  });
+  ASSERT_TRUE(session.scheduled_pushes());
+  RecordStream<StepSample>::Reader samples(session.controller().samples());
+  session.start();
+  EXPECT_FALSE(session.push(Axis::kZ, -12.0, 0.2));
+  long steps = 0;
+  double strongest = 0.0;
+  wait_for([&] {
+    samples.drain([&](const StepSample& s) {
+      ++steps;
+      for (double f : s.external) strongest = std::max(strongest, std::abs(f));
+    });
+    return session.plant_time() > 3.0;  // past the schedule's first phase
+  });
+  session.pause();
+  EXPECT_GT(steps, 100);
+  EXPECT_EQ(strongest, 0.0);
+  EXPECT_GT(session.plant_time(), 3.0);  // the board's clock still reaches the session
 }
 
 TEST(EngineSession, PauseKeepsTheStateAndStopStartsOver) {
