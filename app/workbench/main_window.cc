@@ -34,7 +34,6 @@
 #include <QStatusBar>
 #include <QTabWidget>
 #include <QTableWidget>
-#include <QTextStream>
 #include <QTimer>
 #include <QVBoxLayout>
 #include <chrono>
@@ -521,7 +520,9 @@ void MainWindow::drainTelemetry() {
     costSum_ = 0.0;
   }
   const double dt = session_->controller().config().spec.dt;
-  const int stage = stage_state_ == Stage::kStand ? 0 : session_->controller().learning() ? 1 : 2;
+  const int stage = stage_state_ == Stage::kStand       ? TraceWriter::kStand
+                    : session_->controller().learning() ? TraceWriter::kLearn
+                                                        : TraceWriter::kSteer;
   const bool learning_stage = stage_state_ == Stage::kLearn;
   samples_->drain([this, dt, stage, learning_stage](const StepSample& s) {
     if (learning_stage) curve_->addSample(s.time - config_.stand_s, s.force);
@@ -537,12 +538,7 @@ void MainWindow::drainTelemetry() {
     costWindow_[costNext_] = s.cost;
     costNext_ = (costNext_ + 1) % costWindow_.size();
     cost_->append(1, s.time, 100.0 * dt * costSum_);
-    if (record_) {
-      *record_ << QString::number(s.time, 'f', 4) << "," << stage << ",";
-      for (const auto* v : {&s.force, &s.moment, &s.output, &s.target, &s.position, &s.external})
-        *record_ << (*v)[0] << "," << (*v)[1] << "," << (*v)[2] << ",";
-      *record_ << s.cost << "," << s.version << "\n";
-    }
+    if (record_) record_->write(s, 0.0, stage);
   });
   auto events = [this](const TaskEvent& e) {
     lanes_->append(e);
@@ -665,26 +661,25 @@ QString MainWindow::loadNetworkFrom(const QString& path) {
 
 QString MainWindow::startRecording(const QString& path) {
   stopRecording();
-  recordFile_ = std::make_unique<QFile>(path);
-  if (!recordFile_->open(QIODevice::WriteOnly | QIODevice::Text)) {
-    const QString error = path + ": " + recordFile_->errorString();
-    recordFile_.reset();
-    return error;
+  try {
+    record_ = std::make_unique<TraceWriter>(path.toStdString());  // robian run's trace.csv columns
+  } catch (const std::runtime_error& e) {
+    return QString::fromUtf8(e.what());
   }
-  record_ = std::make_unique<QTextStream>(recordFile_.get());
-  record_->setRealNumberPrecision(6);
-  // The same columns as robian run's trace.csv (stage: 0 stand, 1 learning, 2 frozen).
-  *record_ << "time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,pos_x,pos_y,pos_z,"
-              "ext_x,ext_y,ext_z,cost,version\n";
   recordLabel_->setText("REC " + QFileInfo(path).fileName());
   recordLabel_->show();
   return {};
 }
 
 void MainWindow::stopRecording() {
-  if (record_) record_->flush();
+  if (record_) {
+    try {
+      record_->finish();
+    } catch (const std::runtime_error& e) {
+      statusBar()->showMessage(QString::fromUtf8(e.what()), 10000);
+    }
+  }
   record_.reset();
-  recordFile_.reset();
   if (recordLabel_) recordLabel_->hide();
 }
 

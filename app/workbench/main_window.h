@@ -16,12 +16,12 @@
 #include "app/workbench/setup_panel.h"
 #include "engine/runtime/experiment.h"
 #include "engine/runtime/session.h"
+#include "engine/runtime/trace.h"
 
 class QAction;
 class QCheckBox;
 class QComboBox;
 class QDoubleSpinBox;
-class QFile;
 class QGroupBox;
 class QLineEdit;
 class QLabel;
@@ -30,7 +30,6 @@ class QPushButton;
 class QSpinBox;
 class QTabWidget;
 class QTableWidget;
-class QTextStream;
 class QTimer;
 
 namespace robian {
@@ -143,8 +142,7 @@ class MainWindow : public QMainWindow {
   QTimer* timer_ = nullptr;
   QTabWidget* tabs_ = nullptr;
 
-  std::unique_ptr<QFile> recordFile_;
-  std::unique_ptr<QTextStream> record_;
+  std::unique_ptr<TraceWriter> record_;
   std::uint64_t lastPropagations_ = 0;
   double lastStatusTime_ = 0.0, loopRate_ = 0.0;
   std::uint64_t lostTelemetry_ = 0;

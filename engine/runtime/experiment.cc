@@ -15,49 +15,13 @@
 #include "engine/base/monotonic_clock.h"
 #include "engine/runtime/force_stats.h"
 #include "engine/runtime/references.h"
+#include "engine/runtime/trace.h"
 #include "plant/link/link_plant.h"
 #include "plant/ode_torso.h"
 #include "plant/reference/reference_controllers.h"
 
 namespace robian {
 namespace {
-
-// The CSV trace: one row per propagation step (docs/experiment.md).
-class TraceWriter {
- public:
-  explicit TraceWriter(const std::filesystem::path& path) {
-    if (path.empty()) return;
-    out_.open(path);
-    if (!out_) throw std::runtime_error(cat(path.string(), ": cannot write the trace"));
-    out_ << "time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,pos_x,pos_y,pos_z,"
-            "ext_x,ext_y,ext_z,cost,version\n";
-  }
-  void write(const StepSample& s, double offset, int stage) {
-    if (!out_.is_open()) return;
-    char line[512];
-    int n = std::snprintf(line, sizeof line, "%.4f,%d", s.time + offset, stage);
-    auto three = [&](const std::array<double, 3>& v) {
-      n += std::snprintf(line + n, sizeof line - n, ",%.6g,%.6g,%.6g", v[0], v[1], v[2]);
-    };
-    three(s.force);
-    three(s.moment);
-    three(s.output);
-    three(s.target);
-    three(s.position);
-    three(s.external);
-    n += std::snprintf(line + n, sizeof line - n, ",%.6g,%llu\n", s.cost,
-                       static_cast<unsigned long long>(s.version));
-    out_.write(line, n);
-  }
-  void finish() {
-    if (!out_.is_open()) return;
-    out_.flush();
-    if (!out_) throw std::runtime_error("the trace could not be written completely");
-  }
-
- private:
-  std::ofstream out_;
-};
 
 // One run of the learned controller on a plant: the scheduler chosen by `realtime`, the
 // trace and statistics drained on the observer.

@@ -1,0 +1,39 @@
+// The CSV trace of a run: one row per propagation step, the columns of docs/experiment.md
+// ("Trace"). robian run's trace.csv and the workbench's recording are both written by it, so
+// they have the same columns and the same number formats.
+//
+// One thread writes (the observer that drains the step samples). Allocation-free per row.
+#pragma once
+
+#include <filesystem>
+#include <fstream>
+
+#include "engine/telemetry/telemetry.h"
+
+namespace robian {
+
+class TraceWriter {
+ public:
+  // The stage column: 0 stand (learning off), 1 learning, 2 steering (frozen).
+  enum Stage { kStand = 0, kLearn = 1, kSteer = 2 };
+  static constexpr const char* kHeader =
+      "time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,pos_x,pos_y,pos_z,"
+      "ext_x,ext_y,ext_z,cost,version";
+
+  // An empty path writes nothing. Throws std::runtime_error naming the file when it cannot be
+  // created.
+  explicit TraceWriter(const std::filesystem::path& path);
+
+  // One row; `offset` is added to the sample's time (a stage that starts its clock at 0).
+  void write(const StepSample& s, double offset, int stage);
+  void flush();
+  // Flushes, and throws std::runtime_error naming the file when any row could not be written
+  // (a full disk).
+  void finish();
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream out_;
+};
+
+}  // namespace robian
