@@ -1,13 +1,12 @@
 #include "engine/network_file.h"
 
-#include "engine/base/json_config.h"
-
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "engine/base/format.h"
+#include "engine/base/json_config.h"
 #include "engine/base/text_file.h"
 
 namespace robian {
@@ -215,6 +214,22 @@ void save_network(const std::filesystem::path& path, const NetworkDocument& doc)
     std::filesystem::remove(tmp, ec);
     throw FileError(path, cat("cannot replace the file: ", ec.message()));
   }
+}
+
+namespace {
+std::string shape(const NetworkSpec& s) {
+  return cat(s.topology.inputs, "-", s.topology.hidden, "-", s.topology.outputs, " ", to_string(s.activation),
+             " with dt ", s.dt, " s");
+}
+}  // namespace
+
+void check_network_shape(const NetworkDocument& doc, const NetworkSpec& expected,
+                         const std::filesystem::path& source) {
+  if (doc.spec.topology == expected.topology && doc.spec.activation == expected.activation &&
+      std::abs(doc.spec.dt - expected.dt) <= 1e-12)
+    return;
+  throw std::invalid_argument(
+      cat(source.string(), ": the network is ", shape(doc.spec), "; the experiment runs ", shape(expected)));
 }
 
 }  // namespace robian

@@ -35,6 +35,12 @@ NetworkDocument load_network(const std::filesystem::path& path);
 // source names the text in error messages (a path, "<stdin>", ...).
 NetworkDocument parse_network(std::string_view text, const std::filesystem::path& source);
 
+// Throws std::invalid_argument, naming `source` and both shapes, when the document's network is
+// not of `expected`'s shape (topology, activation, dt): what a tool checks before it puts a
+// loaded network into a running experiment.
+void check_network_shape(const NetworkDocument& doc, const NetworkSpec& expected,
+                         const std::filesystem::path& source);
+
 // Throws std::invalid_argument if the document is inconsistent (it is validated first), and
 // FileError if the file cannot be written.
 void save_network(const std::filesystem::path& path, const NetworkDocument& doc);

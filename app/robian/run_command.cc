@@ -118,12 +118,7 @@ int run_run(const RunOptions& o) {
   }
   if (!o.network.empty()) {
     NetworkDocument doc = load_network(o.network);
-    if (!(doc.spec.topology == config.controller.spec.topology) ||
-        doc.spec.activation != config.controller.spec.activation ||
-        std::abs(doc.spec.dt - config.controller.spec.dt) > 1e-12)
-      throw std::invalid_argument(cat(o.network, ": its network (", doc.spec.topology.inputs, "-",
-                                      doc.spec.topology.hidden, "-", doc.spec.topology.outputs, ", dt ",
-                                      doc.spec.dt, " s) does not match the experiment's"));
+    check_network_shape(doc, config.controller.spec, o.network);
     if (o.steer_only)
       options.steer_network = doc.parameters;
     else

@@ -636,19 +636,7 @@ QString MainWindow::loadNetworkFrom(const QString& path) {
   // Everything is checked before the running experiment is touched.
   try {
     const NetworkDocument doc = load_network(path.toStdString());
-    const NetworkSpec& spec = session_->controller().config().spec;
-    if (!(doc.spec.topology == spec.topology) || doc.spec.activation != spec.activation ||
-        std::abs(doc.spec.dt - spec.dt) > 1e-12)
-      return QString("%1: a %2-%3-%4 network with dt %5 s; this experiment runs %6-%7-%8 with dt %9 s")
-          .arg(path)
-          .arg(doc.spec.topology.inputs)
-          .arg(doc.spec.topology.hidden)
-          .arg(doc.spec.topology.outputs)
-          .arg(doc.spec.dt)
-          .arg(spec.topology.inputs)
-          .arg(spec.topology.hidden)
-          .arg(spec.topology.outputs)
-          .arg(spec.dt);
+    check_network_shape(doc, session_->controller().config().spec, path.toStdString());
     session_->controller().replace_parameters(doc.parameters);
     appliedAtSave_ = session_->controller().counters().applied.load();
   } catch (const std::exception& e) {

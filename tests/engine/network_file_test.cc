@@ -121,6 +121,25 @@ TEST_F(NetworkFile, SaveReplacesAtomicallyAndRefusesInvalid) {
   EXPECT_THROW(save_network(dir_ / "no-such-dir" / "x.json", sample()), FileError);
 }
 
+TEST_F(NetworkFile, AShapeOtherThanTheExperimentsIsRefusedNamingBoth) {
+  NetworkDocument doc;
+  doc.spec = NetworkSpec{Topology{6, 5, 3}, Activation::kTanh, 0.01};
+  EXPECT_NO_THROW(check_network_shape(doc, doc.spec, "net.json"));
+  auto refused = [&](const NetworkSpec& expected) {
+    try {
+      check_network_shape(doc, expected, "net.json");
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(
+      refused(NetworkSpec{Topology{6, 8, 3}, Activation::kTanh, 0.01}),
+      "net.json: the network is 6-5-3 tanh with dt 0.01 s; the experiment runs 6-8-3 tanh with dt 0.01 s");
+  EXPECT_NE(refused(NetworkSpec{Topology{6, 5, 3}, Activation::kLogistic, 0.01}), "accepted");
+  EXPECT_NE(refused(NetworkSpec{Topology{6, 5, 3}, Activation::kTanh, 0.02}), "accepted");
+}
+
 TEST_F(NetworkFile, MissingFileIsNamed) {
   try {
     load_network(dir_ / "absent.json");
