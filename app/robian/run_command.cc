@@ -20,6 +20,7 @@
 #include "engine/base/format.h"
 #include "engine/base/text_file.h"
 #include "engine/network_file.h"
+#include "engine/runtime/board_plant.h"
 #include "engine/runtime/experiment.h"
 #include "plant/link/link_plant.h"
 
@@ -103,18 +104,9 @@ int run_run(const RunOptions& o) {
   if (!o.rearm.empty() && o.plant != "link") throw std::invalid_argument("--rearm goes with --plant link");
   if (o.plant == "link") {
     if (!o.realtime) throw std::invalid_argument("--plant link runs in real time only: add --realtime");
-    LinkOptions link;
-    link.board = Endpoint::parse(o.board);
-    if (!o.key.empty()) link.key = link::load_key(o.key);
-    link.command_period_s = config.schedule.propagation_period_s();
-    // By default a burst of loss or a stall may hold the board and the run goes on; a safe stop
-    // needs an operator unless --rearm stop says the run is unattended.
-    link.rearm = o.rearm.empty() ? RearmPolicy::kAfterHold : parse_rearm_policy(o.rearm);
-    options.plant_factory = [link]() -> std::unique_ptr<Plant> {
-      auto plant = std::make_unique<LinkPlant>(link);
-      plant->connect();
-      return plant;
-    };
+    BoardChoice board{o.board, o.key};
+    if (!o.rearm.empty()) board.rearm = parse_rearm_policy(o.rearm);  // --rearm stop: unattended
+    options.plant_factory = board_plant_factory(config, board);
   }
   if (!o.network.empty()) {
     NetworkDocument doc = load_network(o.network);

@@ -342,19 +342,11 @@ QString MainWindow::applySetup() {
   std::unique_ptr<EngineSession> next;
   try {
     c.validate();
-    EngineSession::PlantFactory factory;
+    PlantFactory factory;
     if (plant_->currentIndex() == 1) {
-      LinkOptions link;
-      link.board = Endpoint::parse(boardAddress_->text().toStdString());
-      if (!keyFile_->text().isEmpty()) link.key = link::load_key(keyFile_->text().toStdString());
-      link.command_period_s = c.schedule.propagation_period_s();
-      link.rearm = RearmPolicy::kAfterHold;
-      link.connect_timeout_s = 2.0;
-      factory = [link]() -> std::unique_ptr<Plant> {
-        auto plant = std::make_unique<LinkPlant>(link);
-        plant->connect();
-        return plant;
-      };
+      BoardChoice board{boardAddress_->text().toStdString(), keyFile_->text().toStdString()};
+      board.connect_timeout_s = 2.0;  // the window waits for it
+      factory = board_plant_factory(c, board);
     }
     session_->pause();  // a board serves one client: the old session's link must not hold it
     next = std::make_unique<EngineSession>(c, factory);  // checks everything, connects

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "engine/runtime/balance_controller.h"
+#include "engine/runtime/board_plant.h"
 #include "engine/runtime/clocked_plant.h"
 #include "engine/runtime/experiment.h"
 #include "engine/runtime/schedulers.h"
@@ -35,7 +36,6 @@ class EngineSession {
   // The plant is the ODE torso on its own clock (a ClockedPlant), or what `plant_factory` makes (a
   // board over the link: its pushes are the people's around the robot, so push() refuses, the
   // schedule does nothing, and the external force in the telemetry is zero).
-  using PlantFactory = std::function<std::unique_ptr<Plant>()>;
   explicit EngineSession(const ExperimentConfig& config, PlantFactory plant_factory = {});
   ~EngineSession();  // stops the threads
   EngineSession(const EngineSession&) = delete;

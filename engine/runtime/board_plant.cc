@@ -1,0 +1,19 @@
+#include "engine/runtime/board_plant.h"
+
+namespace robian {
+
+PlantFactory board_plant_factory(const ExperimentConfig& config, const BoardChoice& board) {
+  LinkOptions link;
+  link.board = Endpoint::parse(board.address);
+  if (!board.key_file.empty()) link.key = link::load_key(board.key_file);
+  link.command_period_s = config.schedule.propagation_period_s();
+  link.rearm = board.rearm;
+  link.connect_timeout_s = board.connect_timeout_s;
+  return [link]() -> std::unique_ptr<Plant> {
+    auto plant = std::make_unique<LinkPlant>(link);
+    plant->connect();
+    return plant;
+  };
+}
+
+}  // namespace robian

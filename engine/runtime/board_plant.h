@@ -1,0 +1,31 @@
+// The robot's board as the plant of a run: how robian run (--plant link) and the workbench's
+// plant chooser both make it, from the experiment and the operator's address, key and policy.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "engine/runtime/experiment.h"
+#include "plant/link/link_plant.h"
+
+namespace robian {
+
+using PlantFactory = std::function<std::unique_ptr<Plant>()>;
+
+struct BoardChoice {
+  std::string address;             // "host:port"
+  std::filesystem::path key_file;  // empty: no authentication
+  // By default a burst of loss or a stall may hold the board and the run goes on; a safe stop
+  // needs an operator unless the policy says the run is unattended.
+  RearmPolicy rearm = RearmPolicy::kAfterHold;
+  double connect_timeout_s = 5.0;
+};
+
+// Checks the address and reads the key now (throws std::invalid_argument or FileError naming
+// them); the factory connects when it is called, once per run, and throws what
+// LinkPlant::connect throws. Commands go at the experiment's propagation period.
+PlantFactory board_plant_factory(const ExperimentConfig& config, const BoardChoice& board);
+
+}  // namespace robian
