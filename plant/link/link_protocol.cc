@@ -35,29 +35,6 @@ constexpr std::uint32_t crc_of(std::string_view s) {
   return crc ^ 0xFFFFFFFFu;
 }
 
-// The schema strings: the fields in wire order. Changing a layout changes its string, hence
-// its CRC, so mismatched ends reject each other's datagrams instead of misreading them.
-constexpr std::string_view kSchema[] = {
-    "",
-    "hello v2: u32 client_id, f64 command_period_s, f64 measurement_period_s, u8 axes, u8 units, u16 "
-    "reserved, u64 cookie, u8x32 padding",
-    "hello_ack v2: u32 client_id, f64 measurement_period_s, f64 watchdog_hold_s, f64 watchdog_stop_s, u8 "
-    "axes, u8 units, u16 state, u64 cookie, u32 flags, u32 reserved",
-    "command v1: u64 seq, f64 time_s, f64 target_x, f64 target_y, f64 target_z, u32 flags, u32 reserved",
-    "measurement v1: u64 seq, u64 last_applied_command, f64 board_time_s, f64 force_x, f64 force_y, f64 "
-    "force_z, "
-    "f64 moment_x, f64 moment_y, f64 moment_z, f64 encoder_x, f64 encoder_y, f64 encoder_z, u32 status, u32 "
-    "state",
-    "heartbeat v1: u64 seq, f64 time_s",
-    "error v1: u32 code, u32 detail, char56 text",
-};
-constexpr std::size_t kPayload[] = {0, 64, 48, 48, 104, 16, 64};
-constexpr std::size_t kHelloPadding = 32;
-// Their CRCs, the CRC_EXTRA of each type, computed once at compile time.
-constexpr std::array<std::uint32_t, 7> kSchemaCrc = {
-    crc_of(kSchema[0]), crc_of(kSchema[1]), crc_of(kSchema[2]), crc_of(kSchema[3]),
-    crc_of(kSchema[4]), crc_of(kSchema[5]), crc_of(kSchema[6])};
-
 bool valid_type(std::uint8_t t) { return t >= 1 && t <= 6; }
 
 // Little-endian writing and reading, by shifts: the same bytes on any host.
@@ -77,9 +54,6 @@ struct Writer {
     std::uint64_t u;
     std::memcpy(&u, &v, 8);
     u64(u);
-  }
-  void f64x3(const std::array<double, 3>& v) {
-    for (double x : v) f64(x);
   }
 };
 struct Reader {
@@ -106,38 +80,176 @@ struct Reader {
     std::memcpy(&v, &u, 8);
     return v;
   }
-  std::array<double, 3> f64x3() { return {f64(), f64(), f64()}; }
 };
 
-Type type_of(const Payload& p) { return static_cast<Type>(p.index() + 1); }
-
-void write_payload(const Payload& payload, Writer& w) {
-  std::visit(
-      [&](const auto& m) {
-        using T = std::decay_t<decltype(m)>;
-        if constexpr (std::is_same_v<T, Hello>) {
-          w.u32(m.client_id), w.f64(m.command_period_s), w.f64(m.measurement_period_s), w.u8(m.axes),
-              w.u8(m.units), w.u16(0), w.u64(m.cookie);
-          for (std::size_t i = 0; i < kHelloPadding; ++i) w.u8(0);
-        } else if constexpr (std::is_same_v<T, HelloAck>) {
-          w.u32(m.client_id), w.f64(m.measurement_period_s), w.f64(m.watchdog_hold_s),
-              w.f64(m.watchdog_stop_s), w.u8(m.axes), w.u8(m.units),
-              w.u16(static_cast<std::uint16_t>(m.state)), w.u64(m.cookie), w.u32(m.flags), w.u32(0);
-        } else if constexpr (std::is_same_v<T, Command>) {
-          w.u64(m.seq), w.f64(m.time_s), w.f64x3(m.target), w.u32(m.flags), w.u32(0);
-        } else if constexpr (std::is_same_v<T, Measurement>) {
-          w.u64(m.seq), w.u64(m.last_applied_command), w.f64(m.board_time_s), w.f64x3(m.force),
-              w.f64x3(m.moment), w.f64x3(m.encoder), w.u32(m.status),
-              w.u32(static_cast<std::uint32_t>(m.state));
-        } else if constexpr (std::is_same_v<T, Heartbeat>) {
-          w.u64(m.seq), w.f64(m.time_s);
-        } else {
-          w.u32(m.code), w.u32(m.detail);
-          for (char c : m.text) w.u8(static_cast<std::uint8_t>(c));
-        }
-      },
-      payload);
+// One field table per message: its fields in wire order, with their wire types and names. The
+// same table is walked to write a payload, to read one, to size it and to spell its schema
+// string, so a layout is written down once. Reserved fields and padding are zero on the wire;
+// an enum's raw value above `max` is refused, never wrapped into the enum's range.
+template <class Walk>
+void fields(Walk& w, Hello& m) {
+  w.u32("client_id", m.client_id), w.f64("command_period_s", m.command_period_s);
+  w.f64("measurement_period_s", m.measurement_period_s), w.u8("axes", m.axes), w.u8("units", m.units);
+  w.reserved16(), w.u64("cookie", m.cookie), w.padding(32);
 }
+template <class Walk>
+void fields(Walk& w, HelloAck& m) {
+  w.u32("client_id", m.client_id), w.f64("measurement_period_s", m.measurement_period_s);
+  w.f64("watchdog_hold_s", m.watchdog_hold_s), w.f64("watchdog_stop_s", m.watchdog_stop_s);
+  w.u8("axes", m.axes), w.u8("units", m.units), w.enum16("state", m.state, 2), w.u64("cookie", m.cookie);
+  w.u32("flags", m.flags), w.reserved32();
+}
+template <class Walk>
+void fields(Walk& w, Command& m) {
+  w.u64("seq", m.seq), w.f64("time_s", m.time_s), w.f64x3("target", m.target), w.u32("flags", m.flags);
+  w.reserved32();
+}
+template <class Walk>
+void fields(Walk& w, Measurement& m) {
+  w.u64("seq", m.seq), w.u64("last_applied_command", m.last_applied_command);
+  w.f64("board_time_s", m.board_time_s), w.f64x3("force", m.force), w.f64x3("moment", m.moment);
+  w.f64x3("encoder", m.encoder), w.u32("status", m.status), w.enum32("state", m.state, 2);
+}
+template <class Walk>
+void fields(Walk& w, Heartbeat& m) {
+  w.u64("seq", m.seq), w.f64("time_s", m.time_s);
+}
+template <class Walk>
+void fields(Walk& w, Error& m) {
+  w.u32("code", m.code), w.u32("detail", m.detail), w.text("text", m.text);
+}
+// Each message's name and layout version, the first words of its schema string.
+constexpr const char* kTitle[] = {
+    "", "hello v2", "hello_ack v2", "command v1", "measurement v1", "heartbeat v1", "error v1"};
+
+struct WriteWalk {
+  Writer& out;
+  void u8(const char*, std::uint8_t v) { out.u8(v); }
+  void u32(const char*, std::uint32_t v) { out.u32(v); }
+  void u64(const char*, std::uint64_t v) { out.u64(v); }
+  void f64(const char*, double v) { out.f64(v); }
+  void f64x3(const char*, const std::array<double, 3>& v) {
+    for (double x : v) out.f64(x);
+  }
+  template <class E>
+  void enum16(const char*, E v, unsigned) {
+    out.u16(static_cast<std::uint16_t>(v));
+  }
+  template <class E>
+  void enum32(const char*, E v, unsigned) {
+    out.u32(static_cast<std::uint32_t>(v));
+  }
+  void reserved16() { out.u16(0); }
+  void reserved32() { out.u32(0); }
+  void padding(std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) out.u8(0);
+  }
+  template <std::size_t N>
+  void text(const char*, const std::array<char, N>& t) {
+    for (char c : t) out.u8(static_cast<std::uint8_t>(c));
+  }
+};
+
+struct ReadWalk {
+  Reader& in;
+  bool zeros = true;  // reserved fields and padding are zero, enums within their range
+  void u8(const char*, std::uint8_t& v) { v = in.u8(); }
+  void u32(const char*, std::uint32_t& v) { v = in.u32(); }
+  void u64(const char*, std::uint64_t& v) { v = in.u64(); }
+  void f64(const char*, double& v) { v = in.f64(); }
+  void f64x3(const char*, std::array<double, 3>& v) {
+    for (double& x : v) x = in.f64();
+  }
+  template <class E>
+  void enum16(const char*, E& v, unsigned max) {
+    const std::uint16_t raw = in.u16();
+    zeros = zeros && raw <= max;
+    v = static_cast<E>(raw);
+  }
+  template <class E>
+  void enum32(const char*, E& v, unsigned max) {
+    const std::uint32_t raw = in.u32();
+    zeros = zeros && raw <= max;
+    v = static_cast<E>(raw);
+  }
+  void reserved16() { zeros = in.u16() == 0 && zeros; }
+  void reserved32() { zeros = in.u32() == 0 && zeros; }
+  void padding(std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) zeros = in.u8() == 0 && zeros;
+  }
+  template <std::size_t N>
+  void text(const char*, std::array<char, N>& t) {
+    for (char& c : t) c = static_cast<char>(in.u8());
+  }
+};
+
+// The schema string and the payload's size, from the same table.
+struct SchemaWalk {
+  std::string schema;  // starts with the title: "command v1:"
+  std::size_t size = 0;
+  void field(const std::string& type, const std::string& name, std::size_t bytes) {
+    schema += (size == 0 ? " " : ", ") + type + " " + name;
+    size += bytes;
+  }
+  template <class T>
+  void u8(const char* name, T&) {
+    field("u8", name, 1);
+  }
+  template <class T>
+  void u32(const char* name, T&) {
+    field("u32", name, 4);
+  }
+  template <class T>
+  void u64(const char* name, T&) {
+    field("u64", name, 8);
+  }
+  template <class T>
+  void f64(const char* name, T&) {
+    field("f64", name, 8);
+  }
+  template <class T>
+  void f64x3(const char* name, T&) {
+    for (const char* axis : {"_x", "_y", "_z"}) field("f64", std::string(name) + axis, 8);
+  }
+  template <class E>
+  void enum16(const char* name, E&, unsigned) {
+    field("u16", name, 2);
+  }
+  template <class E>
+  void enum32(const char* name, E&, unsigned) {
+    field("u32", name, 4);
+  }
+  void reserved16() { field("u16", "reserved", 2); }
+  void reserved32() { field("u32", "reserved", 4); }
+  void padding(std::size_t n) { field("u8x" + std::to_string(n), "padding", n); }
+  template <std::size_t N>
+  void text(const char* name, std::array<char, N>&) {
+    field("char" + std::to_string(N), name, N);
+  }
+};
+
+// Each type's schema string, payload size and the schema string's CRC (its CRC_EXTRA: a layout
+// changed at one end only changes the CRC, so mismatched ends reject each other's datagrams
+// instead of misreading them). Built once, before main.
+struct Layout {
+  std::string schema;
+  std::size_t size = 0;
+  std::uint32_t crc = 0;
+};
+std::array<Layout, 7> make_layouts() {
+  std::array<Layout, 7> layouts{};
+  Payload samples[] = {Hello{}, HelloAck{}, Command{}, Measurement{}, Heartbeat{}, Error{}};
+  for (Payload& p : samples) {
+    const int t = static_cast<int>(p.index()) + 1;
+    SchemaWalk walk{std::string(kTitle[t]) + ":"};
+    std::visit([&](auto& m) { fields(walk, m); }, p);
+    layouts[t] = {walk.schema, walk.size, crc_of(walk.schema)};
+  }
+  return layouts;
+}
+const std::array<Layout, 7> kLayouts = make_layouts();
+
+Type type_of(const Payload& p) { return static_cast<Type>(p.index() + 1); }
 
 bool finite_in(double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; }
 bool finite_in(const std::array<double, 3>& v, double limit) {
@@ -146,68 +258,65 @@ bool finite_in(const std::array<double, 3>& v, double limit) {
   return true;
 }
 
+// What any end may send: the values a decoder accepts.
+bool plausible(const Hello& m) {
+  return finite_in(m.command_period_s, 1e-4, 1.0) && finite_in(m.measurement_period_s, 1e-4, 1.0) &&
+         m.axes != 0 && (m.axes & ~kAxesXYZ) == 0 && m.units == kUnitsSI;
+}
+bool plausible(const HelloAck& m) {
+  return finite_in(m.measurement_period_s, 1e-4, 1.0) && finite_in(m.watchdog_hold_s, 1e-4, 60.0) &&
+         finite_in(m.watchdog_stop_s, m.watchdog_hold_s, 600.0) && m.axes != 0 && (m.axes & ~kAxesXYZ) == 0 &&
+         m.units == kUnitsSI && m.cookie != 0 && (m.flags & ~HelloAck::kOpen) == 0;
+}
+bool plausible(const Command& m) {
+  return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9) && finite_in(m.target, 1.0) && (m.flags & ~3u) == 0;
+}
+bool plausible(const Measurement& m) {
+  return m.seq != 0 && finite_in(m.board_time_s, 0.0, 1e9) && finite_in(m.force, 1e5) &&
+         finite_in(m.moment, 1e5) && finite_in(m.encoder, 1.0) && (m.status & ~0xFu) == 0;
+}
+bool plausible(const Heartbeat& m) { return finite_in(m.time_s, 0.0, 1e9); }
+bool plausible(const Error& m) { return m.text.back() == '\0'; }  // NUL-terminated within its 56 bytes
+
+void write_payload(const Payload& payload, Writer& w) {
+  WriteWalk walk{w};
+  std::visit(
+      [&](const auto& m) {
+        auto copy = m;  // the tables take their message by reference, for the reader's sake
+        fields(walk, copy);
+      },
+      payload);
+}
+
 // Reads the payload and checks its values against what any end may send.
 bool read_payload(Type type, Reader& r, Payload& out) {
-  switch (type) {
-    case Type::kHello: {
-      Hello m;
-      m.client_id = r.u32(), m.command_period_s = r.f64(), m.measurement_period_s = r.f64();
-      m.axes = r.u8(), m.units = r.u8();
-      const std::uint16_t reserved = r.u16();
-      m.cookie = r.u64();
-      bool padding_zero = true;
-      for (std::size_t i = 0; i < kHelloPadding; ++i) padding_zero = r.u8() == 0 && padding_zero;
-      out = m;
-      return finite_in(m.command_period_s, 1e-4, 1.0) && finite_in(m.measurement_period_s, 1e-4, 1.0) &&
-             m.axes != 0 && (m.axes & ~kAxesXYZ) == 0 && m.units == kUnitsSI && reserved == 0 && padding_zero;
-    }
-    case Type::kHelloAck: {
-      HelloAck m;
-      m.client_id = r.u32(), m.measurement_period_s = r.f64(), m.watchdog_hold_s = r.f64();
-      m.watchdog_stop_s = r.f64(), m.axes = r.u8(), m.units = r.u8();
-      const std::uint16_t state = r.u16();
-      m.state = static_cast<BoardState>(state);
-      m.cookie = r.u64(), m.flags = r.u32();
-      const std::uint32_t reserved = r.u32();
-      out = m;
-      return finite_in(m.measurement_period_s, 1e-4, 1.0) && finite_in(m.watchdog_hold_s, 1e-4, 60.0) &&
-             finite_in(m.watchdog_stop_s, m.watchdog_hold_s, 600.0) && m.axes != 0 &&
-             (m.axes & ~kAxesXYZ) == 0 && m.units == kUnitsSI && state <= 2 && m.cookie != 0 &&
-             (m.flags & ~HelloAck::kOpen) == 0 && reserved == 0;
-    }
-    case Type::kCommand: {
-      Command m;
-      m.seq = r.u64(), m.time_s = r.f64(), m.target = r.f64x3(), m.flags = r.u32();
-      const std::uint32_t reserved = r.u32();
-      out = m;
-      return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9) && finite_in(m.target, 1.0) &&
-             (m.flags & ~3u) == 0 && reserved == 0;
-    }
-    case Type::kMeasurement: {
-      Measurement m;
-      m.seq = r.u64(), m.last_applied_command = r.u64(), m.board_time_s = r.f64();
-      m.force = r.f64x3(), m.moment = r.f64x3(), m.encoder = r.f64x3(), m.status = r.u32();
-      const std::uint32_t state = r.u32();
-      m.state = static_cast<BoardState>(state);
-      out = m;
-      return m.seq != 0 && finite_in(m.board_time_s, 0.0, 1e9) && finite_in(m.force, 1e5) &&
-             finite_in(m.moment, 1e5) && finite_in(m.encoder, 1.0) && (m.status & ~0xFu) == 0 && state <= 2;
-    }
-    case Type::kHeartbeat: {
-      Heartbeat m;
-      m.seq = r.u64(), m.time_s = r.f64();
-      out = m;
-      return finite_in(m.time_s, 0.0, 1e9);
-    }
-    case Type::kError: {
-      Error m;
-      m.code = r.u32(), m.detail = r.u32();
-      for (char& c : m.text) c = static_cast<char>(r.u8());
-      out = m;
-      return m.text.back() == '\0';  // NUL-terminated within its 56 bytes
-    }
+  switch (type) {  // the alternative of this type, to be filled
+    case Type::kHello:
+      out = Hello{};
+      break;
+    case Type::kHelloAck:
+      out = HelloAck{};
+      break;
+    case Type::kCommand:
+      out = Command{};
+      break;
+    case Type::kMeasurement:
+      out = Measurement{};
+      break;
+    case Type::kHeartbeat:
+      out = Heartbeat{};
+      break;
+    case Type::kError:
+      out = Error{};
+      break;
   }
-  return false;
+  ReadWalk walk{r};
+  return std::visit(
+      [&](auto& m) {
+        fields(walk, m);
+        return walk.zeros && plausible(m);
+      },
+      out);
 }
 
 void tag_of(const Key& key, const std::uint8_t* data, std::size_t n, std::uint8_t* tag) {
@@ -287,11 +396,13 @@ std::string_view to_string(DecodeError e) {
 }
 
 std::size_t payload_size(Type type) {
-  return valid_type(static_cast<std::uint8_t>(type)) ? kPayload[static_cast<int>(type)] : 0;
+  return valid_type(static_cast<std::uint8_t>(type)) ? kLayouts[static_cast<int>(type)].size : 0;
 }
 
 std::string_view schema(Type type) {
-  return valid_type(static_cast<std::uint8_t>(type)) ? kSchema[static_cast<int>(type)] : std::string_view{};
+  return valid_type(static_cast<std::uint8_t>(type))
+             ? std::string_view(kLayouts[static_cast<int>(type)].schema)
+             : std::string_view{};
 }
 
 Key load_key(const std::filesystem::path& path) {
@@ -337,7 +448,7 @@ std::size_t encode(const Message& m, const Key* key, std::span<std::uint8_t> out
   w.u32(kMagic), w.u8(kVersion), w.u8(static_cast<std::uint8_t>(type)), w.u16(key ? 1 : 0), w.u64(m.counter);
   write_payload(m.payload, w);
   std::uint8_t extra_bytes[4];
-  Writer{extra_bytes}.u32(kSchemaCrc[static_cast<int>(type)]);
+  Writer{extra_bytes}.u32(kLayouts[static_cast<int>(type)].crc);
   std::uint32_t crc = crc_update(0xFFFFFFFFu, out.data(), body);
   crc = crc_update(crc, extra_bytes, 4) ^ 0xFFFFFFFFu;
   w.u32(crc);
@@ -362,7 +473,7 @@ DecodeError decode(std::span<const std::uint8_t> in, const Key* key, Message& ou
   if (in.size() < total) return DecodeError::kShort;
   if (in.size() > total) return DecodeError::kLong;
   std::uint8_t extra_bytes[4];
-  Writer{extra_bytes}.u32(kSchemaCrc[static_cast<int>(type)]);
+  Writer{extra_bytes}.u32(kLayouts[static_cast<int>(type)].crc);
   std::uint32_t crc = crc_update(0xFFFFFFFFu, in.data(), body);
   crc = crc_update(crc, extra_bytes, 4) ^ 0xFFFFFFFFu;
   Reader crc_reader{in.data() + body};

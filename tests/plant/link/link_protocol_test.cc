@@ -161,6 +161,60 @@ TEST(LinkProtocol, AbsurdValuesAreRefusedEvenWithAGoodCrc) {
   EXPECT_EQ(decode(wire(Message{1, e}), nullptr, out), DecodeError::kAbsurd);
 }
 
+// The layouts as docs/link-protocol.md gives them: a rewrite of the field tables that changed a
+// byte would change a schema's CRC and part the ends silently.
+TEST(LinkProtocol, TheLayoutsAreTheDocumentedOnes) {
+  EXPECT_EQ(schema(Type::kHello),
+            "hello v2: u32 client_id, f64 command_period_s, f64 measurement_period_s, u8 axes, u8 units, u16 "
+            "reserved, u64 cookie, u8x32 padding");
+  EXPECT_EQ(
+      schema(Type::kHelloAck),
+      "hello_ack v2: u32 client_id, f64 measurement_period_s, f64 watchdog_hold_s, f64 watchdog_stop_s, "
+      "u8 axes, u8 units, u16 state, u64 cookie, u32 flags, u32 reserved");
+  EXPECT_EQ(
+      schema(Type::kCommand),
+      "command v1: u64 seq, f64 time_s, f64 target_x, f64 target_y, f64 target_z, u32 flags, u32 reserved");
+  EXPECT_EQ(schema(Type::kMeasurement),
+            "measurement v1: u64 seq, u64 last_applied_command, f64 board_time_s, f64 force_x, f64 force_y, "
+            "f64 force_z, f64 moment_x, f64 moment_y, f64 moment_z, f64 encoder_x, f64 encoder_y, f64 "
+            "encoder_z, u32 status, u32 state");
+  EXPECT_EQ(schema(Type::kHeartbeat), "heartbeat v1: u64 seq, f64 time_s");
+  EXPECT_EQ(schema(Type::kError), "error v1: u32 code, u32 detail, char56 text");
+  const std::size_t sizes[] = {64, 48, 48, 104, 16, 64};
+  for (int t = 1; t <= 6; ++t) EXPECT_EQ(payload_size(static_cast<Type>(t)), sizes[t - 1]) << t;
+  // A measurement's state is a u32 on the wire: one beyond the u16 of BoardState is refused,
+  // not wrapped to "running".
+  Measurement m;
+  m.seq = 1;
+  std::array<std::uint8_t, kMaxDatagram> buffer{};
+  const std::size_t n = encode(Message{1, m}, nullptr, buffer);
+  ASSERT_GT(n, 0u);
+  buffer[kHeaderSize + 100 + 2] = 1;  // state = 65536
+  // The CRC made right again, as anyone can: the body's, then the schema's CRC (its CRC_EXTRA).
+  auto crc32 = [](std::uint32_t crc, const std::uint8_t* p, std::size_t len) {
+    for (std::size_t i = 0; i < len; ++i) {
+      crc ^= p[i];
+      for (int k = 0; k < 8; ++k) crc = (crc & 1) ? 0xEDB88320u ^ (crc >> 1) : crc >> 1;
+    }
+    return crc;
+  };
+  const std::string_view text = schema(Type::kMeasurement);
+  const std::uint32_t extra =
+      crc32(0xFFFFFFFFu, reinterpret_cast<const std::uint8_t*>(text.data()), text.size()) ^ 0xFFFFFFFFu;
+  const std::uint8_t extra_bytes[4] = {
+      static_cast<std::uint8_t>(extra), static_cast<std::uint8_t>(extra >> 8),
+      static_cast<std::uint8_t>(extra >> 16), static_cast<std::uint8_t>(extra >> 24)};
+  const std::size_t body = kHeaderSize + payload_size(Type::kMeasurement);
+  const std::uint32_t crc = crc32(crc32(0xFFFFFFFFu, buffer.data(), body), extra_bytes, 4) ^ 0xFFFFFFFFu;
+  for (int i = 0; i < 4; ++i) buffer[body + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+  Message out;
+  EXPECT_EQ(decode({buffer.data(), n}, nullptr, out), DecodeError::kAbsurd);
+  buffer[kHeaderSize + 100 + 2] = 0;  // and the same bytes with state 0 pass: the CRC is right
+  const std::uint32_t crc0 = crc32(crc32(0xFFFFFFFFu, buffer.data(), body), extra_bytes, 4) ^ 0xFFFFFFFFu;
+  for (int i = 0; i < 4; ++i) buffer[body + i] = static_cast<std::uint8_t>(crc0 >> (8 * i));
+  EXPECT_EQ(decode({buffer.data(), n}, nullptr, out), DecodeError::kOk);
+}
+
 // No amplification: whatever a board answers to a hello (hello_ack or error) is no larger than
 // the hello, so a spoofed source gains nothing by sending hellos in someone else's name.
 TEST(LinkProtocol, NoReplyToAHelloIsLargerThanTheHello) {
