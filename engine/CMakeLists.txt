@@ -26,6 +26,6 @@ robian_library(robian_runtime
   runtime/clocked_plant.cc
   runtime/clocked_plant.h runtime/experiment.cc runtime/experiment.h runtime/experiment_file.cc
   runtime/force_stats.h runtime/references.cc runtime/references.h runtime/schedulers.cc
-  runtime/schedulers.h runtime/session.cc runtime/session.h runtime/trace.cc runtime/trace.h
+  runtime/schedulers.h runtime/session.cc runtime/session.h runtime/stages.cc runtime/stages.h runtime/trace.cc runtime/trace.h
   PUBLIC robian_engine robian_plant robian_reference robian_link robian_telemetry Threads::Threads
          nlohmann_json::nlohmann_json)

@@ -49,6 +49,7 @@ target_compile_definitions(link_fault_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_
 robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant PkgConfig::ODE)
 
 robian_test(runtime_tests engine/runtime/runtime_test.cc engine/runtime/session_test.cc engine/runtime/clocked_plant_test.cc
+  engine/runtime/stages_test.cc
   LIBS robian_runtime LABELS realtime)
 target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 

@@ -29,6 +29,7 @@
 #include <QScrollArea>
 #include <QSettings>
 #include <QShortcut>
+#include <QSignalBlocker>
 #include <QSpinBox>
 #include <QSplitter>
 #include <QStatusBar>
@@ -359,7 +360,7 @@ QString MainWindow::applySetup() {
   curve_->clearReferences();
   curve_->setWindowSeconds(config_.learning_curve_window_s);
   pushesBox_->setEnabled(plant_->currentIndex() == 0);  // a board's pushes are people's
-  stage_state_ = Stage::kFree;
+  shownStage_ = session_->stage();
   attachReaders();
   appliedAtSave_ = 0;
   appliedWindow_ = 0;
@@ -442,8 +443,14 @@ void MainWindow::pause() {
 }
 
 void MainWindow::stop() {
-  stage_state_ = Stage::kFree;
   session_->stop();
+  afterReset();
+}
+
+// The window's half of a session that starts over: new streams to follow, the panel's settings
+// on the new controller, counters from zero.
+void MainWindow::afterReset() {
+  shownStage_ = session_->stage();
   attachReaders();
   lastPropagations_ = 0;
   appliedAtSave_ = 0;
@@ -457,23 +464,25 @@ void MainWindow::stop() {
 void MainWindow::showTab(int index) { tabs_->setCurrentIndex(index); }
 
 void MainWindow::runExperiment() {
-  stop();
   learn_->setChecked(false);  // stand still first
   autoPushes_->setChecked(true);
-  stage_state_ = Stage::kStand;
-  start();
+  session_->start_experiment();  // the stages switch on the engine's clock
+  afterReset();
 }
 
-void MainWindow::advanceStage() {
-  const double t = session_->plant_time();
-  if (stage_state_ == Stage::kStand && t >= config_.stand_s) {
+// The engine switched the experiment's stage: the window follows (the learning box, the
+// learning curve, a marker on the plots).
+void MainWindow::followStage() {
+  const Stage now = session_->stage();
+  if (now == shownStage_) return;
+  shownStage_ = now;
+  const QSignalBlocker quiet(learn_);  // the engine has set learning already
+  if (now == Stage::kLearn) {
     learn_->setChecked(true);
-    stage_state_ = Stage::kLearn;
     curve_->restart();
     markSettingsChange("learning on");
-  } else if (stage_state_ == Stage::kLearn && t >= config_.stand_s + config_.learn_s) {
+  } else if (now == Stage::kSteer) {
     learn_->setChecked(false);
-    stage_state_ = Stage::kSteer;
     markSettingsChange("frozen: steering");
   }
 }
@@ -500,7 +509,7 @@ void MainWindow::applyLearnerSettings() {
 
 void MainWindow::drainTelemetry() {
   if (session_->generation() != generation_) attachReaders();
-  advanceStage();
+  followStage();
   const int window = std::max(1, session_->controller().effective_window());
   if (window != appliedWindow_ || session_->controller().effective_eta() != appliedEta_) {
     if (appliedWindow_ != 0)
@@ -512,12 +521,13 @@ void MainWindow::drainTelemetry() {
     costSum_ = 0.0;
   }
   const double dt = session_->controller().config().spec.dt;
-  const int stage = stage_state_ == Stage::kStand       ? TraceWriter::kStand
-                    : session_->controller().learning() ? TraceWriter::kLearn
-                                                        : TraceWriter::kSteer;
-  const bool learning_stage = stage_state_ == Stage::kLearn;
-  samples_->drain([this, dt, stage, learning_stage](const StepSample& s) {
-    if (learning_stage) curve_->addSample(s.time - config_.stand_s, s.force);
+  const Stage stage = session_->stage() == Stage::kFree
+                          ? (session_->controller().learning() ? Stage::kLearn : Stage::kSteer)
+                          : session_->stage();
+  const bool learning_stage = session_->stage() == Stage::kLearn;
+  const double learn_start = StagePlan(config_).start(Stage::kLearn);
+  samples_->drain([this, dt, stage, learning_stage, learn_start](const StepSample& s) {
+    if (learning_stage) curve_->addSample(s.time - learn_start, s.force);
     for (int a = 0; a < 3; ++a) {
       forces_->append(a, s.time, s.force[a]);
       moments_->append(a, s.time, s.moment[a]);
@@ -530,7 +540,7 @@ void MainWindow::drainTelemetry() {
     costWindow_[costNext_] = s.cost;
     costNext_ = (costNext_ + 1) % costWindow_.size();
     cost_->append(1, s.time, 100.0 * dt * costSum_);
-    if (record_) record_->write(s, 0.0, stage);
+    if (record_) record_->write(s, 0.0, static_cast<int>(stage));
   });
   auto events = [this](const TaskEvent& e) {
     lanes_->append(e);
@@ -560,13 +570,14 @@ void MainWindow::updateStatus() {
   const QString learning = session_->controller().learning() ? "learning" : "frozen (steering)";
   QString stage;
   const double now_t = session_->plant_time();
-  if (stage_state_ == Stage::kStand)
-    stage = QString("<br>experiment: stand %1 / %2 s").arg(now_t, 0, 'f', 1).arg(config_.stand_s);
-  if (stage_state_ == Stage::kLearn)
+  const StagePlan plan(config_);
+  if (shownStage_ == Stage::kStand)
+    stage = QString("<br>experiment: stand %1 / %2 s").arg(now_t, 0, 'f', 1).arg(plan.length(Stage::kStand));
+  if (shownStage_ == Stage::kLearn)
     stage = QString("<br>experiment: learning %1 / %2 s")
-                .arg(now_t - config_.stand_s, 0, 'f', 1)
-                .arg(config_.learn_s);
-  if (stage_state_ == Stage::kSteer) stage = "<br>experiment: steering, network frozen";
+                .arg(now_t - plan.start(Stage::kLearn), 0, 'f', 1)
+                .arg(plan.length(Stage::kLearn));
+  if (shownStage_ == Stage::kSteer) stage = "<br>experiment: steering, network frozen";
   stage_->setText(QString("<b>%1</b>, %2%3").arg(running ? "running" : "stopped", learning, stage));
   QString text =
       QString("t = %1 s   P: %2 Hz   W_T %3, eta %4   updates %5   deadline misses %6   dropped telemetry %7")

@@ -77,8 +77,8 @@ class MainWindow : public QMainWindow {
   SetupPanel::Editors& setup() { return setupPanel_->editors(); }
   QComboBox* plantChooser() const { return plant_; }
   QLineEdit* boardAddress() const { return boardAddress_; }
-  enum class Stage { kFree, kStand, kLearn, kSteer };
-  Stage stage() const { return stage_state_; }
+  // The experiment's stage, as the engine last switched it (engine/runtime/stages.h).
+  Stage stage() const { return session_->stage(); }
   bool hasUnsavedNetwork() const;
   // Skip the "unsaved network" question on close (tests, --no-prompt).
   void setPromptOnClose(bool on) { promptOnClose_ = on; }
@@ -108,7 +108,8 @@ class MainWindow : public QMainWindow {
   void updateRecentMenu();
   void addRecent(const QString& path);
   void attachReaders();
-  void advanceStage();
+  void followStage();
+  void afterReset();
   void markSettingsChange(const QString& text);
 
   ExperimentConfig config_;
@@ -146,7 +147,7 @@ class MainWindow : public QMainWindow {
   std::uint64_t lastPropagations_ = 0;
   double lastStatusTime_ = 0.0, loopRate_ = 0.0;
   std::uint64_t lostTelemetry_ = 0;
-  Stage stage_state_ = Stage::kFree;
+  Stage shownStage_ = Stage::kFree;  // the stage the window last showed
   // Windowed E: the cost summed over the last W_T propagation steps, times dt.
   std::vector<double> costWindow_;
   std::size_t costNext_ = 0;

@@ -15,6 +15,7 @@
 #include "engine/base/monotonic_clock.h"
 #include "engine/runtime/force_stats.h"
 #include "engine/runtime/references.h"
+#include "engine/runtime/stages.h"
 #include "engine/runtime/trace.h"
 #include "plant/link/link_plant.h"
 #include "plant/ode_torso.h"
@@ -27,14 +28,20 @@ namespace {
 // trace and statistics drained on the observer.
 struct ControllerRun {
   const ExperimentConfig& config;
+  StagePlan stages;
   bool realtime;
   TraceWriter* trace;
   const std::function<void(const std::string&, double)>* progress;
   const std::atomic<bool>* stop;
 
-  RunResult run(Plant& plant, BalanceController& controller, PushSchedule* pushes, double seconds, bool learn,
-                ForceAccumulator& stats, int stage, double trace_offset, const std::string& name,
-                ModeResult& result, bool curve) {
+  // One stage of the plan: its length, learning on or off, its name and trace number; the
+  // learning stage also closes the learning curve's windows.
+  RunResult run(Plant& plant, BalanceController& controller, PushSchedule* pushes, Stage stage,
+                ForceAccumulator& stats, double trace_offset, const std::string& suffix, ModeResult& result) {
+    const double seconds = stages.length(stage);
+    const bool learn = StagePlan::learning(stage), curve = stage == Stage::kLearn;
+    const std::string name = std::string(StagePlan::name(stage)) + suffix;
+    controller.set_learning(learn);
     EngineStreams streams;
     RecordStream<StepSample>::Reader samples(controller.samples(), true);
     RecordStream<TaskEvent>::Reader p_events(streams.propagation_events), l_events(streams.learning_events);
@@ -65,7 +72,7 @@ struct ControllerRun {
     };
     auto drain = [&] {
       samples.drain([&](const StepSample& s) {
-        if (trace) trace->write(s, trace_offset, stage);
+        if (trace) trace->write(s, trace_offset, static_cast<int>(stage));
       });
       p_events.drain([&](const TaskEvent& e) { result.timing.add(e); });
       l_events.drain([&](const TaskEvent& e) { result.timing.add(e); });
@@ -141,7 +148,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   ModeResult& result = out.result;
   result.mode = mode;
   const ControllerConfig settings = controller_config(c, mode);
-  ControllerRun runner{c, realtime, trace, progress, options.stop};
+  ControllerRun runner{c, StagePlan(c), realtime, trace, progress, options.stop};
   const double weight = c.torso.total_mass() * c.torso.gravity;
   const std::string suffix = mode == ErrorMode::kPaper ? "" : cat(" (", to_string(mode), ")");
 
@@ -159,12 +166,10 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     PushSchedule* pushes = options.plant_factory ? nullptr : &schedule;  // a board's pushes are its own
     ForceAccumulator stand_stats, learn_stats;
     stand_stats.weight = learn_stats.weight = weight;
-    controller.set_learning(false);
-    const RunResult stand = runner.run(plant, controller, pushes, c.stand_s, false, stand_stats, 0, 0.0,
-                                       "stand" + suffix, result, false);
-    controller.set_learning(true);
-    const RunResult learn = runner.run(plant, controller, pushes, c.learn_s, true, learn_stats, 1, 0.0,
-                                       "learn" + suffix, result, true);
+    const RunResult stand =
+        runner.run(plant, controller, pushes, Stage::kStand, stand_stats, 0.0, suffix, result);
+    const RunResult learn =
+        runner.run(plant, controller, pushes, Stage::kLearn, learn_stats, 0.0, suffix, result);
     controller.set_learning(false);
     network = controller.frozen_parameters();
     result.curve_t = learn_stats.curve_t;
@@ -194,9 +199,9 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   PushSchedule* pushes = options.plant_factory ? nullptr : &schedule;
   ForceAccumulator steer_stats;
   steer_stats.weight = weight;
-  const double offset = options.steer_network ? 0.0 : c.stand_s + c.learn_s;
-  const RunResult steer = runner.run(plant, controller, pushes, c.steer_s, false, steer_stats, 2, offset,
-                                     "steer" + suffix, result, false);
+  const double offset = options.steer_network ? 0.0 : runner.stages.start(Stage::kSteer);
+  const RunResult steer =
+      runner.run(plant, controller, pushes, Stage::kSteer, steer_stats, offset, suffix, result);
   result.non_finite += controller.counters().non_finite_outputs;
   result.steering = steer_stats.figures();
   if (const auto* link = dynamic_cast<const LinkPlant*>(&plant)) result.link = link_summary(*link);

@@ -37,6 +37,8 @@ void EngineSession::build() {
   requests_ = std::make_unique<RecordStream<PushRequest>>(64);
   request_reader_ = std::make_unique<RecordStream<PushRequest>::Reader>(*requests_, true);
   plant_time_.store(0.0);
+  stages_.reset();
+  stage_.store(Stage::kFree);
 }
 
 void EngineSession::start() {
@@ -44,6 +46,33 @@ void EngineSession::start() {
   if (running_.load()) return;
   stop_requested_.store(false);
   running_.store(true, std::memory_order_release);
+  launch();
+}
+
+void EngineSession::start_experiment() {
+  std::lock_guard lock(command_mutex_);
+  join();
+  build();
+  generation_.fetch_add(1, std::memory_order_acq_rel);
+  stages_.emplace(config_);
+  stage_.store(Stage::kStand);
+  controller_->set_learning(false);
+  stop_requested_.store(false);
+  running_.store(true, std::memory_order_release);
+  launch();
+}
+
+// The stage at the plant's time t: on a change, the controller's learning with it. Called on
+// the thread that applies the pushes (the plant's clock, or P for a board).
+void EngineSession::follow_stages(double t) {
+  if (!stages_) return;
+  const Stage now = stages_->at(t);
+  if (now == stage_.load(std::memory_order_relaxed)) return;
+  controller_->set_learning(StagePlan::learning(now));
+  stage_.store(now, std::memory_order_release);
+}
+
+void EngineSession::launch() {
   engine_ = std::thread([this] {
     RunPlan plan;
     plan.seconds = 1e7;  // until paused
@@ -59,6 +88,7 @@ void EngineSession::start() {
         for (int a = 0; a < 3; ++a) f[a] += s[a];
       }
       plant_time_.store(t, std::memory_order_relaxed);
+      follow_stages(t);
       return f;
     };
     // The simulated torso applies the pushes on its own thread. A board's pushes are the people's
@@ -69,6 +99,7 @@ void EngineSession::start() {
     } else {
       plan.disturbance = [this](double t) {
         plant_time_.store(t, std::memory_order_relaxed);
+        follow_stages(t);
         return std::array<double, 3>{};
       };
     }

@@ -10,12 +10,14 @@
 //   s.controller().set_learner_settings(...);   // eta, W_T: taken without stopping
 //   s.pause(); s.start();            // resumes where it was
 //   s.stop();                        // back to a torso at rest and a fresh network
+//   s.start_experiment();            // §6 from the start: stand, learn, steer, on the engine's clock
 #pragma once
 
 #include <atomic>
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -25,6 +27,7 @@
 #include "engine/runtime/clocked_plant.h"
 #include "engine/runtime/experiment.h"
 #include "engine/runtime/schedulers.h"
+#include "engine/runtime/stages.h"
 #include "engine/telemetry/lockfree.h"
 #include "plant/ode_torso.h"
 #include "plant/pushes.h"
@@ -45,11 +48,20 @@ class EngineSession {
 
   // Starts (or resumes) the real-time threads; no-op when running.
   void start();
-  // Stops the threads and keeps the torso's and the network's state for start().
+  // Stops the threads and keeps the torso's and the network's state (and the experiment's stage)
+  // for start().
   void pause();
+  // The experiment of §6 from the start (stop(), then start()): stand with learning off, learn,
+  // then steer with the network frozen, for as long as it runs; the stages switch on the plant's
+  // clock as its time crosses them (engine/runtime/stages.h), on the thread that applies the
+  // pushes, within one sensor period. Learning may still be switched by hand meanwhile; the
+  // next stage sets it again.
+  void start_experiment();
+  // The experiment's current stage; kFree outside an experiment.
+  Stage stage() const { return stage_.load(std::memory_order_acquire); }
   // Stops and starts over: a torso at rest (a board stays as it is), the network drawn afresh
-  // from the seed. The
-  // controller and the streams are new objects: observers re-attach when generation() changes.
+  // from the seed, no experiment. The controller and the streams are new objects: observers
+  // re-attach when generation() changes.
   void stop();
   std::uint64_t generation() const { return generation_.load(std::memory_order_acquire); }
   bool running() const { return running_.load(std::memory_order_acquire); }
@@ -74,6 +86,8 @@ class EngineSession {
  private:
   void build();
   void join();
+  void launch();  // the engine's thread; the caller holds command_mutex_ with none running
+  void follow_stages(double t);
 
   ExperimentConfig config_;
   PlantFactory plant_factory_;
@@ -82,6 +96,8 @@ class EngineSession {
   std::unique_ptr<EngineStreams> streams_;
   PushSchedule scheduled_, live_;
   std::atomic<bool> scheduled_on_{true};
+  std::optional<StagePlan> stages_;  // written only while no engine thread runs
+  std::atomic<Stage> stage_{Stage::kFree};
 
   struct PushRequest {
     double force_N, duration_s;

@@ -14,8 +14,6 @@ namespace robian {
 
 class TraceWriter {
  public:
-  // The stage column: 0 stand (learning off), 1 learning, 2 steering (frozen).
-  enum Stage { kStand = 0, kLearn = 1, kSteer = 2 };
   static constexpr const char* kHeader =
       "time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,pos_x,pos_y,pos_z,"
       "ext_x,ext_y,ext_z,cost,version";
@@ -24,7 +22,8 @@ class TraceWriter {
   // created.
   explicit TraceWriter(const std::filesystem::path& path);
 
-  // One row; `offset` is added to the sample's time (a stage that starts its clock at 0).
+  // One row; `offset` is added to the sample's time (a stage that starts its clock at 0), and
+  // `stage` is the stage's number (engine/runtime/stages.h: 0 stand, 1 learn, 2 steer).
   void write(const StepSample& s, double offset, int stage);
   void flush();
   // Flushes, and throws std::runtime_error naming the file when any row could not be written

@@ -285,11 +285,11 @@ class WorkbenchTest : public QObject {
     w.setPromptOnClose(false);
     w.show();
     w.runExperiment();
-    QCOMPARE(w.stage(), MainWindow::Stage::kStand);
+    QCOMPARE(w.stage(), robian::Stage::kStand);
     QVERIFY(!w.session().controller().learning());
-    QTRY_COMPARE_WITH_TIMEOUT(w.stage(), MainWindow::Stage::kLearn, 10000);
+    QTRY_COMPARE_WITH_TIMEOUT(w.stage(), robian::Stage::kLearn, 10000);
     QVERIFY(w.session().controller().learning());
-    QTRY_COMPARE_WITH_TIMEOUT(w.stage(), MainWindow::Stage::kSteer, 10000);
+    QTRY_COMPARE_WITH_TIMEOUT(w.stage(), robian::Stage::kSteer, 10000);
     QVERIFY(!w.session().controller().learning());
     QVERIFY(w.session().controller().counters().applied.load() > 0);
     QVERIFY(w.forceScope()->markerCount() >= 2);  // the stage changes show on the plots
@@ -309,7 +309,7 @@ class WorkbenchTest : public QObject {
     QCOMPARE(w.session().controller().config().error_mode, robian::ErrorMode::kClosedLoop);
     w.references()->compute();
     w.runExperiment();
-    QTRY_COMPARE_WITH_TIMEOUT(w.stage(), MainWindow::Stage::kSteer, 20000);
+    QTRY_COMPARE_WITH_TIMEOUT(w.stage(), robian::Stage::kSteer, 20000);
     QVERIFY2(w.learningCurve()->windowEnds().size() >= 2,
              qPrintable(QString::number(w.learningCurve()->windowEnds().size())));
     QCOMPARE(w.learningCurve()->windowEnds().front(), 3.0);

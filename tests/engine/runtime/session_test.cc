@@ -81,6 +81,48 @@ TEST(EngineSession, OverABoardNoPushIsMadeOrReported) {
   EXPECT_GT(session.plant_time(), 3.0);  // the board's clock still reaches the session
 }
 
+// The stages switch on the engine's clock, not on an observer's: no parameter update lands in
+// a step of the stand stage, and none after the learning stage (its last publication aside).
+TEST(EngineSession, TheExperimentsStagesSwitchOnThePlantsClock) {
+  ExperimentConfig c = quiet_config();
+  c.stand_s = 0.3;
+  c.learn_s = 0.6;
+  EngineSession session(c);
+  EXPECT_EQ(session.stage(), Stage::kFree);
+  session.start_experiment();
+  EXPECT_EQ(session.stage(), Stage::kStand);
+  EXPECT_FALSE(session.controller().learning());
+  RecordStream<StepSample>::Reader samples(session.controller().samples(), true);
+  double first_update = -1.0, last_change = -1.0;
+  std::uint64_t last_version = 0;
+  bool saw_learn = false;
+  wait_for(
+      [&] {
+        samples.drain([&](const StepSample& s) {
+          if (s.version != last_version) {
+            if (first_update < 0) first_update = s.time;
+            last_change = s.time;
+            last_version = s.version;
+          }
+        });
+        saw_learn = saw_learn || session.stage() == Stage::kLearn;
+        return session.plant_time() > 1.4;
+      },
+      10.0);
+  session.pause();
+  EXPECT_TRUE(saw_learn);
+  EXPECT_EQ(session.stage(), Stage::kSteer);
+  EXPECT_FALSE(session.controller().learning());
+  ASSERT_GT(session.controller().counters().applied.load(), 0u);
+  EXPECT_GE(first_update, 0.3);  // nothing learnt while standing
+  // The last set published by the learning stage's last iteration reaches P a learning period
+  // (0.1 s) after its end, more on a loaded machine (an iteration begun in time and preempted):
+  // three periods of margin; nothing after.
+  EXPECT_LE(last_change, 0.9 + 0.3);
+  session.stop();
+  EXPECT_EQ(session.stage(), Stage::kFree);
+}
+
 TEST(EngineSession, PauseKeepsTheStateAndStopStartsOver) {
   EngineSession session(quiet_config());
   session.start();
