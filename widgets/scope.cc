@@ -104,6 +104,8 @@ int Scope::addChannel(const QString& name, const QColor& color) {
   c.curve = new QwtPlotCurve(name);
   c.curve->setPen(color, 1.5);
   c.curve->setRenderHint(QwtPlotItem::RenderAntialiased, false);
+  // Time series are ordered in x: Qwt may weed the points that fall on one pixel column.
+  c.curve->setPaintAttribute(QwtPlotCurve::FilterPointsAggressive, true);
   c.curve->attach(this);
   c.t.assign(kCapacity, 0.0);
   c.v.assign(kCapacity, 0.0);
@@ -121,6 +123,17 @@ void Scope::append(int channel, double t, double value) {
   c.head = (c.head + 1) % kCapacity;
   c.size = std::min(c.size + 1, kCapacity);
   newest_t_ = std::max(newest_t_, t);
+}
+
+void Scope::clear() {
+  for (Channel& c : channels_) c.head = c.size = 0;
+  for (QwtPlotMarker* m : markers_) {
+    m->detach();
+    delete m;
+  }
+  markers_.clear();
+  newest_t_ = 0.0;
+  refresh();
 }
 
 QString Scope::readout(double t) const {

@@ -40,6 +40,9 @@ class Scope : public QwtPlot {
   const QString& channelName(int channel) const { return channels_[channel].name; }
 
   void append(int channel, double t, double value);
+  // Forgets every channel's samples and the markers: a run that starts over at time 0 (else
+  // the window would stay on the earlier run's newest time until the new one reached it).
+  void clear();
   // The samples a channel holds now (oldest first), for tests and export.
   int sampleCount(int channel) const { return channels_[channel].size; }
   double latest(int channel) const;

@@ -361,6 +361,7 @@ QString MainWindow::applySetup() {
   curve_->setWindowSeconds(config_.learning_curve_window_s);
   pushesBox_->setEnabled(plant_->currentIndex() == 0);  // a board's pushes are people's
   shownStage_ = session_->stage();
+  clearScopes();
   attachReaders();
   appliedAtSave_ = 0;
   appliedWindow_ = 0;
@@ -451,6 +452,7 @@ void MainWindow::stop() {
 // on the new controller, counters from zero.
 void MainWindow::afterReset() {
   shownStage_ = session_->stage();
+  clearScopes();
   attachReaders();
   lastPropagations_ = 0;
   appliedAtSave_ = 0;
@@ -459,6 +461,11 @@ void MainWindow::afterReset() {
   session_->controller().set_learning(learn_->isChecked());
   session_->set_scheduled_pushes(autoPushes_->isChecked());
   updateStatus();
+}
+
+// A session that starts over starts its time at 0: the scopes start over with it.
+void MainWindow::clearScopes() {
+  for (Scope* scope : {forces_, moments_, outputs_, cost_, external_}) scope->clear();
 }
 
 void MainWindow::showTab(int index) { tabs_->setCurrentIndex(index); }

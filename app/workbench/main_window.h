@@ -110,6 +110,7 @@ class MainWindow : public QMainWindow {
   void attachReaders();
   void followStage();
   void afterReset();
+  void clearScopes();
   void markSettingsChange(const QString& text);
 
   ExperimentConfig config_;

@@ -145,6 +145,24 @@ class WorkbenchTest : public QObject {
     w.pause();
   }
 
+  // Stop starts over at time 0, and so do the plots: the window follows the new run at once,
+  // not the earlier run's newest time.
+  void stopStartsThePlotsOverWithTheRun() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(0) > 150, 10000);  // past 1.5 s
+    w.stop();
+    QCOMPARE(w.forceScope()->sampleCount(0), 0);
+    QCOMPARE(w.forceScope()->markerCount(), 0);
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(0) > 20, 10000);
+    const double x0 = w.forceScope()->axisInterval(QwtAxis::XBottom).minValue();
+    QCOMPARE(x0, 0.0);  // the new run's first window, 0 to 10 s
+    w.pause();
+  }
+
   void networksSaveAndLoadThroughTheDialogsCode() {
     QTemporaryDir dir;
     MainWindow w(config());
@@ -292,7 +310,8 @@ class WorkbenchTest : public QObject {
     QTRY_COMPARE_WITH_TIMEOUT(w.stage(), robian::Stage::kSteer, 10000);
     QVERIFY(!w.session().controller().learning());
     QVERIFY(w.session().controller().counters().applied.load() > 0);
-    QVERIFY(w.forceScope()->markerCount() >= 2);  // the stage changes show on the plots
+    // The stage changes show on the plots: the window follows the engine within a display tick.
+    QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->markerCount() >= 2, 2000);
     w.pause();
   }
 
