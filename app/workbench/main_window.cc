@@ -60,7 +60,7 @@ double wall_seconds() {
 }  // namespace
 
 MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
-    : QMainWindow(parent), config_(config), session_(std::make_unique<EngineSession>(config)) {
+    : QMainWindow(parent), model_(config) {
   setWindowTitle("ROBIAN Workbench");
 
   auto* splitter = new QSplitter;
@@ -136,7 +136,7 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   curveAxis_ = new QComboBox;
   curveAxis_->addItems({"X", "Y", "Z"});
   curve_ = new LearningCurve;
-  curve_->setWindowSeconds(config_.learning_curve_window_s);
+  curve_->setWindowSeconds(model_.config().learning_curve_window_s);
   connect(curveAxis_, qOverload<int>(&QComboBox::currentIndexChanged), curve_, &LearningCurve::setAxis);
   auto* curveHead = new QHBoxLayout;
   curveHead->addWidget(
@@ -159,8 +159,8 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   statusBar()->addPermanentWidget(recordLabel_);
 
   buildMenus();
-  attachReaders();
-  network_->setParameters(session_->controller().config().spec, session_->controller().parameters());
+  network_->setParameters(model_.session().controller().config().spec,
+                          model_.session().controller().parameters());
 
   timer_ = new QTimer(this);
   timer_->setInterval(33);  // 30 fps
@@ -170,15 +170,11 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   resize(1400, 860);
 }
 
-MainWindow::~MainWindow() {
-  timer_->stop();
-  stopRecording();
-  session_->pause();
-}
+MainWindow::~MainWindow() { timer_->stop(); }
 
 void MainWindow::buildParameterPanel(QWidget* panel) {
   auto* layout = new QVBoxLayout(panel);
-  const ControllerConfig& k = config_.controller;
+  const ControllerConfig& k = model_.config().controller;
 
   auto* run = new QGroupBox("Run");
   auto* runLayout = new QGridLayout(run);
@@ -195,20 +191,21 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   runLayout->addWidget(stopButton_, 0, 2);
   learn_ = new QCheckBox("Learn (off: frozen, steering)");
   learn_->setChecked(true);
-  connect(learn_, &QCheckBox::toggled, this, [this](bool on) { session_->controller().set_learning(on); });
+  connect(learn_, &QCheckBox::toggled, this,
+          [this](bool on) { model_.session().controller().set_learning(on); });
   runLayout->addWidget(learn_, 1, 0, 1, 3);
   auto* reset = new QPushButton("Reset network");
   reset->setToolTip("Replace the network by a fresh Table III draw (the next seed)");
   connect(reset, &QPushButton::clicked, this, [this] {
-    const auto& spec = session_->controller().config().spec;
-    session_->controller().replace_parameters(
-        initial_parameters(spec, config_.init, config_.seed + ++resetDraws_));
+    const auto& spec = model_.session().controller().config().spec;
+    model_.session().controller().replace_parameters(
+        initial_parameters(spec, model_.config().init, model_.config().seed + ++resetDraws_));
   });
   runLayout->addWidget(reset, 2, 0, 1, 3);
   auto* experiment = new QPushButton("Run the experiment (§6)");
   experiment->setToolTip(QString("From rest: stand %1 s, learn %2 s, then steer with the network frozen")
-                             .arg(config_.stand_s)
-                             .arg(config_.learn_s));
+                             .arg(model_.config().stand_s)
+                             .arg(model_.config().learn_s));
   connect(experiment, &QPushButton::clicked, this, &MainWindow::runExperiment);
   runLayout->addWidget(experiment, 3, 0, 1, 3);
   stage_ = new QLabel;
@@ -238,12 +235,12 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   form->addRow(parameterMessage_);
   layout->addWidget(algorithm);
 
-  references_ = new ReferencesPanel(config_);
+  references_ = new ReferencesPanel(model_.config());
   connect(references_, &ReferencesPanel::computed, this, [this](const References& r) {
     if (r.learning_curves) curve_->setReferences(*r.learning_curves);
   });
   layout->addWidget(references_);
-  setupPanel_ = new SetupPanel(config_);
+  setupPanel_ = new SetupPanel(model_.config());
   connect(setupPanel_, &SetupPanel::applyRequested, this, [this] {
     if (const QString error = applySetup(); !error.isEmpty()) setupPanel_->editors().message->setText(error);
   });
@@ -283,7 +280,7 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   auto* pushes = pushesBox_ = new QGroupBox("Pushes on the trunk (C1)");
   auto* pushLayout = new QGridLayout(pushes);
   pushAmplitude_ = new QDoubleSpinBox;
-  pushAmplitude_->setRange(0.5, config_.pushes.toppling_limit_N);
+  pushAmplitude_->setRange(0.5, model_.config().pushes.toppling_limit_N);
   pushAmplitude_->setValue(15.0);
   pushAmplitude_->setSuffix(" N");
   pushDuration_ = new QDoubleSpinBox;
@@ -310,7 +307,8 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
     }
   autoPushes_ = new QCheckBox("automatic schedule (the experiment's)");
   autoPushes_->setChecked(true);
-  connect(autoPushes_, &QCheckBox::toggled, this, [this](bool on) { session_->set_scheduled_pushes(on); });
+  connect(autoPushes_, &QCheckBox::toggled, this,
+          [this](bool on) { model_.session().set_scheduled_pushes(on); });
   pushLayout->addWidget(autoPushes_, 5, 0, 1, 3);
   layout->addWidget(pushes);
 
@@ -336,7 +334,7 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
 }
 
 QString MainWindow::applySetup() {
-  ExperimentConfig c = setupPanel_->edited(config_);
+  ExperimentConfig c = setupPanel_->edited(model_.config());
   ControllerConfig& k = c.controller;
   k.learner.eta = eta_->value();
   k.learner.window = window_->value();
@@ -349,25 +347,21 @@ QString MainWindow::applySetup() {
       board.connect_timeout_s = 2.0;  // the window waits for it
       factory = board_plant_factory(c, board);
     }
-    session_->pause();  // a board serves one client: the old session's link must not hold it
+    model_.session().pause();  // a board serves one client: the old session's link must not hold it
     next = std::make_unique<EngineSession>(c, factory);  // checks everything, connects
   } catch (const std::exception& e) {
     return QString::fromUtf8(e.what());
   }
-  session_ = std::move(next);
-  config_ = c;
-  references_->setExperiment(config_, plant_->currentIndex() == 0);
+  model_.replace(std::move(next), c);
+  references_->setExperiment(model_.config(), plant_->currentIndex() == 0);
   curve_->clearReferences();
-  curve_->setWindowSeconds(config_.learning_curve_window_s);
+  curve_->setWindowSeconds(model_.config().learning_curve_window_s);
   pushesBox_->setEnabled(plant_->currentIndex() == 0);  // a board's pushes are people's
-  shownStage_ = session_->stage();
   clearScopes();
-  attachReaders();
-  appliedAtSave_ = 0;
-  appliedWindow_ = 0;
-  session_->controller().set_learning(learn_->isChecked());
-  session_->set_scheduled_pushes(autoPushes_->isChecked());
-  network_->setParameters(session_->controller().config().spec, session_->controller().parameters());
+  model_.session().controller().set_learning(learn_->isChecked());
+  model_.session().set_scheduled_pushes(autoPushes_->isChecked());
+  network_->setParameters(model_.session().controller().config().spec,
+                          model_.session().controller().parameters());
   setupPanel_->editors().message->clear();
   statusBar()->showMessage("applied: a fresh network, the torso at rest; press Start", 5000);
   updateStatus();
@@ -425,41 +419,31 @@ void MainWindow::buildMenus() {
   run->addAction("S&top", QKeySequence(Qt::Key_F7), this, &MainWindow::stop);
 }
 
-void MainWindow::attachReaders() {
-  samples_ = std::make_unique<RecordStream<StepSample>::Reader>(session_->controller().samples(), true);
-  pEvents_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().propagation_events, true);
-  lEvents_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().learning_events, true);
-  generation_ = session_->generation();
-  summary_ = TimingSummary{};
-}
-
 void MainWindow::start() {
-  session_->start();
+  model_.session().start();
   updateStatus();
 }
 
 void MainWindow::pause() {
-  session_->pause();
+  model_.session().pause();
   updateStatus();
 }
 
 void MainWindow::stop() {
-  session_->stop();
+  model_.session().stop();
   afterReset();
 }
 
 // The window's half of a session that starts over: new streams to follow, the panel's settings
 // on the new controller, counters from zero.
 void MainWindow::afterReset() {
-  shownStage_ = session_->stage();
+  model_.restarted();
   clearScopes();
-  attachReaders();
-  lastPropagations_ = 0;
-  appliedAtSave_ = 0;
-  network_->setParameters(session_->controller().config().spec, session_->controller().parameters());
+  network_->setParameters(model_.session().controller().config().spec,
+                          model_.session().controller().parameters());
   applyLearnerSettings();
-  session_->controller().set_learning(learn_->isChecked());
-  session_->set_scheduled_pushes(autoPushes_->isChecked());
+  model_.session().controller().set_learning(learn_->isChecked());
+  model_.session().set_scheduled_pushes(autoPushes_->isChecked());
   updateStatus();
 }
 
@@ -473,16 +457,13 @@ void MainWindow::showTab(int index) { tabs_->setCurrentIndex(index); }
 void MainWindow::runExperiment() {
   learn_->setChecked(false);  // stand still first
   autoPushes_->setChecked(true);
-  session_->start_experiment();  // the stages switch on the engine's clock
+  model_.session().start_experiment();  // the stages switch on the engine's clock
   afterReset();
 }
 
 // The engine switched the experiment's stage: the window follows (the learning box, the
 // learning curve, a marker on the plots).
-void MainWindow::followStage() {
-  const Stage now = session_->stage();
-  if (now == shownStage_) return;
-  shownStage_ = now;
+void MainWindow::followStage(Stage now) {
   const QSignalBlocker quiet(learn_);  // the engine has set learning already
   if (now == Stage::kLearn) {
     learn_->setChecked(true);
@@ -495,19 +476,19 @@ void MainWindow::followStage() {
 }
 
 void MainWindow::markSettingsChange(const QString& text) {
-  for (Scope* scope : {forces_, outputs_, cost_}) scope->addMarker(session_->plant_time(), text);
+  for (Scope* scope : {forces_, outputs_, cost_}) scope->addMarker(model_.session().plant_time(), text);
 }
 
 void MainWindow::push(int axis, int sign) {
-  session_->push(static_cast<Axis>(axis), sign * pushAmplitude_->value(), pushDuration_->value());
+  model_.session().push(static_cast<Axis>(axis), sign * pushAmplitude_->value(), pushDuration_->value());
 }
 
 void MainWindow::applyLearnerSettings() {
-  LearnerSettings s = session_->controller().learner_settings();
+  LearnerSettings s = model_.session().controller().learner_settings();
   s.eta = eta_->value();
   s.window = window_->value();
   try {
-    session_->controller().set_learner_settings(s);
+    model_.session().controller().set_learner_settings(s);
     parameterMessage_->clear();
   } catch (const std::invalid_argument& e) {
     parameterMessage_->setText(QString::fromUtf8(e.what()));
@@ -515,47 +496,24 @@ void MainWindow::applyLearnerSettings() {
 }
 
 void MainWindow::drainTelemetry() {
-  if (session_->generation() != generation_) attachReaders();
-  followStage();
-  const int window = std::max(1, session_->controller().effective_window());
-  if (window != appliedWindow_ || session_->controller().effective_eta() != appliedEta_) {
-    if (appliedWindow_ != 0)
-      markSettingsChange(QString("W_T %1, eta %2").arg(window).arg(session_->controller().effective_eta()));
-    appliedWindow_ = window;
-    appliedEta_ = session_->controller().effective_eta();
-    costWindow_.assign(static_cast<std::size_t>(window), 0.0);
-    costNext_ = 0;
-    costSum_ = 0.0;
-  }
-  const double dt = session_->controller().config().spec.dt;
-  const Stage stage = session_->stage() == Stage::kFree
-                          ? (session_->controller().learning() ? Stage::kLearn : Stage::kSteer)
-                          : session_->stage();
-  const bool learning_stage = session_->stage() == Stage::kLearn;
-  const double learn_start = StagePlan(config_).start(Stage::kLearn);
-  samples_->drain([this, dt, stage, learning_stage, learn_start](const StepSample& s) {
-    if (learning_stage) curve_->addSample(s.time - learn_start, s.force);
-    for (int a = 0; a < 3; ++a) {
-      forces_->append(a, s.time, s.force[a]);
-      moments_->append(a, s.time, s.moment[a]);
-      external_->append(a, s.time, s.external[a]);
-      outputs_->append(2 * a, s.time, s.target[a]);
-      outputs_->append(2 * a + 1, s.time, s.position[a]);
-    }
-    cost_->append(0, s.time, s.cost);
-    costSum_ += s.cost - costWindow_[costNext_];
-    costWindow_[costNext_] = s.cost;
-    costNext_ = (costNext_ + 1) % costWindow_.size();
-    cost_->append(1, s.time, 100.0 * dt * costSum_);
-    if (record_) record_->write(s, 0.0, static_cast<int>(stage));
-  });
-  auto events = [this](const TaskEvent& e) {
-    lanes_->append(e);
-    summary_.add(e);
-  };
-  pEvents_->drain(events);
-  lEvents_->drain(events);
-  lostTelemetry_ = samples_->lost() + pEvents_->lost() + lEvents_->lost();
+  const bool learning_stage = model_.shown_stage() == Stage::kLearn;
+  const double learn_start = StagePlan(model_.config()).start(Stage::kLearn);
+  const WorkbenchModel::Changes changes = model_.drain(
+      [&](const StepSample& s, double windowed) {
+        if (learning_stage) curve_->addSample(s.time - learn_start, s.force);
+        for (int a = 0; a < 3; ++a) {
+          forces_->append(a, s.time, s.force[a]);
+          moments_->append(a, s.time, s.moment[a]);
+          external_->append(a, s.time, s.external[a]);
+          outputs_->append(2 * a, s.time, s.target[a]);
+          outputs_->append(2 * a + 1, s.time, s.position[a]);
+        }
+        cost_->append(0, s.time, s.cost);
+        cost_->append(1, s.time, 100.0 * windowed);
+      },
+      [&](const TaskEvent& e) { lanes_->append(e); });
+  if (changes.stage) followStage(*changes.stage);
+  if (changes.settings) markSettingsChange(QString("W_T %1, eta %2").arg(changes.window).arg(changes.eta));
   for (Scope* scope : {forces_, moments_, outputs_, cost_, external_}) scope->refresh();
   lanes_->update();
   const double now = wall_seconds();
@@ -564,71 +522,68 @@ void MainWindow::drainTelemetry() {
 
 void MainWindow::updateStatus() {
   const double now = wall_seconds();
-  const auto& counters = session_->controller().counters();
-  const std::uint64_t propagations = counters.propagations.load();
-  if (lastStatusTime_ > 0 && now > lastStatusTime_)
-    loopRate_ = static_cast<double>(propagations - std::min(propagations, lastPropagations_)) /
-                (now - lastStatusTime_);
-  lastPropagations_ = propagations;
+  const auto& counters = model_.session().controller().counters();
+  loopRate_ = model_.loop_rate(now);
   lastStatusTime_ = now;
-  const bool running = session_->running();
+  const bool running = model_.session().running();
   startButton_->setEnabled(!running);
   pauseButton_->setEnabled(running);
-  const QString learning = session_->controller().learning() ? "learning" : "frozen (steering)";
+  const QString learning = model_.session().controller().learning() ? "learning" : "frozen (steering)";
   QString stage;
-  const double now_t = session_->plant_time();
-  const StagePlan plan(config_);
-  if (shownStage_ == Stage::kStand)
+  const double now_t = model_.session().plant_time();
+  const StagePlan plan(model_.config());
+  const Stage shown = model_.shown_stage();
+  if (shown == Stage::kStand)
     stage = QString("<br>experiment: stand %1 / %2 s").arg(now_t, 0, 'f', 1).arg(plan.length(Stage::kStand));
-  if (shownStage_ == Stage::kLearn)
+  if (shown == Stage::kLearn)
     stage = QString("<br>experiment: learning %1 / %2 s")
                 .arg(now_t - plan.start(Stage::kLearn), 0, 'f', 1)
                 .arg(plan.length(Stage::kLearn));
-  if (shownStage_ == Stage::kSteer) stage = "<br>experiment: steering, network frozen";
+  if (shown == Stage::kSteer) stage = "<br>experiment: steering, network frozen";
   stage_->setText(QString("<b>%1</b>, %2%3").arg(running ? "running" : "stopped", learning, stage));
   QString text =
       QString("t = %1 s   P: %2 Hz   W_T %3, eta %4   updates %5   deadline misses %6   dropped telemetry %7")
-          .arg(session_->plant_time(), 0, 'f', 1)
+          .arg(model_.session().plant_time(), 0, 'f', 1)
           .arg(loopRate_, 0, 'f', 0)
-          .arg(session_->controller().effective_window())
-          .arg(session_->controller().effective_eta())
+          .arg(model_.session().controller().effective_window())
+          .arg(model_.session().controller().effective_eta())
           .arg(counters.applied.load())
-          .arg(summary_.total_deadline_misses())
-          .arg(lostTelemetry_);
-  if (const auto* link = dynamic_cast<const LinkPlant*>(&session_->plant())) {
+          .arg(model_.timing().total_deadline_misses())
+          .arg(model_.lost_telemetry());
+  if (const auto* link = dynamic_cast<const LinkPlant*>(&model_.session().plant())) {
     text += "   " + QString::fromStdString(link->status());
   }
-  if (session_->controller().config().guard_window_s > 0)
+  if (model_.session().controller().config().guard_window_s > 0)
     text += QString("   guard: %1 windows, %2 reverts, %3 holds, last %4 of none")
                 .arg(counters.guard_windows.load())
                 .arg(counters.guard_reverts.load())
                 .arg(counters.guard_holds.load())
                 .arg(counters.guard_last_ratio.load(), 0, 'f', 2);
-  for (const auto& w : session_->warnings()) text += "   warning: " + QString::fromStdString(w);
+  for (const auto& w : model_.session().warnings()) text += "   warning: " + QString::fromStdString(w);
   status_->setText(text);
   for (int t = 0; t < static_cast<int>(Task::kCount); ++t) {
-    const DurationStats& d = summary_.duration[t];
+    const TimingSummary& summary = model_.timing();
+    const DurationStats& d = summary.duration[t];
     const QStringList cells = {QString::number(d.count()), QString::number(1e6 * d.mean(), 'f', 2),
                                QString::number(1e6 * d.percentile(0.99), 'f', 2),
                                QString::number(1e6 * d.max(), 'f', 2),
-                               QString::number(summary_.overruns[t] + summary_.deadline_misses[t])};
+                               QString::number(summary.overruns[t] + summary.deadline_misses[t])};
     for (int c = 0; c < cells.size(); ++c) {
       if (!timingTable_->item(t, c + 1)) timingTable_->setItem(t, c + 1, new QTableWidgetItem);
       timingTable_->item(t, c + 1)->setText(cells[c]);
     }
   }
-  network_->setParameters(session_->controller().config().spec, session_->controller().parameters());
+  network_->setParameters(model_.session().controller().config().spec,
+                          model_.session().controller().parameters());
 }
 
-bool MainWindow::hasUnsavedNetwork() const {
-  return session_->controller().counters().applied.load() > appliedAtSave_;
-}
+bool MainWindow::hasUnsavedNetwork() const { return model_.unsaved(); }
 
 QString MainWindow::saveNetworkTo(const QString& path) {
   NetworkDocument doc;
-  doc.spec = session_->controller().config().spec;
-  doc.parameters = session_->controller().parameters();
-  const std::uint64_t version = session_->controller().parameter_version();
+  doc.spec = model_.session().controller().config().spec;
+  doc.parameters = model_.session().controller().parameters();
+  const std::uint64_t version = model_.session().controller().parameter_version();
   doc.metadata["created_by"] = "\"robian-workbench\"";
   doc.metadata["parameter_version"] = std::to_string(version);
   try {
@@ -636,7 +591,7 @@ QString MainWindow::saveNetworkTo(const QString& path) {
   } catch (const std::exception& e) {
     return QString::fromUtf8(e.what());
   }
-  appliedAtSave_ = session_->controller().counters().applied.load();
+  model_.mark_saved();
   addRecent(path);
   statusBar()->showMessage("saved " + path, 4000);
   return {};
@@ -646,9 +601,9 @@ QString MainWindow::loadNetworkFrom(const QString& path) {
   // Everything is checked before the running experiment is touched.
   try {
     const NetworkDocument doc = load_network(path.toStdString());
-    check_network_shape(doc, session_->controller().config().spec, path.toStdString());
-    session_->controller().replace_parameters(doc.parameters);
-    appliedAtSave_ = session_->controller().counters().applied.load();
+    check_network_shape(doc, model_.session().controller().config().spec, path.toStdString());
+    model_.session().controller().replace_parameters(doc.parameters);
+    model_.mark_saved();
   } catch (const std::exception& e) {
     return QString::fromUtf8(e.what());
   }
@@ -658,10 +613,10 @@ QString MainWindow::loadNetworkFrom(const QString& path) {
 }
 
 QString MainWindow::startRecording(const QString& path) {
-  stopRecording();
   try {
-    record_ = std::make_unique<TraceWriter>(path.toStdString());  // robian run's trace.csv columns
+    model_.start_recording(path.toStdString());  // robian run's trace.csv columns
   } catch (const std::runtime_error& e) {
+    recordLabel_->hide();
     return QString::fromUtf8(e.what());
   }
   recordLabel_->setText("REC " + QFileInfo(path).fileName());
@@ -670,14 +625,8 @@ QString MainWindow::startRecording(const QString& path) {
 }
 
 void MainWindow::stopRecording() {
-  if (record_) {
-    try {
-      record_->finish();
-    } catch (const std::runtime_error& e) {
-      statusBar()->showMessage(QString::fromUtf8(e.what()), 10000);
-    }
-  }
-  record_.reset();
+  if (const std::string error = model_.stop_recording(); !error.empty())
+    statusBar()->showMessage(QString::fromStdString(error), 10000);
   if (recordLabel_) recordLabel_->hide();
 }
 
@@ -720,7 +669,7 @@ void MainWindow::closeEvent(QCloseEvent* event) {
       }
     }
   }
-  session_->pause();
+  model_.session().pause();
   event->accept();
 }
 

@@ -14,9 +14,9 @@
 #include <optional>
 
 #include "app/workbench/setup_panel.h"
+#include "app/workbench/workbench_model.h"
 #include "engine/runtime/experiment.h"
 #include "engine/runtime/session.h"
-#include "engine/runtime/trace.h"
 
 class QAction;
 class QCheckBox;
@@ -47,14 +47,15 @@ class MainWindow : public QMainWindow {
   explicit MainWindow(const ExperimentConfig& config, QWidget* parent = nullptr);
   ~MainWindow() override;
 
-  EngineSession& session() { return *session_; }
+  EngineSession& session() { return model_.session(); }
+  WorkbenchModel& model() { return model_; }
 
   // What the File menu's dialogs call; each returns an empty string or the error to show.
   QString saveNetworkTo(const QString& path);
   QString loadNetworkFrom(const QString& path);
   QString startRecording(const QString& path);
   void stopRecording();
-  bool recording() const { return record_ != nullptr; }
+  bool recording() const { return model_.recording(); }
 
   // The widgets, for tests.
   Scope* forceScope() const { return forces_; }
@@ -78,7 +79,7 @@ class MainWindow : public QMainWindow {
   QComboBox* plantChooser() const { return plant_; }
   QLineEdit* boardAddress() const { return boardAddress_; }
   // The experiment's stage, as the engine last switched it (engine/runtime/stages.h).
-  Stage stage() const { return session_->stage(); }
+  Stage stage() const { return model_.session().stage(); }
   bool hasUnsavedNetwork() const;
   // Skip the "unsaved network" question on close (tests, --no-prompt).
   void setPromptOnClose(bool on) { promptOnClose_ = on; }
@@ -107,19 +108,12 @@ class MainWindow : public QMainWindow {
   void updateStatus();
   void updateRecentMenu();
   void addRecent(const QString& path);
-  void attachReaders();
-  void followStage();
+  void followStage(Stage now);
   void afterReset();
   void clearScopes();
   void markSettingsChange(const QString& text);
 
-  ExperimentConfig config_;
-  std::unique_ptr<EngineSession> session_;
-  std::uint64_t generation_ = 0;
-  std::unique_ptr<RecordStream<StepSample>::Reader> samples_;
-  std::unique_ptr<RecordStream<TaskEvent>::Reader> pEvents_, lEvents_;
-  TimingSummary summary_;
-  std::uint64_t appliedAtSave_ = 0;  // learning updates at the last save or load
+  WorkbenchModel model_;
   std::uint64_t resetDraws_ = 0;
   bool promptOnClose_ = true;
 
@@ -144,17 +138,7 @@ class MainWindow : public QMainWindow {
   QTimer* timer_ = nullptr;
   QTabWidget* tabs_ = nullptr;
 
-  std::unique_ptr<TraceWriter> record_;
-  std::uint64_t lastPropagations_ = 0;
   double lastStatusTime_ = 0.0, loopRate_ = 0.0;
-  std::uint64_t lostTelemetry_ = 0;
-  Stage shownStage_ = Stage::kFree;  // the stage the window last showed
-  // Windowed E: the cost summed over the last W_T propagation steps, times dt.
-  std::vector<double> costWindow_;
-  std::size_t costNext_ = 0;
-  double costSum_ = 0.0;
-  int appliedWindow_ = 0;
-  double appliedEta_ = 0.0;
 };
 
 }  // namespace robian

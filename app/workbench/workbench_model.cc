@@ -1,0 +1,116 @@
+#include "app/workbench/workbench_model.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace robian {
+
+WorkbenchModel::WorkbenchModel(const ExperimentConfig& config)
+    : config_(config), session_(std::make_unique<EngineSession>(config)) {
+  attach();
+}
+
+WorkbenchModel::~WorkbenchModel() {
+  (void)stop_recording();
+  session_->pause();
+}
+
+void WorkbenchModel::attach() {
+  samples_ = std::make_unique<RecordStream<StepSample>::Reader>(session_->controller().samples(), true);
+  p_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().propagation_events, true);
+  l_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().learning_events, true);
+  generation_ = session_->generation();
+  timing_ = TimingSummary{};
+  shown_stage_ = session_->stage();
+}
+
+void WorkbenchModel::replace(std::unique_ptr<EngineSession> next, const ExperimentConfig& config) {
+  session_ = std::move(next);
+  config_ = config;
+  restarted();
+}
+
+void WorkbenchModel::restarted() {
+  attach();
+  applied_at_save_ = 0;
+  window_ = 0;
+  last_propagations_ = 0;
+}
+
+WorkbenchModel::Changes WorkbenchModel::drain(const SampleSink& sample, const EventSink& event) {
+  Changes changes;
+  if (session_->generation() != generation_) restarted();
+  if (const Stage now = session_->stage(); now != shown_stage_) {
+    shown_stage_ = now;
+    changes.stage = now;
+  }
+  const BalanceController& controller = session_->controller();
+  const int window = std::max(1, controller.effective_window());
+  const double eta = controller.effective_eta();
+  if (window != window_ || eta != eta_) {
+    changes.settings = window_ != 0;  // not at the first drain
+    window_ = window;
+    eta_ = eta;
+    cost_window_.assign(static_cast<std::size_t>(window), 0.0);
+    cost_next_ = 0;
+    cost_sum_ = 0.0;
+  }
+  changes.window = window_;
+  changes.eta = eta_;
+  // The trace's stage column: the experiment's stage, or outside one what learning is doing.
+  const Stage stage = shown_stage_ != Stage::kFree ? shown_stage_
+                      : controller.learning()      ? Stage::kLearn
+                                                   : Stage::kSteer;
+  const double dt = controller.config().spec.dt;
+  samples_->drain([&](const StepSample& s) {
+    cost_sum_ += s.cost - cost_window_[cost_next_];
+    cost_window_[cost_next_] = s.cost;
+    cost_next_ = (cost_next_ + 1) % cost_window_.size();
+    if (record_) record_->write(s, 0.0, static_cast<int>(stage));
+    sample(s, dt * cost_sum_);
+  });
+  auto events = [&](const TaskEvent& e) {
+    timing_.add(e);
+    event(e);
+  };
+  p_events_->drain(events);
+  l_events_->drain(events);
+  lost_ = samples_->lost() + p_events_->lost() + l_events_->lost();
+  return changes;
+}
+
+double WorkbenchModel::loop_rate(double wall_now_s) {
+  const std::uint64_t propagations = session_->controller().counters().propagations.load();
+  double rate = 0.0;
+  if (last_rate_time_ > 0 && wall_now_s > last_rate_time_)
+    rate = static_cast<double>(propagations - std::min(propagations, last_propagations_)) /
+           (wall_now_s - last_rate_time_);
+  last_propagations_ = propagations;
+  last_rate_time_ = wall_now_s;
+  return rate;
+}
+
+void WorkbenchModel::start_recording(const std::filesystem::path& path) {
+  (void)stop_recording();
+  record_ = std::make_unique<TraceWriter>(path);
+}
+
+std::string WorkbenchModel::stop_recording() {
+  if (!record_) return {};
+  std::string error;
+  try {
+    record_->finish();
+  } catch (const std::runtime_error& e) {
+    error = e.what();
+  }
+  record_.reset();
+  return error;
+}
+
+bool WorkbenchModel::unsaved() const {
+  return session_->controller().counters().applied.load() > applied_at_save_;
+}
+
+void WorkbenchModel::mark_saved() { applied_at_save_ = session_->controller().counters().applied.load(); }
+
+}  // namespace robian

@@ -1,0 +1,91 @@
+// The workbench without its widgets: the engine session it drives, the telemetry it follows,
+// the experiment's stage as the window last showed it, the windowed cost, the recording, and
+// whether the trained network is saved. MainWindow draws it and its panels; tests may drive it
+// headless. No Qt here: it runs on the GUI thread, as a plain object of the engine's API.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/runtime/session.h"
+#include "engine/runtime/stages.h"
+#include "engine/runtime/trace.h"
+
+namespace robian {
+
+class WorkbenchModel {
+ public:
+  explicit WorkbenchModel(const ExperimentConfig& config);
+  ~WorkbenchModel();  // closes the recording, pauses the engine
+
+  EngineSession& session() { return *session_; }
+  const EngineSession& session() const { return *session_; }
+  const ExperimentConfig& config() const { return config_; }
+
+  // A new session for a new experiment (Apply): the old one goes, the streams are followed
+  // anew, the network counts as saved.
+  void replace(std::unique_ptr<EngineSession> next, const ExperimentConfig& config);
+  // The session started over (stop(), start_experiment()): its new streams followed, the
+  // counters from zero.
+  void restarted();
+
+  // What a drain saw change: the stage the engine switched to, the learner settings it took.
+  struct Changes {
+    std::optional<Stage> stage;
+    bool settings = false;  // W_T or eta now in effect differ from the last drain's
+    int window = 0;
+    double eta = 0.0;
+  };
+  using SampleSink = std::function<void(const StepSample&, double windowed_cost)>;
+  using EventSink = std::function<void(const TaskEvent&)>;
+  // Drains the telemetry: every step sample, with the windowed cost E (eq. 1 summed over the
+  // last W_T steps, times dt), to `sample`, and to the recording; every task event to `event`
+  // and the timing summary. Re-attaches by itself when the session started over.
+  Changes drain(const SampleSink& sample, const EventSink& event);
+
+  // The stage the window shows: the engine's, as of the last drain.
+  Stage shown_stage() const { return shown_stage_; }
+  const TimingSummary& timing() const { return timing_; }
+  std::uint64_t lost_telemetry() const { return lost_; }
+  // Propagations per second since the last call (0 at the first).
+  double loop_rate(double wall_now_s);
+
+  // The trace columns of robian run's trace.csv. Throws std::runtime_error naming the file.
+  void start_recording(const std::filesystem::path& path);
+  // Closes the recording; returns what was wrong with it ("" when it is whole).
+  std::string stop_recording();
+  bool recording() const { return record_ != nullptr; }
+
+  // The network learned since the last save or load.
+  bool unsaved() const;
+  void mark_saved();
+
+ private:
+  void attach();
+
+  ExperimentConfig config_;
+  std::unique_ptr<EngineSession> session_;
+  std::uint64_t generation_ = 0;
+  std::unique_ptr<RecordStream<StepSample>::Reader> samples_;
+  std::unique_ptr<RecordStream<TaskEvent>::Reader> p_events_, l_events_;
+  TimingSummary timing_;
+  std::uint64_t lost_ = 0;
+  Stage shown_stage_ = Stage::kFree;
+  // Windowed E over the W_T in effect.
+  std::vector<double> cost_window_;
+  std::size_t cost_next_ = 0;
+  double cost_sum_ = 0.0;
+  int window_ = 0;
+  double eta_ = 0.0;
+  std::unique_ptr<TraceWriter> record_;
+  std::uint64_t applied_at_save_ = 0;
+  std::uint64_t last_propagations_ = 0;
+  double last_rate_time_ = 0.0;
+};
+
+}  // namespace robian
