@@ -1,7 +1,10 @@
 #include "app/workbench/main_window.h"
 
+#include "app/workbench/control_panel.h"
 #include "app/workbench/references_panel.h"
+#include "app/workbench/scopes_panel.h"
 #include "app/workbench/setup_panel.h"
+#include "app/workbench/timing_panel.h"
 #include "widgets/learning_curve.h"
 
 #include <QAction>
@@ -49,9 +52,6 @@
 namespace robian {
 namespace {
 
-const QColor kAxisColor[3] = {QColor(255, 90, 80), QColor(120, 200, 255), QColor(120, 240, 120)};
-const char* kAxisName[3] = {"X", "Y", "Z"};
-
 double wall_seconds() {
   using namespace std::chrono;
   return duration<double>(steady_clock::now().time_since_epoch()).count();
@@ -63,6 +63,7 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
     : QMainWindow(parent), model_(config) {
   setWindowTitle("ROBIAN Workbench");
 
+  scopes_ = new ScopesPanel;
   auto* splitter = new QSplitter;
   auto* panel = new QWidget;
   buildParameterPanel(panel);
@@ -74,59 +75,11 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   splitter->addWidget(scroll);
 
   auto* tabs = tabs_ = new QTabWidget;
-  auto* scopes = new QWidget;
-  auto* grid = new QGridLayout(scopes);
-  forces_ = new Scope("Forces at the sensor (F_Y less the weight)", "N");
-  moments_ = new Scope("Moments at O0", "N m");
-  outputs_ = new Scope("Targets (network outputs) and measured positions", "m");
-  cost_ = new Scope("Instantaneous cost (eq. 1, scaled forces)", "");
-  external_ = new Scope("External forces on the trunk", "N");
-  for (int a = 0; a < 3; ++a) {
-    forces_->addChannel(QString("F_%1").arg(kAxisName[a]), kAxisColor[a]);
-    moments_->addChannel(QString("M_%1").arg(kAxisName[a]), kAxisColor[a]);
-    external_->addChannel(QString("push %1").arg(kAxisName[a]), kAxisColor[a]);
-  }
-  for (int a = 0; a < 3; ++a) {
-    outputs_->addChannel(QString("target %1").arg(kAxisName[a]), kAxisColor[a]);
-    outputs_->addChannel(QString("position %1").arg(kAxisName[a]), kAxisColor[a].darker(170));
-  }
-  cost_->addChannel("cost", QColor(255, 220, 90));
-  cost_->addChannel("windowed E (x 100)", QColor(255, 120, 255));
-  grid->addWidget(forces_, 0, 0);
-  grid->addWidget(outputs_, 0, 1);
-  grid->addWidget(external_, 1, 0);
-  grid->addWidget(cost_, 1, 1);
-  tabs->addTab(scopes, "Oscilloscopes");
-  tabs->addTab(moments_, "Moments");
+  tabs->addTab(scopes_, "Oscilloscopes");
+  tabs->addTab(scopes_->moments(), "Moments");
 
-  auto* timing = new QWidget;
-  auto* timingLayout = new QVBoxLayout(timing);
-  lanes_ = new TimingLanes;
-  auto* laneBar = new QHBoxLayout;
-  laneBar->addWidget(new QLabel("Task activity (Fig. 9, 11), red = overrun or late; window"));
-  auto* laneWindow = new QDoubleSpinBox;
-  laneWindow->setRange(1.0, 2000.0);
-  laneWindow->setValue(250.0);
-  laneWindow->setSuffix(" ms");
-  laneWindow->setToolTip(
-      "Shorter windows show the tasks' durations (microseconds here, milliseconds in the paper)");
-  connect(laneWindow, qOverload<double>(&QDoubleSpinBox::valueChanged), this,
-          [this](double ms) { lanes_->setWindowSeconds(ms * 1e-3); });
-  laneBar->addWidget(laneWindow);
-  laneBar->addStretch(1);
-  timingLayout->addLayout(laneBar);
-  timingLayout->addWidget(lanes_, 2);
-  timingTable_ = new QTableWidget(static_cast<int>(Task::kCount), 6);
-  timingTable_->setHorizontalHeaderLabels({"task", "count", "mean (us)", "p99 (us)", "max (us)", "late"});
-  timingTable_->verticalHeader()->hide();
-  timingTable_->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
-  timingTable_->setEditTriggers(QAbstractItemView::NoEditTriggers);
-  for (int t = 0; t < static_cast<int>(Task::kCount); ++t)
-    timingTable_->setItem(t, 0,
-                          new QTableWidgetItem(QString::fromUtf8(to_string(static_cast<Task>(t)).data())));
-  timingLayout->addWidget(new QLabel("Fig. 10, live"));
-  timingLayout->addWidget(timingTable_, 1);
-  tabs->addTab(timing, "Task timing");
+  timing_ = new TimingPanel;
+  tabs->addTab(timing_, "Task timing");
 
   network_ = new NetworkView;
   tabs->addTab(network_, "Network");
@@ -172,68 +125,35 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
 
 MainWindow::~MainWindow() { timer_->stop(); }
 
+QDoubleSpinBox* MainWindow::etaBox() const { return controls_->eta(); }
+QSpinBox* MainWindow::windowBox() const { return controls_->window(); }
+QLabel* MainWindow::parameterMessage() const { return controls_->parameterMessage(); }
+QComboBox* MainWindow::plantChooser() const { return controls_->plantChooser(); }
+QLineEdit* MainWindow::boardAddress() const { return controls_->boardAddress(); }
+
+// The left column: the controls' groups, with the references and the setup among them.
 void MainWindow::buildParameterPanel(QWidget* panel) {
   auto* layout = new QVBoxLayout(panel);
-  const ControllerConfig& k = model_.config().controller;
-
-  auto* run = new QGroupBox("Run");
-  auto* runLayout = new QGridLayout(run);
-  startButton_ = new QPushButton("Start");
-  pauseButton_ = new QPushButton("Pause");
-  stopButton_ = new QPushButton("Stop");
-  startButton_->setToolTip("Start or resume the propagation and learning threads (F5)");
-  stopButton_->setToolTip("Stop and start over: the torso at rest, a fresh network");
-  connect(startButton_, &QPushButton::clicked, this, &MainWindow::start);
-  connect(pauseButton_, &QPushButton::clicked, this, &MainWindow::pause);
-  connect(stopButton_, &QPushButton::clicked, this, &MainWindow::stop);
-  runLayout->addWidget(startButton_, 0, 0);
-  runLayout->addWidget(pauseButton_, 0, 1);
-  runLayout->addWidget(stopButton_, 0, 2);
-  learn_ = new QCheckBox("Learn (off: frozen, steering)");
-  learn_->setChecked(true);
-  connect(learn_, &QCheckBox::toggled, this,
-          [this](bool on) { model_.session().controller().set_learning(on); });
-  runLayout->addWidget(learn_, 1, 0, 1, 3);
-  auto* reset = new QPushButton("Reset network");
-  reset->setToolTip("Replace the network by a fresh Table III draw (the next seed)");
-  connect(reset, &QPushButton::clicked, this, [this] {
+  controls_ = new ControlPanel(model_.config(), this);
+  connect(controls_, &ControlPanel::startRequested, this, &MainWindow::start);
+  connect(controls_, &ControlPanel::pauseRequested, this, &MainWindow::pause);
+  connect(controls_, &ControlPanel::stopRequested, this, &MainWindow::stop);
+  connect(controls_, &ControlPanel::experimentRequested, this, &MainWindow::runExperiment);
+  connect(controls_, &ControlPanel::resetNetworkRequested, this, [this] {
     const auto& spec = model_.session().controller().config().spec;
     model_.session().controller().replace_parameters(
         initial_parameters(spec, model_.config().init, model_.config().seed + ++resetDraws_));
   });
-  runLayout->addWidget(reset, 2, 0, 1, 3);
-  auto* experiment = new QPushButton("Run the experiment (§6)");
-  experiment->setToolTip(QString("From rest: stand %1 s, learn %2 s, then steer with the network frozen")
-                             .arg(model_.config().stand_s)
-                             .arg(model_.config().learn_s));
-  connect(experiment, &QPushButton::clicked, this, &MainWindow::runExperiment);
-  runLayout->addWidget(experiment, 3, 0, 1, 3);
-  stage_ = new QLabel;
-  runLayout->addWidget(stage_, 4, 0, 1, 3);
-  layout->addWidget(run);
-
-  auto* algorithm = new QGroupBox("Learning, live (§3.2)");
-  auto* form = new QFormLayout(algorithm);
-  eta_ = new QDoubleSpinBox;
-  eta_->setDecimals(6);
-  eta_->setRange(1e-6, 10.0);
-  eta_->setSingleStep(0.0005);
-  eta_->setValue(k.learner.eta);
-  eta_->setToolTip("Learning step (eq. 10); takes effect at the next learning iteration");
-  form->addRow("eta", eta_);
-  window_ = new QSpinBox;
-  window_->setRange(1, k.max_window);
-  window_->setValue(k.learner.window);
-  window_->setToolTip(
-      QString("W_T, stored states back-propagated through: 1 to %1 (the history)").arg(k.max_window));
-  form->addRow("W_T", window_);
-  connect(eta_, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this] { applyLearnerSettings(); });
-  connect(window_, qOverload<int>(&QSpinBox::valueChanged), this, [this] { applyLearnerSettings(); });
-  parameterMessage_ = new QLabel;
-  parameterMessage_->setWordWrap(true);
-  parameterMessage_->setStyleSheet("color: #c0392b;");
-  form->addRow(parameterMessage_);
-  layout->addWidget(algorithm);
+  connect(controls_, &ControlPanel::learningToggled, this,
+          [this](bool on) { model_.session().controller().set_learning(on); });
+  connect(controls_, &ControlPanel::scheduleToggled, this,
+          [this](bool on) { model_.session().set_scheduled_pushes(on); });
+  connect(controls_, &ControlPanel::learnerSettingsEdited, this, &MainWindow::applyLearnerSettings);
+  connect(controls_, &ControlPanel::pushRequested, this, &MainWindow::push);
+  connect(controls_, &ControlPanel::plotWindowChanged, scopes_, &ScopesPanel::setWindowSeconds);
+  connect(controls_, &ControlPanel::plotsPauseToggled, scopes_, &ScopesPanel::togglePause);
+  layout->addWidget(controls_->runBox());
+  layout->addWidget(controls_->learningBox());
 
   references_ = new ReferencesPanel(model_.config());
   connect(references_, &ReferencesPanel::computed, this, [this](const References& r) {
@@ -245,105 +165,24 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
     if (const QString error = applySetup(); !error.isEmpty()) setupPanel_->editors().message->setText(error);
   });
   layout->addWidget(setupPanel_);
-
-  auto* plant = new QGroupBox("Plant (Apply restarts)");
-  auto* plantForm = new QFormLayout(plant);
-  plant_ = new QComboBox;
-  plant_->addItem("ODE simulation of the torso");
-  plant_->addItem("Board over the link (UDP)");
-  plantForm->addRow("plant", plant_);
-  boardAddress_ = new QLineEdit("127.0.0.1:9000");
-  boardAddress_->setValidator(new QRegularExpressionValidator(
-      QRegularExpression(R"(^\d{1,3}(\.\d{1,3}){3}:\d{1,5}$)"), boardAddress_));
-  boardAddress_->setToolTip("The board's ADDRESS:PORT (robian-board, or the robot's server board)");
-  plantForm->addRow("board", boardAddress_);
-  keyFile_ = new QLineEdit;
-  keyFile_->setPlaceholderText("none: unauthenticated");
-  auto* browse = new QPushButton("...");
-  connect(browse, &QPushButton::clicked, this, [this] {
-    const QString path = QFileDialog::getOpenFileName(this, "Key file");
-    if (!path.isEmpty()) keyFile_->setText(path);
-  });
-  auto* keyRow = new QHBoxLayout;
-  keyRow->addWidget(keyFile_);
-  keyRow->addWidget(browse);
-  plantForm->addRow("key file", keyRow);
-  auto linkFields = [this] {
-    const bool link = plant_->currentIndex() == 1;
-    boardAddress_->setEnabled(link);
-    keyFile_->setEnabled(link);
-  };
-  connect(plant_, qOverload<int>(&QComboBox::currentIndexChanged), this, linkFields);
-  linkFields();
-  layout->addWidget(plant);
-
-  auto* pushes = pushesBox_ = new QGroupBox("Pushes on the trunk (C1)");
-  auto* pushLayout = new QGridLayout(pushes);
-  pushAmplitude_ = new QDoubleSpinBox;
-  pushAmplitude_->setRange(0.5, model_.config().pushes.toppling_limit_N);
-  pushAmplitude_->setValue(15.0);
-  pushAmplitude_->setSuffix(" N");
-  pushDuration_ = new QDoubleSpinBox;
-  pushDuration_->setRange(0.02, 5.0);
-  pushDuration_->setSingleStep(0.05);
-  pushDuration_->setValue(0.3);
-  pushDuration_->setSuffix(" s");
-  pushLayout->addWidget(new QLabel("amplitude"), 0, 0);
-  pushLayout->addWidget(pushAmplitude_, 0, 1, 1, 2);
-  pushLayout->addWidget(new QLabel("duration"), 1, 0);
-  pushLayout->addWidget(pushDuration_, 1, 1, 1, 2);
-  for (int a = 0; a < 3; ++a)
-    for (int sign : {-1, +1}) {
-      auto* b = new QPushButton(QString("%1%2").arg(sign < 0 ? "-" : "+").arg(kAxisName[a]));
-      const int key = Qt::Key_1 + 2 * a + (sign > 0);
-      b->setToolTip(QString("Push along %1%2 now (Ctrl+%3)")
-                        .arg(sign < 0 ? "-" : "+")
-                        .arg(kAxisName[a])
-                        .arg(2 * a + (sign > 0) + 1));
-      connect(b, &QPushButton::clicked, this, [this, a, sign] { push(a, sign); });
-      auto* shortcut = new QShortcut(QKeySequence(Qt::CTRL | static_cast<Qt::Key>(key)), this);
-      connect(shortcut, &QShortcut::activated, this, [this, a, sign] { push(a, sign); });
-      pushLayout->addWidget(b, 2 + a, sign < 0 ? 1 : 2);
-    }
-  autoPushes_ = new QCheckBox("automatic schedule (the experiment's)");
-  autoPushes_->setChecked(true);
-  connect(autoPushes_, &QCheckBox::toggled, this,
-          [this](bool on) { model_.session().set_scheduled_pushes(on); });
-  pushLayout->addWidget(autoPushes_, 5, 0, 1, 3);
-  layout->addWidget(pushes);
-
-  auto* view = new QGroupBox("View");
-  auto* viewForm = new QFormLayout(view);
-  scopeWindow_ = new QDoubleSpinBox;
-  scopeWindow_->setRange(0.5, 120.0);
-  scopeWindow_->setValue(10.0);
-  scopeWindow_->setSuffix(" s");
-  connect(scopeWindow_, qOverload<double>(&QDoubleSpinBox::valueChanged), this, [this](double s) {
-    for (Scope* scope : {forces_, moments_, outputs_, cost_, external_}) scope->setWindowSeconds(s);
-  });
-  viewForm->addRow("time window", scopeWindow_);
-  auto* pauseAll = new QPushButton("Pause / resume plots (P)");
-  pauseAll->setShortcut(QKeySequence(Qt::Key_P));
-  connect(pauseAll, &QPushButton::clicked, this, [this] {
-    const bool pause = !forces_->paused();
-    for (Scope* scope : {forces_, moments_, outputs_, cost_, external_}) scope->setPaused(pause);
-  });
-  viewForm->addRow(pauseAll);
-  layout->addWidget(view);
+  layout->addWidget(controls_->plantBox());
+  layout->addWidget(controls_->pushesBox());
+  layout->addWidget(controls_->viewBox());
   layout->addStretch(1);
 }
 
 QString MainWindow::applySetup() {
   ExperimentConfig c = setupPanel_->edited(model_.config());
   ControllerConfig& k = c.controller;
-  k.learner.eta = eta_->value();
-  k.learner.window = window_->value();
+  k.learner.eta = controls_->eta()->value();
+  k.learner.window = controls_->window()->value();
   std::unique_ptr<EngineSession> next;
   try {
     c.validate();
     PlantFactory factory;
-    if (plant_->currentIndex() == 1) {
-      BoardChoice board{boardAddress_->text().toStdString(), keyFile_->text().toStdString()};
+    if (controls_->boardChosen()) {
+      BoardChoice board{controls_->boardAddress()->text().toStdString(),
+                        controls_->keyFile()->text().toStdString()};
       board.connect_timeout_s = 2.0;  // the window waits for it
       factory = board_plant_factory(c, board);
     }
@@ -353,13 +192,13 @@ QString MainWindow::applySetup() {
     return QString::fromUtf8(e.what());
   }
   model_.replace(std::move(next), c);
-  references_->setExperiment(model_.config(), plant_->currentIndex() == 0);
+  references_->setExperiment(model_.config(), !controls_->boardChosen());
   curve_->clearReferences();
   curve_->setWindowSeconds(model_.config().learning_curve_window_s);
-  pushesBox_->setEnabled(plant_->currentIndex() == 0);  // a board's pushes are people's
+  controls_->pushesBox()->setEnabled(!controls_->boardChosen());  // a board's pushes are people's
   clearScopes();
-  model_.session().controller().set_learning(learn_->isChecked());
-  model_.session().set_scheduled_pushes(autoPushes_->isChecked());
+  model_.session().controller().set_learning(controls_->learn()->isChecked());
+  model_.session().set_scheduled_pushes(controls_->scheduledPushes()->isChecked());
   network_->setParameters(model_.session().controller().config().spec,
                           model_.session().controller().parameters());
   setupPanel_->editors().message->clear();
@@ -404,11 +243,11 @@ void MainWindow::buildMenus() {
       QMessageBox::warning(this, "Export", path + ": " + f.errorString());
       return;
     }
-    f.write(forces_->visibleRangeCsv().toUtf8());
+    f.write(scopes_->forces()->visibleRangeCsv().toUtf8());
   });
   file->addAction("Save force plot as &PNG...", this, [this] {
     const QString path = QFileDialog::getSaveFileName(this, "Save plot", "forces.png", "PNG (*.png)");
-    if (!path.isEmpty() && !forces_->savePng(path))
+    if (!path.isEmpty() && !scopes_->forces()->savePng(path))
       QMessageBox::warning(this, "Save plot", path + ": cannot write");
   });
   file->addSeparator();
@@ -442,21 +281,19 @@ void MainWindow::afterReset() {
   network_->setParameters(model_.session().controller().config().spec,
                           model_.session().controller().parameters());
   applyLearnerSettings();
-  model_.session().controller().set_learning(learn_->isChecked());
-  model_.session().set_scheduled_pushes(autoPushes_->isChecked());
+  model_.session().controller().set_learning(controls_->learn()->isChecked());
+  model_.session().set_scheduled_pushes(controls_->scheduledPushes()->isChecked());
   updateStatus();
 }
 
 // A session that starts over starts its time at 0: the scopes start over with it.
-void MainWindow::clearScopes() {
-  for (Scope* scope : {forces_, moments_, outputs_, cost_, external_}) scope->clear();
-}
+void MainWindow::clearScopes() { scopes_->clear(); }
 
 void MainWindow::showTab(int index) { tabs_->setCurrentIndex(index); }
 
 void MainWindow::runExperiment() {
-  learn_->setChecked(false);  // stand still first
-  autoPushes_->setChecked(true);
+  controls_->learn()->setChecked(false);  // stand still first
+  controls_->scheduledPushes()->setChecked(true);
   model_.session().start_experiment();  // the stages switch on the engine's clock
   afterReset();
 }
@@ -464,34 +301,34 @@ void MainWindow::runExperiment() {
 // The engine switched the experiment's stage: the window follows (the learning box, the
 // learning curve, a marker on the plots).
 void MainWindow::followStage(Stage now) {
-  const QSignalBlocker quiet(learn_);  // the engine has set learning already
+  const QSignalBlocker quiet(controls_->learn());  // the engine has set learning already
   if (now == Stage::kLearn) {
-    learn_->setChecked(true);
+    controls_->learn()->setChecked(true);
     curve_->restart();
     markSettingsChange("learning on");
   } else if (now == Stage::kSteer) {
-    learn_->setChecked(false);
+    controls_->learn()->setChecked(false);
     markSettingsChange("frozen: steering");
   }
 }
 
 void MainWindow::markSettingsChange(const QString& text) {
-  for (Scope* scope : {forces_, outputs_, cost_}) scope->addMarker(model_.session().plant_time(), text);
+  scopes_->mark(model_.session().plant_time(), text);
 }
 
 void MainWindow::push(int axis, int sign) {
-  model_.session().push(static_cast<Axis>(axis), sign * pushAmplitude_->value(), pushDuration_->value());
+  model_.session().push(static_cast<Axis>(axis), sign * controls_->pushForce(), controls_->pushDuration());
 }
 
 void MainWindow::applyLearnerSettings() {
   LearnerSettings s = model_.session().controller().learner_settings();
-  s.eta = eta_->value();
-  s.window = window_->value();
+  s.eta = controls_->eta()->value();
+  s.window = controls_->window()->value();
   try {
     model_.session().controller().set_learner_settings(s);
-    parameterMessage_->clear();
+    controls_->parameterMessage()->clear();
   } catch (const std::invalid_argument& e) {
-    parameterMessage_->setText(QString::fromUtf8(e.what()));
+    controls_->parameterMessage()->setText(QString::fromUtf8(e.what()));
   }
 }
 
@@ -501,21 +338,13 @@ void MainWindow::drainTelemetry() {
   const WorkbenchModel::Changes changes = model_.drain(
       [&](const StepSample& s, double windowed) {
         if (learning_stage) curve_->addSample(s.time - learn_start, s.force);
-        for (int a = 0; a < 3; ++a) {
-          forces_->append(a, s.time, s.force[a]);
-          moments_->append(a, s.time, s.moment[a]);
-          external_->append(a, s.time, s.external[a]);
-          outputs_->append(2 * a, s.time, s.target[a]);
-          outputs_->append(2 * a + 1, s.time, s.position[a]);
-        }
-        cost_->append(0, s.time, s.cost);
-        cost_->append(1, s.time, 100.0 * windowed);
+        scopes_->append(s, windowed);
       },
-      [&](const TaskEvent& e) { lanes_->append(e); });
+      [&](const TaskEvent& e) { timing_->append(e); });
   if (changes.stage) followStage(*changes.stage);
   if (changes.settings) markSettingsChange(QString("W_T %1, eta %2").arg(changes.window).arg(changes.eta));
-  for (Scope* scope : {forces_, moments_, outputs_, cost_, external_}) scope->refresh();
-  lanes_->update();
+  scopes_->refresh();
+  timing_->refresh();
   const double now = wall_seconds();
   if (now - lastStatusTime_ > 0.5) updateStatus();
 }
@@ -526,8 +355,7 @@ void MainWindow::updateStatus() {
   loopRate_ = model_.loop_rate(now);
   lastStatusTime_ = now;
   const bool running = model_.session().running();
-  startButton_->setEnabled(!running);
-  pauseButton_->setEnabled(running);
+  controls_->setRunning(running);
   const QString learning = model_.session().controller().learning() ? "learning" : "frozen (steering)";
   QString stage;
   const double now_t = model_.session().plant_time();
@@ -540,7 +368,8 @@ void MainWindow::updateStatus() {
                 .arg(now_t - plan.start(Stage::kLearn), 0, 'f', 1)
                 .arg(plan.length(Stage::kLearn));
   if (shown == Stage::kSteer) stage = "<br>experiment: steering, network frozen";
-  stage_->setText(QString("<b>%1</b>, %2%3").arg(running ? "running" : "stopped", learning, stage));
+  controls_->stage()->setText(
+      QString("<b>%1</b>, %2%3").arg(running ? "running" : "stopped", learning, stage));
   QString text =
       QString("t = %1 s   P: %2 Hz   W_T %3, eta %4   updates %5   deadline misses %6   dropped telemetry %7")
           .arg(model_.session().plant_time(), 0, 'f', 1)
@@ -561,18 +390,7 @@ void MainWindow::updateStatus() {
                 .arg(counters.guard_last_ratio.load(), 0, 'f', 2);
   for (const auto& w : model_.session().warnings()) text += "   warning: " + QString::fromStdString(w);
   status_->setText(text);
-  for (int t = 0; t < static_cast<int>(Task::kCount); ++t) {
-    const TimingSummary& summary = model_.timing();
-    const DurationStats& d = summary.duration[t];
-    const QStringList cells = {QString::number(d.count()), QString::number(1e6 * d.mean(), 'f', 2),
-                               QString::number(1e6 * d.percentile(0.99), 'f', 2),
-                               QString::number(1e6 * d.max(), 'f', 2),
-                               QString::number(summary.overruns[t] + summary.deadline_misses[t])};
-    for (int c = 0; c < cells.size(); ++c) {
-      if (!timingTable_->item(t, c + 1)) timingTable_->setItem(t, c + 1, new QTableWidgetItem);
-      timingTable_->item(t, c + 1)->setText(cells[c]);
-    }
-  }
+  timing_->showSummary(model_.timing());
   network_->setParameters(model_.session().controller().config().spec,
                           model_.session().controller().parameters());
 }
@@ -608,7 +426,7 @@ QString MainWindow::loadNetworkFrom(const QString& path) {
     return QString::fromUtf8(e.what());
   }
   addRecent(path);
-  statusBar()->showMessage("loaded " + path + (learn_->isChecked() ? "" : " (frozen)"), 4000);
+  statusBar()->showMessage("loaded " + path + (controls_->learn()->isChecked() ? "" : " (frozen)"), 4000);
   return {};
 }
 

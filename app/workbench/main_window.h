@@ -13,7 +13,9 @@
 #include <memory>
 #include <optional>
 
+#include "app/workbench/scopes_panel.h"
 #include "app/workbench/setup_panel.h"
+#include "app/workbench/timing_panel.h"
 #include "app/workbench/workbench_model.h"
 #include "engine/runtime/experiment.h"
 #include "engine/runtime/session.h"
@@ -36,6 +38,7 @@ namespace robian {
 
 class LearningCurve;
 class NetworkView;
+class ControlPanel;
 class ReferencesPanel;
 class Scope;
 class TimingLanes;
@@ -58,14 +61,14 @@ class MainWindow : public QMainWindow {
   bool recording() const { return model_.recording(); }
 
   // The widgets, for tests.
-  Scope* forceScope() const { return forces_; }
-  Scope* outputScope() const { return outputs_; }
-  Scope* costScope() const { return cost_; }
-  Scope* externalScope() const { return external_; }
-  TimingLanes* timingLanes() const { return lanes_; }
-  QDoubleSpinBox* etaBox() const { return eta_; }
-  QSpinBox* windowBox() const { return window_; }
-  QLabel* parameterMessage() const { return parameterMessage_; }
+  Scope* forceScope() const { return scopes_->forces(); }
+  Scope* outputScope() const { return scopes_->outputs(); }
+  Scope* costScope() const { return scopes_->cost(); }
+  Scope* externalScope() const { return scopes_->external(); }
+  TimingLanes* timingLanes() const { return timing_->lanes(); }
+  QDoubleSpinBox* etaBox() const;
+  QSpinBox* windowBox() const;
+  QLabel* parameterMessage() const;
   QLabel* statusText() const { return status_; }
   // The references panel (none, the reflex, the oracle on the steering schedule).
   ReferencesPanel* references() const { return references_; }
@@ -76,8 +79,8 @@ class MainWindow : public QMainWindow {
   // session, or the error to show with nothing changed.
   QString applySetup();
   SetupPanel::Editors& setup() { return setupPanel_->editors(); }
-  QComboBox* plantChooser() const { return plant_; }
-  QLineEdit* boardAddress() const { return boardAddress_; }
+  QComboBox* plantChooser() const;
+  QLineEdit* boardAddress() const;
   // The experiment's stage, as the engine last switched it (engine/runtime/stages.h).
   Stage stage() const { return model_.session().stage(); }
   bool hasUnsavedNetwork() const;
@@ -117,22 +120,14 @@ class MainWindow : public QMainWindow {
   std::uint64_t resetDraws_ = 0;
   bool promptOnClose_ = true;
 
-  Scope *forces_ = nullptr, *moments_ = nullptr, *outputs_ = nullptr, *cost_ = nullptr, *external_ = nullptr;
-  TimingLanes* lanes_ = nullptr;
-  QTableWidget* timingTable_ = nullptr;
+  ScopesPanel* scopes_ = nullptr;
+  TimingPanel* timing_ = nullptr;
   NetworkView* network_ = nullptr;
-  QDoubleSpinBox *eta_ = nullptr, *pushAmplitude_ = nullptr, *pushDuration_ = nullptr,
-                 *scopeWindow_ = nullptr;
-  QSpinBox* window_ = nullptr;
-  QCheckBox *learn_ = nullptr, *autoPushes_ = nullptr;
-  QComboBox* plant_ = nullptr;
-  QLineEdit *boardAddress_ = nullptr, *keyFile_ = nullptr;
-  QGroupBox* pushesBox_ = nullptr;
-  QLabel *parameterMessage_ = nullptr, *status_ = nullptr, *stage_ = nullptr, *recordLabel_ = nullptr;
+  ControlPanel* controls_ = nullptr;
+  QLabel *status_ = nullptr, *recordLabel_ = nullptr;
   ReferencesPanel* references_ = nullptr;
   LearningCurve* curve_ = nullptr;
   QComboBox* curveAxis_ = nullptr;
-  QPushButton *startButton_ = nullptr, *pauseButton_ = nullptr, *stopButton_ = nullptr;
   QMenu* recentMenu_ = nullptr;
   SetupPanel* setupPanel_ = nullptr;
   QTimer* timer_ = nullptr;

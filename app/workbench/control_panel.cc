@@ -1,0 +1,165 @@
+#include "app/workbench/control_panel.h"
+
+#include <QCheckBox>
+#include <QComboBox>
+#include <QDoubleSpinBox>
+#include <QFileDialog>
+#include <QFormLayout>
+#include <QGridLayout>
+#include <QHBoxLayout>
+#include <QKeySequence>
+#include <QLabel>
+#include <QLineEdit>
+#include <QPushButton>
+#include <QRegularExpression>
+#include <QRegularExpressionValidator>
+#include <QShortcut>
+#include <QSpinBox>
+
+namespace robian {
+namespace {
+const char* kAxisName[3] = {"X", "Y", "Z"};
+}  // namespace
+
+ControlPanel::ControlPanel(const ExperimentConfig& config, QWidget* shortcuts) : QObject(shortcuts) {
+  const ControllerConfig& k = config.controller;
+
+  run_ = new QGroupBox("Run");
+  auto* runLayout = new QGridLayout(run_);
+  start_ = new QPushButton("Start");
+  pause_ = new QPushButton("Pause");
+  auto* stop = new QPushButton("Stop");
+  start_->setToolTip("Start or resume the propagation and learning threads (F5)");
+  stop->setToolTip("Stop and start over: the torso at rest, a fresh network");
+  connect(start_, &QPushButton::clicked, this, &ControlPanel::startRequested);
+  connect(pause_, &QPushButton::clicked, this, &ControlPanel::pauseRequested);
+  connect(stop, &QPushButton::clicked, this, &ControlPanel::stopRequested);
+  runLayout->addWidget(start_, 0, 0);
+  runLayout->addWidget(pause_, 0, 1);
+  runLayout->addWidget(stop, 0, 2);
+  learn_ = new QCheckBox("Learn (off: frozen, steering)");
+  learn_->setChecked(true);
+  connect(learn_, &QCheckBox::toggled, this, &ControlPanel::learningToggled);
+  runLayout->addWidget(learn_, 1, 0, 1, 3);
+  auto* reset = new QPushButton("Reset network");
+  reset->setToolTip("Replace the network by a fresh Table III draw (the next seed)");
+  connect(reset, &QPushButton::clicked, this, &ControlPanel::resetNetworkRequested);
+  runLayout->addWidget(reset, 2, 0, 1, 3);
+  auto* experiment = new QPushButton("Run the experiment (§6)");
+  experiment->setToolTip(QString("From rest: stand %1 s, learn %2 s, then steer with the network frozen")
+                             .arg(config.stand_s)
+                             .arg(config.learn_s));
+  connect(experiment, &QPushButton::clicked, this, &ControlPanel::experimentRequested);
+  runLayout->addWidget(experiment, 3, 0, 1, 3);
+  stage_ = new QLabel;
+  runLayout->addWidget(stage_, 4, 0, 1, 3);
+
+  learning_ = new QGroupBox("Learning, live (§3.2)");
+  auto* form = new QFormLayout(learning_);
+  eta_ = new QDoubleSpinBox;
+  eta_->setDecimals(6);
+  eta_->setRange(1e-6, 10.0);
+  eta_->setSingleStep(0.0005);
+  eta_->setValue(k.learner.eta);
+  eta_->setToolTip("Learning step (eq. 10); takes effect at the next learning iteration");
+  form->addRow("eta", eta_);
+  window_ = new QSpinBox;
+  window_->setRange(1, k.max_window);
+  window_->setValue(k.learner.window);
+  window_->setToolTip(
+      QString("W_T, stored states back-propagated through: 1 to %1 (the history)").arg(k.max_window));
+  form->addRow("W_T", window_);
+  connect(eta_, qOverload<double>(&QDoubleSpinBox::valueChanged), this, &ControlPanel::learnerSettingsEdited);
+  connect(window_, qOverload<int>(&QSpinBox::valueChanged), this, &ControlPanel::learnerSettingsEdited);
+  parameterMessage_ = new QLabel;
+  parameterMessage_->setWordWrap(true);
+  parameterMessage_->setStyleSheet("color: #c0392b;");
+  form->addRow(parameterMessage_);
+
+  plant_ = new QGroupBox("Plant (Apply restarts)");
+  auto* plantForm = new QFormLayout(plant_);
+  plantChooser_ = new QComboBox;
+  plantChooser_->addItem("ODE simulation of the torso");
+  plantChooser_->addItem("Board over the link (UDP)");
+  plantForm->addRow("plant", plantChooser_);
+  boardAddress_ = new QLineEdit("127.0.0.1:9000");
+  boardAddress_->setValidator(new QRegularExpressionValidator(
+      QRegularExpression(R"(^\d{1,3}(\.\d{1,3}){3}:\d{1,5}$)"), boardAddress_));
+  boardAddress_->setToolTip("The board's ADDRESS:PORT (robian-board, or the robot's server board)");
+  plantForm->addRow("board", boardAddress_);
+  keyFile_ = new QLineEdit;
+  keyFile_->setPlaceholderText("none: unauthenticated");
+  auto* browse = new QPushButton("...");
+  connect(browse, &QPushButton::clicked, this, [this] {
+    const QString path = QFileDialog::getOpenFileName(plant_, "Key file");
+    if (!path.isEmpty()) keyFile_->setText(path);
+  });
+  auto* keyRow = new QHBoxLayout;
+  keyRow->addWidget(keyFile_);
+  keyRow->addWidget(browse);
+  plantForm->addRow("key file", keyRow);
+  auto linkFields = [this] {
+    boardAddress_->setEnabled(boardChosen());
+    keyFile_->setEnabled(boardChosen());
+  };
+  connect(plantChooser_, qOverload<int>(&QComboBox::currentIndexChanged), this, linkFields);
+  linkFields();
+
+  pushes_ = new QGroupBox("Pushes on the trunk (C1)");
+  auto* pushLayout = new QGridLayout(pushes_);
+  pushForce_ = new QDoubleSpinBox;
+  pushForce_->setRange(0.5, config.pushes.toppling_limit_N);
+  pushForce_->setValue(15.0);
+  pushForce_->setSuffix(" N");
+  pushDuration_ = new QDoubleSpinBox;
+  pushDuration_->setRange(0.02, 5.0);
+  pushDuration_->setSingleStep(0.05);
+  pushDuration_->setValue(0.3);
+  pushDuration_->setSuffix(" s");
+  pushLayout->addWidget(new QLabel("amplitude"), 0, 0);
+  pushLayout->addWidget(pushForce_, 0, 1, 1, 2);
+  pushLayout->addWidget(new QLabel("duration"), 1, 0);
+  pushLayout->addWidget(pushDuration_, 1, 1, 1, 2);
+  for (int a = 0; a < 3; ++a)
+    for (int sign : {-1, +1}) {
+      auto* b = new QPushButton(QString("%1%2").arg(sign < 0 ? "-" : "+").arg(kAxisName[a]));
+      const int key = Qt::Key_1 + 2 * a + (sign > 0);
+      b->setToolTip(QString("Push along %1%2 now (Ctrl+%3)")
+                        .arg(sign < 0 ? "-" : "+")
+                        .arg(kAxisName[a])
+                        .arg(2 * a + (sign > 0) + 1));
+      connect(b, &QPushButton::clicked, this, [this, a, sign] { emit pushRequested(a, sign); });
+      auto* shortcut = new QShortcut(QKeySequence(Qt::CTRL | static_cast<Qt::Key>(key)), shortcuts);
+      connect(shortcut, &QShortcut::activated, this, [this, a, sign] { emit pushRequested(a, sign); });
+      pushLayout->addWidget(b, 2 + a, sign < 0 ? 1 : 2);
+    }
+  autoPushes_ = new QCheckBox("automatic schedule (the experiment's)");
+  autoPushes_->setChecked(true);
+  connect(autoPushes_, &QCheckBox::toggled, this, &ControlPanel::scheduleToggled);
+  pushLayout->addWidget(autoPushes_, 5, 0, 1, 3);
+
+  view_ = new QGroupBox("View");
+  auto* viewForm = new QFormLayout(view_);
+  auto* plotWindow = new QDoubleSpinBox;
+  plotWindow->setRange(0.5, 120.0);
+  plotWindow->setValue(10.0);
+  plotWindow->setSuffix(" s");
+  connect(plotWindow, qOverload<double>(&QDoubleSpinBox::valueChanged), this,
+          &ControlPanel::plotWindowChanged);
+  viewForm->addRow("time window", plotWindow);
+  auto* pauseAll = new QPushButton("Pause / resume plots (P)");
+  pauseAll->setShortcut(QKeySequence(Qt::Key_P));
+  connect(pauseAll, &QPushButton::clicked, this, &ControlPanel::plotsPauseToggled);
+  viewForm->addRow(pauseAll);
+}
+
+bool ControlPanel::boardChosen() const { return plantChooser_->currentIndex() == 1; }
+double ControlPanel::pushForce() const { return pushForce_->value(); }
+double ControlPanel::pushDuration() const { return pushDuration_->value(); }
+
+void ControlPanel::setRunning(bool running) {
+  start_->setEnabled(!running);
+  pause_->setEnabled(running);
+}
+
+}  // namespace robian
