@@ -43,7 +43,6 @@
 #include <chrono>
 #include <cmath>
 
-#include "engine/network_file.h"
 #include "plant/link/link_plant.h"
 #include "widgets/network_view.h"
 #include "widgets/scope.h"
@@ -398,30 +397,19 @@ void MainWindow::updateStatus() {
 bool MainWindow::hasUnsavedNetwork() const { return model_.unsaved(); }
 
 QString MainWindow::saveNetworkTo(const QString& path) {
-  NetworkDocument doc;
-  doc.spec = model_.session().controller().config().spec;
-  doc.parameters = model_.session().controller().parameters();
-  const std::uint64_t version = model_.session().controller().parameter_version();
-  doc.metadata["created_by"] = "\"robian-workbench\"";
-  doc.metadata["parameter_version"] = std::to_string(version);
   try {
-    save_network(path.toStdString(), doc);
+    model_.save_network(path.toStdString());
   } catch (const std::exception& e) {
     return QString::fromUtf8(e.what());
   }
-  model_.mark_saved();
   addRecent(path);
   statusBar()->showMessage("saved " + path, 4000);
   return {};
 }
 
 QString MainWindow::loadNetworkFrom(const QString& path) {
-  // Everything is checked before the running experiment is touched.
   try {
-    const NetworkDocument doc = load_network(path.toStdString());
-    check_network_shape(doc, model_.session().controller().config().spec, path.toStdString());
-    model_.session().controller().replace_parameters(doc.parameters);
-    model_.mark_saved();
+    model_.load_network(path.toStdString());
   } catch (const std::exception& e) {
     return QString::fromUtf8(e.what());
   }

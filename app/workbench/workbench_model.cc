@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "engine/network_file.h"
+
 namespace robian {
 
 WorkbenchModel::WorkbenchModel(const ExperimentConfig& config)
@@ -109,6 +111,23 @@ std::string WorkbenchModel::stop_recording() {
 
 bool WorkbenchModel::unsaved() const {
   return session_->controller().counters().applied.load() > applied_at_save_;
+}
+
+void WorkbenchModel::save_network(const std::filesystem::path& path) {
+  NetworkDocument doc;
+  doc.spec = session_->controller().config().spec;
+  doc.parameters = session_->controller().parameters();
+  doc.metadata["created_by"] = "\"robian-workbench\"";
+  doc.metadata["parameter_version"] = std::to_string(session_->controller().parameter_version());
+  robian::save_network(path, doc);
+  mark_saved();
+}
+
+void WorkbenchModel::load_network(const std::filesystem::path& path) {
+  const NetworkDocument doc = robian::load_network(path);
+  check_network_shape(doc, session_->controller().config().spec, path);
+  session_->controller().replace_parameters(doc.parameters);
+  mark_saved();
 }
 
 void WorkbenchModel::mark_saved() { applied_at_save_ = session_->controller().counters().applied.load(); }

@@ -61,6 +61,13 @@ class WorkbenchModel {
   std::string stop_recording();
   bool recording() const { return record_ != nullptr; }
 
+  // The controller's network to a file (docs/network-format.md), and a file's network into the
+  // running controller, checked whole first (its values, and its shape against the
+  // experiment's): on an error nothing changes. Either counts as saved. Throw FileError or
+  // std::invalid_argument naming the file.
+  void save_network(const std::filesystem::path& path);
+  void load_network(const std::filesystem::path& path);
+
   // The network learned since the last save or load.
   bool unsaved() const;
   void mark_saved();
