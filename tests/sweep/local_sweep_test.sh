@@ -117,8 +117,9 @@ wait "$sweep" || status=$?
 grep -q "stopped; run the same command again to resume" "$tmp/err" || fail "no resume hint: $(cat "$tmp/err")"
 [ "$(count_state "$tmp/i" running)" -eq 0 ] || fail "a point still says running after a clean stop"
 [ "$(count_state "$tmp/i" interrupted)" -eq 1 ] || fail "the running point was not marked interrupted"
-# robian run says so, or, when the signal came before it had set its handlers, died of it.
-grep -qsE "robian run: interrupted|killed by signal 2" "$tmp"/i/runs/*/status.json ||
+# robian run says so, or, when the signal came before it had set its handlers, died of it: the
+# SIGINT itself, or the SIGTERM GNU parallel sends its running jobs (seen once each under load).
+grep -qsE "robian run: interrupted|killed by signal (2|15)" "$tmp"/i/runs/*/status.json ||
   fail "the interrupted point's message: $(grep -h message "$tmp"/i/runs/*/status.json)"
 "$robian" sweep --grid "$grid" --out "$tmp/i" >"$tmp/out" 2>"$tmp/err" || fail "resume exited $?"
 grep -q "results: 4 of 4 points ok" "$tmp/out" || fail "resume after SIGINT: $(cat "$tmp/out")"
