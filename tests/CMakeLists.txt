@@ -23,6 +23,7 @@ add_test(NAME architecture_layers COMMAND Python3::Interpreter ${CMAKE_CURRENT_S
          ${PROJECT_SOURCE_DIR})
 add_test(NAME clang_format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/architecture/format_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(architecture_layers clang_format PROPERTIES LABELS architecture)
+set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
 
 robian_test(engine_tests
   engine/closed_loop_test.cc
@@ -118,7 +119,7 @@ if(ROBIAN_TSAN_TESTS)
   file(GLOB_RECURSE tsan_engine_sources ${PROJECT_SOURCE_DIR}/engine/*.cc)
   file(GLOB_RECURSE tsan_plant_sources ${PROJECT_SOURCE_DIR}/plant/*.cc)
   add_executable(runtime_tsan_tests engine/runtime/realtime_tsan_test.cc engine/runtime/runtime_test.cc
-                 engine/runtime/clocked_plant_test.cc
+                 engine/runtime/clocked_plant_test.cc engine/runtime/session_test.cc engine/runtime/stages_test.cc
                  ${tsan_engine_sources} ${tsan_plant_sources})
   target_compile_options(runtime_tsan_tests PRIVATE -fsanitize=thread -O1 -g)
   target_link_options(runtime_tsan_tests PRIVATE -fsanitize=thread)

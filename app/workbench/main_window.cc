@@ -293,8 +293,8 @@ void MainWindow::showTab(int index) { tabs_->setCurrentIndex(index); }
 void MainWindow::runExperiment() {
   controls_->learn()->setChecked(false);  // stand still first
   controls_->scheduledPushes()->setChecked(true);
+  stop();                               // from rest, the panel's settings applied
   model_.session().start_experiment();  // the stages switch on the engine's clock
-  afterReset();
 }
 
 // The engine switched the experiment's stage: the window follows (the learning box, the
@@ -332,11 +332,12 @@ void MainWindow::applyLearnerSettings() {
 }
 
 void MainWindow::drainTelemetry() {
-  const bool learning_stage = model_.shown_stage() == Stage::kLearn;
+  const bool experiment = model_.session().stage() != Stage::kFree;
   const double learn_start = StagePlan(model_.config()).start(Stage::kLearn);
   const WorkbenchModel::Changes changes = model_.drain(
-      [&](const StepSample& s, double windowed) {
-        if (learning_stage) curve_->addSample(s.time - learn_start, s.force);
+      [&](const StepSample& s, double windowed, Stage stage) {
+        if (experiment && stage == Stage::kLearn)  // the learning curve: the experiment's learning stage
+          curve_->addSample(model_.experiment_time(s.time) - learn_start, s.force);
         scopes_->append(s, windowed);
       },
       [&](const TaskEvent& e) { timing_->append(e); });
@@ -357,7 +358,7 @@ void MainWindow::updateStatus() {
   controls_->setRunning(running);
   const QString learning = model_.session().controller().learning() ? "learning" : "frozen (steering)";
   QString stage;
-  const double now_t = model_.session().plant_time();
+  const double now_t = model_.experiment_time(model_.session().plant_time());
   const StagePlan plan(model_.config());
   const Stage shown = model_.shown_stage();
   if (shown == Stage::kStand)
@@ -476,6 +477,11 @@ void MainWindow::closeEvent(QCloseEvent* event) {
     }
   }
   model_.session().pause();
+  if (model_.recording()) {  // its end, and a write error if there was one, are known before quitting
+    if (const std::string error = model_.stop_recording(); !error.empty())
+      QMessageBox::warning(this, "Recording", QString::fromStdString(error));
+    recordLabel_->hide();
+  }
   event->accept();
 }
 

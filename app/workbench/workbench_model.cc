@@ -18,12 +18,13 @@ WorkbenchModel::~WorkbenchModel() {
 }
 
 void WorkbenchModel::attach() {
-  samples_ = std::make_unique<RecordStream<StepSample>::Reader>(session_->controller().samples(), true);
-  p_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().propagation_events, true);
-  l_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().learning_events, true);
+  // The streams are new (a new session, or one that started over): read from their first record.
+  samples_ = std::make_unique<RecordStream<StepSample>::Reader>(session_->controller().samples());
+  p_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().propagation_events);
+  l_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().learning_events);
   generation_ = session_->generation();
   timing_ = TimingSummary{};
-  shown_stage_ = session_->stage();
+  shown_stage_ = Stage::kFree;  // the next drain reports the stage the session is in
 }
 
 void WorkbenchModel::replace(std::unique_ptr<EngineSession> next, const ExperimentConfig& config) {
@@ -59,17 +60,19 @@ WorkbenchModel::Changes WorkbenchModel::drain(const SampleSink& sample, const Ev
   }
   changes.window = window_;
   changes.eta = eta_;
-  // The trace's stage column: the experiment's stage, or outside one what learning is doing.
-  const Stage stage = shown_stage_ != Stage::kFree ? shown_stage_
-                      : controller.learning()      ? Stage::kLearn
-                                                   : Stage::kSteer;
-  const double dt = controller.config().spec.dt;
+  // Each sample's stage: in an experiment, the plan's at the sample's time (as robian run's
+  // trace has it); outside one, what learning is doing.
+  const bool experiment = shown_stage_ != Stage::kFree;
+  const Stage outside = controller.learning() ? Stage::kLearn : Stage::kSteer;
+  const StagePlan plan(config_);
+  const double origin = session_->experiment_origin(), dt = controller.config().spec.dt;
   samples_->drain([&](const StepSample& s) {
     cost_sum_ += s.cost - cost_window_[cost_next_];
     cost_window_[cost_next_] = s.cost;
     cost_next_ = (cost_next_ + 1) % cost_window_.size();
+    const Stage stage = experiment ? plan.at(s.time - origin) : outside;
     if (record_) record_->write(s, 0.0, static_cast<int>(stage));
-    sample(s, dt * cost_sum_);
+    sample(s, dt * cost_sum_, stage);
   });
   auto events = [&](const TaskEvent& e) {
     timing_.add(e);

@@ -41,15 +41,17 @@ class WorkbenchModel {
     int window = 0;
     double eta = 0.0;
   };
-  using SampleSink = std::function<void(const StepSample&, double windowed_cost)>;
+  using SampleSink = std::function<void(const StepSample&, double windowed_cost, Stage stage)>;
   using EventSink = std::function<void(const TaskEvent&)>;
   // Drains the telemetry: every step sample, with the windowed cost E (eq. 1 summed over the
-  // last W_T steps, times dt), to `sample`, and to the recording; every task event to `event`
+  // last W_T steps, times dt) and its stage, to `sample`, and to the recording; every task event to `event`
   // and the timing summary. Re-attaches by itself when the session started over.
   Changes drain(const SampleSink& sample, const EventSink& event);
 
   // The stage the window shows: the engine's, as of the last drain.
   Stage shown_stage() const { return shown_stage_; }
+  // A time of the plant as a time of the experiment (its stages' clock).
+  double experiment_time(double plant_t) const { return plant_t - session_->experiment_origin(); }
   const TimingSummary& timing() const { return timing_; }
   std::uint64_t lost_telemetry() const { return lost_; }
   // Propagations per second since the last call (0 at the first).

@@ -23,8 +23,8 @@ struct BoardChoice {
   double connect_timeout_s = 5.0;
 };
 
-// Checks the address and reads the key now (throws std::invalid_argument or FileError naming
-// them); the factory connects when it is called, once per run, and throws what
+// Checks the address and reads the key now (throws std::invalid_argument or std::runtime_error
+// naming them); the factory connects when it is called, once per run, and throws what
 // LinkPlant::connect throws. Commands go at the experiment's propagation period.
 PlantFactory board_plant_factory(const ExperimentConfig& config, const BoardChoice& board);
 

@@ -39,6 +39,7 @@ void EngineSession::build() {
   plant_time_.store(0.0);
   stages_.reset();
   stage_.store(Stage::kFree);
+  origin_.store(0.0);
 }
 
 void EngineSession::start() {
@@ -52,9 +53,9 @@ void EngineSession::start() {
 void EngineSession::start_experiment() {
   std::lock_guard lock(command_mutex_);
   join();
-  build();
-  generation_.fetch_add(1, std::memory_order_acq_rel);
   stages_.emplace(config_);
+  origin_known_ = false;
+  origin_.store(plant_time_.load(std::memory_order_relaxed));  // until its first step says
   stage_.store(Stage::kStand);
   controller_->set_learning(false);
   stop_requested_.store(false);
@@ -63,10 +64,15 @@ void EngineSession::start_experiment() {
 }
 
 // The stage at the plant's time t: on a change, the controller's learning with it. Called on
-// the thread that applies the pushes (the plant's clock, or P for a board).
+// the thread that applies the pushes (the plant's clock, or P for a board). The stages count
+// from the experiment's first step: a board's clock runs from its own start, not ours.
 void EngineSession::follow_stages(double t) {
   if (!stages_) return;
-  const Stage now = stages_->at(t);
+  if (!origin_known_) {
+    origin_known_ = true;
+    origin_.store(t, std::memory_order_release);
+  }
+  const Stage now = stages_->at(t - origin_.load(std::memory_order_relaxed));
   if (now == stage_.load(std::memory_order_relaxed)) return;
   controller_->set_learning(StagePlan::learning(now));
   stage_.store(now, std::memory_order_release);

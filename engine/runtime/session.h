@@ -10,7 +10,7 @@
 //   s.controller().set_learner_settings(...);   // eta, W_T: taken without stopping
 //   s.pause(); s.start();            // resumes where it was
 //   s.stop();                        // back to a torso at rest and a fresh network
-//   s.start_experiment();            // §6 from the start: stand, learn, steer, on the engine's clock
+//   s.stop(); s.start_experiment();  // §6 from rest: stand, learn, steer, on the engine's clock
 #pragma once
 
 #include <atomic>
@@ -51,14 +51,17 @@ class EngineSession {
   // Stops the threads and keeps the torso's and the network's state (and the experiment's stage)
   // for start().
   void pause();
-  // The experiment of §6 from the start (stop(), then start()): stand with learning off, learn,
-  // then steer with the network frozen, for as long as it runs; the stages switch on the plant's
-  // clock as its time crosses them (engine/runtime/stages.h), on the thread that applies the
-  // pushes, within one sensor period. Learning may still be switched by hand meanwhile; the
-  // next stage sets it again.
+  // The experiment of §6 from where the session is (call stop() first for a torso at rest and a
+  // fresh network, with the settings then applied): pauses, then starts with learning off, and
+  // the stages stand, learn, then steer with the network frozen for as long as it runs. They
+  // count from the plant's time at the experiment's first step (a board's clock runs from its
+  // own start) and switch on the thread that applies the pushes, within one sensor period
+  // (engine/runtime/stages.h). Learning may still be switched by hand; the next stage sets it.
   void start_experiment();
   // The experiment's current stage; kFree outside an experiment.
   Stage stage() const { return stage_.load(std::memory_order_acquire); }
+  // The plant's time at the experiment's first step: the origin of the stages' clock.
+  double experiment_origin() const { return origin_.load(std::memory_order_acquire); }
   // Stops and starts over: a torso at rest (a board stays as it is), the network drawn afresh
   // from the seed, no experiment. The controller and the streams are new objects: observers
   // re-attach when generation() changes.
@@ -97,7 +100,9 @@ class EngineSession {
   PushSchedule scheduled_, live_;
   std::atomic<bool> scheduled_on_{true};
   std::optional<StagePlan> stages_;  // written only while no engine thread runs
+  bool origin_known_ = false;        // the pushes' thread's, once running
   std::atomic<Stage> stage_{Stage::kFree};
+  std::atomic<double> origin_{0.0};
 
   struct PushRequest {
     double force_N, duration_s;

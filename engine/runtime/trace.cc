@@ -41,8 +41,9 @@ void TraceWriter::flush() {
 
 void TraceWriter::finish() {
   if (!out_.is_open()) return;
-  out_.flush();
-  if (!out_) throw std::runtime_error(cat(path_.string(), ": the trace could not be written completely"));
+  out_.close();  // a write error can also come at the close
+  if (out_.fail())
+    throw std::runtime_error(cat(path_.string(), ": the trace could not be written completely"));
 }
 
 }  // namespace robian

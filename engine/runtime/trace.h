@@ -26,8 +26,8 @@ class TraceWriter {
   // `stage` is the stage's number (engine/runtime/stages.h: 0 stand, 1 learn, 2 steer).
   void write(const StepSample& s, double offset, int stage);
   void flush();
-  // Flushes, and throws std::runtime_error naming the file when any row could not be written
-  // (a full disk).
+  // Closes the file, and throws std::runtime_error naming it when any row could not be written
+  // (a full disk). Nothing is written after it.
   void finish();
 
  private:

@@ -179,6 +179,19 @@ void BoardServer::handle_command(const link::Command& c, double now) {
 // Each datagram is timed when it is read, not at the step's start: the board may be stopped
 // between the two (a loaded machine, SIGSTOP), and a command sent meanwhile would then look
 // quicker than any real delivery and make every fresh command late for late_reference_s.
+// The board was not scheduled between two readings of its clock (a loaded machine, a debugger):
+// the watchdog counts only the time it was there to hear its client, so its own absence is not
+// taken for the client's silence. Every reading goes through here, the step's and each
+// datagram's, so a stall is counted once, wherever it fell; and no stamp moves past now.
+void BoardServer::note_clock(double now, double expected) {
+  if (const double away = now - last_clock_ - expected; away > options_.watchdog_hold_s) {
+    ++counters_.stalls;
+    last_command_time_ = std::min(last_command_time_ + away, now);
+    last_heard_ = std::min(last_heard_ + away, now);
+  }
+  last_clock_ = now;
+}
+
 void BoardServer::receive_all() {
   std::uint8_t buffer[link::kMaxDatagram + 1];
   Endpoint from;
@@ -186,6 +199,7 @@ void BoardServer::receive_all() {
     const std::size_t n = socket_.receive({buffer, sizeof buffer}, from, 0);
     if (n == 0) return;
     const double now = monotonic_s();
+    note_clock(now, 0.0);
     ++counters_.received;
     link::Message m;
     const auto result =
@@ -240,19 +254,14 @@ bool BoardServer::watchdog(double now) {
 
 void BoardServer::run(const std::atomic<bool>& stop) {
   const double period = torso_config_.step_s;
-  double base = monotonic_s(), last_wake = base;
+  double base = monotonic_s();
+  last_clock_ = base;
   reply_tokens_ = options_.reply_burst, reply_tokens_time_ = base;
   for (std::uint64_t k = 0; !stop.load(std::memory_order_relaxed); ++k) {
     const double due = base + static_cast<double>(k) * period;
     sleep_until(due);
     const double now = monotonic_s();
-    // The board was not scheduled (a loaded machine, a debugger): the watchdog counts only the time
-    // it was there to hear its client, so its own absence is not taken for the client's silence.
-    if (const double away = now - last_wake - period; away > options_.watchdog_hold_s) {
-      ++counters_.stalls;
-      last_command_time_ += away, last_heard_ += away;
-    }
-    last_wake = now;
+    note_clock(now, period);
     // The torso catches up after a stall, step by step; beyond the stop time it resumes from now
     // instead, as the robot's world would have gone on without its board.
     if (now - due > options_.watchdog_stop_s) base += now - due;

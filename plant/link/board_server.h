@@ -88,6 +88,7 @@ class BoardServer {
   bool session_alive(double now) const { return client_ && now - last_heard_ <= options_.watchdog_stop_s; }
   bool late(double offset, double now);
   bool watchdog(double now);
+  void note_clock(double now, double expected);
 
   TorsoConfig torso_config_;
   BoardOptions options_;
@@ -106,6 +107,7 @@ class BoardServer {
   std::uint64_t counter_ = 0;       // our own messages
   std::uint64_t last_applied_ = 0;  // seq of the command being followed
   double last_command_time_ = 0.0;  // when the last valid command came
+  double last_clock_ = 0.0;         // the board's last reading of its clock (note_clock)
   // The late rule's reference: the smallest (board clock - command time) in the current and the
   // previous half of late_reference_s.
   double offset_min_now_ = 0.0, offset_min_before_ = 0.0, offset_window_start_ = 0.0;

@@ -144,7 +144,10 @@ TEST(BoardStall, StallsInTheMiddleOfAStepDoNotMakeFreshCommandsLate) {
     std::mt19937 rng(11);
     std::uint8_t garbage[84];
     while (flooding.load()) {
-      if (paused.load()) continue;
+      if (paused.load()) {
+        std::this_thread::sleep_for(1ms);
+        continue;
+      }
       for (auto& b : garbage) b = static_cast<std::uint8_t>(rng());
       socket.send_to(board.endpoint(), garbage);
     }

@@ -5,6 +5,12 @@
 set -euo pipefail
 cd "$1"
 command -v clang-format > /dev/null || { echo "format_test: clang-format is missing (scripts/setup.sh installs it)" >&2; exit 1; }
+# Layouts differ between clang-format versions: the files are laid out by Debian 12's, 14.
+version=$(clang-format --version | sed -n 's/.*version \([0-9]*\)\..*/\1/p')
+if [ "$version" != 14 ]; then
+  echo "format_test: skipped: clang-format $version here, the repository is laid out by clang-format 14"
+  exit 77
+fi
 if git rev-parse --is-inside-work-tree > /dev/null 2>&1; then
   mapfile -t files < <(git ls-files '*.h' '*.cc')
 else  # a source tree without git: the same folders

@@ -76,6 +76,18 @@ def includes(full):
                 yield number, m.group(1), m.group(2)
 
 
+def resolve(root, path, target):
+    """The repository path a quoted include names, as the compiler looks for it: beside the
+    including file first, then from the top; None for what is not in the tree (generated or
+    third-party headers)."""
+    beside = os.path.normpath(os.path.join(os.path.dirname(path), target))
+    if os.path.isfile(os.path.join(root, beside)):
+        return beside
+    if os.path.isfile(os.path.join(root, target)):
+        return target
+    return None
+
+
 def check(root):
     """Every wrong include of the tree at root, as messages, and the graph between pieces."""
     problems, graph = [], {}
@@ -83,16 +95,17 @@ def check(root):
         piece = piece_of(path)
         for number, kind, target in includes(full):
             where = f"{path}:{number}: {piece} includes {target}"
-            if kind == '"':
-                other = piece_of(target)
-                if other is None:
-                    continue  # generated or test headers: not a layer's
+            named = resolve(root, path, target) if kind == '"' else None
+            if named is not None and piece_of(named) is not None:
+                other = piece_of(named)
                 if other != piece:
                     graph.setdefault(piece, {}).setdefault(other, 0)
                     graph[piece][other] += 1
                 if other != piece and other not in MAY_USE[piece]:
                     problems.append(f"{where}, of the {other} layer, which {piece} may not use")
                 continue
+            if named is not None:
+                continue  # a test's or a tool's own header
             for library, pattern, users in LIBRARIES:
                 if pattern.match(target) and piece not in users:
                     problems.append(f"{where}: {library} is not for the {piece} layer")
@@ -109,11 +122,20 @@ def self_test():
         "engine/base/e.h": "#include <Eigen/Core>\n",  # the base on Eigen
         "engine/f.cc": "#include <QString>\n",  # Qt in the engine
         "plant/g.cc": "#include <sodium.h>\n",  # libsodium outside the link
+        "plant/link/k.cc": '#include "../reference/reflex.h"\n',  # a relative path into the oracle
+        "widgets/l.cc": '#include "qwt_plot.h"\n#include "sodium.h"\n',  # quoted: Qwt may, libsodium not
     }
     right = {
         "engine/runtime/h.cc": '#include "plant/link/link_plant.h"\n#include <Eigen/Core>\n',
         "widgets/i.cc": '#include "engine/telemetry/telemetry.h"\n#include <qwt_plot.h>\n',
         "plant/reference/j.cc": '#include "plant/plant.h"\n#include <IpIpoptApplication.hpp>\n',
+        "plant/reference/reflex.h": "",
+        "engine/ctrnn.h": "",
+        "engine/runtime/session.h": "",
+        "engine/runtime/experiment.h": "",
+        "plant/link/link_plant.h": "",
+        "plant/plant.h": "",
+        "engine/telemetry/telemetry.h": "",
     }
     with tempfile.TemporaryDirectory() as root:
         for path, text in {**wrong, **right}.items():

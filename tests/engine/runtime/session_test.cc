@@ -123,6 +123,42 @@ TEST(EngineSession, TheExperimentsStagesSwitchOnThePlantsClock) {
   EXPECT_EQ(session.stage(), Stage::kFree);
 }
 
+// Over a board the stages count from the experiment's first step, not from the board's start:
+// a board up for longer than the stand and learning stages together still gets both.
+TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
+  testing::BoardThread board;
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));  // the board's clock is past 0.9 s
+  ExperimentConfig c = quiet_config();
+  c.stand_s = 0.3;
+  c.learn_s = 0.6;
+  EngineSession session(c, [&] {
+    LinkOptions o;
+    o.board = board.server.endpoint();
+    o.rearm = RearmPolicy::kAfterHold;
+    auto plant = std::make_unique<LinkPlant>(o);
+    plant->connect();
+    return plant;
+  });
+  session.start_experiment();
+  wait_for([&] { return session.experiment_origin() > 1.0; });
+  const double origin = session.experiment_origin();
+  EXPECT_GT(origin, 1.0);  // the board's time at the experiment's first step
+  bool saw_stand = false, saw_learn = false;
+  wait_for(
+      [&] {
+        const double t = session.plant_time() - origin;
+        if (t < 0.25) saw_stand = saw_stand || session.stage() == Stage::kStand;
+        saw_learn = saw_learn || session.stage() == Stage::kLearn;
+        return t > 1.2;
+      },
+      10.0);
+  session.pause();
+  EXPECT_TRUE(saw_stand);
+  EXPECT_TRUE(saw_learn);
+  EXPECT_EQ(session.stage(), Stage::kSteer);
+  EXPECT_FALSE(session.controller().learning());
+}
+
 TEST(EngineSession, PauseKeepsTheStateAndStopStartsOver) {
   EngineSession session(quiet_config());
   session.start();
