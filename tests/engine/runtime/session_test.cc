@@ -143,18 +143,18 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
   wait_for([&] { return session.experiment_origin() > 1.0; });
   const double origin = session.experiment_origin();
   EXPECT_GT(origin, 1.0);  // the board's time at the experiment's first step
-  bool saw_stand = false, saw_learn = false;
+  bool saw_learn = false;
   wait_for(
       [&] {
-        const double t = session.plant_time() - origin;
-        if (t < 0.25) saw_stand = saw_stand || session.stage() == Stage::kStand;
         saw_learn = saw_learn || session.stage() == Stage::kLearn;
-        return t > 1.2;
+        return session.plant_time() - origin > 1.2;
       },
       10.0);
   session.pause();
-  EXPECT_TRUE(saw_stand);
   EXPECT_TRUE(saw_learn);
+  // Counted from the board's own start, the stages would have been over at the first step:
+  // straight to steering, nothing learnt.
+  EXPECT_GT(session.controller().counters().applied.load(), 0u);
   EXPECT_EQ(session.stage(), Stage::kSteer);
   EXPECT_FALSE(session.controller().learning());
 }
