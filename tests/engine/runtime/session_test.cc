@@ -86,7 +86,7 @@ TEST(EngineSession, OverABoardNoPushIsMadeOrReported) {
 TEST(EngineSession, TheExperimentsStagesSwitchOnThePlantsClock) {
   ExperimentConfig c = quiet_config();
   c.stand_s = 0.3;
-  c.learn_s = 0.6;
+  c.learn_s = 1.0;  // some ten learning iterations, even under ThreadSanitizer on a loaded machine
   EngineSession session(c);
   EXPECT_EQ(session.stage(), Stage::kFree);
   session.start_experiment();
@@ -106,7 +106,7 @@ TEST(EngineSession, TheExperimentsStagesSwitchOnThePlantsClock) {
           }
         });
         saw_learn = saw_learn || session.stage() == Stage::kLearn;
-        return session.plant_time() > 1.4;
+        return session.plant_time() > 1.8;
       },
       10.0);
   session.pause();
@@ -118,7 +118,7 @@ TEST(EngineSession, TheExperimentsStagesSwitchOnThePlantsClock) {
   // The last set published by the learning stage's last iteration reaches P a learning period
   // (0.1 s) after its end, more on a loaded machine (an iteration begun in time and preempted):
   // three periods of margin; nothing after.
-  EXPECT_LE(last_change, 0.9 + 0.3);
+  EXPECT_LE(last_change, 1.3 + 0.3);
   session.stop();
   EXPECT_EQ(session.stage(), Stage::kFree);
 }
@@ -144,17 +144,20 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
   const double origin = session.experiment_origin();
   EXPECT_GT(origin, 1.0);  // the board's time at the experiment's first step
   bool saw_learn = false;
+  double steering_from = -1.0;  // the experiment's time when steering was first seen
   wait_for(
       [&] {
         saw_learn = saw_learn || session.stage() == Stage::kLearn;
+        if (steering_from < 0 && session.stage() == Stage::kSteer)
+          steering_from = session.plant_time() - origin;
         return session.plant_time() - origin > 1.2;
       },
       10.0);
   session.pause();
   EXPECT_TRUE(saw_learn);
   // Counted from the board's own start, the stages would have been over at the first step:
-  // straight to steering, nothing learnt.
-  EXPECT_GT(session.controller().counters().applied.load(), 0u);
+  // steering from 0. Polling only ever sees a switch late, never early.
+  EXPECT_GE(steering_from, 0.9 - 0.02);
   EXPECT_EQ(session.stage(), Stage::kSteer);
   EXPECT_FALSE(session.controller().learning());
 }
