@@ -69,9 +69,14 @@ TEST_F(RunCli, OptionsOverrideTheFileAndTheSameSeedGivesTheSameNetwork) {
 TEST_F(RunCli, AnInterruptedRunLeavesTheEarlierSetWholeAndMarksItsPartialTrace) {
   ASSERT_EQ(run("run --config " + kConfig + " --out " + path("set") + " --quiet").status, 0);
   const std::string report = slurp(dir_ / "set" / "report.json"), trace = slurp(dir_ / "set" / "trace.csv");
-  const std::string cmd = "timeout --preserve-status -s INT 0.5 " + std::string(ROBIAN_CLI) +
-                          " run --config " + kConfig + " --out " + path("set") +
-                          " --learn-seconds 200 --quiet 2>" + path("err");
+  // The signal goes once the run has begun its trace (its handlers set before): a fixed delay
+  // could come before them when the machine is loaded. 30 s at most, then the run is killed.
+  const std::string partial_path = path("set") + "/trace.csv.partial";
+  const std::string cmd = std::string(ROBIAN_CLI) + " run --config " + kConfig + " --out " + path("set") +
+                          " --learn-seconds 200 --quiet 2>" + path("err") + " & pid=$!; i=0; while [ ! -e " +
+                          partial_path +
+                          " ] && [ $i -lt 600 ]; do sleep 0.05; i=$((i + 1)); done; "
+                          "[ $i -lt 600 ] && kill -INT $pid || kill -KILL $pid; wait $pid";
   const int raw = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(raw));
   EXPECT_EQ(WEXITSTATUS(raw), 130) << slurp(dir_ / "err");

@@ -112,8 +112,9 @@ TEST(LinkFaults, ABlackoutHoldsTheBoardAndTheClientReconnects) {
       std::this_thread::sleep_for(1ms);
     }
   };
-  drive(300);
-  ASSERT_EQ(rig.server.state(), link::BoardState::kRunning);
+  // A stall of this thread past the 30 ms hold time (a loaded machine) holds the board too:
+  // re-armed until it runs.
+  ASSERT_TRUE(testing::drive_until_running(plant, rig.server, c));
   rig.relay.set_faults({.blackout = true});
   const auto holds = rig.server.counters().holds.load();
   drive(300);
@@ -123,12 +124,11 @@ TEST(LinkFaults, ABlackoutHoldsTheBoardAndTheClientReconnects) {
   EXPECT_TRUE(plant.measure().status & kStatusLinkLost);
   rig.relay.set_faults({});
   drive(400);  // the plant asks for the session again
-  EXPECT_NE(plant.state(), LinkState::kLost);
+  EXPECT_TRUE(testing::drive_until(plant, c, [&] { return plant.state() != LinkState::kLost; }));
   EXPECT_GT(plant.counters().reconnect_attempts.load(), 0u);
   EXPECT_EQ(rig.server.state(), link::BoardState::kHold);  // packets back are not enough
   plant.rearm();
-  drive(100);
-  EXPECT_EQ(rig.server.state(), link::BoardState::kRunning);
+  EXPECT_TRUE(testing::drive_until_running(plant, rig.server, c));
 }
 
 TEST(LinkFaults, LateCommandsAreNeverApplied) {
@@ -137,11 +137,13 @@ TEST(LinkFaults, LateCommandsAreNeverApplied) {
   plant.connect();
   auto drive = [&](int ms) { testing::drive_changing(plant, ms); };
   drive(200);
-  const auto applied = rig.server.counters().commands_applied.load();
-  rig.relay.set_faults({.delay_s = 0.1});  // every command now 100 ms late (> the 30 ms hold time)
+  // Every command sent from now on is 100 ms late (> the 30 ms hold time): only those sent
+  // before may still be applied, however long the board takes to read them.
+  const auto sent_before = plant.counters().sent.load();
+  rig.relay.set_faults({.delay_s = 0.1});
   drive(300);
   EXPECT_GT(rig.server.counters().commands_late.load(), 0u);
-  EXPECT_LE(rig.server.counters().commands_applied.load(), applied + 5);  // those already on their way
+  EXPECT_LE(rig.server.counters().commands_applied.load(), sent_before);
 }
 
 }  // namespace

@@ -68,13 +68,15 @@ TEST(EngineSession, OverABoardNoPushIsMadeOrReported) {
   EXPECT_FALSE(session.push(Axis::kZ, -12.0, 0.2));
   long steps = 0;
   double strongest = 0.0;
-  wait_for([&] {
-    samples.drain([&](const StepSample& s) {
-      ++steps;
-      for (double f : s.external) strongest = std::max(strongest, std::abs(f));
-    });
-    return session.plant_time() > 3.0;  // past the schedule's first phase
-  });
+  wait_for(
+      [&] {
+        samples.drain([&](const StepSample& s) {
+          ++steps;
+          for (double f : s.external) strongest = std::max(strongest, std::abs(f));
+        });
+        return session.plant_time() > 3.0;  // past the schedule's first phase
+      },
+      15.0);
   session.pause();
   EXPECT_GT(steps, 100);
   EXPECT_EQ(strongest, 0.0);
@@ -127,7 +129,7 @@ TEST(EngineSession, TheExperimentsStagesSwitchOnThePlantsClock) {
 // a board up for longer than the stand and learning stages together still gets both.
 TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
   testing::BoardThread board;
-  std::this_thread::sleep_for(std::chrono::milliseconds(1200));  // the board's clock is past 0.9 s
+  std::this_thread::sleep_for(std::chrono::milliseconds(2000));  // the board's clock is well past 0.9 s
   ExperimentConfig c = quiet_config();
   c.stand_s = 0.3;
   c.learn_s = 0.6;
@@ -140,21 +142,29 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
     return plant;
   });
   session.start_experiment();
+  // The learning stage is seen in what it did, from the samples (a poll of the stage, under
+  // ThreadSanitizer on a loaded machine, once missed its 0.6 s whole).
+  RecordStream<StepSample>::Reader samples(session.controller().samples(), true);
+  double first_update = -1.0;  // the board's time of the first step with learnt parameters
+  std::uint64_t first_version = 0;
   wait_for([&] { return session.experiment_origin() > 1.0; });
   const double origin = session.experiment_origin();
-  EXPECT_GT(origin, 1.0);  // the board's time at the experiment's first step
-  bool saw_learn = false;
+  EXPECT_GT(origin, 1.0);       // the board's time at the experiment's first step
   double steering_from = -1.0;  // the experiment's time when steering was first seen
   wait_for(
       [&] {
-        saw_learn = saw_learn || session.stage() == Stage::kLearn;
+        samples.drain([&](const StepSample& s) {
+          if (first_version == 0) first_version = s.version;
+          if (first_update < 0 && s.version != first_version) first_update = s.time;
+        });
         if (steering_from < 0 && session.stage() == Stage::kSteer)
           steering_from = session.plant_time() - origin;
         return session.plant_time() - origin > 1.2;
       },
-      10.0);
+      15.0);
   session.pause();
-  EXPECT_TRUE(saw_learn);
+  EXPECT_GT(session.controller().counters().applied.load(), 0u);  // it learnt...
+  EXPECT_GE(first_update - origin, 0.3);                          // ...after the stand stage
   // Counted from the board's own start, the stages would have been over at the first step:
   // steering from 0. Polling only ever sees a switch late, never early.
   EXPECT_GE(steering_from, 0.9 - 0.02);

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <thread>
 
 #include "plant/link/board_server.h"
@@ -42,6 +43,43 @@ inline void drive_changing(LinkPlant& plant, int ms) {
     plant.advance(c);
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
+}
+
+// Polls `done` every 5 ms for up to `seconds`; true if it came. For what a loaded machine may
+// reach late (a watchdog's state, a reconnection): met at once on a quiet one, so the deadline
+// is generous and costs nothing when the code is right.
+inline bool wait_until(const std::function<bool()>& done, double seconds = 3.0) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() >= until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+// Drives like drive() until `done`, for up to `ms`; true if it came.
+inline bool drive_until(LinkPlant& plant, const Command& c, const std::function<bool()>& done,
+                        int ms = 3000) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() >= until) return false;
+    plant.advance(c);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+// Drives until the board runs, re-arming after every hold on the way: on a loaded machine a
+// stall of the test's thread past the hold time holds the board, which the manual policy
+// keeps until a re-arm. True if the board runs after a stretch of driving.
+inline bool drive_until_running(LinkPlant& plant, const BoardServer& board, const Command& c, int ms = 3000) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+  while (std::chrono::steady_clock::now() < until) {
+    drive(plant, c, 100);
+    if (board.state() == link::BoardState::kRunning) return true;
+    plant.rearm();
+  }
+  return false;
 }
 
 }  // namespace robian::testing

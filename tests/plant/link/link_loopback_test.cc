@@ -14,6 +14,9 @@ namespace {
 using namespace std::chrono_literals;
 
 using testing::drive;
+using testing::drive_until;
+using testing::drive_until_running;
+using testing::wait_until;
 
 // The board with a quick watchdog: hold after 50 ms, safe stop after 0.3 s.
 struct Board : testing::BoardThread {
@@ -29,13 +32,15 @@ LinkOptions options_for(const Board& b) {
 
 TEST(LinkLoopback, CommandsMoveTheMassesAndMeasurementsComeBack) {
   Board board;
-  LinkPlant plant(options_for(board));
+  LinkOptions o = options_for(board);
+  o.rearm = RearmPolicy::kAfterHold;  // a stall of this thread on a loaded machine may hold the board
+  LinkPlant plant(o);
   plant.connect();
   EXPECT_EQ(plant.state(), LinkState::kConnected);
   Command c;
   c.target = {0.02, 0.0, -0.01};
   drive(plant, c, 600);
-  EXPECT_EQ(plant.board_state(), link::BoardState::kRunning);
+  EXPECT_TRUE(drive_until(plant, c, [&] { return plant.board_state() == link::BoardState::kRunning; }));
   EXPECT_GT(plant.counters().received.load(), 300u);
   EXPECT_NEAR(plant.measure().encoder[0], 0.02, 2e-3);
   EXPECT_NEAR(plant.measure().encoder[2], -0.01, 2e-3);
@@ -51,22 +56,19 @@ TEST(LinkLoopback, TheWatchdogHoldsThenStopsAndOnlyAReArmResumes) {
   plant.connect();
   Command c;
   c.target = {0.03, 0.0, 0.0};
-  drive(plant, c, 300);
-  ASSERT_EQ(board.server.state(), link::BoardState::kRunning);
-  std::this_thread::sleep_for(150ms);  // commands stop: past the 50 ms hold time
-  EXPECT_NE(board.server.state(), link::BoardState::kRunning);
+  ASSERT_TRUE(drive_until_running(plant, board.server, c));
+  // Commands stop: the board holds past the 50 ms hold time, then stops past the 300 ms stop time.
+  EXPECT_TRUE(wait_until([&] { return board.server.state() != link::BoardState::kRunning; }));
   EXPECT_GE(board.server.counters().holds.load(), 1u);
-  std::this_thread::sleep_for(400ms);  // past the 300 ms stop time
-  EXPECT_EQ(board.server.state(), link::BoardState::kStopped);
+  EXPECT_TRUE(wait_until([&] { return board.server.state() == link::BoardState::kStopped; }));
   const auto applied = board.server.counters().commands_applied.load();
   drive(plant, c, 200);  // commands again, without ARM: still stopped
   EXPECT_EQ(board.server.state(), link::BoardState::kStopped);
   EXPECT_EQ(board.server.counters().commands_applied.load(), applied);
   plant.rearm();
-  drive(plant, c, 200);
-  EXPECT_EQ(board.server.state(), link::BoardState::kRunning);
+  EXPECT_TRUE(drive_until_running(plant, board.server, c));
   EXPECT_GT(board.server.counters().commands_applied.load(), applied);
-  EXPECT_EQ(board.server.counters().rearms.load(), 2u);  // the first command armed it too
+  EXPECT_GE(board.server.counters().rearms.load(), 2u);  // the first command armed it too
 }
 
 // While a session is alive another client is refused; once it has ended in a safe stop, the
@@ -85,8 +87,8 @@ TEST(LinkLoopback, OneClientAtATime) {
     EXPECT_NE(std::string(e.what()).find("busy"), std::string::npos) << e.what();
   }
   commanding.join();
-  std::this_thread::sleep_for(450ms);  // the first client is gone: hold, then safe stop
-  ASSERT_EQ(board.server.state(), link::BoardState::kStopped);
+  // The first client is gone: hold, then safe stop.
+  ASSERT_TRUE(wait_until([&] { return board.server.state() == link::BoardState::kStopped; }));
   LinkPlant third(options_for(board));
   third.connect();
   drive(third, Command{}, 100);

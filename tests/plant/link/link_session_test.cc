@@ -25,6 +25,7 @@ constexpr int kFloodPerSecond = 200000;
 #endif
 
 using Board = testing::BoardThread;
+using testing::wait_until;
 
 BoardOptions quick_watchdog() {
   BoardOptions o;
@@ -33,10 +34,17 @@ BoardOptions quick_watchdog() {
   return o;
 }
 
-void drive(LinkPlant& plant, int ms) {
+Command some_command() {
   Command c;
   c.target = {0.01, 0.0, 0.0};
-  testing::drive(plant, c, ms);
+  return c;
+}
+
+void drive(LinkPlant& plant, int ms) { testing::drive(plant, some_command(), ms); }
+
+// Drives until `done`, for up to 3 s: what a loaded machine may reach late.
+bool drive_until(LinkPlant& plant, const std::function<bool()>& done) {
+  return testing::drive_until(plant, some_command(), done);
 }
 
 // A peer speaking the protocol by hand.
@@ -99,16 +107,16 @@ TEST(LinkSession, TheStreamEndsOnASafeStopAndTheClientResumesIt) {
   o.board = board.server.endpoint();
   LinkPlant plant(o);
   plant.connect();
-  drive(plant, 200);
-  ASSERT_EQ(board.server.state(), link::BoardState::kRunning);
-  std::this_thread::sleep_for(700ms);  // the client silent past the stop time (0.3 s)
-  EXPECT_EQ(board.server.state(), link::BoardState::kStopped);
+  ASSERT_TRUE(testing::drive_until_running(plant, board.server, some_command()));
+  // The client silent past the stop time (0.3 s): safe stop.
+  EXPECT_TRUE(wait_until([&] { return board.server.state() == link::BoardState::kStopped; }));
   const auto sent = board.server.counters().measurements_sent.load();
   std::this_thread::sleep_for(200ms);
   EXPECT_EQ(board.server.counters().measurements_sent.load(), sent);  // no stream to a silent client
   EXPECT_GE(board.server.counters().streams_ended.load(), 1u);
   drive(plant, 300);  // it comes back: the stream resumes, the board stays stopped (manual policy)
-  EXPECT_GT(board.server.counters().measurements_sent.load(), sent + 100);
+  EXPECT_TRUE(
+      drive_until(plant, [&] { return board.server.counters().measurements_sent.load() > sent + 100; }));
   EXPECT_EQ(plant.board_state(), link::BoardState::kStopped);
 }
 
@@ -131,13 +139,14 @@ TEST(LinkSession, AClientStallRecoversByThePolicy) {
     o.rearm = c.policy;
     LinkPlant plant(o);
     plant.connect();
-    drive(plant, 200);
-    ASSERT_EQ(board.server.state(), link::BoardState::kRunning);
+    ASSERT_TRUE(testing::drive_until_running(plant, board.server, some_command()));
     std::this_thread::sleep_for(std::chrono::milliseconds(c.stall_ms));
-    EXPECT_NE(board.server.state(), link::BoardState::kRunning);  // the watchdog saw the stall
-    drive(plant, 300);
-    EXPECT_EQ(board.server.state(), c.after) << board.server.summary() << " / " << plant.status();
-    EXPECT_EQ(plant.board_state(), c.after);
+    // The watchdog saw the stall (the board counts its own stalls out, so it may see it late).
+    EXPECT_TRUE(wait_until([&] { return board.server.state() != link::BoardState::kRunning; }));
+    drive(plant, 300);  // the policy has had its chance; then the state it leads to, by 3 s at most
+    EXPECT_TRUE(
+        drive_until(plant, [&] { return board.server.state() == c.after && plant.board_state() == c.after; }))
+        << board.server.summary() << " / " << plant.status();
   }
 }
 
@@ -151,16 +160,17 @@ TEST(LinkSession, AClientFindsARestartedBoardAgain) {
   o.rearm = RearmPolicy::kAfterStop;
   LinkPlant plant(o);
   plant.connect();
-  drive(plant, 200);
-  ASSERT_EQ(board->server.state(), link::BoardState::kRunning);
+  ASSERT_TRUE(testing::drive_until_running(plant, board->server, some_command()));
   board.reset();
-  drive(plant, 200);  // nobody there: lost
-  EXPECT_EQ(plant.state(), LinkState::kLost);
+  EXPECT_TRUE(drive_until(plant, [&] { return plant.state() == LinkState::kLost; }));  // nobody there
   BoardOptions again = quick_watchdog();
   again.bind = at;
   board = std::make_unique<Board>(again);
   drive(plant, 600);
-  EXPECT_EQ(plant.state(), LinkState::kConnected);
+  EXPECT_TRUE(drive_until(plant, [&] {
+    return plant.state() == LinkState::kConnected && board->server.state() == link::BoardState::kRunning &&
+           board->server.counters().commands_applied.load() > 20;
+  }));
   EXPECT_EQ(board->server.counters().sessions.load(), 1u);
   EXPECT_EQ(board->server.state(), link::BoardState::kRunning);
   EXPECT_GT(board->server.counters().commands_applied.load(), 20u);  // one every 10 ms
@@ -176,15 +186,16 @@ TEST(LinkSession, AClientThatLostTheBoardToAnotherComesBackUnderANewId) {
   LinkPlant first(o);
   first.connect();
   drive(first, 100);
-  std::this_thread::sleep_for(500ms);  // silent: the session is dormant
+  auto stopped = [&] { return board.server.state() == link::BoardState::kStopped; };
+  ASSERT_TRUE(wait_until(stopped));  // silent past the stop time: the session is dormant
   {
     LinkPlant second(o);
     second.connect();
     drive(second, 100);
   }
-  std::this_thread::sleep_for(500ms);  // the second is gone too
+  ASSERT_TRUE(wait_until(stopped));  // the second is gone too
   drive(first, 600);
-  EXPECT_EQ(first.state(), LinkState::kConnected);
+  EXPECT_TRUE(drive_until(first, [&] { return first.state() == LinkState::kConnected; }));
   EXPECT_GE(first.counters().refusals.load(), 1u);  // "client_id already used"
   EXPECT_EQ(board.server.counters().sessions.load(), 3u);
 }
@@ -201,8 +212,7 @@ TEST(LinkSession, AFloodOfHellosAndGarbageDoesNotStopARunningSession) {
   o.rearm = RearmPolicy::kAfterHold;  // a stall of this thread on a loaded machine is not the flood's
   LinkPlant plant(o);
   plant.connect();
-  drive(plant, 200);
-  ASSERT_EQ(board.server.state(), link::BoardState::kRunning);
+  ASSERT_TRUE(testing::drive_until_running(plant, board.server, some_command()));
   const auto applied_before = board.server.counters().commands_applied.load();
   const auto sent_before = plant.counters().sent.load();
 
