@@ -129,10 +129,10 @@ TEST(EngineSession, TheExperimentsStagesSwitchOnThePlantsClock) {
 // a board up for longer than the stand and learning stages together still gets both.
 TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
   testing::BoardThread board;
-  std::this_thread::sleep_for(std::chrono::milliseconds(2000));  // the board's clock is well past 0.9 s
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // the board's clock is past 1.8 s
   ExperimentConfig c = quiet_config();
   c.stand_s = 0.3;
-  c.learn_s = 0.6;
+  c.learn_s = 1.5;  // under ThreadSanitizer beside stress-ng, 0.6 s once saw no iteration end
   EngineSession session(c, [&] {
     LinkOptions o;
     o.board = board.server.endpoint();
@@ -143,7 +143,7 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
   });
   session.start_experiment();
   // The learning stage is seen in what it did, from the samples (a poll of the stage, under
-  // ThreadSanitizer on a loaded machine, once missed its 0.6 s whole).
+  // ThreadSanitizer on a loaded machine, once missed a 0.6 s stage whole).
   RecordStream<StepSample>::Reader samples(session.controller().samples(), true);
   double first_update = -1.0;  // the board's time of the first step with learnt parameters
   std::uint64_t first_version = 0;
@@ -159,7 +159,7 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
         });
         if (steering_from < 0 && session.stage() == Stage::kSteer)
           steering_from = session.plant_time() - origin;
-        return session.plant_time() - origin > 1.2;
+        return session.plant_time() - origin > 2.1;
       },
       15.0);
   session.pause();
@@ -167,7 +167,7 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
   EXPECT_GE(first_update - origin, 0.3);                          // ...after the stand stage
   // Counted from the board's own start, the stages would have been over at the first step:
   // steering from 0. Polling only ever sees a switch late, never early.
-  EXPECT_GE(steering_from, 0.9 - 0.02);
+  EXPECT_GE(steering_from, 1.8 - 0.02);
   EXPECT_EQ(session.stage(), Stage::kSteer);
   EXPECT_FALSE(session.controller().learning());
 }
