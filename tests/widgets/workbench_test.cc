@@ -298,7 +298,7 @@ class WorkbenchTest : public QObject {
   void theExperimentGoesThroughItsStages() {
     auto c = config();
     c.stand_s = 0.3;
-    c.learn_s = 0.6;
+    c.learn_s = 2.0;  // seen by polling the window, which a loaded machine may leave unpainted a while
     MainWindow w(c);
     w.setPromptOnClose(false);
     w.show();
