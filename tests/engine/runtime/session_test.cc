@@ -18,11 +18,7 @@ ExperimentConfig quiet_config() {
   return c;
 }
 
-void wait_for(const std::function<bool()>& done, double seconds = 5.0) {
-  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (!done() && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-}
+using testing::wait_until;
 
 TEST(EngineSession, PushesReachThePlantAndShowInTheTelemetry) {
   EngineSession session(quiet_config());
@@ -30,10 +26,10 @@ TEST(EngineSession, PushesReachThePlantAndShowInTheTelemetry) {
   RecordStream<StepSample>::Reader samples(session.controller().samples());
   session.start();
   EXPECT_TRUE(session.running());
-  wait_for([&] { return session.plant_time() > 0.2; });
+  wait_until([&] { return session.plant_time() > 0.2; });
   ASSERT_TRUE(session.push(Axis::kZ, -12.0, 0.2));
   double strongest = 0.0, external = 0.0;
-  wait_for([&] {
+  wait_until([&] {
     samples.drain([&](const StepSample& s) {
       external = std::min(external, s.external[2]);
       strongest = std::min(strongest, s.force[2]);
@@ -68,7 +64,7 @@ TEST(EngineSession, OverABoardNoPushIsMadeOrReported) {
   EXPECT_FALSE(session.push(Axis::kZ, -12.0, 0.2));
   long steps = 0;
   double strongest = 0.0;
-  wait_for(
+  wait_until(
       [&] {
         samples.drain([&](const StepSample& s) {
           ++steps;
@@ -98,7 +94,7 @@ TEST(EngineSession, TheExperimentsStagesSwitchOnThePlantsClock) {
   double first_update = -1.0, last_change = -1.0;
   std::uint64_t last_version = 0;
   bool saw_learn = false;
-  wait_for(
+  wait_until(
       [&] {
         samples.drain([&](const StepSample& s) {
           if (s.version != last_version) {
@@ -147,11 +143,11 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
   RecordStream<StepSample>::Reader samples(session.controller().samples(), true);
   double first_update = -1.0;  // the board's time of the first step with learnt parameters
   std::uint64_t first_version = 0;
-  wait_for([&] { return session.experiment_origin() > 1.0; });
+  wait_until([&] { return session.experiment_origin() > 1.8; });
   const double origin = session.experiment_origin();
-  EXPECT_GT(origin, 1.0);       // the board's time at the experiment's first step
+  EXPECT_GT(origin, 1.8);       // the board's time at the experiment's first step
   double steering_from = -1.0;  // the experiment's time when steering was first seen
-  wait_for(
+  wait_until(
       [&] {
         samples.drain([&](const StepSample& s) {
           if (first_version == 0) first_version = s.version;
@@ -175,7 +171,7 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
 TEST(EngineSession, PauseKeepsTheStateAndStopStartsOver) {
   EngineSession session(quiet_config());
   session.start();
-  wait_for([&] { return session.controller().counters().applied.load() >= 3; });
+  wait_until([&] { return session.controller().counters().applied.load() >= 3; });
   session.pause();
   const double paused_at = session.plant_time();
   const std::uint64_t version = session.controller().parameter_version();
@@ -186,7 +182,7 @@ TEST(EngineSession, PauseKeepsTheStateAndStopStartsOver) {
   s.window = 20;
   session.controller().set_learner_settings(s);
   session.start();
-  wait_for([&] {
+  wait_until([&] {
     return session.plant_time() > paused_at + 0.3 && session.controller().effective_window() == 20;
   });
   EXPECT_GT(session.plant_time(), paused_at);  // resumed, not restarted

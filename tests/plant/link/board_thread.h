@@ -48,7 +48,7 @@ inline void drive_changing(LinkPlant& plant, int ms) {
 // Polls `done` every 5 ms for up to `seconds`; true if it came. For what a loaded machine may
 // reach late (a watchdog's state, a reconnection): met at once on a quiet one, so the deadline
 // is generous and costs nothing when the code is right.
-inline bool wait_until(const std::function<bool()>& done, double seconds = 3.0) {
+inline bool wait_until(const std::function<bool()>& done, double seconds = 5.0) {
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   while (!done()) {
     if (std::chrono::steady_clock::now() >= until) return false;
