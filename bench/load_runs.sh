@@ -3,11 +3,14 @@
 # times beside `stress-ng --cpu 2` (two CPU hogs on this machine's two cores), the sanitizer tree
 # left out (it builds). Prints each run's result and time, and every test that failed, with the
 # count of runs it failed in.
-#   bench/load_runs.sh [RUNS] [BUILD_DIR]        (defaults 20, build)
+#   bench/load_runs.sh [RUNS] [BUILD_DIR] [MODE]   (defaults 20, build, both; MODE quiet, loaded
+#                                                   or both)
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 runs=${1:-20}
 build=${2:-$root/build}
+mode=${3:-both}
+case $mode in quiet | loaded | both) ;; *) echo "load_runs.sh: mode: $mode: must be quiet, loaded or both" >&2; exit 2 ;; esac
 logs=$(mktemp -d /tmp/robian-load.XXXXXX)
 command -v stress-ng > /dev/null || { echo "load_runs.sh: stress-ng is missing (apt-get install stress-ng)" >&2; exit 1; }
 
@@ -28,13 +31,17 @@ summary() {  # summary() LABEL PASSED
 }
 
 quiet=0
-for i in $(seq "$runs"); do one quiet "$i" && quiet=$((quiet + 1)); done
-stress-ng --cpu 2 --timeout 0 --quiet &
-hog=$!
-trap 'kill $hog 2>/dev/null' EXIT
+if [ "$mode" != loaded ]; then
+  for i in $(seq "$runs"); do one quiet "$i" && quiet=$((quiet + 1)); done
+fi
 loaded=0
-for i in $(seq "$runs"); do one loaded "$i" && loaded=$((loaded + 1)); done
-kill $hog
-summary quiet $quiet
-summary loaded $loaded
+if [ "$mode" != quiet ]; then
+  stress-ng --cpu 2 --timeout 0 --quiet &
+  hog=$!
+  trap 'kill $hog 2>/dev/null' EXIT
+  for i in $(seq "$runs"); do one loaded "$i" && loaded=$((loaded + 1)); done
+  kill $hog
+fi
+[ "$mode" != loaded ] && summary quiet $quiet
+[ "$mode" != quiet ] && summary loaded $loaded
 echo "logs: $logs"

@@ -70,7 +70,9 @@ TEST(EngineSession, OverABoardNoPushIsMadeOrReported) {
           ++steps;
           for (double f : s.external) strongest = std::max(strongest, std::abs(f));
         });
-        return session.plant_time() > 3.0;  // past the schedule's first phase
+        // Past the schedule's first phase, and enough steps seen (ThreadSanitizer beside stress-ng:
+        // 92 in the first 3 s once).
+        return session.plant_time() > 3.0 && steps > 100;
       },
       15.0);
   session.pause();
@@ -133,6 +135,10 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
     LinkOptions o;
     o.board = board.server.endpoint();
     o.rearm = RearmPolicy::kAfterHold;
+    // The board's thread starved past 30 ms (ThreadSanitizer beside stress-ng) would count as
+    // a lost link, and every loss restarts the learner's window: once, nothing was learnt in
+    // the 1.5 s stage. This test is about the stages' clock, not about losses.
+    o.lost_after_periods = 1000;
     auto plant = std::make_unique<LinkPlant>(o);
     plant->connect();
     return plant;
