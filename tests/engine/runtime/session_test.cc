@@ -127,10 +127,12 @@ TEST(EngineSession, TheExperimentsStagesSwitchOnThePlantsClock) {
 // a board up for longer than the stand and learning stages together still gets both.
 TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
   testing::BoardThread board;
-  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // the board's clock is past 1.8 s
+  std::this_thread::sleep_for(std::chrono::milliseconds(3500));  // the board's clock is past 3.3 s
   ExperimentConfig c = quiet_config();
   c.stand_s = 0.3;
-  c.learn_s = 1.5;  // under ThreadSanitizer beside stress-ng, 0.6 s once saw no iteration end
+  // Under ThreadSanitizer in the loaded suite (`ctest -j2` beside stress-ng), a 0.6 s stage and
+  // once in eight runs a 1.5 s one ended no learning iteration.
+  c.learn_s = 3.0;
   EngineSession session(c, [&] {
     LinkOptions o;
     o.board = board.server.endpoint();
@@ -149,9 +151,9 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
   RecordStream<StepSample>::Reader samples(session.controller().samples(), true);
   double first_update = -1.0;  // the board's time of the first step with learnt parameters
   std::uint64_t first_version = 0;
-  wait_until([&] { return session.experiment_origin() > 1.8; });
+  wait_until([&] { return session.experiment_origin() > 3.3; });
   const double origin = session.experiment_origin();
-  EXPECT_GT(origin, 1.8);       // the board's time at the experiment's first step
+  EXPECT_GT(origin, 3.3);       // the board's time at the experiment's first step
   double steering_from = -1.0;  // the experiment's time when steering was first seen
   wait_until(
       [&] {
@@ -161,15 +163,19 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
         });
         if (steering_from < 0 && session.stage() == Stage::kSteer)
           steering_from = session.plant_time() - origin;
-        return session.plant_time() - origin > 2.1;
+        return session.plant_time() - origin > 3.6;
       },
       15.0);
   session.pause();
-  EXPECT_GT(session.controller().counters().applied.load(), 0u);  // it learnt...
-  EXPECT_GE(first_update - origin, 0.3);                          // ...after the stand stage
+  // It learnt, after the stand stage.
+  const auto& k = session.controller().counters();
+  EXPECT_GT(k.applied.load(), 0u) << k.propagations.load() << " propagations, "
+                                  << k.learning_iterations.load() << " learning iterations, "
+                                  << k.link_lost_steps.load() << " steps of a lost link";
+  EXPECT_GE(first_update - origin, 0.3);
   // Counted from the board's own start, the stages would have been over at the first step:
   // steering from 0. Polling only ever sees a switch late, never early.
-  EXPECT_GE(steering_from, 1.8 - 0.02);
+  EXPECT_GE(steering_from, 3.3 - 0.02);
   EXPECT_EQ(session.stage(), Stage::kSteer);
   EXPECT_FALSE(session.controller().learning());
 }
