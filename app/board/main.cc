@@ -24,7 +24,11 @@ int main(int argc, char** argv) {
   std::string address = "127.0.0.1", key_file, plant_file, pushes_file;
   robian::BoardOptions options;
   app.set_version_flag("--version", robian::app::version_line("robian-board"));
-  app.add_option("--port", port, "UDP port to serve on")->required()->check(CLI::Range(1, 65535));
+  // Port 0 lets the kernel choose a free one, named in the "serving on" line: scripts and tests
+  // that start boards side by side then never draw the same port.
+  app.add_option("--port", port, "UDP port to serve on (0: any free port, printed when serving)")
+      ->required()
+      ->check(CLI::Range(0, 65535));
   app.add_option("--address", address, "address to bind (loopback by default)")->capture_default_str();
   app.add_option("--key", key_file,
                  "pre-shared key file (64 hexadecimal digits): authenticate every datagram");
@@ -41,7 +45,7 @@ int main(int argc, char** argv) {
     return robian::cli::exit_status(app, e);
   }
   try {
-    options.bind = robian::Endpoint::parse(address + ":" + std::to_string(port));
+    options.bind = robian::Endpoint::parse(address + ":" + std::to_string(port), 0);
     if (!key_file.empty()) options.key = robian::link::load_key(key_file);
     // The ranges a hello_ack may carry (docs/link-protocol.md): a client refuses any other.
     if (!(options.watchdog_hold_s >= 1e-4 && options.watchdog_hold_s <= 60))

@@ -23,7 +23,7 @@ sockaddr_in to_sockaddr(const Endpoint& e) {
 
 }  // namespace
 
-Endpoint Endpoint::parse(const std::string& text) {
+Endpoint Endpoint::parse(const std::string& text, int min_port) {
   const auto colon = text.rfind(':');
   if (colon == std::string::npos) throw std::invalid_argument(text + ": expected ADDRESS:PORT");
   in_addr addr{};
@@ -32,8 +32,9 @@ Endpoint Endpoint::parse(const std::string& text) {
   const std::string port = text.substr(colon + 1);
   char* end = nullptr;
   const long p = std::strtol(port.c_str(), &end, 10);
-  if (port.empty() || *end != '\0' || p < 1 || p > 65535)
-    throw std::invalid_argument(text + ": port \"" + port + "\" is not in 1-65535");
+  if (port.empty() || *end != '\0' || p < min_port || p > 65535)
+    throw std::invalid_argument(text + ": port \"" + port + "\" is not in " + std::to_string(min_port) +
+                                "-65535");
   return Endpoint{ntohl(addr.s_addr), static_cast<std::uint16_t>(p)};
 }
 

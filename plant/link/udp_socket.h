@@ -14,7 +14,8 @@ struct Endpoint {
   std::uint32_t address = 0x7F000001;  // host byte order; 127.0.0.1
   std::uint16_t port = 0;
   // "127.0.0.1:9000" (or "host:port" of a dotted IPv4); throws std::invalid_argument naming it.
-  static Endpoint parse(const std::string& text);
+  // A peer's port is 1 to 65535; an address to bind may take min_port 0, any free port.
+  static Endpoint parse(const std::string& text, int min_port = 1);
   std::string to_string() const;
   friend bool operator==(const Endpoint&, const Endpoint&) = default;
 };

@@ -12,7 +12,7 @@ class BoardCli : public testing::CliTest {};
 TEST_F(BoardCli, UsageErrorsExitTwoBadValuesAndFilesOne) {
   EXPECT_EQ(run("").status, 2);  // --port is required
   EXPECT_EQ(run("--port 9000 --bogus").status, 2);
-  for (const char* bad : {"--port 0", "--port x", "--port 9000 --hold fast"}) {
+  for (const char* bad : {"--port -1", "--port 65536", "--port x", "--port 9000 --hold fast"}) {
     const Result r = run(bad);
     EXPECT_EQ(r.status, 1) << bad << ": " << r.err;
   }

@@ -26,23 +26,31 @@ namespace {
 
 using namespace std::chrono_literals;
 
-// robian-board on a random port, its output in a file; stopped by SIGINT when done.
+// robian-board on a port the kernel chooses (--port 0), which its first line names; its output
+// in a file; stopped by SIGINT when done.
 class BoardProcess {
  public:
   BoardProcess() {
-    std::random_device rd;
-    port_ = static_cast<int>(20000 + rd() % 12000);  // below the ephemeral ports (32768 and up)
-    log_ = ::testing::TempDir() + "board-stall-" + std::to_string(port_) + ".log";
+    log_ = ::testing::TempDir() + "board-stall-" + std::to_string(getpid()) + "-" +
+           std::to_string(next_log_++) + ".log";
     std::fflush(stdout);  // or the child's freopen writes the parent's pending output again
     pid_ = fork();
     if (pid_ == 0) {
       std::freopen(log_.c_str(), "w", stdout);
-      execl(ROBIAN_BOARD, ROBIAN_BOARD, "--port", std::to_string(port_).c_str(), "--hold", "0.05", "--stop",
-            "0.5", static_cast<char*>(nullptr));
+      execl(ROBIAN_BOARD, ROBIAN_BOARD, "--port", "0", "--hold", "0.05", "--stop", "0.5",
+            static_cast<char*>(nullptr));
       _exit(127);
     }
-    for (int i = 0; i < 100 && output().find("serving") == std::string::npos; ++i)
-      std::this_thread::sleep_for(20ms);
+    const std::string serving = "serving on 127.0.0.1:";
+    for (int i = 0; i < 250 && port_ == 0; ++i) {
+      const std::string text = output();
+      const auto at = text.find(serving);
+      if (at != std::string::npos && text.find(',', at) != std::string::npos)
+        port_ = std::stoi(text.substr(at + serving.size()));
+      else
+        std::this_thread::sleep_for(20ms);
+    }
+    if (port_ == 0) ADD_FAILURE() << "robian-board did not say where it serves: " << output();
   }
   ~BoardProcess() {
     if (pid_ > 0) finish();
@@ -78,6 +86,7 @@ class BoardProcess {
   }
 
  private:
+  static inline int next_log_ = 0;
   int port_ = 0;
   pid_t pid_ = -1;
   std::string log_;

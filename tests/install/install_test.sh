@@ -44,13 +44,14 @@ for f in report.json network.json trace.csv; do [ -s "runs/paper/$f" ] || fail "
 grep -q '"steering"' runs/paper/report.json || fail "report.json has no steering block"
 
 # The board's default torso comes from the resources beside it.
-port=$(( 20000 + RANDOM % 12000 ))  # below the kernel's ephemeral ports (32768 and up)
-env -u ROBIAN_RESOURCES "$P/bin/robian-board" --port "$port" > board.log 2>&1 &
+# Port 0: the kernel chooses a free one, which the board names.
+env -u ROBIAN_RESOURCES "$P/bin/robian-board" --port 0 > board.log 2>&1 &
 board=$!
 for _ in $(seq 50); do grep -q serving board.log && break; sleep 0.1; done
 kill -INT "$board"
 wait "$board" || fail "robian-board did not stop cleanly: $(cat board.log)"
-grep -q "serving on 127.0.0.1:$port" board.log || fail "robian-board did not serve: $(cat board.log)"
+grep -Eq "serving on 127\.0\.0\.1:[1-9][0-9]*," board.log || fail "robian-board did not serve: $(cat board.log)"
+port=9000  # the next runs stop at their files, before they bind
 
 # ROBIAN_RESOURCES overrides the rule, and a wrong one is named.
 if ROBIAN_RESOURCES="$tmp/none" "$P/bin/robian-board" --port "$port" 2> err.log; then

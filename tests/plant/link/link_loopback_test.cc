@@ -126,6 +126,10 @@ TEST(Endpoint, ParsesAndNamesBadAddresses) {
   EXPECT_THROW(Endpoint::parse("127.0.0.1:0"), std::invalid_argument);
   EXPECT_THROW(Endpoint::parse("127.0.0.1:70000"), std::invalid_argument);
   EXPECT_THROW(Endpoint::parse("127.0.0.1:12ab"), std::invalid_argument);
+  // An address to bind may ask for any free port; still nothing below 0 or past 65535.
+  EXPECT_EQ(Endpoint::parse("127.0.0.1:0", 0).port, 0);
+  EXPECT_THROW(Endpoint::parse("127.0.0.1:-1", 0), std::invalid_argument);
+  EXPECT_THROW(Endpoint::parse("127.0.0.1:65536", 0), std::invalid_argument);
 }
 
 }  // namespace
