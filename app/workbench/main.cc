@@ -40,8 +40,39 @@ int main(int argc, char** argv) {
       "index", "0");
   QCommandLineOption references("references", "compute the references (none, reflex, oracle) at once");
   parser.addOptions({config, start, screenshot, after, pushAt, tab, references});
-  parser.process(app);
+  // The exit statuses of docs/cli.md, as the other tools give them: 2 for a usage problem (an
+  // unknown option, a missing value, options that go together), before anything else; 1 for a
+  // bad value or file. QCommandLineParser::process would exit 1 on an unknown option, so it only
+  // gets the arguments once they parse, to print the help or the version.
+  if (!parser.parse(QApplication::arguments())) {
+    std::fprintf(stderr, "robian-workbench: %s\n", qPrintable(parser.errorText()));
+    return 2;
+  }
+  parser.process(app);  // --help, --help-all, --version: print and exit 0
+  for (const QCommandLineOption* needs_screenshot : {&after, &pushAt})
+    if (parser.isSet(*needs_screenshot) && !parser.isSet(screenshot)) {
+      std::fprintf(stderr, "robian-workbench: --%s goes with --screenshot\n",
+                   qPrintable(needs_screenshot->names().front()));
+      return 2;
+    }
 
+  auto seconds_of = [&](const QCommandLineOption& option, double& out) {
+    bool ok = false;
+    out = parser.value(option).toDouble(&ok);
+    if (ok && std::isfinite(out) && out >= 0 && out <= 86400) return true;
+    std::fprintf(stderr, "robian-workbench: --%s %s: expected seconds in [0, 86400]\n",
+                 qPrintable(option.names().front()), qPrintable(parser.value(option)));
+    return false;
+  };
+  double seconds = 0.0, push_at = 0.0;
+  if (!seconds_of(after, seconds)) return 1;
+  if (parser.isSet(pushAt) && !seconds_of(pushAt, push_at)) return 1;
+  bool tab_ok = false;
+  const int tab_index = parser.value(tab).toInt(&tab_ok);
+  if (!tab_ok || tab_index < 0 || tab_index > 4) {
+    std::fprintf(stderr, "robian-workbench: --tab %s: expected 0 to 4\n", qPrintable(parser.value(tab)));
+    return 1;
+  }
   robian::ExperimentConfig experiment;
   try {
     const std::string file = parser.isSet(config) ? parser.value(config).toStdString()
@@ -50,28 +81,6 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "robian-workbench: %s\n", e.what());
     return 1;
-  }
-  // Options checked like the CLI's, before anything shows: a number in its range or exit 2.
-  auto seconds_of = [&](const QCommandLineOption& option, const char* name, double& out) {
-    bool ok = false;
-    out = parser.value(option).toDouble(&ok);
-    if (ok && std::isfinite(out) && out >= 0 && out <= 86400) return true;
-    std::fprintf(stderr, "robian-workbench: --%s %s: expected seconds in [0, 86400]\n", name,
-                 qPrintable(parser.value(option)));
-    return false;
-  };
-  double seconds = 0.0, push_at = 0.0;
-  if (parser.isSet(screenshot) && !seconds_of(after, "after", seconds)) return 2;
-  if (parser.isSet(pushAt) && !seconds_of(pushAt, "push-at", push_at)) return 2;
-  if (parser.isSet(pushAt) && !parser.isSet(screenshot)) {
-    std::fprintf(stderr, "robian-workbench: --push-at goes with --screenshot\n");
-    return 2;
-  }
-  bool tab_ok = false;
-  const int tab_index = parser.value(tab).toInt(&tab_ok);
-  if (!tab_ok || tab_index < 0 || tab_index > 4) {
-    std::fprintf(stderr, "robian-workbench: --tab %s: expected 0 to 4\n", qPrintable(parser.value(tab)));
-    return 2;
   }
   robian::MainWindow window(experiment);
   window.show();

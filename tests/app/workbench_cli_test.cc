@@ -1,5 +1,6 @@
-// robian-workbench's command line, run as a user would (Qt's offscreen platform): bad options
-// are refused with exit 2 before any window, a screenshot that cannot be written exits 1.
+// robian-workbench's command line, run as a user would (Qt's offscreen platform), with the exit
+// statuses of docs/cli.md: a usage problem exits 2 and a bad value 1, both naming the option,
+// before any window; a screenshot that cannot be written exits 1.
 #include <gtest/gtest.h>
 
 #include "tests/app/cli_harness.h"
@@ -9,13 +10,27 @@ namespace {
 
 class WorkbenchCli : public testing::CliTest {};
 
-TEST_F(WorkbenchCli, BadOptionsAreRefusedWithExitTwo) {
-  for (const char* bad :
-       {"--screenshot s.png --after inf", "--screenshot s.png --after 3000000",
-        "--screenshot s.png --after nan", "--screenshot s.png --after -1",
-        "--screenshot s.png --after 1 --push-at nan", "--push-at 1", "--tab 9", "--tab x"}) {
+TEST_F(WorkbenchCli, UsageProblemsExitTwo) {
+  for (const char* bad : {"--bogus", "--screenshot", "--tab", "--push-at 1", "--after 1",
+                          "--after inf --config /dev/zero"}) {  // usage first, before values and files
     const Result r = run(bad);
     EXPECT_EQ(r.status, 2) << bad << ": " << r.err;
+    EXPECT_NE(r.err.find("robian-workbench: "), std::string::npos) << bad << ": " << r.err;
+  }
+  EXPECT_NE(run("--bogus").err.find("bogus"), std::string::npos);
+  EXPECT_NE(run("--after 1").err.find("--after goes with --screenshot"), std::string::npos);
+  const Result help = run("--help");
+  EXPECT_EQ(help.status, 0);
+  EXPECT_NE(help.out.find("--screenshot"), std::string::npos) << help.out;
+  EXPECT_EQ(run("--version").status, 0);
+}
+
+TEST_F(WorkbenchCli, BadValuesExitOneNamingTheOption) {
+  for (const char* bad : {"--screenshot s.png --after inf", "--screenshot s.png --after 3000000",
+                          "--screenshot s.png --after nan", "--screenshot s.png --after -1",
+                          "--screenshot s.png --after 1 --push-at nan", "--tab 9", "--tab x"}) {
+    const Result r = run(bad);
+    EXPECT_EQ(r.status, 1) << bad << ": " << r.err;
     EXPECT_NE(r.err.find("robian-workbench: --"), std::string::npos) << bad << ": " << r.err;
   }
 }
