@@ -1,5 +1,6 @@
 // robian: the headless ROBIAN Workbench tool (see README.md and docs/cli.md).
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -10,6 +11,9 @@
 #include "app/support/install_paths.h"
 
 int main(int argc, char** argv) {
+  // A file size limit (ulimit -f) makes a write fail with EFBIG, an error naming the file like a
+  // full disk's, instead of SIGXFSZ's core dump.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"robian: headless CTRNN / TDBPTT engine of the ROBIAN Workbench"};
   app.set_version_flag("--version", robian::app::version_line("robian"));
   app.require_subcommand(1);

@@ -130,8 +130,17 @@ int run_run(const RunOptions& o) {
   options.stop = &g_interrupted;
   std::signal(SIGINT, on_interrupt);
   std::signal(SIGTERM, on_interrupt);
+  // The line is added whole or not at all: false when it could not be (the disk that cut the
+  // trace is still full), and the trace then ends at its last whole row.
   auto mark_partial = [&](const std::string& why) {
-    std::ofstream(partial, std::ios::app) << "# " << why << "\n";
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(partial, ec);
+    std::ofstream f(partial, std::ios::app);
+    f << "# " << why << "\n";
+    f.close();
+    if (!f.fail()) return true;
+    if (!ec) std::filesystem::resize_file(partial, size, ec);
+    return false;
   };
   ExperimentReport report;
   try {
@@ -149,7 +158,9 @@ int run_run(const RunOptions& o) {
     return 130;
   } catch (const std::exception& e) {
     bar.done();
-    if (std::filesystem::exists(partial)) mark_partial(cat("failed: ", e.what()));
+    if (std::filesystem::exists(partial) && !mark_partial(cat("failed: ", e.what())))
+      std::cerr << "robian run: " << partial.string()
+                << " holds the trace so far, to its last whole row, without the line saying why it ends\n";
     throw;
   }
   std::signal(SIGINT, SIG_DFL);

@@ -343,6 +343,7 @@ void MainWindow::drainTelemetry() {
       [&](const TaskEvent& e) { timing_->append(e); });
   if (changes.stage) followStage(*changes.stage);
   if (changes.settings) markSettingsChange(QString("W_T %1, eta %2").arg(changes.window).arg(changes.eta));
+  if (model_.recording_failed()) stopRecording();  // at once, saying why, not at the user's stop
   scopes_->refresh();
   timing_->refresh();
   const double now = wall_seconds();

@@ -62,6 +62,8 @@ class WorkbenchModel {
   // Closes the recording; returns what was wrong with it ("" when it is whole).
   std::string stop_recording();
   bool recording() const { return record_ != nullptr; }
+  // A recording a row of which could not be written (a full disk): nothing more goes to it.
+  bool recording_failed() const { return record_ && !record_->error().empty(); }
 
   // The controller's network to a file (docs/network-format.md), and a file's network into the
   // running controller, checked whole first (its values, and its shape against the

@@ -77,16 +77,20 @@ struct ControllerRun {
       p_events.drain([&](const TaskEvent& e) { result.timing.add(e); });
       l_events.drain([&](const TaskEvent& e) { result.timing.add(e); });
     };
+    // A trace that can no longer be written (a full disk) ends the run at the next observation,
+    // not after the rest of the experiment.
+    auto trace_failed = [&] { return trace && !trace->error().empty(); };
     plan.observer = [&](double at) {
       drain();
       if (progress && *progress) (*progress)(name, std::min(1.0, at / seconds));
-      return !(stop && stop->load());
+      return !(stop && stop->load()) && !trace_failed();
     };
     plan.observe_every_s = realtime ? 0.05 : 0.1;
     const RunResult r = realtime ? run_realtime(plant, controller, config.schedule, plan, streams)
                                  : run_lockstep(plant, controller, config.schedule, plan, streams);
     drain();
     if (stop && stop->load()) throw ExperimentInterrupted();
+    if (trace_failed()) trace->finish();  // throws its error, the file cut to its last whole row
     if (curve) stats.close_window(plant.measure().time - t_begin);
     result.lost_telemetry += samples.lost() + p_events.lost() + l_events.lost();
     for (const auto& w : r.warnings)

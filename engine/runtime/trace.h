@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
 
 #include "engine/telemetry/telemetry.h"
 
@@ -23,16 +24,23 @@ class TraceWriter {
   explicit TraceWriter(const std::filesystem::path& path);
 
   // One row; `offset` is added to the sample's time (a stage that starts its clock at 0), and
-  // `stage` is the stage's number (engine/runtime/stages.h: 0 stand, 1 learn, 2 steer).
+  // `stage` is the stage's number (engine/runtime/stages.h: 0 stand, 1 learn, 2 steer). After a
+  // write error (a full disk) it writes nothing more, and error() says what went wrong.
   void write(const StepSample& s, double offset, int stage);
   void flush();
-  // Closes the file, and throws std::runtime_error naming it when any row could not be written
-  // (a full disk). Nothing is written after it.
+  // "" while every row went through; else the file and the system's reason ("No space left on
+  // device"), known from the first row that could not be written.
+  const std::string& error() const { return error_; }
+  // Closes the file, and throws std::runtime_error with error() when any row could not be
+  // written; the file then ends at its last whole row, never in the middle of one.
   void finish();
 
  private:
+  void note_failure();
+
   std::filesystem::path path_;
   std::ofstream out_;
+  std::string error_;
 };
 
 }  // namespace robian

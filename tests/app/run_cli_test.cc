@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "engine/network_file.h"
 #include "tests/app/cli_harness.h"
@@ -89,6 +90,43 @@ TEST_F(RunCli, AnInterruptedRunLeavesTheEarlierSetWholeAndMarksItsPartialTrace) 
   // The next complete run replaces the set and leaves no partial trace.
   ASSERT_EQ(run("run --config " + kConfig + " --out " + path("set") + " --quiet").status, 0);
   EXPECT_FALSE(std::filesystem::exists(dir_ / "set" / "trace.csv.partial"));
+}
+
+// A trace that can no longer be written (a full disk; here a file size limit, which fails the
+// same writes with "File too large") stops the run at once with an error naming the file and the
+// reason. The earlier set stays whole, and the partial trace ends at a whole row (or its whole
+// "# failed" line), never in the middle of one.
+TEST_F(RunCli, ATraceThatCannotBeWrittenStopsTheRunAndKeepsWholeRows) {
+  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("set") + " --quiet").status, 0);
+  const std::string report = slurp(dir_ / "set" / "report.json"), trace = slurp(dir_ / "set" / "trace.csv");
+  ASSERT_GT(trace.size(), 40000u);
+  const std::string cmd = "ulimit -f 40; " + std::string(ROBIAN_CLI) + " run --config " + kConfig +
+                          " --out " + path("set") + " --quiet 2>" + path("err");  // 40 blocks: 20 KiB
+  const int raw = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(raw)) << "killed by a signal: " << raw;
+  EXPECT_EQ(WEXITSTATUS(raw), 1);
+  const std::string err = slurp(dir_ / "err");
+  EXPECT_NE(err.find("trace.csv.partial: the trace could not be written completely (File too large)"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(slurp(dir_ / "set" / "report.json"), report);
+  EXPECT_EQ(slurp(dir_ / "set" / "trace.csv"), trace);
+  const std::string partial = slurp(dir_ / "set" / "trace.csv.partial");
+  ASSERT_FALSE(partial.empty());
+  EXPECT_LE(partial.size(), 20480u);
+  EXPECT_EQ(partial.back(), '\n');
+  const auto commas = [](const std::string& line) { return std::count(line.begin(), line.end(), ','); };
+  std::istringstream lines(partial);
+  std::string header, line;
+  std::getline(lines, header);
+  EXPECT_EQ(header, trace.substr(0, trace.find('\n')));
+  int rows = 0;
+  while (std::getline(lines, line))
+    if (line.rfind("# failed: ", 0) != 0) {
+      EXPECT_EQ(commas(line), commas(header)) << "a cut row: " << line;
+      ++rows;
+    }
+  EXPECT_GT(rows, 10);
 }
 
 // Output that cannot be written is an error, not a silent exit 0.

@@ -11,6 +11,7 @@
 #include <QLineEdit>
 #include <QSettings>
 #include <QSpinBox>
+#include <QStatusBar>
 #include <QTemporaryDir>
 #include <QtTest/QtTest>
 #include <thread>
@@ -241,6 +242,15 @@ class WorkbenchTest : public QObject {
     QCOMPARE(lines[1].split(',').size(), lines[0].split(',').size());
     QVERIFY(w.startRecording(dir.filePath("no/such/dir/rec.csv")).contains("rec.csv"));
     QVERIFY(!w.recording());
+    // A recording the disk refuses (/dev/full: "No space left on device") stops at its first
+    // refused row, and the status bar says why.
+    QCOMPARE(w.startRecording("/dev/full"), QString());
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(!w.recording(), 10000);
+    w.pause();
+    QVERIFY2(w.statusBar()->currentMessage().contains("/dev/full: the trace could not be written completely "
+                                                      "(No space left on device)"),
+             qPrintable(w.statusBar()->currentMessage()));
     QVERIFY(w.forceScope()->savePng(dir.filePath("forces.png")));
     QVERIFY(QImage(dir.filePath("forces.png")).width() > 100);
     QVERIFY(w.forceScope()->visibleRangeCsv().startsWith("time,F_X,F_Y,F_Z\n"));
