@@ -9,7 +9,7 @@ robian_library(robian_base
 # trajectories, the paper's loops. C++20 and Eigen; no Qt, no plant.
 robian_library(robian_engine
   ctrnn.cc ctrnn.h history.cc history.h loop_model.h network_file.cc network_file.h paper_loops.cc
-  paper_loops.h tdbptt.cc tdbptt.h trajectory.cc trajectory.h
+  paper_loops.h replay.cc replay.h tdbptt.cc tdbptt.h trajectory.cc trajectory.h
   PUBLIC robian_base Eigen3::Eigen)
 
 # Telemetry: the lock-free rings and triple buffer, the samples and task events observers read,

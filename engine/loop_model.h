@@ -10,7 +10,10 @@
 // (the stored state's error slot carries them: History::errors in this mode):
 //   d c_k(t + 1 + l) / d y_j(t) = signal_response(k, j * lags + l).
 // The window's cost is a quadratic on both,
-//   E = sum_t dt [ sum_k (r_k / 2) c_k(t)^2 + sum_i (q_i / 2) u_i(t)^2 ].
+//   E = sum_t dt [ sum_k (r_k / 2) c_k(t)^2 + sum_i (q_i / 2) u_i(t)^2
+//                  + sum_i (kappa / 2) max(0, |u_i(t)| - a_i)^2 ],
+// the last term a penalty for an input beyond its limit a_i (an encoder near its stop: what the
+// linear model cannot know of the stroke; none when input_limit is empty).
 // Only the derivatives come from the model: the forward pass, and so every u, f(x) and y in
 // the backward pass, is the measured trajectory (Abbeel, Quigley and Ng, 2006).
 #pragma once
@@ -30,6 +33,19 @@ struct LoopModel {
   Eigen::MatrixXd signal_response;  // outputs x (outputs * lags)
   Eigen::VectorXd input_cost;       // q_i >= 0, one per input
   Eigen::VectorXd signal_cost;      // r_k >= 0, one per signal
+  Eigen::VectorXd input_limit;      // a_i > 0 per input (+inf: none), or empty: no limit term
+  double limit_cost = 0.0;          // kappa >= 0
+
+  bool has_limits() const { return input_limit.size() > 0 && limit_cost > 0.0; }
+  // The limit term's value (without dt) and derivative for input i at value u.
+  double limit_penalty(int i, double u) const {
+    const double over = std::abs(u) - input_limit[i];
+    return over > 0.0 ? 0.5 * limit_cost * over * over : 0.0;
+  }
+  double limit_slope(int i, double u) const {
+    const double over = std::abs(u) - input_limit[i];
+    return over > 0.0 ? std::copysign(limit_cost * over, u) : 0.0;
+  }
 
   // Throws std::invalid_argument naming what does not fit the topology or is not finite.
   void validate(const Topology& t) const {
@@ -55,6 +71,15 @@ struct LoopModel {
     };
     check(input_cost, "input_cost");
     check(signal_cost, "signal_cost");
+    if (input_limit.size() != 0 && input_limit.size() != t.inputs)
+      throw std::invalid_argument(cat("loop model: ", input_limit.size(), " input limits for ", t.inputs,
+                                      " inputs (none or one each)"));
+    for (Eigen::Index i = 0; i < input_limit.size(); ++i)
+      if (!(input_limit[i] > 0))
+        throw std::invalid_argument(
+            cat("loop model: input_limit[", i, "] = ", input_limit[i], ": must be > 0"));
+    if (!(limit_cost >= 0) || !std::isfinite(limit_cost))
+      throw std::invalid_argument(cat("loop model: limit_cost ", limit_cost, ": must be >= 0"));
   }
 };
 

@@ -199,6 +199,8 @@ LearnOutcome TdbpttLearner::backpropagate_costs() {
       lambda_.col(i).head(k).noalias() =
           kept_[step_slot_[i]].weights().topRightCorner(k, d) * delta_.col(i).head(d);
       lambda_.col(i).head(k).array() += dt * loop_.input_cost.array() * y_prev_.col(i).head(k).array();
+      if (loop_.has_limits())
+        for (int j = 0; j < k; ++j) lambda_(j, i) += dt * loop_.limit_slope(j, y_prev_(j, i));
     }
     if (i == 0) break;
 
@@ -271,6 +273,8 @@ void TdbpttLearner::compute_gradient() {
     for (int j = 0; j < d; ++j) grad_tau[j] -= s[j] * s[j] * z[j] * (f[j] - y_prev[j]);
     if (closed_loop_) {  // the model's cost on the measured signals and inputs
       for (int j = 0; j < k; ++j) loss += 0.5 * loop_.input_cost[j] * y_prev_(j, i) * y_prev_(j, i);
+      if (loop_.has_limits())
+        for (int j = 0; j < k; ++j) loss += loop_.limit_penalty(j, y_prev_(j, i));
       for (int j = 0; j < m; ++j) loss += 0.5 * loop_.signal_cost[j] * e[j] * e[j];
       continue;
     }

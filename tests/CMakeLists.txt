@@ -30,6 +30,7 @@ robian_test(engine_tests
   engine/ctrnn_test.cc
   engine/learning_test.cc
   engine/network_file_test.cc
+  engine/replay_test.cc
   engine/tdbptt_test.cc
   engine/trajectory_test.cc)
 

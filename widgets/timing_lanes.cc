@@ -11,13 +11,14 @@ struct Lane {
   const char* label;
 };
 // The paper's order: P, then the learning task's stages with their waits.
-constexpr std::array<Lane, 7> kLanes{{{Task::kPropagation, "P"},
+constexpr std::array<Lane, 8> kLanes{{{Task::kPropagation, "P"},
                                       {Task::kWaitPhotograph, "A'"},
                                       {Task::kPhotograph, "A"},
                                       {Task::kBackprop, "B"},
                                       {Task::kGradient, "C"},
                                       {Task::kWaitUpdate, "D'"},
-                                      {Task::kUpdate, "D"}}};
+                                      {Task::kUpdate, "D"},
+                                      {Task::kReplay, "R"}}};
 
 int lane_of(Task t) {
   for (int i = 0; i < static_cast<int>(kLanes.size()); ++i)

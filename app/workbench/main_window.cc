@@ -389,6 +389,16 @@ void MainWindow::updateStatus() {
                 .arg(counters.guard_reverts.load())
                 .arg(counters.guard_holds.load())
                 .arg(counters.guard_last_ratio.load(), 0, 'f', 2);
+  if (model_.session().controller().config().replay)
+    text +=
+        QString("   replay: %1 accepted, %2 rejected, held-out cost %3, episodes %4 / %5 / %6 (+%7 quiet)")
+            .arg(counters.replay_accepted.load())
+            .arg(counters.replay_rejected.load())
+            .arg(counters.replay_holdout_cost.load(), 0, 'g', 3)
+            .arg(counters.replay_stored[0].load())
+            .arg(counters.replay_stored[1].load())
+            .arg(counters.replay_stored[2].load())
+            .arg(counters.replay_stored[3].load());
   for (const auto& w : model_.session().warnings()) text += "   warning: " + QString::fromStdString(w);
   status_->setText(text);
   timing_->showSummary(model_.timing());

@@ -116,6 +116,17 @@ LoopModel closed_loop_model(const ControllerConfig& c) {
   return m;
 }
 
+LoopModel replay_model(const ControllerConfig& c) {
+  LoopModel m = closed_loop_model(c);
+  if (c.replay && c.replay->limit_cost > 0) {
+    const int k = c.spec.topology.inputs;
+    m.input_limit = Eigen::VectorXd::Constant(k, std::numeric_limits<double>::infinity());
+    m.input_limit.tail(3).setConstant(c.replay->limit_fraction);  // the encoders, / stroke
+    m.limit_cost = c.replay->limit_cost;
+  }
+  return m;
+}
+
 std::string_view to_string(ErrorMode mode) {
   switch (mode) {
     case ErrorMode::kPaper:
@@ -180,6 +191,13 @@ void ControllerConfig::validate() const {
     throw std::invalid_argument(cat("position_cost: ", position_cost, ": must be >= 0"));
   if (!(loop_model.step_s > 0))
     throw std::invalid_argument(cat("loop model: step_s ", loop_model.step_s, ": must be > 0"));
+  if (replay) {
+    replay->validate();
+    if (error_mode != ErrorMode::kClosedLoop || force_input != ForceInput::kPushEstimate)
+      throw std::invalid_argument(
+          "learning.replay: needs error.mode closed_loop and network.force_input push_estimate (replay "
+          "imagines the loop through the closed-loop mode's model, with the push estimate as the pushes)");
+  }
   if (sensor_steps_per_propagation < 1)
     throw std::invalid_argument(
         cat("sensor_steps_per_propagation: ", sensor_steps_per_propagation, ": must be >= 1"));
@@ -219,6 +237,11 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       config_.guard_window_s > 0
           ? std::max(1, static_cast<int>(std::lround(config_.guard_window_s / config_.spec.dt)))
           : 0;
+  if (config_.replay && config_.error_mode == ErrorMode::kClosedLoop) {
+    replay_ = std::make_unique<ReplayLearner>(config_.spec, replay_model(config_), *config_.replay,
+                                              config_.learner, initial);
+    replay_out_ = initial;
+  }
   read_buffer_.assign(states_.words(), 0);
   record_values_.assign(static_cast<std::size_t>(n_ + d_ + o_), 0.0);
 
@@ -378,6 +401,7 @@ void BalanceController::take_stored_states() {
       const std::uint64_t w = states_.written(), keep = states_.capacity() / 2;
       next_state_ = std::max(next_state_ + 1, w > keep ? w - keep : 0);
       history_.clear();
+      if (replay_) replay_->store().restart();
       counters_.history_gaps.fetch_add(1, std::memory_order_relaxed);
       continue;
     }
@@ -385,6 +409,7 @@ void BalanceController::take_stored_states() {
     const std::uint64_t step = r[0];
     if (history_.size() > 0 && step != last_seq_ + 1) {
       history_.clear();
+      if (replay_) replay_->store().restart();
       counters_.history_gaps.fetch_add(1, std::memory_order_relaxed);
     }
     last_seq_ = step;
@@ -396,6 +421,7 @@ void BalanceController::take_stored_states() {
     const Eigen::Map<const Eigen::VectorXd> f(values + n_, d_);
     const Eigen::Map<const Eigen::VectorXd> e(values + n_ + d_, o_);
     history_.push(y_prev, f, e, r[1]);
+    if (replay_) replay_->store().observe({y_prev[0], y_prev[1], y_prev[2]});  // the push estimate
     std::array<double, 6> costs;
     std::memcpy(costs.data(), r + 2 + n_ + d_ + o_, sizeof(double) * costs.size());
     if (guard_window_steps_ > 0) guard(costs);

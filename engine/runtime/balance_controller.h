@@ -25,10 +25,12 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 
 #include "engine/ctrnn.h"
 #include "engine/history.h"
 #include "engine/loop_model.h"
+#include "engine/replay.h"
 #include "engine/tdbptt.h"
 #include "engine/telemetry/lockfree.h"
 #include "engine/telemetry/telemetry.h"
@@ -99,6 +101,10 @@ struct ControllerConfig {
   // over the first ones, then exponential; Polyak averaging), for freezing: the last set carries
   // the noise of its last few windows, the average much less of it. 0: no average.
   double average_updates = 0.0;
+  // Learning in imagination (engine/replay.h, docs/experiment.md "Replay"): stored pushes
+  // replayed through the loop model with the current network, in the learning task. Needs the
+  // closed-loop mode and the push estimate as the force inputs.
+  std::optional<ReplaySettings> replay;
   int sensor_steps_per_propagation = 10;
 
   // Throws std::invalid_argument naming the field.
@@ -115,6 +121,9 @@ std::array<double, 6> loop_sensitivity(const ControllerConfig& config);
 // loop (plant/linear_loop.h) on loop_model, in the network's units (forces / force_scale_N,
 // positions / stroke), until it has died out (at most 2 s); the cost weighs the three forces.
 LoopModel closed_loop_model(const ControllerConfig& config);
+// Replay's model: closed_loop_model's, with the stroke penalty of config.replay on the encoder
+// inputs (beyond limit_fraction of the stroke).
+LoopModel replay_model(const ControllerConfig& config);
 
 // The counters a supervisor shows; each written by one task, read by anyone.
 struct ControllerCounters {
@@ -130,6 +139,15 @@ struct ControllerCounters {
   std::atomic<std::uint64_t> guard_windows{0}, guard_reverts{0}, guard_new_best{0};
   std::atomic<std::uint64_t> guard_holds{0}, guard_held_steps{0};  // holds at neutral, P steps held
   std::atomic<double> guard_last_ratio{std::numeric_limits<double>::quiet_NaN()};
+  // Replay: steps accepted and rejected by the held-out test, replay stopped by the real-time
+  // deadline, episodes rolled out, episodes stored per class (X, Y, Z, quiet); the held-out
+  // imagined cost of the set kept, the last minibatch's cost and the replay step now.
+  std::atomic<std::uint64_t> replay_accepted{0}, replay_rejected{0}, replay_deadline_stops{0};
+  std::atomic<std::uint64_t> replay_rollouts{0};
+  std::array<std::atomic<std::uint64_t>, 4> replay_stored{};
+  std::atomic<double> replay_holdout_cost{std::numeric_limits<double>::quiet_NaN()};
+  std::atomic<double> replay_batch_cost{std::numeric_limits<double>::quiet_NaN()};
+  std::atomic<double> replay_eta{0.0};
 };
 
 class BalanceController {
@@ -147,9 +165,14 @@ class BalanceController {
   // ---- Learning (the learning thread): stages A to D, timed through `clock` ----
   struct StageTimes {
     double a = 0, b = 0, c = 0, d = 0;  // end of each stage, clock seconds
+    double r = 0;                       // end of replay (= d without replay)
   };
+  // With replay, `deadline` (clock seconds) stops it in real time: no replay step starts unless
+  // the longest one so far would end before it. Lockstep passes +inf: always the configured
+  // steps, so that runs stay bit-identical.
   template <typename Clock>
-  LearnOutcome learn(Clock&& clock, StageTimes* times = nullptr);
+  LearnOutcome learn(Clock&& clock, StageTimes* times = nullptr,
+                     double deadline = std::numeric_limits<double>::infinity());
 
   // ---- Commands (any thread but those two) ----
   // Validated here, then picked up at the start of the next learning iteration; throws
@@ -255,10 +278,48 @@ class BalanceController {
   std::atomic<bool> guard_hold_{false};  // learner -> P: send neutral targets
   Parameters average_;                   // the running average of the learner's sets
   std::uint64_t averaged_ = 0;
+  // Replay (config_.replay): its learner and store, the set a step makes, its longest step.
+  template <typename Clock>
+  int replay(Clock& clock, double deadline);  // returns the steps accepted
+  std::unique_ptr<ReplayLearner> replay_;
+  Parameters replay_out_;
+  double replay_longest_s_ = 0.0;
 };
 
 template <typename Clock>
-LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times) {
+int BalanceController::replay(Clock& clock, double deadline) {
+  int accepted = 0;
+  const bool timed = deadline < std::numeric_limits<double>::infinity();
+  for (int s = 0; s < replay_->settings().steps_per_period; ++s) {
+    const double start = timed ? clock() : 0.0;
+    if (timed && start + replay_longest_s_ > deadline) {
+      counters_.replay_deadline_stops.fetch_add(1, std::memory_order_relaxed);
+      break;
+    }
+    const std::uint64_t before = replay_->episodes_replayed();
+    const ReplayOutcome outcome = replay_->step(learner_.parameters(), replay_out_);
+    if (timed) replay_longest_s_ = std::max(replay_longest_s_, clock() - start);
+    counters_.replay_rollouts.fetch_add(replay_->episodes_replayed() - before, std::memory_order_relaxed);
+    if (outcome == ReplayOutcome::kIdle) break;
+    if (outcome == ReplayOutcome::kAccepted) {
+      learner_.reset_parameters(replay_out_);  // a step's set: finite, T_j >= dt
+      publish_learner_parameters();
+      counters_.replay_accepted.fetch_add(1, std::memory_order_relaxed);
+      ++accepted;
+    } else {
+      counters_.replay_rejected.fetch_add(1, std::memory_order_relaxed);
+    }
+    counters_.replay_holdout_cost.store(replay_->last_holdout_cost(), std::memory_order_relaxed);
+    counters_.replay_batch_cost.store(replay_->last_batch_cost(), std::memory_order_relaxed);
+  }
+  counters_.replay_eta.store(replay_->eta(), std::memory_order_relaxed);
+  for (int c = 0; c < 4; ++c)
+    counters_.replay_stored[c].store(replay_->store().stored(c), std::memory_order_relaxed);
+  return accepted;
+}
+
+template <typename Clock>
+LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times, double deadline) {
   if (settings_mailbox_.update()) {
     learner_.set_settings(settings_mailbox_.front());
     effective_window_.store(learner_.settings().window, std::memory_order_relaxed);
@@ -279,7 +340,8 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times) {
   // A: the temporal photograph.
   take_stored_states();
   if (apply_guard()) publish_learner_parameters();
-  const bool enough = learning() && learner_.photograph(history_);
+  const bool online = !replay_ || replay_->settings().online_step;
+  const bool enough = online && learning() && learner_.photograph(history_);
   t.a = clock();
   if (enough) {
     outcome = learner_.backpropagate_costs();  // B
@@ -295,6 +357,13 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times) {
     t.d = clock();
   } else {
     t.b = t.c = t.d = t.a;
+  }
+  if (replay_ && learning()) {
+    // Replay instead of the on-line step: the iteration applied a set if a replay step was accepted.
+    if (replay(clock, deadline) > 0 && !online) outcome = LearnOutcome::kApplied;
+    t.r = clock();
+  } else {
+    t.r = t.d;
   }
   counters_.learning_iterations.fetch_add(1, std::memory_order_relaxed);
   switch (outcome) {

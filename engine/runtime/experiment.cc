@@ -190,6 +190,14 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     result.guard_holds = k.guard_holds;
     result.guard_held_steps = k.guard_held_steps;
     result.non_finite = k.non_finite_outputs;
+    result.replay = settings.replay.has_value();
+    result.replay_accepted = k.replay_accepted;
+    result.replay_rejected = k.replay_rejected;
+    result.replay_deadline_stops = k.replay_deadline_stops;
+    result.replay_rollouts = k.replay_rollouts;
+    for (int i = 0; i < 4; ++i) result.replay_stored[i] = k.replay_stored[i];
+    result.replay_holdout_cost = k.replay_holdout_cost;
+    result.replay_eta = k.replay_eta;
     out.simulated_s += stand.simulated_s + learn.simulated_s;
     out.wall_s += stand.wall_s + learn.wall_s;
   }

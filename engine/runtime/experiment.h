@@ -119,6 +119,12 @@ struct ModeResult {
   std::uint64_t iterations = 0, applied = 0, rejected = 0, missing = 0, history_gaps = 0, non_finite = 0;
   std::uint64_t guard_windows = 0, guard_reverts = 0, guard_new_best = 0;  // the fallback guard
   std::uint64_t guard_holds = 0, guard_held_steps = 0;
+  // Replay (learning.replay): steps accepted and rejected, deadline stops, rollouts, episodes
+  // stored per class (X, Y, Z, quiet), the last held-out cost and the replay step at the end.
+  bool replay = false;
+  std::uint64_t replay_accepted = 0, replay_rejected = 0, replay_deadline_stops = 0, replay_rollouts = 0;
+  std::array<std::uint64_t, 4> replay_stored{};
+  double replay_holdout_cost = 0.0, replay_eta = 0.0;
   TimingSummary timing;
   std::uint64_t lost_telemetry = 0;
   std::vector<std::string> warnings;

@@ -14,6 +14,7 @@ namespace robian {
 ControllerConfig controller_config(const ExperimentConfig& c, ErrorMode mode) {
   ControllerConfig k = c.controller;
   k.error_mode = mode;
+  if (mode != ErrorMode::kClosedLoop) k.replay.reset();  // replay imagines through the closed-loop model
   k.spec.dt = c.schedule.propagation_period_s();
   k.sensor_steps_per_propagation = c.schedule.sensor_per_propagation;
   k.weight_N = c.torso.total_mass() * c.torso.gravity;
@@ -148,7 +149,7 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   const auto& learning_json = r.object(root, "", "learning");
   r.only_keys(learning_json, "learning",
               {"eta", "window", "max_window", "clip_norm", "tau_min_s", "tau_max_s", "learn", "step_rule",
-               "position_cost", "eta_decay_s", "beta1", "beta2", "guard", "average_s"});
+               "position_cost", "eta_decay_s", "beta1", "beta2", "guard", "average_s", "replay"});
   LearnerSettings& s = c.controller.learner;
   s.eta = r.number(learning_json, "learning", "eta", 0.0, 1e3, true);
   c.controller.max_window = static_cast<int>(r.integer(learning_json, "learning", "max_window", 1, 10000));
@@ -203,6 +204,64 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   if (c.compare_mode == c.controller.error_mode) c.compare_mode.reset();
   c.controller.error_gain = r.vector3(error, "error", "gain", -1e6, 1e6);
   c.controller.force_scale_N = r.number(error, "error", "force_scale_N", 0.0, 1e6, true);
+  if (learning_json.contains("replay")) {
+    // Learning in imagination (engine/replay.h): times in seconds, the onset in newtons.
+    const auto& replay = r.object(learning_json, "learning", "replay");
+    const std::string where = "learning.replay";
+    r.only_keys(replay, where, {"comment",       "enabled",        "onset_N",
+                                "warmup_s",      "episode_s",      "release_s",
+                                "quiet_every_s", "capacity",       "holdout_capacity",
+                                "holdout_every", "batch",          "steps_per_period",
+                                "eta",           "eta_min",        "shrink",
+                                "grow",          "limit_fraction", "limit_cost",
+                                "online_step",   "mirror",         "deadline_fraction"});
+    if (!replay.contains("enabled") || r.boolean(replay, where, "enabled")) {
+      ReplaySettings p;
+      auto steps = [&](const char* key, int fallback, int least) {
+        const double seconds = r.number_or(replay, where, key, fallback * propagation, 0.0, 1e5);
+        const long n = std::lround(seconds / propagation);
+        if (n < least ||
+            std::abs(static_cast<double>(n) * propagation - seconds) > 1e-9 * std::max(1.0, seconds))
+          r.fail(cat(where, ".", key), cat(seconds, " s: must be a whole number of propagation periods (",
+                                           propagation, " s), at least ", least));
+        return static_cast<int>(n);
+      };
+      p.onset_threshold = r.number_or(replay, where, "onset_N",
+                                      p.onset_threshold * c.controller.force_scale_N, 0.0, 1e6, true) /
+                          c.controller.force_scale_N;
+      p.episode_steps = steps("episode_s", p.episode_steps, 2);
+      p.warmup_steps = steps("warmup_s", p.warmup_steps, 0);
+      if (p.warmup_steps >= p.episode_steps)
+        r.fail(cat(where, ".warmup_s"), "must be shorter than episode_s");
+      p.release_steps = steps("release_s", p.release_steps, 1);
+      p.quiet_every = steps("quiet_every_s", p.quiet_every, 1);
+      auto count = [&](const char* key, int fallback, int lo, int hi) {
+        return replay.contains(key) ? static_cast<int>(r.integer(replay, where, key, lo, hi)) : fallback;
+      };
+      p.capacity = count("capacity", p.capacity, 1, 1000);
+      p.holdout_capacity = count("holdout_capacity", p.holdout_capacity, 1, 1000);
+      p.holdout_every = count("holdout_every", p.holdout_every, 2, 1000);
+      p.batch = count("batch", p.batch, 1, 1000);
+      p.steps_per_period = count("steps_per_period", p.steps_per_period, 1, 1000);
+      p.eta = r.number_or(replay, where, "eta", p.eta, 0.0, 1e3, true);
+      p.eta_min = r.number_or(replay, where, "eta_min", std::min(p.eta_min, p.eta), 0.0, p.eta, true);
+      p.shrink = r.number_or(replay, where, "shrink", p.shrink, 0.0, 1.0, true);
+      if (!(p.shrink < 1.0)) r.fail(cat(where, ".shrink"), cat(p.shrink, ": must be below 1"));
+      p.grow = r.number_or(replay, where, "grow", p.grow, 1.0, 10.0);
+      p.limit_fraction = r.number_or(replay, where, "limit_fraction", p.limit_fraction, 0.0, 10.0, true);
+      p.limit_cost = r.number_or(replay, where, "limit_cost", p.limit_cost, 0.0, 1e9);
+      p.online_step =
+          replay.contains("online_step") ? r.boolean(replay, where, "online_step") : p.online_step;
+      p.mirror = replay.contains("mirror") ? r.boolean(replay, where, "mirror") : p.mirror;
+      p.deadline_fraction =
+          r.number_or(replay, where, "deadline_fraction", p.deadline_fraction, 0.0, 1.0, true);
+      if (c.controller.error_mode != ErrorMode::kClosedLoop ||
+          c.controller.force_input != ForceInput::kPushEstimate)
+        r.fail(where, "needs error.mode \"closed_loop\" and network.force_input \"push_estimate\"");
+      r.checked(where, [&] { p.validate(); });
+      c.controller.replay = p;
+    }
+  }
   c.controller = controller_config(c, c.controller.error_mode);
   c.reflex.period_s = propagation;
   if (root.contains("reflex")) {  // optional: the reflex reference's class

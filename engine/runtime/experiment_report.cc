@@ -1,6 +1,7 @@
 // The experiment's report (docs/experiment.md, "The report"): report.json's fields from the
 // figures run_experiment gathered.
 #include <array>
+#include <cmath>
 #include <string>
 
 #include "engine/runtime/experiment.h"
@@ -51,6 +52,21 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
                      {"new_best", m.guard_new_best},
                      {"holds", m.guard_holds},
                      {"held_steps", m.guard_held_steps}}}};
+  if (m.replay) {
+    const double held = m.replay_holdout_cost;
+    j["learning"]["replay"] = {
+        {"accepted", m.replay_accepted},
+        {"rejected", m.replay_rejected},
+        {"deadline_stops", m.replay_deadline_stops},
+        {"rollouts", m.replay_rollouts},
+        {"episodes_stored",
+         {{"x", m.replay_stored[0]},
+          {"y", m.replay_stored[1]},
+          {"z", m.replay_stored[2]},
+          {"quiet", m.replay_stored[3]}}},
+        {"holdout_cost", std::isfinite(held) ? nlohmann::json(held) : nlohmann::json()},
+        {"final_eta", m.replay_eta}};
+  }
   nlohmann::json curve = {{"t_s", m.curve_t}};
   curve["rms_force_N"] = {{"x", m.curve_rms[0]}, {"y", m.curve_rms[1]}, {"z", m.curve_rms[2]}};
   j["learning_curve"] = curve;

@@ -77,6 +77,7 @@ void emit_learning(EngineStreams& streams, std::uint64_t index, double release, 
   event(Task::kGradient, t.b, t.c);
   event(Task::kWaitUpdate, t.c, t.c);  // D never waits for P here: the triple buffer
   event(Task::kUpdate, t.c, t.d);
+  event(Task::kReplay, t.d, std::max(t.d, t.r));
 }
 
 double wall_clock() { return monotonic_s(); }
@@ -264,7 +265,11 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
       if (stop.load(std::memory_order_acquire)) break;
       const double start = monotonic_s();
       BalanceController::StageTimes t;
-      controller.learn(&monotonic_s, &t);
+      // Replay ends by its share of the period, so that the next release finds the task idle.
+      const double replay_deadline = controller.config().replay
+                                         ? release + controller.config().replay->deadline_fraction * learning
+                                         : std::numeric_limits<double>::infinity();
+      controller.learn(&monotonic_s, &t, replay_deadline);
       emit_learning(streams, i, release, start, t, release + learning, learning);
     }
     restore_float_mode(float_mode);

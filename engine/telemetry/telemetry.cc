@@ -25,6 +25,8 @@ std::string_view to_string(Task task) {
       return "wait_photograph";
     case Task::kWaitUpdate:
       return "wait_update";
+    case Task::kReplay:
+      return "replay";
     case Task::kCount:
       break;
   }

@@ -33,6 +33,7 @@ enum class Task : std::uint32_t {
   kUpdate,           // D: parameter modification
   kWaitPhotograph,   // A': from the learning release to A's start
   kWaitUpdate,       // D': from C's end to D's start (zero here: D never waits on P)
+  kReplay,           // R: learning in imagination after D (engine/replay.h; zero without replay)
   kCount
 };
 std::string_view to_string(Task task);  // "propagation", "photograph", ...
