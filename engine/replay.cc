@@ -60,7 +60,7 @@ EpisodeStore::EpisodeStore(const ReplaySettings& s, int lags)
       quiet_every_(s.quiet_every),
       capacity_(s.capacity),
       holdout_capacity_(s.holdout_capacity),
-      holdout_every_(s.holdout_every),
+      holdout_every_(s.acceptance ? s.holdout_every : 0),
       threshold_(s.onset_threshold) {
   s.validate();
   if (lags < 1) throw std::invalid_argument(cat("replay: the loop model's lags ", lags, ": must be >= 1"));
@@ -123,7 +123,8 @@ void EpisodeStore::observe(const std::array<double, 3>& d) {
 }
 
 void EpisodeStore::keep(int cls, std::int64_t start) {
-  const bool holdout = stored_[cls] % holdout_every_ == static_cast<std::uint64_t>(holdout_every_ - 1);
+  const bool holdout = holdout_every_ > 0 && stored_[cls] % static_cast<std::uint64_t>(holdout_every_) ==
+                                                 static_cast<std::uint64_t>(holdout_every_ - 1);
   const int p = part(cls, holdout);
   const int ring = static_cast<int>(recent_.cols());
   const Eigen::Index base = static_cast<Eigen::Index>(first_[p] + next_[p]) * length_;
@@ -222,7 +223,7 @@ double ReplayLearner::rollout(const Parameters& p, const Eigen::Ref<const Eigen:
 
     if (t < credited) {
       propagate(spec_, p, inputs_, state_);  // eq. 6-8
-      for (int j = 0; j < m; ++j) past_(j, t % lags) = state_.y[first_out + j];
+      for (int j = 0; j < m; ++j) past_(j, t % lags) = silent_ ? 0.0 : state_.y[first_out + j];
       if (record) history_.push(state_.y_prev, state_.f, signals_, version);
     } else {
       // After the credited steps the outputs no longer reach the model; the network's state
@@ -271,6 +272,13 @@ double ReplayLearner::episode_gradient(const Parameters& p, const Eigen::Ref<con
   return gradient_engine_.loss();
 }
 
+double ReplayLearner::holdout_none_cost() {
+  silent_ = true;
+  const double cost = holdout_cost(kept_);
+  silent_ = false;
+  return cost;
+}
+
 double ReplayLearner::holdout_cost(const Parameters& p) {
   double cost = 0.0;
   for (int c = 0; c < settings_.classes(); ++c)
@@ -287,10 +295,11 @@ ReplayOutcome ReplayLearner::step(const Parameters& p, Parameters& out) {
     training += store_.count(c, false);
     held += store_.count(c, true);
   }
-  if (training == 0 || held == 0) return ReplayOutcome::kIdle;
+  if (training == 0 || (settings_.acceptance && held == 0)) return ReplayOutcome::kIdle;
   // The acceptance test compares with the held-out cost of the set we start from, on the
   // held-out episodes as they are now.
-  if (!holdout_valid_ || holdout_version_ != store_.holdout_version() || !(p.flat() == kept_.flat())) {
+  if (settings_.acceptance && !holdout_valid_ || holdout_version_ != store_.holdout_version() ||
+      !(p.flat() == kept_.flat())) {
     holdout_cost_ = holdout_cost(p);
     holdout_version_ = store_.holdout_version();
     kept_.flat() = p.flat();
@@ -333,11 +342,13 @@ ReplayOutcome ReplayLearner::step(const Parameters& p, Parameters& out) {
       candidate_.tau().tail(d).cwiseMax(std::max(spec_.dt, ls.tau_min)).cwiseMin(ls.tau_max);
   if (!candidate_.flat().allFinite()) return reject();
 
-  const double held_cost = holdout_cost(candidate_);
-  if (!(held_cost <= holdout_cost_)) return reject();
+  if (settings_.acceptance) {
+    const double held_cost = holdout_cost(candidate_);
+    if (!(held_cost <= holdout_cost_)) return reject();
+    holdout_cost_ = held_cost;
+  }
   out.flat() = candidate_.flat();
   kept_.flat() = candidate_.flat();
-  holdout_cost_ = held_cost;
   eta_ = std::min(eta_ * settings_.grow, settings_.eta);
   ++accepted_;
   return ReplayOutcome::kAccepted;

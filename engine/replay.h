@@ -28,6 +28,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "engine/ctrnn.h"
@@ -69,6 +70,13 @@ struct ReplaySettings {
   // an offset that the next push the other way pays for (measured: the minibatch's gradient at
   // -0.96 cosine with the held-out one on seed 2's first steps, every step rejected).
   bool mirror = true;
+  // The acceptance test: a step is taken only if the held-out episodes' imagined cost does not
+  // rise. Off: every finite step is taken and nothing is held out. Measured on seeds 1-4 of
+  // improved-replay.json (docs/experiment.md, "Replay"): with 1-8 held-out episodes per class
+  // the test rejected 60-95 % of the steps, because single pushes of different lengths ask for
+  // opposite changes, and the learner stalled (X 0.41, Z 0.04 of the reflex in the median,
+  // against 0.74 and 0.68 with it off).
+  bool acceptance = false;
   // Keep the on-line TDBPTT step as well (false: replay instead of it).
   bool online_step = false;
   // Real time: replay stops before this fraction of the learning period has passed.
@@ -147,6 +155,8 @@ class ReplayLearner {
   // The same, with the imagined inputs of every step (inputs x length; resized, so it may allocate).
   double imagine(const Parameters& p, const Eigen::Ref<const Eigen::MatrixXd>& episode,
                  Eigen::MatrixXd& inputs);
+  // The cost of every held-out episode with no control (the outputs held at zero).
+  double holdout_none_cost();
   // The imagined cost of every held-out episode under p.
   double holdout_cost(const Parameters& p);
 
@@ -154,7 +164,10 @@ class ReplayLearner {
   ReplayOutcome step(const Parameters& p, Parameters& out);
 
   double eta() const { return eta_; }
-  double last_holdout_cost() const { return holdout_cost_; }  // of the set the last step kept
+  // Of the set the last step kept (NaN without the acceptance test).
+  double last_holdout_cost() const {
+    return settings_.acceptance ? holdout_cost_ : std::numeric_limits<double>::quiet_NaN();
+  }
   double last_batch_cost() const { return batch_cost_; }
   std::uint64_t accepted() const { return accepted_; }
   std::uint64_t rejected() const { return rejected_; }
@@ -189,6 +202,7 @@ class ReplayLearner {
   double eta_;
   double holdout_cost_ = 0.0, batch_cost_ = 0.0;
   bool holdout_valid_ = false;
+  bool silent_ = false;  // holdout_none_cost: the outputs do not reach the model
   std::uint64_t holdout_version_ = 0;
   std::array<int, 4> cursor_{};
   int next_class_ = 0;

@@ -208,13 +208,12 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
     // Learning in imagination (engine/replay.h): times in seconds, the onset in newtons.
     const auto& replay = r.object(learning_json, "learning", "replay");
     const std::string where = "learning.replay";
-    r.only_keys(replay, where, {"comment",       "enabled",        "onset_N",
-                                "warmup_s",      "episode_s",      "release_s",
-                                "quiet_every_s", "capacity",       "holdout_capacity",
-                                "holdout_every", "batch",          "steps_per_period",
-                                "eta",           "eta_min",        "shrink",
-                                "grow",          "limit_fraction", "limit_cost",
-                                "online_step",   "mirror",         "deadline_fraction"});
+    r.only_keys(replay, where,
+                {"comment",    "enabled",          "onset_N",    "warmup_s",         "episode_s",
+                 "release_s",  "quiet_every_s",    "capacity",   "holdout_capacity", "holdout_every",
+                 "batch",      "steps_per_period", "eta",        "eta_min",          "shrink",
+                 "grow",       "limit_fraction",   "limit_cost", "online_step",      "mirror",
+                 "acceptance", "deadline_fraction"});
     if (!replay.contains("enabled") || r.boolean(replay, where, "enabled")) {
       ReplaySettings p;
       auto steps = [&](const char* key, int fallback, int least) {
@@ -253,6 +252,7 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
       p.online_step =
           replay.contains("online_step") ? r.boolean(replay, where, "online_step") : p.online_step;
       p.mirror = replay.contains("mirror") ? r.boolean(replay, where, "mirror") : p.mirror;
+      p.acceptance = replay.contains("acceptance") ? r.boolean(replay, where, "acceptance") : p.acceptance;
       p.deadline_fraction =
           r.number_or(replay, where, "deadline_fraction", p.deadline_fraction, 0.0, 1.0, true);
       if (c.controller.error_mode != ErrorMode::kClosedLoop ||

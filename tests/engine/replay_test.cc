@@ -46,6 +46,7 @@ ReplaySettings small_settings() {
   s.holdout_every = 3;
   s.batch = 3;
   s.onset_threshold = 0.3;
+  s.acceptance = true;
   return s;
 }
 

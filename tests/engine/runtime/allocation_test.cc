@@ -11,13 +11,50 @@
 namespace robian {
 namespace {
 
+struct Case {
+  const char* name;
+  ErrorMode mode;
+  bool guard_and_average = false;
+  int replay = 0;  // 0: none, 1: replay with the acceptance test, 2: without, beside the on-line step
+};
+
 TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
-  for (ErrorMode mode : {ErrorMode::kPaper, ErrorMode::kSensitivity}) {
+  for (const Case& mode_case :
+       {Case{"paper", ErrorMode::kPaper}, Case{"sensitivity", ErrorMode::kSensitivity},
+        Case{"closed loop, guard, average", ErrorMode::kClosedLoop, true},
+        Case{"replay, acceptance", ErrorMode::kClosedLoop, true, 1},
+        Case{"replay and on-line step", ErrorMode::kClosedLoop, false, 2}}) {
+    const ErrorMode mode = mode_case.mode;
     TorsoConfig torso;
     OdeTorso plant(torso);
     ControllerConfig k;
     k.error_mode = mode;
     k.weight_N = torso.total_mass() * torso.gravity;
+    k.loop_model = torso;
+    if (mode == ErrorMode::kClosedLoop) {
+      k.force_input = ForceInput::kPushEstimate;
+      k.learner.step_rule = StepRule::kNormalized;
+      k.position_cost = 0.03;
+    }
+    if (mode_case.guard_and_average) {
+      k.guard_window_s = 1.0;
+      k.guard_revert_above = 1e6;  // judged, never reverting
+      k.average_updates = 20;
+    }
+    if (mode_case.replay) {
+      ReplaySettings r;
+      r.onset_threshold = 0.05;
+      r.episode_steps = 40;
+      r.warmup_steps = 5;
+      r.quiet_every = 50;
+      r.capacity = 4;
+      r.holdout_capacity = 2;
+      r.holdout_every = 2;
+      r.acceptance = mode_case.replay == 1;
+      r.online_step = mode_case.replay == 2;
+      r.steps_per_period = 2;
+      k.replay = r;
+    }
     BalanceController controller(k, initial_parameters(k.spec, InitRanges{}, 2));
     RecordStream<StepSample>::Reader samples(controller.samples());
     auto clock = [] { return 0.0; };
@@ -26,7 +63,8 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
       controller.measure(m);
       if (i % 10 == 0) {
         Command c = controller.propagate(m.time, {5.0, 0.0, -3.0});
-        plant.set_external_force({ExternalForce::Body::kTrunk, {5.0 * std::sin(m.time), 0.0, 0.0}});
+        plant.set_external_force(
+            {ExternalForce::Body::kTrunk, {5.0 * std::sin(3 * m.time), 0.0, 4.0 * std::cos(2 * m.time)}});
         plant.advance(c);
         if (i % 100 == 0) (void)controller.learn(clock);
         samples.drain([](const StepSample&) {});
@@ -40,8 +78,16 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
     ASSERT_GT(robian::testing::heap_allocations.load(), probe);
     const long before = robian::testing::heap_allocations.load();
     for (long i = 3000; i < 8000; ++i) tick(i);
-    EXPECT_EQ(robian::testing::heap_allocations.load() - before, 0) << to_string(mode);
-    EXPECT_GT(controller.counters().applied.load(), 40u);
+    EXPECT_EQ(robian::testing::heap_allocations.load() - before, 0) << mode_case.name;
+    EXPECT_GT(controller.counters().applied.load(), 40u) << mode_case.name;
+    if (mode_case.replay) {
+      EXPECT_GT(controller.counters().replay_accepted.load(), 10u) << mode_case.name;
+      std::uint64_t stored = 0;
+      for (const auto& c : controller.counters().replay_stored) stored += c.load();
+      EXPECT_GT(stored, 2u) << mode_case.name << ": episodes stored, all classes";
+    }
+    if (mode_case.guard_and_average)
+      EXPECT_GT(controller.counters().guard_windows.load(), 3u) << mode_case.name;
   }
 }
 
