@@ -7,6 +7,9 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
 #include <string>
 
 #include "engine/runtime/experiment.h"
@@ -171,6 +174,92 @@ TEST(ImprovedFile, BadLearningKeysNameTheField) {
   EXPECT_NE(
       message(write("h.json", "\"eta_decay_s\": 20.0", "\"eta_decay_s\": \"soon\"")).find("eta_decay_s"),
       std::string::npos);
+}
+
+}  // namespace
+}  // namespace robian
+
+namespace robian {
+namespace {
+
+// Replay (resources/experiments/improved-replay.json, docs/experiment.md "Replay").
+TEST(ReplayExperiment, TwoLockstepRunsAreBitIdentical) {
+  ExperimentConfig c = improved("improved-replay.json");
+  c.learn_s = 20.0;
+  c.steer_s = 5.0;
+  const ExperimentReport a = run(c, 11), b = run(c, 11);
+  ASSERT_GT(a.primary.replay_accepted, 100u);
+  EXPECT_EQ(a.primary.network, b.primary.network);
+  EXPECT_EQ(a.primary.replay_accepted, b.primary.replay_accepted);
+  EXPECT_EQ(a.primary.replay_rollouts, b.primary.replay_rollouts);
+  for (int axis = 0; axis < 3; ++axis) EXPECT_EQ(a.primary.steering.rms[axis], b.primary.steering.rms[axis]);
+}
+
+// Measured, seeds 11-12: X 14.9 and 11.4 %, Y 24.1 and 11.0 %, Z 16.2 and 16.6 %; learned / reflex
+// 0.77 and 0.60 (X), 0.80 and 0.75 (Z). Seeds 1-4 were the tuning seeds.
+TEST(ReplayExperiment, LearnsEveryAxisOnSeedsItWasNotTunedOn) {
+  const ExperimentConfig c = improved("improved-replay.json");
+  for (std::uint64_t seed : {11u, 12u}) {
+    const ExperimentReport r = run(c, seed);
+    const auto learned = reductions(r);
+    std::printf("replay seed %llu: X %.1f Y %.1f Z %.1f %%, %llu episodes stored on X\n",
+                static_cast<unsigned long long>(seed), learned[0], learned[1], learned[2],
+                static_cast<unsigned long long>(r.primary.replay_stored[0]));
+    EXPECT_GE(learned[0], 8.0) << "seed " << seed;
+    EXPECT_GE(learned[1], 6.0) << "seed " << seed;
+    EXPECT_GE(learned[2], 10.0) << "seed " << seed;
+    for (int axis : {0, 2})
+      EXPECT_GE(learned[axis], 0.45 * reduction_pct(r.none.rms[axis], r.reflex.rms[axis]))
+          << "seed " << seed << " axis " << axis;
+    EXPECT_GT(r.primary.replay_stored[0], 10u);
+    EXPECT_GT(r.primary.replay_stored[2], 10u);
+    EXPECT_EQ(r.primary.replay_rejected, 0u);  // no acceptance test in this file
+  }
+}
+
+TEST(ReplayFile, BadReplaySettingsAreRefusedNamingTheField) {
+  const std::string dir = testing::TempDir();
+  const nlohmann::json base = [] {
+    std::ifstream in(std::string(ROBIAN_RESOURCES) + "/experiments/improved-replay.json");
+    return nlohmann::json::parse(in);
+  }();
+  auto message = [&](const std::string& name, const std::function<void(nlohmann::json&)>& change) {
+    nlohmann::json j = base;
+    change(j);
+    const std::string path = dir + "/" + name;
+    std::ofstream(path) << j.dump();
+    try {
+      parse_experiment(j, std::filesystem::path(std::string(ROBIAN_RESOURCES) + "/experiments/" + name));
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  auto replay = [](nlohmann::json& j) -> nlohmann::json& { return j["learning"]["replay"]; };
+  EXPECT_NE(message("r1.json", [&](auto& j) { replay(j)["batch"] = 0; }).find("learning.replay.batch"),
+            std::string::npos);
+  EXPECT_NE(
+      message("r2.json", [&](auto& j) { replay(j)["episode_s"] = 0.005; }).find("learning.replay.episode_s"),
+      std::string::npos);
+  EXPECT_NE(
+      message("r3.json", [&](auto& j) { replay(j)["warmup_s"] = 2.0; }).find("learning.replay.warmup_s"),
+      std::string::npos);
+  EXPECT_NE(message("r4.json", [&](auto& j) { replay(j)["eta"] = -1; }).find("learning.replay.eta"),
+            std::string::npos);
+  EXPECT_NE(
+      message("r5.json", [&](auto& j) { replay(j)["onset_N"] = "high"; }).find("learning.replay.onset_N"),
+      std::string::npos);
+  EXPECT_NE(message("r6.json", [&](auto& j) { replay(j)["sideways"] = true; }).find("sideways"),
+            std::string::npos);
+  EXPECT_NE(message("r7.json", [&](auto& j) { j["error"]["mode"] = "paper"; }).find("learning.replay"),
+            std::string::npos);
+  EXPECT_NE(
+      message("r8.json", [&](auto& j) { j["network"]["force_input"] = "measured"; }).find("learning.replay"),
+      std::string::npos);
+  EXPECT_NE(message("r9.json", [&](auto& j) { replay(j)["shrink"] = 1.0; }).find("learning.replay.shrink"),
+            std::string::npos);
+  EXPECT_EQ(message("ok.json", [&](auto& j) { replay(j)["enabled"] = false; }), "(accepted)");
+  EXPECT_EQ(message("ok2.json", [](auto&) {}), "(accepted)");
 }
 
 }  // namespace
