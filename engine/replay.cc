@@ -65,6 +65,7 @@ EpisodeStore::EpisodeStore(const ReplaySettings& s, int lags)
   s.validate();
   if (lags < 1) throw std::invalid_argument(cat("replay: the loop model's lags ", lags, ": must be >= 1"));
   recent_.setZero(3, length_);
+  restart();
   int first = 0;
   for (int p = 0; p < 8; ++p) {
     first_[p] = first;
@@ -75,7 +76,7 @@ EpisodeStore::EpisodeStore(const ReplaySettings& s, int lags)
 
 void EpisodeStore::restart() {
   t_ = 0;
-  pending_ = {-1, -1, -1};
+  for (auto& axis : pending_) axis.fill(-1);
   active_ = {};
   below_ = {};
   last_activity_ = last_quiet_ = 0;
@@ -99,7 +100,12 @@ void EpisodeStore::observe(const std::array<double, 3>& d) {
       if (magnitude > threshold_) {  // an onset
         active_[a] = true;
         below_[a] = 0;
-        if (pending_[a] < 0 && t_ >= warmup_) pending_[a] = t_ - warmup_;
+        if (t_ >= warmup_)
+          for (auto& start : pending_[a])
+            if (start < 0) {
+              start = t_ - warmup_;
+              break;
+            }
       }
     } else if (magnitude < 0.5 * threshold_) {
       if (++below_[a] >= release_) active_[a] = false;
@@ -107,11 +113,13 @@ void EpisodeStore::observe(const std::array<double, 3>& d) {
       below_[a] = 0;
     }
     if (active_[a]) last_activity_ = t_;
-    if (pending_[a] >= 0 && t_ == pending_[a] + length_ - 1) {
-      keep(a, pending_[a]);
-      pending_[a] = -1;
+    for (auto& start : pending_[a]) {
+      if (start >= 0 && t_ == start + length_ - 1) {
+        keep(a, start);
+        start = -1;
+      }
+      pending_any = pending_any || start >= 0;
     }
-    pending_any = pending_any || pending_[a] >= 0;
   }
   // Quiet: a whole episode's stretch (and its warm-up) with no axis active.
   if (!pending_any && t_ - last_activity_ >= length_ + warmup_ && t_ - last_quiet_ >= quiet_every_ &&
@@ -171,13 +179,18 @@ ReplayLearner::ReplayLearner(const NetworkSpec& spec, const LoopModel& model, co
   const int k = spec.topology.inputs, m = spec.topology.outputs, lags = model_.lags;
   inputs_.setZero(k);
   signals_.setZero(m);
-  past_.setZero(m, lags);
-  stacked_.resize(k + m, m * lags);
-  stacked_.topRows(k) = model_.response;
-  stacked_.bottomRows(m) = model_.signal_response;
+  outputs_.setZero(lags + store_.length(), m);
+  Eigen::MatrixXd stacked(k + m, m * lags);
+  stacked.topRows(k) = model_.response;
+  stacked.bottomRows(m) = model_.signal_response;
   for (int r = 0; r < k + m; ++r)
     for (int j = 0; j < m; ++j)
-      if (stacked_.block(r, j * lags, 1, lags).cwiseAbs().maxCoeff() > 0.0) blocks_.push_back({r, j});
+      if (stacked.block(r, j * lags, 1, lags).cwiseAbs().maxCoeff() > 0.0) blocks_.push_back({r, j});
+  reversed_.setZero(lags, static_cast<Eigen::Index>(blocks_.size()));
+  for (std::size_t b = 0; b < blocks_.size(); ++b)
+    for (int l = 0; l < lags; ++l)
+      reversed_(lags - 1 - l, static_cast<Eigen::Index>(b)) =
+          stacked(blocks_[b][0], blocks_[b][1] * lags + l);
   gradient_ = Parameters(spec.size());
   candidate_ = Parameters(spec.size());
   kept_ = initial;
@@ -192,20 +205,22 @@ double ReplayLearner::rollout(const Parameters& p, const Eigen::Ref<const Eigen:
   const int n = spec_.size(), first_out = n - m;
   const int length = store_.length(), credited = settings_.episode_steps;
   const std::uint64_t version = gradient_engine_.version();
+  // The network and the plant start at rest, from zero: an episode then also charges the
+  // network's walk to its own rest, which keeps that rest near neutral. (Starting from the rest
+  // instead, held fixed in the gradient, let it drift: seeds 1-4 fell to 0.43 and 0.11 of the
+  // reflex on X and Z, and Y to -40 %.)
   state_.reset();
-  past_.setZero();
+  outputs_.setZero();
   double cost = 0.0;
   for (int t = 0; t < length; ++t) {
     // The plant in imagination: the pushes, and the model's response to the outputs before t.
     inputs_.setZero();
     inputs_.head(m) = sign * episode.col(t);
     signals_ = sign * episode.col(t);
-    const int newest = t - 1;
-    const int reach = std::min(lags, t);  // outputs y(t - 1 - l) that exist
-    for (const auto& [r, j] : blocks_) {
-      const double* __restrict g = stacked_.data() + (static_cast<Eigen::Index>(j) * lags) * (k + m) + r;
-      double acc = 0.0;
-      for (int l = 0; l < reach; ++l) acc += g[l * (k + m)] * past_(j, (newest - l) % lags);
+    for (std::size_t b = 0; b < blocks_.size(); ++b) {
+      const auto [r, j] = blocks_[b];
+      // sum_l response_l y_j(t - 1 - l): rows t .. t + lags - 1 hold y_j(t - lags) .. y_j(t - 1).
+      const double acc = reversed_.col(static_cast<Eigen::Index>(b)).dot(outputs_.col(j).segment(t, lags));
       if (r < k)
         inputs_[r] += acc;
       else
@@ -223,12 +238,12 @@ double ReplayLearner::rollout(const Parameters& p, const Eigen::Ref<const Eigen:
 
     if (t < credited) {
       propagate(spec_, p, inputs_, state_);  // eq. 6-8
-      for (int j = 0; j < m; ++j) past_(j, t % lags) = silent_ ? 0.0 : state_.y[first_out + j];
+      for (int j = 0; j < m; ++j) outputs_(lags + t, j) = silent_ ? 0.0 : state_.y[first_out + j];
       if (record) history_.push(state_.y_prev, state_.f, signals_, version);
     } else {
-      // After the credited steps the outputs no longer reach the model; the network's state
-      // carries no cost there, so the stored step holds only what the cost reads.
-      past_.col(t % lags).setZero();
+      // After the credited steps the outputs no longer reach the model (the targets return to
+      // neutral). The network's state carries no cost there, so the stored step holds only
+      // what the cost reads.
       if (record) {
         state_.y_prev.setZero();
         state_.y_prev.head(k) = inputs_;
@@ -275,6 +290,17 @@ double ReplayLearner::episode_gradient(const Parameters& p, const Eigen::Ref<con
 double ReplayLearner::holdout_none_cost() {
   silent_ = true;
   const double cost = holdout_cost(kept_);
+  silent_ = false;
+  return cost;
+}
+
+double ReplayLearner::store_cost(const Parameters& p, bool none) {
+  silent_ = none;
+  double cost = 0.0;
+  for (int c = 0; c < settings_.classes(); ++c)
+    for (int part = 0; part < 2; ++part)
+      for (int i = 0; i < store_.count(c, part == 1); ++i)
+        cost += episode_cost(p, store_.episode(c, part == 1, i));
   silent_ = false;
   return cost;
 }

@@ -41,7 +41,8 @@ namespace robian {
 struct ReplaySettings {
   // Episodes. A push episode opens when an axis's |d| crosses onset_threshold (network units:
   // force / force_scale) and ends its credited part episode_steps after its start, warmup_steps
-  // before the onset; an axis's next onset needs |d| below half the threshold for release_steps.
+  // before the onset; an axis's next onset needs |d| below half the threshold for release_steps
+  // (up to four episodes of an axis may be open at once).
   double onset_threshold = 0.3;
   int warmup_steps = 20;
   int episode_steps = 100;
@@ -116,11 +117,14 @@ class EpisodeStore {
 
   int warmup_, credited_, length_, release_, quiet_every_, capacity_, holdout_capacity_, holdout_every_;
   double threshold_;
-  Eigen::MatrixXd recent_;                           // 3 x ring of the newest estimates
-  std::int64_t t_ = 0;                               // steps observed since the last restart
-  std::array<std::int64_t, 3> pending_{-1, -1, -1};  // start of an axis's open episode
-  std::array<bool, 3> active_{};                     // the axis's |d| is above half the threshold
-  std::array<int, 3> below_{};                       // steps the axis has been back below it
+  Eigen::MatrixXd recent_;  // 3 x ring of the newest estimates
+  std::int64_t t_ = 0;      // steps observed since the last restart
+  // The starts of each axis's open episodes (-1: a free slot): pushes in quick succession on one
+  // axis each get their own.
+  static constexpr int kOpen = 4;
+  std::array<std::array<std::int64_t, kOpen>, 3> pending_{};
+  std::array<bool, 3> active_{};  // the axis's |d| is above half the threshold
+  std::array<int, 3> below_{};    // steps the axis has been back below it
   std::int64_t last_activity_ = 0, last_quiet_ = 0;
   Eigen::MatrixXd data_;  // 3 x (length per slot), every part's slots one after the other
   std::array<int, 8> first_{}, count_{}, next_{};
@@ -157,6 +161,8 @@ class ReplayLearner {
                  Eigen::MatrixXd& inputs);
   // The cost of every held-out episode with no control (the outputs held at zero).
   double holdout_none_cost();
+  // Debug: the imagined cost of every stored episode under p, or with no control.
+  double store_cost(const Parameters& p, bool none);
   // The imagined cost of every held-out episode under p.
   double holdout_cost(const Parameters& p);
 
@@ -190,11 +196,13 @@ class ReplayLearner {
   History history_;
   PropagationState state_;
   Eigen::VectorXd inputs_, signals_;
-  Eigen::MatrixXd past_;  // outputs x lags, the newest output in column (t - 1) % lags
-  // Non-zero (row, output) blocks of the stacked responses: rows 0..inputs-1 the inputs, then
-  // the signals.
+  // The rollout's outputs, one column per output, after `lags` zeros: y_j(t) in row lags + t.
+  Eigen::MatrixXd outputs_;
+  // The non-zero (row, output) blocks of the stacked responses (rows 0..inputs-1 the inputs,
+  // then the signals), each a column of `reversed_` with its lags in reverse order, so that a
+  // step's response is one contiguous dot product with the outputs before it.
   std::vector<std::array<int, 2>> blocks_;
-  Eigen::MatrixXd stacked_;  // (inputs + outputs) x (outputs * lags)
+  Eigen::MatrixXd reversed_;  // lags x blocks
 
   Parameters gradient_, candidate_, kept_;
   Eigen::VectorXd moment1_, moment2_;

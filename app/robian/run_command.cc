@@ -199,6 +199,9 @@ int run_run(const RunOptions& o) {
     row(learned.c_str(), j["steering"], &j["reduction_rms_pct"]);
     const std::string reflex = cat("reflex", j["reflex"]["certified"].get<bool>() ? "" : " (NOT certified)");
     row(reflex.c_str(), j["reflex"], &j["reflex_reduction_rms_pct"]);
+    if (j.contains("reflex_long")) row("reflex_long", j["reflex_long"], &j["reflex_long_reduction_rms_pct"]);
+    if (j.contains("onset_oracle"))
+      row("onset oracle", j["onset_oracle"], &j["onset_oracle_reduction_rms_pct"]);
     const std::string oracle = cat("oracle", j["oracle"]["certified"].get<bool>() ? "" : " (NOT certified)");
     row(oracle.c_str(), j["oracle"], &j["oracle_reduction_rms_pct"]);
     const auto& fr = j["fraction_of_reflex_reduction"];
@@ -209,6 +212,11 @@ int run_run(const RunOptions& o) {
     };
     std::printf("learned / reflex reduction: X %s, Y %s, Z %s\n", ratio(fr["x"]).c_str(),
                 ratio(fr["y"]).c_str(), ratio(fr["z"]).c_str());
+    for (const char* name : {"reflex_long", "onset_oracle"})
+      if (const std::string key = cat("fraction_of_", name, "_reduction"); j.contains(key))
+        std::printf("learned / %s reduction: X %s, Y %s, Z %s\n", name, ratio(j[key]["x"]).c_str(),
+                    ratio(j[key]["y"]).c_str(), ratio(j[key]["z"]).c_str());
+    for (const auto& w : j["reference_warnings"]) std::printf("note: %s\n", w.get<std::string>().c_str());
   } else {
     const auto& rms = j["steering"]["rms_force_N"];
     std::printf("steering RMS force%s: X %.2f N, Y %.2f N, Z %.2f N (no references: %s)\n",
@@ -225,7 +233,7 @@ int run_run(const RunOptions& o) {
   // The Fig. 10 table: each task's duration.
   std::printf("%-16s %8s %10s %10s %10s\n", "task", "count", "mean us", "p99 us", "max us");
   for (const char* task : {"propagation", "wait_photograph", "photograph", "backprop_costs", "gradient",
-                           "wait_update", "update"}) {
+                           "wait_update", "update", "replay"}) {
     const auto& t = j["timing"][task];
     std::printf("%-16s %8llu %10.2f %10.2f %10.2f\n", task, t["count"].get<unsigned long long>(),
                 t["mean_us"].get<double>(), t["p99_us"].get<double>(), t["max_us"].get<double>());

@@ -200,11 +200,14 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
   auto per_axis = [&](const std::string& prefix) {
     for (const char* a : kAxes) figure_columns.push_back(prefix + "_" + a);
   };
-  for (const char* f : {"rms", "reduction", "fraction_of_reflex", "fraction_of_oracle"})
+  for (const char* f : {"rms", "reduction", "fraction_of_reflex", "fraction_of_reflex_long",
+                        "fraction_of_oracle", "fraction_of_onset_oracle"})
     per_axis(cat("learned_", f));
   for (const auto& m : modes_seen)
     for (const char* f : {"reduction", "fraction_of_reflex"}) per_axis(cat(m, "_", f));
-  for (const char* f : {"none_rms", "reflex_reduction", "oracle_reduction"}) per_axis(f);
+  for (const char* f : {"none_rms", "reflex_reduction", "reflex_long_reduction", "oracle_reduction",
+                        "onset_oracle_reduction"})
+    per_axis(f);
   for (const char* c : {"reflex_certified", "oracle_certified", "rejected_steps", "guard_reverts",
                         "guard_holds", "simulated_s", "run_wall_s"})
     figure_columns.push_back(c);
@@ -221,6 +224,10 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
         row.cells["learned_reduction" + x] = number(at(pm, {"reduction_rms_pct", a}));
         row.cells["learned_fraction_of_reflex" + x] = number(at(pm, {"fraction_of_reflex_reduction", a}));
         row.cells["learned_fraction_of_oracle" + x] = number(at(pm, {"fraction_of_oracle_reduction", a}));
+        row.cells["learned_fraction_of_reflex_long" + x] =
+            number(at(pm, {"fraction_of_reflex_long_reduction", a}));
+        row.cells["learned_fraction_of_onset_oracle" + x] =
+            number(at(pm, {"fraction_of_onset_oracle_reduction", a}));
       }
       for (const auto& mode : modes_seen)
         if (const Json* m = at(r, {"modes"}); m && m->contains(mode)) {
@@ -231,6 +238,8 @@ Collected collect(const fs::path& dir, const fs::path& figures_script) {
       row.cells["none_rms" + x] = number(at(r, {"baseline", "rms_force_N", a}));
       row.cells["reflex_reduction" + x] = number(at(r, {"reflex_reduction_rms_pct", a}));
       row.cells["oracle_reduction" + x] = number(at(r, {"oracle_reduction_rms_pct", a}));
+      row.cells["reflex_long_reduction" + x] = number(at(r, {"reflex_long_reduction_rms_pct", a}));
+      row.cells["onset_oracle_reduction" + x] = number(at(r, {"onset_oracle_reduction_rms_pct", a}));
     }
     row.cells["reflex_certified"] = number(at(r, {"reflex", "certified"}));
     row.cells["oracle_certified"] = number(at(r, {"oracle", "certified"}));

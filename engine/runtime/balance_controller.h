@@ -22,6 +22,8 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -313,6 +315,10 @@ int BalanceController::replay(Clock& clock, double deadline) {
     counters_.replay_batch_cost.store(replay_->last_batch_cost(), std::memory_order_relaxed);
   }
   counters_.replay_eta.store(replay_->eta(), std::memory_order_relaxed);
+  if (std::getenv("ROBIAN_REPLAY_DEBUG") && counters_.learning_iterations % 200 == 0)
+    std::fprintf(
+        stderr, "it %lu store cost %.4f none %.4f\n", (unsigned long)counters_.learning_iterations.load(),
+        replay_->store_cost(learner_.parameters(), false), replay_->store_cost(learner_.parameters(), true));
   for (int c = 0; c < 4; ++c)
     counters_.replay_stored[c].store(replay_->store().stored(c), std::memory_order_relaxed);
   return accepted;

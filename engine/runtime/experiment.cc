@@ -286,9 +286,13 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
     auto run_reference_controllers = [&] {
       if (!references) return;
       try {
-        const References r =
-            run_references(c, ReferenceRuns{.none = false, .learning_curves = options.reference_curves});
+        const References r = run_references(c, ReferenceRuns{.none = false,
+                                                             .onset_oracle = true,
+                                                             .reflex_long = true,
+                                                             .learning_curves = options.reference_curves});
         report.reflex = r.reflex;
+        report.reflex_long = r.reflex_long;
+        report.onset_oracle = r.onset_oracle;
         report.oracle = r.oracle;
         report.oracle_certified = r.oracle_certified;
         report.reflex_design = r.reflex_design;
@@ -320,10 +324,10 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   report.config = c;
   report.primary = primary->result;
   if (compared) report.compared = compared->result;
-  // The speed figure: the primary experiment (stand, learning, steering) and the three
-  // references' steering runs, in simulated seconds, over the wall time of the whole section
-  // (the reflex's design included).
-  report.simulated_s = primary->simulated_s + (references ? 3.0 * c.steer_s : 0.0);
+  // The speed figure: the primary experiment (stand, learning, steering) and the five
+  // references' steering runs (none, the reflex, reflex_long, the oracle, the onset oracle), in simulated
+  // seconds, over the wall time of the whole section (the reflex's design included).
+  report.simulated_s = primary->simulated_s + (references ? 5.0 * c.steer_s : 0.0);
   report.wall_s = section_wall;
   report.total_wall_s = monotonic_s() - start;
   return report;

@@ -138,6 +138,7 @@ struct ExperimentReport {
   ModeResult primary;
   std::optional<ModeResult> compared;
   ForceFigures none, reflex, oracle;
+  std::optional<ForceFigures> reflex_long, onset_oracle;  // references.h; absent if not run
   bool oracle_certified = false;
   ReflexDesign reflex_design;
   std::optional<ReferenceCurves> reference_curves;  // none, reflex, oracle per learning-curve window
@@ -156,6 +157,11 @@ struct ExperimentInterrupted : std::runtime_error {
 };
 
 ExperimentReport run_experiment(const ExperimentConfig& config, const ExperimentOptions& options);
+
+// What a reader of the figures must know: an axis at the sensor-noise floor (no control's RMS
+// below kNoiseFloorFactor times the sensor's noise), a reference worse than none on an axis.
+inline constexpr double kNoiseFloorFactor = 1.5;
+std::vector<std::string> reference_warnings(const ExperimentReport& report);
 
 // The reduction of `with` against `without`, in percent of `without`.
 double reduction_pct(double without, double with);

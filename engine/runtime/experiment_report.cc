@@ -2,7 +2,12 @@
 // figures run_experiment gathered.
 #include <array>
 #include <cmath>
+#include <optional>
 #include <string>
+#include <utility>
+#include <vector>
+
+#include "engine/base/format.h"
 
 #include "engine/runtime/experiment.h"
 
@@ -21,7 +26,8 @@ std::array<double, 3> reductions(const std::array<double, 3>& without, const std
 }
 
 // learned / reference, per axis; null where the reference removes less than 0.1 % (no
-// ratio to speak of, e.g. an axis without pushes)
+// ratio to speak of, e.g. an axis without pushes, or a reference worse than none: a ratio to a
+// negative reduction would read backwards)
 nlohmann::json fractions(const std::array<double, 3>& learned, const std::array<double, 3>& reference) {
   nlohmann::json j;
   const char* axes[3] = {"x", "y", "z"};
@@ -31,7 +37,8 @@ nlohmann::json fractions(const std::array<double, 3>& learned, const std::array<
 }
 
 nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const ForceFigures& reflex,
-                         const ForceFigures& oracle) {
+                         const ForceFigures& oracle, const std::optional<ForceFigures>& reflex_long,
+                         const std::optional<ForceFigures>& onset_oracle) {
   const auto red = reductions(none.rms, m.steering.rms);
   nlohmann::json j;
   j["error_mode"] = to_string(m.mode);
@@ -40,6 +47,10 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
   j["reduction_peak_pct"] = xyz(reductions(none.peak, m.steering.peak));
   j["fraction_of_oracle_reduction"] = fractions(red, reductions(none.rms, oracle.rms));
   j["fraction_of_reflex_reduction"] = fractions(red, reductions(none.rms, reflex.rms));
+  if (reflex_long)
+    j["fraction_of_reflex_long_reduction"] = fractions(red, reductions(none.rms, reflex_long->rms));
+  if (onset_oracle)
+    j["fraction_of_onset_oracle_reduction"] = fractions(red, reductions(none.rms, onset_oracle->rms));
   j["learning"] = {{"iterations", m.iterations},
                    {"applied", m.applied},
                    {"rejected", m.rejected},
@@ -86,6 +97,34 @@ nlohmann::json timing_json(const TimingSummary& t) {
 
 }  // namespace
 
+std::vector<std::string> reference_warnings(const ExperimentReport& r) {
+  std::vector<std::string> out;
+  if (!r.references) return out;
+  const char* axes[3] = {"X", "Y", "Z"};
+  // An axis whose no-control RMS is within 1.5 times the sensor noise has no pushes to speak of:
+  // its percentages divide by noise.
+  const double noise = r.config.torso.sensor.force_noise_N;
+  for (int a = 0; a < 3; ++a)
+    if (r.none.rms[a] < kNoiseFloorFactor * noise)
+      out.push_back(cat(axes[a], ": no control's RMS force ", r.none.rms[a],
+                        " N is at the sensor-noise floor (", kNoiseFloorFactor, " x ", noise,
+                        " N): its percentages are not meaningful"));
+  const std::pair<const char*, const ForceFigures*> refs[] = {
+      {"reflex", &r.reflex},
+      {"reflex_long", r.reflex_long ? &*r.reflex_long : nullptr},
+      {"oracle", &r.oracle},
+      {"onset oracle", r.onset_oracle ? &*r.onset_oracle : nullptr}};
+  for (const auto& [name, f] : refs) {
+    if (f == nullptr) continue;
+    for (int a = 0; a < 3; ++a)
+      if (r.none.rms[a] >= kNoiseFloorFactor * noise && f->rms[a] > r.none.rms[a])
+        out.push_back(cat(name, " is worse than none on ", axes[a], " (",
+                          reduction_pct(r.none.rms[a], f->rms[a]),
+                          " %): fractions of its reduction are left out there"));
+  }
+  return out;
+}
+
 double reduction_pct(double without, double with) {
   return without > 0 ? 100.0 * (1.0 - with / without) : 0.0;
 }
@@ -114,7 +153,7 @@ nlohmann::json ExperimentReport::to_json() const {
                    {"learn_s", config.learn_s},
                    {"steer_s", config.steer_s}};
   const auto oracle_red = reductions(none.rms, oracle.rms);
-  const nlohmann::json m = mode_json(primary, none, reflex, oracle);
+  const nlohmann::json m = mode_json(primary, none, reflex, oracle, reflex_long, onset_oracle);
   j["steering"] = m["steering"];
   j["baseline"] = figures_json(none);
   j["reflex"] = figures_json(reflex);
@@ -148,6 +187,14 @@ nlohmann::json ExperimentReport::to_json() const {
   j["oracle_reduction_rms_pct"] = xyz(oracle_red);
   j["oracle_reduction_peak_pct"] = xyz(reductions(none.peak, oracle.peak));
   j["fraction_of_oracle_reduction"] = m["fraction_of_oracle_reduction"];
+  for (const auto& [name, figures] :
+       {std::pair{"reflex_long", &reflex_long}, std::pair{"onset_oracle", &onset_oracle}})
+    if (*figures) {
+      j[name] = figures_json(**figures);
+      j[cat(name, "_reduction_rms_pct")] = xyz(reductions(none.rms, (*figures)->rms));
+      j[cat("fraction_of_", name, "_reduction")] = m[cat("fraction_of_", name, "_reduction")];
+    }
+  j["reference_warnings"] = reference_warnings(*this);
   j["learning"] = m["learning"];
   j["learning_curve"] = m["learning_curve"];
   if (reference_curves) {  // none, the reflex and the oracle on the same windows of the learning stage
@@ -162,7 +209,8 @@ nlohmann::json ExperimentReport::to_json() const {
   j["modes"] = nlohmann::json::object();
   j["modes"][std::string(to_string(primary.mode))] = m;
   if (compared)
-    j["modes"][std::string(to_string(compared->mode))] = mode_json(*compared, none, reflex, oracle);
+    j["modes"][std::string(to_string(compared->mode))] =
+        mode_json(*compared, none, reflex, oracle, reflex_long, onset_oracle);
   j["timing"] = timing_json(primary.timing);
   const DurationStats& late = primary.timing.propagation_lateness;
   j["propagation_start_lateness_us"] = {
@@ -190,7 +238,9 @@ nlohmann::json ExperimentReport::to_json() const {
     for (const char* key :
          {"baseline", "reflex", "oracle", "reduction_rms_pct", "reduction_peak_pct",
           "reflex_reduction_rms_pct", "reflex_reduction_peak_pct", "fraction_of_reflex_reduction",
-          "oracle_reduction_rms_pct", "oracle_reduction_peak_pct", "fraction_of_oracle_reduction"})
+          "oracle_reduction_rms_pct", "oracle_reduction_peak_pct", "fraction_of_oracle_reduction",
+          "reflex_long", "reflex_long_reduction_rms_pct", "fraction_of_reflex_long_reduction", "onset_oracle",
+          "onset_oracle_reduction_rms_pct", "fraction_of_onset_oracle_reduction", "reference_warnings"})
       j[key] = nullptr;
     j["modes"] = nlohmann::json::object();
   }

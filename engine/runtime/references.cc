@@ -97,6 +97,14 @@ References run_references(const ExperimentConfig& c, ReferenceRuns runs) {
   out.oracle = run_reference(c, streamed, oracle);
   if (runs.onset_oracle)
     out.onset_oracle = run_reference(c, streamed, OracleController(torso, steering, 0.0));
+  if (runs.reflex_long) {
+    PushScheduleConfig long_schedule = learning;
+    long_schedule.seed = c.pushes.seed + kLongReflexSeed;
+    long_schedule.length_s = kLongReflexFactor * learning.length_s;
+    const ReflexDesign design =
+        design_reflex(torso, PushSchedule(long_schedule).pushes(), long_schedule.length_s, reflex_options);
+    out.reflex_long = run_reference(c, torso, ReflexController(torso, design));
+  }
   if (runs.learning_curves) {
     // The learning stage as the learned controller lives it: the stand, then the stage, on one
     // torso; the windows from the stage's start.

@@ -31,16 +31,24 @@ struct References {
   // learning curve is read against. If asked (ReferenceRuns::learning_curves).
   std::optional<ReferenceCurves> learning_curves;
   std::optional<ForceFigures> onset_oracle;  // the oracle without lead (OracleController), if asked
+  // The reflex's class designed on a long schedule of the same distribution (kLongReflexFactor
+  // times the stand and learning stages, a seed of its own) instead of the learning stage's own
+  // pushes: the out-of-sample yardstick, if asked.
+  std::optional<ForceFigures> reflex_long;
   ReflexDesign reflex_design;
   bool oracle_certified = false;
   double design_wall_s = 0.0, wall_s = 0.0;
 };
 struct ReferenceRuns {
   bool none = true;             // run none too (the experiment runs it on its other thread)
-  bool onset_oracle = false;    // and the onset oracle (the room study)
+  bool onset_oracle = false;    // and the onset oracle (the causal ceiling of the room study)
+  bool reflex_long = false;     // and reflex_long
   bool learning_curves = true;  // and none, the reflex and the oracle on the learning schedule
 };
 References run_references(const ExperimentConfig& config, ReferenceRuns runs = {});
+// reflex_long's schedule: this many times the stand and learning stages, seed + kLongReflexSeed.
+inline constexpr double kLongReflexFactor = 5.0;
+inline constexpr std::uint64_t kLongReflexSeed = 7919;
 // Any controller on the steering schedule, as the references run: a fresh torso, lockstep,
 // the controller called at every physics step.
 ForceFigures run_on_steering(const ExperimentConfig& config, const TorsoConfig& torso,

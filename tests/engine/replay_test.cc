@@ -27,7 +27,7 @@ LoopModel axis_loop(int lags) {
     for (int l = 0; l < lags; ++l) {
       const double x = 0.3 * l;
       m.signal_response(j, j * lags + l) = (1.0 + 0.3 * j) * std::exp(-x) * (1.0 - x);  // push, then pull
-      m.response(3 + j, j * lags + l) = 1.0 - std::exp(-0.5 * (l + 1));                 // the mass follows
+      m.response(3 + j, j * lags + l) = 0.5 * (l + 1) * std::exp(-0.5 * (l + 1));       // the mass follows
     }
   m.input_cost = Eigen::VectorXd::Zero(6);
   m.input_cost.tail(3).setConstant(0.05);
@@ -192,6 +192,13 @@ TEST(EpisodeStore, HoldsOutEveryKthEpisodeAndOverwritesTheOldest) {
   EXPECT_EQ(store.stored(0), 12u);
   EXPECT_EQ(store.count(0, true), 2);   // 4 held out, the newest 2 kept
   EXPECT_EQ(store.count(0, false), 4);  // 8 for training, the newest 4 kept
+}
+
+TEST(EpisodeStore, PushesInQuickSuccessionOnOneAxisEachGetAnEpisode) {
+  const ReplaySettings s = small_settings();  // episodes of 38 steps
+  EpisodeStore store(s, 8);
+  feed(store, 300, {{0, 100}, {0, 125}, {0, 150}}, 1.0, 3);  // 25 steps apart
+  EXPECT_EQ(store.stored(0), 3u);
 }
 
 TEST(EpisodeStore, ARestartDropsTheOpenEpisode) {

@@ -264,3 +264,45 @@ TEST(ReplayFile, BadReplaySettingsAreRefusedNamingTheField) {
 
 }  // namespace
 }  // namespace robian
+
+namespace robian {
+namespace {
+
+// reflex_long and the onset oracle beside the in-sample reflex, and the warnings a reader needs.
+TEST(StrongerYardstick, ReflexLongAndTheOnsetOracleAreReportedWithTheirWarnings) {
+  ExperimentConfig c = improved("improved.json");
+  c.learn_s = 5.0;
+  c.steer_s = 10.0;  // the first 10 s of steering push X only: Y and Z sit at the noise floor
+  const ExperimentReport r = run(c, 11);
+  ASSERT_TRUE(r.reflex_long && r.onset_oracle);
+  const double none = r.none.rms[0];
+  const double reflex = reduction_pct(none, r.reflex.rms[0]),
+               reflex_long = reduction_pct(none, r.reflex_long->rms[0]);
+  const double onset = reduction_pct(none, r.onset_oracle->rms[0]),
+               oracle = reduction_pct(none, r.oracle.rms[0]);
+  std::printf("X: reflex %.1f %%, reflex_long %.1f %%, onset oracle %.1f %%, oracle %.1f %%\n", reflex,
+              reflex_long, onset, oracle);
+  EXPECT_GT(reflex_long, 5.0);
+  EXPECT_GT(onset, std::max(reflex, reflex_long));  // the causal ceiling
+  EXPECT_LT(onset, oracle);                         // the oracle knows what is to come
+  const nlohmann::json j = r.to_json();
+  for (const char* key : {"reflex_long", "onset_oracle", "reflex_long_reduction_rms_pct",
+                          "fraction_of_reflex_long_reduction", "fraction_of_onset_oracle_reduction"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  const auto warnings = reference_warnings(r);
+  const auto has = [&](const std::string& text) {
+    return std::any_of(warnings.begin(), warnings.end(),
+                       [&](const std::string& w) { return w.find(text) != w.npos; });
+  };
+  EXPECT_TRUE(has("Y: no control's RMS force")) << j["reference_warnings"].dump();
+  EXPECT_FALSE(has("X: no control's RMS force"));
+  // Fractions are left out where the reference is worse than none, never inverted.
+  for (const char* axis : {"x", "y", "z"}) {
+    const auto& f = j["fraction_of_reflex_reduction"][axis];
+    const auto& red = j["reflex_reduction_rms_pct"][axis];
+    if (red.get<double>() <= 0.1) EXPECT_TRUE(f.is_null()) << axis;
+  }
+}
+
+}  // namespace
+}  // namespace robian
