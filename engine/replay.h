@@ -73,7 +73,7 @@ struct ReplaySettings {
   bool mirror = true;
   // The acceptance test: a step is taken only if the held-out episodes' imagined cost does not
   // rise. Off: every finite step is taken and nothing is held out. Measured on seeds 1-4 of
-  // improved-replay.json (docs/experiment.md, "Replay"): with 1-8 held-out episodes per class
+  // improved.json (docs/experiment.md, "Replay"): with 1-8 held-out episodes per class
   // the test rejected 60-95 % of the steps, because single pushes of different lengths ask for
   // opposite changes, and the learner stalled (X 0.41, Z 0.04 of the reflex in the median,
   // against 0.74 and 0.68 with it off).

@@ -29,7 +29,9 @@ int main(int argc, char** argv) {
   parser.addHelpOption();
   parser.addVersionOption();
   QCommandLineOption config({"c", "config"},
-                            "experiment file (default: experiments/paper.json of the resources)", "file");
+                            "experiment file (default: experiments/improved.json of the resources, learning "
+                            "with replay; experiments/paper.json has the paper's settings)",
+                            "file");
   QCommandLineOption start("start", "start the experiment at once");
   QCommandLineOption screenshot("screenshot", "save a PNG of the window and quit", "file");
   QCommandLineOption after("after", "seconds before --screenshot", "seconds", "5");
@@ -75,8 +77,9 @@ int main(int argc, char** argv) {
   }
   robian::ExperimentConfig experiment;
   try {
-    const std::string file = parser.isSet(config) ? parser.value(config).toStdString()
-                                                  : robian::app::resource("experiments/paper.json").string();
+    const std::string file = parser.isSet(config)
+                                 ? parser.value(config).toStdString()
+                                 : robian::app::resource("experiments/improved.json").string();
     experiment = robian::load_experiment(file);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "robian-workbench: %s\n", e.what());

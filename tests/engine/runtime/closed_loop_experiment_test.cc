@@ -69,8 +69,8 @@ TEST_P(ImprovedExperiment, LearnsOnSeedsItWasNotTunedOn) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, ImprovedExperiment,
-                         testing::Values(Claim{"improved.json", 5.0, -2.0, 0.65},
-                                         Claim{"improved-small.json", 2.0, -1.0, 0.6}),
+                         testing::Values(Claim{"improved-online.json", 5.0, -2.0, 0.65},
+                                         Claim{"improved-small-online.json", 2.0, -1.0, 0.6}),
                          [](const testing::TestParamInfo<Claim>& param) {
                            return std::string(param.index == 0 ? "default" : "small");
                          });
@@ -79,7 +79,7 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, ImprovedExperiment,
 // and bandwidth +30 %: X 14.6-17.6 %, Z 20.0-22.1 %.
 TEST(ClosedLoopModelError, LearningWithAModelThirtyPercentOffStillLowersTheForces) {
   for (const auto& [mass, bandwidth] : {std::pair{1.3, 0.7}, std::pair{0.7, 1.3}}) {
-    ExperimentConfig c = improved("improved.json");
+    ExperimentConfig c = improved("improved-online.json");
     c.model_mass_scale = mass;
     c.model_bandwidth_scale = bandwidth;
     for (std::uint64_t seed : {11u, 12u}) {
@@ -113,10 +113,10 @@ TEST(FallbackGuard, HoldsAtNeutralWhenNothingWasBetterThanNone) {
   for (std::size_t i = 1; i < w.size(); ++i) EXPECT_LT(w[i], 0.3 * wo[i]) << "window " << i;
 }
 
-// A tight limit (no worse than none at all) makes the guard act on improved.json: reverts to the
+// A tight limit (no worse than none at all) makes the guard act on improved-online.json: reverts to the
 // best set, or holds; at the file's 1.5 it never acted on seeds 11-14.
 TEST(FallbackGuard, ATightLimitActsAndTheFilesLimitDoesNot) {
-  ExperimentConfig c = improved("improved.json");
+  ExperimentConfig c = improved("improved-online.json");
   c.learn_s = 60.0;
   const ExperimentReport loose = run(c, 11);
   EXPECT_GT(loose.primary.guard_windows, 0u);
@@ -182,9 +182,9 @@ TEST(ImprovedFile, BadLearningKeysNameTheField) {
 namespace robian {
 namespace {
 
-// Replay (resources/experiments/improved-replay.json, docs/experiment.md "Replay").
+// Replay (resources/experiments/improved.json, docs/experiment.md "Replay").
 TEST(ReplayExperiment, TwoLockstepRunsAreBitIdentical) {
-  ExperimentConfig c = improved("improved-replay.json");
+  ExperimentConfig c = improved("improved.json");
   c.learn_s = 20.0;
   c.steer_s = 5.0;
   const ExperimentReport a = run(c, 11), b = run(c, 11);
@@ -198,7 +198,7 @@ TEST(ReplayExperiment, TwoLockstepRunsAreBitIdentical) {
 // Measured, seeds 11-12: X 14.9 and 11.4 %, Y 24.1 and 11.0 %, Z 16.2 and 16.6 %; learned / reflex
 // 0.77 and 0.60 (X), 0.80 and 0.75 (Z). Seeds 1-4 were the tuning seeds.
 TEST(ReplayExperiment, LearnsEveryAxisOnSeedsItWasNotTunedOn) {
-  const ExperimentConfig c = improved("improved-replay.json");
+  const ExperimentConfig c = improved("improved.json");
   for (std::uint64_t seed : {11u, 12u}) {
     const ExperimentReport r = run(c, seed);
     const auto learned = reductions(r);
@@ -220,7 +220,7 @@ TEST(ReplayExperiment, LearnsEveryAxisOnSeedsItWasNotTunedOn) {
 TEST(ReplayFile, BadReplaySettingsAreRefusedNamingTheField) {
   const std::string dir = testing::TempDir();
   const nlohmann::json base = [] {
-    std::ifstream in(std::string(ROBIAN_RESOURCES) + "/experiments/improved-replay.json");
+    std::ifstream in(std::string(ROBIAN_RESOURCES) + "/experiments/improved.json");
     return nlohmann::json::parse(in);
   }();
   auto message = [&](const std::string& name, const std::function<void(nlohmann::json&)>& change) {
