@@ -76,7 +76,7 @@ EpisodeStore::EpisodeStore(const ReplaySettings& s, int lags)
 
 void EpisodeStore::restart() {
   t_ = 0;
-  for (auto& axis : pending_) axis.fill(-1);
+  pending_ = {-1, -1, -1};
   active_ = {};
   below_ = {};
   last_activity_ = last_quiet_ = 0;
@@ -100,12 +100,7 @@ void EpisodeStore::observe(const std::array<double, 3>& d) {
       if (magnitude > threshold_) {  // an onset
         active_[a] = true;
         below_[a] = 0;
-        if (t_ >= warmup_)
-          for (auto& start : pending_[a])
-            if (start < 0) {
-              start = t_ - warmup_;
-              break;
-            }
+        if (pending_[a] < 0 && t_ >= warmup_) pending_[a] = t_ - warmup_;
       }
     } else if (magnitude < 0.5 * threshold_) {
       if (++below_[a] >= release_) active_[a] = false;
@@ -113,13 +108,11 @@ void EpisodeStore::observe(const std::array<double, 3>& d) {
       below_[a] = 0;
     }
     if (active_[a]) last_activity_ = t_;
-    for (auto& start : pending_[a]) {
-      if (start >= 0 && t_ == start + length_ - 1) {
-        keep(a, start);
-        start = -1;
-      }
-      pending_any = pending_any || start >= 0;
+    if (pending_[a] >= 0 && t_ == pending_[a] + length_ - 1) {
+      keep(a, pending_[a]);
+      pending_[a] = -1;
     }
+    pending_any = pending_any || pending_[a] >= 0;
   }
   // Quiet: a whole episode's stretch (and its warm-up) with no axis active.
   if (!pending_any && t_ - last_activity_ >= length_ + warmup_ && t_ - last_quiet_ >= quiet_every_ &&
@@ -236,9 +229,11 @@ double ReplayLearner::rollout(const Parameters& p, const Eigen::Ref<const Eigen:
     for (int j = 0; j < m; ++j) step_cost += 0.5 * model_.signal_cost[j] * signals_[j] * signals_[j];
     cost += spec_.dt * step_cost;
 
-    if (t < credited) {
+    if (t < credited && silent_) {
+      outputs_.row(lags + t).setZero();  // no control: nothing to propagate
+    } else if (t < credited) {
       propagate(spec_, p, inputs_, state_);  // eq. 6-8
-      for (int j = 0; j < m; ++j) outputs_(lags + t, j) = silent_ ? 0.0 : state_.y[first_out + j];
+      for (int j = 0; j < m; ++j) outputs_(lags + t, j) = state_.y[first_out + j];
       if (record) history_.push(state_.y_prev, state_.f, signals_, version);
     } else {
       // After the credited steps the outputs no longer reach the model (the targets return to
@@ -287,24 +282,6 @@ double ReplayLearner::episode_gradient(const Parameters& p, const Eigen::Ref<con
   return gradient_engine_.loss();
 }
 
-double ReplayLearner::holdout_none_cost() {
-  silent_ = true;
-  const double cost = holdout_cost(kept_);
-  silent_ = false;
-  return cost;
-}
-
-double ReplayLearner::store_cost(const Parameters& p, bool none) {
-  silent_ = none;
-  double cost = 0.0;
-  for (int c = 0; c < settings_.classes(); ++c)
-    for (int part = 0; part < 2; ++part)
-      for (int i = 0; i < store_.count(c, part == 1); ++i)
-        cost += episode_cost(p, store_.episode(c, part == 1, i));
-  silent_ = false;
-  return cost;
-}
-
 double ReplayLearner::holdout_cost(const Parameters& p) {
   double cost = 0.0;
   for (int c = 0; c < settings_.classes(); ++c)
@@ -334,13 +311,16 @@ ReplayOutcome ReplayLearner::step(const Parameters& p, Parameters& out) {
 
   // The minibatch: one class after the other, each class's episodes in turn.
   gradient_.flat().setZero();
-  batch_cost_ = 0.0;
+  batch_cost_ = batch_none_cost_ = 0.0;
   for (int b = 0; b < settings_.batch; ++b) {
     int c = next_class_;
     while (store_.count(c, false) == 0) c = (c + 1) % settings_.classes();
     next_class_ = (c + 1) % settings_.classes();
     const int i = cursor_[c]++ % store_.count(c, false);
     batch_cost_ += add_episode_gradient(p, store_.episode(c, false, i), gradient_);
+    silent_ = true;  // the same episode with no control, for the ratio shown
+    batch_none_cost_ += episode_cost(p, store_.episode(c, false, i));
+    silent_ = false;
     replayed_ += static_cast<std::uint64_t>(signs());
   }
 

@@ -41,8 +41,8 @@ namespace robian {
 struct ReplaySettings {
   // Episodes. A push episode opens when an axis's |d| crosses onset_threshold (network units:
   // force / force_scale) and ends its credited part episode_steps after its start, warmup_steps
-  // before the onset; an axis's next onset needs |d| below half the threshold for release_steps
-  // (up to four episodes of an axis may be open at once).
+  // before the onset; an axis's next onset needs |d| below half the threshold for release_steps,
+  // and opens an episode only if the axis has none open.
   double onset_threshold = 0.3;
   int warmup_steps = 20;
   int episode_steps = 100;
@@ -119,10 +119,10 @@ class EpisodeStore {
   double threshold_;
   Eigen::MatrixXd recent_;  // 3 x ring of the newest estimates
   std::int64_t t_ = 0;      // steps observed since the last restart
-  // The starts of each axis's open episodes (-1: a free slot): pushes in quick succession on one
-  // axis each get their own.
-  static constexpr int kOpen = 4;
-  std::array<std::array<std::int64_t, kOpen>, 3> pending_{};
+  // The start of each axis's open episode (-1: none). A push on an axis whose episode is open
+  // joins it: letting it open one of its own (up to four at once) stored a third more, mostly
+  // overlapping, episodes and cost Y its reduction on two seeds of 11-20 (-0.1 and 0.9 %).
+  std::array<std::int64_t, 3> pending_{-1, -1, -1};
   std::array<bool, 3> active_{};  // the axis's |d| is above half the threshold
   std::array<int, 3> below_{};    // steps the axis has been back below it
   std::int64_t last_activity_ = 0, last_quiet_ = 0;
@@ -159,10 +159,6 @@ class ReplayLearner {
   // The same, with the imagined inputs of every step (inputs x length; resized, so it may allocate).
   double imagine(const Parameters& p, const Eigen::Ref<const Eigen::MatrixXd>& episode,
                  Eigen::MatrixXd& inputs);
-  // The cost of every held-out episode with no control (the outputs held at zero).
-  double holdout_none_cost();
-  // Debug: the imagined cost of every stored episode under p, or with no control.
-  double store_cost(const Parameters& p, bool none);
   // The imagined cost of every held-out episode under p.
   double holdout_cost(const Parameters& p);
 
@@ -175,6 +171,11 @@ class ReplayLearner {
     return settings_.acceptance ? holdout_cost_ : std::numeric_limits<double>::quiet_NaN();
   }
   double last_batch_cost() const { return batch_cost_; }
+  // The last minibatch's imagined cost over its cost with no control (the outputs held at zero):
+  // below 1, replay expects the network to do better than none on those episodes.
+  double last_batch_ratio() const {
+    return batch_none_cost_ > 0 ? batch_cost_ / batch_none_cost_ : std::numeric_limits<double>::quiet_NaN();
+  }
   std::uint64_t accepted() const { return accepted_; }
   std::uint64_t rejected() const { return rejected_; }
   std::uint64_t episodes_replayed() const { return replayed_; }
@@ -208,9 +209,9 @@ class ReplayLearner {
   Eigen::VectorXd moment1_, moment2_;
   std::uint64_t moment_updates_ = 0;
   double eta_;
-  double holdout_cost_ = 0.0, batch_cost_ = 0.0;
+  double holdout_cost_ = 0.0, batch_cost_ = 0.0, batch_none_cost_ = 0.0;
   bool holdout_valid_ = false;
-  bool silent_ = false;  // holdout_none_cost: the outputs do not reach the model
+  bool silent_ = false;  // no control: the outputs held at zero (last_batch_ratio's denominator)
   std::uint64_t holdout_version_ = 0;
   std::array<int, 4> cursor_{};
   int next_class_ = 0;

@@ -6,6 +6,7 @@
 #include <qwt_symbol.h>
 #include <qwt_text.h>
 #include <QPen>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -100,14 +101,26 @@ void LearningCurve::setAxis(int axis) {
   redraw();
 }
 
-double LearningCurve::meanRatioToReflex(int axis) const {
-  if (!references_) return std::numeric_limits<double>::quiet_NaN();
+double LearningCurve::fractionOfReflexReduction(int axis, int windows) const {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (!references_) return nan;
   const auto& reflex = references_->reflex[axis];
-  double sum = 0.0;
-  int n = 0;
-  for (std::size_t i = 0; i < rms_[axis].size() && i < reflex.size(); ++i)
-    if (reflex[i] > 0.0) sum += rms_[axis][i] / reflex[i], ++n;
-  return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
+  const auto& none = references_->none[axis];
+  const std::size_t both = std::min({rms_[axis].size(), reflex.size(), none.size()});
+  // Pooled mean squares of the newest windows with pushes in them (equal windows: equal weights).
+  double learned_sq = 0.0, reflex_sq = 0.0, none_sq = 0.0;
+  int used = 0;
+  for (std::size_t i = both; i-- > 0 && used < windows;)
+    if (none[i] > kQuietWindowN) {
+      learned_sq += rms_[axis][i] * rms_[axis][i];
+      reflex_sq += reflex[i] * reflex[i];
+      none_sq += none[i] * none[i];
+      ++used;
+    }
+  if (used == 0) return nan;
+  const double reflex_reduction = 1.0 - std::sqrt(reflex_sq / none_sq);
+  if (!(reflex_reduction > 1e-3)) return nan;
+  return (1.0 - std::sqrt(learned_sq / none_sq)) / reflex_reduction;
 }
 
 void LearningCurve::redraw() {
@@ -126,8 +139,9 @@ void LearningCurve::redraw() {
   }
   const char* names[3] = {"X", "Y", "Z"};
   QString title = QString("learning curve, %1: RMS force per %2 s window").arg(names[axis_]).arg(window_s_);
-  if (const double r = meanRatioToReflex(axis_); std::isfinite(r))
-    title += QString(" (learned / reflex, mean over windows: %1)").arg(r, 0, 'f', 2);
+  if (const double f = fractionOfReflexReduction(axis_); std::isfinite(f))
+    title += QString(" (learned / reflex reduction, last 3 windows with pushes: %1, higher is better)")
+                 .arg(f, 0, 'f', 2);
   setTitle(title);
   replot();
 }

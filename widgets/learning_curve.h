@@ -42,9 +42,13 @@ class LearningCurve : public QwtPlot {
   const std::vector<double>& windowEnds() const { return t_; }
   const std::array<std::vector<double>, 3>& windowRms() const { return rms_; }
   bool hasReferences() const { return references_.has_value(); }
-  // The learned windows' RMS over the reflex's on the same windows, mean over the windows both
-  // have (NaN without references): the figure the tuner watches.
-  double meanRatioToReflex(int axis) const;
+  // The learned controller's reduction of the RMS force against none over the reflex's, pooled
+  // over the newest `windows` closed windows both have whose no-control RMS is above
+  // kQuietWindowN (a quiet window has nothing to reduce): the CLI's "learned / reflex reduction",
+  // higher is better. NaN without references, without such windows, or where the reflex reduces
+  // nothing there (or makes it worse).
+  double fractionOfReflexReduction(int axis, int windows = 3) const;
+  static constexpr double kQuietWindowN = 0.3;
 
  private:
   void closeWindow();

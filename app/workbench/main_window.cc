@@ -97,6 +97,9 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   curveHead->addWidget(curveAxis_);
   curveHead->addStretch();
   curveLayout->addLayout(curveHead);
+  learningInfo_ = new QLabel;
+  learningInfo_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  curveLayout->addWidget(learningInfo_);
   curveLayout->addWidget(curve_, 1);
   tabs->addTab(curveTab, "Learning curve");
   splitter->addWidget(tabs);
@@ -389,16 +392,33 @@ void MainWindow::updateStatus() {
                 .arg(counters.guard_reverts.load())
                 .arg(counters.guard_holds.load())
                 .arg(counters.guard_last_ratio.load(), 0, 'f', 2);
-  if (model_.session().controller().config().replay)
-    text +=
-        QString("   replay: %1 accepted, %2 rejected, held-out cost %3, episodes %4 / %5 / %6 (+%7 quiet)")
+  // Replay's counters (docs/experiment.md, "Replay"): in the status bar and the learning curve tab.
+  QString learningInfo = QString("learning: %1 updates").arg(counters.applied.load());
+  if (const auto& replay = model_.session().controller().config().replay) {
+    QString replayText =
+        QString(
+            "replay: %1 steps accepted, %2 rejected, %3 deadline stops; episodes stored X %4, Y %5, Z %6, "
+            "quiet %7; last minibatch's imagined cost %8, %9 of no control's")
             .arg(counters.replay_accepted.load())
             .arg(counters.replay_rejected.load())
-            .arg(counters.replay_holdout_cost.load(), 0, 'g', 3)
+            .arg(counters.replay_deadline_stops.load())
             .arg(counters.replay_stored[0].load())
             .arg(counters.replay_stored[1].load())
             .arg(counters.replay_stored[2].load())
-            .arg(counters.replay_stored[3].load());
+            .arg(counters.replay_stored[3].load())
+            .arg(counters.replay_batch_cost.load(), 0, 'g', 3)
+            .arg(counters.replay_batch_ratio.load(), 0, 'f', 2);
+    if (replay->acceptance)
+      replayText += QString(", held-out %1").arg(counters.replay_holdout_cost.load(), 0, 'g', 3);
+    text += QString("   replay %1 / %2 rejected, episodes %3 / %4 / %5")  // compact: the tab has the rest
+                .arg(counters.replay_accepted.load())
+                .arg(counters.replay_rejected.load())
+                .arg(counters.replay_stored[0].load())
+                .arg(counters.replay_stored[1].load())
+                .arg(counters.replay_stored[2].load());
+    learningInfo += "; " + replayText + QString("; step %1").arg(counters.replay_eta.load(), 0, 'g', 3);
+  }
+  learningInfo_->setText(learningInfo);
   for (const auto& w : model_.session().warnings()) text += "   warning: " + QString::fromStdString(w);
   status_->setText(text);
   timing_->showSummary(model_.timing());

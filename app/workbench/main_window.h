@@ -70,6 +70,7 @@ class MainWindow : public QMainWindow {
   QSpinBox* windowBox() const;
   QLabel* parameterMessage() const;
   QLabel* statusText() const { return status_; }
+  QLabel* learningText() const { return learningInfo_; }  // the learning curve tab's read-out
   // The references panel (none, the reflex, the oracle on the steering schedule).
   ReferencesPanel* references() const { return references_; }
   // The learning-curve tab (filled during the experiment's learning stage) and its axis chooser.
@@ -124,7 +125,7 @@ class MainWindow : public QMainWindow {
   TimingPanel* timing_ = nullptr;
   NetworkView* network_ = nullptr;
   ControlPanel* controls_ = nullptr;
-  QLabel *status_ = nullptr, *recordLabel_ = nullptr;
+  QLabel *status_ = nullptr, *recordLabel_ = nullptr, *learningInfo_ = nullptr;
   ReferencesPanel* references_ = nullptr;
   LearningCurve* curve_ = nullptr;
   QComboBox* curveAxis_ = nullptr;

@@ -149,6 +149,7 @@ struct ControllerCounters {
   std::array<std::atomic<std::uint64_t>, 4> replay_stored{};
   std::atomic<double> replay_holdout_cost{std::numeric_limits<double>::quiet_NaN()};
   std::atomic<double> replay_batch_cost{std::numeric_limits<double>::quiet_NaN()};
+  std::atomic<double> replay_batch_ratio{std::numeric_limits<double>::quiet_NaN()};  // of none's
   std::atomic<double> replay_eta{0.0};
 };
 
@@ -313,12 +314,9 @@ int BalanceController::replay(Clock& clock, double deadline) {
     }
     counters_.replay_holdout_cost.store(replay_->last_holdout_cost(), std::memory_order_relaxed);
     counters_.replay_batch_cost.store(replay_->last_batch_cost(), std::memory_order_relaxed);
+    counters_.replay_batch_ratio.store(replay_->last_batch_ratio(), std::memory_order_relaxed);
   }
   counters_.replay_eta.store(replay_->eta(), std::memory_order_relaxed);
-  if (std::getenv("ROBIAN_REPLAY_DEBUG") && counters_.learning_iterations % 200 == 0)
-    std::fprintf(
-        stderr, "it %lu store cost %.4f none %.4f\n", (unsigned long)counters_.learning_iterations.load(),
-        replay_->store_cost(learner_.parameters(), false), replay_->store_cost(learner_.parameters(), true));
   for (int c = 0; c < 4; ++c)
     counters_.replay_stored[c].store(replay_->store().stored(c), std::memory_order_relaxed);
   return accepted;

@@ -198,6 +198,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     for (int i = 0; i < 4; ++i) result.replay_stored[i] = k.replay_stored[i];
     result.replay_holdout_cost = k.replay_holdout_cost;
     result.replay_eta = k.replay_eta;
+    result.replay_batch_ratio = k.replay_batch_ratio;
     out.simulated_s += stand.simulated_s + learn.simulated_s;
     out.wall_s += stand.wall_s + learn.wall_s;
   }

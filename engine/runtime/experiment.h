@@ -124,7 +124,7 @@ struct ModeResult {
   bool replay = false;
   std::uint64_t replay_accepted = 0, replay_rejected = 0, replay_deadline_stops = 0, replay_rollouts = 0;
   std::array<std::uint64_t, 4> replay_stored{};
-  double replay_holdout_cost = 0.0, replay_eta = 0.0;
+  double replay_holdout_cost = 0.0, replay_eta = 0.0, replay_batch_ratio = 0.0;
   TimingSummary timing;
   std::uint64_t lost_telemetry = 0;
   std::vector<std::string> warnings;

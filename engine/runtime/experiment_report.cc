@@ -76,7 +76,9 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
           {"z", m.replay_stored[2]},
           {"quiet", m.replay_stored[3]}}},
         {"holdout_cost", std::isfinite(held) ? nlohmann::json(held) : nlohmann::json()},
-        {"final_eta", m.replay_eta}};
+        {"final_eta", m.replay_eta},
+        {"last_batch_cost_of_none",
+         std::isfinite(m.replay_batch_ratio) ? nlohmann::json(m.replay_batch_ratio) : nlohmann::json()}};
   }
   nlohmann::json curve = {{"t_s", m.curve_t}};
   curve["rms_force_N"] = {{"x", m.curve_rms[0]}, {"y", m.curve_rms[1]}, {"z", m.curve_rms[2]}};

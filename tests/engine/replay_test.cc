@@ -194,11 +194,11 @@ TEST(EpisodeStore, HoldsOutEveryKthEpisodeAndOverwritesTheOldest) {
   EXPECT_EQ(store.count(0, false), 4);  // 8 for training, the newest 4 kept
 }
 
-TEST(EpisodeStore, PushesInQuickSuccessionOnOneAxisEachGetAnEpisode) {
+TEST(EpisodeStore, APushOnAnAxisWhoseEpisodeIsOpenJoinsIt) {
   const ReplaySettings s = small_settings();  // episodes of 38 steps
   EpisodeStore store(s, 8);
   feed(store, 300, {{0, 100}, {0, 125}, {0, 150}}, 1.0, 3);  // 25 steps apart
-  EXPECT_EQ(store.stored(0), 3u);
+  EXPECT_EQ(store.stored(0), 2u);  // the first two in one episode, the third in the next
 }
 
 TEST(EpisodeStore, ARestartDropsTheOpenEpisode) {

@@ -344,7 +344,7 @@ class WorkbenchTest : public QObject {
     QCOMPARE(w.learningCurve()->windowEnds().front(), 3.0);
     QTRY_VERIFY_WITH_TIMEOUT(!w.references()->pending(), 60000);
     QVERIFY2(w.learningCurve()->hasReferences(), qPrintable(w.references()->table()->text()));
-    QVERIFY(std::isfinite(w.learningCurve()->meanRatioToReflex(0)));
+    QVERIFY(std::isfinite(w.learningCurve()->fractionOfReflexReduction(0)));
     w.learningCurveAxis()->setCurrentIndex(2);
     QCOMPARE(w.learningCurve()->axis(), 2);
     w.showTab(4);
@@ -359,12 +359,26 @@ class WorkbenchTest : public QObject {
     curve.addSample(-1.0, {100.0, 100.0, 100.0});
     QCOMPARE(curve.windowEnds().size(), std::size_t{2});
     QCOMPARE(curve.windowRms()[1][1], 2.0);
-    QVERIFY(!std::isfinite(curve.meanRatioToReflex(0)));
+    QVERIFY(!std::isfinite(curve.fractionOfReflexReduction(0)));
     robian::ReferenceCurves refs;
     refs.t = {2.0, 4.0};
-    for (int a = 0; a < 3; ++a) refs.none[a] = refs.reflex[a] = refs.oracle[a] = {0.5, 0.5};
+    // X: none 4 N, the reflex 2 N (a 50 % reduction), learned 1 N (75 %): 1.5 of the reflex's.
+    for (int a = 0; a < 3; ++a) {
+      refs.none[a] = {4.0, 4.0};
+      refs.reflex[a] = refs.oracle[a] = {2.0, 2.0};
+    }
     curve.setReferences(refs);
-    QCOMPARE(curve.meanRatioToReflex(0), 2.0);
+    QCOMPARE(curve.fractionOfReflexReduction(0), 1.5);
+    // Y: learned 2 N, as the reflex: 1; Z: learned 0 N against none 4 N: 2.
+    QCOMPARE(curve.fractionOfReflexReduction(1), 1.0);
+    QCOMPARE(curve.fractionOfReflexReduction(2), 2.0);
+    // Quiet windows (none at the noise) count for nothing, and a reflex worse than none gives no ratio.
+    refs.none[0] = {0.05, 0.05};
+    curve.setReferences(refs);
+    QVERIFY(!std::isfinite(curve.fractionOfReflexReduction(0)));
+    refs.none[0] = {1.0, 1.0};
+    curve.setReferences(refs);
+    QVERIFY(!std::isfinite(curve.fractionOfReflexReduction(0)));
     curve.restart();
     QVERIFY(curve.windowEnds().empty());
     QVERIFY(curve.hasReferences());
