@@ -124,6 +124,9 @@ ExperimentConfig SetupPanel::edited(const ExperimentConfig& base) const {
   k.error_mode = parse_error_mode(e.errorMode->currentText().toStdString());
   for (int a = 0; a < 3; ++a) k.error_gain[a] = e.gain[a]->value();
   k.force_scale_N = e.forceScale->value();
+  // Replay imagines through the closed-loop mode's model with the push estimate as the pushes:
+  // another mode or input leaves it out (the file's replay comes back with a reload).
+  if (k.error_mode != ErrorMode::kClosedLoop || k.force_input != ForceInput::kPushEstimate) k.replay.reset();
   return c;
 }
 

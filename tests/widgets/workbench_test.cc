@@ -256,6 +256,21 @@ class WorkbenchTest : public QObject {
     QVERIFY(w.forceScope()->visibleRangeCsv().startsWith("time,F_X,F_Y,F_Z\n"));
   }
 
+  void replayShowsInTheLearningTabAndAnotherModeLeavesItOut() {
+    auto c = robian::load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
+    MainWindow w(c);
+    w.setPromptOnClose(false);
+    QVERIFY(w.session().controller().config().replay.has_value());
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.learningText()->text().contains("replay:"), 5000);
+    QVERIFY2(w.learningText()->text().contains("episodes stored X"), qPrintable(w.learningText()->text()));
+    w.pause();
+    w.setup().errorMode->setCurrentText("paper");
+    QCOMPARE(w.applySetup(), QString());
+    QVERIFY(!w.session().controller().config().replay.has_value());
+    QTRY_VERIFY_WITH_TIMEOUT(!w.learningText()->text().contains("replay:"), 5000);
+  }
+
   void theSetupAppliesAsAWholeOrNotAtAll() {
     MainWindow w(config());
     w.setPromptOnClose(false);
