@@ -191,6 +191,9 @@ class BalanceController {
     return learning_.load(std::memory_order_relaxed) && !guard_hold_.load(std::memory_order_relaxed);
   }
   bool guard_holding() const { return guard_hold_.load(std::memory_order_relaxed); }
+  // Holds as the guard does (neutral targets, no learning, until a reset or a load): for a
+  // network that steers after a learning stage that ended holding. Any thread.
+  void hold_at_neutral() { guard_hold_.store(true, std::memory_order_relaxed); }
   // A new parameter set (reset or load), validated here and taken by the learning task at its
   // next instance, with learning on or off (the task runs either way; P uses it from the
   // learner's next publication). A run whose RunPlan::learn is false has no learning task and

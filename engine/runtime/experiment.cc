@@ -189,6 +189,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     result.guard_new_best = k.guard_new_best;
     result.guard_holds = k.guard_holds;
     result.guard_held_steps = k.guard_held_steps;
+    result.guard_held_at_end = controller.guard_holding();
     result.non_finite = k.non_finite_outputs;
     result.replay = settings.replay.has_value();
     result.replay_accepted = k.replay_accepted;
@@ -204,9 +205,17 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   }
   result.network = network;
 
-  // Steering: the frozen network on a fresh torso, from rest, under the steering schedule.
+  // Steering: the frozen network on a fresh torso, from rest, under the steering schedule. A
+  // learning stage that ended with the guard holding has no network the guard trusts: the
+  // steering holds the masses too, as the guard promised (the network is still stored).
   BalanceController controller(settings, network);
   controller.set_learning(false);
+  if (result.guard_held_at_end) {
+    controller.hold_at_neutral();
+    result.warnings.push_back(
+        "the fallback guard was holding the masses at neutral when learning ended (nothing it judged was "
+        "within its limit): steering holds them too; network.json is the last learnt set, not used");
+  }
   Plant& plant = plants.next();
   PushSchedule schedule(steering_schedule(c));
   PushSchedule* pushes = options.plant_factory ? nullptr : &schedule;

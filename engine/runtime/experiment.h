@@ -119,6 +119,7 @@ struct ModeResult {
   std::uint64_t iterations = 0, applied = 0, rejected = 0, missing = 0, history_gaps = 0, non_finite = 0;
   std::uint64_t guard_windows = 0, guard_reverts = 0, guard_new_best = 0;  // the fallback guard
   std::uint64_t guard_holds = 0, guard_held_steps = 0;
+  bool guard_held_at_end = false;  // learning ended holding: steering held the masses too
   // Replay (learning.replay): steps accepted and rejected, deadline stops, rollouts, episodes
   // stored per class (X, Y, Z, quiet), the last held-out cost and the replay step at the end.
   bool replay = false;

@@ -62,7 +62,8 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
                      {"reverts", m.guard_reverts},
                      {"new_best", m.guard_new_best},
                      {"holds", m.guard_holds},
-                     {"held_steps", m.guard_held_steps}}}};
+                     {"held_steps", m.guard_held_steps},
+                     {"held_at_end", m.guard_held_at_end}}}};
   if (m.replay) {
     const double held = m.replay_holdout_cost;
     j["learning"]["replay"] = {

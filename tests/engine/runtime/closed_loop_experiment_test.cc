@@ -111,6 +111,12 @@ TEST(FallbackGuard, HoldsAtNeutralWhenNothingWasBetterThanNone) {
   const auto& wo = without.primary.curve_rms[0];
   ASSERT_EQ(w.size(), wo.size());
   for (std::size_t i = 1; i < w.size(); ++i) EXPECT_LT(w[i], 0.3 * wo[i]) << "window " << i;
+  // Learning ended holding: the steering holds too, at the no-control level, and says so.
+  EXPECT_TRUE(with.primary.guard_held_at_end);
+  EXPECT_FALSE(without.primary.guard_held_at_end);
+  for (int axis = 0; axis < 3; ++axis)
+    EXPECT_NEAR(with.primary.steering.rms[axis], with.none.rms[axis], 0.02 * with.none.rms[axis] + 0.01);
+  EXPECT_FALSE(with.primary.warnings.empty());
 }
 
 // A tight limit (no worse than none at all) makes the guard act on improved-online.json: reverts to the
@@ -195,8 +201,8 @@ TEST(ReplayExperiment, TwoLockstepRunsAreBitIdentical) {
   for (int axis = 0; axis < 3; ++axis) EXPECT_EQ(a.primary.steering.rms[axis], b.primary.steering.rms[axis]);
 }
 
-// Measured, seeds 11-12: X 14.9 and 11.4 %, Y 24.1 and 11.0 %, Z 16.2 and 16.6 %; learned / reflex
-// 0.77 and 0.60 (X), 0.80 and 0.75 (Z). Seeds 1-4 were the tuning seeds.
+// Measured, seeds 11-12: X 15.2 and 11.1 %, Y 24.8 and 8.0 %, Z 16.4 and 16.3 %; learned / reflex
+// 0.78 and 0.59 (X), 0.81 and 0.74 (Z). Seeds 1-4 were the tuning seeds.
 TEST(ReplayExperiment, LearnsEveryAxisOnSeedsItWasNotTunedOn) {
   const ExperimentConfig c = improved("improved.json");
   for (std::uint64_t seed : {11u, 12u}) {
@@ -215,6 +221,27 @@ TEST(ReplayExperiment, LearnsEveryAxisOnSeedsItWasNotTunedOn) {
     EXPECT_GT(r.primary.replay_stored[2], 10u);
     EXPECT_EQ(r.primary.replay_rejected, 0u);  // no acceptance test in this file
   }
+}
+
+// Measured: seed 11, heavy and slow X 15.8 Y 25.2 Z 16.0 %, light and fast X 15.4 Y 26.1 Z 16.6 %;
+// seed 16 light and fast diverged within the first guard window (docs/experiment.md, "Replay").
+TEST(ReplayExperiment, AModelThirtyPercentOffStillLowersTheForcesOrEndsHeldAtNeutral) {
+  for (const auto& [mass, bandwidth] : {std::pair{1.3, 0.7}, std::pair{0.7, 1.3}}) {
+    ExperimentConfig c = improved("improved.json");
+    c.model_mass_scale = mass;
+    c.model_bandwidth_scale = bandwidth;
+    const auto learned = reductions(run(c, 11));
+    for (int axis = 0; axis < 3; ++axis)
+      EXPECT_GE(learned[axis], 8.0) << "mass x" << mass << " axis " << axis;
+  }
+  ExperimentConfig c = improved("improved.json");
+  c.model_mass_scale = 0.7;
+  c.model_bandwidth_scale = 1.3;
+  const ExperimentReport diverged = run(c, 16);
+  ASSERT_TRUE(diverged.primary.guard_held_at_end);
+  for (int axis = 0; axis < 3; ++axis)  // held: the no-control level, never the diverged network's
+    EXPECT_NEAR(diverged.primary.steering.rms[axis], diverged.none.rms[axis],
+                0.02 * diverged.none.rms[axis] + 0.01);
 }
 
 TEST(ReplayFile, BadReplaySettingsAreRefusedNamingTheField) {
