@@ -297,8 +297,8 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
       if (!references) return;
       try {
         const References r = run_references(c, ReferenceRuns{.none = false,
-                                                             .onset_oracle = true,
-                                                             .reflex_long = true,
+                                                             .onset_oracle = options.yardsticks,
+                                                             .reflex_long = options.yardsticks,
                                                              .learning_curves = options.reference_curves});
         report.reflex = r.reflex;
         report.reflex_long = r.reflex_long;
@@ -334,10 +334,12 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   report.config = c;
   report.primary = primary->result;
   if (compared) report.compared = compared->result;
-  // The speed figure: the primary experiment (stand, learning, steering) and the five
-  // references' steering runs (none, the reflex, reflex_long, the oracle, the onset oracle), in simulated
+  // The speed figure: the primary experiment (stand, learning, steering) and the references'
+  // steering runs (none, the reflex, the oracle; with the yardsticks reflex_long and the onset
+  // oracle too), in simulated
   // seconds, over the wall time of the whole section (the reflex's design included).
-  report.simulated_s = primary->simulated_s + (references ? 5.0 * c.steer_s : 0.0);
+  report.simulated_s =
+      primary->simulated_s + (references ? (options.yardsticks ? 5.0 : 3.0) * c.steer_s : 0.0);
   report.wall_s = section_wall;
   report.total_wall_s = monotonic_s() - start;
   return report;

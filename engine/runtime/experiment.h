@@ -74,6 +74,11 @@ struct ExperimentOptions {
   // pushes are the board's). Off for measurements of the real-time tasks alone: the references'
   // thread shares the machine with them.
   bool references = true;
+  // reflex_long and the onset oracle beside the references (docs/experiment.md, "The
+  // yardsticks"): reflex_long's design, on a schedule five times as long, is the references'
+  // longest job (about 3 s). robian run asks for them; off here so that the tests of other
+  // things do not pay for them.
+  bool yardsticks = false;
   // The references after the learned controller on the caller's thread instead of beside it on a
   // thread of their own: the same results on one core (a sweep runs one point per core).
   bool single_thread = false;

@@ -300,7 +300,11 @@ TEST(StrongerYardstick, ReflexLongAndTheOnsetOracleAreReportedWithTheirWarnings)
   ExperimentConfig c = improved("improved.json");
   c.learn_s = 5.0;
   c.steer_s = 10.0;  // the first 10 s of steering push X only: Y and Z sit at the noise floor
-  const ExperimentReport r = run(c, 11);
+  ExperimentOptions o;
+  o.seed = 11;
+  EXPECT_FALSE(run_experiment(c, o).reflex_long) << "off unless asked";
+  o.yardsticks = true;
+  const ExperimentReport r = run_experiment(c, o);
   ASSERT_TRUE(r.reflex_long && r.onset_oracle);
   const double none = r.none.rms[0];
   const double reflex = reduction_pct(none, r.reflex.rms[0]),
