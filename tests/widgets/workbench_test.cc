@@ -2,6 +2,7 @@
 // parameters reaching the engine, plots receiving data, a push showing on the force plot,
 // network files through the same code the dialogs use, and bad input.
 #include <qwt_interval.h>
+#include <qwt_text.h>
 #include <QApplication>
 #include <QComboBox>
 #include <QDir>
@@ -359,7 +360,10 @@ class WorkbenchTest : public QObject {
     QCOMPARE(w.learningCurve()->windowEnds().front(), 3.0);
     QTRY_VERIFY_WITH_TIMEOUT(!w.references()->pending(), 60000);
     QVERIFY2(w.learningCurve()->hasReferences(), qPrintable(w.references()->table()->text()));
-    QVERIFY(std::isfinite(w.learningCurve()->fractionOfReflexReduction(0)));
+    // The figure (its arithmetic: theLearningCurveClosesWindowsAndIgnoresBadTimes) shows in the
+    // title exactly when there is one: windows with pushes where the reflex removed something.
+    const bool shown = w.learningCurve()->title().text().contains("higher is better");
+    QCOMPARE(shown, std::isfinite(w.learningCurve()->fractionOfReflexReduction(0)));
     w.learningCurveAxis()->setCurrentIndex(2);
     QCOMPARE(w.learningCurve()->axis(), 2);
     w.showTab(4);
