@@ -204,6 +204,9 @@ TEST(ReplayExperiment, TwoLockstepRunsAreBitIdentical) {
 // Measured, seeds 11-12: X 15.2 and 11.1 %, Y 24.8 and 8.0 %, Z 16.4 and 16.3 %; learned / reflex
 // 0.78 and 0.59 (X), 0.81 and 0.74 (Z). Seeds 1-4 were the tuning seeds.
 TEST(ReplayExperiment, LearnsEveryAxisOnSeedsItWasNotTunedOn) {
+#ifdef ROBIAN_SANITIZED
+  GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
+#endif
   const ExperimentConfig c = improved("improved.json");
   for (std::uint64_t seed : {11u, 12u}) {
     const ExperimentReport r = run(c, seed);
@@ -226,6 +229,9 @@ TEST(ReplayExperiment, LearnsEveryAxisOnSeedsItWasNotTunedOn) {
 // Measured: seed 11, heavy and slow X 15.8 Y 25.2 Z 16.0 %, light and fast X 15.4 Y 26.1 Z 16.6 %;
 // seed 16 light and fast diverged within the first guard window (docs/experiment.md, "Replay").
 TEST(ReplayExperiment, AModelThirtyPercentOffStillLowersTheForcesOrEndsHeldAtNeutral) {
+#ifdef ROBIAN_SANITIZED
+  GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
+#endif
   for (const auto& [mass, bandwidth] : {std::pair{1.3, 0.7}, std::pair{0.7, 1.3}}) {
     ExperimentConfig c = improved("improved.json");
     c.model_mass_scale = mass;
