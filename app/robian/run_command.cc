@@ -30,7 +30,7 @@ namespace {
 struct RunOptions {
   std::string config, out, network, plant = "sim", board, key, rearm;
   bool lockstep = false, realtime = false, steer_only = false, quiet = false, reference_curves = false,
-       no_references = false, no_trace = false, single_thread = false, no_yardsticks = false;
+       no_references = false, no_trace = false, single_thread = false, yardsticks = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
   std::optional<int> window;
@@ -89,7 +89,7 @@ int run_run(const RunOptions& o) {
   options.steer_s = o.steer_seconds;
   options.reference_curves = o.reference_curves;
   options.references = !o.no_references;
-  options.yardsticks = !o.no_yardsticks;
+  options.yardsticks = o.yardsticks;
   options.single_thread = o.single_thread;
   if (o.single_thread && o.realtime)
     throw std::invalid_argument(
@@ -282,8 +282,9 @@ Runner add_run_command(CLI::App& app) {
                 "run the references after the learned controller, not beside it: one core (sweeps)");
   run->add_flag("--no-references", o->no_references,
                 "run the learned controller alone, without none, the reflex and the oracle beside it");
-  run->add_flag("--no-yardsticks", o->no_yardsticks,
-                "leave out reflex_long and the onset oracle (about 3 s of the references' thread)");
+  run->add_flag(
+      "--yardsticks", o->yardsticks,
+      "also run reflex_long and the onset oracle beside the references (about 3 s more of their thread)");
   run->add_flag(
       "--reference-curves", o->reference_curves,
       "also run none, the reflex and the oracle on the learning schedule (learning_curve.references)");
