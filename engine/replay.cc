@@ -301,8 +301,8 @@ ReplayOutcome ReplayLearner::step(const Parameters& p, Parameters& out) {
   if (training == 0 || (settings_.acceptance && held == 0)) return ReplayOutcome::kIdle;
   // The acceptance test compares with the held-out cost of the set we start from, on the
   // held-out episodes as they are now.
-  if (settings_.acceptance && !holdout_valid_ || holdout_version_ != store_.holdout_version() ||
-      !(p.flat() == kept_.flat())) {
+  if (settings_.acceptance &&
+      (!holdout_valid_ || holdout_version_ != store_.holdout_version() || !(p.flat() == kept_.flat()))) {
     holdout_cost_ = holdout_cost(p);
     holdout_version_ = store_.holdout_version();
     kept_.flat() = p.flat();
