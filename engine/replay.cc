@@ -188,8 +188,7 @@ ReplayLearner::ReplayLearner(const NetworkSpec& spec, const LoopModel& model, co
   candidate_ = Parameters(spec.size());
   kept_ = initial;
   const Eigen::Index size = initial.flat().size();
-  moment1_.setZero(size);
-  moment2_.setZero(size);
+  normalized_.resize(size);
 }
 
 double ReplayLearner::rollout(const Parameters& p, const Eigen::Ref<const Eigen::MatrixXd>& episode,
@@ -335,14 +334,7 @@ ReplayOutcome ReplayLearner::step(const Parameters& p, Parameters& out) {
     return ReplayOutcome::kRejected;
   };
   if (!gradient_.flat().allFinite()) return reject();
-  moment1_ = settings_.beta1 * moment1_ + (1.0 - settings_.beta1) * gradient_.flat();
-  moment2_ = settings_.beta2 * moment2_ + (1.0 - settings_.beta2) * gradient_.flat().cwiseAbs2();
-  ++moment_updates_;
-  const double k1 = 1.0 - std::pow(settings_.beta1, static_cast<double>(moment_updates_));
-  const double k2 = 1.0 - std::pow(settings_.beta2, static_cast<double>(moment_updates_));
-  constexpr double kEps = 1e-12;
-  candidate_.flat() =
-      p.flat().array() - eta_ * (moment1_.array() / k1) / ((moment2_.array() / k2).sqrt() + kEps);
+  normalized_.apply(p.flat(), gradient_.flat(), eta_, settings_.beta1, settings_.beta2, candidate_.flat());
   const int d = spec_.topology.driven();
   candidate_.tau().tail(d) =
       candidate_.tau().tail(d).cwiseMax(std::max(spec_.dt, ls.tau_min)).cwiseMin(ls.tau_max);

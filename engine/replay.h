@@ -206,8 +206,7 @@ class ReplayLearner {
   Eigen::MatrixXd reversed_;  // lags x blocks
 
   Parameters gradient_, candidate_, kept_;
-  Eigen::VectorXd moment1_, moment2_;
-  std::uint64_t moment_updates_ = 0;
+  NormalizedStep normalized_;
   double eta_;
   double holdout_cost_ = 0.0, batch_cost_ = 0.0, batch_none_cost_ = 0.0;
   bool holdout_valid_ = false;

@@ -70,8 +70,7 @@ TdbpttLearner::TdbpttLearner(const NetworkSpec& spec, const Parameters& initial,
   grad_tau_.setZero(rows_);
   gradient_ = Parameters(n);
   candidate_ = Parameters(n);
-  moment1_.setZero(n * n + 2 * n);
-  moment2_.setZero(n * n + 2 * n);
+  normalized_.resize(n * n + 2 * n);
 }
 
 void TdbpttLearner::size_photograph(int columns) {
@@ -320,14 +319,7 @@ LearnOutcome TdbpttLearner::update(LearnReport* report) {
   if (ls.step_rule == StepRule::kNormalized) {
     // The moments see the (clipped) gradient; the kinds not learnt keep a zero step.
     const double c = clip ? ls.clip_norm / norm : 1.0;
-    moment1_ = ls.beta1 * moment1_ + (1.0 - ls.beta1) * c * g.flat();
-    moment2_ = ls.beta2 * moment2_ + (1.0 - ls.beta2) * (c * g.flat()).cwiseAbs2();
-    ++moment_updates_;
-    const double k1 = 1.0 - std::pow(ls.beta1, static_cast<double>(moment_updates_));
-    const double k2 = 1.0 - std::pow(ls.beta2, static_cast<double>(moment_updates_));
-    constexpr double kEps = 1e-12;
-    candidate_.flat() =
-        now.flat().array() - eta * (moment1_.array() / k1) / ((moment2_.array() / k2).sqrt() + kEps);
+    normalized_.apply(now.flat(), c * g.flat(), eta, ls.beta1, ls.beta2, candidate_.flat());
     if (!ls.learn_weights) candidate_.weights() = now.weights();
     if (!ls.learn_bias) candidate_.bias() = now.bias();
     if (!ls.learn_tau) candidate_.tau() = now.tau();

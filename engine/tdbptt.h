@@ -27,6 +27,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <string_view>
@@ -49,6 +50,31 @@ enum class StepRule {
 };
 std::string_view to_string(StepRule rule);
 StepRule parse_step_rule(std::string_view name);  // "gradient" or "normalized"; throws otherwise
+
+// Adam's running moments of a gradient (StepRule::kNormalized) and the step they give: one
+// piece for the on-line learner's stage D and for replay (engine/replay.h). Allocation-free
+// once sized.
+struct NormalizedStep {
+  Eigen::VectorXd moment1, moment2;
+  std::uint64_t updates = 0;
+  void resize(Eigen::Index size) {
+    moment1.setZero(size);
+    moment2.setZero(size);
+    updates = 0;
+  }
+  // Takes g into the moments and writes theta - eta m1_hat / (sqrt(m2_hat) + eps) into out.
+  template <typename Derived>
+  void apply(const Eigen::VectorXd& theta, const Eigen::MatrixBase<Derived>& g, double eta, double beta1,
+             double beta2, Eigen::VectorXd& out) {
+    moment1 = beta1 * moment1 + (1.0 - beta1) * g;
+    moment2 = beta2 * moment2 + (1.0 - beta2) * g.cwiseAbs2();
+    ++updates;
+    const double k1 = 1.0 - std::pow(beta1, static_cast<double>(updates));
+    const double k2 = 1.0 - std::pow(beta2, static_cast<double>(updates));
+    constexpr double kEps = 1e-12;
+    out = theta.array() - eta * (moment1.array() / k1) / ((moment2.array() / k2).sqrt() + kEps);
+  }
+};
 
 struct LearnerSettings {
   double eta = 0.001;  // learning step eta (eq. 10; Table III)
@@ -174,10 +200,8 @@ class TdbpttLearner {
   Eigen::MatrixXd stacked_response_;
 
   Parameters gradient_;
-  Parameters candidate_;  // stage D's result before it is published
-  // kNormalized: the gradient's running first and second moments, and how many updates made them.
-  Eigen::VectorXd moment1_, moment2_;
-  std::uint64_t moment_updates_ = 0;
+  Parameters candidate_;       // stage D's result before it is published
+  NormalizedStep normalized_;  // kNormalized: the gradient's running moments
   double loss_ = 0.0;
 
   std::uint64_t applied_ = 0, rejected_ = 0, missing_ = 0;

@@ -86,8 +86,9 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
       for (const auto& c : controller.counters().replay_stored) stored += c.load();
       EXPECT_GT(stored, 2u) << mode_case.name << ": episodes stored, all classes";
     }
-    if (mode_case.guard_and_average)
+    if (mode_case.guard_and_average) {
       EXPECT_GT(controller.counters().guard_windows.load(), 3u) << mode_case.name;
+    }
   }
 }
 

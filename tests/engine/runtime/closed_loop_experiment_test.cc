@@ -337,7 +337,9 @@ TEST(StrongerYardstick, ReflexLongAndTheOnsetOracleAreReportedWithTheirWarnings)
   for (const char* axis : {"x", "y", "z"}) {
     const auto& f = j["fraction_of_reflex_reduction"][axis];
     const auto& red = j["reflex_reduction_rms_pct"][axis];
-    if (red.get<double>() <= 0.1) EXPECT_TRUE(f.is_null()) << axis;
+    if (red.get<double>() <= 0.1) {
+      EXPECT_TRUE(f.is_null()) << axis;
+    }
   }
 }
 
