@@ -21,13 +21,14 @@ int main() {
     UdpSocket client(Endpoint{0x7F000001, 0}), board(Endpoint{0x7F000001, 0});
     std::atomic<bool> stop{false};
     std::thread echo([&] {
-      std::uint8_t in[link::kMaxDatagram + 1], out[link::kMaxDatagram];
+      ReceiveBatch in(1, link::kMaxDatagram);
+      std::uint8_t out[link::kMaxDatagram];
       std::uint64_t counter = 0;
       while (!stop) {
-        Endpoint from;
-        const std::size_t n = board.receive({in, sizeof in}, from, 20);
         link::Message m;
-        if (n == 0 || link::decode({in, n}, k, m) != link::DecodeError::kOk) continue;
+        if (board.receive(in, 20) == 0 || link::decode(in.datagram(0), k, m) != link::DecodeError::kOk)
+          continue;
+        const Endpoint from = in.from(0);
         link::Measurement meas;
         meas.seq = ++counter;
         meas.last_applied_command = std::get<link::Command>(m.payload).seq;
@@ -36,7 +37,8 @@ int main() {
       }
     });
     std::vector<double> rtt;
-    std::uint8_t out[link::kMaxDatagram], in[link::kMaxDatagram + 1];
+    std::uint8_t out[link::kMaxDatagram];
+    ReceiveBatch in(1, link::kMaxDatagram);
     for (std::uint64_t i = 1; i <= 21000; ++i) {
       const auto t0 = std::chrono::steady_clock::now();
       link::Command c;
@@ -44,10 +46,9 @@ int main() {
       c.time_s = 1.0;
       const std::size_t len = link::encode({i, c}, k, out);
       client.send_to(board.local(), {out, len});
-      Endpoint from;
-      const std::size_t n = client.receive({in, sizeof in}, from, 100);
       link::Message m;
-      if (n == 0 || link::decode({in, n}, k, m) != link::DecodeError::kOk) continue;
+      if (client.receive(in, 100) == 0 || link::decode(in.datagram(0), k, m) != link::DecodeError::kOk)
+        continue;
       if (i > 1000)
         rtt.push_back(
             std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());

@@ -17,7 +17,7 @@ robian_library(robian_reference
 # The board link (docs/link-protocol.md): the protocol, the link plant, the board emulator, UDP.
 # The only user of libsodium.
 robian_library(robian_link
-  link/board_server.cc link/board_server.h link/link_plant.cc link/link_plant.h link/link_protocol.cc
+  link/board_server.cc link/board_server.h link/board_session.cc link/board_session.h link/link_plant.cc link/link_plant.h link/link_protocol.cc
   link/link_protocol.h link/udp_socket.cc link/udp_socket.h
   PUBLIC robian_plant
   PRIVATE PkgConfig::SODIUM)

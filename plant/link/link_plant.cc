@@ -93,54 +93,56 @@ std::string LinkPlant::status() const {
 void LinkPlant::connect() {
   state_.store(LinkState::kConnecting);
   const double deadline = monotonic_s() + options_.connect_timeout_s;
-  std::uint8_t buffer[link::kMaxDatagram + 1];
   std::string last_error = "no answer";
   while (monotonic_s() < deadline) {
     send_hello();
     const double retry = monotonic_s() + 0.1;
-    while (monotonic_s() < retry) {
-      Endpoint from;
-      const std::size_t n = socket_.receive({buffer, sizeof buffer}, from, 20);
-      if (n == 0 || !(from == options_.board)) continue;
-      link::Message m;
-      const auto result =
-          link::decode({buffer, std::min(n, sizeof buffer)}, options_.key ? &*options_.key : nullptr, m);
-      if (result != link::DecodeError::kOk) {
-        last_error = std::string(link::to_string(result));
-        continue;
-      }
-      if (const auto* err = std::get_if<link::Error>(&m.payload)) {
-        if (err->code == link::Error::kClientIdUsed) {  // (a clash with an earlier session's id)
-          renew_client_id();
-          break;
+    bool again = false;  // say hello again at once (a challenge, a new id)
+    while (!again && monotonic_s() < retry) {
+      const std::size_t count = socket_.receive(batch_, 20);
+      for (std::size_t i = 0; i < count && !again; ++i) {
+        if (!(batch_.from(i) == options_.board)) continue;
+        link::Message m;
+        const auto result = link::decode(batch_.datagram(i), options_.key ? &*options_.key : nullptr, m);
+        if (result != link::DecodeError::kOk) {
+          last_error = std::string(link::to_string(result));
+          continue;
         }
-        throw std::runtime_error(options_.board.to_string() + ": the board refused: " + err->text.data());
+        if (const auto* err = std::get_if<link::Error>(&m.payload)) {
+          if (err->code == link::Error::kClientIdUsed) {  // (a clash with an earlier session's id)
+            renew_client_id();
+            again = true;
+            continue;
+          }
+          throw std::runtime_error(options_.board.to_string() + ": the board refused: " + err->text.data());
+        }
+        const auto* ack = std::get_if<link::HelloAck>(&m.payload);
+        if (!ack || ack->client_id != client_id_) continue;
+        cookie_ = ack->cookie;
+        if (!(ack->flags & link::HelloAck::kOpen)) {  // the board's challenge: say hello with its cookie
+          ++counters_.challenges;
+          last_error = "the board's cookie challenge went unanswered";
+          again = true;
+          continue;
+        }
+        replay_.reset();
+        (void)replay_.accept(m.counter);
+        rechallenged_ = false;
+        board_state_.store(ack->state);
+        options_.measurement_period_s = ack->measurement_period_s;
+        last_measurement_time_ = monotonic_s();
+        state_.store(LinkState::kConnected);
+        // The session is open; wait for its first measurement, so that measure() never returns
+        // the zeros of no measurement at all.
+        const double first = monotonic_s() + 1.0;
+        while (newest_measurement_ == 0 && monotonic_s() < first) {
+          take_measurements(monotonic_s());
+          if (newest_measurement_ == 0) ::usleep(500);
+        }
+        if (newest_measurement_ == 0)
+          throw std::runtime_error(options_.board.to_string() + ": session open, but no measurement came");
+        return;
       }
-      const auto* ack = std::get_if<link::HelloAck>(&m.payload);
-      if (!ack || ack->client_id != client_id_) continue;
-      cookie_ = ack->cookie;
-      if (!(ack->flags & link::HelloAck::kOpen)) {  // the board's challenge: say hello with its cookie
-        ++counters_.challenges;
-        last_error = "the board's cookie challenge went unanswered";
-        break;
-      }
-      replay_.reset();
-      (void)replay_.accept(m.counter);
-      rechallenged_ = false;
-      board_state_.store(ack->state);
-      options_.measurement_period_s = ack->measurement_period_s;
-      last_measurement_time_ = monotonic_s();
-      state_.store(LinkState::kConnected);
-      // The session is open; wait for its first measurement, so that measure() never returns
-      // the zeros of no measurement at all.
-      const double first = monotonic_s() + 1.0;
-      while (newest_measurement_ == 0 && monotonic_s() < first) {
-        take_measurements(monotonic_s());
-        if (newest_measurement_ == 0) ::usleep(500);
-      }
-      if (newest_measurement_ == 0)
-        throw std::runtime_error(options_.board.to_string() + ": session open, but no measurement came");
-      return;
     }
   }
   state_.store(LinkState::kLost);
@@ -175,87 +177,86 @@ void LinkPlant::send_command(const Command& c, double now) {
 }
 
 void LinkPlant::take_measurements(double now) {
-  std::uint8_t buffer[link::kMaxDatagram + 1];
-  Endpoint from;
   bool measured = false;
-  for (;;) {
-    const std::size_t n = socket_.receive({buffer, sizeof buffer}, from, 0);
-    if (n == 0) break;
-    if (!(from == options_.board)) {
-      ++counters_.unexpected_source;
-      continue;
-    }
-    link::Message m;
-    const auto result =
-        link::decode({buffer, std::min(n, sizeof buffer)}, options_.key ? &*options_.key : nullptr, m);
-    if (result == link::DecodeError::kBadTag || result == link::DecodeError::kMissingTag) {
-      ++counters_.auth_failures;
-      continue;
-    }
-    if (result != link::DecodeError::kOk) {
-      ++counters_.malformed;
-      continue;
-    }
-    // A challenge carries no state and is answered before the replay window: a board that
-    // restarted counts its messages from 1 again. The session it then opens starts a new window
-    // and new sequence numbers.
-    const auto* ack = std::get_if<link::HelloAck>(&m.payload);
-    if (ack && ack->client_id == client_id_ && !(ack->flags & link::HelloAck::kOpen)) {
-      ++counters_.challenges;
-      cookie_ = ack->cookie;
-      rechallenged_ = true;
-      send_hello();
-      continue;
-    }
-    if (ack && ack->client_id == client_id_ && rechallenged_) {
-      rechallenged_ = false;
-      replay_.reset();
-      newest_measurement_ = newest_echo_ = 0;
-      arming_ = options_.rearm == RearmPolicy::kAfterStop;  // a new session starts stopped
-      first_armed_seq_ = command_seq_ + 1;
-    }
-    if (!replay_.accept(m.counter)) {
-      ++counters_.replayed;
-      continue;
-    }
-    if (ack && ack->client_id == client_id_) {  // a reconnection answered
-      board_state_.store(ack->state);
-      cookie_ = ack->cookie;
+  // At most a propagation period's worth of a flood: the rest waits for the next call.
+  std::size_t count = 0;
+  for (std::size_t read = 0; read < 1024 && (count = socket_.receive(batch_, 0)) != 0; read += count) {
+    for (std::size_t i = 0; i < count; ++i) {
+      if (!(batch_.from(i) == options_.board)) {
+        ++counters_.unexpected_source;
+        continue;
+      }
+      link::Message m;
+      const auto result = link::decode(batch_.datagram(i), options_.key ? &*options_.key : nullptr, m);
+      if (result == link::DecodeError::kBadTag || result == link::DecodeError::kMissingTag) {
+        ++counters_.auth_failures;
+        continue;
+      }
+      if (result != link::DecodeError::kOk) {
+        ++counters_.malformed;
+        continue;
+      }
+      // A challenge carries no state and is answered before the replay window: a board that
+      // restarted counts its messages from 1 again. The session it then opens starts a new window
+      // and new sequence numbers.
+      const auto* ack = std::get_if<link::HelloAck>(&m.payload);
+      if (ack && ack->client_id == client_id_ && !(ack->flags & link::HelloAck::kOpen)) {
+        ++counters_.challenges;
+        cookie_ = ack->cookie;
+        rechallenged_ = true;
+        send_hello();
+        continue;
+      }
+      if (ack && ack->client_id == client_id_ && rechallenged_) {
+        rechallenged_ = false;
+        replay_.reset();
+        newest_measurement_ = newest_echo_ = 0;
+        arming_ = options_.rearm == RearmPolicy::kAfterStop;  // a new session starts stopped
+        first_armed_seq_ = command_seq_ + 1;
+      }
+      if (!replay_.accept(m.counter)) {
+        ++counters_.replayed;
+        continue;
+      }
+      if (ack && ack->client_id == client_id_) {  // a reconnection answered
+        board_state_.store(ack->state);
+        cookie_ = ack->cookie;
+        last_measurement_time_ = now;
+        continue;
+      }
+      if (const auto* err = std::get_if<link::Error>(&m.payload)) {
+        ++counters_.refusals;
+        // The board has seen this id in an earlier session (it lost us to another client
+        // meanwhile): ask again under a new one.
+        if (err->code == link::Error::kClientIdUsed) renew_client_id();
+        continue;
+      }
+      const auto* meas = std::get_if<link::Measurement>(&m.payload);
+      if (!meas) continue;
+      ++counters_.received;
+      if (meas->seq <= newest_measurement_) {  // older than the newest: reordered, never used
+        ++counters_.reordered;
+        continue;
+      }
+      if (newest_measurement_ != 0 && meas->seq > newest_measurement_ + 1)
+        counters_.lost += meas->seq - newest_measurement_ - 1;
+      newest_measurement_ = meas->seq;
+      if (meas->last_applied_command > newest_echo_ && meas->last_applied_command <= command_seq_) {
+        newest_echo_ = meas->last_applied_command;
+        counters_.rtt_s.store(now - sent_at_[newest_echo_ % sent_at_.size()]);
+      }
+      measurement_.time = meas->board_time_s;
+      measurement_.wrench.force = meas->force;
+      measurement_.wrench.moment = meas->moment;
+      measurement_.encoder = meas->encoder;
+      measurement_.status = meas->status;
+      board_state_.store(meas->state);
+      if (arming_ && meas->state == link::BoardState::kRunning &&
+          meas->last_applied_command >= first_armed_seq_)
+        arming_ = false;  // armed
       last_measurement_time_ = now;
-      continue;
+      measured = true;
     }
-    if (const auto* err = std::get_if<link::Error>(&m.payload)) {
-      ++counters_.refusals;
-      // The board has seen this id in an earlier session (it lost us to another client
-      // meanwhile): ask again under a new one.
-      if (err->code == link::Error::kClientIdUsed) renew_client_id();
-      continue;
-    }
-    const auto* meas = std::get_if<link::Measurement>(&m.payload);
-    if (!meas) continue;
-    ++counters_.received;
-    if (meas->seq <= newest_measurement_) {  // older than the newest: reordered, never used
-      ++counters_.reordered;
-      continue;
-    }
-    if (newest_measurement_ != 0 && meas->seq > newest_measurement_ + 1)
-      counters_.lost += meas->seq - newest_measurement_ - 1;
-    newest_measurement_ = meas->seq;
-    if (meas->last_applied_command > newest_echo_ && meas->last_applied_command <= command_seq_) {
-      newest_echo_ = meas->last_applied_command;
-      counters_.rtt_s.store(now - sent_at_[newest_echo_ % sent_at_.size()]);
-    }
-    measurement_.time = meas->board_time_s;
-    measurement_.wrench.force = meas->force;
-    measurement_.wrench.moment = meas->moment;
-    measurement_.encoder = meas->encoder;
-    measurement_.status = meas->status;
-    board_state_.store(meas->state);
-    if (arming_ && meas->state == link::BoardState::kRunning &&
-        meas->last_applied_command >= first_armed_seq_)
-      arming_ = false;  // armed
-    last_measurement_time_ = now;
-    measured = true;
   }
   // The policy judges the newest state, and only when this thread kept up: after a stall of it
   // the backlog is old, and when it overflowed it lost the newest (the safe stop after a HOLD).

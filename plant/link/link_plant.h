@@ -102,6 +102,7 @@ class LinkPlant : public Plant {
 
   LinkOptions options_;
   UdpSocket socket_;
+  ReceiveBatch batch_{16, link::kMaxDatagram};
   std::uint64_t counter_ = 0;
   std::uint32_t client_id_ = 0;
   std::uint64_t cookie_ = 0;   // the board's cookie for our address, from its hello_ack

@@ -1,5 +1,7 @@
 #include "plant/link/link_protocol.h"
 
+#include <algorithm>
+
 #include <sodium.h>
 
 #include <cmath>
@@ -269,14 +271,19 @@ bool plausible(const HelloAck& m) {
          m.units == kUnitsSI && m.cookie != 0 && (m.flags & ~HelloAck::kOpen) == 0;
 }
 bool plausible(const Command& m) {
-  return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9) && finite_in(m.target, 1.0) && (m.flags & ~3u) == 0;
+  return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9) && finite_in(m.target, 1.0) && (m.flags & ~3u) == 0 &&
+         m.flags != (Command::kArm | Command::kHold);  // arm and hold at once: contradictory
 }
 bool plausible(const Measurement& m) {
   return m.seq != 0 && finite_in(m.board_time_s, 0.0, 1e9) && finite_in(m.force, 1e5) &&
          finite_in(m.moment, 1e5) && finite_in(m.encoder, 1.0) && (m.status & ~0xFu) == 0;
 }
-bool plausible(const Heartbeat& m) { return finite_in(m.time_s, 0.0, 1e9); }
-bool plausible(const Error& m) { return m.text.back() == '\0'; }  // NUL-terminated within its 56 bytes
+bool plausible(const Heartbeat& m) { return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9); }
+// NUL-terminated within its 56 bytes, and NUL-padded: no byte after the first NUL.
+bool plausible(const Error& m) {
+  const auto nul = std::find(m.text.begin(), m.text.end(), '\0');
+  return nul != m.text.end() && std::all_of(nul, m.text.end(), [](char c) { return c == '\0'; });
+}
 
 void write_payload(const Payload& payload, Writer& w) {
   WriteWalk walk{w};

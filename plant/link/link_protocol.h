@@ -65,7 +65,7 @@ struct HelloAck {
 
 struct Command {
   static constexpr std::uint32_t kArm = 1;   // re-arm after HOLD or a safe stop
-  static constexpr std::uint32_t kHold = 2;  // hold the masses where they are
+  static constexpr std::uint32_t kHold = 2;  // hold the masses where they are (never with kArm)
   std::uint64_t seq = 0;
   double time_s = 0.0;  // the client's clock when sent
   std::array<double, 3> target{};
@@ -89,6 +89,7 @@ struct Heartbeat {
 struct Error {
   static constexpr std::uint32_t kBusy = 1;          // another client holds the session
   static constexpr std::uint32_t kClientIdUsed = 2;  // an earlier session had this client_id
+  static constexpr std::uint32_t kNotGranted = 3;    // the hello asks what the board cannot grant
   std::uint32_t code = 0;
   std::uint32_t detail = 0;
   std::array<char, 56> text{};  // NUL-padded

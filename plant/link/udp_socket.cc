@@ -6,6 +6,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -80,16 +81,44 @@ int UdpSocket::set_receive_buffer(int bytes) {
   return granted;
 }
 
-std::size_t UdpSocket::receive(std::span<std::uint8_t> buffer, Endpoint& from, int timeout_ms) {
-  pollfd p{fd_, POLLIN, 0};
-  if (::poll(&p, 1, timeout_ms) <= 0 || !(p.revents & POLLIN)) return 0;
-  sockaddr_in a{};
-  socklen_t len = sizeof a;
-  const ssize_t n = ::recvfrom(fd_, buffer.data(), buffer.size(), MSG_DONTWAIT | MSG_TRUNC,
-                               reinterpret_cast<sockaddr*>(&a), &len);
-  if (n < 0) return 0;
-  from = Endpoint{ntohl(a.sin_addr.s_addr), ntohs(a.sin_port)};
-  return static_cast<std::size_t>(n) > buffer.size() ? buffer.size() + 1 : static_cast<std::size_t>(n);
+ReceiveBatch::ReceiveBatch(std::size_t capacity, std::size_t max_size)
+    : capacity_(capacity == 0 ? 1 : capacity),
+      slot_(max_size + 1),
+      bytes_(capacity_ * slot_),
+      from_(capacity_),
+      iov_(capacity_),
+      headers_(capacity_) {
+  for (std::size_t i = 0; i < capacity_; ++i) iov_[i] = iovec{bytes_.data() + i * slot_, slot_};
+}
+
+std::span<const std::uint8_t> ReceiveBatch::datagram(std::size_t i) const {
+  // msg_len is what fitted in the slot: a datagram larger than max_size fills it, max_size + 1.
+  return {bytes_.data() + i * slot_, std::min<std::size_t>(headers_[i].msg_len, slot_)};
+}
+
+Endpoint ReceiveBatch::from(std::size_t i) const {
+  return Endpoint{ntohl(from_[i].sin_addr.s_addr), ntohs(from_[i].sin_port)};
+}
+
+std::size_t UdpSocket::receive(ReceiveBatch& batch, int timeout_ms) {
+  batch.count_ = 0;
+  if (timeout_ms > 0) {
+    pollfd p{fd_, POLLIN, 0};
+    if (::poll(&p, 1, timeout_ms) <= 0 || !(p.revents & POLLIN)) return 0;
+  }
+  for (std::size_t i = 0; i < batch.capacity_; ++i) {
+    msghdr& h = batch.headers_[i].msg_hdr;
+    h = msghdr{};
+    h.msg_name = &batch.from_[i];
+    h.msg_namelen = sizeof(sockaddr_in);
+    h.msg_iov = &batch.iov_[i];
+    h.msg_iovlen = 1;
+    batch.headers_[i].msg_len = 0;
+  }
+  const int n =
+      ::recvmmsg(fd_, batch.headers_.data(), static_cast<unsigned>(batch.capacity_), MSG_DONTWAIT, nullptr);
+  batch.count_ = n > 0 ? static_cast<std::size_t>(n) : 0;
+  return batch.count_;
 }
 
 }  // namespace robian

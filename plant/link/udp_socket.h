@@ -1,12 +1,16 @@
-// A UDP socket for the board link: bind, send to an endpoint, receive with a timeout. IPv4.
-// Construction (which binds) throws std::runtime_error naming the address; send and receive never
-// throw or block longer than asked.
+// A UDP socket for the board link: bind, send to an endpoint, receive in batches with a timeout.
+// IPv4, Linux (recvmmsg). Construction (which binds) throws std::runtime_error naming the address;
+// send and receive never throw or block longer than asked.
 #pragma once
+
+#include <netinet/in.h>
+#include <sys/socket.h>
 
 #include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace robian {
 
@@ -18,6 +22,31 @@ struct Endpoint {
   static Endpoint parse(const std::string& text, int min_port = 1);
   std::string to_string() const;
   friend bool operator==(const Endpoint&, const Endpoint&) = default;
+};
+
+// Room for up to `capacity` datagrams of up to `max_size` bytes, filled by one system call, so
+// that a flood costs the reader one call per batch instead of a poll and a read per datagram.
+// Allocates only when constructed.
+class ReceiveBatch {
+ public:
+  ReceiveBatch(std::size_t capacity, std::size_t max_size);
+  ReceiveBatch(const ReceiveBatch&) = delete;
+  ReceiveBatch& operator=(const ReceiveBatch&) = delete;
+
+  std::size_t size() const { return count_; }  // datagrams in the last receive
+  // The i-th datagram's bytes: empty for an empty datagram, max_size + 1 bytes for one larger
+  // than max_size (truncated, so that a decoder refuses it as too long).
+  std::span<const std::uint8_t> datagram(std::size_t i) const;
+  Endpoint from(std::size_t i) const;
+
+ private:
+  friend class UdpSocket;
+  std::size_t capacity_, slot_;
+  std::size_t count_ = 0;
+  std::vector<std::uint8_t> bytes_;
+  std::vector<sockaddr_in> from_;
+  std::vector<iovec> iov_;
+  std::vector<mmsghdr> headers_;
 };
 
 class UdpSocket {
@@ -35,10 +64,10 @@ class UdpSocket {
   int set_receive_buffer(int bytes);
   // False if the datagram could not be handed to the system (its buffer full, no route...).
   bool send_to(const Endpoint& to, std::span<const std::uint8_t> datagram);
-  // Waits up to timeout_ms (0: only what is there) for one datagram; returns its size (0 if none),
-  // its sender in `from`. Datagrams larger than `buffer` are truncated and reported as such by a
-  // size of buffer.size() + 1.
-  std::size_t receive(std::span<std::uint8_t> buffer, Endpoint& from, int timeout_ms);
+  // Waits up to timeout_ms (0: only what is there) for datagrams, and reads as many as are
+  // waiting, up to the batch's capacity; returns how many (0: none came). An empty datagram is
+  // one datagram, of size 0.
+  std::size_t receive(ReceiveBatch& batch, int timeout_ms);
 
  private:
   int fd_ = -1;

@@ -59,32 +59,32 @@ class FaultRelay {
     return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
   }
   void take(UdpSocket& from_socket, bool to_board) {
-    std::uint8_t buffer[2048];
-    Endpoint from;
-    for (std::size_t n; (n = from_socket.receive({buffer, sizeof buffer}, from, 0)) > 0;) {
-      if (to_board) client_ = from;
-      Faults f;
-      {
-        std::lock_guard lock(mutex_);
-        f = faults_;
-      }
-      std::uniform_real_distribution<double> u(0.0, 1.0);
-      if (burst_left_ == 0 && u(rng_) < f.burst_start) burst_left_ = f.burst_length;
-      if (f.blackout || burst_left_ > 0 || u(rng_) < f.loss) {
-        if (burst_left_ > 0) --burst_left_;
-        ++dropped_;
-        continue;
-      }
-      std::vector<std::uint8_t> bytes(buffer, buffer + std::min(n, sizeof buffer));
-      if (u(rng_) < f.corrupt) {
-        bytes[rng_() % bytes.size()] ^= static_cast<std::uint8_t>(1 + rng_() % 255);
-        ++corrupted_;
-      }
-      const int copies = u(rng_) < f.duplicate ? 2 : 1;
-      duplicated_ += copies - 1;
-      for (int c = 0; c < copies; ++c)
-        queue_.push({now() + f.delay_s + f.jitter_s * u(rng_), to_board, bytes});
+    ReceiveBatch& batch = to_board ? from_client_batch_ : from_board_batch_;
+    for (std::size_t count; (count = from_socket.receive(batch, 0)) > 0;)
+      for (std::size_t i = 0; i < count; ++i) pass(batch.datagram(i), batch.from(i), to_board);
+  }
+  void pass(std::span<const std::uint8_t> datagram, const Endpoint& from, bool to_board) {
+    if (to_board) client_ = from;
+    Faults f;
+    {
+      std::lock_guard lock(mutex_);
+      f = faults_;
     }
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    if (burst_left_ == 0 && u(rng_) < f.burst_start) burst_left_ = f.burst_length;
+    if (f.blackout || burst_left_ > 0 || u(rng_) < f.loss) {
+      if (burst_left_ > 0) --burst_left_;
+      ++dropped_;
+      return;
+    }
+    std::vector<std::uint8_t> bytes(datagram.begin(), datagram.end());
+    if (u(rng_) < f.corrupt && !bytes.empty()) {
+      bytes[rng_() % bytes.size()] ^= static_cast<std::uint8_t>(1 + rng_() % 255);
+      ++corrupted_;
+    }
+    const int copies = u(rng_) < f.duplicate ? 2 : 1;
+    duplicated_ += copies - 1;
+    for (int c = 0; c < copies; ++c) queue_.push({now() + f.delay_s + f.jitter_s * u(rng_), to_board, bytes});
   }
   void run() {
     while (!stop_) {
@@ -104,6 +104,7 @@ class FaultRelay {
 
   Endpoint board_;
   UdpSocket client_side_, board_side_;
+  ReceiveBatch from_client_batch_{64, 2048}, from_board_batch_{64, 2048};
   std::optional<Endpoint> client_;
   std::mt19937_64 rng_;
   std::mutex mutex_;

@@ -61,13 +61,14 @@ struct Peer {
   std::vector<std::pair<std::size_t, link::Message>> receive_for(int ms) {
     std::vector<std::pair<std::size_t, link::Message>> got;
     const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-    std::uint8_t buffer[link::kMaxDatagram + 1];
+    ReceiveBatch batch(16, link::kMaxDatagram);
     while (std::chrono::steady_clock::now() < until) {
-      Endpoint from;
-      const std::size_t n = socket.receive({buffer, sizeof buffer}, from, 5);
-      if (n == 0) continue;
-      link::Message m;
-      if (link::decode({buffer, n}, nullptr, m) == link::DecodeError::kOk) got.emplace_back(n, m);
+      const std::size_t count = socket.receive(batch, 5);
+      for (std::size_t i = 0; i < count; ++i) {
+        link::Message m;
+        if (link::decode(batch.datagram(i), nullptr, m) == link::DecodeError::kOk)
+          got.emplace_back(batch.datagram(i).size(), m);
+      }
     }
     return got;
   }
