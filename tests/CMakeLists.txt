@@ -41,7 +41,7 @@ robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc plant/refer
   plant/reference/reflex_test.cc LIBS robian_reference)
 target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
-robian_test(link_tests plant/link/link_protocol_test.cc plant/link/link_loopback_test.cc plant/link/link_session_test.cc
+robian_test(link_tests plant/link/link_protocol_test.cc plant/link/link_loopback_test.cc plant/link/link_session_test.cc plant/link/board_session_test.cc
   LIBS robian_link LABELS link)
 target_compile_definitions(link_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 

@@ -19,6 +19,7 @@ endfunction()
 
 set(res ${PROJECT_SOURCE_DIR}/resources)
 robian_fuzzer(link_decode_fuzz link_decode_fuzz.cc "" robian_link)
+robian_fuzzer(board_session_fuzz board_session_fuzz.cc "" robian_link)
 robian_fuzzer(network_file_fuzz network_file_fuzz.cc ${res}/networks robian_engine)
 # The trajectory target's first byte is the network's shape: the sample (6 inputs, 3 outputs) with it.
 set(trajectory_seeds ${CMAKE_CURRENT_BINARY_DIR}/seeds/trajectory)

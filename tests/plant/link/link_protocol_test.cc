@@ -159,6 +159,17 @@ TEST(LinkProtocol, AbsurdValuesAreRefusedEvenWithAGoodCrc) {
   Error e;
   e.text.fill('x');  // not NUL-terminated
   EXPECT_EQ(decode(wire(Message{1, e}), nullptr, out), DecodeError::kAbsurd);
+  e.text.fill('\0');
+  e.text[0] = 'a', e.text[5] = 'b';  // a byte after the first NUL: not NUL-padded
+  EXPECT_EQ(decode(wire(Message{1, e}), nullptr, out), DecodeError::kAbsurd);
+  e.text[5] = '\0';
+  EXPECT_EQ(decode(wire(Message{1, e}), nullptr, out), DecodeError::kOk);
+  EXPECT_EQ(decode(wire(Message{1, Heartbeat{0, 1.0}}), nullptr, out), DecodeError::kAbsurd);  // seq 0
+  EXPECT_EQ(decode(wire(Message{1, Heartbeat{1, 1.0}}), nullptr, out), DecodeError::kOk);
+  EXPECT_EQ(decode(wire(command([](Command& c) { c.flags = Command::kArm | Command::kHold; })), nullptr, out),
+            DecodeError::kAbsurd);  // contradictory
+  EXPECT_EQ(decode(wire(command([](Command& c) { c.flags = Command::kHold; })), nullptr, out),
+            DecodeError::kOk);
 }
 
 // The layouts as docs/link-protocol.md gives them: a rewrite of the field tables that changed a

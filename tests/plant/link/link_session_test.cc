@@ -74,6 +74,23 @@ struct Peer {
   }
 };
 
+TEST(UdpSocket, AnEmptyDatagramIsOneDatagramOfSizeZero) {
+  UdpSocket a(Endpoint{0x7F000001, 0}), b(Endpoint{0x7F000001, 0});
+  const std::uint8_t bytes[3] = {1, 2, 3};
+  ASSERT_TRUE(a.send_to(b.local(), {}));
+  ASSERT_TRUE(a.send_to(b.local(), bytes));
+  ReceiveBatch batch(8, 2);
+  std::vector<std::size_t> sizes;
+  for (int tries = 0; sizes.size() < 2 && tries < 100; ++tries)
+    for (std::size_t i = 0, n = b.receive(batch, 20); i < n; ++i) {
+      sizes.push_back(batch.datagram(i).size());
+      EXPECT_EQ(batch.from(i), a.local());
+    }
+  // The second, larger than the batch's 2 bytes, is cut at max_size + 1: a decoder refuses it.
+  EXPECT_EQ(sizes, (std::vector<std::size_t>{0, 3}));
+  EXPECT_EQ(b.receive(batch, 0), 0u);  // nothing more
+}
+
 TEST(LinkSession, OneHelloDrawsOneReplyNoLargerThanItselfAndNoStream) {
   Board board(quick_watchdog());
   Peer peer;
@@ -236,6 +253,8 @@ TEST(LinkSession, AFloodOfHellosAndGarbageDoesNotStopARunningSession) {
         h.client_id = static_cast<std::uint32_t>(i + 1000);
         h.cookie = i % 4 == 0 ? rng() : 0;
         flood_bytes += peer.send(board.server.endpoint(), h);
+      } else if (i % 4 == 1) {  // empty datagrams, which once ended the board's reading for the step
+        peer.socket.send_to(board.server.endpoint(), {});
       } else {
         for (auto& b : garbage) b = static_cast<std::uint8_t>(rng());
         peer.socket.send_to(board.server.endpoint(), {garbage, sizeof garbage});
