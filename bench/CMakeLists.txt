@@ -16,3 +16,6 @@ target_link_libraries(link_bench PRIVATE robian_link Threads::Threads robian_war
 
 add_executable(room_study room_study.cc)
 target_link_libraries(room_study PRIVATE robian_runtime CLI11::CLI11 robian_warnings)
+
+add_executable(link_flood_bench link_flood_bench.cc)
+target_link_libraries(link_flood_bench PRIVATE robian_link Threads::Threads robian_warnings)
