@@ -7,6 +7,8 @@
 // Allocation-free, no throw.
 #pragma once
 
+#include <array>
+
 #include "plant/torso_config.h"
 
 namespace robian {
@@ -21,13 +23,16 @@ class ClientBoard {
         mass_(torso.mass[axis]),
         omega_(torso.actuator[axis].omega()),
         damping_(torso.actuator[axis].damping),
-        carried_(axis == 1 ? torso.mass[axis] * torso.gravity : 0.0) {}
+        carried_(axis == 1 ? torso.mass[axis] * torso.gravity : 0.0),
+        delay_(torso.command_delay_steps()) {}
 
-  void reset() { u0_ = u1_ = u2_ = 0.0, phase_ = 0; }
+  void reset() { u0_ = u1_ = u2_ = 0.0, phase_ = 0, delay_line_.fill(0.0), head_ = 0; }
 
   // The PD's force command for one physics step that starts with the mass at (x, v) and
-  // `target` the newest target received; advances the command path by that step.
-  double force(double target, double x, double v) {
+  // `sent` the newest target sent; the board sees it command_delay_s later. Advances the command
+  // path by that step.
+  double force(double sent, double x, double v) {
+    const double target = delayed(sent);
     double r = target, v_ff = 0.0, a_ff = 0.0;
     if (path_ != CommandPath::kHold) {
       if (phase_ == 0) u2_ = u1_, u1_ = u0_, u0_ = target;  // the board's command tick
@@ -48,11 +53,21 @@ class ClientBoard {
   double carried() const { return carried_; }
 
  private:
+  // The target sent delay_ steps ago (a ring of delay_ + 1 entries).
+  double delayed(double sent) {
+    if (delay_ == 0) return sent;
+    delay_line_[head_] = sent;
+    head_ = (head_ + 1) % (delay_ + 1);
+    return delay_line_[head_];
+  }
+
   CommandPath path_ = CommandPath::kHold;
   int steps_ = 1;
   double period_ = 0.01, mass_ = 1.0, omega_ = 1.0, damping_ = 1.0, carried_ = 0.0;
   double u0_ = 0.0, u1_ = 0.0, u2_ = 0.0;  // the newest target and the two before it
   int phase_ = 0;                          // physics steps since the last command tick
+  int delay_ = 0, head_ = 0;
+  std::array<double, TorsoConfig::kMaxCommandDelaySteps + 1> delay_line_{};
 };
 
 }  // namespace robian

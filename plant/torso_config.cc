@@ -26,6 +26,10 @@ int TorsoConfig::steps_per_command() const {
   return std::max(1, static_cast<int>(std::lround(command_period_s / step_s)));
 }
 
+int TorsoConfig::command_delay_steps() const {
+  return static_cast<int>(std::lround(command_delay_s / step_s));
+}
+
 void TorsoConfig::validate() const {
   auto positive = [](const char* what, double v) {
     if (!(std::isfinite(v) && v > 0.0)) throw std::invalid_argument(cat(what, " = ", v, ": must be > 0"));
@@ -54,6 +58,11 @@ void TorsoConfig::validate() const {
       command_period_s < step_s * (1 - 1e-9))
     throw std::invalid_argument(cat("command_path.period_s = ", command_period_s,
                                     ": must be a whole number of physics steps (step_s = ", step_s, ")"));
+  if (!(command_delay_s >= 0.0) || !std::isfinite(command_delay_s) ||
+      std::abs(command_delay_s / step_s - std::round(command_delay_s / step_s)) > 1e-6 ||
+      command_delay_steps() > kMaxCommandDelaySteps)
+    throw std::invalid_argument(cat("command_path.delay_s = ", command_delay_s, ": must be a whole number of physics steps (step_s = ",
+                                    step_s, "), from 0 to ", kMaxCommandDelaySteps, " of them"));
   if (!(sensor.force_noise_N >= 0.0 && sensor.moment_noise_Nm >= 0.0))
     throw std::invalid_argument("sensor noise must be >= 0");
   positive("sensor.encoder_resolution_m", sensor.encoder_resolution_m);
@@ -112,10 +121,11 @@ TorsoConfig load_torso_config(const std::filesystem::path& path) {
   // Optional: files written before the command path existed hold each target (kHold).
   if (root.contains("command_path")) {
     const Json& command = r.object(root, "", "command_path");
-    r.only_keys(command, "command_path", {"mode", "period_s"});
+    r.only_keys(command, "command_path", {"mode", "period_s", "delay_s"});
     const std::string mode = r.string(command, "command_path", "mode");
     c.command_path = r.checked("command_path.mode", [&] { return parse_command_path(mode); });
     c.command_period_s = r.number(command, "command_path", "period_s", 0.0, 1.0, true);
+    if (command.contains("delay_s")) c.command_delay_s = r.number(command, "command_path", "delay_s", 0.0, 1.0);
   }
 
   const Json& sensor = r.object(root, "", "sensor");

@@ -69,6 +69,12 @@ struct TorsoConfig {
   CommandPath command_path = CommandPath::kHold;
   double command_period_s =
       0.01;  // the board's command tick (the interpolating and spline paths), whole steps
+  // How long a target takes from the controller to the board's loop, whole physics steps, at
+  // most kMaxCommandDelaySteps: 0 in the simulation, the link's delivery and the board's step
+  // over a link. A model with the delay of its plant predicts the loop that plant closes.
+  static constexpr int kMaxCommandDelaySteps = 64;
+  double command_delay_s = 0.0;
+  int command_delay_steps() const;
   SensorConfig sensor;
 
   TorsoConfig() { place_masses(); }

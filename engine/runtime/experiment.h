@@ -50,6 +50,8 @@ struct ExperimentConfig {
   ReflexOptions reflex;  // the reflex reference's class (period_s: the propagation period)
   // The controller's loop model (ControllerConfig::loop_model) is the torso's, times these.
   double model_mass_scale = 1.0, model_bandwidth_scale = 1.0;
+  // The loop model's command delay (s), instead of the torso file's: a plant behind a link.
+  std::optional<double> model_delay_s;
 
   void validate() const;  // throws std::invalid_argument naming the field
 };

@@ -24,6 +24,7 @@ ControllerConfig controller_config(const ExperimentConfig& c, ErrorMode mode) {
     k.loop_model.mass[a] *= c.model_mass_scale;
     k.loop_model.actuator[a].bandwidth_hz *= c.model_bandwidth_scale;
   }
+  if (c.model_delay_s) k.loop_model.command_delay_s = *c.model_delay_s;
   return k;
 }
 
@@ -190,9 +191,15 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   r.only_keys(error, "error", {"mode", "compare_with", "gain", "force_scale_N", "model"});
   if (error.contains("model")) {  // the loop model's error, for studies: it scales the torso file's
     const auto& model = r.object(error, "error", "model");
-    r.only_keys(model, "error.model", {"mass_scale", "bandwidth_scale"});
+    r.only_keys(model, "error.model", {"mass_scale", "bandwidth_scale", "delay_s"});
     c.model_mass_scale = r.number_or(model, "error.model", "mass_scale", 1.0, 0.1, 10.0);
     c.model_bandwidth_scale = r.number_or(model, "error.model", "bandwidth_scale", 1.0, 0.1, 10.0);
+    if (model.contains("delay_s")) {
+      c.model_delay_s = r.number(model, "error.model", "delay_s", 0.0, 1.0);
+      TorsoConfig delayed = c.torso;
+      delayed.command_delay_s = *c.model_delay_s;
+      r.checked("error.model.delay_s", [&] { delayed.validate(); });
+    }
   }
   try {
     c.controller.error_mode = parse_error_mode(r.string(error, "error", "mode"));
