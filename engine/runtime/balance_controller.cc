@@ -185,6 +185,11 @@ void ControllerConfig::validate() const {
         cat("guard window: ", guard_window_s, " s: must be in [0, 1e6] (0: no guard)"));
   if (!(guard_revert_above > 0) || !std::isfinite(guard_revert_above))
     throw std::invalid_argument(cat("guard revert_above: ", guard_revert_above, ": must be > 0"));
+  if (!(trip_window_s >= 0) || !std::isfinite(trip_window_s) || trip_window_s > 1e6)
+    throw std::invalid_argument(
+        cat("guard trip_window_s: ", trip_window_s, " s: must be in [0, 1e6] (0: no trip)"));
+  if (!(trip_above > 0) || !std::isfinite(trip_above))
+    throw std::invalid_argument(cat("guard trip_above: ", trip_above, ": must be > 0"));
   if (!(average_updates >= 0) || !std::isfinite(average_updates))
     throw std::invalid_argument(cat("average_updates: ", average_updates, ": must be >= 0 (0: no average)"));
   if (!(position_cost >= 0) || !std::isfinite(position_cost))
@@ -214,7 +219,7 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       parameters_(Published{initial, initial, 0}),
       observed_(Published{initial, initial, 0}),
       states_(kStateRingCapacity,
-              8 + config.spec.size() + config.spec.topology.driven() + config.spec.topology.outputs),
+              11 + config.spec.size() + config.spec.topology.driven() + config.spec.topology.outputs),
       samples_(1 << 14),
       settings_mailbox_(config.learner),
       settings_requested_(config.learner),
@@ -237,6 +242,11 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       config_.guard_window_s > 0
           ? std::max(1, static_cast<int>(std::lround(config_.guard_window_s / config_.spec.dt)))
           : 0;
+  trip_window_steps_ =
+      config_.trip_window_s > 0
+          ? std::max(1, static_cast<int>(std::lround(config_.trip_window_s / config_.spec.dt)))
+          : 0;
+  for (auto& slot : step_encoder_none_) slot.fill(std::numeric_limits<double>::infinity());
   if (config_.replay && config_.error_mode == ErrorMode::kClosedLoop) {
     replay_ = std::make_unique<ReplayLearner>(config_.spec, replay_model(config_), *config_.replay,
                                               config_.learner, initial);
@@ -276,7 +286,61 @@ void BalanceController::measure(const Measurement& m) {
     }
   }
   encoder_ = m.encoder;
+  if (encoder_known_ && m.time > encoder_time_) {  // (a repeated measurement moves nothing)
+    for (int a = 0; a < 3; ++a) velocity_[a] = (m.encoder[a] - last_encoder_[a]) / (m.time - encoder_time_);
+    velocity_time_ = m.time;
+    velocity_known_ = true;
+  }
+  if (!encoder_known_ || m.time > encoder_time_) last_encoder_ = m.encoder, encoder_time_ = m.time;
+  encoder_known_ = true;
   ++measured_;
+}
+
+// The encoders' estimate of this period's push, eq. 18 with the trunk locked: along each axis
+// the sensor force is its mass's m a less the push, and the period's mean acceleration is the
+// change of the mass's velocity over the period (from the encoders, sample to sample) over its
+// length. It needs the masses only: no model of the loop, its boards or a link's delay. The
+// encoders' quantisation makes it noisier than the model's, never biased by the network's own
+// force. The trip judges by it, and the guard checks the model's estimate against it.
+void BalanceController::encoder_estimate(const std::array<double, 3>& force, double scale) {
+  const int slot = static_cast<int>(step_ % kDelaySlots);
+  const bool known = velocity_known_ && period_start_known_ && velocity_time_ > period_start_time_;
+  if (known) {
+    const double span = velocity_time_ - period_start_time_;
+    for (int a = 0; a < 3; ++a) {
+      const double acceleration = (velocity_[a] - period_start_velocity_[a]) / span;
+      const double push = (force[a] - config_.loop_model.mass[a] * acceleration) * scale;
+      step_encoder_none_[slot][a] = push * push;
+    }
+  } else {
+    step_encoder_none_[slot].fill(std::numeric_limits<double>::infinity());  // unknown: the model's
+  }
+  period_start_velocity_ = velocity_, period_start_time_ = velocity_time_;
+  period_start_known_ = velocity_known_;
+  if (trip_window_steps_ == 0 || !known) return;
+  for (int a = 0; a < 3; ++a) {
+    trip_cost_[a] += step_cost_[slot][a];
+    trip_none_[a] += step_encoder_none_[slot][a];
+  }
+  if (++trip_steps_ < trip_window_steps_) return;
+  // One sum over the axes: a network still learning may answer a push on one axis with its
+  // masses on another, which the guard's revert is for; an unstable loop puts out far more than
+  // any push of this window and the one before it could explain (its answer may outlast a push).
+  const double floor = 0.25 * scale * scale * trip_steps_;  // a 0.5 N RMS floor
+  double cost = 0.0, none = 0.0;
+  for (int a = 0; a < 3; ++a) cost += trip_cost_[a], none += trip_none_[a] + trip_none_before_[a];
+  const double ratio = cost / std::max(none, floor);
+  trip_none_before_ = trip_none_;
+  counters_.trip_windows.fetch_add(1, std::memory_order_relaxed);
+  counters_.trip_last_ratio.store(ratio, std::memory_order_relaxed);
+  if (ratio > counters_.trip_max_ratio.load(std::memory_order_relaxed))
+    counters_.trip_max_ratio.store(ratio, std::memory_order_relaxed);
+  if (ratio > config_.trip_above && !guard_hold_.load(std::memory_order_relaxed)) {
+    guard_hold_.store(true, std::memory_order_relaxed);
+    counters_.trips.fetch_add(1, std::memory_order_relaxed);
+  }
+  trip_cost_ = trip_none_ = {};
+  trip_steps_ = 0;
 }
 
 Command BalanceController::propagate(double now, const std::array<double, 3>& external) {
@@ -287,6 +351,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     link_lost_ = false;
     wrench_sum_ = {};
     model_sum_ = {};
+    encoder_known_ = velocity_known_ = period_start_known_ = false;
     measured_ = 0;
     ++step_;
     first_valid_step_ = step_;
@@ -306,8 +371,8 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   }
   sample.force[1] -= config_.weight_N;
   wrench_sum_ = {};
-  measured_ = 0;
   const double scale = 1.0 / config_.force_scale_N;
+  measured_ = 0;
   for (int a = 0; a < 3; ++a) {
     const double f = sample.force[a] * scale;
     sample.cost += f * f;
@@ -330,6 +395,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     inputs_[3 + a] = encoder_[a] / config_.stroke_m[a];
   }
   model_sum_ = {};
+  encoder_estimate(sample.force, scale);
 
   robian::propagate(config_.spec, p.parameters, inputs_, state_);
   const int slot = static_cast<int>(step_ % kDelaySlots);
@@ -387,6 +453,7 @@ void BalanceController::record_state(std::uint64_t step) {
   for (int a = 0; a < 3; ++a) {
     r[2 + n_ + d_ + o_ + a] = bits(step_cost_[step % kDelaySlots][a]);
     r[5 + n_ + d_ + o_ + a] = bits(step_none_cost_[step % kDelaySlots][a]);
+    r[8 + n_ + d_ + o_ + a] = bits(step_encoder_none_[step % kDelaySlots][a]);
   }
   states_.write(r);
 }
@@ -422,23 +489,27 @@ void BalanceController::take_stored_states() {
     const Eigen::Map<const Eigen::VectorXd> e(values + n_ + d_, o_);
     history_.push(y_prev, f, e, r[1]);
     if (replay_) replay_->store().observe({y_prev[0], y_prev[1], y_prev[2]});  // the push estimate
-    std::array<double, 6> costs;
+    std::array<double, 9> costs;
     std::memcpy(costs.data(), r + 2 + n_ + d_ + o_, sizeof(double) * costs.size());
     if (guard_window_steps_ > 0) guard(costs);
   }
 }
 
-void BalanceController::guard(const std::array<double, 6>& costs) {
+void BalanceController::guard(const std::array<double, 9>& costs) {
   for (int a = 0; a < 3; ++a) {
     guard_cost_[a] += costs[a];
     guard_none_[a] += costs[3 + a];
+    guard_encoder_none_[a] += costs[6 + a];
   }
   if (++guard_steps_ < guard_window_steps_) return;
   if (guard_hold_.load(std::memory_order_relaxed)) {  // holding: nothing of the network to judge
-    guard_cost_ = guard_none_ = {};
+    guard_cost_ = guard_none_ = guard_encoder_none_ = {};
     guard_steps_ = 0;
     return;
   }
+  // A model that is wrong where the network acts (a link's delay it does not know) counts the
+  // network's own force as pushes: the encoders' estimate, which needs no model, bounds it.
+  for (int a = 0; a < 3; ++a) guard_none_[a] = std::min(guard_none_[a], guard_encoder_none_[a]);
   // Each axis is judged only when its stretch had pushes to speak of: an estimated no-control
   // RMS force above 0.5 N. The window's ratio is its worst judged axis's.
   const double floor = 0.25 / (config_.force_scale_N * config_.force_scale_N) * guard_steps_;
@@ -456,7 +527,7 @@ void BalanceController::guard(const std::array<double, 6>& costs) {
       counters_.guard_new_best.fetch_add(1, std::memory_order_relaxed);
     }
   }
-  guard_cost_ = guard_none_ = {};
+  guard_cost_ = guard_none_ = guard_encoder_none_ = {};
   guard_steps_ = 0;
 }
 

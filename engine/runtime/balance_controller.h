@@ -97,6 +97,15 @@ struct ControllerConfig {
   // set the best. 0 disables the guard.
   double guard_window_s = 0.0;
   double guard_revert_above = 1.0;
+  // The trip (docs/experiment.md, "Guards"), in P, on any plant, while learning and while a
+  // frozen network steers: over every trip_window_s, per axis, the measured cost sum F^2 against
+  // the encoders' estimate of what no control would have cost (eq. 18 with the trunk locked: the
+  // period's force less its mass's m a, from the encoders; no model of the loop, its boards or its
+  // delay). Above trip_above times that, or than a 0.5 N RMS floor, P holds the masses at neutral
+  // and learning stops, until a reset or a load. 0 disables. The guard above also takes, per axis,
+  // the smaller of the two estimates, so that a wrong model cannot hide a bad window from it.
+  double trip_window_s = 0.0;
+  double trip_above = 20.0;
   // The learner's running average of its parameter sets over about this many updates (a mean
   // over the first ones, then exponential; Polyak averaging), for freezing: the last set carries
   // the noise of its last few windows, the average much less of it. 0: no average.
@@ -139,6 +148,9 @@ struct ControllerCounters {
   std::atomic<std::uint64_t> guard_windows{0}, guard_reverts{0}, guard_new_best{0};
   std::atomic<std::uint64_t> guard_holds{0}, guard_held_steps{0};  // holds at neutral, P steps held
   std::atomic<double> guard_last_ratio{std::numeric_limits<double>::quiet_NaN()};
+  // The trip: windows judged, trips (each a hold at neutral), the last window's worst ratio.
+  std::atomic<std::uint64_t> trip_windows{0}, trips{0};
+  std::atomic<double> trip_last_ratio{std::numeric_limits<double>::quiet_NaN()}, trip_max_ratio{0.0};
   // Replay: steps accepted and rejected by the held-out test, replay stopped by the real-time
   // deadline, episodes rolled out, episodes stored per class (X, Y, Z, quiet); the held-out
   // imagined cost of the set kept, the last minibatch's cost and the replay step now.
@@ -245,8 +257,18 @@ class BalanceController {
   std::array<LinearAxisLoop, 3> model_;
   std::array<double, 3> model_sum_{};
   double model_time_ = 0.0;  // the plant time the model has reached
-  // Per axis, (F / scale)^2 and (d / scale)^2 of each recent step: what the guard judges by.
-  std::array<std::array<double, 3>, kDelaySlots> step_cost_{}, step_none_cost_{};
+  // Per axis, (F / scale)^2 and (d / scale)^2 of each recent step, d by the model and by the
+  // encoders: what the guard and the trip judge by.
+  std::array<std::array<double, 3>, kDelaySlots> step_cost_{}, step_none_cost_{}, step_encoder_none_{};
+  // The encoders' push estimate: the masses' velocities from the last two measurements, and at
+  // the start of this period.
+  std::array<double, 3> last_encoder_{}, velocity_{}, period_start_velocity_{};
+  double encoder_time_ = 0.0, velocity_time_ = 0.0, period_start_time_ = 0.0;
+  bool encoder_known_ = false, velocity_known_ = false, period_start_known_ = false;
+  void encoder_estimate(const std::array<double, 3>& force, double scale);
+  // The trip's window (P's).
+  std::array<double, 3> trip_cost_{}, trip_none_{}, trip_none_before_{};
+  int trip_steps_ = 0, trip_window_steps_ = 0;
 
   // Shared.
   TripleBuffer<Published> parameters_;        // learner -> P
@@ -272,9 +294,9 @@ class BalanceController {
   std::vector<std::uint64_t> read_buffer_;
   std::vector<double> record_values_;  // a stored state's y_prev, f and e, copied out of read_buffer_
   // The fallback guard's window and best set.
-  void guard(const std::array<double, 6>& costs);  // one stored step's costs and no-control costs
+  void guard(const std::array<double, 9>& costs);  // one stored step's cost and no-control costs
   bool apply_guard();  // puts back the best set if the guard asked; true if it did
-  std::array<double, 3> guard_cost_{}, guard_none_{};
+  std::array<double, 3> guard_cost_{}, guard_none_{}, guard_encoder_none_{};
   int guard_steps_ = 0, guard_window_steps_ = 0;
   double guard_best_ratio_ = std::numeric_limits<double>::infinity();
   Parameters guard_best_;

@@ -190,6 +190,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     result.guard_holds = k.guard_holds;
     result.guard_held_steps = k.guard_held_steps;
     result.guard_held_at_end = controller.guard_holding();
+    result.trip_windows = k.trip_windows, result.trips = k.trips, result.trip_max_ratio = k.trip_max_ratio;
     result.non_finite = k.non_finite_outputs;
     result.replay = settings.replay.has_value();
     result.replay_accepted = k.replay_accepted;
@@ -225,6 +226,14 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   const RunResult steer =
       runner.run(plant, controller, pushes, Stage::kSteer, steer_stats, offset, suffix, result);
   result.non_finite += controller.counters().non_finite_outputs;
+  result.steering_trip_windows = controller.counters().trip_windows;
+  result.steering_trips = controller.counters().trips;
+  result.steering_trip_max_ratio = controller.counters().trip_max_ratio;
+  if (result.steering_trips > 0)
+    result.warnings.push_back(
+        "the trip held the masses at neutral while the frozen network steered (its forces were "
+        "worse than the encoders' estimate of no control allows): the steering figures "
+        "are partly the held masses'");
   result.steering = steer_stats.figures();
   if (const auto* link = dynamic_cast<const LinkPlant*>(&plant)) result.link = link_summary(*link);
   out.simulated_s += steer.simulated_s;

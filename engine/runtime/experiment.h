@@ -127,6 +127,10 @@ struct ModeResult {
   std::uint64_t guard_windows = 0, guard_reverts = 0, guard_new_best = 0;  // the fallback guard
   std::uint64_t guard_holds = 0, guard_held_steps = 0;
   bool guard_held_at_end = false;  // learning ended holding: steering held the masses too
+  // The trip (learning.guard.trip_window_s): windows judged and trips, while learning and while
+  // the frozen network steered, and the largest window ratio seen in each.
+  std::uint64_t trip_windows = 0, trips = 0, steering_trip_windows = 0, steering_trips = 0;
+  double trip_max_ratio = 0.0, steering_trip_max_ratio = 0.0;
   // Replay (learning.replay): steps accepted and rejected, deadline stops, rollouts, episodes
   // stored per class (X, Y, Z, quiet), the last held-out cost and the replay step at the end.
   bool replay = false;

@@ -164,10 +164,24 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   s.eta_decay_updates = r.number_or(learning_json, "learning", "eta_decay_s", 0.0, 0.0, 1e9) / learning;
   if (learning_json.contains("guard")) {
     const auto& guard = r.object(learning_json, "learning", "guard");
-    r.only_keys(guard, "learning.guard", {"window_s", "revert_above"});
-    c.controller.guard_window_s = r.number(guard, "learning.guard", "window_s", propagation, 1e6);
+    r.only_keys(guard, "learning.guard", {"window_s", "revert_above", "trip_window_s", "trip_above"});
+    c.controller.guard_window_s = r.number_or(guard, "learning.guard", "window_s", 0.0, 0.0, 1e6);
+    if (c.controller.guard_window_s > 0 && c.controller.guard_window_s < propagation)
+      r.checked("learning.guard.window_s", [&] {
+        throw std::invalid_argument(cat(c.controller.guard_window_s,
+                                        " s: shorter than the propagation period (", propagation,
+                                        " s); 0 turns the guard's windows off"));
+      });
     c.controller.guard_revert_above =
         r.number_or(guard, "learning.guard", "revert_above", 1.0, 0.0, 1e6, true);
+    c.controller.trip_window_s = r.number_or(guard, "learning.guard", "trip_window_s", 0.0, 0.0, 1e6);
+    if (c.controller.trip_window_s > 0 && c.controller.trip_window_s < propagation)
+      r.checked("learning.guard.trip_window_s", [&] {
+        throw std::invalid_argument(cat(c.controller.trip_window_s,
+                                        " s: shorter than the propagation period (", propagation,
+                                        " s); 0 turns the trip off"));
+      });
+    c.controller.trip_above = r.number_or(guard, "learning.guard", "trip_above", 20.0, 0.0, 1e6, true);
   }
   c.controller.average_updates =
       r.number_or(learning_json, "learning", "average_s", 0.0, 0.0, 1e9) / learning;

@@ -63,7 +63,13 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
                      {"new_best", m.guard_new_best},
                      {"holds", m.guard_holds},
                      {"held_steps", m.guard_held_steps},
-                     {"held_at_end", m.guard_held_at_end}}}};
+                     {"held_at_end", m.guard_held_at_end},
+                     {"trip_windows", m.trip_windows},
+                     {"trips", m.trips},
+                     {"trip_max_ratio", m.trip_max_ratio},
+                     {"steering_trip_windows", m.steering_trip_windows},
+                     {"steering_trips", m.steering_trips},
+                     {"steering_trip_max_ratio", m.steering_trip_max_ratio}}}};
   if (m.replay) {
     const double held = m.replay_holdout_cost;
     j["learning"]["replay"] = {
