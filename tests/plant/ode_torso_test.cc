@@ -1,4 +1,5 @@
 #include "plant/ode_torso.h"
+#include "plant/linear_loop.h"
 
 #include <gtest/gtest.h>
 
@@ -289,10 +290,52 @@ TEST_F(TorsoFile, BadValuesAreNamed) {
                 .find("command_path.period: unknown key"),
             std::string::npos);
   EXPECT_NE(error_for(with(path, "\"command_path\": \"spline\"")).find("command_path"), std::string::npos);
+  EXPECT_NE(
+      error_for(with(path, "\"command_path\": {\"mode\": \"hold\", \"period_s\": 0.01, \"delay_s\": 0.0015}"))
+          .find("command_path.delay_s = 0.0015: must be a whole number of physics steps"),
+      std::string::npos);
+  EXPECT_NE(
+      error_for(with(path, "\"command_path\": {\"mode\": \"hold\", \"period_s\": 0.01, \"delay_s\": 0.2}"))
+          .find("command_path.delay_s = 0.2"),
+      std::string::npos);
+  EXPECT_NE(
+      error_for(with(path, "\"command_path\": {\"mode\": \"hold\", \"period_s\": 0.01, \"delay_s\": -0.001}"))
+          .find("command_path.delay_s"),
+      std::string::npos);
   EXPECT_NE(error_for("{\"format\": ").find("not valid JSON"), std::string::npos);
   EXPECT_NE(error_for(with("\"push_point_m\": [0.0, 0.3, 0.0]", "\"push_point_m\": [0.0, 0.3]"))
                 .find("push_point_m"),
             std::string::npos);
+}
+
+// A command delay of d physics steps (a link) shifts the boards' response by d steps, in the ODE
+// torso and in the linear loop alike (the same ClientBoard), for every command path.
+TEST(OdeTorso, ACommandDelayShiftsTheResponseByWholeSteps) {
+  for (CommandPath path : {CommandPath::kHold, CommandPath::kInterpolate, CommandPath::kSpline}) {
+    TorsoConfig t;
+    t.command_path = path;
+    t.command_period_s = t.step_s;  // a tick every step: the delay alone shifts the response
+    TorsoConfig late = t;
+    late.command_delay_s = 3 * t.step_s;
+    OdeTorso now_torso(t), late_torso(late);
+    LinearAxisLoop now_loop(t, 0), late_loop(late, 0);
+    std::vector<double> ode_now, ode_late, lin_now, lin_late;
+    Command c;
+    for (int k = 0; k < 40; ++k) {
+      c.target = {k < 20 ? 0.01 : -0.005, 0.0, 0.0};
+      now_torso.advance(c), late_torso.advance(c);
+      ode_now.push_back(now_torso.measure().encoder[0]), ode_late.push_back(late_torso.measure().encoder[0]);
+      lin_now.push_back(now_loop.step(c.target[0])), lin_late.push_back(late_loop.step(c.target[0]));
+    }
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(ode_late[k], 0.0);
+      EXPECT_EQ(lin_late[k], 0.0);
+    }
+    for (int k = 3; k < 40; ++k) {
+      EXPECT_NEAR(ode_late[k], ode_now[k - 3], 1e-5) << "step " << k;  // the encoders' resolution
+      EXPECT_DOUBLE_EQ(lin_late[k], lin_now[k - 3]) << "step " << k;
+    }
+  }
 }
 
 TEST(OdeTorso, RejectsUnphysicalConfig) {

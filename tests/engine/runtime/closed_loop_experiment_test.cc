@@ -345,3 +345,110 @@ TEST(StrongerYardstick, ReflexLongAndTheOnsetOracleAreReportedWithTheirWarnings)
 
 }  // namespace
 }  // namespace robian
+
+namespace robian {
+namespace {
+
+// The torso behind a 2 ms command delay (a link: the board's tick then waits a whole period),
+// learnt through a loop model that knows it or not.
+ExperimentConfig delayed(bool model_knows, bool trip) {
+  ExperimentConfig c = improved("improved.json");
+  c.torso.command_delay_s = 0.002;
+  c.model_delay_s = model_knows ? 0.002 : 0.0;
+  if (!trip) c.controller.trip_window_s = 0.0;
+  return c;
+}
+
+// 30 s of learning, 20 s of steering.
+ExperimentReport run_short(const ExperimentConfig& c, std::optional<Parameters> steer = {}) {
+  ExperimentOptions o;
+  o.seed = 11;
+  o.learn_s = 30.0;
+  o.steer_s = 20.0;
+  o.steer_network = std::move(steer);
+  return run_experiment(c, o);
+}
+
+// Measured, seed 11, the full stages: a model blind to the delay ended at -2199 % on X (54 N RMS)
+// with the guard's ten-second windows all within its limit (its estimate of no control is the
+// model's, which the network's own force inflates); the trip's windows peaked at 700-2000 there,
+// and at 0.75-6.7 on the healthy seeds 11-20. A model that knows the delay: X 14.3 Y 26.5 Z 15.9 %
+// (with 30 s of learning instead of 120, it ends worse than none on two axes, untripped: the trip is
+// for instability, the guard's windows for a network that is merely bad).
+TEST(Trip, HoldsAnUnstableLearnerWithinOneGuardWindowAndLeavesAHealthyOneAlone) {
+#ifdef ROBIAN_SANITIZED
+  GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
+#endif
+  const ExperimentReport blind = run_short(delayed(false, true));
+  EXPECT_EQ(blind.primary.trips, 1u);
+  EXPECT_GT(blind.primary.trip_max_ratio, 100.0);
+  EXPECT_TRUE(blind.primary.guard_held_at_end);
+  // Held within the first guard window of the learning stage (10 s of 30): at least 2/3 of the
+  // learning stage's steps held.
+  EXPECT_GE(blind.primary.guard_held_steps, 2000u);
+  for (int axis = 0; axis < 3; ++axis)  // steering held: the no-control level
+    EXPECT_NEAR(blind.primary.steering.rms[axis], blind.none.rms[axis], 0.02 * blind.none.rms[axis] + 0.01);
+  const ExperimentReport known = run(delayed(true, true), 11);  // the full stages
+  EXPECT_EQ(known.primary.trips, 0u);
+  EXPECT_EQ(known.primary.steering_trips, 0u);
+  EXPECT_LT(known.primary.trip_max_ratio, 20.0);
+  const auto learned = reductions(known);
+  for (int axis = 0; axis < 3; ++axis) EXPECT_GT(learned[axis], 5.0) << "axis " << axis;
+}
+
+// The frozen network of an unguarded run diverged; steering it with the trip on holds the masses.
+TEST(Trip, WatchesTheFrozenNetworkWhileItSteers) {
+#ifdef ROBIAN_SANITIZED
+  GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
+#endif
+  const ExperimentReport unguarded = run_short(delayed(false, false));
+  ASSERT_EQ(unguarded.primary.trips, 0u);
+  ASSERT_GT(unguarded.primary.steering.rms[0], 5.0 * unguarded.none.rms[0]);  // it diverged
+  const ExperimentReport watched = run_short(delayed(false, true), unguarded.primary.network);
+  EXPECT_EQ(watched.primary.steering_trips, 1u);
+  // Held after its first 1 s window of the 20 s: the RMS of the whole run sqrt(1/20) of the
+  // diverged one and a little (measured: 0.21), not all of it.
+  for (int axis = 0; axis < 3; ++axis)
+    EXPECT_LT(watched.primary.steering.rms[axis], 0.35 * unguarded.primary.steering.rms[axis]) << axis;
+  EXPECT_TRUE(std::any_of(watched.primary.warnings.begin(), watched.primary.warnings.end(),
+                          [](const std::string& w) { return w.find("trip") != std::string::npos; }));
+}
+
+TEST(TripFile, BadTripAndDelaySettingsAreRefusedNamingTheField) {
+  const nlohmann::json base = [] {
+    std::ifstream in(std::string(ROBIAN_RESOURCES) + "/experiments/improved.json");
+    return nlohmann::json::parse(in);
+  }();
+  auto message = [&](const std::function<void(nlohmann::json&)>& change) {
+    nlohmann::json j = base;
+    change(j);
+    try {
+      parse_experiment(j, std::filesystem::path(std::string(ROBIAN_RESOURCES) + "/experiments/x.json"));
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  auto guard = [](nlohmann::json& j) -> nlohmann::json& { return j["learning"]["guard"]; };
+  EXPECT_NE(message([&](auto& j) { guard(j)["trip_window_s"] = 0.001; }).find("learning.guard.trip_window_s"),
+            std::string::npos);
+  EXPECT_NE(message([&](auto& j) { guard(j)["trip_window_s"] = -1; }).find("learning.guard.trip_window_s"),
+            std::string::npos);
+  EXPECT_NE(message([&](auto& j) { guard(j)["trip_above"] = 0; }).find("learning.guard.trip_above"),
+            std::string::npos);
+  EXPECT_NE(message([&](auto& j) { guard(j)["trip_above"] = "high"; }).find("learning.guard.trip_above"),
+            std::string::npos);
+  EXPECT_NE(message([&](auto& j) {
+              j["error"]["model"] = {{"delay_s", 0.0015}};
+            }).find("error.model.delay_s"),
+            std::string::npos);
+  EXPECT_NE(message([&](auto& j) {
+              j["error"]["model"] = {{"delay_s", 0.5}};
+            }).find("error.model.delay_s"),
+            std::string::npos);
+  EXPECT_EQ(message([&](auto& j) { j["error"]["model"] = {{"delay_s", 0.002}}; }), "(accepted)");
+  EXPECT_EQ(message([&](auto& j) { guard(j) = {{"trip_window_s", 1.0}}; }), "(accepted)");  // a trip alone
+}
+
+}  // namespace
+}  // namespace robian
