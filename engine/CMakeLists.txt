@@ -24,7 +24,7 @@ find_package(Threads REQUIRED)
 robian_library(robian_runtime
   runtime/balance_controller.cc runtime/balance_controller.h runtime/board_plant.cc runtime/board_plant.h
   runtime/clocked_plant.cc runtime/clocked_plant.h runtime/experiment.cc runtime/experiment.h
-  runtime/experiment_file.cc runtime/experiment_report.cc runtime/force_stats.h runtime/references.cc
+  runtime/experiment_file.cc runtime/experiment_report.cc runtime/identification.cc runtime/identification.h runtime/force_stats.h runtime/references.cc
   runtime/references.h runtime/schedulers.cc runtime/schedulers.h runtime/session.cc runtime/session.h
   runtime/stages.cc runtime/stages.h runtime/trace.cc runtime/trace.h
   PUBLIC robian_engine robian_plant robian_reference robian_link robian_telemetry Threads::Threads

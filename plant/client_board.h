@@ -51,6 +51,9 @@ class ClientBoard {
     return mass_ * (a_ff + omega_ * omega_ * (r - x) + 2.0 * damping_ * omega_ * (v_ff - v)) + carried_;
   }
   double carried() const { return carried_; }
+  // Puts the command tick in phase with a board that has taken `steps` physics steps since its
+  // start (its ticks fall on the steps whose count before them is a multiple of the period).
+  void set_phase(long long steps) { phase_ = static_cast<int>(steps % steps_); }
 
  private:
   // The target sent delay_ steps ago (a ring of delay_ + 1 entries).

@@ -42,6 +42,7 @@ class LinearAxisLoop {
     if (limits_ && std::abs(x_) > actuator_.stroke_m) x_ = std::copysign(actuator_.stroke_m, x_), v_ = 0.0;
     return f;
   }
+  void set_phase(long long steps) { board_.set_phase(steps); }  // see ClientBoard::set_phase
   double position() const { return x_; }
   double velocity() const { return v_; }
   double carried() const { return board_.carried(); }

@@ -30,7 +30,8 @@ namespace {
 struct RunOptions {
   std::string config, out, network, plant = "sim", board, key, rearm;
   bool lockstep = false, realtime = false, steer_only = false, quiet = false, reference_curves = false,
-       no_references = false, no_trace = false, single_thread = false, yardsticks = false;
+       no_references = false, no_trace = false, single_thread = false, yardsticks = false,
+       identify_delay = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
   std::optional<int> window;
@@ -90,6 +91,7 @@ int run_run(const RunOptions& o) {
   options.reference_curves = o.reference_curves;
   options.references = !o.no_references;
   options.yardsticks = o.yardsticks;
+  if (o.identify_delay) options.identify_delay = true;
   options.single_thread = o.single_thread;
   if (o.single_thread && o.realtime)
     throw std::invalid_argument(
@@ -285,6 +287,9 @@ Runner add_run_command(CLI::App& app) {
   run->add_flag(
       "--yardsticks", o->yardsticks,
       "also run reflex_long and the onset oracle beside the references (about 3 s more of their thread)");
+  run->add_flag(
+      "--identify-delay", o->identify_delay,
+      "identify the loop model's command delay while standing (a small excitation), then learn with it");
   run->add_flag(
       "--reference-curves", o->reference_curves,
       "also run none, the reflex and the oracle on the learning schedule (learning_curve.references)");

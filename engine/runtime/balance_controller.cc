@@ -1,5 +1,7 @@
 #include "engine/runtime/balance_controller.h"
 
+#include "engine/runtime/identification.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -279,7 +281,12 @@ void BalanceController::measure(const Measurement& m) {
   // guard's estimate of the no-control cost needs it too.
   {
     const double h = config_.loop_model.step_s;
-    if (m.time - model_time_ > 100 * h) model_time_ = m.time - h;  // a long gap: resume in phase
+    // A long gap (or a controller that starts on a plant already running, a board that has run
+    // since its start): resume at the plant's time, the boards' command tick in phase with its.
+    if (m.time - model_time_ > 100 * h) {
+      model_time_ = m.time - h;
+      for (auto& axis : model_) axis.set_phase(std::llround(model_time_ / h));
+    }
     while (model_time_ + 0.5 * h < m.time) {
       for (int a = 0; a < 3; ++a) model_sum_[a] += model_[a].step(last_command_.target[a]);
       model_time_ += h;
@@ -418,6 +425,10 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   if (guard_hold_.load(std::memory_order_relaxed)) {  // the guard found nothing better than none
     command = Command{};
     counters_.guard_held_steps.fetch_add(1, std::memory_order_relaxed);
+  }
+  if (const double amplitude = excitation_.load(std::memory_order_relaxed); amplitude > 0) {
+    const std::array<double, 3> e = excitation(step_, step_ < excitation_until_ ? amplitude : 0.0);
+    for (int a = 0; a < 3; ++a) command.target[a] = e[a] * config_.stroke_m[a];
   }
   last_command_ = command;
   sample.target = command.target;

@@ -204,6 +204,13 @@ class BalanceController {
   // Holds as the guard does (neutral targets, no learning, until a reset or a load): for a
   // network that steers after a learning stage that ended holding. Any thread.
   void hold_at_neutral() { guard_hold_.store(true, std::memory_order_relaxed); }
+  // Identification (engine/runtime/identification.h): P commands the known excitation at this
+  // fraction of each stroke instead of the network's outputs, until its step `until` (then
+  // neutral targets, so that the masses are at rest when identification ends). Before P runs.
+  void set_excitation(double amplitude, std::uint64_t until) {
+    excitation_until_ = until;
+    excitation_.store(amplitude, std::memory_order_relaxed);
+  }
   // A new parameter set (reset or load), validated here and taken by the learning task at its
   // next instance, with learning on or off (the task runs either way; P uses it from the
   // learner's next publication). A run whose RunPlan::learn is false has no learning task and
@@ -302,7 +309,9 @@ class BalanceController {
   Parameters guard_best_;
   bool guard_revert_pending_ = false;
   std::atomic<bool> guard_hold_{false};  // learner -> P: send neutral targets
-  Parameters average_;                   // the running average of the learner's sets
+  std::atomic<double> excitation_{0.0};  // identification: P's command is the excitation
+  std::uint64_t excitation_until_ = 0;
+  Parameters average_;  // the running average of the learner's sets
   std::uint64_t averaged_ = 0;
   // Replay (config_.replay): its learner and store, the set a step makes, its longest step.
   template <typename Clock>

@@ -37,7 +37,8 @@ struct ControllerRun {
   // One stage of the plan: its length, learning on or off, its name and trace number; the
   // learning stage also closes the learning curve's windows.
   RunResult run(Plant& plant, BalanceController& controller, PushSchedule* pushes, Stage stage,
-                ForceAccumulator& stats, double trace_offset, const std::string& suffix, ModeResult& result) {
+                ForceAccumulator& stats, double trace_offset, const std::string& suffix, ModeResult& result,
+                std::vector<StepSample>* keep = nullptr) {
     const double seconds = stages.length(stage);
     const bool learn = StagePlan::learning(stage), curve = stage == Stage::kLearn;
     const std::string name = std::string(StagePlan::name(stage)) + suffix;
@@ -73,6 +74,7 @@ struct ControllerRun {
     auto drain = [&] {
       samples.drain([&](const StepSample& s) {
         if (trace) trace->write(s, trace_offset, static_cast<int>(stage));
+        if (keep) keep->push_back(s);
       });
       p_events.drain([&](const TaskEvent& e) { result.timing.add(e); });
       l_events.drain([&](const TaskEvent& e) { result.timing.add(e); });
@@ -151,7 +153,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   ModeRun out;
   ModeResult& result = out.result;
   result.mode = mode;
-  const ControllerConfig settings = controller_config(c, mode);
+  ControllerConfig settings = controller_config(c, mode);  // identification may set its delay
   ControllerRun runner{c, StagePlan(c), realtime, trace, progress, options.stop};
   const double weight = c.torso.total_mass() * c.torso.gravity;
   const std::string suffix = mode == ErrorMode::kPaper ? "" : cat(" (", to_string(mode), ")");
@@ -164,14 +166,36 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     // Stand, then learn, on one torso; the network is frozen at the end.
     const Parameters initial = options.initial_network ? *options.initial_network
                                                        : initial_parameters(settings.spec, c.init, c.seed);
-    BalanceController controller(settings, initial);
+    auto learner = std::make_unique<BalanceController>(settings, initial);
     Plant& plant = plants.next();
     PushSchedule schedule(learning_schedule(c));
     PushSchedule* pushes = options.plant_factory ? nullptr : &schedule;  // a board's pushes are its own
     ForceAccumulator stand_stats, learn_stats;
     stand_stats.weight = learn_stats.weight = weight;
-    const RunResult stand =
-        runner.run(plant, controller, pushes, Stage::kStand, stand_stats, 0.0, suffix, result);
+    const bool identify = options.identify_delay.value_or(c.identify_delay);
+    std::vector<StepSample> stand_samples;
+    if (identify) {  // the excitation for all but the stand stage's last second
+      if (c.stand_s < 2.0)
+        throw std::invalid_argument(cat("identify_delay: the stand stage is ", c.stand_s,
+                                        " s; identification needs at least 2 s of it"));
+      const double period = c.schedule.propagation_period_s();
+      learner->set_excitation(ExperimentConfig::kIdentifyAmplitude,
+                              static_cast<std::uint64_t>(std::lround((c.stand_s - 1.0) / period)));
+    }
+    const RunResult stand = runner.run(plant, *learner, pushes, Stage::kStand, stand_stats, 0.0, suffix,
+                                       result, identify ? &stand_samples : nullptr);
+    if (identify) {
+      // The learner starts afresh on the model the stand stage found; steering keeps it.
+      TorsoConfig model = settings.loop_model;
+      model.command_period_s = model.step_s * settings.sensor_steps_per_propagation;
+      const IdentifiedDelay found = identify_command_delay(
+          model, settings.sensor_steps_per_propagation, stand_samples,
+          static_cast<int>(std::lround(ExperimentConfig::kIdentifyMaxDelay_s / model.step_s)));
+      result.identified = found;
+      settings.loop_model.command_delay_s = found.delay_s;
+      learner = std::make_unique<BalanceController>(settings, initial);
+    }
+    BalanceController& controller = *learner;
     const RunResult learn =
         runner.run(plant, controller, pushes, Stage::kLearn, learn_stats, 0.0, suffix, result);
     controller.set_learning(false);

@@ -25,6 +25,7 @@
 
 #include "engine/ctrnn.h"
 #include "engine/runtime/balance_controller.h"
+#include "engine/runtime/identification.h"
 #include "engine/runtime/schedulers.h"
 #include "engine/telemetry/reference_curves.h"
 #include "engine/telemetry/telemetry.h"
@@ -52,6 +53,12 @@ struct ExperimentConfig {
   double model_mass_scale = 1.0, model_bandwidth_scale = 1.0;
   // The loop model's command delay (s), instead of the torso file's: a plant behind a link.
   std::optional<double> model_delay_s;
+  // Identify the loop model's command delay from the plant's response while it stands
+  // (engine/runtime/identification.h): the stand stage commands the excitation, and learning and
+  // steering take the delay found. Over a link, what its model must know.
+  bool identify_delay = false;
+  static constexpr double kIdentifyAmplitude = 0.02;  // of each stroke
+  static constexpr double kIdentifyMaxDelay_s = 0.03;
 
   void validate() const;  // throws std::invalid_argument naming the field
 };
@@ -93,6 +100,7 @@ struct ExperimentOptions {
   std::optional<ErrorMode> error_mode;
   std::optional<Parameters> steer_network;    // steer only, with this network frozen
   std::optional<Parameters> initial_network;  // learn from this network instead of Table III
+  std::optional<bool> identify_delay;         // overrides ExperimentConfig::identify_delay
   std::filesystem::path trace_csv;            // empty: no trace
   // Runs the learned controller on this plant instead of a simulated torso (a board over the
   // link; real time only). Its pushes are the board's; no references are run.
@@ -126,7 +134,8 @@ struct ModeResult {
   std::uint64_t iterations = 0, applied = 0, rejected = 0, missing = 0, history_gaps = 0, non_finite = 0;
   std::uint64_t guard_windows = 0, guard_reverts = 0, guard_new_best = 0;  // the fallback guard
   std::uint64_t guard_holds = 0, guard_held_steps = 0;
-  bool guard_held_at_end = false;  // learning ended holding: steering held the masses too
+  bool guard_held_at_end = false;             // learning ended holding: steering held the masses too
+  std::optional<IdentifiedDelay> identified;  // identify_delay: what the stand stage found
   // The trip (learning.guard.trip_window_s): windows judged and trips, while learning and while
   // the frozen network steered, and the largest window ratio seen in each.
   std::uint64_t trip_windows = 0, trips = 0, steering_trip_windows = 0, steering_trips = 0;

@@ -205,7 +205,9 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   r.only_keys(error, "error", {"mode", "compare_with", "gain", "force_scale_N", "model"});
   if (error.contains("model")) {  // the loop model's error, for studies: it scales the torso file's
     const auto& model = r.object(error, "error", "model");
-    r.only_keys(model, "error.model", {"mass_scale", "bandwidth_scale", "delay_s"});
+    r.only_keys(model, "error.model", {"mass_scale", "bandwidth_scale", "delay_s", "identify_delay"});
+    if (model.contains("identify_delay"))
+      c.identify_delay = r.boolean(model, "error.model", "identify_delay");
     c.model_mass_scale = r.number_or(model, "error.model", "mass_scale", 1.0, 0.1, 10.0);
     c.model_bandwidth_scale = r.number_or(model, "error.model", "bandwidth_scale", 1.0, 0.1, 10.0);
     if (model.contains("delay_s")) {

@@ -70,6 +70,12 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
                      {"steering_trip_windows", m.steering_trip_windows},
                      {"steering_trips", m.steering_trips},
                      {"steering_trip_max_ratio", m.steering_trip_max_ratio}}}};
+  if (m.identified)
+    j["learning"]["identification"] = {{"delay_s", m.identified->delay_s},
+                                       {"steps", m.identified->steps},
+                                       {"fit_rms_m", m.identified->fit_rms_m},
+                                       {"zero_delay_rms_m", m.identified->zero_delay_rms_m},
+                                       {"samples", m.identified->samples}};
   if (m.replay) {
     const double held = m.replay_holdout_cost;
     j["learning"]["replay"] = {

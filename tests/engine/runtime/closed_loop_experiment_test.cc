@@ -414,6 +414,26 @@ TEST(Trip, WatchesTheFrozenNetworkWhileItSteers) {
                           [](const std::string& w) { return w.find("trip") != std::string::npos; }));
 }
 
+// Measured, seed 11: the delay found 1 ms (equivalent behind an interpolating board: both miss its
+// tick), its fit 2.5 um RMS against 428 um with none; learned X 14.6 Y 25.2 Z 15.1 %.
+TEST(Identification, ALearnerBlindToTheDelayIdentifiesItWhileStandingAndLearns) {
+#ifdef ROBIAN_SANITIZED
+  GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
+#endif
+  ExperimentConfig c = delayed(false, true);
+  c.identify_delay = true;
+  const ExperimentReport r = run(c, 11);
+  ASSERT_TRUE(r.primary.identified.has_value());
+  EXPECT_GE(r.primary.identified->steps, 1);
+  EXPECT_LE(r.primary.identified->steps, 10);
+  EXPECT_GT(r.primary.identified->zero_delay_rms_m, 10.0 * r.primary.identified->fit_rms_m);
+  EXPECT_EQ(r.primary.trips, 0u);
+  const auto learned = reductions(r);
+  for (int axis = 0; axis < 3; ++axis) EXPECT_GT(learned[axis], 8.0) << "axis " << axis;
+  c.stand_s = 1.5;
+  EXPECT_THROW(run(c, 11), std::invalid_argument);  // too short a stand to identify in
+}
+
 TEST(TripFile, BadTripAndDelaySettingsAreRefusedNamingTheField) {
   const nlohmann::json base = [] {
     std::ifstream in(std::string(ROBIAN_RESOURCES) + "/experiments/improved.json");
@@ -448,6 +468,11 @@ TEST(TripFile, BadTripAndDelaySettingsAreRefusedNamingTheField) {
             std::string::npos);
   EXPECT_EQ(message([&](auto& j) { j["error"]["model"] = {{"delay_s", 0.002}}; }), "(accepted)");
   EXPECT_EQ(message([&](auto& j) { guard(j) = {{"trip_window_s", 1.0}}; }), "(accepted)");  // a trip alone
+  EXPECT_NE(message([&](auto& j) {
+              j["error"]["model"] = {{"identify_delay", "yes"}};
+            }).find("error.model.identify_delay"),
+            std::string::npos);
+  EXPECT_EQ(message([&](auto& j) { j["error"]["model"] = {{"identify_delay", true}}; }), "(accepted)");
 }
 
 }  // namespace
