@@ -61,8 +61,9 @@ void TorsoConfig::validate() const {
   if (!(command_delay_s >= 0.0) || !std::isfinite(command_delay_s) ||
       std::abs(command_delay_s / step_s - std::round(command_delay_s / step_s)) > 1e-6 ||
       command_delay_steps() > kMaxCommandDelaySteps)
-    throw std::invalid_argument(cat("command_path.delay_s = ", command_delay_s, ": must be a whole number of physics steps (step_s = ",
-                                    step_s, "), from 0 to ", kMaxCommandDelaySteps, " of them"));
+    throw std::invalid_argument(cat("command_path.delay_s = ", command_delay_s,
+                                    ": must be a whole number of physics steps (step_s = ", step_s,
+                                    "), from 0 to ", kMaxCommandDelaySteps, " of them"));
   if (!(sensor.force_noise_N >= 0.0 && sensor.moment_noise_Nm >= 0.0))
     throw std::invalid_argument("sensor noise must be >= 0");
   positive("sensor.encoder_resolution_m", sensor.encoder_resolution_m);
@@ -125,7 +126,8 @@ TorsoConfig load_torso_config(const std::filesystem::path& path) {
     const std::string mode = r.string(command, "command_path", "mode");
     c.command_path = r.checked("command_path.mode", [&] { return parse_command_path(mode); });
     c.command_period_s = r.number(command, "command_path", "period_s", 0.0, 1.0, true);
-    if (command.contains("delay_s")) c.command_delay_s = r.number(command, "command_path", "delay_s", 0.0, 1.0);
+    if (command.contains("delay_s"))
+      c.command_delay_s = r.number(command, "command_path", "delay_s", 0.0, 1.0);
   }
 
   const Json& sensor = r.object(root, "", "sensor");
