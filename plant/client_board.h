@@ -7,6 +7,7 @@
 // Allocation-free, no throw.
 #pragma once
 
+#include <algorithm>
 #include <array>
 
 #include "plant/torso_config.h"
@@ -24,7 +25,7 @@ class ClientBoard {
         omega_(torso.actuator[axis].omega()),
         damping_(torso.actuator[axis].damping),
         carried_(axis == 1 ? torso.mass[axis] * torso.gravity : 0.0),
-        delay_(torso.command_delay_steps()) {}
+        delay_(std::clamp(torso.command_delay_steps(), 0, TorsoConfig::kMaxCommandDelaySteps)) {}
 
   void reset() { u0_ = u1_ = u2_ = 0.0, phase_ = 0, delay_line_.fill(0.0), head_ = 0; }
 

@@ -58,7 +58,7 @@ void TorsoConfig::validate() const {
       command_period_s < step_s * (1 - 1e-9))
     throw std::invalid_argument(cat("command_path.period_s = ", command_period_s,
                                     ": must be a whole number of physics steps (step_s = ", step_s, ")"));
-  if (!(command_delay_s >= 0.0) || !std::isfinite(command_delay_s) ||
+  if (!(command_delay_s >= 0.0) || !(command_delay_s <= (kMaxCommandDelaySteps + 0.5) * step_s) ||
       std::abs(command_delay_s / step_s - std::round(command_delay_s / step_s)) > 1e-6 ||
       command_delay_steps() > kMaxCommandDelaySteps)
     throw std::invalid_argument(cat("command_path.delay_s = ", command_delay_s,

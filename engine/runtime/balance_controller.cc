@@ -198,6 +198,11 @@ void ControllerConfig::validate() const {
     throw std::invalid_argument(cat("position_cost: ", position_cost, ": must be >= 0"));
   if (!(loop_model.step_s > 0))
     throw std::invalid_argument(cat("loop model: step_s ", loop_model.step_s, ": must be > 0"));
+  if (!(loop_model.command_delay_s >= 0) ||
+      !(loop_model.command_delay_s <= TorsoConfig::kMaxCommandDelaySteps * loop_model.step_s * (1 + 1e-9)))
+    throw std::invalid_argument(cat("loop model: command delay ", loop_model.command_delay_s,
+                                    " s: must be in [0, ", TorsoConfig::kMaxCommandDelaySteps,
+                                    " physics steps]"));
   if (replay) {
     replay->validate();
     if (error_mode != ErrorMode::kClosedLoop || force_input != ForceInput::kPushEstimate)
@@ -283,7 +288,7 @@ void BalanceController::measure(const Measurement& m) {
     const double h = config_.loop_model.step_s;
     // A long gap (or a controller that starts on a plant already running, a board that has run
     // since its start): resume at the plant's time, the boards' command tick in phase with its.
-    if (m.time - model_time_ > 100 * h) {
+    if (std::abs(m.time - model_time_) > 100 * h) {  // (backwards too: a board that restarted)
       model_time_ = m.time - h;
       for (auto& axis : model_) axis.set_phase(std::llround(model_time_ / h));
     }

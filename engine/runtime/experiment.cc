@@ -190,7 +190,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
       model.command_period_s = model.step_s * settings.sensor_steps_per_propagation;
       const IdentifiedDelay found = identify_command_delay(
           model, settings.sensor_steps_per_propagation, stand_samples,
-          static_cast<int>(std::lround(ExperimentConfig::kIdentifyMaxDelay_s / model.step_s)));
+          std::min(TorsoConfig::kMaxCommandDelaySteps,
+                   static_cast<int>(std::lround(ExperimentConfig::kIdentifyMaxDelay_s / model.step_s))));
       result.identified = found;
       settings.loop_model.command_delay_s = found.delay_s;
       learner = std::make_unique<BalanceController>(settings, initial);

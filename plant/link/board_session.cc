@@ -100,14 +100,17 @@ void BoardSession::handle_hello(const link::Message& m, const link::Hello& hello
     refuse(link::Error::kClientIdUsed, "client_id already used: say hello with a new one", from, now);
     return;
   } else {
+    // The watchdog first: a board whose last client has been silent past the stop time is
+    // stopped before a new session finds it (rule: a session after a silence finds it stopped).
+    if (state() != link::BoardState::kStopped && now - last_command_time_ > options_.watchdog_stop_s)
+      hold(link::BoardState::kStopped);
     if (used_ids_.size() == kMaxUsedIds) used_ids_.erase(used_ids_.begin());
     used_ids_.push_back(hello.client_id);
     client_ = from;
     client_id_ = hello.client_id;
-    replay_.reset();
-    (void)replay_.accept(m.counter);
+    replay_.start_at(m.counter);
     last_seq_ = last_applied_ = 0;  // its commands count from 1
-    recent_count_ = 0;
+    recent_count_ = recent_head_ = 0;
     offset_known_ = false;
     last_command_time_ = now;
     ++counters_.sessions;
@@ -116,6 +119,8 @@ void BoardSession::handle_hello(const link::Message& m, const link::Hello& hello
   // board steps.
   axes_ = hello.axes;
   publish_every_ = std::max(1, static_cast<int>(std::lround(hello.measurement_period_s / step_s_)));
+  while (publish_every_ > 1 && publish_every_ * step_s_ > 1.0)
+    --publish_every_;  // within what an ack may say
   publish_count_ = 0;
   last_heard_ = now;
   streaming_ = true;
@@ -128,8 +133,9 @@ void BoardSession::handle_hello(const link::Message& m, const link::Hello& hello
 // drifts, a path that changes or a stall of either end make commands late for a moment, never
 // for good.
 bool BoardSession::late(double offset, double now) {
-  recent_offsets_[recent_count_ % kLateRun] = offset;
-  ++recent_count_;
+  recent_offsets_[recent_head_] = offset;
+  recent_head_ = (recent_head_ + 1) % kLateRun;
+  recent_count_ = std::min(recent_count_ + 1, kLateRun);
   const double half = options_.late_reference_s / 2;
   if (offset_known_ && now - offset_window_start_ >= half) {
     offset_min_before_ = now - offset_window_start_ >= 2 * half ? kNever : offset_min_now_;

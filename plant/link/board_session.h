@@ -140,7 +140,7 @@ class BoardSession {
   // The late rule: the last kLateRun commands' offsets (board clock - command time), and the
   // smallest of their maxima in the current and the previous half of late_reference_s.
   std::array<double, kLateRun> recent_offsets_{};
-  int recent_count_ = 0;
+  int recent_count_ = 0, recent_head_ = 0;  // (the count stops at kLateRun)
   double offset_min_now_ = 0.0, offset_min_before_ = 0.0, offset_window_start_ = 0.0;
   bool offset_known_ = false;
   double reply_tokens_ = 0.0, reply_tokens_time_ = 0.0;

@@ -125,8 +125,7 @@ void LinkPlant::connect() {
           again = true;
           continue;
         }
-        replay_.reset();
-        (void)replay_.accept(m.counter);
+        replay_.start_at(m.counter);
         rechallenged_ = false;
         board_state_.store(ack->state);
         options_.measurement_period_s = ack->measurement_period_s;

@@ -145,6 +145,9 @@ class ReplayWindow {
  public:
   bool accept(std::uint64_t counter);
   void reset() { newest_ = 0, seen_ = 0; }
+  // A new session whose first message has `counter`: it and everything before it count as seen,
+  // so that no datagram of an earlier session can pass under the new one.
+  void start_at(std::uint64_t counter) { newest_ = counter, seen_ = ~std::uint64_t{0}; }
   std::uint64_t newest() const { return newest_; }
 
  private:

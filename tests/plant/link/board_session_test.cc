@@ -111,9 +111,11 @@ TEST(BoardSession, TheEchoNamesOnlyAppliedCommands) {
   r.rig.deliver(r.client.hello(), kClientAddress);  // resume the stream
   r.run_for(0.05, {0.03, 0.0, 0.0});
   EXPECT_EQ(r.rig.session.last_applied(), echo);
-  for (const auto& s : r.rig.sent)
-    if (const auto* m = std::get_if<link::Measurement>(&s.message.payload))
+  for (const auto& s : r.rig.sent) {
+    if (const auto* m = std::get_if<link::Measurement>(&s.message.payload)) {
       EXPECT_TRUE(m->last_applied_command == 0 || r.client.targets.count(m->last_applied_command));
+    }
+  }
 }
 
 TEST(BoardSession, OneCommandStampedInTheFutureMakesNoOtherLate) {
@@ -166,6 +168,33 @@ TEST(BoardSession, ADormantStreamResumesOnlyOnTheClientsHelloWithItsCookie) {
   r.rig.deliver(r.client.hello(), kClientAddress);
   r.rig.step();
   EXPECT_EQ(r.measurements_to_client(), before + 1);
+}
+
+// A client that comes back under a new id (its counter going on, as LinkPlant's does): an ARM
+// command of its earlier session, replayed into the new one, is refused.
+TEST(BoardSession, ANewSessionRefusesTheDatagramsOfAnEarlierOne) {
+  Running r;
+  link::Command old;
+  old.seq = ++r.client.seq;
+  old.time_s = r.rig.now - 900.0;
+  old.target = {0.07, 0.0, 0.0};
+  old.flags = link::Command::kArm;
+  const auto recorded = datagram(++r.client.counter, old, nullptr);
+  r.rig.deliver(recorded, kClientAddress);
+  for (int k = 0; k < 600; ++k) r.rig.step();  // silent past the stop time: stopped
+  ASSERT_EQ(r.rig.session.state(), link::BoardState::kStopped);
+  r.client.id = 78, r.client.cookie = 0, r.client.open = false;
+  for (int i = 0; i < 2 && !r.client.open; ++i) {
+    r.rig.deliver(r.client.hello(), kClientAddress);
+    r.client.read_replies(r.rig);
+  }
+  ASSERT_TRUE(r.client.open);
+  ASSERT_EQ(r.rig.counters.sessions, 2u);
+  const auto replayed = r.rig.counters.replayed.load();
+  r.rig.deliver(recorded, kClientAddress);
+  EXPECT_EQ(r.rig.counters.replayed, replayed + 1);
+  EXPECT_EQ(r.rig.session.state(), link::BoardState::kStopped);
+  EXPECT_EQ(r.rig.session.last_applied(), 0u);
 }
 
 TEST(BoardSession, TheSessionsOwnHelloWithAWrongCookieIsChallenged) {
@@ -245,7 +274,7 @@ TEST_P(SessionProperties, HoldOverRandomScripts) {
 }
 
 INSTANTIATE_TEST_SUITE_P(KeyedAndNot, SessionProperties, ::testing::Bool(),
-                         [](const auto& info) { return info.param ? "keyed" : "unkeyed"; });
+                         [](const auto& param_info) { return param_info.param ? "keyed" : "unkeyed"; });
 
 }  // namespace
 }  // namespace robian

@@ -266,6 +266,10 @@ TEST(ReplayWindow, EachCounterPassesOnceAndOldOnesAreRefused) {
   EXPECT_FALSE(w.accept(36));  // exactly 64 behind: outside
   EXPECT_TRUE(w.accept(37));   // 63 behind
   EXPECT_EQ(w.newest(), 100u);
+  // A new session from counter 500: nothing before it passes, though the window is fresh.
+  w.start_at(500);
+  for (std::uint64_t c : {437u, 470u, 499u, 500u}) EXPECT_FALSE(w.accept(c)) << c;
+  EXPECT_TRUE(w.accept(501));
 }
 
 TEST(KeyFile, ReadsSixtyFourHexDigitsAndNamesEveryProblem) {
