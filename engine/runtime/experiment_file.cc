@@ -165,22 +165,20 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   if (learning_json.contains("guard")) {
     const auto& guard = r.object(learning_json, "learning", "guard");
     r.only_keys(guard, "learning.guard", {"window_s", "revert_above", "trip_window_s", "trip_above"});
-    c.controller.guard_window_s = r.number_or(guard, "learning.guard", "window_s", 0.0, 0.0, 1e6);
-    if (c.controller.guard_window_s > 0 && c.controller.guard_window_s < propagation)
-      r.checked("learning.guard.window_s", [&] {
-        throw std::invalid_argument(cat(c.controller.guard_window_s,
-                                        " s: shorter than the propagation period (", propagation,
-                                        " s); 0 turns the guard's windows off"));
-      });
+    // A window is 0 (off) or at least one propagation period.
+    const auto window = [&](const char* key, const char* off) {
+      const double w = r.number_or(guard, "learning.guard", key, 0.0, 0.0, 1e6);
+      if (w > 0 && w < propagation)
+        r.checked(cat("learning.guard.", key), [&] {
+          throw std::invalid_argument(
+              cat(w, " s: shorter than the propagation period (", propagation, " s); 0 turns ", off, " off"));
+        });
+      return w;
+    };
+    c.controller.guard_window_s = window("window_s", "the guard's windows");
     c.controller.guard_revert_above =
         r.number_or(guard, "learning.guard", "revert_above", 1.0, 0.0, 1e6, true);
-    c.controller.trip_window_s = r.number_or(guard, "learning.guard", "trip_window_s", 0.0, 0.0, 1e6);
-    if (c.controller.trip_window_s > 0 && c.controller.trip_window_s < propagation)
-      r.checked("learning.guard.trip_window_s", [&] {
-        throw std::invalid_argument(cat(c.controller.trip_window_s,
-                                        " s: shorter than the propagation period (", propagation,
-                                        " s); 0 turns the trip off"));
-      });
+    c.controller.trip_window_s = window("trip_window_s", "the trip");
     c.controller.trip_above = r.number_or(guard, "learning.guard", "trip_above", 20.0, 0.0, 1e6, true);
   }
   c.controller.average_updates =
