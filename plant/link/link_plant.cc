@@ -129,6 +129,7 @@ void LinkPlant::connect() {
         rechallenged_ = false;
         board_state_.store(ack->state);
         options_.measurement_period_s = ack->measurement_period_s;
+        board_stop_s_ = ack->watchdog_stop_s;
         last_measurement_time_ = monotonic_s();
         state_.store(LinkState::kConnected);
         // The session is open; wait for its first measurement, so that measure() never returns
@@ -283,6 +284,14 @@ void LinkPlant::take_measurements(double now) {
 
 void LinkPlant::advance(const Command& command) {
   const double now = monotonic_s();
+  // Silent past the board's stop time (this thread was not scheduled): the board has ended our
+  // stream, and only our hello with its cookie resumes it. Say it now rather than when the link
+  // is found lost.
+  if (last_send_time_ >= 0 && now - last_send_time_ > board_stop_s_ && now - last_hello_ >= 0.1) {
+    send_hello();
+    last_hello_ = now;
+    ++counters_.reconnect_attempts;
+  }
   if (command.target != last_sent_.target || last_send_time_ < 0 ||
       now - last_send_time_ >= options_.command_period_s - 1e-4)
     send_command(command, now);

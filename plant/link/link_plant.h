@@ -115,7 +115,8 @@ class LinkPlant : public Plant {
   std::uint64_t newest_measurement_ = 0, newest_echo_ = 0;
   double last_measurement_time_ = 0.0;
   double last_hello_ = 0.0;
-  double last_take_ = 0.0;  // the previous take_measurements()
+  double board_stop_s_ = 0.5;  // the board's watchdog_stop_s (its hello_ack): past it, our stream is dormant
+  double last_take_ = 0.0;     // the previous take_measurements()
   Measurement measurement_;
   std::atomic<LinkState> state_{LinkState::kConnecting};
   std::atomic<link::BoardState> board_state_{link::BoardState::kStopped};
