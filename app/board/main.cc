@@ -2,7 +2,7 @@
 // torso in real time and serves one client at a time over UDP, with the watchdog.
 //
 //   robian-board --port 9000 [--address 127.0.0.1] [--key FILE] [--hold 0.05] [--stop 0.5]
-//                [--plant FILE] [--pushes FILE]
+//                [--plant FILE] [--pushes FILE | --client-pushes]
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
@@ -38,7 +38,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--plant", plant_file,
                  "torso parameters (robian-torso file; default: plant/robian-torso.json of the resources)");
-  app.add_option("--pushes", pushes_file, "a push schedule the emulated people apply to the trunk");
+  auto* own =
+      app.add_option("--pushes", pushes_file, "a push schedule the emulated people apply to the trunk");
+  app.add_flag("--client-pushes", options.client_pushes,
+               "apply the pushes the session's client sends (an experiment's own schedule: robian run "
+               "--board-pushes)")
+      ->excludes(own);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -59,9 +64,10 @@ int main(int argc, char** argv) {
     robian::BoardServer server(robian::load_torso_config(plant_file), options);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
-    std::printf("robian-board: serving on %s%s, watchdog hold %.3g s, stop %.3g s\n",
+    std::printf("robian-board: serving on %s%s, watchdog hold %.3g s, stop %.3g s%s\n",
                 server.endpoint().to_string().c_str(), options.key ? " (authenticated)" : "",
-                options.watchdog_hold_s, options.watchdog_stop_s);
+                options.watchdog_hold_s, options.watchdog_stop_s,
+                options.client_pushes ? ", pushes from the client" : "");
     std::fflush(stdout);
     server.run(g_stop);
     std::printf("robian-board: %s\n", server.summary().c_str());

@@ -31,7 +31,7 @@ struct RunOptions {
   std::string config, out, network, plant = "sim", board, key, rearm;
   bool lockstep = false, realtime = false, steer_only = false, quiet = false, reference_curves = false,
        no_references = false, no_trace = false, single_thread = false, yardsticks = false,
-       identify_delay = false;
+       identify_delay = false, board_pushes = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
   std::optional<int> window;
@@ -105,10 +105,13 @@ int run_run(const RunOptions& o) {
   if ((o.plant == "link") != !o.board.empty())
     throw std::invalid_argument("--plant link needs --board ADDRESS:PORT, and --board needs --plant link");
   if (!o.rearm.empty() && o.plant != "link") throw std::invalid_argument("--rearm goes with --plant link");
+  if (o.board_pushes && o.plant != "link")
+    throw std::invalid_argument("--board-pushes goes with --plant link");
   if (o.plant == "link") {
     if (!o.realtime) throw std::invalid_argument("--plant link runs in real time only: add --realtime");
     BoardChoice board{o.board, o.key};
     if (!o.rearm.empty()) board.rearm = parse_rearm_policy(o.rearm);  // --rearm stop: unattended
+    board.client_pushes = options.plant_takes_pushes = o.board_pushes;
     options.plant_factory = board_plant_factory(config, board);
   }
   if (!o.network.empty()) {
@@ -197,7 +200,8 @@ int run_run(const RunOptions& o) {
                     (*reduction)["y"].get<double>(), (*reduction)["z"].get<double>());
       std::printf("\n");
     };
-    const std::string learned = cat("learned (", to_string(report.primary.mode), ")");
+    const std::string learned =
+        cat("learned (", to_string(report.primary.mode), report.primary.link ? ", link)" : ")");
     row("none", j["baseline"], nullptr);
     row(learned.c_str(), j["steering"], &j["reduction_rms_pct"]);
     const std::string reflex = cat("reflex", j["reflex"]["certified"].get<bool>() ? "" : " (NOT certified)");
@@ -220,11 +224,14 @@ int run_run(const RunOptions& o) {
         std::printf("learned / %s reduction: X %s, Y %s, Z %s\n", name, ratio(j[key]["x"]).c_str(),
                     ratio(j[key]["y"]).c_str(), ratio(j[key]["z"]).c_str());
     for (const auto& w : j["reference_warnings"]) std::printf("note: %s\n", w.get<std::string>().c_str());
+    if (report.primary.link) std::printf("%s\n", report.primary.link->status.c_str());
   } else {
     const auto& rms = j["steering"]["rms_force_N"];
     std::printf("steering RMS force%s: X %.2f N, Y %.2f N, Z %.2f N (no references: %s)\n",
                 report.primary.link ? " over the link" : "", rms["x"].get<double>(), rms["y"].get<double>(),
-                rms["z"].get<double>(), report.primary.link ? "the board's pushes" : "--no-references");
+                rms["z"].get<double>(),
+                report.primary.link && !report.primary.link->experiment_pushes ? "the board's pushes"
+                                                                               : "--no-references");
     if (report.primary.link) std::printf("%s\n", report.primary.link->status.c_str());
   }
   if (report.compared) {
@@ -278,6 +285,9 @@ Runner add_run_command(CLI::App& app) {
   run->add_option("--rearm", o->rearm,
                   "with --plant link: re-arm the board after a hold (hold, the default), also after a "
                   "safe stop (stop), or never (manual)");
+  run->add_flag("--board-pushes", o->board_pushes,
+                "with --plant link: push the board on the experiment's schedules (robian-board "
+                "--client-pushes), and run the references beside it as in simulation");
   run->add_flag("--quiet", o->quiet, "no progress bar");
   run->add_flag("--no-trace", o->no_trace, "write no trace.csv (report.json and network.json only)");
   run->add_flag("--single-thread", o->single_thread,

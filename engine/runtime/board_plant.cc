@@ -1,5 +1,7 @@
 #include "engine/runtime/board_plant.h"
 
+#include <stdexcept>
+
 namespace robian {
 
 PlantFactory board_plant_factory(const ExperimentConfig& config, const BoardChoice& board) {
@@ -9,9 +11,13 @@ PlantFactory board_plant_factory(const ExperimentConfig& config, const BoardChoi
   link.command_period_s = config.schedule.propagation_period_s();
   link.rearm = board.rearm;
   link.connect_timeout_s = board.connect_timeout_s;
-  return [link]() -> std::unique_ptr<Plant> {
+  return [link, pushes = board.client_pushes]() -> std::unique_ptr<Plant> {
     auto plant = std::make_unique<LinkPlant>(link);
     plant->connect();
+    if (pushes && !plant->takes_pushes())
+      throw std::runtime_error(
+          link.board.to_string() +
+          ": the board does not take the client's pushes (robian-board --client-pushes)");
     return plant;
   };
 }

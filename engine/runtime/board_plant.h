@@ -21,6 +21,9 @@ struct BoardChoice {
   // needs an operator unless the policy says the run is unattended.
   RearmPolicy rearm = RearmPolicy::kAfterHold;
   double connect_timeout_s = 5.0;
+  // The board applies the experiment's pushes (robian-board --client-pushes); connecting to a
+  // board that does not take them fails.
+  bool client_pushes = false;
 };
 
 // Checks the address and reads the key now (throws std::invalid_argument or std::runtime_error

@@ -33,6 +33,10 @@ struct ControllerRun {
   TraceWriter* trace;
   const std::function<void(const std::string&, double)>* progress;
   const std::atomic<bool>* stop;
+  // The push schedule's clock starts at the plant's time when the stand (for the learning stage
+  // too: its schedule includes the stand) or the steering begins: 0 on a fresh torso, the board's
+  // time over the link.
+  double schedule_origin = 0.0;
 
   // One stage of the plan: its length, learning on or off, its name and trace number; the
   // learning stage also closes the learning curve's windows.
@@ -47,6 +51,8 @@ struct ControllerRun {
     RecordStream<StepSample>::Reader samples(controller.samples(), true);
     RecordStream<TaskEvent>::Reader p_events(streams.propagation_events), l_events(streams.learning_events);
     const double t_begin = plant.measure().time;
+    if (stage != Stage::kLearn) schedule_origin = t_begin;
+    const double origin = schedule_origin;
     double next_window = t_begin + config.learning_curve_window_s;
     if (curve) {  // the hook runs on the propagation thread: no allocation there
       const auto windows = static_cast<std::size_t>(seconds / config.learning_curve_window_s) + 2;
@@ -57,10 +63,13 @@ struct ControllerRun {
     plan.seconds = seconds;
     plan.pushes = pushes;
     plan.learn = learn;
+    if (pushes && origin != 0.0)
+      plan.disturbance = [pushes, origin](double t) { return pushes->force_at(t - origin); };
     // In real time a simulated torso runs on its own clock and applies the pushes itself.
     if (auto* clocked = dynamic_cast<ClockedPlant*>(&plant); clocked && realtime) {
-      clocked->set_disturbance(
-          [pushes](double t) { return pushes ? pushes->force_at(t) : std::array<double, 3>{}; });
+      clocked->set_disturbance([pushes, origin](double t) {
+        return pushes ? pushes->force_at(t - origin) : std::array<double, 3>{};
+      });
       plan.clocked_plant = clocked;
       plan.pushes = nullptr;
     }
@@ -169,7 +178,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     auto learner = std::make_unique<BalanceController>(settings, initial);
     Plant& plant = plants.next();
     PushSchedule schedule(learning_schedule(c));
-    PushSchedule* pushes = options.plant_factory ? nullptr : &schedule;  // a board's pushes are its own
+    // A board's pushes are its own, unless it takes the experiment's.
+    PushSchedule* pushes = options.plant_factory && !options.plant_takes_pushes ? nullptr : &schedule;
     ForceAccumulator stand_stats, learn_stats;
     stand_stats.weight = learn_stats.weight = weight;
     const bool identify = options.identify_delay.value_or(c.identify_delay);
@@ -244,7 +254,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   }
   Plant& plant = plants.next();
   PushSchedule schedule(steering_schedule(c));
-  PushSchedule* pushes = options.plant_factory ? nullptr : &schedule;
+  PushSchedule* pushes = options.plant_factory && !options.plant_takes_pushes ? nullptr : &schedule;
   ForceAccumulator steer_stats;
   steer_stats.weight = weight;
   const double offset = options.steer_network ? 0.0 : runner.stages.start(Stage::kSteer);
@@ -260,7 +270,10 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
         "worse than the encoders' estimate of no control allows): the steering figures "
         "are partly the held masses'");
   result.steering = steer_stats.figures();
-  if (const auto* link = dynamic_cast<const LinkPlant*>(&plant)) result.link = link_summary(*link);
+  if (const auto* link = dynamic_cast<const LinkPlant*>(&plant)) {
+    result.link = link_summary(*link);
+    result.link->experiment_pushes = pushes != nullptr;
+  }
   out.simulated_s += steer.simulated_s;
   out.wall_s += steer.wall_s;
   return out;
@@ -317,10 +330,11 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   // The references need no learning: they run on their own thread while the learned
   // controller runs. The thread hands its exceptions back, so a failure anywhere is reported
   // once both have stopped.
-  // Over the link the pushes are the board's (people's), unknown here: no references then.
-  const bool references = !options.plant_factory && options.references;
+  // Over the link the pushes are the board's (people's), unknown here: no references then, unless
+  // the board takes the experiment's. A compared mode runs in lockstep, never over a board.
+  const bool references = (!options.plant_factory || options.plant_takes_pushes) && options.references;
   report.references = references;
-  if (!references) c.compare_mode.reset();
+  if (!references || options.plant_factory) c.compare_mode.reset();
   std::exception_ptr reference_error, primary_error;
   std::optional<ModeRun> compared, primary;
   const double section_start = monotonic_s();

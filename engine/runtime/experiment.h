@@ -103,8 +103,14 @@ struct ExperimentOptions {
   std::optional<bool> identify_delay;         // overrides ExperimentConfig::identify_delay
   std::filesystem::path trace_csv;            // empty: no trace
   // Runs the learned controller on this plant instead of a simulated torso (a board over the
-  // link; real time only). Its pushes are the board's; no references are run.
+  // link; real time only). Its pushes are the board's, and no references are run, unless
+  // plant_takes_pushes.
   std::function<std::unique_ptr<Plant>()> plant_factory;
+  // The factory's plant applies the experiment's pushes (robian-board --client-pushes): the run
+  // pushes it on the experiment's schedules, each stage's from the plant's time at its start, and
+  // the references run as in simulation (on the torso file, in lockstep), so that the same seed
+  // can be compared over the link and in lockstep.
+  bool plant_takes_pushes = false;
   // stage ("stand", "learn", "steer", ...) and its completed fraction, from the caller's thread
   std::function<void(const std::string&, double)> progress;
   // Set from anywhere (a signal handler) to stop the run: run_experiment then throws
@@ -121,6 +127,7 @@ struct ForceFigures {
 // The link's state and counters at the end of a run over a board (LinkPlant::status's figures).
 struct LinkSummary {
   std::string state, board_state, status;
+  bool experiment_pushes = false;  // the board applied the experiment's pushes
   double rtt_s = 0.0;
   std::vector<std::pair<std::string, std::uint64_t>> counters;
 };

@@ -246,6 +246,7 @@ nlohmann::json ExperimentReport::to_json() const {
     j["link"] = {{"state", primary.link->state},
                  {"board_state", primary.link->board_state},
                  {"rtt_s", primary.link->rtt_s},
+                 {"pushes", primary.link->experiment_pushes ? "the experiment's" : "the board's"},
                  {"counters", counters}};
   }
   if (!references) {  // over the link (the pushes were the board's) or --no-references

@@ -25,6 +25,8 @@ BoardServer::BoardServer(const TorsoConfig& torso, const BoardOptions& options)
       socket_(options.bind),
       pushes_(options.pushes ? PushSchedule(*options.pushes) : PushSchedule()),
       session_(options, torso.step_s, fresh_cookie_key(), *this, counters_) {
+  if (options.pushes && options.client_pushes)
+    throw std::invalid_argument("a board's pushes are either its own schedule's or its client's, not both");
   // Room for a few tens of milliseconds of a 200 000 a second flood, so that a board thread the
   // system did not schedule for a moment still finds its client's commands among it.
   socket_.set_receive_buffer(4 << 20);
@@ -79,7 +81,8 @@ void BoardServer::run(const std::atomic<bool>& stop) {
     receive_all();
     session_.step(now);
     const double t = torso_.measure().time;
-    torso_.set_external_force({ExternalForce::Body::kTrunk, pushes_.force_at(t)});
+    torso_.set_external_force(
+        {ExternalForce::Body::kTrunk, options_.client_pushes ? session_.push() : pushes_.force_at(t)});
     Command targets;
     targets.target = session_.targets();
     torso_.advance(targets);

@@ -45,7 +45,7 @@ link::HelloAck BoardSession::ack_for(std::uint32_t client_id, std::uint64_t cook
   ack.axes = open ? axes_ : link::kAxesXYZ;
   ack.state = state();
   ack.cookie = cookie;
-  ack.flags = open ? link::HelloAck::kOpen : 0;
+  ack.flags = open ? link::HelloAck::kOpen | (options_.client_pushes ? link::HelloAck::kPushes : 0u) : 0u;
   return ack;
 }
 
@@ -109,7 +109,8 @@ void BoardSession::handle_hello(const link::Message& m, const link::Hello& hello
     client_ = from;
     client_id_ = hello.client_id;
     replay_.start_at(m.counter);
-    last_seq_ = last_applied_ = 0;  // its commands count from 1
+    last_seq_ = last_applied_ = last_push_seq_ = 0;  // its commands and pushes count from 1
+    push_ = {};
     recent_count_ = recent_head_ = 0;
     offset_known_ = false;
     last_command_time_ = now;
@@ -194,6 +195,23 @@ void BoardSession::handle_command(const link::Command& c, double now) {
   ++counters_.commands_applied;
 }
 
+// Pushes are the world's, not the masses': they apply in HOLD and when stopped, and the late rule
+// does not judge them (the newest is the people's force now).
+void BoardSession::handle_push(const link::Push& p, double now) {
+  if (!options_.client_pushes) {  // the hello_ack said so: nothing to answer
+    ++counters_.pushes_refused;
+    return;
+  }
+  if (p.seq <= last_push_seq_) {
+    ++counters_.pushes_stale;
+    return;
+  }
+  last_push_seq_ = p.seq;
+  push_ = p.force;
+  last_push_time_ = now;
+  ++counters_.pushes_taken;
+}
+
 // The board was not scheduled between two readings of its clock: the watchdog counts only the
 // time it was there to hear its client, so its own absence is not taken for the client's
 // silence. Every reading goes through here, so a stall is counted once wherever it fell, and no
@@ -208,6 +226,7 @@ void BoardSession::note_clock(double now, double expected) {
     ++counters_.stalls;
     last_command_time_ = std::min(last_command_time_ + away, now);
     last_heard_ = std::min(last_heard_ + away, now);
+    last_push_time_ = std::min(last_push_time_ + away, now);
   }
   last_clock_ = now;
 }
@@ -243,7 +262,10 @@ void BoardSession::receive(std::span<const std::uint8_t> datagram, const Endpoin
     return;
   }
   last_heard_ = now;
-  if (const auto* c = std::get_if<link::Command>(&m.payload)) handle_command(*c, now);
+  if (const auto* c = std::get_if<link::Command>(&m.payload))
+    handle_command(*c, now);
+  else if (const auto* p = std::get_if<link::Push>(&m.payload))
+    handle_push(*p, now);
 }
 
 // Commands must keep coming while running; a session whose client is silent ends its stream
@@ -258,6 +280,9 @@ void BoardSession::step(double now) {
   else if (s == link::BoardState::kRunning && silent > options_.watchdog_hold_s)
     hold(link::BoardState::kHold);
   if (streaming_ && now - last_heard_ > options_.watchdog_stop_s) streaming_ = false;
+  // A client silent for the hold time pushes no more: its last push must not go on for ever.
+  if (push_ != std::array<double, 3>{} && now - last_push_time_ > options_.watchdog_hold_s)
+    push_ = {}, ++counters_.pushes_expired;
   if (was_streaming && !streaming_) stream_ends_ = true, ++counters_.streams_ended;
 }
 

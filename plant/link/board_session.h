@@ -29,6 +29,9 @@ struct BoardOptions {
   double watchdog_hold_s = 0.05;             // no valid command this long: HOLD
   double watchdog_stop_s = 0.5;              // this long: safe stop (the masses back to neutral)
   std::optional<PushScheduleConfig> pushes;  // BoardServer's: pushes the emulated people apply
+  // Or the session's client says what they apply, in push messages (an experiment driving an
+  // emulator from its own schedule). A real robot's board takes none: people push it.
+  bool client_pushes = false;
   // A command is late when its delivery took watchdog_hold_s longer than the reference: the
   // quickest delivery that kLateRun consecutive commands all achieved within the last
   // late_reference_s (so one command from a glitching clock moves nothing, and clocks that drift
@@ -49,6 +52,7 @@ struct BoardCounters {
   std::atomic<std::uint64_t> holds{0}, stops{0}, rearms{0};
   std::atomic<std::uint64_t> sessions{0}, challenges{0}, busy{0}, replies_suppressed{0};
   std::atomic<std::uint64_t> streams_ended{0}, stalls{0}, receive_budget_hits{0}, receive_batches{0};
+  std::atomic<std::uint64_t> pushes_taken{0}, pushes_stale{0}, pushes_refused{0}, pushes_expired{0};
 
   // Every counter with its name, in the order the board's summary prints them: one list for
   // the summary, the tests and anything else that reports them.
@@ -61,7 +65,8 @@ struct BoardCounters {
     f("holds", holds), f("stops", stops), f("re-arms", rearms), f("sessions", sessions);
     f("cookie challenges", challenges), f("busy", busy), f("replies suppressed", replies_suppressed);
     f("streams ended", streams_ended), f("stalls", stalls), f("receive budget hits", receive_budget_hits);
-    f("receive batches", receive_batches);
+    f("receive batches", receive_batches), f("pushes taken", pushes_taken), f("pushes stale", pushes_stale);
+    f("pushes refused", pushes_refused), f("pushes expired", pushes_expired);
   }
 };
 
@@ -103,10 +108,14 @@ class BoardSession {
   bool streaming() const { return streaming_; }
   const std::optional<Endpoint>& client() const { return client_; }
   std::uint8_t granted_axes() const { return axes_; }
+  // The force the client's pushes apply to the trunk now (zero unless options.client_pushes): the
+  // newest push, until the client has been silent for the hold time.
+  const std::array<double, 3>& push() const { return push_; }
 
  private:
   void handle_hello(const link::Message& m, const link::Hello& hello, const Endpoint& from, double now);
   void handle_command(const link::Command& c, double now);
+  void handle_push(const link::Push& p, double now);
   void hold(link::BoardState state);
   void reply_to_stranger(const link::Payload& p, const Endpoint& to, double now);
   link::HelloAck ack_for(std::uint32_t client_id, std::uint64_t cookie, bool open) const;
@@ -146,6 +155,9 @@ class BoardSession {
   double reply_tokens_ = 0.0, reply_tokens_time_ = 0.0;
   bool clock_started_ = false;
   std::array<double, 3> targets_{};
+  std::array<double, 3> push_{};
+  std::uint64_t last_push_seq_ = 0;
+  double last_push_time_ = 0.0;
   std::uint64_t measurement_seq_ = 0;
   std::atomic<link::BoardState> state_{link::BoardState::kStopped};
 };

@@ -3,8 +3,9 @@
 //
 // advance() sends the command when it changed, or once per command period, and takes every
 // measurement that has arrived; measure() gives the newest. Nothing here blocks: the real-time
-// scheduler paces the calls. External forces cannot be applied to a real robot from here
-// (people push it), so set_external_force() does nothing.
+// scheduler paces the calls. External forces cannot be applied to a real robot from here (people
+// push it): set_external_force() sends the trunk's push only to an emulated board that takes them
+// (its hello_ack says so, takes_pushes()), and does nothing otherwise.
 #pragma once
 
 #include <array>
@@ -52,7 +53,7 @@ struct LinkCounters {
   std::atomic<std::uint64_t> sent{0}, received{0}, lost{0}, reordered{0};
   std::atomic<std::uint64_t> malformed{0}, auth_failures{0}, replayed{0}, unexpected_source{0};
   std::atomic<double> rtt_s{0.0};  // the newest round trip: command sent -> measurement echoing it
-  std::atomic<std::uint64_t> reconnect_attempts{0}, challenges{0}, rearms{0}, refusals{0};
+  std::atomic<std::uint64_t> reconnect_attempts{0}, challenges{0}, rearms{0}, refusals{0}, pushes_sent{0};
 
   // Every counter with its name, in the order the link status shows them (the workbench's
   // status bar, the report's "link" block).
@@ -61,7 +62,7 @@ struct LinkCounters {
     f("sent", sent), f("received", received), f("lost", lost), f("reordered", reordered);
     f("replayed", replayed), f("malformed", malformed), f("auth_failures", auth_failures);
     f("unexpected_source", unexpected_source), f("reconnect_attempts", reconnect_attempts);
-    f("challenges", challenges), f("rearms", rearms), f("refusals", refusals);
+    f("challenges", challenges), f("rearms", rearms), f("refusals", refusals), f("pushes_sent", pushes_sent);
   }
 };
 
@@ -80,8 +81,11 @@ class LinkPlant : public Plant {
   // The newest measurement, with kStatusLinkDegraded or kStatusLinkLost when the link is.
   Measurement measure() const override;
   double period() const override { return options_.measurement_period_s; }
-  void set_external_force(const ExternalForce&) override {}
-  void clear_external_forces() override {}
+  // Sends the trunk's push when it changed or once per command period.
+  void set_external_force(const ExternalForce& f) override;
+  void clear_external_forces() override { set_external_force({}); }
+  // The board applies our pushes (robian-board --client-pushes): known once connected.
+  bool takes_pushes() const { return takes_pushes_; }
 
   LinkState state() const { return state_.load(std::memory_order_relaxed); }
   link::BoardState board_state() const { return board_state_.load(std::memory_order_relaxed); }
@@ -111,6 +115,10 @@ class LinkPlant : public Plant {
   std::uint64_t command_seq_ = 0;
   Command last_sent_;
   double last_send_time_ = -1.0;
+  std::uint64_t push_seq_ = 0;
+  std::array<double, 3> last_push_{};
+  double last_push_time_ = -1.0;
+  bool takes_pushes_ = false;
   std::array<double, 64> sent_at_{};  // send time of command seq % 64, for the round trip
   std::uint64_t newest_measurement_ = 0, newest_echo_ = 0;
   double last_measurement_time_ = 0.0;

@@ -37,7 +37,7 @@ constexpr std::uint32_t crc_of(std::string_view s) {
   return crc ^ 0xFFFFFFFFu;
 }
 
-bool valid_type(std::uint8_t t) { return t >= 1 && t <= 6; }
+bool valid_type(std::uint8_t t) { return t >= 1 && t <= 7; }
 
 // Little-endian writing and reading, by shifts: the same bytes on any host.
 struct Writer {
@@ -120,9 +120,13 @@ template <class Walk>
 void fields(Walk& w, Error& m) {
   w.u32("code", m.code), w.u32("detail", m.detail), w.text("text", m.text);
 }
+template <class Walk>
+void fields(Walk& w, Push& m) {
+  w.u64("seq", m.seq), w.f64("time_s", m.time_s), w.f64x3("force", m.force);
+}
 // Each message's name and layout version, the first words of its schema string.
 constexpr const char* kTitle[] = {
-    "", "hello v2", "hello_ack v2", "command v1", "measurement v1", "heartbeat v1", "error v1"};
+    "", "hello v2", "hello_ack v2", "command v1", "measurement v1", "heartbeat v1", "error v1", "push v1"};
 
 struct WriteWalk {
   Writer& out;
@@ -238,9 +242,9 @@ struct Layout {
   std::size_t size = 0;
   std::uint32_t crc = 0;
 };
-std::array<Layout, 7> make_layouts() {
-  std::array<Layout, 7> layouts{};
-  Payload samples[] = {Hello{}, HelloAck{}, Command{}, Measurement{}, Heartbeat{}, Error{}};
+std::array<Layout, 8> make_layouts() {
+  std::array<Layout, 8> layouts{};
+  Payload samples[] = {Hello{}, HelloAck{}, Command{}, Measurement{}, Heartbeat{}, Error{}, Push{}};
   for (Payload& p : samples) {
     const int t = static_cast<int>(p.index()) + 1;
     SchemaWalk walk{std::string(kTitle[t]) + ":"};
@@ -249,7 +253,7 @@ std::array<Layout, 7> make_layouts() {
   }
   return layouts;
 }
-const std::array<Layout, 7> kLayouts = make_layouts();
+const std::array<Layout, 8> kLayouts = make_layouts();
 
 Type type_of(const Payload& p) { return static_cast<Type>(p.index() + 1); }
 
@@ -268,7 +272,8 @@ bool plausible(const Hello& m) {
 bool plausible(const HelloAck& m) {
   return finite_in(m.measurement_period_s, 1e-4, 1.0) && finite_in(m.watchdog_hold_s, 1e-4, 60.0) &&
          finite_in(m.watchdog_stop_s, m.watchdog_hold_s, 600.0) && m.axes != 0 && (m.axes & ~kAxesXYZ) == 0 &&
-         m.units == kUnitsSI && m.cookie != 0 && (m.flags & ~HelloAck::kOpen) == 0;
+         m.units == kUnitsSI && m.cookie != 0 && (m.flags & ~(HelloAck::kOpen | HelloAck::kPushes)) == 0 &&
+         (m.flags != HelloAck::kPushes);  // pushes are granted with a session only
 }
 bool plausible(const Command& m) {
   return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9) && finite_in(m.target, 1.0) && (m.flags & ~3u) == 0 &&
@@ -279,6 +284,10 @@ bool plausible(const Measurement& m) {
          finite_in(m.moment, 1e5) && finite_in(m.encoder, 1.0) && (m.status & ~0xFu) == 0;
 }
 bool plausible(const Heartbeat& m) { return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9); }
+// No one pushes a 13 kg trunk with a kilonewton: a larger force is a broken sender.
+bool plausible(const Push& m) {
+  return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9) && finite_in(m.force, 1e3);
+}
 // NUL-terminated within its 56 bytes, and NUL-padded: no byte after the first NUL.
 bool plausible(const Error& m) {
   const auto nul = std::find(m.text.begin(), m.text.end(), '\0');
@@ -315,6 +324,9 @@ bool read_payload(Type type, Reader& r, Payload& out) {
       break;
     case Type::kError:
       out = Error{};
+      break;
+    case Type::kPush:
+      out = Push{};
       break;
   }
   ReadWalk walk{r};
@@ -370,6 +382,8 @@ std::string_view to_string(Type type) {
       return "heartbeat";
     case Type::kError:
       return "error";
+    case Type::kPush:
+      return "push";
   }
   return "?";
 }

@@ -31,6 +31,7 @@ enum class Type : std::uint8_t {
   kMeasurement = 4,  // board -> client: the 6-axis wrench, encoders, status
   kHeartbeat = 5,    // either way, when there is nothing else to say
   kError = 6,        // either way: a refusal, with a code and a short text
+  kPush = 7,         // client -> an emulated board that takes them: the people's push on the trunk
 };
 std::string_view to_string(Type type);
 
@@ -51,7 +52,8 @@ struct Hello {
 enum class BoardState : std::uint16_t { kRunning = 0, kHold = 1, kStopped = 2 };
 
 struct HelloAck {
-  static constexpr std::uint32_t kOpen = 1;  // the session is open: measurements follow
+  static constexpr std::uint32_t kOpen = 1;    // the session is open: measurements follow
+  static constexpr std::uint32_t kPushes = 2;  // the board applies the client's push messages
   std::uint32_t client_id = 0;
   double measurement_period_s = 0.001;
   double watchdog_hold_s = 0.05;  // no valid command this long: HOLD
@@ -60,7 +62,7 @@ struct HelloAck {
   std::uint8_t units = kUnitsSI;
   BoardState state = BoardState::kStopped;
   std::uint64_t cookie = 0;  // what the client's next hello must carry from this address
-  std::uint32_t flags = 0;   // kOpen, or 0: a challenge (say hello again with the cookie)
+  std::uint32_t flags = 0;   // kOpen (and kPushes), or 0: a challenge (say hello again with the cookie)
 };
 
 struct Command {
@@ -95,7 +97,16 @@ struct Error {
   std::array<char, 56> text{};  // NUL-padded
 };
 
-using Payload = std::variant<Hello, HelloAck, Command, Measurement, Heartbeat, Error>;
+// The force the emulated people apply to the trunk (ExternalForce::Body::kTrunk) from its arrival
+// until the next push: an experiment drives an emulator's pushes from its own schedule, as it does
+// a simulated torso's. Only a board started to take them does (its hello_ack says kPushes).
+struct Push {
+  std::uint64_t seq = 0;
+  double time_s = 0.0;            // the client's clock when sent
+  std::array<double, 3> force{};  // N, world frame
+};
+
+using Payload = std::variant<Hello, HelloAck, Command, Measurement, Heartbeat, Error, Push>;
 
 struct Message {
   std::uint64_t counter = 0;  // the sender's message counter: strictly increasing, from 1

@@ -8,7 +8,9 @@
 #include <thread>
 
 #include "engine/runtime/balance_controller.h"
+#include "engine/runtime/board_plant.h"
 #include "engine/runtime/experiment.h"
+#include "engine/runtime/references.h"
 #include "engine/runtime/schedulers.h"
 #include "plant/link/board_server.h"
 #include "plant/link/link_plant.h"
@@ -205,6 +207,72 @@ TEST(LinkFaults, TheExperimentCompletesOverFivePercentLoss) {
   });
   EXPECT_EQ(link_block.at("counters").size(), counters);
   EXPECT_GT(link_block.at("counters").value("sent", std::uint64_t{0}), 400u);
+}
+
+// A board that takes the client's pushes (robian-board --client-pushes) is pushed on the
+// experiment's own schedule, from the board's time at each stage's start: the same frozen network
+// steers the same seed over the link as in lockstep, and the references run beside it.
+TEST(LinkPushes, TheExperimentPushesABoardThatTakesThemOnItsOwnSchedule) {
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  c.steer_s = 4.0;
+  c.steer_quiet_s = 0.3;
+  const NetworkSpec spec = controller_config(c, c.controller.error_mode).spec;
+  Parameters still(spec.size());  // no weights, no biases: the masses stay near neutral
+  still.tau().setConstant(1.0);
+  ExperimentOptions o;
+  o.seed = 11;
+  o.steer_network = still;
+  o.references = false;
+  const ExperimentReport lockstep = run_experiment(c, o);
+
+  BoardOptions b;
+  b.client_pushes = true;
+  testing::BoardThread board(b, experiment_torso(c));
+  ExperimentOptions over = o;
+  over.realtime = true;
+  over.references = true;
+  BoardChoice choice;
+  choice.address = board.server.endpoint().to_string();
+  choice.client_pushes = true;
+  choice.rearm = RearmPolicy::kAfterHold;
+  over.plant_factory = board_plant_factory(c, choice);
+  over.plant_takes_pushes = true;
+  const ExperimentReport link = run_experiment(c, over);
+  EXPECT_TRUE(link.references);
+  const auto j = link.to_json();
+  EXPECT_EQ(j.at("link").at("pushes"), "the experiment's");
+  EXPECT_TRUE(j["baseline"]["rms_force_N"]["x"].is_number());
+  EXPECT_GT(board.server.counters().pushes_taken.load(), 300u);  // one per command period at least
+  // The pushes' X force dominates the steering's: the same within 10 % (measured 0.3-1 %: the link
+  // delays each push by its latency, about a board step on loopback).
+  const double x_lockstep = lockstep.primary.steering.rms[0], x_link = link.primary.steering.rms[0];
+  std::printf("steering X RMS: lockstep %.3f N, over the link %.3f N\n", x_lockstep, x_link);
+  EXPECT_GT(x_lockstep, 1.0);
+  EXPECT_NEAR(x_link, x_lockstep, 0.1 * x_lockstep);
+}
+
+// Asking a board that does not take pushes to take them fails at connection, naming the fix.
+TEST(LinkPushes, ABoardThatTakesNoPushesIsRefusedWhenTheRunNeedsThem) {
+  testing::BoardThread board;
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  BoardChoice choice;
+  choice.address = board.server.endpoint().to_string();
+  choice.client_pushes = true;
+  choice.connect_timeout_s = 2.0;
+  try {
+    board_plant_factory(c, choice)();
+    FAIL() << "connected";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("--client-pushes"), std::string::npos) << e.what();
+  }
+  testing::BoardThread another;  // (the refused client's session holds the first for its stop time)
+  choice.address = another.server.endpoint().to_string();
+  choice.client_pushes = false;  // without: the board's own pushes, and no push is sent
+  auto plant = board_plant_factory(c, choice)();
+  auto& link = dynamic_cast<LinkPlant&>(*plant);
+  EXPECT_FALSE(link.takes_pushes());
+  link.set_external_force({ExternalForce::Body::kTrunk, {50, 0, 0}});
+  EXPECT_EQ(link.counters().pushes_sent.load(), 0u);
 }
 
 }  // namespace

@@ -255,6 +255,53 @@ TEST(BoardSession, AHelloWhoseCommandPeriodTheWatchdogWouldHoldOnIsRefused) {
   EXPECT_EQ(rig.counters.sessions, 0u);
 }
 
+// An emulator that takes its client's pushes (robian-board --client-pushes) says so in its ack, and
+// applies the newest push, in any state, until its client has been silent for the hold time; a
+// board that takes none counts them and applies nothing.
+TEST(BoardSession, TheClientsPushesApplyOnlyOnABoardThatTakesThem) {
+  auto push = [](Running& r, std::uint64_t seq, const std::array<double, 3>& force) {
+    r.rig.deliver(datagram(++r.client.counter, link::Push{seq, r.rig.now - 900.0, force}, nullptr),
+                  kClientAddress);
+  };
+  auto acked_pushes = [](const SessionRig& rig) {
+    for (auto it = rig.sent.rbegin(); it != rig.sent.rend(); ++it)
+      if (const auto* ack = std::get_if<link::HelloAck>(&it->message.payload))
+        return (ack->flags & link::HelloAck::kPushes) != 0;
+    return false;
+  };
+  {
+    Running plain;
+    EXPECT_FALSE(acked_pushes(plain.rig));
+    push(plain, 1, {20, 0, 0});
+    plain.run_for(0.01, {0.05, 0, 0});
+    EXPECT_EQ(plain.rig.session.push(), (std::array<double, 3>{}));
+    EXPECT_EQ(plain.rig.counters.pushes_refused, 1u);
+  }
+  BoardOptions o;
+  o.client_pushes = true;
+  Running r(o);
+  EXPECT_TRUE(acked_pushes(r.rig));
+  push(r, 1, {20, -5, 3});
+  EXPECT_EQ(r.rig.session.push(), (std::array<double, 3>{20, -5, 3}));
+  push(r, 1, {-40, 0, 0});  // stale: not above the newest seq
+  EXPECT_EQ(r.rig.counters.pushes_stale, 1u);
+  EXPECT_EQ(r.rig.session.push()[0], 20);
+  // In HOLD too: people push a held robot.
+  r.command({0.05, 0, 0}, link::Command::kHold);
+  push(r, 2, {30, 0, 0});
+  r.run_for(0.04, {0.05, 0, 0}, link::Command::kHold);
+  EXPECT_EQ(r.rig.session.state(), link::BoardState::kHold);
+  EXPECT_EQ(r.rig.session.push()[0], 30);
+  // Pushes stop with their client's: after the hold time without one, none.
+  r.run_for(0.02, {0.05, 0, 0}, link::Command::kHold);
+  EXPECT_EQ(r.rig.session.push(), (std::array<double, 3>{}));
+  EXPECT_EQ(r.rig.counters.pushes_expired, 1u);
+  // From anyone else, nothing.
+  r.rig.deliver(datagram(1, link::Push{9, 1.0, {50, 0, 0}}, nullptr), Endpoint{0x0A000001, 9});
+  EXPECT_EQ(r.rig.session.push(), (std::array<double, 3>{}));
+  EXPECT_EQ(r.rig.counters.pushes_taken, 2u);
+}
+
 // The rules as properties over random scripts (session_rig.h): strangers, spoofers, garbage and
 // replays have no say; HOLD holds; the echo is applied; fresh honest commands are never late; the
 // stream goes only to a live client; nothing unauthenticated draws more bytes than it sent.

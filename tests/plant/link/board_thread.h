@@ -13,7 +13,7 @@
 namespace robian::testing {
 
 struct BoardThread {
-  explicit BoardThread(const BoardOptions& o = {}) : server(TorsoConfig{}, o) {
+  explicit BoardThread(const BoardOptions& o = {}, const TorsoConfig& torso = {}) : server(torso, o) {
     thread = std::thread([this] { server.run(stop); });
   }
   ~BoardThread() {

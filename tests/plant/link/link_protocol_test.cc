@@ -78,7 +78,8 @@ TEST(LinkProtocol, EveryTypeRoundTripsWithAndWithoutAKey) {
                                          sample_command(),
                                          meas,
                                          Heartbeat{5, 2.0},
-                                         err};
+                                         err,
+                                         Push{3, 4.5, {12.5, 0, -30}}};
   const Key key = test_key(3);
   for (const Key* k : {static_cast<const Key*>(nullptr), &key}) {
     std::uint64_t counter = 1;
@@ -150,8 +151,18 @@ TEST(LinkProtocol, AbsurdValuesAreRefusedEvenWithAGoodCrc) {
   HelloAck ack;
   ack.cookie = 0;  // a challenge always carries a cookie
   EXPECT_EQ(decode(wire(Message{1, ack}), nullptr, out), DecodeError::kAbsurd);
-  ack.cookie = 5, ack.flags = 2;
+  ack.cookie = 5, ack.flags = HelloAck::kPushes;  // pushes are granted with a session only
   EXPECT_EQ(decode(wire(Message{1, ack}), nullptr, out), DecodeError::kAbsurd);
+  ack.flags = 4;
+  EXPECT_EQ(decode(wire(Message{1, ack}), nullptr, out), DecodeError::kAbsurd);
+  ack.flags = HelloAck::kOpen | HelloAck::kPushes;
+  EXPECT_EQ(decode(wire(Message{1, ack}), nullptr, out), DecodeError::kOk);
+  // A push: seq from 1, a time within the clock's range, a finite force no larger than 1 kN.
+  EXPECT_EQ(decode(wire(Message{1, Push{1, 1.0, {999, -999, 0}}}), nullptr, out), DecodeError::kOk);
+  for (const Push& p : {Push{0, 1.0, {}}, Push{1, -1.0, {}}, Push{1, 1.0, {1001, 0, 0}},
+                        Push{1, 1.0, {0, std::nan(""), 0}}, Push{1, 1.0, {0, 0, -INFINITY}}})
+    EXPECT_EQ(decode(wire(Message{1, p}), nullptr, out), DecodeError::kAbsurd)
+        << p.seq << " " << p.time_s << " " << p.force[0] << " " << p.force[1] << " " << p.force[2];
   Measurement m;
   m.seq = 1;
   m.force[1] = INFINITY;
@@ -191,8 +202,9 @@ TEST(LinkProtocol, TheLayoutsAreTheDocumentedOnes) {
             "encoder_z, u32 status, u32 state");
   EXPECT_EQ(schema(Type::kHeartbeat), "heartbeat v1: u64 seq, f64 time_s");
   EXPECT_EQ(schema(Type::kError), "error v1: u32 code, u32 detail, char56 text");
-  const std::size_t sizes[] = {64, 48, 48, 104, 16, 64};
-  for (int t = 1; t <= 6; ++t) EXPECT_EQ(payload_size(static_cast<Type>(t)), sizes[t - 1]) << t;
+  EXPECT_EQ(schema(Type::kPush), "push v1: u64 seq, f64 time_s, f64 force_x, f64 force_y, f64 force_z");
+  const std::size_t sizes[] = {64, 48, 48, 104, 16, 64, 40};
+  for (int t = 1; t <= 7; ++t) EXPECT_EQ(payload_size(static_cast<Type>(t)), sizes[t - 1]) << t;
   // A measurement's state is a u32 on the wire: one beyond the u16 of BoardState is refused,
   // not wrapped to "running".
   Measurement m;

@@ -1,7 +1,7 @@
 // A board session on a made-up clock, for checking its rules as properties (docs/link-protocol.md,
 // "Rules"): the board's steps, an honest client that behaves as LinkPlant does, and a script of
 // what everyone else sends (strangers, a spoofer of the client's address, garbage, empty
-// datagrams, replays), with the client's own clock glitches and stalls of either end.
+// datagrams, replays; commands and pushes), with the client's own clock glitches and stalls of either end.
 //
 // A script plays into two rigs at once: one with everything, one without the datagrams that must
 // have no say. The board must behave the same towards the client in both (the differential
@@ -108,6 +108,10 @@ struct HonestClient {
     targets[c.seq] = target;
     return datagram(++counter, c, key);
   }
+  std::uint64_t push_seq = 0;
+  std::vector<std::uint8_t> push(double time_s, const std::array<double, 3>& force) {
+    return datagram(++counter, link::Push{++push_seq, time_s, force}, key);
+  }
   void read_replies(SessionRig& rig) {
     for (; read < rig.sent.size(); ++read) {
       const SessionRig::Sent& s = rig.sent[read];
@@ -158,6 +162,7 @@ inline ScriptResult play(const std::vector<ScriptEvent>& script, bool keyed) {
   link::Key key;
   key.bytes.fill(0x5A);
   if (keyed) o.key = key;
+  o.client_pushes = true;  // the client's pushes are part of what it has a say in
   std::array<std::uint8_t, 16> cookie_key{};
   cookie_key.fill(0x11);
   SessionRig all(o, cookie_key), quiet(o, cookie_key);
@@ -219,6 +224,10 @@ inline ScriptResult play(const std::vector<ScriptEvent>& script, bool keyed) {
         in_flight_a.back().command = ca.seq, in_flight_a.back().hold = hold;
         if (e.kind == ScriptEvent::kFutureGlitch || e.kind == ScriptEvent::kPastGlitch || hold)
           in_flight_a.back().seq = 0;  // not a command the board must apply
+        // The experiment's push, with each command.
+        const std::array<double, 3> force{20 * std::sin(now), 0.0, 10 * std::cos(5 * now)};
+        in_flight_a.push_back({now + delay, now, ca.push(time_s, force), 0});
+        in_flight_q.push_back({now + delay, now, cq.push(time_s, force), 0});
         last_command = now;
       }
     }
@@ -246,9 +255,11 @@ inline ScriptResult play(const std::vector<ScriptEvent>& script, bool keyed) {
           c.seq = 1 + e.value % 100000;
           c.time_s = 100.0;
           c.target = {0.5, -0.5, 0.5};
+          const link::Push push{1 + e.value % 100000, 100.0, {300, -300, 300}};
+          const link::Payload p = (e.length / 8) % 2 ? link::Payload{push} : link::Payload{c};
           link::Key theirs;
           theirs.bytes.fill(0x77);
-          from_outside(datagram(1 + e.value, c, e.length % 2 ? &theirs : nullptr), stranger);
+          from_outside(datagram(1 + e.value, p, e.length % 2 ? &theirs : nullptr), stranger);
           break;
         }
         case ScriptEvent::kGarbage:  // (a fuzzer could forge a valid datagram: without a key, not as the
@@ -267,7 +278,10 @@ inline ScriptResult play(const std::vector<ScriptEvent>& script, bool keyed) {
           link::Heartbeat hb;
           hb.seq = 1;
           hb.time_s = 1.0;
-          const link::Payload p = e.length % 2 ? link::Payload{c} : link::Payload{hb};
+          const link::Push push{ca.push_seq + 1 + e.value % 1000, now + clock_offset, {-300, 300, -300}};
+          const link::Payload p = (e.length / 8) % 2 ? link::Payload{push}
+                                  : e.length % 2     ? link::Payload{c}
+                                                     : link::Payload{hb};
           if (keyed) {
             link::Key forged;
             forged.bytes.fill(0x42);
@@ -356,7 +370,7 @@ inline ScriptResult play(const std::vector<ScriptEvent>& script, bool keyed) {
     // without what must have no say.
     if (all.session.state() != quiet.session.state() || all.session.targets() != quiet.session.targets() ||
         all.session.last_applied() != quiet.session.last_applied() ||
-        all.session.streaming() != quiet.session.streaming())
+        all.session.streaming() != quiet.session.streaming() || all.session.push() != quiet.session.push())
       fail("datagrams that must have no say changed the session (state " +
            std::to_string(static_cast<int>(all.session.state())) + " vs " +
            std::to_string(static_cast<int>(quiet.session.state())) + ", echo " +
