@@ -72,6 +72,17 @@ class Plant {
 
   virtual void set_external_force(const ExternalForce& f) = 0;
   virtual void clear_external_forces() = 0;
+  // Whether set_external_force() reaches the plant's trunk: the ODE torso's does; a clocked torso
+  // takes its pushes on its own clock instead (ClockedPlant::set_disturbance); a board only if it
+  // takes its client's pushes (an emulator), never a robot's, which people push.
+  virtual bool takes_pushes() const { return true; }
+  // Whether the controller's propagation instants should follow the plant's time (the
+  // measurements' `time`) rather than the scheduler's own count: a board whose boards' command
+  // tick runs on its own clock. P then measures just after a tick, and its command, delayed by
+  // the link, is taken at the next tick, a whole period later, every time: the loop model's
+  // tick-at-P assumption with a steady delay, instead of a delay that jumps by a period when the
+  // link's latency straddles a tick.
+  virtual bool propagates_on_plant_time() const { return false; }
 };
 
 }  // namespace robian

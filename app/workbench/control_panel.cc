@@ -98,9 +98,16 @@ ControlPanel::ControlPanel(const ExperimentConfig& config, QWidget* shortcuts) :
   keyRow->addWidget(keyFile_);
   keyRow->addWidget(browse);
   plantForm->addRow("key file", keyRow);
+  boardPushes_ = new QCheckBox("push it on the experiment's schedule");
+  boardPushes_->setToolTip(
+      "An emulated board that takes its client's pushes (robian-board --client-pushes): the schedule "
+      "and the push buttons push it as they push the simulation, and the references are computed. "
+      "A robot's board takes none: people push it.");
+  plantForm->addRow("pushes", boardPushes_);
   auto linkFields = [this] {
     boardAddress_->setEnabled(boardChosen());
     keyFile_->setEnabled(boardChosen());
+    boardPushes_->setEnabled(boardChosen());
   };
   connect(plantChooser_, qOverload<int>(&QComboBox::currentIndexChanged), this, linkFields);
   linkFields();

@@ -43,6 +43,7 @@ class ControlPanel : public QObject {
   QComboBox* plantChooser() const { return plantChooser_; }
   QLineEdit* boardAddress() const { return boardAddress_; }
   QLineEdit* keyFile() const { return keyFile_; }
+  QCheckBox* boardPushes() const { return boardPushes_; }
   bool boardChosen() const;
   double pushForce() const;
   double pushDuration() const;
@@ -70,6 +71,7 @@ class ControlPanel : public QObject {
   QLabel *parameterMessage_ = nullptr, *stage_ = nullptr;
   QComboBox* plantChooser_ = nullptr;
   QLineEdit *boardAddress_ = nullptr, *keyFile_ = nullptr;
+  QCheckBox* boardPushes_ = nullptr;
 };
 
 }  // namespace robian

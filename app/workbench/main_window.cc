@@ -132,6 +132,8 @@ QSpinBox* MainWindow::windowBox() const { return controls_->window(); }
 QLabel* MainWindow::parameterMessage() const { return controls_->parameterMessage(); }
 QComboBox* MainWindow::plantChooser() const { return controls_->plantChooser(); }
 QLineEdit* MainWindow::boardAddress() const { return controls_->boardAddress(); }
+QCheckBox* MainWindow::boardPushes() const { return controls_->boardPushes(); }
+QGroupBox* MainWindow::pushesBox() const { return controls_->pushesBox(); }
 
 // The left column: the controls' groups, with the references and the setup among them.
 void MainWindow::buildParameterPanel(QWidget* panel) {
@@ -186,6 +188,7 @@ QString MainWindow::applySetup() {
       BoardChoice board{controls_->boardAddress()->text().toStdString(),
                         controls_->keyFile()->text().toStdString()};
       board.connect_timeout_s = 2.0;  // the window waits for it
+      board.client_pushes = controls_->boardPushes()->isChecked();
       factory = board_plant_factory(c, board);
     }
     model_.session().pause();  // a board serves one client: the old session's link must not hold it
@@ -194,10 +197,12 @@ QString MainWindow::applySetup() {
     return QString::fromUtf8(e.what());
   }
   model_.replace(std::move(next), c);
-  references_->setExperiment(model_.config(), !controls_->boardChosen());
+  // A robot's pushes are people's: no references, no push buttons; an emulator that takes ours has both.
+  const bool ours = model_.session().takes_pushes();
+  references_->setExperiment(model_.config(), ours);
   curve_->clearReferences();
   curve_->setWindowSeconds(model_.config().learning_curve_window_s);
-  controls_->pushesBox()->setEnabled(!controls_->boardChosen());  // a board's pushes are people's
+  controls_->pushesBox()->setEnabled(ours);
   clearScopes();
   model_.session().controller().set_learning(controls_->learn()->isChecked());
   model_.session().set_scheduled_pushes(controls_->scheduledPushes()->isChecked());

@@ -82,6 +82,8 @@ class MainWindow : public QMainWindow {
   SetupPanel::Editors& setup() { return setupPanel_->editors(); }
   QComboBox* plantChooser() const;
   QLineEdit* boardAddress() const;
+  QCheckBox* boardPushes() const;
+  QGroupBox* pushesBox() const;
   // The experiment's stage, as the engine last switched it (engine/runtime/stages.h).
   Stage stage() const { return model_.session().stage(); }
   bool hasUnsavedNetwork() const;

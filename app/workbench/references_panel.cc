@@ -31,16 +31,16 @@ ReferencesPanel::~ReferencesPanel() {
   if (job_.valid()) job_.wait();  // the worker reads nothing of ours, but let it finish
 }
 
-void ReferencesPanel::setExperiment(const ExperimentConfig& config, bool simulated) {
+void ReferencesPanel::setExperiment(const ExperimentConfig& config, bool pushes_ours) {
   config_ = config;
-  simulated_ = simulated;
+  pushes_ours_ = pushes_ours;
   stale_ = job_.valid();  // a job under way computes the previous experiment
   if (!stale_) table_->setText("not computed (the setup changed)");
 }
 
 void ReferencesPanel::compute() {
   if (job_.valid()) return;  // one at a time
-  if (!simulated_) {
+  if (!pushes_ours_) {
     table_->setText("none over the link: the pushes are people's");
     return;
   }

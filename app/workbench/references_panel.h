@@ -22,10 +22,10 @@ class ReferencesPanel : public QGroupBox {
   ReferencesPanel(const ExperimentConfig& config, QWidget* parent = nullptr);
   ~ReferencesPanel() override;
 
-  // A new experiment to compute for (the setup changed), and whether its plant is the
-  // simulated torso (over the link the pushes are people's: no references). A job under way
-  // keeps its own copy.
-  void setExperiment(const ExperimentConfig& config, bool simulated);
+  // A new experiment to compute for (the setup changed), and whether its pushes are ours (the
+  // simulated torso, or a board that takes its client's); a robot's are people's: no references.
+  // A job under way keeps its own copy.
+  void setExperiment(const ExperimentConfig& config, bool pushes_ours);
   void compute();
   bool pending() const { return job_.valid(); }
   QLabel* table() const { return table_; }
@@ -38,7 +38,7 @@ class ReferencesPanel : public QGroupBox {
   void poll();
 
   ExperimentConfig config_;
-  bool simulated_ = true, stale_ = false;
+  bool pushes_ours_ = true, stale_ = false;
   QLabel* table_ = nullptr;
   QTimer* timer_ = nullptr;
   std::future<References> job_;

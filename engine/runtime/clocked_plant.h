@@ -47,6 +47,7 @@ class ClockedPlant final : public Plant {
   double period() const override { return inner_->period(); }
   // The pushes are the plant's own (its disturbance), as a board's are people's.
   void set_external_force(const ExternalForce&) override {}
+  bool takes_pushes() const override { return false; }  // set_disturbance's, on its own clock
   void clear_external_forces() override {}
 
  private:

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <stdexcept>
@@ -34,6 +35,21 @@ struct Tick {
   const RunPlan& plan;
   Command command;
   const ClockedPlant* clocked = nullptr;  // real time with the plant on its own thread
+  // P at the instants of the plant's own time (Plant::propagates_on_plant_time: a board): the
+  // first sensor period whose measurement has reached the next multiple of the propagation period.
+  bool on_plant_time = plant.propagates_on_plant_time();
+  double next_p = -std::numeric_limits<double>::infinity();
+  std::uint64_t p_count = 0;
+
+  bool due(long k, double t) {
+    if (!on_plant_time) return k % schedule.sensor_per_propagation == 0;
+    const double h = schedule.sensor_period_s, period = schedule.propagation_period_s();
+    if (next_p == -std::numeric_limits<double>::infinity())  // the first P: at the first instant
+      next_p = std::ceil((t - 0.5 * h) / period) * period;
+    if (t < next_p - 0.5 * h) return false;
+    next_p = (std::floor((t + 0.5 * h) / period) + 1.0) * period;  // (after a gap: no catching up)
+    return true;
+  }
 
   // Measure, and P if due; P's event is filled in.
   bool run(long k, double release, TaskEvent* p_event, double (*clock)()) {
@@ -45,20 +61,15 @@ struct Tick {
     if (!clocked) plant.set_external_force({ExternalForce::Body::kTrunk, external});
     controller.measure(m);
     if (plan.on_measurement) plan.on_measurement(m, external);
-    const bool due = k % schedule.sensor_per_propagation == 0;
-    if (due) {
+    const bool p = due(k, m.time);
+    if (p) {
       const double start = clock();
       command = controller.propagate(m.time, external);
       const double end = clock();
-      *p_event = TaskEvent{static_cast<std::uint64_t>(k / schedule.sensor_per_propagation),
-                           Task::kPropagation,
-                           0,
-                           release,
-                           start,
-                           end};
+      *p_event = TaskEvent{p_count++, Task::kPropagation, 0, release, start, end};
     }
     plant.advance(command);
-    return due;
+    return p;
   }
 };
 

@@ -97,11 +97,14 @@ void EngineSession::launch() {
       follow_stages(t);
       return f;
     };
-    // The simulated torso applies the pushes on its own thread. A board's pushes are the people's
-    // around the robot, never ours: none is reported as applied, only the board's clock is kept.
+    // The simulated torso applies the pushes on its own thread; an emulated board that takes ours
+    // is pushed as the torso is. A robot's pushes are the people's around it, never ours: none is
+    // reported as applied, only the board's clock is kept.
     if (auto* clocked = dynamic_cast<ClockedPlant*>(plant_.get())) {
       clocked->set_disturbance(disturbance);
       plan.clocked_plant = clocked;
+    } else if (plant_->takes_pushes()) {
+      plan.disturbance = disturbance;
     } else {
       plan.disturbance = [this](double t) {
         plant_time_.store(t, std::memory_order_relaxed);
@@ -135,7 +138,7 @@ void EngineSession::stop() {
 }
 
 bool EngineSession::push(Axis axis, double force_N, double duration_s) {
-  if (plant_factory_) return false;  // a board: its pushes are not ours to make
+  if (!takes_pushes()) return false;  // a robot's board: its pushes are not ours to make
   if (!std::isfinite(force_N) || !(duration_s > 0) || !std::isfinite(duration_s)) return false;
   std::lock_guard lock(command_mutex_);
   requests_->write(PushRequest{force_N, duration_s, static_cast<std::uint64_t>(axis)});

@@ -70,12 +70,16 @@ class EngineSession {
   bool running() const { return running_.load(std::memory_order_acquire); }
 
   // A push on the trunk now, for `duration_s`: queued here, applied by the torso's thread at its
-  // next step. False (nothing queued) for a non-finite or non-positive value, or over a board.
+  // next step. False (nothing queued) for a non-finite or non-positive value, or over a board
+  // that takes no pushes (a robot's: people push it).
   // At most 8 pushes act at once and 64 wait in the queue; beyond that one is dropped.
   bool push(Axis axis, double force_N, double duration_s);
   // The experiment's push schedule (repeating) on or off.
   void set_scheduled_pushes(bool on) { scheduled_on_.store(on, std::memory_order_relaxed); }
   bool scheduled_pushes() const { return scheduled_on_.load(std::memory_order_relaxed); }
+  // The session's pushes (the schedule's and push()'s) reach its plant: a simulated torso, or a
+  // board that takes its client's (robian-board --client-pushes).
+  bool takes_pushes() const { return !plant_factory_ || plant_->takes_pushes(); }
 
   Plant& plant() { return *plant_; }
   BalanceController& controller() { return *controller_; }

@@ -130,7 +130,7 @@ void LinkPlant::connect() {
         board_state_.store(ack->state);
         options_.measurement_period_s = ack->measurement_period_s;
         board_stop_s_ = ack->watchdog_stop_s;
-        takes_pushes_ = ack->flags & link::HelloAck::kPushes;
+        takes_pushes_.store(ack->flags & link::HelloAck::kPushes);
         last_measurement_time_ = monotonic_s();
         state_.store(LinkState::kConnected);
         // The session is open; wait for its first measurement, so that measure() never returns
@@ -178,7 +178,7 @@ void LinkPlant::send_command(const Command& c, double now) {
 }
 
 void LinkPlant::set_external_force(const ExternalForce& f) {
-  if (!takes_pushes_ || f.body != ExternalForce::Body::kTrunk) return;
+  if (!takes_pushes() || f.body != ExternalForce::Body::kTrunk) return;
   const double now = monotonic_s();
   if (f.force == last_push_ && last_push_time_ >= 0 &&
       now - last_push_time_ < options_.command_period_s - 1e-4)
@@ -237,7 +237,7 @@ void LinkPlant::take_measurements(double now) {
       }
       if (ack && ack->client_id == client_id_) {  // a reconnection answered
         board_state_.store(ack->state);
-        takes_pushes_ = ack->flags & link::HelloAck::kPushes;
+        takes_pushes_.store(ack->flags & link::HelloAck::kPushes);
         cookie_ = ack->cookie;
         last_measurement_time_ = now;
         continue;

@@ -84,8 +84,10 @@ class LinkPlant : public Plant {
   // Sends the trunk's push when it changed or once per command period.
   void set_external_force(const ExternalForce& f) override;
   void clear_external_forces() override { set_external_force({}); }
+  // The board's command ticks fall on its time's multiples of the command period.
+  bool propagates_on_plant_time() const override { return true; }
   // The board applies our pushes (robian-board --client-pushes): known once connected.
-  bool takes_pushes() const { return takes_pushes_; }
+  bool takes_pushes() const override { return takes_pushes_.load(std::memory_order_relaxed); }
 
   LinkState state() const { return state_.load(std::memory_order_relaxed); }
   link::BoardState board_state() const { return board_state_.load(std::memory_order_relaxed); }
@@ -118,8 +120,8 @@ class LinkPlant : public Plant {
   std::uint64_t push_seq_ = 0;
   std::array<double, 3> last_push_{};
   double last_push_time_ = -1.0;
-  bool takes_pushes_ = false;
-  std::array<double, 64> sent_at_{};  // send time of command seq % 64, for the round trip
+  std::atomic<bool> takes_pushes_{false};  // (read from any thread: the workbench's)
+  std::array<double, 64> sent_at_{};       // send time of command seq % 64, for the round trip
   std::uint64_t newest_measurement_ = 0, newest_echo_ = 0;
   double last_measurement_time_ = 0.0;
   double last_hello_ = 0.0;

@@ -4,10 +4,12 @@
 #include <qwt_interval.h>
 #include <qwt_text.h>
 #include <QApplication>
+#include <QCheckBox>
 #include <QComboBox>
 #include <QDir>
 #include <QDoubleSpinBox>
 #include <QFile>
+#include <QGroupBox>
 #include <QLabel>
 #include <QLineEdit>
 #include <QSettings>
@@ -316,6 +318,34 @@ class WorkbenchTest : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(1) > 50, 10000);
     QTRY_VERIFY_WITH_TIMEOUT(w.statusText()->text().contains("link connected"), 5000);
     QVERIFY(std::abs(w.forceScope()->latest(1)) < 5.0);  // F_Y less the weight, from the board
+    w.pause();
+    stop = true;
+    serving.join();
+  }
+
+  // An emulator that takes its client's pushes is pushed from the workbench as the simulation is:
+  // the push buttons are enabled and a push moves the measured force; without the choice, not.
+  void aBoardThatTakesPushesIsPushedFromTheWorkbench() {
+    robian::BoardOptions o;
+    o.client_pushes = true;
+    robian::BoardServer board(robian::TorsoConfig{}, o);
+    std::atomic<bool> stop{false};
+    std::thread serving([&] { board.run(stop); });
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    w.plantChooser()->setCurrentIndex(1);
+    w.boardAddress()->setText(QString::fromStdString(board.endpoint().to_string()));
+    w.boardPushes()->setChecked(true);
+    QCOMPARE(w.applySetup(), QString());
+    QVERIFY(w.session().takes_pushes());
+    QVERIFY(w.pushesBox()->isEnabled());
+    w.session().controller().set_learning(false);
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(0) > 50, 10000);
+    QVERIFY(w.session().push(robian::Axis::kX, 40.0, 3.0));
+    QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.forceScope()->latest(0)) > 20.0, 5000);  // the board's F_X
+    QVERIFY(board.counters().pushes_taken.load() > 0);
     w.pause();
     stop = true;
     serving.join();
