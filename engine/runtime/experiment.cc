@@ -157,6 +157,24 @@ LinkSummary link_summary(const LinkPlant& plant) {
   return s;
 }
 
+// A board's torso carries on between stages: its masses are where the learnt network left them,
+// and the steering controller's first commands would move them at once, inside the steering's
+// figures (over robian-board, seed 12: peaks of 42 / 89 / 41 N against 17 / 12 / 17 N in
+// lockstep). Steering starts from rest, as on a fresh torso: the masses back at neutral and
+// settled first, unmeasured.
+constexpr double kSettle_s = 2.0;
+void settle_at_neutral(Plant& plant, const ControllerConfig& settings, const Parameters& network,
+                       const Schedule& schedule) {
+  BalanceController hold(settings, network);
+  hold.set_learning(false);
+  hold.hold_at_neutral();
+  EngineStreams streams;
+  RunPlan plan;
+  plan.seconds = kSettle_s;
+  plan.learn = false;
+  run_realtime(plant, hold, schedule, plan, streams);
+}
+
 ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const ExperimentOptions& options,
                  TraceWriter* trace, const std::function<void(const std::string&, double)>* progress) {
   ModeRun out;
@@ -253,6 +271,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
         "within its limit): steering holds them too; network.json is the last learnt set, not used");
   }
   Plant& plant = plants.next();
+  if (options.plant_factory) settle_at_neutral(plant, settings, network, c.schedule);
   PushSchedule schedule(steering_schedule(c));
   PushSchedule* pushes = options.plant_factory && !options.plant_takes_pushes ? nullptr : &schedule;
   ForceAccumulator steer_stats;
