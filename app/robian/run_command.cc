@@ -31,7 +31,7 @@ struct RunOptions {
   std::string config, out, network, plant = "sim", board, key, rearm;
   bool lockstep = false, realtime = false, steer_only = false, quiet = false, reference_curves = false,
        no_references = false, no_trace = false, single_thread = false, yardsticks = false,
-       identify_delay = false, board_pushes = false;
+       identify_delay = false, identify_loop = false, board_pushes = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
   std::optional<int> window;
@@ -92,6 +92,7 @@ int run_run(const RunOptions& o) {
   options.references = !o.no_references;
   options.yardsticks = o.yardsticks;
   if (o.identify_delay) options.identify_delay = true;
+  if (o.identify_loop) options.identify_loop = true;
   options.single_thread = o.single_thread;
   if (o.single_thread && o.realtime)
     throw std::invalid_argument(
@@ -300,6 +301,10 @@ Runner add_run_command(CLI::App& app) {
   run->add_flag(
       "--identify-delay", o->identify_delay,
       "identify the loop model's command delay while standing (a small excitation), then learn with it");
+  run->add_flag(
+      "--identify-loop", o->identify_loop,
+      "identify the delay and each axis's loop bandwidth and moving mass while standing, then learn "
+      "with them: a plant the torso file does not describe");
   run->add_flag(
       "--reference-curves", o->reference_curves,
       "also run none, the reflex and the oracle on the learning schedule (learning_curve.references)");

@@ -105,7 +105,7 @@ struct ControllerConfig {
   // and learning stops, until a reset or a load. 0 disables. The guard above also takes, per axis,
   // the smaller of the two estimates, so that a wrong model cannot hide a bad window from it.
   double trip_window_s = 0.0;
-  double trip_above = 20.0;
+  double trip_above = 10.0;
   // The learner's running average of its parameter sets over about this many updates (a mean
   // over the first ones, then exponential; Polyak averaging), for freezing: the last set carries
   // the noise of its last few windows, the average much less of it. 0: no average.

@@ -200,7 +200,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     PushSchedule* pushes = options.plant_factory && !options.plant_takes_pushes ? nullptr : &schedule;
     ForceAccumulator stand_stats, learn_stats;
     stand_stats.weight = learn_stats.weight = weight;
-    const bool identify = options.identify_delay.value_or(c.identify_delay);
+    const bool identify_loop = options.identify_loop.value_or(c.identify_loop);
+    const bool identify = identify_loop || options.identify_delay.value_or(c.identify_delay);
     std::vector<StepSample> stand_samples;
     if (identify) {  // the excitation for all but the stand stage's last second
       if (c.stand_s < 2.0)
@@ -219,9 +220,14 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
       const IdentifiedDelay found = identify_command_delay(
           model, settings.sensor_steps_per_propagation, stand_samples,
           std::min(TorsoConfig::kMaxCommandDelaySteps,
-                   static_cast<int>(std::lround(ExperimentConfig::kIdentifyMaxDelay_s / model.step_s))));
+                   static_cast<int>(std::lround(ExperimentConfig::kIdentifyMaxDelay_s / model.step_s))),
+          identify_loop);
       result.identified = found;
       settings.loop_model.command_delay_s = found.delay_s;
+      for (int a = 0; a < 3; ++a) {
+        settings.loop_model.actuator[a].bandwidth_hz *= found.bandwidth_scale[a];
+        settings.loop_model.mass[a] *= found.mass_scale[a];
+      }
       learner = std::make_unique<BalanceController>(settings, initial);
     }
     BalanceController& controller = *learner;

@@ -57,6 +57,9 @@ struct ExperimentConfig {
   // (engine/runtime/identification.h): the stand stage commands the excitation, and learning and
   // steering take the delay found. Over a link, what its model must know.
   bool identify_delay = false;
+  // ... and each axis's loop bandwidth and moving mass (identification.h): a plant the torso
+  // file does not describe (error.model.identify_loop).
+  bool identify_loop = false;
   static constexpr double kIdentifyAmplitude = 0.02;  // of each stroke
   static constexpr double kIdentifyMaxDelay_s = 0.03;
 
@@ -101,6 +104,7 @@ struct ExperimentOptions {
   std::optional<Parameters> steer_network;    // steer only, with this network frozen
   std::optional<Parameters> initial_network;  // learn from this network instead of Table III
   std::optional<bool> identify_delay;         // overrides ExperimentConfig::identify_delay
+  std::optional<bool> identify_loop;          // overrides ExperimentConfig::identify_loop
   std::filesystem::path trace_csv;            // empty: no trace
   // Runs the learned controller on this plant instead of a simulated torso (a board over the
   // link; real time only). Its pushes are the board's, and no references are run, unless

@@ -179,7 +179,7 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
     c.controller.guard_revert_above =
         r.number_or(guard, "learning.guard", "revert_above", 1.0, 0.0, 1e6, true);
     c.controller.trip_window_s = window("trip_window_s", "the trip");
-    c.controller.trip_above = r.number_or(guard, "learning.guard", "trip_above", 20.0, 0.0, 1e6, true);
+    c.controller.trip_above = r.number_or(guard, "learning.guard", "trip_above", 10.0, 0.0, 1e6, true);
   }
   c.controller.average_updates =
       r.number_or(learning_json, "learning", "average_s", 0.0, 0.0, 1e9) / learning;
@@ -203,9 +203,11 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   r.only_keys(error, "error", {"mode", "compare_with", "gain", "force_scale_N", "model"});
   if (error.contains("model")) {  // the loop model's error, for studies: it scales the torso file's
     const auto& model = r.object(error, "error", "model");
-    r.only_keys(model, "error.model", {"mass_scale", "bandwidth_scale", "delay_s", "identify_delay"});
+    r.only_keys(model, "error.model",
+                {"mass_scale", "bandwidth_scale", "delay_s", "identify_delay", "identify_loop"});
     if (model.contains("identify_delay"))
       c.identify_delay = r.boolean(model, "error.model", "identify_delay");
+    if (model.contains("identify_loop")) c.identify_loop = r.boolean(model, "error.model", "identify_loop");
     c.model_mass_scale = r.number_or(model, "error.model", "mass_scale", 1.0, 0.1, 10.0);
     c.model_bandwidth_scale = r.number_or(model, "error.model", "bandwidth_scale", 1.0, 0.1, 10.0);
     if (model.contains("delay_s")) {

@@ -76,6 +76,13 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
                                        {"fit_rms_m", m.identified->fit_rms_m},
                                        {"zero_delay_rms_m", m.identified->zero_delay_rms_m},
                                        {"samples", m.identified->samples}};
+  if (m.identified && m.identified->loop) {
+    auto& id = j["learning"]["identification"];
+    id["bandwidth_scale"] = m.identified->bandwidth_scale;
+    id["mass_scale"] = m.identified->mass_scale;
+    id["force_fit_rms_N"] = m.identified->force_fit_rms_N;
+    id["file_force_rms_N"] = m.identified->file_force_rms_N;
+  }
   if (m.replay) {
     const double held = m.replay_holdout_cost;
     j["learning"]["replay"] = {

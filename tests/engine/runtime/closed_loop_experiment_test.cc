@@ -391,7 +391,7 @@ TEST(Trip, HoldsAnUnstableLearnerWithinOneGuardWindowAndLeavesAHealthyOneAlone) 
   const ExperimentReport known = run(delayed(true, true), 11);  // the full stages
   EXPECT_EQ(known.primary.trips, 0u);
   EXPECT_EQ(known.primary.steering_trips, 0u);
-  EXPECT_LT(known.primary.trip_max_ratio, 20.0);
+  EXPECT_LT(known.primary.trip_max_ratio, 10.0);  // under the trip (measured 1.2-6.7 on healthy runs)
   const auto learned = reductions(known);
   for (int axis = 0; axis < 3; ++axis) EXPECT_GT(learned[axis], 5.0) << "axis " << axis;
 }
@@ -473,6 +473,11 @@ TEST(TripFile, BadTripAndDelaySettingsAreRefusedNamingTheField) {
             }).find("error.model.identify_delay"),
             std::string::npos);
   EXPECT_EQ(message([&](auto& j) { j["error"]["model"] = {{"identify_delay", true}}; }), "(accepted)");
+  EXPECT_NE(message([&](auto& j) {
+              j["error"]["model"] = {{"identify_loop", 1}};
+            }).find("error.model.identify_loop"),
+            std::string::npos);
+  EXPECT_EQ(message([&](auto& j) { j["error"]["model"] = {{"identify_loop", true}}; }), "(accepted)");
 }
 
 }  // namespace
