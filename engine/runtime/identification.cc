@@ -117,7 +117,7 @@ IdentifiedDelay identify_command_delay(const TorsoConfig& model, int steps_per_p
   for (int a = 0; a < 3; ++a) {
     replay_axis(scaled(model, out.steps, a, out.bandwidth_scale[a]), a, steps_per_propagation, run, length,
                 &predicted);
-    replay_axis(scaled(model, 0, a, 1.0), a, steps_per_propagation, run, length, &file);
+    replay_axis(scaled(model, out.steps, a, 1.0), a, steps_per_propagation, run, length, &file);
     const std::size_t m = predicted.size();
     double mean_f = 0.0, mean_p = 0.0, mean_q = 0.0;
     for (std::size_t i = 0; i < m; ++i)

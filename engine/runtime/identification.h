@@ -25,7 +25,8 @@ struct IdentifiedDelay {
   // squares on the period-mean force the model predicts); 1 otherwise.
   bool loop = false;
   std::array<double, 3> bandwidth_scale{1.0, 1.0, 1.0}, mass_scale{1.0, 1.0, 1.0};
-  double force_fit_rms_N = 0.0, file_force_rms_N = 0.0;  // the identified loop's and the file's force error
+  // The identified loop's force error, and the file's loop with the identified delay.
+  double force_fit_rms_N = 0.0, file_force_rms_N = 0.0;
 };
 
 // `model` is the controller's loop torso (its command period the propagation period); `samples`

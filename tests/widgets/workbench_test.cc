@@ -24,6 +24,7 @@
 #include "engine/network_file.h"
 #include "plant/link/board_server.h"
 #include "plant/link/link_plant.h"
+#include "tests/plant/link/board_thread.h"
 #include "widgets/learning_curve.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
@@ -301,9 +302,8 @@ class WorkbenchTest : public QObject {
   }
 
   void theLinkIsAPlantChoiceWithItsStateInView() {
-    robian::BoardServer board(robian::TorsoConfig{}, robian::BoardOptions{});
-    std::atomic<bool> stop{false};
-    std::thread serving([&] { board.run(stop); });
+    robian::testing::BoardThread serving;
+    const robian::BoardServer& board = serving.server;
     MainWindow w(config());
     w.setPromptOnClose(false);
     w.show();
@@ -319,8 +319,6 @@ class WorkbenchTest : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(w.statusText()->text().contains("link connected"), 5000);
     QVERIFY(std::abs(w.forceScope()->latest(1)) < 5.0);  // F_Y less the weight, from the board
     w.pause();
-    stop = true;
-    serving.join();
   }
 
   // An emulator that takes its client's pushes is pushed from the workbench as the simulation is:
@@ -328,14 +326,12 @@ class WorkbenchTest : public QObject {
   void aBoardThatTakesPushesIsPushedFromTheWorkbench() {
     robian::BoardOptions o;
     o.client_pushes = true;
-    robian::BoardServer board(robian::TorsoConfig{}, o);
-    std::atomic<bool> stop{false};
-    std::thread serving([&] { board.run(stop); });
+    robian::testing::BoardThread serving(o);
     MainWindow w(config());
     w.setPromptOnClose(false);
     w.show();
     w.plantChooser()->setCurrentIndex(1);
-    w.boardAddress()->setText(QString::fromStdString(board.endpoint().to_string()));
+    w.boardAddress()->setText(QString::fromStdString(serving.server.endpoint().to_string()));
     w.boardPushes()->setChecked(true);
     QCOMPARE(w.applySetup(), QString());
     QVERIFY(w.session().takes_pushes());
@@ -345,10 +341,8 @@ class WorkbenchTest : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(0) > 50, 10000);
     QVERIFY(w.session().push(robian::Axis::kX, 40.0, 3.0));
     QTRY_VERIFY_WITH_TIMEOUT(std::abs(w.forceScope()->latest(0)) > 20.0, 5000);  // the board's F_X
-    QVERIFY(board.counters().pushes_taken.load() > 0);
+    QVERIFY(serving.server.counters().pushes_taken.load() > 0);
     w.pause();
-    stop = true;
-    serving.join();
   }
 
   void theExperimentGoesThroughItsStages() {
