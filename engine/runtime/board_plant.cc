@@ -11,6 +11,7 @@ PlantFactory board_plant_factory(const ExperimentConfig& config, const BoardChoi
   link.command_period_s = config.schedule.propagation_period_s();
   link.rearm = board.rearm;
   link.connect_timeout_s = board.connect_timeout_s;
+  link.pushes = board.client_pushes;
   return [link, pushes = board.client_pushes]() -> std::unique_ptr<Plant> {
     auto plant = std::make_unique<LinkPlant>(link);
     plant->connect();

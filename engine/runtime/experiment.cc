@@ -51,7 +51,14 @@ struct ControllerRun {
     RecordStream<StepSample>::Reader samples(controller.samples(), true);
     RecordStream<TaskEvent>::Reader p_events(streams.propagation_events), l_events(streams.learning_events);
     const double t_begin = plant.measure().time;
-    if (stage != Stage::kLearn) schedule_origin = t_begin;
+    if (stage != Stage::kLearn) {
+      schedule_origin = t_begin;
+    } else if (const double from_stand = t_begin - stages.length(Stage::kStand);
+               std::abs(from_stand - schedule_origin) > 0.5 * config.schedule.sensor_period_s) {
+      // The learning schedule goes on from the stand's end: a board's clock ran on between the
+      // two stages (the identification, a new controller), a fresh torso's did not.
+      schedule_origin = from_stand;
+    }
     const double origin = schedule_origin;
     double next_window = t_begin + config.learning_curve_window_s;
     if (curve) {  // the hook runs on the propagation thread: no allocation there
@@ -164,7 +171,7 @@ LinkSummary link_summary(const LinkPlant& plant) {
 // settled first, unmeasured.
 constexpr double kSettle_s = 2.0;
 void settle_at_neutral(Plant& plant, const ControllerConfig& settings, const Parameters& network,
-                       const Schedule& schedule) {
+                       const Schedule& schedule, const std::atomic<bool>* stop) {
   BalanceController hold(settings, network);
   hold.set_learning(false);
   hold.hold_at_neutral();
@@ -172,7 +179,9 @@ void settle_at_neutral(Plant& plant, const ControllerConfig& settings, const Par
   RunPlan plan;
   plan.seconds = kSettle_s;
   plan.learn = false;
+  plan.observer = [stop](double) { return !(stop && stop->load()); };
   run_realtime(plant, hold, schedule, plan, streams);
+  if (stop && stop->load()) throw ExperimentInterrupted();
 }
 
 ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const ExperimentOptions& options,
@@ -205,7 +214,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     std::vector<StepSample> stand_samples;
     if (identify) {  // the excitation for all but the stand stage's last second
       if (c.stand_s < 2.0)
-        throw std::invalid_argument(cat("identify_delay: the stand stage is ", c.stand_s,
+        throw std::invalid_argument(cat(identify_loop ? "identify_loop" : "identify_delay",
+                                        ": the stand stage is ", c.stand_s,
                                         " s; identification needs at least 2 s of it"));
       const double period = c.schedule.propagation_period_s();
       learner->set_excitation(ExperimentConfig::kIdentifyAmplitude,
@@ -277,7 +287,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
         "within its limit): steering holds them too; network.json is the last learnt set, not used");
   }
   Plant& plant = plants.next();
-  if (options.plant_factory) settle_at_neutral(plant, settings, network, c.schedule);
+  if (options.plant_factory) settle_at_neutral(plant, settings, network, c.schedule, options.stop);
   PushSchedule schedule(steering_schedule(c));
   PushSchedule* pushes = options.plant_factory && !options.plant_takes_pushes ? nullptr : &schedule;
   ForceAccumulator steer_stats;
@@ -331,6 +341,12 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   }
   if (options.plant_factory && !options.realtime)
     throw std::invalid_argument("a board over the link runs in real time only (--realtime)");
+  if (options.plant_takes_pushes)  // the board would refuse a larger push as absurd
+    for (const PushPhase& phase : c.pushes.phases)
+      if (phase.amplitude_N[1] > link::kMaxPushN)
+        throw std::invalid_argument(cat("pushes: an amplitude up to ", phase.amplitude_N[1],
+                                        " N; a push message to the board carries at most ", link::kMaxPushN,
+                                        " N (--board-pushes)"));
   if (options.initial_network)
     validate_parameters(controller_config(c, c.controller.error_mode).spec, *options.initial_network);
 

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -187,6 +188,10 @@ void LinkPlant::set_external_force(const ExternalForce& f) {
   p.seq = ++push_seq_;
   p.time_s = now;
   p.force = f.force;
+  bool clamped = false;
+  for (double& x : p.force)
+    if (std::abs(x) > link::kMaxPushN) x = std::copysign(link::kMaxPushN, x), clamped = true;
+  if (clamped) ++counters_.pushes_clamped;
   send(p);
   ++counters_.pushes_sent;
   last_push_ = f.force;

@@ -41,6 +41,9 @@ struct LinkOptions {
   int degraded_after_periods = 3;  // no measurement for this many measurement periods
   int lost_after_periods = 30;
   RearmPolicy rearm = RearmPolicy::kManual;
+  // Send the trunk's pushes (set_external_force) to a board that takes them: the experiment's or
+  // the workbench's choice (--board-pushes); without it, none is sent whatever the board takes.
+  bool pushes = false;
 };
 
 enum class LinkState { kConnecting, kConnected, kDegraded, kLost };
@@ -54,6 +57,7 @@ struct LinkCounters {
   std::atomic<std::uint64_t> malformed{0}, auth_failures{0}, replayed{0}, unexpected_source{0};
   std::atomic<double> rtt_s{0.0};  // the newest round trip: command sent -> measurement echoing it
   std::atomic<std::uint64_t> reconnect_attempts{0}, challenges{0}, rearms{0}, refusals{0}, pushes_sent{0};
+  std::atomic<std::uint64_t> pushes_clamped{0};
 
   // Every counter with its name, in the order the link status shows them (the workbench's
   // status bar, the report's "link" block).
@@ -63,6 +67,7 @@ struct LinkCounters {
     f("replayed", replayed), f("malformed", malformed), f("auth_failures", auth_failures);
     f("unexpected_source", unexpected_source), f("reconnect_attempts", reconnect_attempts);
     f("challenges", challenges), f("rearms", rearms), f("refusals", refusals), f("pushes_sent", pushes_sent);
+    f("pushes_clamped", pushes_clamped);
   }
 };
 
@@ -81,13 +86,18 @@ class LinkPlant : public Plant {
   // The newest measurement, with kStatusLinkDegraded or kStatusLinkLost when the link is.
   Measurement measure() const override;
   double period() const override { return options_.measurement_period_s; }
-  // Sends the trunk's push when it changed or once per command period.
+  // Sends the trunk's push when it changed or once per command period, each component within
+  // the push message's +-link::kMaxPushN (beyond it: clamped and counted).
   void set_external_force(const ExternalForce& f) override;
   void clear_external_forces() override { set_external_force({}); }
   // The board's command ticks fall on its time's multiples of the command period.
   bool propagates_on_plant_time() const override { return true; }
-  // The board applies our pushes (robian-board --client-pushes): known once connected.
-  bool takes_pushes() const override { return takes_pushes_.load(std::memory_order_relaxed); }
+  // We push and the board applies our pushes (robian-board --client-pushes): known once connected.
+  bool takes_pushes() const override {
+    return options_.pushes && takes_pushes_.load(std::memory_order_relaxed);
+  }
+  // The board takes pushes (its hello_ack said so), whether or not we send any.
+  bool board_takes_pushes() const { return takes_pushes_.load(std::memory_order_relaxed); }
 
   LinkState state() const { return state_.load(std::memory_order_relaxed); }
   link::BoardState board_state() const { return board_state_.load(std::memory_order_relaxed); }

@@ -286,7 +286,7 @@ bool plausible(const Measurement& m) {
 bool plausible(const Heartbeat& m) { return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9); }
 // No one pushes a 13 kg trunk with a kilonewton: a larger force is a broken sender.
 bool plausible(const Push& m) {
-  return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9) && finite_in(m.force, 1e3);
+  return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9) && finite_in(m.force, kMaxPushN);
 }
 // NUL-terminated within its 56 bytes, and NUL-padded: no byte after the first NUL.
 bool plausible(const Error& m) {

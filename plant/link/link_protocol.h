@@ -100,6 +100,7 @@ struct Error {
 // The force the emulated people apply to the trunk (ExternalForce::Body::kTrunk) from its arrival
 // until the next push: an experiment drives an emulator's pushes from its own schedule, as it does
 // a simulated torso's. Only a board started to take them does (its hello_ack says kPushes).
+inline constexpr double kMaxPushN = 1000.0;  // |force| per component
 struct Push {
   std::uint64_t seq = 0;
   double time_s = 0.0;            // the client's clock when sent

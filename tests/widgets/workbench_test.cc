@@ -332,6 +332,12 @@ class WorkbenchTest : public QObject {
     w.show();
     w.plantChooser()->setCurrentIndex(1);
     w.boardAddress()->setText(QString::fromStdString(serving.server.endpoint().to_string()));
+    QCOMPARE(w.applySetup(), QString());  // unchecked: the board's pushes, none of ours
+    QVERIFY(!w.session().takes_pushes());
+    QVERIFY(!w.pushesBox()->isEnabled());
+    QVERIFY(!w.session().push(robian::Axis::kX, 40.0, 3.0));
+    // (the board serves one client: the first session's, silent, frees it after its stop time)
+    QTest::qWait(static_cast<int>(1000 * robian::BoardOptions{}.watchdog_stop_s) + 300);
     w.boardPushes()->setChecked(true);
     QCOMPARE(w.applySetup(), QString());
     QVERIFY(w.session().takes_pushes());

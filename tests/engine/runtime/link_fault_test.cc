@@ -255,6 +255,48 @@ TEST(LinkPushes, TheExperimentPushesABoardThatTakesThemOnItsOwnSchedule) {
   EXPECT_NEAR(x_link, x_lockstep, 0.1 * x_lockstep);
 }
 
+// A board that takes pushes is sent none unless the run asks (the workbench's box unchecked, no
+// --board-pushes), and a push beyond what the message carries is clamped and counted.
+TEST(LinkPushes, OnlyARunThatAsksPushesAndNoPushExceedsTheMessage) {
+  BoardOptions b;
+  b.client_pushes = true;
+  testing::BoardThread board(b);
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  BoardChoice choice;
+  choice.address = board.server.endpoint().to_string();
+  auto plant = board_plant_factory(c, choice)();
+  auto& quiet = dynamic_cast<LinkPlant&>(*plant);
+  EXPECT_TRUE(quiet.board_takes_pushes());
+  EXPECT_FALSE(quiet.takes_pushes());
+  quiet.set_external_force({ExternalForce::Body::kTrunk, {50, 0, 0}});
+  EXPECT_EQ(quiet.counters().pushes_sent.load(), 0u);
+
+  testing::BoardThread another(b);
+  choice.address = another.server.endpoint().to_string();
+  choice.client_pushes = true;
+  auto pushing = board_plant_factory(c, choice)();
+  auto& link = dynamic_cast<LinkPlant&>(*pushing);
+  EXPECT_TRUE(link.takes_pushes());
+  link.set_external_force({ExternalForce::Body::kTrunk, {5000, 0, -20}});
+  EXPECT_EQ(link.counters().pushes_clamped.load(), 1u);
+  EXPECT_TRUE(testing::wait_until([&] { return another.server.counters().pushes_taken.load() == 1; }));
+  EXPECT_EQ(another.server.counters().malformed.load(), 0u);
+
+  // A schedule whose pushes the message cannot carry is refused before anything runs.
+  ExperimentOptions o;
+  o.realtime = true;
+  o.plant_factory = board_plant_factory(c, choice);
+  o.plant_takes_pushes = true;
+  c.pushes.toppling_limit_N = 5000;
+  c.pushes.phases[0].amplitude_N = {100, 2000};
+  try {
+    (void)run_experiment(c, o);
+    FAIL() << "ran";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("at most 1000 N"), std::string::npos) << e.what();
+  }
+}
+
 // Asking a board that does not take pushes to take them fails at connection, naming the fix.
 TEST(LinkPushes, ABoardThatTakesNoPushesIsRefusedWhenTheRunNeedsThem) {
   testing::BoardThread board;
@@ -275,6 +317,7 @@ TEST(LinkPushes, ABoardThatTakesNoPushesIsRefusedWhenTheRunNeedsThem) {
   auto plant = board_plant_factory(c, choice)();
   auto& link = dynamic_cast<LinkPlant&>(*plant);
   EXPECT_FALSE(link.takes_pushes());
+  EXPECT_FALSE(link.board_takes_pushes());
   link.set_external_force({ExternalForce::Body::kTrunk, {50, 0, 0}});
   EXPECT_EQ(link.counters().pushes_sent.load(), 0u);
 }

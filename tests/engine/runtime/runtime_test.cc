@@ -25,9 +25,13 @@ namespace {
 TEST(TripleBuffer, ReaderNeverSeesAHalfWrittenValue) {
   constexpr int kSize = 4096;
   TripleBuffer<std::vector<double>> buffer(std::vector<double>(kSize, 0.0));
-  std::atomic<bool> done{false};
+  std::atomic<bool> done{false}, reading{false};
   std::thread writer([&] {
+    // From when the reader polls: on a loaded machine the writer could otherwise finish before
+    // the reader's first look (measured once beside the suite at -j2: no read at all).
+    while (!reading.load()) std::this_thread::yield();
     for (int v = 1; v <= 20000; ++v) {
+      if (v % 1000 == 0) std::this_thread::yield();
       auto& back = buffer.back();
       for (double& x : back) x = v;
       buffer.publish();
@@ -37,6 +41,7 @@ TEST(TripleBuffer, ReaderNeverSeesAHalfWrittenValue) {
   long torn = 0, reads = 0;
   double last = 0.0;
   bool regressed = false;
+  reading = true;
   while (!done.load()) {
     if (!buffer.update()) continue;
     const auto& front = buffer.front();

@@ -320,6 +320,14 @@ TEST_P(SessionProperties, HoldOverRandomScripts) {
   }
 }
 
+// The fuzz target's first find with pushes: the client's first command glitched (so nothing is
+// applied yet) and its push delivered next must not read as an echo of an unapplied command.
+TEST_P(SessionProperties, AFirstCommandGlitchedThenAPushIsNoViolation) {
+  std::vector<testing::ScriptEvent> script(500);
+  script[0].kind = testing::ScriptEvent::kFutureGlitch;
+  EXPECT_EQ(testing::play(script, GetParam()).violation, "");
+}
+
 INSTANTIATE_TEST_SUITE_P(KeyedAndNot, SessionProperties, ::testing::Bool(),
                          [](const auto& param_info) { return param_info.param ? "keyed" : "unkeyed"; });
 

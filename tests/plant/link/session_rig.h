@@ -315,7 +315,7 @@ inline ScriptResult play(const std::vector<ScriptEvent>& script, bool keyed) {
             // the board runs or it re-arms; never late, never stale.
             // The echo means applied: a command the board now echoes is followed.
             const auto echoed = ca.targets.find(rig->session.last_applied());
-            if (rig->session.last_applied() == d.command &&
+            if (d.command != 0 && rig->session.last_applied() == d.command &&
                 (rig->session.state() != link::BoardState::kRunning || echoed == ca.targets.end() ||
                  echoed->second != rig->session.targets()))
               fail("the board echoes a command it does not follow");
