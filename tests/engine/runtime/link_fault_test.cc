@@ -76,9 +76,13 @@ TEST(LinkFaults, TheControllerRunsOverFivePercentLossWithJitterDuplicatesAndCorr
   plan.realtime_privileges = false;
   const RunResult r = run_realtime(plant, controller, Schedule{}, plan, streams);
   EXPECT_NEAR(r.simulated_s, 3.0, 1e-9);
-  // P runs on the board's time, once per 10 ms of it: 300 over 3 s, one fewer or more as the run's
-  // ends fall in the board's periods.
-  EXPECT_NEAR(static_cast<double>(controller.counters().propagations.load()), 300.0, 1.0);
+  // P runs on the board's time, once per 10 ms of it: 300 over 3 s, one fewer as the run's ends
+  // fall in the board's periods, or a few more when the board catches up after a stall of its own
+  // (its time then runs ahead of the wall clock for a moment; measured up to 302 under the
+  // sanitizers beside the suite at -j2).
+  const auto propagations = controller.counters().propagations.load();
+  EXPECT_GE(propagations, 299u);
+  EXPECT_LE(propagations, 306u);
   EXPECT_GT(controller.counters().applied.load(), 5u);  // it learned, over the faulty link
   const auto& board = rig.server.counters();
   const auto& client = plant.counters();
@@ -183,9 +187,11 @@ TEST(LinkFaults, TheExperimentCompletesOverFivePercentLoss) {
   };
   const ExperimentReport r = run_experiment(c, o);
   EXPECT_FALSE(r.references);
-  // Every P ran: one per 10 ms of the board's time in each of the three stages (+-1 each).
-  EXPECT_NEAR(static_cast<double>(r.primary.timing.duration[static_cast<int>(Task::kPropagation)].count()),
-              450.0, 3.0);
+  // Every P ran: one per 10 ms of the board's time in each of the three stages (one fewer each at
+  // most, or a few more when the board catches up after a stall: measured up to 454).
+  const auto propagations = r.primary.timing.duration[static_cast<int>(Task::kPropagation)].count();
+  EXPECT_GE(propagations, 447u);
+  EXPECT_LE(propagations, 460u);
   EXPECT_GT(r.primary.applied, 5u);
   EXPECT_GT(rig.relay.dropped(), 0u);
   // Measured 333-439 of the 450 commands applied (the fewest with the machine loaded): the 5 %
