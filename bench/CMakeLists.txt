@@ -19,3 +19,6 @@ target_link_libraries(room_study PRIVATE robian_runtime CLI11::CLI11 robian_warn
 
 add_executable(link_flood_bench link_flood_bench.cc)
 target_link_libraries(link_flood_bench PRIVATE robian_link Threads::Threads robian_warnings)
+
+add_executable(replay_study replay_study.cc)
+target_link_libraries(replay_study PRIVATE robian_runtime CLI11::CLI11 robian_warnings)

@@ -21,6 +21,9 @@ void ReplaySettings::validate() const {
                                     ": must be in [0, episode_steps = ", episode_steps, ")"));
   positive_int("episode_steps", episode_steps, 5000);
   positive_int("release_steps", release_steps, 100000);
+  if (follow_steps < 0 || follow_steps >= episode_steps)
+    throw std::invalid_argument(cat("learning.replay.follow_steps: ", follow_steps,
+                                    ": must be in [0, episode_steps = ", episode_steps, ")"));
   positive_int("quiet_every", quiet_every, 10000000);
   positive_int("capacity", capacity, 1000);
   positive_int("holdout_capacity", holdout_capacity, 1000);
@@ -57,6 +60,7 @@ EpisodeStore::EpisodeStore(const ReplaySettings& s, int lags)
       credited_(s.episode_steps),
       length_(s.episode_steps + lags),
       release_(s.release_steps),
+      follow_(s.follow_steps),
       quiet_every_(s.quiet_every),
       capacity_(s.capacity),
       holdout_capacity_(s.holdout_capacity),
@@ -77,6 +81,8 @@ EpisodeStore::EpisodeStore(const ReplaySettings& s, int lags)
 void EpisodeStore::restart() {
   t_ = 0;
   pending_ = {-1, -1, -1};
+  open_ = -1;
+  onsets_ = 0;
   active_ = {};
   below_ = {};
   last_activity_ = last_quiet_ = 0;
@@ -93,6 +99,10 @@ void EpisodeStore::clear() {
 void EpisodeStore::observe(const std::array<double, 3>& d) {
   const int ring = static_cast<int>(recent_.cols());
   for (int a = 0; a < 3; ++a) recent_(a, t_ % ring) = d[a];
+  if (follow_ > 0) {
+    observe_whole(d);
+    return;
+  }
   bool pending_any = false;
   for (int a = 0; a < 3; ++a) {
     const double magnitude = std::abs(d[a]);
@@ -123,13 +133,71 @@ void EpisodeStore::observe(const std::array<double, 3>& d) {
   ++t_;
 }
 
-void EpisodeStore::keep(int cls, std::int64_t start) {
+void EpisodeStore::observe_whole(const std::array<double, 3>& d) {
+  const std::int64_t activity_before = last_activity_;
+  bool onset = false;
+  int onset_axis = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double magnitude = std::abs(d[a]);
+    if (!active_[a]) {
+      if (magnitude > threshold_) {
+        if (!onset) onset_axis = a;
+        onset = true;
+        active_[a] = true;
+        below_[a] = 0;
+      }
+    } else if (magnitude < 0.5 * threshold_) {
+      if (++below_[a] >= release_) active_[a] = false;
+    } else {
+      below_[a] = 0;
+    }
+    if (active_[a]) last_activity_ = t_;
+  }
+  if (onset && open_ >= 0 && onsets_ < kMaxOnsets && t_ - warmup_ > open_) {
+    onset_at_[onsets_] = t_ - warmup_;
+    activity_before_[onsets_++] = activity_before;
+  } else if (onset && open_ < 0 && t_ >= warmup_) {
+    open_ = t_ - warmup_;
+    open_class_ = onset_axis;
+    onsets_ = 0;
+  }
+  if (open_ >= 0) {
+    const bool quiet = std::none_of(active_.begin(), active_.end(), [](bool a) { return a; });
+    if (quiet && t_ - last_activity_ >= follow_) {
+      keep(open_class_, open_, t_ + 1);  // every push of it whole, and its follow-through
+      open_ = -1;
+    } else if (t_ - open_ + 1 >= credited_) {
+      // A push still under way at the longest episode: end the episode before the latest onset
+      // whose earlier activity had its follow-through inside the episode (none: drop it).
+      for (int i = onsets_ - 1; i >= 0; --i)
+        if (activity_before_[i] + follow_ < open_ + credited_) {
+          keep(open_class_, open_, onset_at_[i]);
+          break;
+        }
+      open_ = -1;
+    }
+  }
+  // Quiet episodes as in the fixed mode.
+  if (open_ < 0 && t_ - last_activity_ >= length_ + warmup_ && t_ - last_quiet_ >= quiet_every_ &&
+      t_ + 1 >= length_) {
+    keep(kQuiet, t_ - length_ + 1);
+    last_quiet_ = t_;
+  }
+  ++t_;
+}
+
+void EpisodeStore::keep(int cls, std::int64_t start, std::int64_t end) {
   const bool holdout = holdout_every_ > 0 && stored_[cls] % static_cast<std::uint64_t>(holdout_every_) ==
                                                  static_cast<std::uint64_t>(holdout_every_ - 1);
   const int p = part(cls, holdout);
   const int ring = static_cast<int>(recent_.cols());
   const Eigen::Index base = static_cast<Eigen::Index>(first_[p] + next_[p]) * length_;
-  for (int s = 0; s < length_; ++s) data_.col(base + s) = recent_.col((start + s) % ring);
+  for (int s = 0; s < length_; ++s) {
+    if (end >= 0 && start + s >= end)
+      data_.col(base + s).setZero();
+    else
+      data_.col(base + s) = recent_.col((start + s) % ring);
+  }
   next_[p] = (next_[p] + 1) % slot_count(p);
   count_[p] = std::min(count_[p] + 1, slot_count(p));
   ++stored_[cls];

@@ -47,6 +47,14 @@ struct ReplaySettings {
   int warmup_steps = 20;
   int episode_steps = 100;
   int release_steps = 10;
+  // 0: every push episode is cut episode_steps after its start, whatever is under way then.
+  // Otherwise an episode ends once every axis has been quiet for follow_steps, so that it holds
+  // each of its pushes whole with the network's answer to it; a push that could not end inside
+  // episode_steps is left out (the episode is zero from it on), and the rest of the episode is
+  // quiet (zero). Cutting at a fixed length ended a joined push half-way: the network was
+  // charged for answering it (its targets sent back to neutral mid-push), and the network's
+  // behaviour after the cut was never charged (docs/experiment.md, "Replay").
+  int follow_steps = 0;
   // A quiet episode (no onset in it) is kept every quiet_every steps of quiet.
   int quiet_every = 500;
   // The store: per class (X, Y, Z pushes and quiet) `capacity` training episodes and
@@ -112,10 +120,13 @@ class EpisodeStore {
 
  private:
   int part(int cls, bool holdout) const { return 2 * cls + (holdout ? 1 : 0); }
-  void keep(int cls, std::int64_t start);
+  void observe_whole(const std::array<double, 3>& d);  // follow_steps > 0
+  // Stores the ring's steps from `start`, those from `end` on (if before the episode's end) as zeros.
+  void keep(int cls, std::int64_t start, std::int64_t end = -1);
   int slot_count(int p) const { return p % 2 ? holdout_capacity_ : capacity_; }
 
-  int warmup_, credited_, length_, release_, quiet_every_, capacity_, holdout_capacity_, holdout_every_;
+  int warmup_, credited_, length_, release_, follow_, quiet_every_, capacity_, holdout_capacity_,
+      holdout_every_;
   double threshold_;
   Eigen::MatrixXd recent_;  // 3 x ring of the newest estimates
   std::int64_t t_ = 0;      // steps observed since the last restart
@@ -123,6 +134,13 @@ class EpisodeStore {
   // joins it: letting it open one of its own (up to four at once) stored a third more, mostly
   // overlapping, episodes and cost Y its reduction on two seeds of 11-20 (-0.1 and 0.9 %).
   std::array<std::int64_t, 3> pending_{-1, -1, -1};
+  // follow_steps > 0: the one open episode (its start, -1: none), its class, and for each later
+  // onset inside it where it began (its warm-up before the crossing) and when the activity
+  // before it last was: where the episode may end if that push cannot.
+  static constexpr int kMaxOnsets = 32;
+  std::int64_t open_ = -1;
+  int open_class_ = 0, onsets_ = 0;
+  std::array<std::int64_t, kMaxOnsets> onset_at_{}, activity_before_{};
   std::array<bool, 3> active_{};  // the axis's |d| is above half the threshold
   std::array<int, 3> below_{};    // steps the axis has been back below it
   std::int64_t last_activity_ = 0, last_quiet_ = 0;

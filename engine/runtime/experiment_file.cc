@@ -232,11 +232,11 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
     const auto& replay = r.object(learning_json, "learning", "replay");
     const std::string where = "learning.replay";
     r.only_keys(replay, where,
-                {"comment",    "enabled",          "onset_N",    "warmup_s",         "episode_s",
-                 "release_s",  "quiet_every_s",    "capacity",   "holdout_capacity", "holdout_every",
-                 "batch",      "steps_per_period", "eta",        "eta_min",          "shrink",
-                 "grow",       "limit_fraction",   "limit_cost", "online_step",      "mirror",
-                 "acceptance", "deadline_fraction"});
+                {"comment",    "enabled",           "onset_N",    "warmup_s",         "episode_s",
+                 "release_s",  "quiet_every_s",     "capacity",   "holdout_capacity", "holdout_every",
+                 "batch",      "steps_per_period",  "eta",        "eta_min",          "shrink",
+                 "grow",       "limit_fraction",    "limit_cost", "online_step",      "mirror",
+                 "acceptance", "deadline_fraction", "follow_s"});
     if (!replay.contains("enabled") || r.boolean(replay, where, "enabled")) {
       ReplaySettings p;
       auto steps = [&](const char* key, int fallback, int least) {
@@ -256,6 +256,9 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
       if (p.warmup_steps >= p.episode_steps)
         r.fail(cat(where, ".warmup_s"), "must be shorter than episode_s");
       p.release_steps = steps("release_s", p.release_steps, 1);
+      p.follow_steps = steps("follow_s", p.follow_steps, 0);
+      if (p.follow_steps >= p.episode_steps)
+        r.fail(cat(where, ".follow_s"), "must be shorter than episode_s");
       p.quiet_every = steps("quiet_every_s", p.quiet_every, 1);
       auto count = [&](const char* key, int fallback, int lo, int hi) {
         return replay.contains(key) ? static_cast<int>(r.integer(replay, where, key, lo, hi)) : fallback;

@@ -210,6 +210,66 @@ TEST(EpisodeStore, ARestartDropsTheOpenEpisode) {
   EXPECT_EQ(store.stored(0), 0u);
 }
 
+// Whole episodes (follow_steps > 0): 10-step pushes, episodes of at most 60 credited steps that
+// end once every axis has been quiet for 10.
+ReplaySettings whole_settings() {
+  ReplaySettings s = small_settings();
+  s.episode_steps = 60;
+  s.follow_steps = 10;
+  s.acceptance = false;
+  return s;
+}
+
+// The first column from which the episode is exactly zero (its end).
+int end_of(const Eigen::Map<const Eigen::MatrixXd>& e) {
+  int end = static_cast<int>(e.cols());
+  while (end > 0 && e.col(end - 1).isZero(0.0)) --end;
+  return end;
+}
+
+// feed()'s sine crosses the threshold one step after a push's start, so an episode opened by a
+// push at step P begins at P + 1 - warmup (5): feed's step T is the episode's column T - P + 4.
+TEST(EpisodeStore, AWholeEpisodeHoldsEveryPushOfItWithItsFollowThroughAndThenQuiet) {
+  const ReplaySettings s = whole_settings();
+  EpisodeStore store(s, 8);
+  feed(store, 400, {{0, 100}, {0, 118}}, 1.0, 5);  // the second starts 8 steps after the first ends
+  ASSERT_EQ(store.stored(0), 1u);                  // one episode: the second push joined it
+  const auto e = store.episode(0, false, 0);
+  EXPECT_GT(e(0, 104 - 96), 0.9);  // both pushes whole, at their peaks
+  EXPECT_GT(e(0, 122 - 96), 0.9);
+  // The second push is below half the threshold from step 128, released 3 steps later; the
+  // episode ends 10 quiet steps after that, inside its 60 credited steps, and is zero after it:
+  // no noise, no push cut half-way.
+  const int end = end_of(e);
+  EXPECT_GE(end, 140 - 96 - 2);
+  EXPECT_LE(end, 140 - 96 + 2);
+  EXPECT_EQ(e.rightCols(store.length() - end).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(EpisodeStore, APushThatCannotEndInsideTheLongestEpisodeIsLeftOutOfIt) {
+  const ReplaySettings s = whole_settings();
+  EpisodeStore store(s, 8);
+  // Never 10 quiet steps between these: the episode reaches its 60 steps during the fourth.
+  feed(store, 500, {{0, 100}, {0, 115}, {0, 130}, {0, 145}}, 1.0, 6);
+  ASSERT_EQ(store.stored(0), 1u);  // the fourth push, cut off, opens no episode of its own
+  const auto e = store.episode(0, false, 0);
+  for (int peak : {104, 119, 134}) EXPECT_GT(e(0, peak - 96), 0.9) << peak;  // three pushes whole
+  // The episode is zero from the fourth's warm-up on (step 141), with the third's
+  // follow-through (from step 141 to the end of the credited part, 15 steps) inside it.
+  const int end = end_of(e);
+  EXPECT_GE(end, 141 - 96 - 2);
+  EXPECT_LE(end, 145 - 96);
+  EXPECT_EQ(e(0, 149 - 96), 0.0);
+  EXPECT_EQ(e.rightCols(store.length() - end).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(EpisodeStore, AnEpisodeThatNeverQuietensIsDropped) {
+  const ReplaySettings s = whole_settings();
+  EpisodeStore store(s, 8);
+  for (int t = 0; t < 300; ++t) store.observe({t >= 50 ? 1.0 : 0.0, 0.0, 0.0});  // a push that never ends
+  EXPECT_EQ(store.stored(0), 0u);
+}
+
 // Pushes on the three axes in turn, both ways, with noise between.
 void feed_pushes(EpisodeStore& store, int count, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
@@ -282,6 +342,8 @@ TEST(ReplaySettings, BadValuesAreRefusedNamingTheField) {
   refused([](ReplaySettings& s) { s.onset_threshold = NAN; }, "onset_threshold");
   refused([](ReplaySettings& s) { s.warmup_steps = 200; }, "warmup_steps");
   refused([](ReplaySettings& s) { s.episode_steps = 0; }, "warmup_steps");
+  refused([](ReplaySettings& s) { s.follow_steps = -1; }, "follow_steps");
+  refused([](ReplaySettings& s) { s.follow_steps = s.episode_steps; }, "follow_steps");
   refused([](ReplaySettings& s) { s.capacity = 0; }, "capacity");
   refused([](ReplaySettings& s) { s.holdout_every = 1; }, "holdout_every");
   refused([](ReplaySettings& s) { s.batch = 0; }, "batch");

@@ -3,6 +3,8 @@
 // telemetry they publish, once warm, with a plant stepping and an observer draining.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "engine/runtime/balance_controller.h"
 #include "engine/runtime/schedulers.h"
 #include "plant/ode_torso.h"
@@ -15,7 +17,9 @@ struct Case {
   const char* name;
   ErrorMode mode;
   bool guard_and_average = false;
-  int replay = 0;  // 0: none, 1: replay with the acceptance test, 2: without, beside the on-line step
+  // 0: none, 1: replay with the acceptance test, 2: without, beside the on-line step, 3: whole
+  // episodes (the pushes then come with quiet between them, for episodes to end).
+  int replay = 0;
 };
 
 TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
@@ -23,7 +27,8 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
        {Case{"paper", ErrorMode::kPaper}, Case{"sensitivity", ErrorMode::kSensitivity},
         Case{"closed loop, guard, average", ErrorMode::kClosedLoop, true},
         Case{"replay, acceptance", ErrorMode::kClosedLoop, true, 1},
-        Case{"replay and on-line step", ErrorMode::kClosedLoop, false, 2}}) {
+        Case{"replay and on-line step", ErrorMode::kClosedLoop, false, 2},
+        Case{"replay, whole episodes", ErrorMode::kClosedLoop, false, 3}}) {
     const ErrorMode mode = mode_case.mode;
     TorsoConfig torso;
     OdeTorso plant(torso);
@@ -52,6 +57,10 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
       r.holdout_every = 2;
       r.acceptance = mode_case.replay == 1;
       r.online_step = mode_case.replay == 2;
+      if (mode_case.replay == 3) {
+        r.episode_steps = 200;
+        r.follow_steps = 20;
+      }
       r.steps_per_period = 2;
       k.replay = r;
     }
@@ -63,8 +72,9 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
       controller.measure(m);
       if (i % 10 == 0) {
         Command c = controller.propagate(m.time, {5.0, 0.0, -3.0});
-        plant.set_external_force(
-            {ExternalForce::Body::kTrunk, {5.0 * std::sin(3 * m.time), 0.0, 4.0 * std::cos(2 * m.time)}});
+        const double on = mode_case.replay != 3 || std::fmod(m.time, 2.0) < 0.5 ? 1.0 : 0.0;
+        plant.set_external_force({ExternalForce::Body::kTrunk,
+                                  {on * 5.0 * std::sin(3 * m.time), 0.0, on * 4.0 * std::cos(2 * m.time)}});
         plant.advance(c);
         if (i % 100 == 0) (void)controller.learn(clock);
         samples.drain([](const StepSample&) {});

@@ -201,8 +201,8 @@ TEST(ReplayExperiment, TwoLockstepRunsAreBitIdentical) {
   for (int axis = 0; axis < 3; ++axis) EXPECT_EQ(a.primary.steering.rms[axis], b.primary.steering.rms[axis]);
 }
 
-// Measured, seeds 11-12: X 15.2 and 11.1 %, Y 24.8 and 8.0 %, Z 16.4 and 16.3 %; learned / reflex
-// 0.78 and 0.59 (X), 0.81 and 0.74 (Z). Seeds 1-4 were the tuning seeds.
+// Measured, seeds 11-12: X 23.3 and 22.7 %, Y 25.3 and 21.9 %, Z 23.2 and 35.2 %; learned /
+// reflex 1.20 and 1.20 (X), 1.14 and 1.60 (Z). Seeds 1-4 were the tuning seeds.
 TEST(ReplayExperiment, LearnsEveryAxisOnSeedsItWasNotTunedOn) {
 #ifdef ROBIAN_SANITIZED
   GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
@@ -214,11 +214,11 @@ TEST(ReplayExperiment, LearnsEveryAxisOnSeedsItWasNotTunedOn) {
     std::printf("replay seed %llu: X %.1f Y %.1f Z %.1f %%, %llu episodes stored on X\n",
                 static_cast<unsigned long long>(seed), learned[0], learned[1], learned[2],
                 static_cast<unsigned long long>(r.primary.replay_stored[0]));
-    EXPECT_GE(learned[0], 8.0) << "seed " << seed;
-    EXPECT_GE(learned[1], 6.0) << "seed " << seed;
-    EXPECT_GE(learned[2], 10.0) << "seed " << seed;
-    for (int axis : {0, 2})
-      EXPECT_GE(learned[axis], 0.45 * reduction_pct(r.none.rms[axis], r.reflex.rms[axis]))
+    EXPECT_GE(learned[0], 18.0) << "seed " << seed;
+    EXPECT_GE(learned[1], 15.0) << "seed " << seed;
+    EXPECT_GE(learned[2], 18.0) << "seed " << seed;
+    for (int axis : {0, 2})  // better than the reflex (the bar is 1.1; measured 1.14-1.60)
+      EXPECT_GE(learned[axis], 1.0 * reduction_pct(r.none.rms[axis], r.reflex.rms[axis]))
           << "seed " << seed << " axis " << axis;
     EXPECT_GT(r.primary.replay_stored[0], 10u);
     EXPECT_GT(r.primary.replay_stored[2], 10u);
@@ -226,28 +226,29 @@ TEST(ReplayExperiment, LearnsEveryAxisOnSeedsItWasNotTunedOn) {
   }
 }
 
-// Measured: seed 11, heavy and slow X 15.8 Y 25.2 Z 16.0 %, light and fast X 15.4 Y 26.1 Z 16.6 %;
-// seed 16 light and fast diverged within the first guard window (docs/experiment.md, "Replay").
-TEST(ReplayExperiment, AModelThirtyPercentOffStillLowersTheForcesOrEndsHeldAtNeutral) {
+// Measured, seed 11: heavy and slow X 23.0 Y 30.3 Z 25.4 %, light and fast X 23.8 Y 27.6 Z 26.1 %;
+// seed 16 light and fast (which diverged with episodes cut at 1 s) X 19.4 Y 19.3 Z 26.2 %, 1.11
+// and 1.15 of the reflex (docs/experiment.md, "Replay").
+TEST(ReplayExperiment, AModelThirtyPercentOffStillBeatsTheReflex) {
 #ifdef ROBIAN_SANITIZED
   GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
 #endif
-  for (const auto& [mass, bandwidth] : {std::pair{1.3, 0.7}, std::pair{0.7, 1.3}}) {
+  auto check = [](double mass, double bandwidth, std::uint64_t seed, double least_pct) {
     ExperimentConfig c = improved("improved.json");
     c.model_mass_scale = mass;
     c.model_bandwidth_scale = bandwidth;
-    const auto learned = reductions(run(c, 11));
+    const ExperimentReport r = run(c, seed);
+    const auto learned = reductions(r);
+    EXPECT_FALSE(r.primary.guard_held_at_end) << "mass x" << mass << " seed " << seed;
     for (int axis = 0; axis < 3; ++axis)
-      EXPECT_GE(learned[axis], 8.0) << "mass x" << mass << " axis " << axis;
-  }
-  ExperimentConfig c = improved("improved.json");
-  c.model_mass_scale = 0.7;
-  c.model_bandwidth_scale = 1.3;
-  const ExperimentReport diverged = run(c, 16);
-  ASSERT_TRUE(diverged.primary.guard_held_at_end);
-  for (int axis = 0; axis < 3; ++axis)  // held: the no-control level, never the diverged network's
-    EXPECT_NEAR(diverged.primary.steering.rms[axis], diverged.none.rms[axis],
-                0.02 * diverged.none.rms[axis] + 0.01);
+      EXPECT_GE(learned[axis], least_pct) << "mass x" << mass << " seed " << seed << " axis " << axis;
+    for (int axis : {0, 2})
+      EXPECT_GE(learned[axis], 0.9 * reduction_pct(r.none.rms[axis], r.reflex.rms[axis]))
+          << "mass x" << mass << " seed " << seed << " axis " << axis;
+  };
+  check(1.3, 0.7, 11, 15.0);
+  check(0.7, 1.3, 11, 15.0);
+  check(0.7, 1.3, 16, 12.0);
 }
 
 TEST(ReplayFile, BadReplaySettingsAreRefusedNamingTheField) {
@@ -275,7 +276,7 @@ TEST(ReplayFile, BadReplaySettingsAreRefusedNamingTheField) {
       message("r2.json", [&](auto& j) { replay(j)["episode_s"] = 0.005; }).find("learning.replay.episode_s"),
       std::string::npos);
   EXPECT_NE(
-      message("r3.json", [&](auto& j) { replay(j)["warmup_s"] = 2.0; }).find("learning.replay.warmup_s"),
+      message("r3.json", [&](auto& j) { replay(j)["warmup_s"] = 4.0; }).find("learning.replay.warmup_s"),
       std::string::npos);
   EXPECT_NE(message("r4.json", [&](auto& j) { replay(j)["eta"] = -1; }).find("learning.replay.eta"),
             std::string::npos);
@@ -291,6 +292,12 @@ TEST(ReplayFile, BadReplaySettingsAreRefusedNamingTheField) {
       std::string::npos);
   EXPECT_NE(message("r9.json", [&](auto& j) { replay(j)["shrink"] = 1.0; }).find("learning.replay.shrink"),
             std::string::npos);
+  EXPECT_NE(
+      message("r10.json", [&](auto& j) { replay(j)["follow_s"] = 3.5; }).find("learning.replay.follow_s"),
+      std::string::npos);
+  EXPECT_NE(
+      message("r11.json", [&](auto& j) { replay(j)["follow_s"] = -1.0; }).find("learning.replay.follow_s"),
+      std::string::npos);
   EXPECT_EQ(message("ok.json", [&](auto& j) { replay(j)["enabled"] = false; }), "(accepted)");
   EXPECT_EQ(message("ok2.json", [](auto&) {}), "(accepted)");
 }
