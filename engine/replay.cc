@@ -21,9 +21,11 @@ void ReplaySettings::validate() const {
                                     ": must be in [0, episode_steps = ", episode_steps, ")"));
   positive_int("episode_steps", episode_steps, 5000);
   positive_int("release_steps", release_steps, 100000);
-  if (follow_steps < 0 || follow_steps >= episode_steps)
-    throw std::invalid_argument(cat("learning.replay.follow_steps: ", follow_steps,
-                                    ": must be in [0, episode_steps = ", episode_steps, ")"));
+  // A whole episode holds its warm-up, a push and the follow-through: shorter, none could end.
+  if (follow_steps < 0 || follow_steps >= episode_steps - warmup_steps)
+    throw std::invalid_argument(
+        cat("learning.replay.follow_steps: ", follow_steps,
+            ": must be in [0, episode_steps - warmup_steps = ", episode_steps - warmup_steps, ")"));
   positive_int("quiet_every", quiet_every, 10000000);
   positive_int("capacity", capacity, 1000);
   positive_int("holdout_capacity", holdout_capacity, 1000);

@@ -344,6 +344,7 @@ TEST(ReplaySettings, BadValuesAreRefusedNamingTheField) {
   refused([](ReplaySettings& s) { s.episode_steps = 0; }, "warmup_steps");
   refused([](ReplaySettings& s) { s.follow_steps = -1; }, "follow_steps");
   refused([](ReplaySettings& s) { s.follow_steps = s.episode_steps; }, "follow_steps");
+  refused([](ReplaySettings& s) { s.follow_steps = s.episode_steps - s.warmup_steps; }, "follow_steps");
   refused([](ReplaySettings& s) { s.capacity = 0; }, "capacity");
   refused([](ReplaySettings& s) { s.holdout_every = 1; }, "holdout_every");
   refused([](ReplaySettings& s) { s.batch = 0; }, "batch");
