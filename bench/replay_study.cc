@@ -17,7 +17,8 @@ using namespace robian;
 
 namespace {
 
-// The push estimate of a schedule, per propagation period (network units), plus noise.
+// The push estimate of a schedule, per propagation period (network units: the period's mean
+// push, negated, over the force scale), plus noise.
 Eigen::MatrixXd estimate(PushScheduleConfig cfg, std::uint64_t seed, double length_s, double dt,
                          double scale_N, double noise, std::uint64_t noise_seed) {
   cfg.seed = seed;
@@ -61,6 +62,16 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   ExperimentConfig config = load_experiment(config_path);
+  if (config.controller.spec.activation != Activation::kTanh) {
+    std::fprintf(stderr, "replay_study: %s: needs a tanh network (no control is then the zero network)\n",
+                 config_path.c_str());
+    return 2;
+  }
+  if (config.steer_s < 6.0) {
+    std::fprintf(stderr, "replay_study: %s: steer_s %g: needs at least 6 s of steering\n",
+                 config_path.c_str(), config.steer_s);
+    return 2;
+  }
   config.seed = seed;
   ControllerConfig c = controller_config(config, ErrorMode::kClosedLoop);
   ReplaySettings rs = *c.replay;
@@ -103,6 +114,7 @@ int main(int argc, char** argv) {
       cost += test.episode_cost(p, test.store().episode(cls, false, i));
     return cost;
   };
+  // No control: the zero network (tanh: every output 0).
   Parameters none = initial;
   none.weights().setZero();
   none.bias().setZero();
@@ -117,8 +129,11 @@ int main(int argc, char** argv) {
     only.row(axis) = steer.row(axis);
     return judge.episode_cost(p, only);
   };
-  double none_store[3], none_steer[3];
-  for (int k = 0; k < 3; ++k) none_store[k] = store_cost(none, k);
+  double none_store[3], none_steer[3], none_test[3];
+  for (int k = 0; k < 3; ++k) {
+    none_store[k] = store_cost(none, k);
+    none_test[k] = test_cost(none, k);
+  }
   for (int a = 0; a < 3; ++a) none_steer[a] = axis_steer(none, a);
   std::printf("episodes x %d y %d z %d quiet %d, length %d\n", replay.store().count(0, false),
               replay.store().count(1, false), replay.store().count(2, false), replay.store().count(3, false),
@@ -133,9 +148,8 @@ int main(int argc, char** argv) {
           store_cost(p, 2) / none_store[2], 100 * (1 - std::sqrt(axis_steer(p, 0) / none_steer[0])),
           100 * (1 - std::sqrt(axis_steer(p, 1) / none_steer[1])),
           100 * (1 - std::sqrt(axis_steer(p, 2) / none_steer[2])));
-      std::printf("           steering's episodes X %.3f Y %.3f Z %.3f\n",
-                  test_cost(p, 0) / test_cost(none, 0), test_cost(p, 1) / test_cost(none, 1),
-                  test_cost(p, 2) / test_cost(none, 2));
+      std::printf("           steering's episodes X %.3f Y %.3f Z %.3f\n", test_cost(p, 0) / none_test[0],
+                  test_cost(p, 1) / none_test[1], test_cost(p, 2) / none_test[2]);
       std::fflush(stdout);
     }
     if (replay.step(p, next) == ReplayOutcome::kAccepted) p = next;

@@ -21,11 +21,12 @@ void ReplaySettings::validate() const {
                                     ": must be in [0, episode_steps = ", episode_steps, ")"));
   positive_int("episode_steps", episode_steps, 5000);
   positive_int("release_steps", release_steps, 100000);
-  // A whole episode holds its warm-up, a push and the follow-through: shorter, none could end.
-  if (follow_steps < 0 || follow_steps >= episode_steps - warmup_steps)
-    throw std::invalid_argument(
-        cat("learning.replay.follow_steps: ", follow_steps,
-            ": must be in [0, episode_steps - warmup_steps = ", episode_steps - warmup_steps, ")"));
+  // A whole episode holds its warm-up, a push with its release and the follow-through: with a
+  // longer follow-through, none could end.
+  if (follow_steps < 0 || follow_steps >= episode_steps - warmup_steps - release_steps)
+    throw std::invalid_argument(cat("learning.replay.follow_steps: ", follow_steps,
+                                    ": must be in [0, episode_steps - warmup_steps - release_steps = ",
+                                    episode_steps - warmup_steps - release_steps, ")"));
   positive_int("quiet_every", quiet_every, 10000000);
   positive_int("capacity", capacity, 1000);
   positive_int("holdout_capacity", holdout_capacity, 1000);
@@ -155,10 +156,17 @@ void EpisodeStore::observe_whole(const std::array<double, 3>& d) {
     }
     if (active_[a]) last_activity_ = t_;
   }
-  if (onset && open_ >= 0 && onsets_ < kMaxOnsets && t_ - warmup_ > open_) {
-    onset_at_[onsets_] = t_ - warmup_;
-    activity_before_[onsets_++] = activity_before;
-  } else if (onset && open_ < 0 && t_ >= warmup_) {
+  // Whether the activity before this step was above half the threshold no later than `from`
+  // (an axis stays active for release_ steps below it): a stretch from there on holds none of it.
+  const auto clear_from = [&](std::int64_t from) { return activity_before - release_ < from; };
+  if (onset && open_ >= 0) {
+    if (onsets_ < kMaxOnsets) {
+      onset_at_[onsets_] = t_ - warmup_;
+      activity_before_[onsets_++] = activity_before;
+    }
+  } else if (onset && t_ >= warmup_ && clear_from(t_ - warmup_)) {
+    // (Not while another push, left out of the last episode, is still under way: its tail
+    // would be in this one's warm-up.)
     open_ = t_ - warmup_;
     open_class_ = onset_axis;
     onsets_ = 0;
@@ -170,9 +178,11 @@ void EpisodeStore::observe_whole(const std::array<double, 3>& d) {
       open_ = -1;
     } else if (t_ - open_ + 1 >= credited_) {
       // A push still under way at the longest episode: end the episode before the latest onset
-      // whose earlier activity had its follow-through inside the episode (none: drop it).
+      // whose earlier activity had ended before it and had its follow-through inside the episode
+      // (none: drop it).
       for (int i = onsets_ - 1; i >= 0; --i)
-        if (activity_before_[i] + follow_ < open_ + credited_) {
+        if (activity_before_[i] - release_ < onset_at_[i] &&
+            activity_before_[i] + follow_ < open_ + credited_) {
           keep(open_class_, open_, onset_at_[i]);
           break;
         }

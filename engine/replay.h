@@ -49,10 +49,10 @@ struct ReplaySettings {
   int release_steps = 10;
   // 0: every push episode is cut episode_steps after its start, whatever is under way then.
   // Otherwise an episode ends once every axis has been quiet for follow_steps, so that it holds
-  // each of its pushes whole with the network's answer to it; a push that could not end inside
-  // episode_steps is left out (the episode is zero from it on), and the rest of the episode is
-  // quiet (zero). Cutting at a fixed length ended a joined push half-way: the network was
-  // charged for answering it (its targets sent back to neutral mid-push), and the network's
+  // each of its pushes whole with the network's answer to it; a push that could not end with its
+  // follow-through inside episode_steps is left out (the episode is zero from its warm-up on),
+  // and the rest of the episode is quiet (zero). Cutting at a fixed length ended a joined push half-way: the
+  // network was charged for answering it (its targets sent back to neutral mid-push), and the network's
   // behaviour after the cut was never charged (docs/experiment.md, "Replay").
   int follow_steps = 0;
   // A quiet episode (no onset in it) is kept every quiet_every steps of quiet.
@@ -81,10 +81,10 @@ struct ReplaySettings {
   bool mirror = true;
   // The acceptance test: a step is taken only if the held-out episodes' imagined cost does not
   // rise. Off: every finite step is taken and nothing is held out. Measured on seeds 1-4 of
-  // improved.json (docs/experiment.md, "Replay"): with 1-8 held-out episodes per class
-  // the test rejected 60-95 % of the steps, because single pushes of different lengths ask for
-  // opposite changes, and the learner stalled (X 0.41, Z 0.04 of the reflex in the median,
-  // against 0.74 and 0.68 with it off).
+  // improved.json with fixed 1-s episodes (docs/experiment.md, "Replay"): with 1-8 held-out episodes per
+  // class the test rejected 60-95 % of the steps, because single pushes of different lengths ask for opposite
+  // changes, and the learner stalled (X 0.41, Z 0.04 of the reflex in the median, against 0.74 and 0.68 with
+  // it off).
   bool acceptance = false;
   // Keep the on-line TDBPTT step as well (false: replay instead of it).
   bool online_step = false;

@@ -257,8 +257,8 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
         r.fail(cat(where, ".warmup_s"), "must be shorter than episode_s");
       p.release_steps = steps("release_s", p.release_steps, 1);
       p.follow_steps = steps("follow_s", p.follow_steps, 0);
-      if (p.follow_steps >= p.episode_steps - p.warmup_steps)
-        r.fail(cat(where, ".follow_s"), "must be shorter than episode_s less warmup_s");
+      if (p.follow_steps >= p.episode_steps - p.warmup_steps - p.release_steps)
+        r.fail(cat(where, ".follow_s"), "must be shorter than episode_s less warmup_s and release_s");
       p.quiet_every = steps("quiet_every_s", p.quiet_every, 1);
       auto count = [&](const char* key, int fallback, int lo, int hi) {
         return replay.contains(key) ? static_cast<int>(r.integer(replay, where, key, lo, hi)) : fallback;

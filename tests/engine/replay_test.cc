@@ -237,12 +237,12 @@ TEST(EpisodeStore, AWholeEpisodeHoldsEveryPushOfItWithItsFollowThroughAndThenQui
   const auto e = store.episode(0, false, 0);
   EXPECT_GT(e(0, 104 - 96), 0.9);  // both pushes whole, at their peaks
   EXPECT_GT(e(0, 122 - 96), 0.9);
-  // The second push is below half the threshold from step 128, released 3 steps later; the
-  // episode ends 10 quiet steps after that, inside its 60 credited steps, and is zero after it:
-  // no noise, no push cut half-way.
+  // The second push is below half the threshold from step 128 (or 127: its last step, 0.156, is
+  // within the noise of 0.15), released 3 steps later; the episode ends 10 quiet steps after
+  // that, inside its 60 credited steps, and is zero after it: no noise, no push cut half-way.
   const int end = end_of(e);
-  EXPECT_GE(end, 140 - 96 - 2);
-  EXPECT_LE(end, 140 - 96 + 2);
+  EXPECT_GE(end, 139 - 96);
+  EXPECT_LE(end, 140 - 96);
   EXPECT_EQ(e.rightCols(store.length() - end).cwiseAbs().maxCoeff(), 0.0);
 }
 
@@ -257,10 +257,39 @@ TEST(EpisodeStore, APushThatCannotEndInsideTheLongestEpisodeIsLeftOutOfIt) {
   // The episode is zero from the fourth's warm-up on (step 141), with the third's
   // follow-through (from step 141 to the end of the credited part, 15 steps) inside it.
   const int end = end_of(e);
-  EXPECT_GE(end, 141 - 96 - 2);
-  EXPECT_LE(end, 145 - 96);
+  EXPECT_EQ(end, 141 - 96);
   EXPECT_EQ(e(0, 149 - 96), 0.0);
   EXPECT_EQ(e.rightCols(store.length() - end).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(EpisodeStore, AnEpisodeIsNotCutInsideAPushOfAnotherAxis) {
+  const ReplaySettings s = whole_settings();
+  EpisodeStore store(s, 8);
+  // As above, but the push that cannot end is on Y, and it starts while X's third is under way
+  // (X above half the threshold until 139): cutting at Y's warm-up (133) would cut X's third.
+  // The episode ends before X's third instead (its warm-up, 126), the first two whole.
+  feed(store, 500, {{0, 100}, {0, 115}, {0, 130}, {1, 137}}, 1.0, 7);
+  ASSERT_EQ(store.stored(0), 1u);
+  EXPECT_EQ(store.stored(1), 0u);  // Y's push joined X's episode and was left out of it
+  const auto e = store.episode(0, false, 0);
+  for (int peak : {104, 119}) EXPECT_GT(e(0, peak - 96), 0.9) << peak;
+  EXPECT_EQ(end_of(e), 126 - 96);
+}
+
+TEST(EpisodeStore, NoEpisodeOpensWhileAPushLeftOutIsStillUnderWay) {
+  const ReplaySettings s = whole_settings();
+  EpisodeStore store(s, 8);
+  // X held from 50 to 170: its episode cannot end inside 60 steps and is dropped. A Y push at
+  // 150, while X is still on, opens no episode (X's tail would be in it); one at 260 does.
+  for (int t = 0; t < 400; ++t) {
+    std::array<double, 3> d{t >= 50 && t < 170 ? 1.0 : 0.0, 0.0, 0.0};
+    for (int on : {150, 260})
+      if (t >= on && t < on + 10) d[1] += std::sin(M_PI * (t - on + 0.5) / 10);
+    store.observe(d);
+  }
+  EXPECT_EQ(store.stored(0), 0u);
+  ASSERT_EQ(store.stored(1), 1u);
+  EXPECT_EQ(store.episode(1, false, 0).row(0).cwiseAbs().maxCoeff(), 0.0);  // no X in it
 }
 
 TEST(EpisodeStore, AnEpisodeThatNeverQuietensIsDropped) {
@@ -345,6 +374,8 @@ TEST(ReplaySettings, BadValuesAreRefusedNamingTheField) {
   refused([](ReplaySettings& s) { s.follow_steps = -1; }, "follow_steps");
   refused([](ReplaySettings& s) { s.follow_steps = s.episode_steps; }, "follow_steps");
   refused([](ReplaySettings& s) { s.follow_steps = s.episode_steps - s.warmup_steps; }, "follow_steps");
+  refused([](ReplaySettings& s) { s.follow_steps = s.episode_steps - s.warmup_steps - s.release_steps; },
+          "follow_steps");
   refused([](ReplaySettings& s) { s.capacity = 0; }, "capacity");
   refused([](ReplaySettings& s) { s.holdout_every = 1; }, "holdout_every");
   refused([](ReplaySettings& s) { s.batch = 0; }, "batch");

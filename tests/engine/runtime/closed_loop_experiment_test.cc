@@ -298,6 +298,9 @@ TEST(ReplayFile, BadReplaySettingsAreRefusedNamingTheField) {
   EXPECT_NE(
       message("r11.json", [&](auto& j) { replay(j)["follow_s"] = -1.0; }).find("learning.replay.follow_s"),
       std::string::npos);
+  EXPECT_NE(
+      message("r12.json", [&](auto& j) { replay(j)["follow_s"] = 3.2; }).find("learning.replay.follow_s"),
+      std::string::npos);  // 3.5 s less the 0.2 s warm-up and the 0.1 s release
   EXPECT_EQ(message("ok.json", [&](auto& j) { replay(j)["enabled"] = false; }), "(accepted)");
   EXPECT_EQ(message("ok2.json", [](auto&) {}), "(accepted)");
 }
