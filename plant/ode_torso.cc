@@ -143,6 +143,10 @@ void OdeTorso::reset() {
     measurement_.wrench.moment[a] += config_.sensor.moment_bias_Nm[a];
   }
   held_target_ = {};
+  received_ = {};
+  late_steps_ = 0;
+  late_commands_ = 0;
+  late_rng_.seed(config_.sensor.seed ^ 0x6c617465ull);  // "late": apart from the noise's
   for (int a = 0; a < 3; ++a) boards_[a] = ClientBoard(config_, a);
   motor_force_ = {};
   motor_saturated_ = {};
@@ -204,12 +208,24 @@ void OdeTorso::advance(const Command& command) {
   const bool finite =
       std::all_of(command.target.begin(), command.target.end(), [](double x) { return std::isfinite(x); });
   if (finite) {
+    std::array<double, 3> target{};
     for (int a = 0; a < 3; ++a)
-      held_target_[a] = std::clamp(command.target[a], -c.actuator[a].stroke_m, c.actuator[a].stroke_m);
+      target[a] = std::clamp(command.target[a], -c.actuator[a].stroke_m, c.actuator[a].stroke_m);
+    if (c.command_late_probability > 0.0 && target != received_ && late_steps_ == 0 &&
+        static_cast<double>(late_rng_() >> 11) * 0x1.0p-53 < c.command_late_probability) {
+      late_steps_ = c.steps_per_command();  // it misses the tick: one more period of the one before
+      ++late_commands_;
+    }
+    received_ = target;
   } else {
     ++rejected_commands_;
     status |= kStatusCommandRejected;
   }
+
+  if (late_steps_ > 0)
+    --late_steps_;
+  else
+    held_target_ = received_;  // the newest target: a late one arrives with (or before) the next
 
   // The client boards: command path and position loop, within the motor's curve.
   for (int a = 0; a < 3; ++a) {
@@ -253,6 +269,8 @@ void OdeTorso::advance(const Command& command) {
   }
   m.trunk_angle = c.rotation_locked ? 0.0 : dJointGetHingeAngle(o.trunk);
   m.status = status;
+  m.applied = held_target_;
+  m.applied_known = true;
 }
 
 }  // namespace robian

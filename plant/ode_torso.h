@@ -40,6 +40,8 @@ class OdeTorso final : public Plant {
 
   const TorsoConfig& config() const { return config_; }
   std::uint64_t rejected_commands() const { return rejected_commands_; }
+  // New targets that missed the board's tick (TorsoConfig::command_late_probability).
+  std::uint64_t late_commands() const { return late_commands_; }
 
   // Simulation truth, for validation and reference controllers (no real robot has these).
   // Bodies 0..4 are C0, C1 and the X, Y, Z masses.
@@ -71,6 +73,12 @@ class OdeTorso final : public Plant {
   std::array<BodyState, 5> before_{}, after_{};
   std::array<double, 3> force_trunk_{}, force_base_{};
   std::array<double, 3> held_target_{};
+  // command_late_probability: the newest target received, and the physics steps the board still
+  // goes on with held_target_ before it takes it (0: on time).
+  std::array<double, 3> received_{};
+  int late_steps_ = 0;
+  std::uint64_t late_commands_ = 0;
+  std::mt19937_64 late_rng_;
   std::array<ClientBoard, 3> boards_{};
   std::array<double, 3> motor_force_{};  // what each board's loop applied in the last step
   std::array<bool, 3> motor_saturated_{};

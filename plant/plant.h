@@ -48,6 +48,11 @@ struct Measurement {
   std::array<double, 3> encoder{};  // measured X, Y, Z mass positions (m), quantised
   double trunk_angle = 0.0;         // revolute joint about Y0 (rad)
   std::uint32_t status = kStatusOk;
+  // The targets the boards took for the step this measurement ends (m from neutral), where the
+  // plant knows them (the simulated torso; not yet the link): an internal model that steps with
+  // what was applied rather than what was sent stays with a plant whose board missed a tick.
+  std::array<double, 3> applied{};
+  bool applied_known = false;
 };
 
 // An external force on one body, constant while it lasts.

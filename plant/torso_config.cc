@@ -64,6 +64,9 @@ void TorsoConfig::validate() const {
     throw std::invalid_argument(cat("command_path.delay_s = ", command_delay_s,
                                     ": must be a whole number of physics steps (step_s = ", step_s,
                                     "), from 0 to ", kMaxCommandDelaySteps, " of them"));
+  if (!(command_late_probability >= 0.0 && command_late_probability <= kMaxLateProbability))
+    throw std::invalid_argument(cat("command_path.late_probability = ", command_late_probability,
+                                    ": must lie in [0, ", kMaxLateProbability, "]"));
   if (!(sensor.force_noise_N >= 0.0 && sensor.moment_noise_Nm >= 0.0))
     throw std::invalid_argument("sensor noise must be >= 0");
   positive("sensor.encoder_resolution_m", sensor.encoder_resolution_m);
@@ -122,12 +125,15 @@ TorsoConfig load_torso_config(const std::filesystem::path& path) {
   // Optional: files written before the command path existed hold each target (kHold).
   if (root.contains("command_path")) {
     const Json& command = r.object(root, "", "command_path");
-    r.only_keys(command, "command_path", {"mode", "period_s", "delay_s"});
+    r.only_keys(command, "command_path", {"mode", "period_s", "delay_s", "late_probability"});
     const std::string mode = r.string(command, "command_path", "mode");
     c.command_path = r.checked("command_path.mode", [&] { return parse_command_path(mode); });
     c.command_period_s = r.number(command, "command_path", "period_s", 0.0, 1.0, true);
     if (command.contains("delay_s"))
       c.command_delay_s = r.number(command, "command_path", "delay_s", 0.0, 1.0);
+    if (command.contains("late_probability"))
+      c.command_late_probability =
+          r.number(command, "command_path", "late_probability", 0.0, TorsoConfig::kMaxLateProbability);
   }
 
   const Json& sensor = r.object(root, "", "sensor");

@@ -75,6 +75,12 @@ struct TorsoConfig {
   static constexpr int kMaxCommandDelaySteps = 64;
   double command_delay_s = 0.0;
   int command_delay_steps() const;
+  // A link's glitch, for studying it in lockstep: each new target misses the board's next tick
+  // with this probability (a datagram late by a period), and the board goes on with the target
+  // before it for one more command period, then takes the newest (OdeTorso::late_commands counts
+  // them). The draws have a generator of their own, so a torso without them is unchanged.
+  static constexpr double kMaxLateProbability = 0.5;
+  double command_late_probability = 0.0;
   SensorConfig sensor;
 
   TorsoConfig() { place_masses(); }

@@ -282,9 +282,11 @@ void BalanceController::measure(const Measurement& m) {
   }
   // The model takes the physics steps the plant took since the last measurement, with the target
   // it had; by the measurement's time, so that the first one (the plant at rest, before any step)
-  // and a lost one keep the model in phase with the boards' command ticks. It always runs: the
-  // guard's estimate of the no-control cost needs it too.
+  // and a lost one keep the model in phase with the boards' command ticks. The target is the one
+  // the plant says its boards applied where it knows it (a missed tick then is no push), else the
+  // one sent. It always runs: the guard's estimate of the no-control cost needs it too.
   {
+    const std::array<double, 3>& target = m.applied_known ? m.applied : last_command_.target;
     const double h = config_.loop_model.step_s;
     // A long gap (or a controller that starts on a plant already running, a board that has run
     // since its start): resume at the plant's time, the boards' command tick in phase with its.
@@ -293,7 +295,7 @@ void BalanceController::measure(const Measurement& m) {
       for (auto& axis : model_) axis.set_phase(std::llround(model_time_ / h));
     }
     while (model_time_ + 0.5 * h < m.time) {
-      for (int a = 0; a < 3; ++a) model_sum_[a] += model_[a].step(last_command_.target[a]);
+      for (int a = 0; a < 3; ++a) model_sum_[a] += model_[a].step(target[a]);
       model_time_ += h;
     }
   }

@@ -451,9 +451,16 @@ void PushEstimator::reset() {
   sum_force_ = sum_model_ = {};
   count_ = count_model_ = 0;
   calls_ = 0;
+  sent_valid_ = false;
 }
 
 bool PushEstimator::observe(const Measurement& m, std::array<double, 3>& d) {
+  if (sent_valid_) {  // the step this measurement ends, with the targets its boards had
+    const std::array<double, 3>& target = m.applied_known ? m.applied : sent_.target;
+    for (int a = 0; a < 3; ++a) sum_model_[a] += model_[a].step(target[a]);
+    ++count_model_;
+    sent_valid_ = false;
+  }
   const bool tick = calls_++ % static_cast<std::uint64_t>(steps_) == 0;
   for (int a = 0; a < 3; ++a) sum_force_[a] += m.wrench.force[a] - (a == 1 ? weight_N_ : 0.0);
   ++count_;
@@ -468,9 +475,8 @@ bool PushEstimator::observe(const Measurement& m, std::array<double, 3>& d) {
 }
 
 void PushEstimator::sent(const Command& c) {
-  // The model steps with the targets the plant is about to get, as the boards will.
-  for (int a = 0; a < 3; ++a) sum_model_[a] += model_[a].step(c.target[a]);
-  ++count_model_;
+  sent_ = c;
+  sent_valid_ = true;
 }
 
 ReflexController::ReflexController(const TorsoConfig& torso, const ReflexDesign& design)

@@ -122,7 +122,10 @@ ReflexDesign design_reflex(const TorsoConfig& torso, const std::vector<Push>& pu
 // model's point); the model has the motor's curve and the stops, so that the estimate stays
 // right when the plant saturates (the internal model's anti-windup). observe() is called at every physics
 // step with that step's measurement and returns true at a period tick, with the estimate in d; sent() then
-// gives the targets the plant gets for the step. Allocation-free.
+// gives the targets the plant gets for the step. The model takes the step when its measurement comes,
+// with the targets the measurement says the boards applied where it knows them (Measurement::applied),
+// else with those sent: a target that missed its tick is not then read as a push (one missed tick made
+// the reflex answer with +-60-70 N, docs/experiment.md, "Glitches in lockstep"). Allocation-free.
 class PushEstimator {
  public:
   PushEstimator(const TorsoConfig& torso, int steps_per_period);
@@ -132,6 +135,8 @@ class PushEstimator {
 
  private:
   std::array<LinearAxisLoop, 3> model_;
+  Command sent_;             // the targets sent for the step under way
+  bool sent_valid_ = false;  // (none before the first step)
   std::array<double, 3> sum_force_{}, sum_model_{};
   int count_ = 0, count_model_ = 0, steps_ = 10;
   std::uint64_t calls_ = 0;

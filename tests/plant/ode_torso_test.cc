@@ -9,6 +9,7 @@
 #include <fstream>
 #include <vector>
 
+#include "engine/base/format.h"
 #include "engine/network_file.h"
 
 namespace robian {
@@ -302,6 +303,13 @@ TEST_F(TorsoFile, BadValuesAreNamed) {
       error_for(with(path, "\"command_path\": {\"mode\": \"hold\", \"period_s\": 0.01, \"delay_s\": -0.001}"))
           .find("command_path.delay_s"),
       std::string::npos);
+  for (const char* p : {"0.6", "-0.1", "\"often\""})
+    EXPECT_NE(error_for(with(path, cat("\"command_path\": {\"mode\": \"hold\", \"period_s\": 0.01, "
+                                       "\"late_probability\": ",
+                                       p, "}")))
+                  .find("command_path.late_probability"),
+              std::string::npos)
+        << p;
   EXPECT_NE(error_for("{\"format\": ").find("not valid JSON"), std::string::npos);
   EXPECT_NE(error_for(with("\"push_point_m\": [0.0, 0.3, 0.0]", "\"push_point_m\": [0.0, 0.3]"))
                 .find("push_point_m"),
@@ -335,6 +343,38 @@ TEST(OdeTorso, ACommandDelayShiftsTheResponseByWholeSteps) {
       EXPECT_NEAR(ode_late[k], ode_now[k - 3], 1e-5) << "step " << k;  // the encoders' resolution
       EXPECT_DOUBLE_EQ(lin_late[k], lin_now[k - 3]) << "step " << k;
     }
+  }
+}
+
+// command_late_probability: a late target misses the board's tick, and the board goes on with the
+// one it applied before for that command period; the next on-time target replaces it. The same
+// torso on time, handed what the late one should have applied, measures the same bit for bit.
+TEST(OdeTorso, ALateTargetMissesOneTickAndTheNewestThenWins) {
+  for (CommandPath path : {CommandPath::kHold, CommandPath::kInterpolate}) {
+    TorsoConfig on_time;
+    on_time.command_path = path;
+    TorsoConfig late = on_time;
+    late.command_late_probability = 0.5;
+    OdeTorso a(late), b(on_time);
+    const int steps = on_time.steps_per_command();
+    Command sent, applied;  // what a is sent, what b is given
+    int late_periods = 0;
+    for (int period = 0; period < 80; ++period) {
+      sent.target = {0.02 * std::sin(0.7 * period), 0.01 * std::cos(0.3 * period), -0.001 * period};
+      const std::uint64_t before = a.late_commands();
+      a.advance(sent);
+      const bool missed = a.late_commands() == before + 1;
+      late_periods += missed;
+      if (!missed) applied = sent;
+      b.advance(applied);
+      for (int s = 1; s < steps; ++s) a.advance(sent), b.advance(applied);
+      ASSERT_EQ(a.measure().encoder, b.measure().encoder) << "period " << period;
+      ASSERT_EQ(a.measure().wrench.force, b.measure().wrench.force) << "period " << period;
+    }
+    EXPECT_GT(late_periods, 20);  // 40 expected of 80
+    EXPECT_LT(late_periods, 60);
+    a.reset();
+    EXPECT_EQ(a.late_commands(), 0u);
   }
 }
 

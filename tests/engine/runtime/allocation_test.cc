@@ -36,6 +36,7 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
     k.error_mode = mode;
     k.weight_N = torso.total_mass() * torso.gravity;
     k.loop_model = torso;
+    for (int a = 0; a < 3; ++a) k.stroke_m[a] = torso.actuator[a].stroke_m;
     if (mode == ErrorMode::kClosedLoop) {
       k.force_input = ForceInput::kPushEstimate;
       k.learner.step_rule = StepRule::kNormalized;
@@ -67,11 +68,12 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
     BalanceController controller(k, initial_parameters(k.spec, InitRanges{}, 2));
     RecordStream<StepSample>::Reader samples(controller.samples());
     auto clock = [] { return 0.0; };
+    Command c;  // held between P's, as the schedulers hold it
     auto tick = [&](long i) {
       const Measurement m = plant.measure();
       controller.measure(m);
       if (i % 10 == 0) {
-        Command c = controller.propagate(m.time, {5.0, 0.0, -3.0});
+        c = controller.propagate(m.time, {5.0, 0.0, -3.0});
         const double on = mode_case.replay != 3 || std::fmod(m.time, 2.0) < 0.5 ? 1.0 : 0.0;
         plant.set_external_force({ExternalForce::Body::kTrunk,
                                   {on * 5.0 * std::sin(3 * m.time), 0.0, on * 4.0 * std::cos(2 * m.time)}});
@@ -79,7 +81,7 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
         if (i % 100 == 0) (void)controller.learn(clock);
         samples.drain([](const StepSample&) {});
       } else {
-        plant.advance(Command{});
+        plant.advance(c);
       }
     };
     for (long i = 0; i < 3000; ++i) tick(i);  // warm: windows full, rings wrapped once
@@ -89,9 +91,18 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
     const long before = robian::testing::heap_allocations.load();
     for (long i = 3000; i < 8000; ++i) tick(i);
     EXPECT_EQ(robian::testing::heap_allocations.load() - before, 0) << mode_case.name;
-    EXPECT_GT(controller.counters().applied.load(), 40u) << mode_case.name;
+    const bool acceptance = mode_case.replay == 1;
+    if (acceptance) {
+      // The held-out episodes veto most steps here (measured: 7 accepted, 83 rejected): both of
+      // the test's paths ran, each allocating nothing.
+      EXPECT_GE(controller.counters().replay_accepted.load(), 3u) << mode_case.name;
+      EXPECT_GE(controller.counters().replay_rejected.load(), 10u) << mode_case.name;
+      EXPECT_GE(controller.counters().applied.load(), 3u) << mode_case.name;
+    } else {
+      EXPECT_GT(controller.counters().applied.load(), 40u) << mode_case.name;
+    }
     if (mode_case.replay) {
-      EXPECT_GT(controller.counters().replay_accepted.load(), 10u) << mode_case.name;
+      if (!acceptance) EXPECT_GT(controller.counters().replay_accepted.load(), 10u) << mode_case.name;
       std::uint64_t stored = 0;
       for (const auto& c : controller.counters().replay_stored) stored += c.load();
       EXPECT_GT(stored, 2u) << mode_case.name << ": episodes stored, all classes";

@@ -462,5 +462,49 @@ TEST(ClosedLoopMode, TheLoopModelMatchesTheSimulatedTorso) {
   }
 }
 
+// The controller's push estimate (the network's force inputs) steps its model with the targets the
+// torso says its boards applied: a target that missed the board's tick is no push. A network whose
+// outputs follow its force inputs alone stays at rest while the masses move and ticks are missed;
+// told nothing of what was applied, the same network answers the missed ticks.
+TEST(ClosedLoopMode, AMissedTickIsNoPushToTheNetwork) {
+  TorsoConfig torso = load_torso_config(std::string(ROBIAN_RESOURCES) + "/plant/robian-torso.json");
+  torso.sensor.force_noise_N = 0.0;
+  torso.command_late_probability = 0.2;
+  auto worst_output = [&](bool applied_known) {
+    OdeTorso plant(torso);
+    ControllerConfig k;
+    k.error_mode = ErrorMode::kClosedLoop;
+    k.force_input = ForceInput::kPushEstimate;
+    k.weight_N = torso.total_mass() * torso.gravity;
+    k.loop_model = torso;
+    for (int a = 0; a < 3; ++a) k.stroke_m[a] = torso.actuator[a].stroke_m;
+    Parameters p = initial_parameters(k.spec, InitRanges{}, 1);
+    p.weights().setZero();
+    p.bias().setZero();
+    const int n = k.spec.size();
+    for (int a = 0; a < 3; ++a) p.weights()(a, n - 3 + a) = 5.0;  // force input a -> output a
+    BalanceController controller(k, p);
+    controller.set_learning(false);
+    controller.set_excitation(0.3, 1000000);  // the targets move the masses, whatever the outputs
+    RecordStream<StepSample>::Reader samples(controller.samples());
+    double worst = 0.0;
+    Command c;
+    for (long i = 0; i < 10000; ++i) {
+      Measurement m = plant.measure();
+      m.applied_known = m.applied_known && applied_known;
+      controller.measure(m);
+      if (i % 10 == 0) c = controller.propagate(m.time, {0.0, 0.0, 0.0});
+      plant.advance(c);
+      samples.drain([&](const StepSample& s) {
+        for (double y : s.output) worst = std::max(worst, std::abs(y));
+      });
+    }
+    EXPECT_GT(plant.late_commands(), 5u);  // the excitation's targets change every few periods
+    return worst;
+  };
+  EXPECT_LT(worst_output(true), 1e-3);
+  EXPECT_GT(worst_output(false), 0.05);
+}
+
 }  // namespace
 }  // namespace robian

@@ -248,6 +248,39 @@ TEST(Reflex, OnTheOdeTorsoTheControllerReproducesTheDesignedCost) {
   EXPECT_NEAR(cost, d.certificate[0].cost, 1e-3 * d.certificate[0].cost);
 }
 
+// A target that misses the board's tick (TorsoConfig::command_late_probability) is no push: the
+// estimator's model steps with the targets the torso says its boards applied. Without them (a plant
+// that does not say) the same missed ticks read as pushes of several newtons.
+TEST(PushEstimator, ATargetThatMissedItsTickIsNotReadAsAPush) {
+  TorsoConfig torso = default_torso();
+  torso.command_late_probability = 0.2;
+  const int steps = 10;
+  torso.command_period_s = steps * torso.step_s;
+  auto worst_estimate = [&](bool applied_known) {
+    OdeTorso ode(torso);
+    PushEstimator estimator(torso, steps);
+    double worst = 0.0;
+    Command c;
+    for (int n = 0; n < 3000; ++n) {
+      Measurement m = ode.measure();
+      m.applied_known = m.applied_known && applied_known;
+      std::array<double, 3> d{};
+      if (estimator.observe(m, d)) {
+        for (int a = 0; a < 3; ++a) worst = std::max(worst, std::abs(d[a]));
+        const double t = n * torso.step_s;  // a new target every period, the masses moving
+        c.target = {0.03 * std::sin(5.0 * t), 0.01 * std::sin(3.0 * t), 0.03 * std::cos(4.0 * t) - 0.03};
+      }
+      estimator.sent(c);
+      ode.advance(c);
+    }
+    EXPECT_GT(ode.late_commands(), 30u);
+    return worst;
+  };
+  const double with = worst_estimate(true), without = worst_estimate(false);
+  EXPECT_LT(with, 1e-3) << "N: the model's error on the ODE torso, no push";
+  EXPECT_GT(without, 10.0) << "N: the missed ticks read as pushes";
+}
+
 // -- bad values --------------------------------------------------------------------------------
 
 TEST(Reflex, BadOptionsAreRefusedWithTheFieldNamed) {
