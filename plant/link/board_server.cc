@@ -68,6 +68,7 @@ void BoardServer::receive_all() {
 
 void BoardServer::run(const std::atomic<bool>& stop) {
   const double period = torso_config_.step_s;
+  const auto tick_steps = static_cast<std::uint64_t>(torso_config_.steps_per_command());
   double base = monotonic_s();
   session_.note_clock(base, 0.0);
   for (std::uint64_t k = 0; !stop.load(std::memory_order_relaxed); ++k) {
@@ -83,6 +84,7 @@ void BoardServer::run(const std::atomic<bool>& stop) {
     const double t = torso_.measure().time;
     torso_.set_external_force(
         {ExternalForce::Body::kTrunk, options_.client_pushes ? session_.push() : pushes_.force_at(t)});
+    if (k % tick_steps == 0) session_.command_tick();  // the torso's boards take their targets now
     Command targets;
     targets.target = session_.targets();
     torso_.advance(targets);

@@ -53,6 +53,10 @@ struct BoardCounters {
   std::atomic<std::uint64_t> sessions{0}, challenges{0}, busy{0}, replies_suppressed{0};
   std::atomic<std::uint64_t> streams_ended{0}, stalls{0}, receive_budget_hits{0}, receive_batches{0};
   std::atomic<std::uint64_t> pushes_taken{0}, pushes_stale{0}, pushes_refused{0}, pushes_expired{0};
+  // The boards' command ticks while running (BoardServer's torso): those that found no command
+  // newer than the previous tick's, and the commands that were overtaken before any tick took them.
+  // A client that sends one command per tick misses ticks when its commands come late.
+  std::atomic<std::uint64_t> ticks_without_command{0}, commands_overtaken{0};
 
   // Every counter with its name, in the order the board's summary prints them: one list for
   // the summary, the tests and anything else that reports them.
@@ -67,6 +71,7 @@ struct BoardCounters {
     f("streams ended", streams_ended), f("stalls", stalls), f("receive budget hits", receive_budget_hits);
     f("receive batches", receive_batches), f("pushes taken", pushes_taken), f("pushes stale", pushes_stale);
     f("pushes refused", pushes_refused), f("pushes expired", pushes_expired);
+    f("ticks without a new command", ticks_without_command), f("commands overtaken", commands_overtaken);
   }
 };
 
@@ -99,6 +104,10 @@ class BoardSession {
   // The step's measurement of the torso (seq, echo and state are the session's): sent if the
   // stream carries one at this step.
   void publish(link::Measurement m);
+  // The boards' command tick, where their loops take the newest targets (BoardServer's torso, every
+  // command period): while running, counts a tick that found no command newer than the last
+  // tick's, and the commands applied and then replaced before any tick took them.
+  void command_tick();
 
   // What the masses' loops follow: the applied command's targets on the granted axes, a latch
   // where the masses were (HOLD), or neutral (stopped).
@@ -155,6 +164,8 @@ class BoardSession {
   double reply_tokens_ = 0.0, reply_tokens_time_ = 0.0;
   bool clock_started_ = false;
   std::array<double, 3> targets_{};
+  std::uint64_t applied_at_tick_ = 0;  // commands_applied at the last command tick
+  bool ticking_ = false;               // the last command tick found the board running
   std::array<double, 3> push_{};
   std::uint64_t last_push_seq_ = 0;
   double last_push_time_ = 0.0;

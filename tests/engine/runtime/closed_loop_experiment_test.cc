@@ -251,6 +251,30 @@ TEST(ReplayExperiment, AModelThirtyPercentOffStillBeatsTheReflex) {
   check(0.7, 1.3, 16, 12.0);
 }
 
+// Measured, seed 11 with 0.3 % of the boards' ticks missed (a link's glitch, in lockstep): learned
+// X 18.9 Y 24.5 Z 13.4 %, the reflex 13.8, 8.5 and 9.3 %. Before the push estimates stepped with the
+// targets applied, the reflex fell to -363, -353 and -330 % (docs/experiment.md, "Glitches in lockstep").
+TEST(ReplayExperiment, MissedTicksLeaveTheLearnerAndTheReflexBetterThanNone) {
+#ifdef ROBIAN_SANITIZED
+  GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
+#endif
+  ExperimentConfig c = improved("improved.json");
+  c.torso.command_late_probability = 0.003;
+  const ExperimentReport r = run(c, 11);
+  const auto learned = reductions(r);
+  std::array<double, 3> reflex{};
+  for (int a = 0; a < 3; ++a) reflex[a] = reduction_pct(r.none.rms[a], r.reflex.rms[a]);
+  std::printf("missed ticks, seed 11: learned X %.1f Y %.1f Z %.1f %%, reflex X %.1f Y %.1f Z %.1f %%\n",
+              learned[0], learned[1], learned[2], reflex[0], reflex[1], reflex[2]);
+  EXPECT_GE(learned[0], 15.0);
+  EXPECT_GE(learned[1], 15.0);
+  EXPECT_GE(learned[2], 10.0);
+  EXPECT_GE(reflex[0], 10.0);
+  EXPECT_GE(reflex[1], 4.0);
+  EXPECT_GE(reflex[2], 6.0);
+  for (int axis : {0, 2}) EXPECT_GE(learned[axis], 1.1 * reflex[axis]) << "axis " << axis;
+}
+
 TEST(ReplayFile, BadReplaySettingsAreRefusedNamingTheField) {
   const std::string dir = testing::TempDir();
   const nlohmann::json base = [] {

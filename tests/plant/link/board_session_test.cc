@@ -61,6 +61,32 @@ struct Running {
   bool auto_arm = true;  // ARM while the board last heard of is not running, as LinkPlant does
 };
 
+// The command ticks count a tick that found no newer command and the commands overtaken before a
+// tick took them, only while running.
+TEST(BoardSession, TheCommandTicksCountWhatTheyMissedAndWhatWasOvertaken) {
+  Running r;
+  const auto& c = r.rig.counters;
+  auto period = [&](int commands) {  // one command period of the board: commands, steps, its tick
+    for (int i = 0; i < commands; ++i) r.command({0.02, 0.0, 0.0});
+    for (int k = 0; k < 10; ++k) r.rig.step();
+    r.rig.session.command_tick();
+  };
+  period(1);  // the first tick sets the reference
+  for (int i = 0; i < 20; ++i) period(1);
+  EXPECT_EQ(c.ticks_without_command, 0u);
+  EXPECT_EQ(c.commands_overtaken, 0u);
+  period(0);  // a command late for its tick...
+  period(2);  // ... comes with the next: that tick took the newer
+  EXPECT_EQ(c.ticks_without_command, 1u);
+  EXPECT_EQ(c.commands_overtaken, 1u);
+  period(3);
+  EXPECT_EQ(c.commands_overtaken, 3u);
+  for (int i = 0; i < 20; ++i) period(0);  // silence: the ticks miss until the watchdog holds
+  ASSERT_EQ(r.rig.session.state(), link::BoardState::kHold);
+  EXPECT_GE(c.ticks_without_command, 4u);
+  EXPECT_LE(c.ticks_without_command, 7u);  // none once held
+}
+
 TEST(BoardSession, EmptyDatagramsAreMalformedAndChangeNothing) {
   Running r;
   const auto applied = r.rig.counters.commands_applied.load();
