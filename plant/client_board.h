@@ -25,9 +25,20 @@ class ClientBoard {
         omega_(torso.actuator[axis].omega()),
         damping_(torso.actuator[axis].damping),
         carried_(axis == 1 ? torso.mass[axis] * torso.gravity : 0.0),
-        delay_(std::clamp(torso.command_delay_steps(), 0, TorsoConfig::kMaxCommandDelaySteps)) {}
+        delay_(std::clamp(torso.command_delay_steps(), 0, TorsoConfig::kMaxCommandDelaySteps)),
+        extrapolate_(torso.extrapolate_missed_ticks) {}
 
-  void reset() { u0_ = u1_ = u2_ = 0.0, phase_ = 0, delay_line_.fill(0.0), head_ = 0; }
+  void reset() {
+    u0_ = u1_ = u2_ = 0.0, phase_ = 0, delay_line_.fill(0.0), head_ = 0;
+    missing_ = tick_missed_ = extrapolated_ = false;
+  }
+  // The board's next command tick finds no new target (a late command). With
+  // TorsoConfig::extrapolate_missed_ticks that tick continues the last line one period, and the
+  // next missed tick in a row stops it where it is (a client gone silent must not send the masses
+  // on); otherwise it takes the target it has, the one before.
+  void miss_next_tick() { missing_ = true; }
+  // The last force() step held a command tick that found no new target.
+  bool tick_missed() const { return tick_missed_; }
 
   // The PD's force command for one physics step that starts with the mass at (x, v) and
   // `sent` the newest target sent; the board sees it command_delay_s later. Advances the command
@@ -36,7 +47,19 @@ class ClientBoard {
     const double target = delayed(sent);
     double r = target, v_ff = 0.0, a_ff = 0.0;
     if (path_ != CommandPath::kHold) {
-      if (phase_ == 0) u2_ = u1_, u1_ = u0_, u0_ = target;  // the board's command tick
+      tick_missed_ = false;
+      if (phase_ == 0) {  // the board's command tick
+        u2_ = u1_, u1_ = u0_;
+        if (!missing_ || !extrapolate_) {
+          u0_ = target, extrapolated_ = false;  // (missing: the target it has, the one before)
+        } else if (!extrapolated_) {
+          u0_ = 2.0 * u1_ - u2_, extrapolated_ = true;  // the line goes on one period
+        } else {
+          u0_ = u1_;  // a second missed tick in a row: the line stops where it is
+        }
+        tick_missed_ = missing_;
+        missing_ = false;
+      }
       const double tau = phase_ * period_ / steps_;
       if (path_ == CommandPath::kInterpolate) {  // a line from the previous target to the newest
         v_ff = (u0_ - u1_) / period_;
@@ -71,6 +94,9 @@ class ClientBoard {
   double u0_ = 0.0, u1_ = 0.0, u2_ = 0.0;  // the newest target and the two before it
   int phase_ = 0;                          // physics steps since the last command tick
   int delay_ = 0, head_ = 0;
+  // extrapolate_missed_ticks; a missed tick is pending; the last step's tick was one; the last
+  // tick extrapolated.
+  bool extrapolate_ = false, missing_ = false, tick_missed_ = false, extrapolated_ = false;
   std::array<double, TorsoConfig::kMaxCommandDelaySteps + 1> delay_line_{};
 };
 

@@ -43,6 +43,7 @@ class LinearAxisLoop {
     return f;
   }
   void set_phase(long long steps) { board_.set_phase(steps); }  // see ClientBoard::set_phase
+  void miss_next_tick() { board_.miss_next_tick(); }            // see ClientBoard::miss_next_tick
   double position() const { return x_; }
   double velocity() const { return v_; }
   double carried() const { return board_.carried(); }

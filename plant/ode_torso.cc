@@ -215,6 +215,7 @@ void OdeTorso::advance(const Command& command) {
         static_cast<double>(late_rng_() >> 11) * 0x1.0p-53 < c.command_late_probability) {
       late_steps_ = c.steps_per_command();  // it misses the tick: one more period of the one before
       ++late_commands_;
+      miss_next_tick();
     }
     received_ = target;
   } else {
@@ -268,6 +269,7 @@ void OdeTorso::advance(const Command& command) {
     if (motor_saturated_[a]) status |= kStatusForceSaturated;
   }
   m.trunk_angle = c.rotation_locked ? 0.0 : dJointGetHingeAngle(o.trunk);
+  if (boards_[0].tick_missed()) status |= kStatusTickMissed;
   m.status = status;
   m.applied = held_target_;
   m.applied_known = true;

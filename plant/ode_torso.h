@@ -42,6 +42,11 @@ class OdeTorso final : public Plant {
   std::uint64_t rejected_commands() const { return rejected_commands_; }
   // New targets that missed the board's tick (TorsoConfig::command_late_probability).
   std::uint64_t late_commands() const { return late_commands_; }
+  // The boards' next command tick finds no new target: robian-board's, when its session applied
+  // no command since the last tick (TorsoConfig::extrapolate_missed_ticks says what they do).
+  void miss_next_tick() {
+    for (ClientBoard& b : boards_) b.miss_next_tick();
+  }
 
   // Simulation truth, for validation and reference controllers (no real robot has these).
   // Bodies 0..4 are C0, C1 and the X, Y, Z masses.

@@ -37,6 +37,10 @@ enum PlantStatus : std::uint32_t {
   kStatusForceSaturated = 1u << 1,    // a position loop saturated its motor force
   kStatusCommandRejected = 1u << 2,   // the last command was not finite: positions held
   kStatusRotationUnlocked = 1u << 3,  // the trunk's vertical revolute joint is free
+  // The boards' command tick in this step found no new target (a late command); with
+  // TorsoConfig::extrapolate_missed_ticks they continued their line. A model of the boards that
+  // is told so does the same (ClientBoard::miss_next_tick) and stays with them.
+  kStatusTickMissed = 1u << 4,
   // Set by the link plant, never sent by a board:
   kStatusLinkDegraded = 1u << 8,  // measurements late: this one is the newest there is
   kStatusLinkLost = 1u << 9,      // no measurement for too long: do not act on this one

@@ -125,7 +125,7 @@ TorsoConfig load_torso_config(const std::filesystem::path& path) {
   // Optional: files written before the command path existed hold each target (kHold).
   if (root.contains("command_path")) {
     const Json& command = r.object(root, "", "command_path");
-    r.only_keys(command, "command_path", {"mode", "period_s", "delay_s", "late_probability"});
+    r.only_keys(command, "command_path", {"mode", "period_s", "delay_s", "late_probability", "missed_tick"});
     const std::string mode = r.string(command, "command_path", "mode");
     c.command_path = r.checked("command_path.mode", [&] { return parse_command_path(mode); });
     c.command_period_s = r.number(command, "command_path", "period_s", 0.0, 1.0, true);
@@ -134,6 +134,12 @@ TorsoConfig load_torso_config(const std::filesystem::path& path) {
     if (command.contains("late_probability"))
       c.command_late_probability =
           r.number(command, "command_path", "late_probability", 0.0, TorsoConfig::kMaxLateProbability);
+    if (command.contains("missed_tick")) {
+      const std::string policy = r.string(command, "command_path", "missed_tick");
+      if (policy != "hold" && policy != "extrapolate")
+        r.fail("command_path.missed_tick", cat("\"", policy, "\": must be \"hold\" or \"extrapolate\""));
+      c.extrapolate_missed_ticks = policy == "extrapolate";
+    }
   }
 
   const Json& sensor = r.object(root, "", "sensor");

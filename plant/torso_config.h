@@ -81,6 +81,12 @@ struct TorsoConfig {
   // them). The draws have a generator of their own, so a torso without them is unchanged.
   static constexpr double kMaxLateProbability = 0.5;
   double command_late_probability = 0.0;
+  // What an interpolating or spline board does at a tick that found no new target (a late
+  // command: OdeTorso's late_probability, or robian-board's session): false holds the last
+  // target, so the masses' line stops for a period and the next tick's is twice as steep, which
+  // the sensor feels as m 2 zeta w v; true continues the line one period (the last step again),
+  // and the next target's line starts from there (command_path.missed_tick: "hold", "extrapolate").
+  bool extrapolate_missed_ticks = false;
   SensorConfig sensor;
 
   TorsoConfig() { place_masses(); }

@@ -295,7 +295,11 @@ void BalanceController::measure(const Measurement& m) {
       for (auto& axis : model_) axis.set_phase(std::llround(model_time_ / h));
     }
     while (model_time_ + 0.5 * h < m.time) {
-      for (int a = 0; a < 3; ++a) model_sum_[a] += model_[a].step(target[a]);
+      const bool last = model_time_ + 1.5 * h >= m.time;  // the step this measurement ends
+      for (int a = 0; a < 3; ++a) {
+        if (last && (m.status & kStatusTickMissed)) model_[a].miss_next_tick();
+        model_sum_[a] += model_[a].step(target[a]);
+      }
       model_time_ += h;
     }
   }

@@ -84,7 +84,8 @@ void BoardServer::run(const std::atomic<bool>& stop) {
     const double t = torso_.measure().time;
     torso_.set_external_force(
         {ExternalForce::Body::kTrunk, options_.client_pushes ? session_.push() : pushes_.force_at(t)});
-    if (k % tick_steps == 0) session_.command_tick();  // the torso's boards take their targets now
+    // The torso's boards take their targets now: a tick with no new command is a missed one.
+    if (k % tick_steps == 0 && !session_.command_tick()) torso_.miss_next_tick();
     Command targets;
     targets.target = session_.targets();
     torso_.advance(targets);

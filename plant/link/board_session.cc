@@ -296,17 +296,21 @@ void BoardSession::publish(link::Measurement m) {
   ++counters_.measurements_sent;
 }
 
-void BoardSession::command_tick() {
+bool BoardSession::command_tick() {
   const std::uint64_t applied = counters_.commands_applied.load(std::memory_order_relaxed);
   const bool running = state() == link::BoardState::kRunning;
+  bool fresh = true;
   if (running && ticking_) {
-    if (applied == applied_at_tick_)
+    if (applied == applied_at_tick_) {
       ++counters_.ticks_without_command;
-    else if (applied > applied_at_tick_ + 1)
+      fresh = false;
+    } else if (applied > applied_at_tick_ + 1) {
       counters_.commands_overtaken += applied - applied_at_tick_ - 1;
+    }
   }
   ticking_ = running;
   applied_at_tick_ = applied;
+  return fresh;
 }
 
 }  // namespace robian

@@ -106,8 +106,9 @@ class BoardSession {
   void publish(link::Measurement m);
   // The boards' command tick, where their loops take the newest targets (BoardServer's torso, every
   // command period): while running, counts a tick that found no command newer than the last
-  // tick's, and the commands applied and then replaced before any tick took them.
-  void command_tick();
+  // tick's, and the commands applied and then replaced before any tick took them. Returns false
+  // for such a tick (running, no new command), true otherwise.
+  bool command_tick();
 
   // What the masses' loops follow: the applied command's targets on the granted axes, a latch
   // where the masses were (HOLD), or neutral (stopped).

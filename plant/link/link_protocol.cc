@@ -281,7 +281,7 @@ bool plausible(const Command& m) {
 }
 bool plausible(const Measurement& m) {
   return m.seq != 0 && finite_in(m.board_time_s, 0.0, 1e9) && finite_in(m.force, 1e5) &&
-         finite_in(m.moment, 1e5) && finite_in(m.encoder, 1.0) && (m.status & ~0xFu) == 0;
+         finite_in(m.moment, 1e5) && finite_in(m.encoder, 1.0) && (m.status & ~0x1Fu) == 0;
 }
 bool plausible(const Heartbeat& m) { return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9); }
 // No one pushes a 13 kg trunk with a kilonewton: a larger force is a broken sender.

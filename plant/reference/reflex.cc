@@ -457,7 +457,10 @@ void PushEstimator::reset() {
 bool PushEstimator::observe(const Measurement& m, std::array<double, 3>& d) {
   if (sent_valid_) {  // the step this measurement ends, with the targets its boards had
     const std::array<double, 3>& target = m.applied_known ? m.applied : sent_.target;
-    for (int a = 0; a < 3; ++a) sum_model_[a] += model_[a].step(target[a]);
+    for (int a = 0; a < 3; ++a) {
+      if (m.status & kStatusTickMissed) model_[a].miss_next_tick();
+      sum_model_[a] += model_[a].step(target[a]);
+    }
     ++count_model_;
     sent_valid_ = false;
   }

@@ -303,6 +303,11 @@ TEST_F(TorsoFile, BadValuesAreNamed) {
       error_for(with(path, "\"command_path\": {\"mode\": \"hold\", \"period_s\": 0.01, \"delay_s\": -0.001}"))
           .find("command_path.delay_s"),
       std::string::npos);
+  EXPECT_NE(error_for(with(path,
+                           "\"command_path\": {\"mode\": \"hold\", \"period_s\": 0.01, "
+                           "\"missed_tick\": \"skip\"}"))
+                .find("command_path.missed_tick: \"skip\": must be \"hold\" or \"extrapolate\""),
+            std::string::npos);
   for (const char* p : {"0.6", "-0.1", "\"often\""})
     EXPECT_NE(error_for(with(path, cat("\"command_path\": {\"mode\": \"hold\", \"period_s\": 0.01, "
                                        "\"late_probability\": ",

@@ -251,28 +251,39 @@ TEST(ReplayExperiment, AModelThirtyPercentOffStillBeatsTheReflex) {
   check(0.7, 1.3, 16, 12.0);
 }
 
-// Measured, seed 11 with 0.3 % of the boards' ticks missed (a link's glitch, in lockstep): learned
-// X 18.9 Y 24.5 Z 13.4 %, the reflex 13.8, 8.5 and 9.3 %. Before the push estimates stepped with the
-// targets applied, the reflex fell to -363, -353 and -330 % (docs/experiment.md, "Glitches in lockstep").
+// Measured, seed 11 with 0.3 % of the boards' ticks missed (a link's glitch, in lockstep). Boards
+// that hold their last target there: learned X 18.9 Y 24.5 Z 13.4 %, the reflex 13.8, 8.5 and 9.3 %
+// (before the push estimates stepped with the targets applied, the reflex fell to -363, -353 and
+// -330 %). Boards that continue their line, as the shipped torso file's do: learned 23.9, 26.4,
+// 24.3 %, the reflex 19.3, 10.7, 20.3 %, as without glitches (23.3, 25.3, 23.2 %; 19.4, 10.6,
+// 20.3 %) (docs/experiment.md, "Glitches in lockstep").
 TEST(ReplayExperiment, MissedTicksLeaveTheLearnerAndTheReflexBetterThanNone) {
 #ifdef ROBIAN_SANITIZED
   GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
 #endif
-  ExperimentConfig c = improved("improved.json");
-  c.torso.command_late_probability = 0.003;
-  const ExperimentReport r = run(c, 11);
-  const auto learned = reductions(r);
-  std::array<double, 3> reflex{};
-  for (int a = 0; a < 3; ++a) reflex[a] = reduction_pct(r.none.rms[a], r.reflex.rms[a]);
-  std::printf("missed ticks, seed 11: learned X %.1f Y %.1f Z %.1f %%, reflex X %.1f Y %.1f Z %.1f %%\n",
-              learned[0], learned[1], learned[2], reflex[0], reflex[1], reflex[2]);
-  EXPECT_GE(learned[0], 15.0);
-  EXPECT_GE(learned[1], 15.0);
-  EXPECT_GE(learned[2], 10.0);
-  EXPECT_GE(reflex[0], 10.0);
-  EXPECT_GE(reflex[1], 4.0);
-  EXPECT_GE(reflex[2], 6.0);
-  for (int axis : {0, 2}) EXPECT_GE(learned[axis], 1.1 * reflex[axis]) << "axis " << axis;
+  for (bool extrapolate : {false, true}) {
+    ExperimentConfig c = improved("improved.json");
+    c.torso.command_late_probability = 0.003;
+    c.torso.extrapolate_missed_ticks = extrapolate;
+    const ExperimentReport r = run(c, 11);
+    const auto learned = reductions(r);
+    std::array<double, 3> reflex{};
+    for (int a = 0; a < 3; ++a) reflex[a] = reduction_pct(r.none.rms[a], r.reflex.rms[a]);
+    std::printf(
+        "missed ticks, %s, seed 11: learned X %.1f Y %.1f Z %.1f %%, reflex X %.1f Y %.1f Z %.1f %%\n",
+        extrapolate ? "extrapolated" : "held", learned[0], learned[1], learned[2], reflex[0], reflex[1],
+        reflex[2]);
+    const std::array<double, 3> least =
+        extrapolate ? std::array{21.0, 22.0, 21.0} : std::array{15.0, 15.0, 10.0};
+    const std::array<double, 3> least_reflex =
+        extrapolate ? std::array{17.0, 9.0, 18.0} : std::array{10.0, 4.0, 6.0};
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_GE(learned[a], least[a]) << "axis " << a << ", extrapolate " << extrapolate;
+      EXPECT_GE(reflex[a], least_reflex[a]) << "axis " << a << ", extrapolate " << extrapolate;
+    }
+    for (int axis : {0, 2})
+      EXPECT_GE(learned[axis], 1.1 * reflex[axis]) << "axis " << axis << ", extrapolate " << extrapolate;
+  }
 }
 
 TEST(ReplayFile, BadReplaySettingsAreRefusedNamingTheField) {

@@ -492,6 +492,7 @@ TEST(ClosedLoopMode, AMissedTickIsNoPushToTheNetwork) {
     for (long i = 0; i < 10000; ++i) {
       Measurement m = plant.measure();
       m.applied_known = m.applied_known && applied_known;
+      if (!applied_known) m.status &= ~kStatusTickMissed;  // told nothing of what the boards did
       controller.measure(m);
       if (i % 10 == 0) c = controller.propagate(m.time, {0.0, 0.0, 0.0});
       plant.advance(c);

@@ -252,33 +252,85 @@ TEST(Reflex, OnTheOdeTorsoTheControllerReproducesTheDesignedCost) {
 // estimator's model steps with the targets the torso says its boards applied. Without them (a plant
 // that does not say) the same missed ticks read as pushes of several newtons.
 TEST(PushEstimator, ATargetThatMissedItsTickIsNotReadAsAPush) {
-  TorsoConfig torso = default_torso();
-  torso.command_late_probability = 0.2;
-  const int steps = 10;
-  torso.command_period_s = steps * torso.step_s;
-  auto worst_estimate = [&](bool applied_known) {
+  for (bool extrapolate : {false, true}) {
+    TorsoConfig torso = default_torso();
+    torso.command_late_probability = 0.2;
+    torso.extrapolate_missed_ticks = extrapolate;  // the model is told of the missed ticks too
+    const int steps = 10;
+    torso.command_period_s = steps * torso.step_s;
+    auto worst_estimate = [&](bool applied_known) {
+      OdeTorso ode(torso);
+      PushEstimator estimator(torso, steps);
+      double worst = 0.0;
+      Command c;
+      for (int n = 0; n < 3000; ++n) {
+        Measurement m = ode.measure();
+        m.applied_known = m.applied_known && applied_known;
+        if (!applied_known) m.status &= ~kStatusTickMissed;  // told nothing of what the boards did
+        std::array<double, 3> d{};
+        if (estimator.observe(m, d)) {
+          for (int a = 0; a < 3; ++a) worst = std::max(worst, std::abs(d[a]));
+          const double t = n * torso.step_s;  // a new target every period, the masses moving
+          c.target = {0.03 * std::sin(5.0 * t), 0.01 * std::sin(3.0 * t), 0.03 * std::cos(4.0 * t) - 0.03};
+        }
+        estimator.sent(c);
+        ode.advance(c);
+      }
+      EXPECT_GT(ode.late_commands(), 30u);
+      return worst;
+    };
+    const double with = worst_estimate(true), without = worst_estimate(false);
+    EXPECT_LT(with, 1e-3) << "N: the model's error on the ODE torso, no push; extrapolate " << extrapolate;
+    // (Measured: 55.7 N holding, 5.9 N extrapolating, whose line the untold model does not follow.)
+    EXPECT_GT(without, extrapolate ? 2.0 : 10.0)
+        << "N: the missed ticks read as pushes; extrapolate " << extrapolate;
+  }
+}
+
+// A board that continues its line at a tick that found no new target spares the sensor the stop and
+// the double step after it: the masses ramping at 0.2 m/s, one tick missed.
+TEST(CommandPath, ExtrapolatingAMissedTickSparesTheSensorItsSpike) {
+  auto worst_force = [](bool extrapolate, bool miss) {
+    TorsoConfig torso = default_torso();
+    torso.extrapolate_missed_ticks = extrapolate;
     OdeTorso ode(torso);
-    PushEstimator estimator(torso, steps);
     double worst = 0.0;
     Command c;
-    for (int n = 0; n < 3000; ++n) {
-      Measurement m = ode.measure();
-      m.applied_known = m.applied_known && applied_known;
-      std::array<double, 3> d{};
-      if (estimator.observe(m, d)) {
-        for (int a = 0; a < 3; ++a) worst = std::max(worst, std::abs(d[a]));
-        const double t = n * torso.step_s;  // a new target every period, the masses moving
-        c.target = {0.03 * std::sin(5.0 * t), 0.01 * std::sin(3.0 * t), 0.03 * std::cos(4.0 * t) - 0.03};
+    for (int n = 0; n < 600; ++n) {
+      if (n % 10 == 0) c.target = {0.002 * (n / 10), 0.0, 0.0};  // 2 mm per 10 ms
+      if (miss && n == 300) ode.miss_next_tick();                // the tick at n = 300 finds none new
+      ode.advance(miss && n >= 300 && n < 310 ? Command{{0.002 * 29, 0.0, 0.0}} : c);
+      if (n >= 250) worst = std::max(worst, std::abs(ode.exact_wrench().force[0]));
+      if (miss && n == 300) {
+        EXPECT_TRUE(ode.measure().status & kStatusTickMissed);
+      } else {
+        EXPECT_FALSE(ode.measure().status & kStatusTickMissed) << n;
       }
-      estimator.sent(c);
-      ode.advance(c);
     }
-    EXPECT_GT(ode.late_commands(), 30u);
     return worst;
   };
-  const double with = worst_estimate(true), without = worst_estimate(false);
-  EXPECT_LT(with, 1e-3) << "N: the model's error on the ODE torso, no push";
-  EXPECT_GT(without, 10.0) << "N: the missed ticks read as pushes";
+  const double steady = worst_force(false, false), held = worst_force(false, true),
+               extrapolated = worst_force(true, true);
+  EXPECT_GT(held, steady + 20.0);  // the stop and the double step: tens of newtons
+  EXPECT_LT(extrapolated - steady, 0.1 * (held - steady));
+}
+
+// A client gone silent: the line goes on one period, then stops where it is, however many ticks
+// follow without a target.
+TEST(CommandPath, AnExtrapolatingBoardGoesOnOnePeriodAtMost) {
+  TorsoConfig torso = default_torso();
+  torso.extrapolate_missed_ticks = true;
+  OdeTorso ode(torso);
+  Command c;
+  for (int n = 0; n < 300; ++n) {
+    if (n % 10 == 0) c.target = {0.002 * (n / 10), 0.0, 0.0};  // 2 mm per 10 ms, up to 5.8 cm
+    ode.advance(c);
+  }
+  for (int n = 300; n < 1300; ++n) {  // silence: every tick finds the last target again
+    if (n % 10 == 0) ode.miss_next_tick();
+    ode.advance(c);
+  }
+  EXPECT_NEAR(ode.mass_positions()[0], 0.058 + 0.002, 2e-4);  // one period's step beyond, at rest
 }
 
 // -- bad values --------------------------------------------------------------------------------
