@@ -96,7 +96,8 @@ if(ROBIAN_BUILD_GUI)
   # The workbench under a real X display (Xvfb) when xvfb-run is there, offscreen otherwise.
   # robian-workbench's command line, on Qt's offscreen platform.
   robian_test(workbench_cli_tests app/workbench_cli_test.cc LABELS gui)
-  target_compile_definitions(workbench_cli_tests PRIVATE ROBIAN_CLI="QT_QPA_PLATFORM=offscreen $<TARGET_FILE:robian-workbench>")
+  target_compile_definitions(workbench_cli_tests PRIVATE ROBIAN_CLI="QT_QPA_PLATFORM=offscreen $<TARGET_FILE:robian-workbench>"
+                                                         ROBIAN_WORKBENCH="$<TARGET_FILE:robian-workbench>")
   add_dependencies(workbench_cli_tests robian-workbench)
 
   add_executable(workbench_tests widgets/workbench_test.cc)

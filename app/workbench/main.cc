@@ -13,21 +13,36 @@
 #include <QTimer>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include "app/support/install_paths.h"
 #include "app/workbench/main_window.h"
 #include "app/workbench/references_panel.h"
 
+namespace {
+
+// Whether Qt will find a display: a platform named, or an X or Wayland display to connect to.
+// Without one QApplication aborts (SIGABRT), so the workbench says so first.
+bool has_display() {
+  for (const char* name : {"QT_QPA_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY"})
+    if (const char* v = std::getenv(name); v != nullptr && *v != '\0') return true;
+  return false;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  QApplication app(argc, argv);
-  QApplication::setApplicationName("robian-workbench");
-  QApplication::setApplicationVersion(QString::fromStdString(
+  // The command line is read before the application exists: --help, --version and every usage
+  // problem or bad value must answer without a display (a terminal over ssh, a script).
+  QCoreApplication::setApplicationName("robian-workbench");
+  QCoreApplication::setApplicationVersion(QString::fromStdString(
       std::string(robian::app::version()) + " (commit " + std::string(robian::app::commit()) + ")"));
-  QGuiApplication::setDesktopFileName("robian-workbench");
+  QStringList arguments;
+  for (int i = 0; i < argc; ++i) arguments << QString::fromLocal8Bit(argv[i]);
   QCommandLineParser parser;
   parser.setApplicationDescription("ROBIAN Workbench: on-line learning of robot balance");
-  parser.addHelpOption();
-  parser.addVersionOption();
+  const QCommandLineOption help = parser.addHelpOption();
+  const QCommandLineOption version = parser.addVersionOption();
   QCommandLineOption config({"c", "config"},
                             "experiment file (default: experiments/improved.json of the resources, learning "
                             "with replay; experiments/paper.json has the paper's settings)",
@@ -44,13 +59,20 @@ int main(int argc, char** argv) {
   parser.addOptions({config, start, screenshot, after, pushAt, tab, references});
   // The exit statuses of docs/cli.md, as the other tools give them: 2 for a usage problem (an
   // unknown option, a missing value, options that go together), before anything else; 1 for a
-  // bad value or file. QCommandLineParser::process would exit 1 on an unknown option, so it only
-  // gets the arguments once they parse, to print the help or the version.
-  if (!parser.parse(QApplication::arguments())) {
+  // bad value or file.
+  if (!parser.parse(arguments)) {
     std::fprintf(stderr, "robian-workbench: %s\n", qPrintable(parser.errorText()));
     return 2;
   }
-  parser.process(app);  // --help, --help-all, --version: print and exit 0
+  if (parser.isSet(help) || parser.isSet("help-all")) {
+    // (Without an application, Qt's help names the program "<executable_name>".)
+    std::fputs(qPrintable(parser.helpText().replace("<executable_name>", "robian-workbench")), stdout);
+    return 0;
+  }
+  if (parser.isSet(version)) {
+    std::printf("robian-workbench %s\n", qPrintable(QCoreApplication::applicationVersion()));
+    return 0;
+  }
   for (const QCommandLineOption* needs_screenshot : {&after, &pushAt})
     if (parser.isSet(*needs_screenshot) && !parser.isSet(screenshot)) {
       std::fprintf(stderr, "robian-workbench: --%s goes with --screenshot\n",
@@ -85,6 +107,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "robian-workbench: %s\n", e.what());
     return 1;
   }
+  if (!has_display()) {
+    std::fprintf(stderr,
+                 "robian-workbench: no display: neither DISPLAY nor WAYLAND_DISPLAY nor QT_QPA_PLATFORM is "
+                 "set (run it on a desktop, under xvfb-run, or with QT_QPA_PLATFORM=offscreen)\n");
+    return 1;
+  }
+  QApplication app(argc, argv);
+  QGuiApplication::setDesktopFileName("robian-workbench");
   robian::MainWindow window(experiment);
   window.show();
   window.showTab(tab_index);

@@ -44,6 +44,32 @@ TEST_F(WorkbenchCli, AScreenshotThatCannotBeWrittenExitsOne) {
   EXPECT_TRUE(std::filesystem::file_size(path("s.png")) > 1000);
 }
 
+// Without a display (a terminal over ssh, a script): the help, the version and every usage
+// problem answer as with one; a run says there is no display, instead of Qt's abort.
+TEST_F(WorkbenchCli, WithoutADisplayItAnswersAndNeverAborts) {
+  auto bare = [&](const std::string& args) {
+    const std::string cmd =
+        "env -u DISPLAY -u WAYLAND_DISPLAY -u QT_QPA_PLATFORM XDG_CONFIG_HOME=" + (dir_ / "config").string() +
+        " " + std::string(ROBIAN_WORKBENCH) + " " + args + " >" + (dir_ / "out").string() + " 2>" +
+        (dir_ / "err").string();
+    const int raw = std::system(cmd.c_str());
+    return Result{WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, testing::slurp(dir_ / "out"),
+                  testing::slurp(dir_ / "err")};
+  };
+  const Result help = bare("--help");
+  EXPECT_EQ(help.status, 0) << help.err;
+  EXPECT_NE(help.out.find("--screenshot"), std::string::npos) << help.out;
+  EXPECT_NE(help.out.find("Usage: robian-workbench [options]"), std::string::npos) << help.out;
+  const Result version = bare("--version");
+  EXPECT_EQ(version.status, 0) << version.err;
+  EXPECT_NE(version.out.find("robian-workbench "), std::string::npos) << version.out;
+  EXPECT_EQ(bare("--bogus").status, 2);
+  EXPECT_EQ(bare("--tab 9").status, 1);
+  const Result run = bare("");
+  EXPECT_EQ(run.status, 1) << run.err;
+  EXPECT_NE(run.err.find("robian-workbench: no display"), std::string::npos) << run.err;
+}
+
 TEST_F(WorkbenchCli, ABadExperimentFileExitsOneNamingIt) {
   const Result r = run("--config /dev/zero");
   EXPECT_EQ(r.status, 1);
