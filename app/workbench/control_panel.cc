@@ -59,7 +59,7 @@ ControlPanel::ControlPanel(const ExperimentConfig& config, QWidget* shortcuts) :
   eta_ = new QDoubleSpinBox;
   eta_->setDecimals(6);
   eta_->setRange(1e-6, 10.0);
-  eta_->setSingleStep(0.0005);
+  eta_->setStepType(QAbstractSpinBox::AdaptiveDecimalStepType);  // a click is 10 % or less, at any size
   eta_->setValue(k.learner.eta);
   eta_->setToolTip("Learning step (eq. 10); takes effect at the next learning iteration");
   form->addRow("eta", eta_);

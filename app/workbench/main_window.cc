@@ -47,6 +47,7 @@
 #include "widgets/network_view.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
+#include "widgets/wheel_guard.h"
 
 namespace robian {
 namespace {
@@ -114,6 +115,7 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   statusBar()->addPermanentWidget(recordLabel_);
 
   buildMenus();
+  WheelGuard::install(this);
   network_->setParameters(model_.session().controller().config().spec,
                           model_.session().controller().parameters());
 

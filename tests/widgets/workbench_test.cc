@@ -125,6 +125,36 @@ class WorkbenchTest : public QObject {
     QVERIFY(w.parameterMessage()->text().isEmpty());
   }
 
+  // A wheel passing over a box changes nothing until the box has the focus; eta steps by about a
+  // tenth of itself, whatever its size.
+  void theWheelChangesOnlyABoxThatHasTheFocus() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    w.activateWindow();
+    QVERIFY(QTest::qWaitForWindowActive(&w));
+    QDoubleSpinBox* eta = w.etaBox();
+    eta->setValue(0.001);
+    auto wheel = [](QWidget* target) {
+      const QPointF at(target->width() / 2.0, target->height() / 2.0);
+      QWheelEvent e(at, target->mapToGlobal(at), QPoint(), QPoint(0, 120), Qt::NoButton, Qt::NoModifier,
+                    Qt::NoScrollPhase, false);
+      QApplication::sendEvent(target, &e);
+    };
+    w.plantChooser()->clearFocus();
+    eta->clearFocus();
+    wheel(eta);
+    QCOMPARE(eta->value(), 0.001);
+    const int plant = w.plantChooser()->currentIndex();
+    wheel(w.plantChooser());
+    QCOMPARE(w.plantChooser()->currentIndex(), plant);
+    eta->setFocus();
+    QTRY_VERIFY(eta->hasFocus());
+    wheel(eta);
+    QVERIFY(eta->value() > 0.001);
+    QVERIFY(eta->value() <= 0.0011 + 1e-12);  // +10 % at most, not the old fixed +0.0005 (+50 %)
+  }
+
   void aPushShowsOnTheForcePlot() {
     MainWindow w(config());
     w.setPromptOnClose(false);
