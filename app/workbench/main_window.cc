@@ -393,19 +393,22 @@ void MainWindow::updateStatus() {
   if (const auto* link = dynamic_cast<const LinkPlant*>(&model_.session().plant())) {
     text += "   " + QString::fromStdString(link->status());
   }
-  if (model_.session().controller().config().guard_window_s > 0)
-    text += QString("   guard: %1 windows, %2 reverts, %3 holds, last %4 of none")
+  if (model_.session().controller().config().guard_window_s > 0) {
+    const double ratio = counters.guard_last_ratio.load();  // NaN before the first judged window
+    text += QString("   guard: %1 windows, %2 reverts, %3 holds, %4")
                 .arg(counters.guard_windows.load())
                 .arg(counters.guard_reverts.load())
                 .arg(counters.guard_holds.load())
-                .arg(counters.guard_last_ratio.load(), 0, 'f', 2);
+                .arg(std::isfinite(ratio) ? QString("last %1 of none").arg(ratio, 0, 'f', 2)
+                                          : QString("no window judged yet"));
+  }
   // Replay's counters (docs/experiment.md, "Replay"): in the status bar and the learning curve tab.
   QString learningInfo = QString("learning: %1 updates").arg(counters.applied.load());
   if (const auto& replay = model_.session().controller().config().replay) {
     QString replayText =
         QString(
             "replay: %1 steps accepted, %2 rejected, %3 deadline stops; episodes stored X %4, Y %5, Z %6, "
-            "quiet %7; last minibatch's imagined cost %8, %9 of no control's")
+            "quiet %7; %8")
             .arg(counters.replay_accepted.load())
             .arg(counters.replay_rejected.load())
             .arg(counters.replay_deadline_stops.load())
@@ -413,8 +416,11 @@ void MainWindow::updateStatus() {
             .arg(counters.replay_stored[1].load())
             .arg(counters.replay_stored[2].load())
             .arg(counters.replay_stored[3].load())
-            .arg(counters.replay_batch_cost.load(), 0, 'g', 3)
-            .arg(counters.replay_batch_ratio.load(), 0, 'f', 2);
+            .arg(std::isfinite(counters.replay_batch_ratio.load())
+                     ? QString("last minibatch's imagined cost %1, %2 of no control's")
+                           .arg(counters.replay_batch_cost.load(), 0, 'g', 3)
+                           .arg(counters.replay_batch_ratio.load(), 0, 'f', 2)
+                     : QString("no minibatch yet"));
     if (replay->acceptance)
       replayText += QString(", held-out %1").arg(counters.replay_holdout_cost.load(), 0, 'g', 3);
     text += QString("   replay %1 / %2 rejected, episodes %3 / %4 / %5")  // compact: the tab has the rest

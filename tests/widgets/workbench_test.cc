@@ -155,6 +155,17 @@ class WorkbenchTest : public QObject {
     QVERIFY(eta->value() <= 0.0011 + 1e-12);  // +10 % at most, not the old fixed +0.0005 (+50 %)
   }
 
+  // Before the first judged window and the first minibatch the status says so, not "nan".
+  void nothingJudgedYetIsSaidInWords() {
+    MainWindow w(robian::load_experiment(ROBIAN_RESOURCES "/experiments/improved.json"));
+    w.setPromptOnClose(false);
+    QString all;
+    for (const QLabel* label : w.findChildren<QLabel*>()) all += label->text() + "\n";
+    QVERIFY2(!all.contains("nan", Qt::CaseInsensitive), qPrintable(all));
+    QVERIFY2(all.contains("no window judged yet"), qPrintable(all));
+    QVERIFY2(all.contains("no minibatch yet"), qPrintable(all));
+  }
+
   void aPushShowsOnTheForcePlot() {
     MainWindow w(config());
     w.setPromptOnClose(false);
