@@ -16,6 +16,12 @@ std::array<std::uint8_t, 16> fresh_cookie_key() {
   return key;
 }
 
+// The session checks each hello's command period against the torso's boards' tick.
+BoardOptions with_tick(BoardOptions options, const TorsoConfig& torso) {
+  options.command_tick_s = torso.command_period_s;
+  return options;
+}
+
 }  // namespace
 
 BoardServer::BoardServer(const TorsoConfig& torso, const BoardOptions& options)
@@ -24,7 +30,7 @@ BoardServer::BoardServer(const TorsoConfig& torso, const BoardOptions& options)
       torso_(torso),
       socket_(options.bind),
       pushes_(options.pushes ? PushSchedule(*options.pushes) : PushSchedule()),
-      session_(options, torso.step_s, fresh_cookie_key(), *this, counters_) {
+      session_(with_tick(options, torso), torso.step_s, fresh_cookie_key(), *this, counters_) {
   if (options.pushes && options.client_pushes)
     throw std::invalid_argument("a board's pushes are either its own schedule's or its client's, not both");
   // Room for a few tens of milliseconds of a 200 000 a second flood, so that a board thread the

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 
@@ -81,6 +82,15 @@ void BoardSession::handle_hello(const link::Message& m, const link::Hello& hello
   // The board's watchdog must not hold between two of the client's commands.
   if (hello.command_period_s >= options_.watchdog_hold_s) {
     refuse(link::Error::kNotGranted, "command period not below the board's hold time", from, now);
+    return;
+  }
+  // One command per tick of the boards.
+  if (options_.command_tick_s > 0 &&
+      std::abs(hello.command_period_s - options_.command_tick_s) > 1e-6 * options_.command_tick_s) {
+    char text[56];
+    std::snprintf(text, sizeof text, "command period %g s, boards tick every %g s", hello.command_period_s,
+                  options_.command_tick_s);
+    refuse(link::Error::kNotGranted, text, from, now);
     return;
   }
   const bool same_session = client_ && *client_ == from && client_id_ == hello.client_id;

@@ -43,6 +43,10 @@ struct BoardOptions {
   double reply_burst = 20.0;
   // Datagrams read per torso step at most: a flood cannot keep the board from stepping.
   int receive_budget = 1024;
+  // The boards' command tick (s; BoardServer's: its torso's command_path.period_s), which a
+  // hello's command period must equal: a client that commands at another rate would leave ticks
+  // without a command or have its commands overtaken all the time. 0: no tick to match.
+  double command_tick_s = 0.0;
 };
 
 struct BoardCounters {

@@ -281,6 +281,34 @@ TEST(BoardSession, AHelloWhoseCommandPeriodTheWatchdogWouldHoldOnIsRefused) {
   EXPECT_EQ(rig.counters.sessions, 0u);
 }
 
+// A board whose boards tick every 10 ms opens a session only to a client that commands every 10 ms.
+TEST(BoardSession, AHelloWhoseCommandPeriodIsNotTheBoardsTickIsRefused) {
+  BoardOptions o;
+  o.command_tick_s = 0.01;
+  for (double period : {0.02, 0.005, 0.0100001, 0.01}) {
+    SessionRig rig(o, cookie_key());
+    HonestClient client;
+    for (int i = 0; i < 2; ++i) {
+      link::Hello h;
+      h.client_id = client.id;
+      h.cookie = client.cookie;
+      h.command_period_s = period;
+      rig.deliver(datagram(++client.counter, h, nullptr), kClientAddress);
+      client.read_replies(rig);
+    }
+    if (period == 0.01) {
+      EXPECT_EQ(rig.counters.sessions, 1u);
+      continue;
+    }
+    const auto* e = std::get_if<link::Error>(&rig.sent.back().message.payload);
+    ASSERT_NE(e, nullptr) << period;
+    EXPECT_EQ(e->code, link::Error::kNotGranted);
+    EXPECT_NE(std::string(e->text.data()).find("boards tick every 0.01 s"), std::string::npos)
+        << e->text.data();
+    EXPECT_EQ(rig.counters.sessions, 0u) << period;
+  }
+}
+
 // An emulator that takes its client's pushes (robian-board --client-pushes) says so in its ack, and
 // applies the newest push, in any state, until its client has been silent for the hold time; a
 // board that takes none counts them and applies nothing.
