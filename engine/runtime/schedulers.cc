@@ -36,7 +36,13 @@ struct Tick {
   Command command;
   const ClockedPlant* clocked = nullptr;  // real time with the plant on its own thread
   // P at the instants of the plant's own time (Plant::propagates_on_plant_time: a board): the
-  // first sensor period whose measurement has reached the next multiple of the propagation period.
+  // first sensor period whose measurement has reached the next multiple of the propagation period
+  // and one sensor period more. A board's boards take their targets at the step that starts at a
+  // multiple; the measurement of that step ends one sensor period later, and P there leaves its
+  // command the whole period, less that sensor period, to reach the board before the next tick.
+  // (P at the multiple itself saw the board just before its tick: a command quicker than a sensor
+  // period made that tick, a slower one the next, and the board then counted ticks without a new
+  // command and commands overtaken, 0.3-0.9 % of its ticks.)
   bool on_plant_time = plant.propagates_on_plant_time();
   double next_p = -std::numeric_limits<double>::infinity();
   std::uint64_t p_count = 0;
@@ -45,9 +51,9 @@ struct Tick {
     if (!on_plant_time) return k % schedule.sensor_per_propagation == 0;
     const double h = schedule.sensor_period_s, period = schedule.propagation_period_s();
     if (next_p == -std::numeric_limits<double>::infinity())  // the first P: at the first instant
-      next_p = std::ceil((t - 0.5 * h) / period) * period;
+      next_p = std::ceil((t - h - 0.5 * h) / period) * period + h;
     if (t < next_p - 0.5 * h) return false;
-    next_p = (std::floor((t + 0.5 * h) / period) + 1.0) * period;  // (after a gap: no catching up)
+    next_p = (std::floor((t - h + 0.5 * h) / period) + 1.0) * period + h;  // (after a gap: no catching up)
     return true;
   }
 
