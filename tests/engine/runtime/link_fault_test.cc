@@ -79,9 +79,10 @@ TEST(LinkFaults, TheControllerRunsOverFivePercentLossWithJitterDuplicatesAndCorr
   // P runs on the board's time, once per 10 ms of it: 300 over 3 s, one fewer as the run's ends
   // fall in the board's periods, or a few more when the board catches up after a stall of its own
   // (its time then runs ahead of the wall clock for a moment; measured up to 302 under the
-  // sanitizers beside the suite at -j2).
+  // sanitizers beside the suite at -j2), or one fewer again when a stall of the client's skips an
+  // instant (no catching up: measured 298 once, in the suite at -j2).
   const auto propagations = controller.counters().propagations.load();
-  EXPECT_GE(propagations, 299u);
+  EXPECT_GE(propagations, 297u);
   EXPECT_LE(propagations, 306u);
   EXPECT_GT(controller.counters().applied.load(), 5u);  // it learned, over the faulty link
   const auto& board = rig.server.counters();
