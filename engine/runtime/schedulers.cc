@@ -42,7 +42,7 @@ struct Tick {
   // command the whole period, less that sensor period, to reach the board before the next tick.
   // (P at the multiple itself saw the board just before its tick: a command quicker than a sensor
   // period made that tick, a slower one the next, and the board then counted ticks without a new
-  // command and commands overtaken, 0.3-0.9 % of its ticks.)
+  // command and commands overtaken, 0.4-1.0 % of its ticks.)
   bool on_plant_time = plant.propagates_on_plant_time();
   double next_p = -std::numeric_limits<double>::infinity();
   std::uint64_t p_count = 0;
