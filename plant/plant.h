@@ -44,6 +44,9 @@ enum PlantStatus : std::uint32_t {
   // Set by the link plant, never sent by a board:
   kStatusLinkDegraded = 1u << 8,  // measurements late: this one is the newest there is
   kStatusLinkLost = 1u << 9,      // no measurement for too long: do not act on this one
+  // The board is not running (HOLD or stopped, its own state): its masses are held where it
+  // latched them, not at our targets, so this measurement is no consequence of our commands.
+  kStatusBoardHeld = 1u << 10,
 };
 
 struct Measurement {
@@ -85,6 +88,10 @@ class Plant {
   // takes its pushes on its own clock instead (ClockedPlant::set_disturbance); a board only if it
   // takes its client's pushes (an emulator), never a robot's, which people push.
   virtual bool takes_pushes() const { return true; }
+  // A run (a stage of the experiment, a Start) begins: a plant that stops on its own (a board's
+  // watchdog, when no command came for its stop time) is asked to run again, as an operator's
+  // Start would. Nothing to do for a simulated torso.
+  virtual void resume() {}
   // Whether the controller's propagation instants should follow the plant's time (the
   // measurements' `time`) rather than the scheduler's own count: a board whose boards' command
   // tick runs on its own clock. P then measures just after a tick, and its command, delayed by

@@ -276,6 +276,10 @@ void BalanceController::measure(const Measurement& m) {
     link_lost_ = true;
     return;
   }
+  if (m.status & kStatusBoardHeld) {  // the board's targets, not ours: no consequence of P's
+    board_held_ = true;
+    return;
+  }
   for (int a = 0; a < 3; ++a) {
     wrench_sum_[a] += m.wrench.force[a];
     wrench_sum_[3 + a] += m.wrench.moment[a];
@@ -363,17 +367,19 @@ void BalanceController::encoder_estimate(const std::array<double, 3>& force, dou
 
 Command BalanceController::propagate(double now, const std::array<double, 3>& external) {
   if (parameters_.update()) current_ = &parameters_.front();
-  if (link_lost_) {
-    // Over a lost link: hold the last command, and skip the step, so that the learner sees a
-    // gap in the stored states and learns from none of this (its window restarts after).
-    link_lost_ = false;
+  if (link_lost_ || board_held_) {
+    // Over a lost link, or a board that holds its masses (HOLD or stopped, until it is armed
+    // again): hold the last command, and skip the step, so that the learner sees a gap in the
+    // stored states and learns from none of this (its window restarts after).
+    (link_lost_ ? counters_.link_lost_steps : counters_.board_held_steps)
+        .fetch_add(1, std::memory_order_relaxed);
+    link_lost_ = board_held_ = false;
     wrench_sum_ = {};
     model_sum_ = {};
     encoder_known_ = velocity_known_ = period_start_known_ = false;
     measured_ = 0;
     ++step_;
     first_valid_step_ = step_;
-    counters_.link_lost_steps.fetch_add(1, std::memory_order_relaxed);
     return last_command_;
   }
   const Published& p = *current_;

@@ -142,6 +142,7 @@ struct ControllerCounters {
   std::atomic<std::uint64_t> non_finite_outputs{0};  // P held the last command instead
   std::atomic<std::uint64_t> history_gaps{0};        // stored states lost to a lapping writer
   std::atomic<std::uint64_t> link_lost_steps{0};     // P held the command: the plant link was lost
+  std::atomic<std::uint64_t> board_held_steps{0};    // P held the command: the board was not running
   // The fallback guard: windows judged, reverts to the best set, new best sets, holds at neutral
   // (nothing better than none was ever seen) and the steps P held; and the last
   // judged window's cost over the estimated no-control cost (NaN before the first).
@@ -248,6 +249,7 @@ class BalanceController {
   std::array<double, 3> encoder_{};
   int measured_ = 0;
   bool link_lost_ = false;              // a measurement of this period said the link was lost
+  bool board_held_ = false;             // ... or that the board held its masses, not at our targets
   std::uint64_t first_valid_step_ = 0;  // steps before it cannot be stored (a skipped step's neighbours)
   Command last_command_;
   std::uint64_t step_ = 0;

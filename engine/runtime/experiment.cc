@@ -238,6 +238,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
         settings.loop_model.actuator[a].bandwidth_hz *= found.bandwidth_scale[a];
         settings.loop_model.mass[a] *= found.mass_scale[a];
       }
+      result.link_lost_steps += learner->counters().link_lost_steps;
+      result.board_held_steps += learner->counters().board_held_steps;
       learner = std::make_unique<BalanceController>(settings, initial);
     }
     BalanceController& controller = *learner;
@@ -253,6 +255,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     result.rejected = k.rejected;
     result.missing = k.missing_parameters;
     result.history_gaps = k.history_gaps;
+    result.link_lost_steps += k.link_lost_steps, result.board_held_steps += k.board_held_steps;
     result.guard_windows = k.guard_windows;
     result.guard_reverts = k.guard_reverts;
     result.guard_new_best = k.guard_new_best;
@@ -296,6 +299,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   const RunResult steer =
       runner.run(plant, controller, pushes, Stage::kSteer, steer_stats, offset, suffix, result);
   result.non_finite += controller.counters().non_finite_outputs;
+  result.link_lost_steps += controller.counters().link_lost_steps;
+  result.board_held_steps += controller.counters().board_held_steps;
   result.steering_trip_windows = controller.counters().trip_windows;
   result.steering_trips = controller.counters().trips;
   result.steering_trip_max_ratio = controller.counters().trip_max_ratio;

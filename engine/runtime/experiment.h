@@ -145,6 +145,9 @@ struct ModeResult {
   std::uint64_t iterations = 0, applied = 0, rejected = 0, missing = 0, history_gaps = 0, non_finite = 0;
   std::uint64_t guard_windows = 0, guard_reverts = 0, guard_new_best = 0;  // the fallback guard
   std::uint64_t guard_holds = 0, guard_held_steps = 0;
+  // P steps that held the last command and stored nothing, over every stage: the plant's link
+  // was lost, or the board held its masses (HOLD or stopped) until it was armed again.
+  std::uint64_t link_lost_steps = 0, board_held_steps = 0;
   bool guard_held_at_end = false;             // learning ended holding: steering held the masses too
   std::optional<IdentifiedDelay> identified;  // identify_delay: what the stand stage found
   // The trip (learning.guard.trip_window_s): windows judged and trips, while learning and while

@@ -57,6 +57,8 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
                    {"missing_parameters", m.missing},
                    {"history_gaps", m.history_gaps},
                    {"non_finite_outputs", m.non_finite},
+                   {"link_lost_steps", m.link_lost_steps},
+                   {"board_held_steps", m.board_held_steps},
                    {"guard",
                     {{"windows", m.guard_windows},
                      {"reverts", m.guard_reverts},

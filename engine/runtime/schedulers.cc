@@ -133,6 +133,7 @@ void restore_float_mode(unsigned previous) {
 RunResult run_lockstep(Plant& plant, BalanceController& controller, const Schedule& schedule,
                        const RunPlan& plan, EngineStreams& streams) {
   schedule.validate();
+  plant.resume();  // a board that stopped on its own since the last run is armed again
   const unsigned float_mode = enable_flush_to_zero();
   RunResult result;
   const double wall_start = monotonic_s();
@@ -217,6 +218,7 @@ class NoDeepIdle {
 RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedule& schedule,
                        const RunPlan& plan, EngineStreams& streams) {
   schedule.validate();
+  plant.resume();  // a board that stopped on its own since the last run is armed again
   RunResult result;
   // Memory is locked once per process and stays locked: locking takes a while (every page of
   // the process), which between two runs of an experiment would be a gap in the control.

@@ -134,6 +134,8 @@ void LinkPlant::connect() {
         takes_pushes_.store(ack->flags & link::HelloAck::kPushes);
         last_measurement_time_ = monotonic_s();
         state_.store(LinkState::kConnected);
+        // What came after the ack in the same batch is the session's (its first measurements).
+        for (std::size_t j = i + 1; j < count; ++j) take(j, monotonic_s());
         // The session is open; wait for its first measurement, so that measure() never returns
         // the zeros of no measurement at all.
         const double first = monotonic_s() + 1.0;
@@ -198,89 +200,90 @@ void LinkPlant::set_external_force(const ExternalForce& f) {
   last_push_time_ = now;
 }
 
+bool LinkPlant::take(std::size_t i, double now) {
+  if (!(batch_.from(i) == options_.board)) {
+    ++counters_.unexpected_source;
+    return false;
+  }
+  link::Message m;
+  const auto result = link::decode(batch_.datagram(i), options_.key ? &*options_.key : nullptr, m);
+  if (result == link::DecodeError::kBadTag || result == link::DecodeError::kMissingTag) {
+    ++counters_.auth_failures;
+    return false;
+  }
+  if (result != link::DecodeError::kOk) {
+    ++counters_.malformed;
+    return false;
+  }
+  // A challenge carries no state and is answered before the replay window: a board that
+  // restarted counts its messages from 1 again. The session it then opens starts a new window
+  // and new sequence numbers.
+  const auto* ack = std::get_if<link::HelloAck>(&m.payload);
+  if (ack && ack->client_id == client_id_ && !(ack->flags & link::HelloAck::kOpen)) {
+    ++counters_.challenges;
+    cookie_ = ack->cookie;
+    rechallenged_ = true;
+    send_hello();
+    return false;
+  }
+  if (ack && ack->client_id == client_id_ && rechallenged_) {
+    rechallenged_ = false;
+    replay_.reset();
+    newest_measurement_ = newest_echo_ = 0;
+    arming_ = options_.rearm == RearmPolicy::kAfterStop;  // a new session starts stopped
+    first_armed_seq_ = command_seq_ + 1;
+  }
+  if (!replay_.accept(m.counter)) {
+    ++counters_.replayed;
+    return false;
+  }
+  if (ack && ack->client_id == client_id_) {  // a reconnection answered
+    board_state_.store(ack->state);
+    takes_pushes_.store(ack->flags & link::HelloAck::kPushes);
+    cookie_ = ack->cookie;
+    last_measurement_time_ = now;
+    return false;
+  }
+  if (const auto* err = std::get_if<link::Error>(&m.payload)) {
+    ++counters_.refusals;
+    // The board has seen this id in an earlier session (it lost us to another client
+    // meanwhile): ask again under a new one.
+    if (err->code == link::Error::kClientIdUsed) renew_client_id();
+    return false;
+  }
+  const auto* meas = std::get_if<link::Measurement>(&m.payload);
+  if (!meas) return false;
+  ++counters_.received;
+  if (meas->seq <= newest_measurement_) {  // older than the newest: reordered, never used
+    ++counters_.reordered;
+    return false;
+  }
+  if (newest_measurement_ != 0 && meas->seq > newest_measurement_ + 1)
+    counters_.lost += meas->seq - newest_measurement_ - 1;
+  newest_measurement_ = meas->seq;
+  if (meas->last_applied_command > newest_echo_ && meas->last_applied_command <= command_seq_) {
+    newest_echo_ = meas->last_applied_command;
+    counters_.rtt_s.store(now - sent_at_[newest_echo_ % sent_at_.size()]);
+  }
+  measurement_.time = meas->board_time_s;
+  measurement_.wrench.force = meas->force;
+  measurement_.wrench.moment = meas->moment;
+  measurement_.encoder = meas->encoder;
+  measurement_.status = meas->status;
+  if (meas->state != link::BoardState::kRunning) measurement_.status |= kStatusBoardHeld;
+  board_state_.store(meas->state);
+  if (arming_ && meas->state == link::BoardState::kRunning && meas->last_applied_command >= first_armed_seq_)
+    arming_ = false;  // armed
+  last_measurement_time_ = now;
+  return true;
+}
+
 void LinkPlant::take_measurements(double now) {
   bool measured = false;
   // At most a propagation period's worth of a flood: the rest waits for the next call.
   std::size_t count = 0;
-  for (std::size_t read = 0; read < 1024 && (count = socket_.receive(batch_, 0)) != 0; read += count) {
-    for (std::size_t i = 0; i < count; ++i) {
-      if (!(batch_.from(i) == options_.board)) {
-        ++counters_.unexpected_source;
-        continue;
-      }
-      link::Message m;
-      const auto result = link::decode(batch_.datagram(i), options_.key ? &*options_.key : nullptr, m);
-      if (result == link::DecodeError::kBadTag || result == link::DecodeError::kMissingTag) {
-        ++counters_.auth_failures;
-        continue;
-      }
-      if (result != link::DecodeError::kOk) {
-        ++counters_.malformed;
-        continue;
-      }
-      // A challenge carries no state and is answered before the replay window: a board that
-      // restarted counts its messages from 1 again. The session it then opens starts a new window
-      // and new sequence numbers.
-      const auto* ack = std::get_if<link::HelloAck>(&m.payload);
-      if (ack && ack->client_id == client_id_ && !(ack->flags & link::HelloAck::kOpen)) {
-        ++counters_.challenges;
-        cookie_ = ack->cookie;
-        rechallenged_ = true;
-        send_hello();
-        continue;
-      }
-      if (ack && ack->client_id == client_id_ && rechallenged_) {
-        rechallenged_ = false;
-        replay_.reset();
-        newest_measurement_ = newest_echo_ = 0;
-        arming_ = options_.rearm == RearmPolicy::kAfterStop;  // a new session starts stopped
-        first_armed_seq_ = command_seq_ + 1;
-      }
-      if (!replay_.accept(m.counter)) {
-        ++counters_.replayed;
-        continue;
-      }
-      if (ack && ack->client_id == client_id_) {  // a reconnection answered
-        board_state_.store(ack->state);
-        takes_pushes_.store(ack->flags & link::HelloAck::kPushes);
-        cookie_ = ack->cookie;
-        last_measurement_time_ = now;
-        continue;
-      }
-      if (const auto* err = std::get_if<link::Error>(&m.payload)) {
-        ++counters_.refusals;
-        // The board has seen this id in an earlier session (it lost us to another client
-        // meanwhile): ask again under a new one.
-        if (err->code == link::Error::kClientIdUsed) renew_client_id();
-        continue;
-      }
-      const auto* meas = std::get_if<link::Measurement>(&m.payload);
-      if (!meas) continue;
-      ++counters_.received;
-      if (meas->seq <= newest_measurement_) {  // older than the newest: reordered, never used
-        ++counters_.reordered;
-        continue;
-      }
-      if (newest_measurement_ != 0 && meas->seq > newest_measurement_ + 1)
-        counters_.lost += meas->seq - newest_measurement_ - 1;
-      newest_measurement_ = meas->seq;
-      if (meas->last_applied_command > newest_echo_ && meas->last_applied_command <= command_seq_) {
-        newest_echo_ = meas->last_applied_command;
-        counters_.rtt_s.store(now - sent_at_[newest_echo_ % sent_at_.size()]);
-      }
-      measurement_.time = meas->board_time_s;
-      measurement_.wrench.force = meas->force;
-      measurement_.wrench.moment = meas->moment;
-      measurement_.encoder = meas->encoder;
-      measurement_.status = meas->status;
-      board_state_.store(meas->state);
-      if (arming_ && meas->state == link::BoardState::kRunning &&
-          meas->last_applied_command >= first_armed_seq_)
-        arming_ = false;  // armed
-      last_measurement_time_ = now;
-      measured = true;
-    }
-  }
+  for (std::size_t read = 0; read < 1024 && (count = socket_.receive(batch_, 0)) != 0; read += count)
+    for (std::size_t i = 0; i < count; ++i) measured |= take(i, now);
   // The policy judges the newest state, and only when this thread kept up: after a stall of it
   // the backlog is old, and when it overflowed it lost the newest (the safe stop after a HOLD).
   const bool kept_up = now - last_take_ <= options_.lost_after_periods * options_.measurement_period_s;

@@ -83,7 +83,8 @@ class LinkPlant : public Plant {
   // on increasing (the board refuses a command whose seq is not above the last): nothing to do.
   void reset() override {}
   void advance(const Command& command) override;
-  // The newest measurement, with kStatusLinkDegraded or kStatusLinkLost when the link is.
+  // The newest measurement, with kStatusLinkDegraded or kStatusLinkLost when the link is, and
+  // kStatusBoardHeld when the board reported itself not running (HOLD or stopped).
   Measurement measure() const override;
   double period() const override { return options_.measurement_period_s; }
   // Sends the trunk's push when it changed or once per command period, each component within
@@ -92,6 +93,12 @@ class LinkPlant : public Plant {
   void clear_external_forces() override { set_external_force({}); }
   // The board's command ticks fall on its time's multiples of the command period.
   bool propagates_on_plant_time() const override { return true; }
+  // A run begins (a stage, a Start): ARM again unless the policy is manual, after a safe stop
+  // too. A stage that starts after the board stopped between stages, while the next controller
+  // was made, must not find it stopped; a manual policy leaves every ARM to its operator.
+  void resume() override {
+    if (options_.rearm != RearmPolicy::kManual) rearm();
+  }
   // We push and the board applies our pushes (robian-board --client-pushes): known once connected.
   bool takes_pushes() const override {
     return options_.pushes && takes_pushes_.load(std::memory_order_relaxed);
@@ -111,6 +118,8 @@ class LinkPlant : public Plant {
  private:
   void send_command(const Command& c, double now);
   void take_measurements(double now);
+  // One received datagram (batch_ entry i) of the session; true for a measurement taken.
+  bool take(std::size_t i, double now);
   void send(const link::Payload& p);
   void send_hello();
   void renew_client_id();

@@ -2,12 +2,14 @@
 // reproducibility and configuration errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "engine/runtime/balance_controller.h"
 #include "engine/runtime/experiment.h"
@@ -505,6 +507,83 @@ TEST(ClosedLoopMode, AMissedTickIsNoPushToTheNetwork) {
   };
   EXPECT_LT(worst_output(true), 1e-3);
   EXPECT_GT(worst_output(false), 0.05);
+}
+
+// A board that holds its masses (HOLD or stopped, kStatusBoardHeld) does not take the targets:
+// while it says so, P holds its last command, counts the step and stores nothing, so that the
+// learner learns nothing from targets that were never applied; after it, the controller goes on.
+TEST(ClosedLoopMode, ABoardThatHoldsIsHeldThroughAndTaughtNothing) {
+  TorsoConfig torso = load_torso_config(std::string(ROBIAN_RESOURCES) + "/plant/robian-torso.json");
+  OdeTorso plant(torso);
+  ControllerConfig k;
+  k.error_mode = ErrorMode::kClosedLoop;
+  k.force_input = ForceInput::kPushEstimate;
+  k.weight_N = torso.total_mass() * torso.gravity;
+  k.loop_model = torso;
+  for (int a = 0; a < 3; ++a) k.stroke_m[a] = torso.actuator[a].stroke_m;
+  BalanceController controller(k, initial_parameters(k.spec, InitRanges{}, 1));
+  controller.set_excitation(0.3, 1000000);  // targets that change, whatever the network does
+  RecordStream<StepSample>::Reader samples(controller.samples());
+  constexpr long kHeldFrom = 3000, kHeldTo = 3500;  // sensor periods: P steps 300-350 see them
+  Command c, before_hold;
+  int held_ps = 0, changed_while_held = 0;
+  std::vector<std::uint64_t> sampled_steps;
+  for (long i = 0; i < 5000; ++i) {
+    Measurement m = plant.measure();
+    const bool held = i >= kHeldFrom && i < kHeldTo;
+    if (held) m.status |= kStatusBoardHeld;
+    controller.measure(m);
+    if (i % 10 == 0) {
+      if (i == kHeldFrom) before_hold = c;
+      c = controller.propagate(m.time, {0.0, 0.0, 0.0});
+      if (held || i == kHeldTo) {  // (the P after the hold: its period had held measurements)
+        ++held_ps;
+        changed_while_held += c.target != before_hold.target;
+      }
+    }
+    plant.advance(c);
+    samples.drain([&](const StepSample& s) { sampled_steps.push_back(s.step); });
+  }
+  const auto& n = controller.counters();
+  EXPECT_EQ(n.board_held_steps.load(), static_cast<std::uint64_t>(held_ps));
+  EXPECT_EQ(n.link_lost_steps.load(), 0u);
+  EXPECT_EQ(changed_while_held, 0);
+  EXPECT_EQ(held_ps, 51);
+  // No sample of a held step, and samples again after the hold.
+  for (std::uint64_t s : sampled_steps) EXPECT_FALSE(s >= 300 && s <= 350) << "step " << s;
+  EXPECT_GT(
+      std::count_if(sampled_steps.begin(), sampled_steps.end(), [](std::uint64_t s) { return s > 350; }),
+      100);
+}
+
+// A run that begins asks its plant to resume (a board that stopped on its own between two runs is
+// armed again): both schedulers, once each run.
+TEST(Scheduler, EveryRunBeginsByResumingThePlant) {
+  struct CountingPlant : Plant {
+    explicit CountingPlant(const TorsoConfig& t) : torso(t) {}
+    OdeTorso torso;
+    int resumed = 0;
+    void reset() override { torso.reset(); }
+    void advance(const Command& c) override { torso.advance(c); }
+    Measurement measure() const override { return torso.measure(); }
+    double period() const override { return torso.period(); }
+    void set_external_force(const ExternalForce& f) override { torso.set_external_force(f); }
+    void clear_external_forces() override { torso.clear_external_forces(); }
+    void resume() override { ++resumed; }
+  };
+  TorsoConfig torso = load_torso_config(std::string(ROBIAN_RESOURCES) + "/plant/robian-torso.json");
+  CountingPlant plant(torso);
+  ControllerConfig k;
+  k.weight_N = torso.total_mass() * torso.gravity;
+  BalanceController controller(k, initial_parameters(k.spec, InitRanges{}, 1));
+  EngineStreams streams;
+  RunPlan plan;
+  plan.seconds = 0.05;
+  plan.realtime_privileges = false;
+  run_lockstep(plant, controller, Schedule{}, plan, streams);
+  EXPECT_EQ(plant.resumed, 1);
+  run_realtime(plant, controller, Schedule{}, plan, streams);
+  EXPECT_EQ(plant.resumed, 2);
 }
 
 }  // namespace

@@ -71,6 +71,54 @@ TEST(LinkLoopback, TheWatchdogHoldsThenStopsAndOnlyAReArmResumes) {
   EXPECT_GE(board.server.counters().rearms.load(), 2u);  // the first command armed it too
 }
 
+// A measurement taken while the board is not running says so (kStatusBoardHeld): it starts
+// stopped, holds when commands stop, and only running measurements come without the flag.
+TEST(LinkLoopback, MeasurementsOfABoardThatIsNotRunningSaySo) {
+  Board board;
+  LinkPlant plant(options_for(board));
+  plant.connect();
+  EXPECT_EQ(plant.board_state(), link::BoardState::kStopped);
+  EXPECT_TRUE(plant.measure().status & kStatusBoardHeld);  // a board starts stopped
+  Command c;
+  c.target = {0.01, 0.0, 0.0};
+  ASSERT_TRUE(drive_until_running(plant, board.server, c));
+  EXPECT_TRUE(drive_until(plant, c, [&] { return !(plant.measure().status & kStatusBoardHeld); }));
+  // Commands stop (this thread silent past the 50 ms hold time): the board holds, and the
+  // measurements after that say so, under the manual policy until a re-arm.
+  ASSERT_TRUE(wait_until([&] { return board.server.state() == link::BoardState::kHold; }));
+  drive(plant, c, 30);
+  EXPECT_TRUE(drive_until(plant, c, [&] { return plant.board_state() != link::BoardState::kRunning; }));
+  EXPECT_TRUE(plant.measure().status & kStatusBoardHeld) << plant.status();
+}
+
+// A run that begins (resume(): the schedulers call it) arms a board that stopped on its own,
+// under any policy but manual, which leaves it to its operator.
+TEST(LinkLoopback, ARunThatBeginsArmsAStoppedBoardUnlessThePolicyIsManual) {
+  for (RearmPolicy policy : {RearmPolicy::kAfterHold, RearmPolicy::kManual}) {
+    SCOPED_TRACE(std::string(to_string(policy)));
+    Board board;
+    LinkOptions o = options_for(board);
+    o.rearm = policy;
+    LinkPlant plant(o);
+    plant.connect();
+    Command c;
+    c.target = {0.01, 0.0, 0.0};
+    ASSERT_TRUE(drive_until_running(plant, board.server, c));
+    // Silent past the stop time: a safe stop, which the hold policy alone does not re-arm.
+    ASSERT_TRUE(wait_until([&] { return board.server.state() == link::BoardState::kStopped; }));
+    drive(plant, c, 200);
+    ASSERT_EQ(board.server.state(), link::BoardState::kStopped);
+    plant.resume();
+    if (policy == RearmPolicy::kManual) {
+      drive(plant, c, 300);
+      EXPECT_EQ(board.server.state(), link::BoardState::kStopped);
+    } else {
+      EXPECT_TRUE(drive_until(plant, c, [&] { return board.server.state() == link::BoardState::kRunning; }))
+          << plant.status();
+    }
+  }
+}
+
 // While a session is alive another client is refused; once it has ended in a safe stop, the
 // board may be taken over.
 TEST(LinkLoopback, OneClientAtATime) {

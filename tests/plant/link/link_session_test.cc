@@ -91,6 +91,43 @@ TEST(UdpSocket, AnEmptyDatagramIsOneDatagramOfSizeZero) {
   EXPECT_EQ(b.receive(batch, 0), 0u);  // nothing more
 }
 
+// The board's open ack and the session's first measurements often arrive in one batch of the
+// client's socket: connect() takes the measurements after the ack too, never drops them. A hand
+// board lets a first connect() time out, then queues its ack and eight measurements in the
+// client's socket before the second connect() reads: one batch, deterministically.
+TEST(LinkSession, TheMeasurementsThatCameWithTheOpenAckAreTaken) {
+  Peer board;
+  LinkOptions o;
+  o.board = board.socket.local();
+  o.connect_timeout_s = 0.2;
+  LinkPlant plant(o);
+  EXPECT_THROW(plant.connect(), std::runtime_error);  // unanswered
+  ReceiveBatch batch(16, link::kMaxDatagram);
+  const std::size_t count = board.socket.receive(batch, 20);
+  ASSERT_GT(count, 0u);
+  link::Message m;
+  ASSERT_EQ(link::decode(batch.datagram(0), nullptr, m), link::DecodeError::kOk);
+  const auto* hello = std::get_if<link::Hello>(&m.payload);
+  ASSERT_NE(hello, nullptr);
+  const Endpoint client = batch.from(0);
+  link::HelloAck ack;
+  ack.client_id = hello->client_id;
+  ack.flags = link::HelloAck::kOpen;
+  ack.state = link::BoardState::kRunning;
+  ack.cookie = 0x5eed;
+  board.send(client, ack);
+  for (std::uint64_t seq = 1; seq <= 8; ++seq) {
+    link::Measurement meas;
+    meas.seq = seq;
+    meas.board_time_s = 0.001 * static_cast<double>(seq);
+    board.send(client, meas);
+  }
+  EXPECT_NO_THROW(plant.connect());
+  EXPECT_EQ(plant.counters().received.load(), 8u) << plant.status();
+  EXPECT_EQ(plant.counters().lost.load(), 0u);
+  EXPECT_DOUBLE_EQ(plant.measure().time, 0.008);
+}
+
 TEST(LinkSession, OneHelloDrawsOneReplyNoLargerThanItselfAndNoStream) {
   Board board(quick_watchdog());
   Peer peer;
