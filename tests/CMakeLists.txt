@@ -82,6 +82,25 @@ robian_test(board_stall_tests app/board_stall_test.cc LIBS robian_link LABELS li
 target_compile_definitions(board_stall_tests PRIVATE ROBIAN_BOARD="$<TARGET_FILE:robian-board>")
 add_dependencies(board_stall_tests robian-board)
 
+# The link experiment's result, end to end in real time (3.2 minutes): alone, since it shares the
+# machine with nothing else of the suite, and not in the sanitizer tree, whose build is no real-time one.
+if(NOT ROBIAN_SANITIZE)
+  add_executable(link_experiment_tests app/link_experiment_test.cc)
+  target_link_libraries(link_experiment_tests PRIVATE robian_link nlohmann_json::nlohmann_json GTest::gtest
+                        GTest::gtest_main robian_warnings)
+  target_include_directories(link_experiment_tests PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(link_experiment_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian>"
+                             ROBIAN_BOARD="$<TARGET_FILE:robian-board>" ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+  add_dependencies(link_experiment_tests robian robian-board)
+  gtest_discover_tests(link_experiment_tests DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 900)
+  # Two labels: gtest_discover_tests writes a list property's items as separate words, so they
+  # are set by a file ctest reads after the discovered tests' own.
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/link_experiment_labels.cmake
+       "set_tests_properties(LinkExperiment.SteersOverTheLinkWithinTwentyPercentOfLockstepOnEveryAxis "
+       "PROPERTIES LABELS \"link;results\")\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/link_experiment_labels.cmake)
+endif()
+
 robian_test(board_cli_tests app/board_cli_test.cc LABELS cli)
 target_compile_definitions(board_cli_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian-board>")
 add_dependencies(board_cli_tests robian-board)

@@ -2,10 +2,16 @@
 // torso in real time and serves one client at a time over UDP, with the watchdog.
 //
 //   robian-board --port 9000 [--address 127.0.0.1] [--key FILE] [--hold 0.05] [--stop 0.5]
-//                [--plant FILE] [--pushes FILE | --client-pushes]
+//                [--plant FILE] [--pushes FILE | --client-pushes] [--realtime]
+#include <sched.h>
+#include <sys/mman.h>
+
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
+#include <string>
 #include <thread>
 
 #include "app/cli_status.h"
@@ -44,6 +50,11 @@ int main(int argc, char** argv) {
                "apply the pushes the session's client sends (an experiment's own schedule: robian run "
                "--board-pushes)")
       ->excludes(own);
+  bool realtime = false;
+  app.add_flag(
+      "--realtime", realtime,
+      "run the board's loop at SCHED_FIFO priority 85 with its memory locked, as a board with a CPU of "
+      "its own (a warning if refused)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -62,12 +73,29 @@ int main(int argc, char** argv) {
     if (plant_file.empty()) plant_file = robian::app::resource("plant/robian-torso.json").string();
     if (!pushes_file.empty()) options.pushes = robian::load_push_schedule(pushes_file);
     robian::BoardServer server(robian::load_torso_config(plant_file), options);
+    // The emulator stands in for a board with a processor of its own: on a shared machine the
+    // rest of the load must not stall its 1 kHz loop (the priority of the simulated torso's own
+    // clock thread in robian run --realtime).
+    std::string priority;
+    if (realtime) {
+      sched_param param{};
+      param.sched_priority = 85;
+      if (sched_setscheduler(0, SCHED_FIFO, &param) != 0)
+        std::fprintf(stderr,
+                     "robian-board: --realtime: SCHED_FIFO refused (%s); running at normal priority\n",
+                     std::strerror(errno));
+      else
+        priority = ", SCHED_FIFO 85";
+      if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+        std::fprintf(stderr, "robian-board: --realtime: mlockall refused (%s); memory may page\n",
+                     std::strerror(errno));
+    }
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
-    std::printf("robian-board: serving on %s%s, watchdog hold %.3g s, stop %.3g s%s\n",
+    std::printf("robian-board: serving on %s%s, watchdog hold %.3g s, stop %.3g s%s%s\n",
                 server.endpoint().to_string().c_str(), options.key ? " (authenticated)" : "",
                 options.watchdog_hold_s, options.watchdog_stop_s,
-                options.client_pushes ? ", pushes from the client" : "");
+                options.client_pushes ? ", pushes from the client" : "", priority.c_str());
     std::fflush(stdout);
     server.run(g_stop);
     std::printf("robian-board: %s\n", server.summary().c_str());

@@ -19,78 +19,14 @@
 
 #include "plant/link/link_plant.h"
 #include "plant/link/udp_socket.h"
+#include "tests/app/board_process.h"
 #include "tests/plant/link/board_thread.h"
 
 namespace robian {
 namespace {
 
 using namespace std::chrono_literals;
-
-// robian-board on a port the kernel chooses (--port 0), which its first line names; its output
-// in a file; stopped by SIGINT when done.
-class BoardProcess {
- public:
-  BoardProcess() {
-    log_ = ::testing::TempDir() + "board-stall-" + std::to_string(getpid()) + "-" +
-           std::to_string(next_log_++) + ".log";
-    std::fflush(stdout);  // or the child's freopen writes the parent's pending output again
-    pid_ = fork();
-    if (pid_ == 0) {
-      std::freopen(log_.c_str(), "w", stdout);
-      execl(ROBIAN_BOARD, ROBIAN_BOARD, "--port", "0", "--hold", "0.05", "--stop", "0.5",
-            static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    const std::string serving = "serving on 127.0.0.1:";
-    for (int i = 0; i < 250 && port_ == 0; ++i) {
-      const std::string text = output();
-      const auto at = text.find(serving);
-      if (at != std::string::npos && text.find(',', at) != std::string::npos)
-        port_ = std::stoi(text.substr(at + serving.size()));
-      else
-        std::this_thread::sleep_for(20ms);
-    }
-    if (port_ == 0) ADD_FAILURE() << "robian-board did not say where it serves: " << output();
-  }
-  ~BoardProcess() {
-    if (pid_ > 0) finish();
-  }
-  Endpoint endpoint() const { return Endpoint{0x7F000001, static_cast<std::uint16_t>(port_)}; }
-  void pause() { kill(pid_, SIGSTOP); }
-  void resume() { kill(pid_, SIGCONT); }
-  // Stops it and returns its exit status; output() then holds its summary.
-  int finish() {
-    kill(pid_, SIGINT);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-  std::string output() const {
-    std::ifstream in(log_);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
-  // The number before `name` in the summary ("..., 123 commands applied, ..."); a missing name
-  // fails the test.
-  long counter(const std::string& name) const {
-    const std::string text = output();
-    const auto at = text.find(" " + name + ",");
-    if (at == std::string::npos) {
-      ADD_FAILURE() << "no counter \"" << name << "\" in: " << text;
-      return 0;
-    }
-    const auto start = text.rfind(' ', at - 1);
-    return std::stol(text.substr(start + 1, at - start - 1));
-  }
-
- private:
-  static inline int next_log_ = 0;
-  int port_ = 0;
-  pid_t pid_ = -1;
-  std::string log_;
-};
+using testing::BoardProcess;
 
 void drive(LinkPlant& plant, int ms) { testing::drive_changing(plant, ms); }
 
@@ -105,7 +41,7 @@ bool drive_until_up(LinkPlant& plant) {
 TEST(BoardStall, TheBoardKeepsApplyingCommandsAfterItsThreadStalls) {
   for (int stall_ms : {100, 1000}) {  // beyond the hold time; beyond the stop time
     SCOPED_TRACE("stall " + std::to_string(stall_ms) + " ms");
-    BoardProcess board;
+    BoardProcess board(ROBIAN_BOARD);
     LinkOptions o;
     o.board = board.endpoint();
     o.rearm = RearmPolicy::kAfterHold;  // for a stall of this thread on a loaded machine
@@ -148,7 +84,7 @@ TEST(BoardStall, TheBoardKeepsApplyingCommandsAfterItsThreadStalls) {
 // garbage keeps the board reading its socket for most of each step, so stalls land there; it
 // pauses with the board, so the commands sent in the stall find room in the board's socket.
 TEST(BoardStall, StallsInTheMiddleOfAStepDoNotMakeFreshCommandsLate) {
-  BoardProcess board;
+  BoardProcess board(ROBIAN_BOARD);
   LinkOptions o;
   o.board = board.endpoint();
   o.rearm = RearmPolicy::kAfterHold;
