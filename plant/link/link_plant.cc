@@ -115,6 +115,12 @@ void LinkPlant::connect() {
             again = true;
             continue;
           }
+          // Busy passes once the other client has been silent for the board's stop time (a
+          // session we just left, say): ask again until the timeout, then say so.
+          if (err->code == link::Error::kBusy) {
+            last_error = std::string("the board refused: ") + err->text.data();
+            continue;
+          }
           throw std::runtime_error(options_.board.to_string() + ": the board refused: " + err->text.data());
         }
         const auto* ack = std::get_if<link::HelloAck>(&m.payload);

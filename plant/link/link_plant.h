@@ -75,8 +75,9 @@ class LinkPlant : public Plant {
  public:
   explicit LinkPlant(const LinkOptions& options);
 
-  // The handshake: hello until hello_ack, within connect_timeout_s. Throws std::runtime_error
-  // naming the board and what went wrong.
+  // The handshake: hello until hello_ack, within connect_timeout_s; a board busy with another
+  // client is asked again until then (its session ends once that client has been silent for the
+  // board's stop time). Throws std::runtime_error naming the board and what went wrong.
   void connect();
 
   // A board cannot be put back at rest from here, and its session's sequence numbers must go

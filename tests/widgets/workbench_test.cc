@@ -377,8 +377,8 @@ class WorkbenchTest : public QObject {
     QVERIFY(!w.session().takes_pushes());
     QVERIFY(!w.pushesBox()->isEnabled());
     QVERIFY(!w.session().push(robian::Axis::kX, 40.0, 3.0));
-    // (the board serves one client: the first session's, silent, frees it after its stop time)
-    QTest::qWait(static_cast<int>(1000 * robian::BoardOptions{}.watchdog_stop_s) + 300);
+    // The board serves one client: Apply again at once, and the new session's connection waits
+    // out the first's stop time (0.5 s) within its timeout, instead of failing as busy.
     w.boardPushes()->setChecked(true);
     QCOMPARE(w.applySetup(), QString());
     QVERIFY(w.session().takes_pushes());

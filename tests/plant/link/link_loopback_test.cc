@@ -127,13 +127,20 @@ TEST(LinkLoopback, OneClientAtATime) {
   first.connect();
   std::thread commanding([&] { drive(first, Command{}, 800); });
   std::this_thread::sleep_for(100ms);
-  LinkPlant second(options_for(board));
+  LinkOptions quick = options_for(board);
+  quick.connect_timeout_s = 0.3;  // it asks again while busy, until then
+  LinkPlant second(quick);
   try {
     second.connect();
     ADD_FAILURE() << "a second client got a session";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("busy"), std::string::npos) << e.what();
   }
+  // A client that asks while the first is still there, and for longer than the first stays plus
+  // the stop time (0.3 s), gets the board as soon as the first's session ends: the workbench's
+  // Apply onto the board its previous session held.
+  LinkPlant patient(options_for(board));  // 2 s
+  EXPECT_NO_THROW(patient.connect());
   commanding.join();
   // The first client is gone: hold, then safe stop.
   ASSERT_TRUE(wait_until([&] { return board.server.state() == link::BoardState::kStopped; }));
