@@ -298,12 +298,15 @@ void BalanceController::measure(const Measurement& m) {
       model_time_ = m.time - h;
       for (auto& axis : model_) axis.set_phase(std::llround(model_time_ / h));
     }
+    // A missed tick (status bit 4) fell in the steps since the last measurement: the models'
+    // next tick, among these steps, is missed too.
+    bool missed = m.status & kStatusTickMissed;
     while (model_time_ + 0.5 * h < m.time) {
-      const bool last = model_time_ + 1.5 * h >= m.time;  // the step this measurement ends
       for (int a = 0; a < 3; ++a) {
-        if (last && (m.status & kStatusTickMissed)) model_[a].miss_next_tick();
+        if (missed) model_[a].miss_next_tick();
         model_sum_[a] += model_[a].step(target[a]);
       }
+      missed = false;
       model_time_ += h;
     }
   }

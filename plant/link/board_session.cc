@@ -298,7 +298,11 @@ void BoardSession::step(double now) {
 
 void BoardSession::publish(link::Measurement m) {
   if (!client_ || !(streaming_ || stream_ends_)) return;
+  // A missed tick is told by the next measurement sent, whatever the measurement period.
+  carried_status_ |= m.status & kStatusTickMissed;
   if (!stream_ends_ && publish_count_++ % publish_every_ != 0) return;
+  m.status |= carried_status_;
+  carried_status_ = 0;
   m.seq = ++measurement_seq_;
   m.last_applied_command = last_applied_;
   m.state = state();

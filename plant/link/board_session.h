@@ -153,6 +153,7 @@ class BoardSession {
   std::uint8_t axes_ = link::kAxesXYZ;  // granted
   int publish_every_ = 1;               // steps per measurement, granted
   std::uint64_t publish_count_ = 0;     // the stream's steps so far
+  std::uint32_t carried_status_ = 0;    // a missed tick since the last measurement sent
   double last_heard_ = 0.0;             // the session client's last valid datagram
   bool streaming_ = false;              // from a proved hello to a safe stop or silence
   bool stream_ends_ = false;            // this step's measurement is the stream's last

@@ -437,12 +437,20 @@ Key load_key(const std::filesystem::path& path) {
   if (!in) throw std::runtime_error(path.string() + ": cannot open the key file");
   std::string text;
   std::getline(in, text);
-  std::string rest;
-  if (std::getline(in, rest) && !rest.empty())
-    throw std::runtime_error(path.string() + ": a key file holds one line of 64 hexadecimal digits");
+  for (std::string rest; std::getline(in, rest);)  // empty lines only, however many
+    if (!rest.empty())
+      throw std::runtime_error(path.string() +
+                               ": a key file holds one line of 64 hexadecimal digits, then "
+                               "empty lines at most");
+  if (!text.empty() && text.back() == '\r')
+    throw std::runtime_error(path.string() +
+                             ": its line ends with a carriage return (CRLF line endings): end it with a line "
+                             "feed alone");
   if (text.size() != 64)
-    throw std::runtime_error(path.string() + ": expected 64 hexadecimal digits (32 bytes), found " +
-                             std::to_string(text.size()) + " characters");
+    throw std::runtime_error(
+        path.string() + ": expected 64 hexadecimal digits (32 bytes), found " + std::to_string(text.size()) +
+        " characters" +
+        (text.find_first_of(" \t") != std::string::npos ? " (spaces: the line holds the digits alone)" : ""));
   Key key;
   for (int i = 0; i < 32; ++i) {
     unsigned v = 0;

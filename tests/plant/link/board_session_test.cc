@@ -22,7 +22,8 @@ std::array<std::uint8_t, 16> cookie_key() {
 
 // A rig whose client has opened its session and commands the board running towards `target`.
 struct Running {
-  explicit Running(BoardOptions o = {}) : rig(o, cookie_key()) {
+  explicit Running(BoardOptions o = {}, double measurement_period_s = 0.001) : rig(o, cookie_key()) {
+    client.measurement_period_s = measurement_period_s;
     for (int i = 0; i < 2 && !client.open; ++i) {
       rig.deliver(client.hello(), kClientAddress);
       client.read_replies(rig);
@@ -85,6 +86,32 @@ TEST(BoardSession, TheCommandTicksCountWhatTheyMissedAndWhatWasOvertaken) {
   ASSERT_EQ(r.rig.session.state(), link::BoardState::kHold);
   EXPECT_GE(c.ticks_without_command, 4u);
   EXPECT_LE(c.ticks_without_command, 7u);  // none once held
+}
+
+// A missed tick (status bit 4 of one board step) is told by the next measurement sent, at any
+// measurement period: with one measurement per 10 steps, a client would otherwise see it only
+// when it fell on a step that is sent.
+TEST(BoardSession, AMissedTickIsToldByTheNextMeasurementSent) {
+  for (double period : {0.001, 0.01}) {
+    SCOPED_TRACE(period);
+    Running r({}, period);
+    const std::size_t from = r.rig.sent.size();
+    for (int k = 0; k < 30; ++k) {
+      link::Measurement m;
+      m.board_time_s = r.rig.now;
+      if (k == 13) m.status = kStatusTickMissed;  // a step that a 10 ms period does not send
+      r.rig.session.publish(m);
+      r.rig.now += testing::kStep;
+    }
+    int sent = 0, told = 0;
+    for (std::size_t i = from; i < r.rig.sent.size(); ++i)
+      if (const auto* m = std::get_if<link::Measurement>(&r.rig.sent[i].message.payload)) {
+        ++sent;
+        told += (m->status & kStatusTickMissed) != 0;
+      }
+    EXPECT_EQ(sent, period == 0.001 ? 30 : 3);
+    EXPECT_EQ(told, 1);
+  }
 }
 
 TEST(BoardSession, EmptyDatagramsAreMalformedAndChangeNothing) {

@@ -307,6 +307,14 @@ TEST(KeyFile, ReadsSixtyFourHexDigitsAndNamesEveryProblem) {
             std::string::npos);
   EXPECT_NE(message(dir / "missing.key").find("missing.key"), std::string::npos);
   EXPECT_NE(message(write("two.key", std::string(64, 'a') + "\nmore")).find("one line"), std::string::npos);
+  // Empty lines after it, however many, and nothing else after them (a third line was not read).
+  EXPECT_EQ(load_key(write("empty-lines.key", std::string(64, 'a') + "\n\n\n")).bytes[0], 0xAA);
+  EXPECT_NE(message(write("third.key", std::string(64, 'a') + "\n\nmore\n")).find("one line"),
+            std::string::npos);
+  // Each way a text editor gets it wrong, said as such.
+  EXPECT_NE(message(write("crlf.key", std::string(64, 'a') + "\r\n")).find("carriage return"),
+            std::string::npos);
+  EXPECT_NE(message(write("space.key", std::string(64, 'a') + " \n")).find("spaces"), std::string::npos);
   // Not a regular file, or too long to be a key: refused at once (a FIFO or /dev/zero would
   // block or never end).
   EXPECT_NE(message("/dev/zero").find("not a regular file"), std::string::npos);

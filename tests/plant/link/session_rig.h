@@ -85,6 +85,7 @@ class SessionRig : public BoardIo {
 // is not running, its hello with the cookie again when no measurement came for 30 ms.
 struct HonestClient {
   std::uint32_t id = 77;
+  double measurement_period_s = 0.001;  // what its hello asks for
   std::uint64_t counter = 0, seq = 0, cookie = 0;
   const link::Key* key = nullptr;
   link::BoardState seen = link::BoardState::kStopped;
@@ -97,6 +98,7 @@ struct HonestClient {
     link::Hello h;
     h.client_id = id;
     h.cookie = cookie;
+    h.measurement_period_s = measurement_period_s;
     return datagram(++counter, h, key);
   }
   std::vector<std::uint8_t> command(double time_s, const std::array<double, 3>& target, bool hold = false) {
