@@ -116,8 +116,10 @@ if(ROBIAN_BUILD_GUI)
   # robian-workbench's command line, on Qt's offscreen platform.
   robian_test(workbench_cli_tests app/workbench_cli_test.cc LABELS gui)
   target_compile_definitions(workbench_cli_tests PRIVATE ROBIAN_CLI="QT_QPA_PLATFORM=offscreen $<TARGET_FILE:robian-workbench>"
-                                                         ROBIAN_WORKBENCH="$<TARGET_FILE:robian-workbench>")
-  add_dependencies(workbench_cli_tests robian-workbench)
+                                                         ROBIAN_WORKBENCH="$<TARGET_FILE:robian-workbench>"
+                                                         ROBIAN_ROBIAN="$<TARGET_FILE:robian>" ROBIAN_TESTS="${PROJECT_SOURCE_DIR}/tests")
+  target_link_libraries(workbench_cli_tests PRIVATE nlohmann_json::nlohmann_json)
+  add_dependencies(workbench_cli_tests robian-workbench robian)
 
   add_executable(workbench_tests widgets/workbench_test.cc)
   set_target_properties(workbench_tests PROPERTIES AUTOMOC ON)

@@ -186,6 +186,11 @@ void Scope::addMarker(double t, const QString& label) {
   markers_.push_back(m);
 }
 
+void Scope::setReadout(bool on) {
+  picker_->setEnabled(on);
+  canvas()->update();
+}
+
 void Scope::setWindowSeconds(double seconds) {
   if (!(seconds > 0) || !std::isfinite(seconds)) return;
   window_s_ = seconds;

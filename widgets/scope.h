@@ -56,6 +56,9 @@ class Scope : public QwtPlot {
   int markerCount() const { return static_cast<int>(markers_.size()); }
 
   void setWindowSeconds(double seconds);
+  // The cursor's read-out on or off (off for a screenshot: it follows the pointer, which is no
+  // part of the picture).
+  void setReadout(bool on);
   double windowSeconds() const { return window_s_; }
   void setChannelVisible(int channel, bool on);
   bool channelVisible(int channel) const;

@@ -192,26 +192,13 @@ int run_run(const RunOptions& o) {
     // The steering stage beside the three references: RMS force and its reduction vs none.
     std::printf("steering (%g s)       RMS force N: X       Y       Z    reduction: X       Y       Z\n",
                 report.config.steer_s);
-    auto row = [&](const char* name, const nlohmann::json& figures, const nlohmann::json* reduction) {
-      const auto& rms = figures["rms_force_N"];
-      std::printf("%-26s %7.3f %7.3f %7.3f", name, rms["x"].get<double>(), rms["y"].get<double>(),
-                  rms["z"].get<double>());
-      if (reduction)
-        std::printf("   %6.1f %% %6.1f %% %6.1f %%", (*reduction)["x"].get<double>(),
-                    (*reduction)["y"].get<double>(), (*reduction)["z"].get<double>());
+    for (const SummaryRow& row : summary_rows(j)) {
+      std::printf("%-26s %7.3f %7.3f %7.3f", row.name.c_str(), row.rms[0], row.rms[1], row.rms[2]);
+      if (row.reduction_pct)
+        std::printf("   %6.1f %% %6.1f %% %6.1f %%", (*row.reduction_pct)[0], (*row.reduction_pct)[1],
+                    (*row.reduction_pct)[2]);
       std::printf("\n");
-    };
-    const std::string learned =
-        cat("learned (", to_string(report.primary.mode), report.primary.link ? ", link)" : ")");
-    row("none", j["baseline"], nullptr);
-    row(learned.c_str(), j["steering"], &j["reduction_rms_pct"]);
-    const std::string reflex = cat("reflex", j["reflex"]["certified"].get<bool>() ? "" : " (NOT certified)");
-    row(reflex.c_str(), j["reflex"], &j["reflex_reduction_rms_pct"]);
-    if (j.contains("reflex_long")) row("reflex_long", j["reflex_long"], &j["reflex_long_reduction_rms_pct"]);
-    if (j.contains("onset_oracle"))
-      row("onset oracle", j["onset_oracle"], &j["onset_oracle_reduction_rms_pct"]);
-    const std::string oracle = cat("oracle", j["oracle"]["certified"].get<bool>() ? "" : " (NOT certified)");
-    row(oracle.c_str(), j["oracle"], &j["oracle_reduction_rms_pct"]);
+    }
     const auto& fr = j["fraction_of_reflex_reduction"];
     auto ratio = [](const nlohmann::json& v) {
       char text[32];

@@ -46,13 +46,31 @@ ControlPanel::ControlPanel(const ExperimentConfig& config, QWidget* shortcuts) :
   connect(reset, &QPushButton::clicked, this, &ControlPanel::resetNetworkRequested);
   runLayout->addWidget(reset, 2, 0, 1, 3);
   auto* experiment = new QPushButton("Run the experiment (§6)");
-  experiment->setToolTip(QString("From rest: stand %1 s, learn %2 s, then steer with the network frozen")
-                             .arg(config.stand_s)
-                             .arg(config.learn_s));
+  experiment->setToolTip(
+      QString("robian run's experiment on the applied setup and seed: stand %1 s and learn %2 s on a fresh "
+              "torso, then steer %3 s on another with the network frozen, beside none, the reflex and the "
+              "oracle; the result table at the end (the Experiment tab). Stop ends it.")
+          .arg(config.stand_s)
+          .arg(config.learn_s)
+          .arg(config.steer_s));
   connect(experiment, &QPushButton::clicked, this, &ControlPanel::experimentRequested);
-  runLayout->addWidget(experiment, 3, 0, 1, 3);
+  runLayout->addWidget(experiment, 3, 0, 1, 2);
+  scheduler_ = new QComboBox;
+  scheduler_->addItems({"lockstep", "real time"});
+  scheduler_->setToolTip(
+      "lockstep: one thread on a virtual clock, as fast as the machine allows, the same figures as robian "
+      "run --lockstep bit for bit; real time: the two tasks on the clock (a board always runs in real time)");
+  runLayout->addWidget(scheduler_, 3, 2);
+  auto* live = new QPushButton("Stages on the live torso");
+  live->setToolTip(
+      QString("The experiment's stages on this session's torso, from rest: stand %1 s, learn %2 s, "
+              "then steer with the network frozen, for as long as it runs (pushes by hand welcome)")
+          .arg(config.stand_s)
+          .arg(config.learn_s));
+  connect(live, &QPushButton::clicked, this, &ControlPanel::liveStagesRequested);
+  runLayout->addWidget(live, 4, 0, 1, 3);
   stage_ = new QLabel;
-  runLayout->addWidget(stage_, 4, 0, 1, 3);
+  runLayout->addWidget(stage_, 5, 0, 1, 3);
 
   learning_ = new QGroupBox("Learning, live (§3.2)");
   auto* form = new QFormLayout(learning_);

@@ -1,5 +1,6 @@
 // The workbench's controls, as the paper's supervision interface has them (§5.1): Start, Pause,
-// Stop, learning on or off, a fresh network, the experiment of §6; eta and W_T, live; the plant
+// Stop, learning on or off, a fresh network, the experiment of §6 (robian run's, or its stages on
+// the live torso); eta and W_T, live; the plant
 // (the ODE torso or the board over the link); pushes on the trunk by hand and the automatic
 // schedule; the plots' time window. Each group is a box of its own, which the window lays out
 // among the other panels; actions go out as signals, values are read from the editors.
@@ -44,6 +45,8 @@ class ControlPanel : public QObject {
   QLineEdit* boardAddress() const { return boardAddress_; }
   QLineEdit* keyFile() const { return keyFile_; }
   QCheckBox* boardPushes() const { return boardPushes_; }
+  // The experiment's scheduler: 0 lockstep, 1 real time.
+  QComboBox* scheduler() const { return scheduler_; }
   bool boardChosen() const;
   double pushForce() const;
   double pushDuration() const;
@@ -53,7 +56,8 @@ class ControlPanel : public QObject {
   void startRequested();
   void pauseRequested();
   void stopRequested();
-  void experimentRequested();
+  void experimentRequested();  // robian run's experiment
+  void liveStagesRequested();  // the stages on this session's torso
   void resetNetworkRequested();
   void learningToggled(bool on);
   void scheduleToggled(bool on);
@@ -69,7 +73,7 @@ class ControlPanel : public QObject {
   QDoubleSpinBox *eta_ = nullptr, *pushForce_ = nullptr, *pushDuration_ = nullptr;
   QSpinBox* window_ = nullptr;
   QLabel *parameterMessage_ = nullptr, *stage_ = nullptr;
-  QComboBox* plantChooser_ = nullptr;
+  QComboBox *plantChooser_ = nullptr, *scheduler_ = nullptr;
   QLineEdit *boardAddress_ = nullptr, *keyFile_ = nullptr;
   QCheckBox* boardPushes_ = nullptr;
 };

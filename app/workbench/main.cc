@@ -1,23 +1,35 @@
 // robian-workbench: the supervision GUI. With no arguments it opens on the ODE torso with the
 // paper's settings, ready to Start.
 //
-//   robian-workbench [--config EXPERIMENT.json] [--start] [--references] [--screenshot FILE --after S]
+//   robian-workbench [--config EXPERIMENT.json] [--seed N] [--board ADDRESS:PORT [--key FILE]
+//   [--board-pushes]]
+//                    [--start | --experiment] [--references]
+//                    [--screenshot FILE --after S] [--lockstep | --realtime] [--experiment-report OUT.json]
 //
-// --start begins the experiment of §6 at once (demonstrations, checks); --screenshot saves a PNG of the
-// window after S seconds and quits (the README's screenshot is made this way, on Xvfb).
+// --start begins the experiment's stages on the live torso at once (demonstrations, checks),
+// --experiment robian run's experiment;
+// --screenshot saves a PNG of the window after S seconds and quits (the README's screenshot is made
+// this way, on Xvfb); --experiment-report runs robian run's experiment in the window, writes its
+// report.json and quits, 0 when written, 1 otherwise (scripts: the same figures as robian run).
 #include <QApplication>
+#include <QCheckBox>
+#include <QComboBox>
 #include <QCommandLineParser>
 #include <QFileInfo>
+#include <QLineEdit>
 #include <QMessageBox>
 #include <QPixmap>
 #include <QTimer>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
 #include "app/support/install_paths.h"
+#include "app/workbench/experiment_panel.h"
 #include "app/workbench/main_window.h"
 #include "app/workbench/references_panel.h"
+#include "widgets/scope.h"
 
 namespace {
 
@@ -53,10 +65,28 @@ int main(int argc, char** argv) {
   QCommandLineOption pushAt("push-at", "with --screenshot: a +X push of 15 N this many seconds in",
                             "seconds");
   QCommandLineOption tab(
-      "tab", "show this tab (0 oscilloscopes, 1 moments, 2 task timing, 3 network, 4 learning curve)",
+      "tab",
+      "show this tab (0 oscilloscopes, 1 moments, 2 task timing, 3 network, 4 learning curve, 5 experiment)",
       "index", "0");
   QCommandLineOption references("references", "compute the references (none, reflex, oracle) at once");
-  parser.addOptions({config, start, screenshot, after, pushAt, tab, references});
+  QCommandLineOption seed("seed", "seed of the network, the push schedules and the sensor noise (the file's)",
+                          "N");
+  QCommandLineOption lockstep("lockstep", "run the experiment in lockstep (the default)");
+  QCommandLineOption realtime("realtime", "run the experiment in real time");
+  QCommandLineOption board("board",
+                           "the plant: the board at ADDRESS:PORT over the link (robian-board, a robot's)",
+                           "address:port");
+  QCommandLineOption key("key", "with --board: the pre-shared key file", "file");
+  QCommandLineOption boardPushes("board-pushes",
+                                 "with --board: push it on the experiment's schedule (robian-board "
+                                 "--client-pushes)");
+  QCommandLineOption runIt("experiment",
+                           "run robian run's experiment at once (its result in the Experiment tab)");
+  QCommandLineOption report("experiment-report",
+                            "run robian run's experiment in the window, write its report here and quit",
+                            "file");
+  parser.addOptions({config, seed, board, key, boardPushes, start, runIt, screenshot, after, pushAt, tab,
+                     references, lockstep, realtime, report});
   // The exit statuses of docs/cli.md, as the other tools give them: 2 for a usage problem (an
   // unknown option, a missing value, options that go together), before anything else; 1 for a
   // bad value or file.
@@ -72,6 +102,28 @@ int main(int argc, char** argv) {
   if (parser.isSet(version)) {
     std::printf("robian-workbench %s\n", qPrintable(QCoreApplication::applicationVersion()));
     return 0;
+  }
+  if (parser.isSet(lockstep) && parser.isSet(realtime)) {
+    std::fprintf(stderr, "robian-workbench: --lockstep and --realtime exclude each other\n");
+    return 2;
+  }
+  if (parser.isSet(report) && (parser.isSet(screenshot) || parser.isSet(start))) {
+    std::fprintf(stderr, "robian-workbench: --experiment-report goes without --screenshot and --start\n");
+    return 2;
+  }
+  for (const QCommandLineOption* needs_board : {&key, &boardPushes})
+    if (parser.isSet(*needs_board) && !parser.isSet(board)) {
+      std::fprintf(stderr, "robian-workbench: --%s goes with --board\n",
+                   qPrintable(needs_board->names().front()));
+      return 2;
+    }
+  if (parser.isSet(board) && parser.isSet(lockstep)) {
+    std::fprintf(stderr, "robian-workbench: --board runs in real time only: not with --lockstep\n");
+    return 2;
+  }
+  if (parser.isSet(runIt) && parser.isSet(start)) {
+    std::fprintf(stderr, "robian-workbench: --experiment and --start exclude each other\n");
+    return 2;
   }
   for (const QCommandLineOption* needs_screenshot : {&after, &pushAt})
     if (parser.isSet(*needs_screenshot) && !parser.isSet(screenshot)) {
@@ -93,8 +145,8 @@ int main(int argc, char** argv) {
   if (parser.isSet(pushAt) && !seconds_of(pushAt, push_at)) return 1;
   bool tab_ok = false;
   const int tab_index = parser.value(tab).toInt(&tab_ok);
-  if (!tab_ok || tab_index < 0 || tab_index > 4) {
-    std::fprintf(stderr, "robian-workbench: --tab %s: expected 0 to 4\n", qPrintable(parser.value(tab)));
+  if (!tab_ok || tab_index < 0 || tab_index > 5) {
+    std::fprintf(stderr, "robian-workbench: --tab %s: expected 0 to 5\n", qPrintable(parser.value(tab)));
     return 1;
   }
   robian::ExperimentConfig experiment;
@@ -103,6 +155,14 @@ int main(int argc, char** argv) {
                                  ? parser.value(config).toStdString()
                                  : robian::app::resource("experiments/improved.json").string();
     experiment = robian::load_experiment(file);
+    if (parser.isSet(seed)) {  // as robian run --seed: the network's, the pushes' and the noise's
+      bool ok = false;
+      const qulonglong n = parser.value(seed).toULongLong(&ok);
+      if (!ok)
+        throw std::invalid_argument("--seed " + parser.value(seed).toStdString() +
+                                    ": expected a whole number >= 0");
+      experiment.seed = experiment.pushes.seed = n;
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "robian-workbench: %s\n", e.what());
     return 1;
@@ -118,13 +178,30 @@ int main(int argc, char** argv) {
   robian::MainWindow window(experiment);
   window.show();
   window.showTab(tab_index);
-  if (parser.isSet(start)) window.runExperiment();
+  window.schedulerChooser()->setCurrentIndex(parser.isSet(realtime) || parser.isSet(board) ? 1 : 0);
+  if (parser.isSet(board)) {  // the plant chooser's board, connected as Apply connects it
+    window.plantChooser()->setCurrentIndex(1);
+    window.boardAddress()->setText(parser.value(board));
+    window.keyFile()->setText(parser.value(key));
+    window.boardPushes()->setChecked(parser.isSet(boardPushes));
+    if (const QString error = window.applySetup(); !error.isEmpty()) {
+      std::fprintf(stderr, "robian-workbench: --board %s: %s\n", qPrintable(parser.value(board)),
+                   qPrintable(error));
+      return 1;
+    }
+  }
+  if (parser.isSet(start)) window.runLiveStages();
   if (parser.isSet(references)) window.references()->compute();
   int status = 0;
   if (parser.isSet(screenshot)) {
     window.setPromptOnClose(false);
     if (parser.isSet(pushAt))
       QTimer::singleShot(static_cast<int>(1000 * push_at), &window, [&] { window.push(0, +1); });
+    // The scopes' cursor read-outs off first: they follow the pointer (on Xvfb it rests at the
+    // screen's centre), which is no part of the picture.
+    QTimer::singleShot(std::max(0, static_cast<int>(1000 * seconds) - 150), &window, [&] {
+      for (robian::Scope* scope : window.findChildren<robian::Scope*>()) scope->setReadout(false);
+    });
     QTimer::singleShot(static_cast<int>(1000 * seconds), &window, [&] {
       const QString path = parser.value(screenshot);
       if (!window.grab().save(path)) {
@@ -133,6 +210,30 @@ int main(int argc, char** argv) {
       }
       window.close();
     });
+  }
+  if (parser.isSet(runIt) && !parser.isSet(report)) {
+    if (const QString error = window.runExperiment(); !error.isEmpty()) {
+      std::fprintf(stderr, "robian-workbench: %s\n", qPrintable(error));
+      return 1;
+    }
+  }
+  if (parser.isSet(report)) {
+    window.setPromptOnClose(false);
+    QObject::connect(window.experiment(), &robian::ExperimentPanel::finished, &window, [&](bool ok) {
+      const QString path = parser.value(report);
+      if (!ok) {
+        std::fprintf(stderr, "robian-workbench: the experiment ended without a report\n");
+        status = 1;
+      } else if (const QString error = window.saveReportTo(path); !error.isEmpty()) {
+        std::fprintf(stderr, "robian-workbench: %s\n", qPrintable(error));
+        status = 1;
+      }
+      window.close();
+    });
+    if (const QString error = window.runExperiment(); !error.isEmpty()) {
+      std::fprintf(stderr, "robian-workbench: %s\n", qPrintable(error));
+      return 1;
+    }
   }
   const int code = app.exec();
   return status != 0 ? status : code;

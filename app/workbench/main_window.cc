@@ -1,6 +1,7 @@
 #include "app/workbench/main_window.h"
 
 #include "app/workbench/control_panel.h"
+#include "app/workbench/experiment_panel.h"
 #include "app/workbench/references_panel.h"
 #include "app/workbench/scopes_panel.h"
 #include "app/workbench/setup_panel.h"
@@ -103,6 +104,15 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   curveLayout->addWidget(learningInfo_);
   curveLayout->addWidget(curve_, 1);
   tabs->addTab(curveTab, "Learning curve");
+  experiment_ = new ExperimentPanel(scopes_, curve_);
+  tabs->addTab(experiment_, "Experiment");
+  connect(experiment_, &ExperimentPanel::finished, this, [this](bool ok) {
+    showTab(5);
+    statusBar()->showMessage(ok ? "the experiment is done: its result is in the Experiment tab"
+                                : "the experiment ended without a report (the Experiment tab says why)",
+                             8000);
+    updateStatus();
+  });
   splitter->addWidget(tabs);
   splitter->setStretchFactor(1, 4);
   setCentralWidget(splitter);
@@ -134,8 +144,10 @@ QSpinBox* MainWindow::windowBox() const { return controls_->window(); }
 QLabel* MainWindow::parameterMessage() const { return controls_->parameterMessage(); }
 QComboBox* MainWindow::plantChooser() const { return controls_->plantChooser(); }
 QLineEdit* MainWindow::boardAddress() const { return controls_->boardAddress(); }
+QLineEdit* MainWindow::keyFile() const { return controls_->keyFile(); }
 QCheckBox* MainWindow::boardPushes() const { return controls_->boardPushes(); }
 QGroupBox* MainWindow::pushesBox() const { return controls_->pushesBox(); }
+QComboBox* MainWindow::schedulerChooser() const { return controls_->scheduler(); }
 
 // The left column: the controls' groups, with the references and the setup among them.
 void MainWindow::buildParameterPanel(QWidget* panel) {
@@ -144,7 +156,8 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   connect(controls_, &ControlPanel::startRequested, this, &MainWindow::start);
   connect(controls_, &ControlPanel::pauseRequested, this, &MainWindow::pause);
   connect(controls_, &ControlPanel::stopRequested, this, &MainWindow::stop);
-  connect(controls_, &ControlPanel::experimentRequested, this, &MainWindow::runExperiment);
+  connect(controls_, &ControlPanel::experimentRequested, this, [this] { runExperiment(); });
+  connect(controls_, &ControlPanel::liveStagesRequested, this, &MainWindow::runLiveStages);
   connect(controls_, &ControlPanel::resetNetworkRequested, this, [this] {
     const auto& spec = model_.session().controller().config().spec;
     model_.session().controller().replace_parameters(
@@ -231,6 +244,16 @@ void MainWindow::buildMenus() {
     if (const QString error = saveNetworkTo(path); !error.isEmpty())
       QMessageBox::warning(this, "Save network", error);
   });
+  file->addAction("Save &report...", this, [this] {
+    if (!experiment_->hasReport()) {
+      QMessageBox::information(this, "Save report", "No report yet: Run the experiment first.");
+      return;
+    }
+    const QString path = QFileDialog::getSaveFileName(this, "Save report", "report.json", "Reports (*.json)");
+    if (path.isEmpty()) return;
+    if (const QString error = saveReportTo(path); !error.isEmpty())
+      QMessageBox::warning(this, "Save report", error);
+  });
   recentMenu_ = file->addMenu("Recent networks");
   updateRecentMenu();
   file->addSeparator();
@@ -268,6 +291,10 @@ void MainWindow::buildMenus() {
 }
 
 void MainWindow::start() {
+  if (experiment_->running()) {  // one thing in the scopes at a time
+    statusBar()->showMessage("the experiment is running: Stop ends it", 5000);
+    return;
+  }
   model_.session().start();
   updateStatus();
 }
@@ -278,6 +305,10 @@ void MainWindow::pause() {
 }
 
 void MainWindow::stop() {
+  if (experiment_->running()) {  // Stop ends the experiment first; the session stays as it was
+    experiment_->stop();
+    return;
+  }
   model_.session().stop();
   afterReset();
 }
@@ -300,7 +331,40 @@ void MainWindow::clearScopes() { scopes_->clear(); }
 
 void MainWindow::showTab(int index) { tabs_->setCurrentIndex(index); }
 
-void MainWindow::runExperiment() {
+QString MainWindow::runExperiment() {
+  ExperimentConfig c = model_.config();
+  c.controller.learner.eta = controls_->eta()->value();
+  c.controller.learner.window = controls_->window()->value();
+  ExperimentOptions options;
+  options.realtime = controls_->scheduler()->currentIndex() == 1;
+  try {
+    c.validate();
+    if (controls_->boardChosen()) {  // as robian run --plant link --realtime [--board-pushes]
+      BoardChoice board{controls_->boardAddress()->text().toStdString(),
+                        controls_->keyFile()->text().toStdString()};
+      board.client_pushes = options.plant_takes_pushes = controls_->boardPushes()->isChecked();
+      options.plant_factory = board_plant_factory(c, board);
+      options.realtime = true;
+    }
+  } catch (const std::exception& e) {
+    const QString error = QString("the experiment cannot run: %1").arg(QString::fromUtf8(e.what()));
+    statusBar()->showMessage(error, 10000);
+    return error;
+  }
+  model_.session().pause();  // its samples would mix with the run's (and a board serves one client)
+  experiment_->run(c, options);
+  updateStatus();
+  return {};
+}
+
+QString MainWindow::saveReportTo(const QString& path) {
+  const QString error = experiment_->saveTo(path);
+  if (error.isEmpty()) statusBar()->showMessage("saved " + path, 4000);
+  return error;
+}
+
+void MainWindow::runLiveStages() {
+  if (experiment_->running()) experiment_->stop();
   controls_->learn()->setChecked(false);  // stand still first
   controls_->scheduledPushes()->setChecked(true);
   stop();                               // from rest, the panel's settings applied
@@ -379,8 +443,12 @@ void MainWindow::updateStatus() {
                 .arg(now_t - plan.start(Stage::kLearn), 0, 'f', 1)
                 .arg(plan.length(Stage::kLearn));
   if (shown == Stage::kSteer) stage = "<br>experiment: steering, network frozen";
-  controls_->stage()->setText(
-      QString("<b>%1</b>, %2%3").arg(running ? "running" : "stopped", learning, stage));
+  if (experiment_->running())
+    controls_->stage()->setText(
+        QString("<b>experiment (robian run's)</b>: %1").arg(experiment_->progressText()));
+  else
+    controls_->stage()->setText(
+        QString("<b>%1</b>, %2%3").arg(running ? "running" : "stopped", learning, stage));
   QString text =
       QString("t = %1 s   P: %2 Hz   W_T %3, eta %4   updates %5   deadline misses %6   dropped telemetry %7")
           .arg(model_.session().plant_time(), 0, 'f', 1)

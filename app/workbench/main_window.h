@@ -1,6 +1,7 @@
 // The workbench's main window: the paper's supervision interface (§5.1) over an EngineSession.
 // Every algorithm parameter in view, Start / Pause / Stop, learning on or off, pushes,
-// oscilloscopes of forces, outputs, cost and task timing, the network, and network files.
+// oscilloscopes of forces, outputs, cost and task timing, the network, and network files; and
+// the experiment of `robian run` with its result table and report.
 //
 // It reads the engine only through the session's command API and telemetry streams: a
 // display timer drains the streams into storage the widgets own, so neither side ever waits
@@ -36,6 +37,7 @@ class QTimer;
 
 namespace robian {
 
+class ExperimentPanel;
 class LearningCurve;
 class NetworkView;
 class ControlPanel;
@@ -75,6 +77,11 @@ class MainWindow : public QMainWindow {
   ReferencesPanel* references() const { return references_; }
   // The learning-curve tab (filled during the experiment's learning stage) and its axis chooser.
   LearningCurve* learningCurve() const { return curve_; }
+  // The experiment tab: robian run's experiment, its progress and its result.
+  ExperimentPanel* experiment() const { return experiment_; }
+  QComboBox* schedulerChooser() const;
+  // Writes the last experiment's report.json; an empty string, or the error.
+  QString saveReportTo(const QString& path);
   QComboBox* learningCurveAxis() const { return curveAxis_; }
   // Applies the setup panel (network shape, periods, initialisation, error injection): a new
   // session, or the error to show with nothing changed.
@@ -82,6 +89,7 @@ class MainWindow : public QMainWindow {
   SetupPanel::Editors& setup() { return setupPanel_->editors(); }
   QComboBox* plantChooser() const;
   QLineEdit* boardAddress() const;
+  QLineEdit* keyFile() const;
   QCheckBox* boardPushes() const;
   QGroupBox* pushesBox() const;
   // The experiment's stage, as the engine last switched it (engine/runtime/stages.h).
@@ -94,11 +102,16 @@ class MainWindow : public QMainWindow {
   void start();
   void pause();
   void stop();
-  // The experiment of §6 from the start: stand (learning off), learn, then steer frozen, with
-  // the stages' lengths from the experiment file. Start/Pause/Stop still apply.
-  void runExperiment();
+  // The experiment of `robian run` on the applied setup (its seed, eta and W_T), in lockstep or
+  // in real time as the Run box says (a board: in real time): the live session pauses, the
+  // scopes follow the run, and its result table fills the Experiment tab at the end. Stop ends it.
+  // An empty string, or why it could not start (also in the status bar).
+  QString runExperiment();
+  // The experiment's stages on the live session's torso instead, from rest: stand (learning
+  // off), learn, then steer frozen, for as long as it runs. Start/Pause/Stop still apply.
+  void runLiveStages();
   // Shows one of the right-hand tabs: 0 oscilloscopes, 1 moments, 2 task timing, 3 network,
-  // 4 learning curve.
+  // 4 learning curve, 5 experiment.
   void showTab(int index);
   void push(int axis, int sign);
   // Drains the telemetry and refreshes the views (the display timer calls it).
@@ -129,6 +142,7 @@ class MainWindow : public QMainWindow {
   ControlPanel* controls_ = nullptr;
   QLabel *status_ = nullptr, *recordLabel_ = nullptr, *learningInfo_ = nullptr;
   ReferencesPanel* references_ = nullptr;
+  ExperimentPanel* experiment_ = nullptr;
   LearningCurve* curve_ = nullptr;
   QComboBox* curveAxis_ = nullptr;
   QMenu* recentMenu_ = nullptr;

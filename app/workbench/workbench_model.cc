@@ -54,9 +54,7 @@ WorkbenchModel::Changes WorkbenchModel::drain(const SampleSink& sample, const Ev
     changes.settings = window_ != 0;  // not at the first drain
     window_ = window;
     eta_ = eta;
-    cost_window_.assign(static_cast<std::size_t>(window), 0.0);
-    cost_next_ = 0;
-    cost_sum_ = 0.0;
+    windowed_.reset(window, controller.config().spec.dt);
   }
   changes.window = window_;
   changes.eta = eta_;
@@ -65,14 +63,12 @@ WorkbenchModel::Changes WorkbenchModel::drain(const SampleSink& sample, const Ev
   const bool experiment = shown_stage_ != Stage::kFree;
   const Stage outside = controller.learning() ? Stage::kLearn : Stage::kSteer;
   const StagePlan plan(config_);
-  const double origin = session_->experiment_origin(), dt = controller.config().spec.dt;
+  const double origin = session_->experiment_origin();
   samples_->drain([&](const StepSample& s) {
-    cost_sum_ += s.cost - cost_window_[cost_next_];
-    cost_window_[cost_next_] = s.cost;
-    cost_next_ = (cost_next_ + 1) % cost_window_.size();
+    const double windowed = windowed_.add(s.cost);
     const Stage stage = experiment ? plan.at(s.time - origin) : outside;
     if (record_) record_->write(s, 0.0, static_cast<int>(stage));
-    sample(s, dt * cost_sum_, stage);
+    sample(s, windowed, stage);
   });
   auto events = [&](const TaskEvent& e) {
     timing_.add(e);

@@ -4,6 +4,7 @@
 // headless. No Qt here: it runs on the GUI thread, as a plain object of the engine's API.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -17,6 +18,28 @@
 #include "engine/runtime/trace.h"
 
 namespace robian {
+
+// E (eq. 1) summed over the last W_T step samples, times dt: the cost scope's windowed channel.
+class WindowedCost {
+ public:
+  void reset(int window, double dt) {
+    ring_.assign(static_cast<std::size_t>(std::max(1, window)), 0.0);
+    next_ = 0, sum_ = 0.0, dt_ = dt;
+  }
+  // Adds a step's cost; the window's E after it.
+  double add(double cost) {
+    if (ring_.empty()) reset(1, dt_);
+    sum_ += cost - ring_[next_];
+    ring_[next_] = cost;
+    next_ = (next_ + 1) % ring_.size();
+    return dt_ * sum_;
+  }
+
+ private:
+  std::vector<double> ring_;
+  std::size_t next_ = 0;
+  double sum_ = 0.0, dt_ = 0.0;
+};
 
 class WorkbenchModel {
  public:
@@ -87,10 +110,7 @@ class WorkbenchModel {
   TimingSummary timing_;
   std::uint64_t lost_ = 0;
   Stage shown_stage_ = Stage::kFree;
-  // Windowed E over the W_T in effect.
-  std::vector<double> cost_window_;
-  std::size_t cost_next_ = 0;
-  double cost_sum_ = 0.0;
+  WindowedCost windowed_;  // over the W_T in effect
   int window_ = 0;
   double eta_ = 0.0;
   std::unique_ptr<TraceWriter> record_;

@@ -33,6 +33,7 @@ struct ControllerRun {
   TraceWriter* trace;
   const std::function<void(const std::string&, double)>* progress;
   const std::atomic<bool>* stop;
+  const std::function<void(const StepSample&, double, int)>* on_sample = nullptr;
   // The push schedule's clock starts at the plant's time when the stand (for the learning stage
   // too: its schedule includes the stand) or the steering begins: 0 on a fresh torso, the board's
   // time over the link.
@@ -90,6 +91,7 @@ struct ControllerRun {
     auto drain = [&] {
       samples.drain([&](const StepSample& s) {
         if (trace) trace->write(s, trace_offset, static_cast<int>(stage));
+        if (on_sample && *on_sample) (*on_sample)(s, s.time + trace_offset, static_cast<int>(stage));
         if (keep) keep->push_back(s);
       });
       p_events.drain([&](const TaskEvent& e) { result.timing.add(e); });
@@ -191,6 +193,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   result.mode = mode;
   ControllerConfig settings = controller_config(c, mode);  // identification may set its delay
   ControllerRun runner{c, StagePlan(c), realtime, trace, progress, options.stop};
+  if (trace) runner.on_sample = &options.on_sample;  // the primary mode's run (the traced one)
   const double weight = c.torso.total_mass() * c.torso.gravity;
   const std::string suffix = mode == ErrorMode::kPaper ? "" : cat(" (", to_string(mode), ")");
 

@@ -117,6 +117,10 @@ struct ExperimentOptions {
   bool plant_takes_pushes = false;
   // stage ("stand", "learn", "steer", ...) and its completed fraction, from the caller's thread
   std::function<void(const std::string&, double)> progress;
+  // Every step sample of the learned controller's run (the primary mode's: what trace.csv holds),
+  // with its experiment time and stage number as the trace writes them (0 stand, 1 learning,
+  // 2 steering), from the caller's thread between periods: a live view (the workbench's scopes).
+  std::function<void(const StepSample&, double time, int stage)> on_sample;
   // Set from anywhere (a signal handler) to stop the run: run_experiment then throws
   // ExperimentInterrupted at the next observation of the learned controller's run (every 0.1 s
   // of simulated time at most in lockstep, 0.05 s of wall time in real time), once the
@@ -192,6 +196,17 @@ struct ExperimentInterrupted : std::runtime_error {
 };
 
 ExperimentReport run_experiment(const ExperimentConfig& config, const ExperimentOptions& options);
+
+// The summary's table (docs/experiment.md, "The summary"), from a report's JSON: a row per
+// controller of the steering stage, none first, then the learned controller and the references
+// the report holds, each with its RMS force and, but for none, its reduction against none. What
+// `robian run` prints and the workbench shows; empty when the report has no references.
+struct SummaryRow {
+  std::string name;
+  std::array<double, 3> rms{};
+  std::optional<std::array<double, 3>> reduction_pct;
+};
+std::vector<SummaryRow> summary_rows(const nlohmann::json& report);
 
 // What a reader of the figures must know: an axis at the sensor-noise floor (no control's RMS
 // below kNoiseFloorFactor times the sensor's noise), a reference worse than none on an axis.

@@ -3,6 +3,8 @@
 // before any window; a screenshot that cannot be written exits 1.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "tests/app/cli_harness.h"
 
 namespace robian {
@@ -11,8 +13,10 @@ namespace {
 class WorkbenchCli : public testing::CliTest {};
 
 TEST_F(WorkbenchCli, UsageProblemsExitTwo) {
-  for (const char* bad : {"--bogus", "--screenshot", "--tab", "--push-at 1", "--after 1",
-                          "--after inf --config /dev/zero"}) {  // usage first, before values and files
+  for (const char* bad :
+       {"--bogus", "--screenshot", "--tab", "--push-at 1", "--after 1", "--after inf --config /dev/zero",
+        "--lockstep --realtime", "--experiment-report r.json --screenshot s.png",
+        "--experiment-report r.json --start"}) {
     const Result r = run(bad);
     EXPECT_EQ(r.status, 2) << bad << ": " << r.err;
     EXPECT_NE(r.err.find("robian-workbench: "), std::string::npos) << bad << ": " << r.err;
@@ -25,10 +29,36 @@ TEST_F(WorkbenchCli, UsageProblemsExitTwo) {
   EXPECT_EQ(run("--version").status, 0);
 }
 
+// The workbench runs robian run's experiment: the same file and seed in lockstep give the same
+// report, every figure bit for bit (all but the wall-clock timing and speed).
+TEST_F(WorkbenchCli, TheExperimentReportIsRobianRunsBitForBit) {
+  const std::string config = std::string(ROBIAN_TESTS) + "/app/short-experiment.json";
+  const Result gui =
+      run("--config " + config + " --seed 5 --lockstep --experiment-report " + path("gui.json"));
+  ASSERT_EQ(gui.status, 0) << gui.err;
+  const std::string cmd = std::string(ROBIAN_ROBIAN) + " run --config " + config +
+                          " --seed 5 --quiet --no-trace --out " + path("cli") + " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  auto figures = [](nlohmann::json j) {
+    for (const char* wall : {"timing", "speed", "propagation_start_lateness_us"}) j.erase(wall);
+    return j;
+  };
+  const auto a = figures(nlohmann::json::parse(testing::slurp(dir_ / "gui.json")));
+  const auto b = figures(nlohmann::json::parse(testing::slurp(dir_ / "cli" / "report.json")));
+  EXPECT_EQ(a["seed"], 5);
+  EXPECT_TRUE(a["baseline"].is_object());
+  EXPECT_EQ(a, b) << nlohmann::json::diff(a, b).dump(1);
+  // A report that cannot be written: exit 1, naming the file.
+  const Result unwritable = run("--config " + config + " --experiment-report /nonexistent-dir/r.json");
+  EXPECT_EQ(unwritable.status, 1);
+  EXPECT_NE(unwritable.err.find("/nonexistent-dir/r.json"), std::string::npos) << unwritable.err;
+}
+
 TEST_F(WorkbenchCli, BadValuesExitOneNamingTheOption) {
   for (const char* bad : {"--screenshot s.png --after inf", "--screenshot s.png --after 3000000",
                           "--screenshot s.png --after nan", "--screenshot s.png --after -1",
-                          "--screenshot s.png --after 1 --push-at nan", "--tab 9", "--tab x"}) {
+                          "--screenshot s.png --after 1 --push-at nan", "--tab 9", "--tab x", "--seed x",
+                          "--seed -3", "--board nonsense"}) {
     const Result r = run(bad);
     EXPECT_EQ(r.status, 1) << bad << ": " << r.err;
     EXPECT_NE(r.err.find("robian-workbench: --"), std::string::npos) << bad << ": " << r.err;

@@ -15,10 +15,12 @@
 #include <QSettings>
 #include <QSpinBox>
 #include <QStatusBar>
+#include <QTableWidget>
 #include <QTemporaryDir>
 #include <QtTest/QtTest>
 #include <thread>
 
+#include "app/workbench/experiment_panel.h"
 #include "app/workbench/main_window.h"
 #include "app/workbench/references_panel.h"
 #include "engine/network_file.h"
@@ -392,6 +394,75 @@ class WorkbenchTest : public QObject {
     w.pause();
   }
 
+  // Run the experiment: robian run's, on a fresh torso and the steering schedule, beside the
+  // references; the scopes follow it with a marker per stage, the result table shows none, the
+  // learned controller and the references, and the report saves as report.json.
+  void theExperimentRunsAsRobianRunAndShowsItsResult() {
+    auto c = config();
+    c.stand_s = 0.5;
+    c.learn_s = 10.0;  // the paper's schedule pushes from 6 s on
+    c.steer_s = 2.0;
+    MainWindow w(c);
+    w.setPromptOnClose(false);
+    w.show();
+    QCOMPARE(w.experiment()->table()->rowCount(), 0);
+    QCOMPARE(w.runExperiment(), QString());
+    QVERIFY(w.experiment()->running());
+    w.start();  // refused while the experiment runs: one thing in the scopes at a time
+    QVERIFY(!w.session().running());
+    QTRY_VERIFY_WITH_TIMEOUT(!w.experiment()->running(), 60000);
+    QVERIFY2(w.experiment()->hasReport(), qPrintable(w.experiment()->notes()->text()));
+    const nlohmann::json& j = *w.experiment()->report();
+    QCOMPARE(w.experiment()->table()->rowCount(), 4);  // none, learned, reflex, oracle: no yardsticks
+    QCOMPARE(w.experiment()->table()->verticalHeaderItem(0)->text(), QString("none"));
+    QCOMPARE(w.experiment()->table()->item(0, 0)->text(),
+             QString::number(j["baseline"]["rms_force_N"]["x"].get<double>(), 'f', 3));
+    QVERIFY(w.experiment()->table()->item(1, 3)->text().endsWith("%"));
+    QVERIFY(w.forceScope()->sampleCount(0) > 1000);  // the stand, learning and steering: 1250 steps
+    QVERIFY(w.forceScope()->markerCount() >= 3);
+    const QString path = settings_.path() + "/report.json";
+    QCOMPARE(w.saveReportTo(path), QString());
+    QFile saved(path);
+    QVERIFY(saved.open(QIODevice::ReadOnly));
+    QCOMPARE(nlohmann::json::parse(saved.readAll().toStdString()), j);
+    QVERIFY(!w.saveReportTo("/nonexistent-dir/report.json").isEmpty());
+
+    // Stop ends a run under way: no report, and the panel says why. (It ends once the references,
+    // computed beside it, have finished: the reflex's design grows with the learning stage.)
+    c.learn_s = 60.0;
+    MainWindow again(c);
+    again.setPromptOnClose(false);
+    QCOMPARE(again.runExperiment(), QString());
+    QTest::qWait(200);
+    again.stop();
+    QTRY_VERIFY_WITH_TIMEOUT(!again.experiment()->running(), 30000);
+    QVERIFY(!again.experiment()->hasReport());
+    QVERIFY(again.experiment()->notes()->text().contains("stopped"));
+    QVERIFY(!again.saveReportTo(path).isEmpty());
+  }
+
+  // A screenshot turns the scopes' cursor read-outs off (--screenshot): with the pointer over a
+  // plot the read-out box is drawn, and without it the picture has none.
+  void aScopeWithoutItsReadOutDrawsNoReadOut() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    robian::Scope* scope = w.forceScope();
+    QWidget* canvas = scope->canvas();
+    QTest::mouseMove(canvas, canvas->rect().center());
+    QTest::qWait(100);
+    const QImage with = scope->grab().toImage();
+    scope->setReadout(false);
+    QTest::qWait(100);
+    const QImage without = scope->grab().toImage();
+    QVERIFY(with != without);
+    scope->setReadout(true);
+    QTest::mouseMove(canvas, canvas->rect().center() + QPoint(1, 1));
+    QTest::qWait(100);
+    QVERIFY(scope->grab().toImage() != without);  // back on
+  }
+
   void theExperimentGoesThroughItsStages() {
     auto c = config();
     c.stand_s = 0.3;
@@ -399,7 +470,7 @@ class WorkbenchTest : public QObject {
     MainWindow w(c);
     w.setPromptOnClose(false);
     w.show();
-    w.runExperiment();
+    w.runLiveStages();
     QCOMPARE(w.stage(), robian::Stage::kStand);
     QVERIFY(!w.session().controller().learning());
     QTRY_COMPARE_WITH_TIMEOUT(w.stage(), robian::Stage::kLearn, 10000);
@@ -424,7 +495,7 @@ class WorkbenchTest : public QObject {
     QVERIFY(QTest::qWaitForWindowExposed(&w));
     QCOMPARE(w.session().controller().config().error_mode, robian::ErrorMode::kClosedLoop);
     w.references()->compute();
-    w.runExperiment();
+    w.runLiveStages();
     QTRY_COMPARE_WITH_TIMEOUT(w.stage(), robian::Stage::kSteer, 20000);
     QVERIFY2(w.learningCurve()->windowEnds().size() >= 2,
              qPrintable(QString::number(w.learningCurve()->windowEnds().size())));

@@ -1,0 +1,157 @@
+#include "app/workbench/experiment_panel.h"
+
+#include <QHeaderView>
+#include <QLabel>
+#include <QTableWidget>
+#include <QTimer>
+#include <QVBoxLayout>
+
+#include "app/workbench/scopes_panel.h"
+#include "engine/runtime/stages.h"
+#include "widgets/learning_curve.h"
+
+#include <cmath>
+
+#include "engine/base/text_file.h"
+#include "engine/runtime/experiment.h"
+
+namespace robian {
+
+ExperimentPanel::ExperimentPanel(ScopesPanel* scopes, LearningCurve* curve, QWidget* parent)
+    : QWidget(parent), scopes_(scopes), curve_(curve) {
+  auto* layout = new QVBoxLayout(this);
+  table_ = new QTableWidget(0, 6);
+  table_->setHorizontalHeaderLabels({"RMS X (N)", "RMS Y (N)", "RMS Z (N)", "reduction X", "Y", "Z"});
+  table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  table_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  table_->verticalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  layout->addWidget(table_, 1);
+  notes_ = new QLabel;
+  notes_->setWordWrap(true);
+  notes_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  layout->addWidget(notes_);
+  showMessage(
+      "No experiment run yet: Run the experiment (the Run box) runs robian run's on the applied setup, "
+      "and its result shows here.");
+  timer_ = new QTimer(this);
+  timer_->setInterval(50);
+  connect(timer_, &QTimer::timeout, this, &ExperimentPanel::poll);
+}
+
+ExperimentPanel::~ExperimentPanel() = default;  // the run stops and joins
+
+void ExperimentPanel::run(const ExperimentConfig& config, const ExperimentOptions& options) {
+  run_.reset();
+  scopes_->clear();
+  curve_->restart();
+  curve_->setWindowSeconds(config.learning_curve_window_s);
+  learn_start_ = StagePlan(config).start(Stage::kLearn);
+  last_stage_ = -1;
+  windowed_.reset(config.controller.learner.window, config.schedule.propagation_period_s());
+  showMessage("running ...");
+  run_ = std::make_unique<ExperimentRun>(config, options);
+  timer_->start();
+}
+
+void ExperimentPanel::stop() {
+  if (!run_) return;
+  run_->stop();
+  showMessage(
+      "stopping: the run ends at its next observation, once the references computed beside it are done");
+}
+
+QString ExperimentPanel::progressText() const {
+  if (!run_) return {};
+  const auto [stage, fraction] = run_->progress();
+  return stage.empty()
+             ? QString("starting")
+             : QString("%1 %2 %").arg(QString::fromStdString(stage)).arg(std::lround(100 * fraction));
+}
+
+// The samples so far into the scopes (the learning stage's into the learning curve too, from its
+// start), a marker where a stage begins; at the end, the report or why there is none.
+void ExperimentPanel::poll() {
+  if (!run_) return;
+  const bool done = run_->finished();  // (before the last samples: none come after it)
+  static const char* kStageName[3] = {"stand", "learning", "steering, frozen"};
+  for (const ExperimentRun::Sample& s : run_->take_samples()) {
+    StepSample shown = s.sample;
+    shown.time = s.time;
+    if (s.stage != last_stage_ && s.stage >= 0 && s.stage < 3) {
+      scopes_->mark(s.time, kStageName[s.stage]);
+      last_stage_ = s.stage;
+    }
+    if (s.stage == 1) curve_->addSample(s.time - learn_start_, s.sample.force);
+    scopes_->append(shown, windowed_.add(s.sample.cost));
+  }
+  scopes_->refresh();
+  if (!done) return;
+  timer_->stop();
+  const bool ok = run_->report().has_value();
+  if (ok)
+    showReport(run_->report()->to_json());
+  else
+    showMessage(QString::fromStdString(run_->error()));
+  run_.reset();
+  emit finished(ok);
+}
+
+void ExperimentPanel::showMessage(const QString& text) {
+  report_.reset();
+  table_->setRowCount(0);
+  notes_->setText(text);
+}
+
+void ExperimentPanel::showReport(const nlohmann::json& j) {
+  report_ = j;
+  const std::vector<SummaryRow> rows = summary_rows(j);
+  table_->setRowCount(static_cast<int>(rows.size()));
+  QStringList names;
+  for (int r = 0; r < static_cast<int>(rows.size()); ++r) {
+    const SummaryRow& row = rows[static_cast<std::size_t>(r)];
+    names << QString::fromStdString(row.name);
+    for (int a = 0; a < 3; ++a) {
+      table_->setItem(r, a, new QTableWidgetItem(QString::number(row.rms[a], 'f', 3)));
+      table_->setItem(
+          r, 3 + a,
+          new QTableWidgetItem(row.reduction_pct ? QString("%1 %").arg((*row.reduction_pct)[a], 0, 'f', 1)
+                                                 : QString("-")));
+    }
+  }
+  table_->setVerticalHeaderLabels(names);
+  QString notes = QString("Steering stage, %1 s, seed %2, %3.")
+                      .arg(j["settings"]["steer_s"].get<double>())
+                      .arg(j["seed"].get<unsigned long long>())
+                      .arg(QString::fromStdString(j["scheduler"].get<std::string>()));
+  if (rows.empty())
+    notes += " No references: " + QString::fromStdString(j.value("references", std::string()));
+  const auto& fr = j["fraction_of_reflex_reduction"];
+  if (fr.is_object()) {
+    auto ratio = [](const nlohmann::json& v) {
+      return v.is_null() ? QString("-") : QString::number(v.get<double>(), 'f', 2);
+    };
+    notes += QString(" Learned / reflex reduction: X %1, Y %2, Z %3.")
+                 .arg(ratio(fr["x"]), ratio(fr["y"]), ratio(fr["z"]));
+  }
+  for (const auto& w : j["reference_warnings"])
+    notes += "<br>note: " + QString::fromStdString(w.get<std::string>());
+  for (const auto& w : j["warnings"]) notes += "<br>warning: " + QString::fromStdString(w.get<std::string>());
+  const auto& speed = j["speed"];
+  notes += QString("<br>%1 s simulated in %2 s (%3x real time). File &gt; Save report writes report.json.")
+               .arg(speed["simulated_s"].get<double>(), 0, 'f', 0)
+               .arg(speed["wall_s"].get<double>(), 0, 'f', 1)
+               .arg(speed["times_realtime"].get<double>(), 0, 'f', 0);
+  notes_->setText(notes);
+}
+
+QString ExperimentPanel::saveTo(const QString& path) const {
+  if (!report_) return "no report to save: run the experiment first";
+  try {
+    write_text_file(path.toStdString(), report_->dump(2) + "\n");
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+  return {};
+}
+
+}  // namespace robian
