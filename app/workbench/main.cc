@@ -193,23 +193,33 @@ int main(int argc, char** argv) {
   if (parser.isSet(start)) window.runLiveStages();
   if (parser.isSet(references)) window.references()->compute();
   int status = 0;
+  bool screenshot_taken = false;
   if (parser.isSet(screenshot)) {
     window.setPromptOnClose(false);
     if (parser.isSet(pushAt))
       QTimer::singleShot(static_cast<int>(1000 * push_at), &window, [&] { window.push(0, +1); });
     // The scopes' cursor read-outs off first: they follow the pointer (on Xvfb it rests at the
     // screen's centre), which is no part of the picture.
-    QTimer::singleShot(std::max(0, static_cast<int>(1000 * seconds) - 150), &window, [&] {
+    auto readouts_off = [&] {
       for (robian::Scope* scope : window.findChildren<robian::Scope*>()) scope->setReadout(false);
-    });
-    QTimer::singleShot(static_cast<int>(1000 * seconds), &window, [&] {
+    };
+    auto grab = [&] {
+      if (screenshot_taken) return;  // (the timer's or the experiment's end, whichever comes first)
+      screenshot_taken = true;
+      readouts_off();
       const QString path = parser.value(screenshot);
       if (!window.grab().save(path)) {
         std::fprintf(stderr, "robian-workbench: cannot write %s\n", qPrintable(path));
         status = 1;
       }
       window.close();
-    });
+    };
+    QTimer::singleShot(std::max(0, static_cast<int>(1000 * seconds) - 150), &window, readouts_off);
+    QTimer::singleShot(static_cast<int>(1000 * seconds), &window, grab);
+    // With --experiment, at its end if that comes first (its result table: scripts/screenshots.sh).
+    if (parser.isSet(runIt))
+      QObject::connect(window.experiment(), &robian::ExperimentPanel::finished, &window,
+                       [&](bool) { QTimer::singleShot(300, &window, grab); });
   }
   if (parser.isSet(runIt) && !parser.isSet(report)) {
     if (const QString error = window.runExperiment(); !error.isEmpty()) {

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The docs' pictures of the workbench, made again from the current build (so they cannot go
+# stale): each is the real window on Xvfb, grabbed by robian-workbench --screenshot.
+#   scripts/screenshots.sh [BUILD_DIR]      (default build; about 3 minutes)
+# Writes docs/images/workbench.png, workbench-references.png, workbench-timing.png,
+# learning-curve.png and experiment.png.
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build=${1:-$here/build}
+workbench=$build/app/robian-workbench
+[ -x "$workbench" ] || { echo "screenshots.sh: $workbench is missing (build first)" >&2; exit 1; }
+command -v xvfb-run > /dev/null || { echo "screenshots.sh: xvfb-run is missing (scripts/setup.sh installs it)" >&2; exit 1; }
+images=$here/docs/images
+paper=$here/resources/experiments/paper.json
+improved=$here/resources/experiments/improved.json
+
+shot() {  # NAME ARGS...: one window, one picture
+  local name=$1
+  shift
+  echo "screenshots.sh: $name"
+  xvfb-run -a -s "-screen 0 1600x1000x24" "$workbench" "$@" --screenshot "$images/$name" 2> /dev/null
+}
+
+# The live stages of the default experiment (improved.json), 19 s into learning (the stand is 4.5 s).
+shot workbench.png --start --after 23.5 --push-at 21
+shot workbench-references.png --config "$paper" --start --references --after 12
+shot workbench-timing.png --start --tab 2 --after 8
+# improved.json's learning curve 56 s into learning, beside the references on the same windows.
+shot learning-curve.png --config "$improved" --start --references --tab 4 --after 60.5
+# robian run's experiment, seed 11, lockstep: its result table, taken when it ends.
+shot experiment.png --config "$improved" --seed 11 --experiment --tab 5 --after 600
+echo "screenshots.sh: wrote $images/{workbench,workbench-references,workbench-timing,learning-curve,experiment}.png"
