@@ -309,9 +309,7 @@ LearnOutcome TdbpttLearner::update(LearnReport* report) {
                                              (ls.learn_tau ? g.tau().squaredNorm() : 0.0));
   if (!std::isfinite(norm)) return reject();
   const bool clip = ls.clip_norm > 0.0 && norm > ls.clip_norm;
-  const double eta = ls.eta_decay_updates > 0.0
-                         ? ls.eta / (1.0 + static_cast<double>(applied_) / ls.eta_decay_updates)
-                         : ls.eta;
+  const double eta = current_eta();
   const double step = clip ? eta * ls.clip_norm / norm : eta;
 
   // eq. 10 into a candidate, published as the next version only if all of it is sound.

@@ -152,6 +152,12 @@ class TdbpttLearner {
   Eigen::Ref<const Eigen::MatrixXd> costs() const { return z_.topLeftCorner(d_, window_); }
 
   std::uint64_t applied_steps() const { return applied_; }
+  // The step the next update takes: eta decayed over the updates applied so far (eq. 10's eta).
+  double current_eta() const {
+    return settings_.eta_decay_updates > 0.0
+               ? settings_.eta / (1.0 + static_cast<double>(applied_) / settings_.eta_decay_updates)
+               : settings_.eta;
+  }
   std::uint64_t rejected_steps() const { return rejected_; }
   std::uint64_t missing_parameter_steps() const { return missing_; }
 

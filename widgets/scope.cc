@@ -167,7 +167,21 @@ double Scope::peakIn(int channel, double t0, double t1) const {
   return peak;
 }
 
+QString Scope::markerLabel(int i) const { return markers_.at(static_cast<std::size_t>(i))->label().text(); }
+
 void Scope::addMarker(double t, const QString& label) {
+  if (!markers_.empty() && std::abs(t - markers_.back()->xValue()) < kMarkerMerge_s) {
+    QwtPlotMarker* last = markers_.back();
+    QStringList lines = last->label().text().split('\n');
+    const QString kind = label.section(' ', 0, 0);
+    lines.removeIf([&](const QString& line) { return line.section(' ', 0, 0) == kind; });
+    lines << label;
+    QwtText text(lines.join('\n'));
+    text.setColor(QColor(230, 230, 230));
+    text.setRenderFlags(Qt::AlignLeft | Qt::AlignTop);
+    last->setLabel(text);  // (at the first one's time)
+    return;
+  }
   constexpr std::size_t kMaxMarkers = 32;
   if (markers_.size() == kMaxMarkers) {
     markers_.front()->detach();
@@ -238,10 +252,17 @@ void Scope::refresh() {
   if (paused_) return;  // the frozen view stays as the user left it
   const double t1 = std::max(newest_t_, window_s_), t0 = t1 - window_s_;
   QVector<double> x, y;
+  bool any = false;
   for (Channel& c : channels_) {
     copyVisible(c, t0, t1, x, y);
     c.curve->setSamples(x, y);
+    any = any || !x.isEmpty();
   }
+  // Nothing to show: a plain -1..1, not the autoscaler's 0..1000 of no data.
+  if (!any)
+    setAxisScale(QwtAxis::YLeft, -1.0, 1.0);
+  else if (!axisAutoScale(QwtAxis::YLeft))
+    setAxisAutoScale(QwtAxis::YLeft, true);
   setAxisScale(QwtAxis::XBottom, t0, t1);
   replot();
 }

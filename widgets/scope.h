@@ -52,8 +52,13 @@ class Scope : public QwtPlot {
   double peakIn(int channel, double t0, double t1) const;
 
   // A vertical line at time t with a label (a settings change, a stage); the oldest go first.
+  // Within kMarkerMerge_s of the newest marker the two are one: its label's line of the same
+  // kind (the same first word: the eta of a setting stepped again) is replaced, another kind is
+  // added under it, so that labels never print over each other.
+  static constexpr double kMarkerMerge_s = 1.0;
   void addMarker(double t, const QString& label);
   int markerCount() const { return static_cast<int>(markers_.size()); }
+  QString markerLabel(int i) const;
 
   void setWindowSeconds(double seconds);
   // The cursor's read-out on or off (off for a screenshot: it follows the pointer, which is no

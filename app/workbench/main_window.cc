@@ -449,12 +449,17 @@ void MainWindow::updateStatus() {
   else
     controls_->stage()->setText(
         QString("<b>%1</b>, %2%3").arg(running ? "running" : "stopped", learning, stage));
+  const BalanceController& controller = model_.session().controller();
+  // eta as set, and the step it has decayed to (learning.eta_decay_s) once they differ.
+  QString eta = QString::number(controller.effective_eta());
+  if (controller.current_eta() != controller.effective_eta())
+    eta += QString(" (decayed to %1)").arg(controller.current_eta(), 0, 'g', 3);
   QString text =
       QString("t = %1 s   P: %2 Hz   W_T %3, eta %4   updates %5   deadline misses %6   dropped telemetry %7")
           .arg(model_.session().plant_time(), 0, 'f', 1)
           .arg(loopRate_, 0, 'f', 0)
-          .arg(model_.session().controller().effective_window())
-          .arg(model_.session().controller().effective_eta())
+          .arg(controller.effective_window())
+          .arg(eta)
           .arg(counters.applied.load())
           .arg(model_.timing().total_deadline_misses())
           .arg(model_.lost_telemetry());

@@ -236,6 +236,7 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
                config.max_window + 8 + (learner_.closed_loop() ? learner_.loop_model().lags : 0)) {
   effective_window_.store(config_.learner.window);
   effective_eta_.store(config_.learner.eta);
+  current_eta_.store(config_.learner.eta);
   parameters_.update();  // P's front: the initial set
   current_ = &parameters_.front();
   for (int i = 0; i < kDelaySlots; ++i) {

@@ -196,6 +196,9 @@ class BalanceController {
   // The eta and W_T the learner is using now (a requested change shows here once applied).
   int effective_window() const { return effective_window_.load(std::memory_order_relaxed); }
   double effective_eta() const { return effective_eta_.load(std::memory_order_relaxed); }
+  // The step the next on-line update takes: the effective eta decayed over the updates applied
+  // (learning.eta_decay_s); the effective eta itself without a decay.
+  double current_eta() const { return current_eta_.load(std::memory_order_relaxed); }
   void set_learning(bool on) { learning_.store(on, std::memory_order_relaxed); }
   // Learning is on when asked and the fallback guard is not holding (a hold ends with a reset or a load).
   bool learning() const {
@@ -287,7 +290,7 @@ class BalanceController {
   RecordStream<StepSample> samples_;
   std::atomic<bool> learning_{true};
   std::atomic<int> effective_window_{0};
-  std::atomic<double> effective_eta_{0.0};
+  std::atomic<double> effective_eta_{0.0}, current_eta_{0.0};
   ControllerCounters counters_;
   mutable std::mutex command_mutex_;  // orders command callers among themselves; never taken by P or L
   TripleBuffer<LearnerSettings> settings_mailbox_;
@@ -362,6 +365,7 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times, double d
     learner_.set_settings(settings_mailbox_.front());
     effective_window_.store(learner_.settings().window, std::memory_order_relaxed);
     effective_eta_.store(learner_.settings().eta, std::memory_order_relaxed);
+    current_eta_.store(learner_.current_eta(), std::memory_order_relaxed);
   }
   if (replace_pending_.exchange(false, std::memory_order_acq_rel)) {
     replace_mailbox_.update();
@@ -388,7 +392,10 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times, double d
       learner_.compute_gradient();  // C
       t.c = clock();
       outcome = learner_.update();  // D
-      if (outcome == LearnOutcome::kApplied) publish_learner_parameters();
+      if (outcome == LearnOutcome::kApplied) {
+        publish_learner_parameters();
+        current_eta_.store(learner_.current_eta(), std::memory_order_relaxed);  // decayed
+      }
     } else {
       t.c = t.b;
     }

@@ -94,5 +94,26 @@ TEST(OnlineLearning, TimeConstantLearnsToTheRequiredValue) {
   EXPECT_EQ(learner.parameters().weights()(0, 1), 1.0);
 }
 
+// The step the learner takes, as the workbench shows it: eta / (1 + k / eta_decay_updates)
+// after k applied updates, eta itself without a decay.
+TEST(OnlineLearning, TheCurrentStepIsEtaDecayedOverTheUpdatesApplied) {
+  const NetworkSpec spec = testing::make_spec(2, 4, 1, Activation::kTanh, 0.01);
+  auto input = [](double t, Eigen::VectorXd& u) { u << std::sin(2.0 * t), std::cos(2.0 * t); };
+  auto target = [](double t, Eigen::VectorXd& g) { g << 0.6 * std::sin(2.0 * t + 0.8); };
+  LearnerSettings ls;
+  ls.window = 20;
+  ls.eta = 0.5;
+  ls.eta_decay_updates = 40.0;
+  TdbpttLearner learner(spec, initial_parameters(spec, InitRanges{}, 3), ls, ls.window);
+  EXPECT_DOUBLE_EQ(learner.current_eta(), 0.5);
+  (void)track(learner, 1000, 1, 10, true, target, input);
+  const auto k = static_cast<double>(learner.applied_steps());
+  ASSERT_GT(k, 50.0);
+  EXPECT_DOUBLE_EQ(learner.current_eta(), 0.5 / (1.0 + k / 40.0));
+  ls.eta_decay_updates = 0.0;
+  learner.set_settings(ls);
+  EXPECT_DOUBLE_EQ(learner.current_eta(), 0.5);
+}
+
 }  // namespace
 }  // namespace robian

@@ -443,6 +443,48 @@ class WorkbenchTest : public QObject {
 
   // A screenshot turns the scopes' cursor read-outs off (--screenshot): with the pointer over a
   // plot the read-out box is drawn, and without it the picture has none.
+  // Markers close in time are one, so that their labels never print over each other: a setting
+  // stepped again replaces its line, another kind of marker adds a line under it.
+  void markersCloseInTimeShareOneLabel() {
+    MainWindow w(config());
+    robian::Scope* scope = w.forceScope();
+    scope->addMarker(10.0, "W_T 50, eta 0.01");
+    scope->addMarker(10.2, "W_T 50, eta 0.011");
+    QCOMPARE(scope->markerCount(), 1);
+    QCOMPARE(scope->markerLabel(0), QString("W_T 50, eta 0.011"));
+    scope->addMarker(10.4, "learning on");
+    QCOMPARE(scope->markerCount(), 1);
+    QCOMPARE(scope->markerLabel(0), QString("W_T 50, eta 0.011\nlearning on"));
+    scope->addMarker(12.0, "frozen: steering");
+    QCOMPARE(scope->markerCount(), 2);
+  }
+
+  // An empty plot shows -1..1, not the autoscaler's 0..1000 of no data; with samples it scales
+  // to them again.
+  void anEmptyScopeIsNotScaledToAThousand() {
+    MainWindow w(config());
+    robian::Scope* scope = w.outputScope();
+    scope->refresh();
+    QCOMPARE(scope->axisInterval(QwtAxis::YLeft).maxValue(), 1.0);
+    for (int i = 0; i < 100; ++i) scope->append(0, 0.01 * i, 0.05);
+    scope->refresh();
+    QVERIFY(scope->axisInterval(QwtAxis::YLeft).maxValue() < 0.5);
+  }
+
+  // The status bar shows the step the learner takes once eta has decayed (learning.eta_decay_s),
+  // beside eta as set.
+  void theEtaShownSaysWhatItHasDecayedTo() {
+    auto c = config();
+    c.controller.learner.eta_decay_updates = 2.0;
+    MainWindow w(c);
+    w.setPromptOnClose(false);
+    w.show();
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.session().controller().counters().applied.load() > 3, 10000);
+    QTRY_VERIFY_WITH_TIMEOUT(w.statusText()->text().contains("decayed to"), 5000);
+    w.pause();
+  }
+
   void aScopeWithoutItsReadOutDrawsNoReadOut() {
     MainWindow w(config());
     w.setPromptOnClose(false);
