@@ -13,14 +13,42 @@ QColor diverging(double u) {  // u in [-1, 1]: blue, white, red
   return u < 0 ? QColor(k, k, 255) : QColor(255, k, k);
 }
 
+// The 1-2-5 value at or above x (x > 0).
+double nice_ceiling(double x) {
+  const double decade = std::pow(10.0, std::floor(std::log10(x)));
+  for (double m : {1.0, 2.0, 5.0, 10.0})
+    if (m * decade >= x * (1 - 1e-12)) return m * decade;
+  return 10.0 * decade;
+}
+
+constexpr int kMargin = 28, kBelow = 34;  // the titles above; the legend and the names below
+
 }  // namespace
 
 NetworkView::NetworkView(QWidget* parent) : QWidget(parent) { setMinimumSize(240, 200); }
 
 void NetworkView::setParameters(const NetworkSpec& spec, const Parameters& p) {
+  if (p.neurons() != parameters_.neurons()) resetScales();
   spec_ = spec;
   parameters_ = p;
+  if (p.neurons() > 0) {
+    const double w = p.weights().cwiseAbs().maxCoeff(), b = p.bias().cwiseAbs().maxCoeff();
+    if (w > weight_scale_) weight_scale_ = nice_ceiling(std::max(w, 1e-12));
+    if (b > bias_scale_) bias_scale_ = nice_ceiling(std::max(b, 1e-12));
+  }
   update();
+}
+
+NetworkView::Layout NetworkView::layout() const {
+  const int n = std::max(1, parameters_.neurons()), columns = n + 3;  // weights, a gap, bias, tau
+  const double cell = std::max(1.0, std::min((width() - kMargin - 4) / static_cast<double>(columns),
+                                             (height() - kMargin - kBelow) / static_cast<double>(n)));
+  return {static_cast<double>(kMargin), cell};
+}
+
+int NetworkView::contentBottom() const {
+  const Layout l = layout();
+  return static_cast<int>(std::ceil(l.margin + parameters_.neurons() * l.cell + 30));
 }
 
 void NetworkView::paintEvent(QPaintEvent*) {
@@ -28,12 +56,10 @@ void NetworkView::paintEvent(QPaintEvent*) {
   painter.fillRect(rect(), palette().window());
   const int n = parameters_.neurons();
   if (n == 0) return;
-  const int margin = 28, columns = n + 3;  // weights, a gap, bias, tau
-  const double cell = std::min((width() - margin - 4) / static_cast<double>(columns),
-                               (height() - margin - 4) / static_cast<double>(n));
+  const Layout l = layout();
+  const double margin = l.margin, cell = l.cell;
   const auto w = parameters_.weights();
-  const double scale = std::max(1e-12, w.cwiseAbs().maxCoeff());
-  const double bias_scale = std::max(1e-12, parameters_.bias().cwiseAbs().maxCoeff());
+  const double scale = std::max(1e-12, weight_scale_), bias_scale = std::max(1e-12, bias_scale_);
   const double tau_max = std::max(spec_.dt * 1.0001, parameters_.tau().maxCoeff());
   painter.setPen(palette().windowText().color());
   painter.drawText(QRectF(margin, 2, n * cell, margin - 4), Qt::AlignCenter, "weights (from row to column)");
@@ -63,9 +89,10 @@ void NetworkView::paintEvent(QPaintEvent*) {
     painter.fillRect(QRectF(margin + (n + 2) * cell, margin + i * cell, cell - 1, cell - 1),
                      QColor(k, 255 - (255 - k) / 3, k));
   }
-  painter.drawText(QRectF(margin, margin + n * cell + 2, n * cell, 16), Qt::AlignLeft,
-                   QString("|w| max %1, |b| max %2, T %3 to %4 s")
+  painter.drawText(QRectF(margin, margin + n * cell + 2, width() - margin, 16), Qt::AlignLeft,
+                   QString("colours: |w| to %1 (max %2), |b| to %3, T %4 to %5 s")
                        .arg(scale, 0, 'g', 3)
+                       .arg(w.cwiseAbs().maxCoeff(), 0, 'g', 3)
                        .arg(bias_scale, 0, 'g', 3)
                        .arg(parameters_.tau().segment(inputs, n - inputs).minCoeff(), 0, 'g', 3)
                        .arg(tau_max, 0, 'g', 3));

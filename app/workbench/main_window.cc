@@ -68,7 +68,7 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   auto* splitter = new QSplitter;
   auto* panel = new QWidget;
   buildParameterPanel(panel);
-  auto* scroll = new QScrollArea;  // the panel is taller than small screens
+  auto* scroll = panelScroll_ = new QScrollArea;  // the panel is taller than small screens
   scroll->setWidget(panel);
   scroll->setWidgetResizable(true);
   scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
@@ -162,6 +162,7 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
     const auto& spec = model_.session().controller().config().spec;
     model_.session().controller().replace_parameters(
         initial_parameters(spec, model_.config().init, model_.config().seed + ++resetDraws_));
+    network_->resetScales();
   });
   connect(controls_, &ControlPanel::learningToggled, this,
           [this](bool on) { model_.session().controller().set_learning(on); });
@@ -181,7 +182,14 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   layout->addWidget(references_);
   setupPanel_ = new SetupPanel(model_.config());
   connect(setupPanel_, &SetupPanel::applyRequested, this, [this] {
-    if (const QString error = applySetup(); !error.isEmpty()) setupPanel_->editors().message->setText(error);
+    if (const QString error = applySetup(); !error.isEmpty()) {
+      setupPanel_->editors().message->setText(error);
+      // In view, or an Apply refused seems to do nothing: the message sits under the setup's
+      // fields, below the fold of the panel at the window's default size.
+      QTimer::singleShot(0, this,
+                         [this] { panelScroll_->ensureWidgetVisible(setupPanel_->editors().message); });
+      statusBar()->showMessage("Apply refused: " + error, 8000);
+    }
   });
   layout->addWidget(setupPanel_);
   layout->addWidget(controls_->plantBox());
@@ -221,6 +229,7 @@ QString MainWindow::applySetup() {
   clearScopes();
   model_.session().controller().set_learning(controls_->learn()->isChecked());
   model_.session().set_scheduled_pushes(controls_->scheduledPushes()->isChecked());
+  network_->resetScales();  // a new network: its colour scales fit it again
   network_->setParameters(model_.session().controller().config().spec,
                           model_.session().controller().parameters());
   setupPanel_->editors().message->clear();
@@ -318,6 +327,7 @@ void MainWindow::stop() {
 void MainWindow::afterReset() {
   model_.restarted();
   clearScopes();
+  network_->resetScales();  // a new network: its colour scales fit it again
   network_->setParameters(model_.session().controller().config().spec,
                           model_.session().controller().parameters());
   applyLearnerSettings();
@@ -531,6 +541,7 @@ QString MainWindow::loadNetworkFrom(const QString& path) {
   } catch (const std::exception& e) {
     return QString::fromUtf8(e.what());
   }
+  network_->resetScales();
   addRecent(path);
   statusBar()->showMessage("loaded " + path + (controls_->learn()->isChecked() ? "" : " (frozen)"), 4000);
   return {};

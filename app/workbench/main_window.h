@@ -30,6 +30,7 @@ class QLineEdit;
 class QLabel;
 class QMenu;
 class QPushButton;
+class QScrollArea;
 class QSpinBox;
 class QTabWidget;
 class QTableWidget;
@@ -149,6 +150,7 @@ class MainWindow : public QMainWindow {
   SetupPanel* setupPanel_ = nullptr;
   QTimer* timer_ = nullptr;
   QTabWidget* tabs_ = nullptr;
+  QScrollArea* panelScroll_ = nullptr;  // the left column
 
   double lastStatusTime_ = 0.0, loopRate_ = 0.0;
 };

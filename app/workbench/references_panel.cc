@@ -7,6 +7,25 @@
 #include <chrono>
 
 namespace robian {
+namespace {
+
+// The table's frame: a header, the three references' rows and a line under them, whether the rows
+// hold figures or dashes, so that the panel keeps its height (and the panels under it their
+// place) when the references come.
+QString table_html(const QString& rows, const QString& line) {
+  return "<table cellspacing=4><tr><th></th><th>RMS X</th><th>Y</th><th>Z (N)</th><th>removed "
+         "X</th><th>Z</th></tr>" +
+         rows + "</table>" + (line.isEmpty() ? QString("&nbsp;") : line);
+}
+
+QString empty_rows() {
+  QString rows;
+  for (const char* name : {"none", "reflex", "oracle"})
+    rows += QString("<tr><td>%1</td><td>-</td><td>-</td><td>-</td><td>-</td><td>-</td></tr>").arg(name);
+  return rows;
+}
+
+}  // namespace
 
 ReferencesPanel::ReferencesPanel(const ExperimentConfig& config, QWidget* parent)
     : QGroupBox("References (steering schedule)", parent), config_(config) {
@@ -19,7 +38,7 @@ ReferencesPanel::ReferencesPanel(const ExperimentConfig& config, QWidget* parent
       "(knows the pushes in advance). About a second of both cores.");
   connect(button, &QPushButton::clicked, this, &ReferencesPanel::compute);
   layout->addWidget(button);
-  table_ = new QLabel("not computed");
+  table_ = new QLabel(table_html(empty_rows(), "not computed"));
   table_->setTextFormat(Qt::RichText);
   layout->addWidget(table_);
   timer_ = new QTimer(this);
@@ -35,16 +54,16 @@ void ReferencesPanel::setExperiment(const ExperimentConfig& config, bool pushes_
   config_ = config;
   pushes_ours_ = pushes_ours;
   stale_ = job_.valid();  // a job under way computes the previous experiment
-  if (!stale_) table_->setText("not computed (the setup changed)");
+  if (!stale_) table_->setText(table_html(empty_rows(), "not computed (the setup changed)"));
 }
 
 void ReferencesPanel::compute() {
   if (job_.valid()) return;  // one at a time
   if (!pushes_ours_) {
-    table_->setText("none over the link: the pushes are people's");
+    table_->setText(table_html(empty_rows(), "none over the link: the pushes are people's"));
     return;
   }
-  table_->setText("computing ...");
+  table_->setText(table_html(empty_rows(), "computing ..."));
   stale_ = false;
   job_ = std::async(std::launch::async, [config = config_] { return run_references(config); });
   timer_->start();
@@ -55,9 +74,7 @@ void ReferencesPanel::poll() {
   timer_->stop();
   try {
     const References r = job_.get();
-    QString html =
-        "<table cellspacing=4><tr><th></th><th>RMS X</th><th>Y</th><th>Z (N)</th><th>removed "
-        "X</th><th>Z</th></tr>";
+    QString html;
     auto row = [&](const QString& name, const ForceFigures& f) {
       html += QString("<tr><td>%1</td><td>%2</td><td>%3</td><td>%4</td><td>%5 %</td><td>%6 %</td></tr>")
                   .arg(name)
@@ -70,10 +87,10 @@ void ReferencesPanel::poll() {
     row("none", r.none);
     row(r.reflex_design.certified() ? "reflex" : "reflex (not certified)", r.reflex);
     row(r.oracle_certified ? "oracle" : "oracle (not certified)", r.oracle);
-    table_->setText(html + "</table>" + (stale_ ? "for the previous setup: compute again" : ""));
+    table_->setText(table_html(html, stale_ ? "for the previous setup: compute again" : ""));
     if (!stale_) emit computed(r);
   } catch (const std::exception& e) {
-    table_->setText(QString("failed: %1").arg(QString::fromUtf8(e.what())));
+    table_->setText(table_html(empty_rows(), QString("failed: %1").arg(QString::fromUtf8(e.what()))));
   }
 }
 

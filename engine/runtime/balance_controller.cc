@@ -370,6 +370,7 @@ void BalanceController::encoder_estimate(const std::array<double, 3>& force, dou
 }
 
 Command BalanceController::propagate(double now, const std::array<double, 3>& external) {
+  counters_.propagations.fetch_add(1, std::memory_order_relaxed);  // every P, a held one too
   if (parameters_.update()) current_ = &parameters_.front();
   if (link_lost_ || board_held_) {
     // Over a lost link, or a board that holds its masses (HOLD or stopped, until it is armed
@@ -458,7 +459,6 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   sample.version = p.version;
   samples_.write(sample);
   ++step_;
-  counters_.propagations.fetch_add(1, std::memory_order_relaxed);
   return command;
 }
 

@@ -136,7 +136,7 @@ LoopModel replay_model(const ControllerConfig& config);
 
 // The counters a supervisor shows; each written by one task, read by anyone.
 struct ControllerCounters {
-  std::atomic<std::uint64_t> propagations{0};
+  std::atomic<std::uint64_t> propagations{0};  // every P, those that held their command included
   std::atomic<std::uint64_t> learning_iterations{0};
   std::atomic<std::uint64_t> applied{0}, rejected{0}, missing_parameters{0}, short_history{0};
   std::atomic<std::uint64_t> non_finite_outputs{0};  // P held the last command instead

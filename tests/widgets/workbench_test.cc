@@ -12,6 +12,7 @@
 #include <QGroupBox>
 #include <QLabel>
 #include <QLineEdit>
+#include <QPushButton>
 #include <QSettings>
 #include <QSpinBox>
 #include <QStatusBar>
@@ -28,6 +29,7 @@
 #include "plant/link/link_plant.h"
 #include "tests/plant/link/board_thread.h"
 #include "widgets/learning_curve.h"
+#include "widgets/network_view.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
 
@@ -60,11 +62,18 @@ class WorkbenchTest : public QObject {
     w.setPromptOnClose(false);
     w.show();
     QVERIFY(QTest::qWaitForWindowExposed(&w));
-    QCOMPARE(w.references()->table()->text(), QString("not computed"));
+    QVERIFY(w.references()->table()->text().contains("not computed"));
+    // The panels under the references keep their place when the table fills (it moved them
+    // about 60 px before: the table took its rows only then).
+    QWidget* below = w.setup().hidden;
+    const int y = below->mapTo(&w, QPoint(0, 0)).y();
     w.references()->compute();
     QVERIFY(w.references()->pending());
-    QTRY_VERIFY_WITH_TIMEOUT(w.references()->table()->text().contains("oracle"), 60000);
+    QTRY_VERIFY_WITH_TIMEOUT(!w.references()->pending(), 60000);
     const QString table = w.references()->table()->text();
+    QVERIFY2(table.contains(" %</td>"), qPrintable(table));
+    QTest::qWait(50);  // (the layout settles)
+    QCOMPARE(below->mapTo(&w, QPoint(0, 0)).y(), y);
     QVERIFY2(table.contains("<td>none</td>") && table.contains("<td>reflex</td>") &&
                  table.contains("<td>oracle</td>"),
              qPrintable(table));
@@ -419,7 +428,10 @@ class WorkbenchTest : public QObject {
              QString::number(j["baseline"]["rms_force_N"]["x"].get<double>(), 'f', 3));
     QVERIFY(w.experiment()->table()->item(1, 3)->text().endsWith("%"));
     QVERIFY(w.forceScope()->sampleCount(0) > 1000);  // the stand, learning and steering: 1250 steps
-    QVERIFY(w.forceScope()->markerCount() >= 3);
+    // A marker per stage: the stand's and the learning's (0.5 s apart) share one label.
+    QCOMPARE(w.forceScope()->markerCount(), 2);
+    QCOMPARE(w.forceScope()->markerLabel(0), QString("stand\nlearning"));
+    QCOMPARE(w.forceScope()->markerLabel(1), QString("steering, frozen"));
     const QString path = settings_.path() + "/report.json";
     QCOMPARE(w.saveReportTo(path), QString());
     QFile saved(path);
@@ -483,6 +495,59 @@ class WorkbenchTest : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(w.session().controller().counters().applied.load() > 3, 10000);
     QTRY_VERIFY_WITH_TIMEOUT(w.statusText()->text().contains("decayed to"), 5000);
     w.pause();
+  }
+
+  // The Network tab fits the window at its default size, legend included, and holds its colour
+  // scale: a uniform change of the weights shows as a change of colour.
+  void theNetworkViewHoldsItsScaleAndFitsTheWindow() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    w.showTab(3);
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    auto* view = w.findChild<robian::NetworkView*>();
+    QVERIFY(view);
+    QVERIFY2(view->contentBottom() <= view->height(),
+             qPrintable(QString("%1 > %2").arg(view->contentBottom()).arg(view->height())));
+    const auto& spec = w.session().controller().config().spec;
+    robian::Parameters p = view->parameters();
+    const double scale = view->weightScale(), largest = p.weights().cwiseAbs().maxCoeff();
+    QVERIFY(scale >= largest);
+    p.weights() *= 0.5;
+    view->setParameters(spec, p);
+    QCOMPARE(view->weightScale(), scale);  // held: the halved weights are paler
+    p.weights() *= 4.0;
+    view->setParameters(spec, p);
+    QVERIFY(view->weightScale() >= 2.0 * largest);  // stepped up past the new largest
+    view->resetScales();
+    p.weights() *= 0.1;
+    view->setParameters(spec, p);
+    QVERIFY(view->weightScale() < scale);  // a new network fits again
+  }
+
+  // An Apply refused for a bad value shows why where it can be seen: the panel scrolls to the
+  // message (below the fold at the default size), and the status bar says it too.
+  void aRefusedApplyShowsItsMessageInView() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    w.resize(1200, 640);  // a laptop's window: the setup's message well below the fold
+    QTest::qWait(50);
+    w.plantChooser()->setCurrentIndex(1);
+    w.boardAddress()->setText("nonsense");
+    QLabel* hidden = w.setup().message;
+    QVERIFY(hidden->visibleRegion().isEmpty());  // (out of view before Apply)
+    QPushButton* apply = nullptr;
+    for (QPushButton* b : w.findChildren<QPushButton*>())
+      if (b->text().startsWith("Apply")) apply = b;
+    QVERIFY(apply);
+    QLabel* message = w.setup().message;
+    QTest::mouseClick(apply, Qt::LeftButton);
+    QTRY_VERIFY(!message->text().isEmpty());
+    QTRY_VERIFY_WITH_TIMEOUT(message->visibleRegion().boundingRect().size() == message->size(),
+                             2000);  // whole
+    QVERIFY(w.statusBar()->currentMessage().contains("Apply refused"));
   }
 
   void aScopeWithoutItsReadOutDrawsNoReadOut() {
