@@ -5,40 +5,31 @@
 #include "app/workbench/references_panel.h"
 #include "app/workbench/scopes_panel.h"
 #include "app/workbench/setup_panel.h"
+#include "app/workbench/status_text.h"
 #include "app/workbench/timing_panel.h"
 #include "widgets/learning_curve.h"
 
 #include <QAction>
-#include <QApplication>
 #include <QCheckBox>
 #include <QCloseEvent>
 #include <QComboBox>
-#include <QDateTime>
 #include <QDoubleSpinBox>
 #include <QFile>
 #include <QFileDialog>
 #include <QFileInfo>
-#include <QFormLayout>
-#include <QGridLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
-#include <QHeaderView>
 #include <QLabel>
 #include <QLineEdit>
 #include <QMenuBar>
 #include <QMessageBox>
-#include <QPushButton>
-#include <QRegularExpression>
-#include <QRegularExpressionValidator>
 #include <QScrollArea>
 #include <QSettings>
-#include <QShortcut>
 #include <QSignalBlocker>
 #include <QSpinBox>
 #include <QSplitter>
 #include <QStatusBar>
 #include <QTabWidget>
-#include <QTableWidget>
 #include <QTimer>
 #include <QVBoxLayout>
 #include <chrono>
@@ -436,87 +427,16 @@ void MainWindow::drainTelemetry() {
 
 void MainWindow::updateStatus() {
   const double now = wall_seconds();
-  const auto& counters = model_.session().controller().counters();
   loopRate_ = model_.loop_rate(now);
   lastStatusTime_ = now;
-  const bool running = model_.session().running();
-  controls_->setRunning(running);
-  const QString learning = model_.session().controller().learning() ? "learning" : "frozen (steering)";
-  QString stage;
-  const double now_t = model_.experiment_time(model_.session().plant_time());
-  const StagePlan plan(model_.config());
-  const Stage shown = model_.shown_stage();
-  if (shown == Stage::kStand)
-    stage = QString("<br>experiment: stand %1 / %2 s").arg(now_t, 0, 'f', 1).arg(plan.length(Stage::kStand));
-  if (shown == Stage::kLearn)
-    stage = QString("<br>experiment: learning %1 / %2 s")
-                .arg(now_t - plan.start(Stage::kLearn), 0, 'f', 1)
-                .arg(plan.length(Stage::kLearn));
-  if (shown == Stage::kSteer) stage = "<br>experiment: steering, network frozen";
-  if (experiment_->running())
-    controls_->stage()->setText(
-        QString("<b>experiment (robian run's)</b>: %1").arg(experiment_->progressText()));
-  else
-    controls_->stage()->setText(
-        QString("<b>%1</b>, %2%3").arg(running ? "running" : "stopped", learning, stage));
-  const BalanceController& controller = model_.session().controller();
-  // eta as set, and the step it has decayed to (learning.eta_decay_s) once they differ.
-  QString eta = QString::number(controller.effective_eta());
-  if (controller.current_eta() != controller.effective_eta())
-    eta += QString(" (decayed to %1)").arg(controller.current_eta(), 0, 'g', 3);
-  QString text =
-      QString("t = %1 s   P: %2 Hz   W_T %3, eta %4   updates %5   deadline misses %6   dropped telemetry %7")
-          .arg(model_.session().plant_time(), 0, 'f', 1)
-          .arg(loopRate_, 0, 'f', 0)
-          .arg(controller.effective_window())
-          .arg(eta)
-          .arg(counters.applied.load())
-          .arg(model_.timing().total_deadline_misses())
-          .arg(model_.lost_telemetry());
-  if (const auto* link = dynamic_cast<const LinkPlant*>(&model_.session().plant())) {
-    text += "   " + QString::fromStdString(link->status());
-  }
-  if (model_.session().controller().config().guard_window_s > 0) {
-    const double ratio = counters.guard_last_ratio.load();  // NaN before the first judged window
-    text += QString("   guard: %1 windows, %2 reverts, %3 holds, %4")
-                .arg(counters.guard_windows.load())
-                .arg(counters.guard_reverts.load())
-                .arg(counters.guard_holds.load())
-                .arg(std::isfinite(ratio) ? QString("last %1 of none").arg(ratio, 0, 'f', 2)
-                                          : QString("no window judged yet"));
-  }
-  // Replay's counters (docs/experiment.md, "Replay"): in the status bar and the learning curve tab.
-  QString learningInfo = QString("learning: %1 updates").arg(counters.applied.load());
-  if (const auto& replay = model_.session().controller().config().replay) {
-    QString replayText =
-        QString(
-            "replay: %1 steps accepted, %2 rejected, %3 deadline stops; episodes stored X %4, Y %5, Z %6, "
-            "quiet %7; %8")
-            .arg(counters.replay_accepted.load())
-            .arg(counters.replay_rejected.load())
-            .arg(counters.replay_deadline_stops.load())
-            .arg(counters.replay_stored[0].load())
-            .arg(counters.replay_stored[1].load())
-            .arg(counters.replay_stored[2].load())
-            .arg(counters.replay_stored[3].load())
-            .arg(std::isfinite(counters.replay_batch_ratio.load())
-                     ? QString("last minibatch's imagined cost %1, %2 of no control's")
-                           .arg(counters.replay_batch_cost.load(), 0, 'g', 3)
-                           .arg(counters.replay_batch_ratio.load(), 0, 'f', 2)
-                     : QString("no minibatch yet"));
-    if (replay->acceptance)
-      replayText += QString(", held-out %1").arg(counters.replay_holdout_cost.load(), 0, 'g', 3);
-    text += QString("   replay %1 / %2 rejected, episodes %3 / %4 / %5")  // compact: the tab has the rest
-                .arg(counters.replay_accepted.load())
-                .arg(counters.replay_rejected.load())
-                .arg(counters.replay_stored[0].load())
-                .arg(counters.replay_stored[1].load())
-                .arg(counters.replay_stored[2].load());
-    learningInfo += "; " + replayText + QString("; step %1").arg(counters.replay_eta.load(), 0, 'g', 3);
-  }
-  learningInfo_->setText(learningInfo);
-  for (const auto& w : model_.session().warnings()) text += "   warning: " + QString::fromStdString(w);
-  status_->setText(text);
+  controls_->setRunning(model_.session().running());
+  const StatusTexts texts = status_texts(model_, loopRate_);
+  controls_->stage()->setText(
+      experiment_->running()
+          ? QString("<b>experiment (robian run's)</b>: %1").arg(experiment_->progressText())
+          : texts.stage);
+  status_->setText(texts.status);
+  learningInfo_->setText(texts.learning);
   timing_->showSummary(model_.timing());
   network_->setParameters(model_.session().controller().config().spec,
                           model_.session().controller().parameters());

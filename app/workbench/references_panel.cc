@@ -21,7 +21,9 @@ QString table_html(const QString& rows, const QString& line) {
 QString empty_rows() {
   QString rows;
   for (const char* name : {"none", "reflex", "oracle"})
-    rows += QString("<tr><td>%1</td><td>-</td><td>-</td><td>-</td><td>-</td><td>-</td></tr>").arg(name);
+    rows +=
+        QString("<tr><td>%1</td><td>-.---</td><td>-.---</td><td>-.---</td><td>--.-</td><td>--.-</td></tr>")
+            .arg(name);  // (figures' widths)
   return rows;
 }
 

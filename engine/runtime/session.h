@@ -82,6 +82,7 @@ class EngineSession {
   bool takes_pushes() const { return !plant_factory_ || plant_->takes_pushes(); }
 
   Plant& plant() { return *plant_; }
+  const Plant& plant() const { return *plant_; }
   BalanceController& controller() { return *controller_; }
   const BalanceController& controller() const { return *controller_; }
   EngineStreams& streams() { return *streams_; }

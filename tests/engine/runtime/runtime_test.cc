@@ -464,6 +464,17 @@ TEST(ClosedLoopMode, TheLoopModelMatchesTheSimulatedTorso) {
   }
 }
 
+// The closed-loop mode with the push estimate as force inputs, its loop model the torso's own.
+ControllerConfig closed_loop_on(const TorsoConfig& torso) {
+  ControllerConfig k;
+  k.error_mode = ErrorMode::kClosedLoop;
+  k.force_input = ForceInput::kPushEstimate;
+  k.weight_N = torso.total_mass() * torso.gravity;
+  k.loop_model = torso;
+  for (int a = 0; a < 3; ++a) k.stroke_m[a] = torso.actuator[a].stroke_m;
+  return k;
+}
+
 // The controller's push estimate (the network's force inputs) steps its model with the targets the
 // torso says its boards applied: a target that missed the board's tick is no push. A network whose
 // outputs follow its force inputs alone stays at rest while the masses move and ticks are missed;
@@ -474,12 +485,7 @@ TEST(ClosedLoopMode, AMissedTickIsNoPushToTheNetwork) {
   torso.command_late_probability = 0.2;
   auto worst_output = [&](bool applied_known) {
     OdeTorso plant(torso);
-    ControllerConfig k;
-    k.error_mode = ErrorMode::kClosedLoop;
-    k.force_input = ForceInput::kPushEstimate;
-    k.weight_N = torso.total_mass() * torso.gravity;
-    k.loop_model = torso;
-    for (int a = 0; a < 3; ++a) k.stroke_m[a] = torso.actuator[a].stroke_m;
+    const ControllerConfig k = closed_loop_on(torso);
     Parameters p = initial_parameters(k.spec, InitRanges{}, 1);
     p.weights().setZero();
     p.bias().setZero();
@@ -515,12 +521,7 @@ TEST(ClosedLoopMode, AMissedTickIsNoPushToTheNetwork) {
 TEST(ClosedLoopMode, ABoardThatHoldsIsHeldThroughAndTaughtNothing) {
   TorsoConfig torso = load_torso_config(std::string(ROBIAN_RESOURCES) + "/plant/robian-torso.json");
   OdeTorso plant(torso);
-  ControllerConfig k;
-  k.error_mode = ErrorMode::kClosedLoop;
-  k.force_input = ForceInput::kPushEstimate;
-  k.weight_N = torso.total_mass() * torso.gravity;
-  k.loop_model = torso;
-  for (int a = 0; a < 3; ++a) k.stroke_m[a] = torso.actuator[a].stroke_m;
+  const ControllerConfig k = closed_loop_on(torso);
   BalanceController controller(k, initial_parameters(k.spec, InitRanges{}, 1));
   controller.set_excitation(0.3, 1000000);  // targets that change, whatever the network does
   RecordStream<StepSample>::Reader samples(controller.samples());
