@@ -333,6 +333,11 @@ void MainWindow::clearScopes() { scopes_->clear(); }
 void MainWindow::showTab(int index) { tabs_->setCurrentIndex(index); }
 
 QString MainWindow::runExperiment() {
+  if (experiment_->running()) {  // one at a time: a second would wait for the first to stop
+    const QString error = "the experiment is running: Stop ends it";
+    statusBar()->showMessage(error, 5000);
+    return error;
+  }
   ExperimentConfig c = model_.config();
   c.controller.learner.eta = controls_->eta()->value();
   c.controller.learner.window = controls_->window()->value();

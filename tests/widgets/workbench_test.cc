@@ -419,6 +419,7 @@ class WorkbenchTest : public QObject {
     QVERIFY(w.experiment()->running());
     w.start();  // refused while the experiment runs: one thing in the scopes at a time
     QVERIFY(!w.session().running());
+    QVERIFY(!w.runExperiment().isEmpty());  // and a second experiment
     QTRY_VERIFY_WITH_TIMEOUT(!w.experiment()->running(), 60000);
     QVERIFY2(w.experiment()->hasReport(), qPrintable(w.experiment()->notes()->text()));
     const nlohmann::json& j = *w.experiment()->report();
