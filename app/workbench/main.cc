@@ -203,7 +203,8 @@ int main(int argc, char** argv) {
     auto readouts_off = [&] {
       for (robian::Scope* scope : window.findChildren<robian::Scope*>()) scope->setReadout(false);
     };
-    auto grab = [&] {
+    // (Both go to timers that fire after this block: what they hold of it is copied.)
+    auto grab = [&, readouts_off] {
       if (screenshot_taken) return;  // (the timer's or the experiment's end, whichever comes first)
       screenshot_taken = true;
       readouts_off();
@@ -219,7 +220,7 @@ int main(int argc, char** argv) {
     // With --experiment, at its end if that comes first (its result table: scripts/screenshots.sh).
     if (parser.isSet(runIt))
       QObject::connect(window.experiment(), &robian::ExperimentPanel::finished, &window,
-                       [&](bool) { QTimer::singleShot(300, &window, grab); });
+                       [&window, grab](bool) { QTimer::singleShot(300, &window, grab); });
   }
   if (parser.isSet(runIt) && !parser.isSet(report)) {
     if (const QString error = window.runExperiment(); !error.isEmpty()) {
