@@ -123,6 +123,7 @@ void BoardSession::handle_hello(const link::Message& m, const link::Hello& hello
     push_ = {};
     recent_count_ = recent_head_ = 0;
     offset_known_ = false;
+    carried_status_ = 0;  // a tick missed in the last session is that session's
     last_command_time_ = now;
     ++counters_.sessions;
   }

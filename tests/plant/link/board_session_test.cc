@@ -114,6 +114,42 @@ TEST(BoardSession, AMissedTickIsToldByTheNextMeasurementSent) {
   }
 }
 
+// ... and only to the session it happened in: a client that opens a new session from the same
+// address is not told of a tick missed before its hello.
+TEST(BoardSession, AMissedTickIsNotToldToTheNextSession) {
+  Running r({}, 0.01);
+  for (int k = 0; k < 15; ++k) {  // the missed tick falls between two measurements sent
+    link::Measurement m;
+    m.board_time_s = r.rig.now;
+    if (k == 13) m.status = kStatusTickMissed;
+    r.rig.session.publish(m);
+    r.rig.now += testing::kStep;
+  }
+  HonestClient next;
+  next.id = r.client.id + 1;
+  next.measurement_period_s = 0.01;
+  for (int i = 0; i < 2 && !next.open; ++i) {
+    next.read = r.rig.sent.size();
+    r.rig.deliver(next.hello(), kClientAddress);
+    next.read_replies(r.rig);
+  }
+  ASSERT_TRUE(next.open);
+  const std::size_t from = r.rig.sent.size();
+  for (int k = 0; k < 30; ++k) {
+    link::Measurement m;
+    m.board_time_s = r.rig.now;
+    r.rig.session.publish(m);
+    r.rig.now += testing::kStep;
+  }
+  int sent = 0;
+  for (std::size_t i = from; i < r.rig.sent.size(); ++i)
+    if (const auto* m = std::get_if<link::Measurement>(&r.rig.sent[i].message.payload)) {
+      ++sent;
+      EXPECT_EQ(m->status & kStatusTickMissed, 0u) << "measurement " << sent;
+    }
+  EXPECT_EQ(sent, 3);
+}
+
 TEST(BoardSession, EmptyDatagramsAreMalformedAndChangeNothing) {
   Running r;
   const auto applied = r.rig.counters.commands_applied.load();
