@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# The suite under load (issue 12, item 6): RUNS times `ctest -j2` on a quiet machine, then RUNS
-# times beside `stress-ng --cpu 2` (two CPU hogs on this machine's two cores), the sanitizer tree
-# left out (it builds). Prints each run's result and time, and every test that failed, with the
-# count of runs it failed in.
+# The suite under load (issue 12, item 6): RUNS times the README's test command on a quiet
+# machine, then RUNS times beside `stress-ng --cpu 2` (two CPU hogs on this machine's two cores);
+# the long checks are left out, as the test command leaves them. Prints each run's result and
+# time, and every test that failed, with the count of runs it failed in.
 #   bench/load_runs.sh [RUNS] [BUILD_DIR] [MODE]   (defaults 20, build, both; MODE quiet, loaded
 #                                                   or both)
 set -uo pipefail
@@ -17,7 +17,7 @@ command -v stress-ng > /dev/null || { echo "load_runs.sh: stress-ng is missing (
 one() {  # one() LABEL INDEX
   local log=$logs/$1-$2.log start end status
   start=$(date +%s)
-  ctest --test-dir "$build" -j2 -E sanitizer_suite --output-on-failure > "$log" 2>&1
+  ctest --test-dir "$build" -j2 --output-on-failure -LE long > "$log" 2>&1
   status=$?
   end=$(date +%s)
   printf '%-6s run %2d: %s in %d s\n' "$1" "$2" "$([ $status -eq 0 ] && echo passed || echo FAILED)" $((end - start))

@@ -1,8 +1,9 @@
 include(GoogleTest)
 
-# Labels (docs/testing.md), so that `ctest -L` picks a kind and `-LE` skips one; the README's
-# test command runs them all: unit, results (the slow experiment results), link, realtime, gui,
-# cli, sweep, install, architecture, sanitizer (and fuzz, in the sanitizer tree).
+# Labels (docs/testing.md), so that `ctest -L` picks a kind and `-LE` skips one: unit, results
+# (the experiment's claims), link, realtime, gui, cli, sweep, install, architecture, sanitizer (and
+# fuzz, in the sanitizer tree), and long (minutes each: the sanitizer trees and the link
+# experiment), which the README's test command leaves out and `ctest -L long` runs.
 
 # robian_test(NAME SOURCES... [LIBS ...] [LABELS ...]): one GoogleTest executable, its cases
 # registered with ctest (label unit unless told).
@@ -97,7 +98,7 @@ if(NOT ROBIAN_SANITIZE)
   # are set by a file ctest reads after the discovered tests' own.
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/link_experiment_labels.cmake
        "set_tests_properties(LinkExperiment.SteersOverTheLinkWithinTwentyPercentOfLockstepOnEveryAxis "
-       "PROPERTIES LABELS \"link;results\")\n")
+       "PROPERTIES LABELS \"link;results;long\")\n")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/link_experiment_labels.cmake)
 endif()
 
@@ -138,8 +139,9 @@ endif()
 
 # The real-time engine again, every source built with ThreadSanitizer: the lock-free schemes and
 # a 10 s real-time run must be free of data races. Its own executable, since a sanitizer build
-# cannot share objects with the normal one.
-option(ROBIAN_TSAN_TESTS "build and run the ThreadSanitizer tests" ON)
+# cannot share objects with the normal one, built in a tree of its own (build/sanitize-thread) by
+# scripts/sanitizers.sh, so that neither the setup's build nor the test command pays for it.
+option(ROBIAN_TSAN_TESTS "build and run the ThreadSanitizer tests" OFF)
 if(ROBIAN_TSAN_TESTS)
   file(GLOB_RECURSE tsan_engine_sources ${PROJECT_SOURCE_DIR}/engine/*.cc)
   file(GLOB_RECURSE tsan_plant_sources ${PROJECT_SOURCE_DIR}/plant/*.cc)
@@ -163,12 +165,14 @@ if(ROBIAN_FUZZERS)
   add_subdirectory(fuzz)
 endif()
 
-# The whole suite again, every target built with AddressSanitizer and UBSan by clang, with the
-# fuzzers (docs/testing.md): a build tree of its own in build/sanitize, run alone since it builds.
-option(ROBIAN_SANITIZER_SUITE "run the sanitizer tree (build/sanitize) as part of the tests" ON)
+# The suite again, every target built with AddressSanitizer and UBSan by clang, the fuzzers, and
+# the ThreadSanitizer build (docs/testing.md): trees of their own beside this one, run alone since
+# they build. Label `long`, with the link experiment: the README's test command leaves them out,
+# `ctest -L long` runs them.
+option(ROBIAN_SANITIZER_SUITE "register the sanitizer trees (build/sanitize*) as the test sanitizer_suite" ON)
 if(ROBIAN_SANITIZER_SUITE AND NOT ROBIAN_SANITIZE)
   add_test(NAME sanitizer_suite COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/sanitizers.sh ${PROJECT_BINARY_DIR}/sanitize)
-  set_tests_properties(sanitizer_suite PROPERTIES RUN_SERIAL TRUE TIMEOUT 2400 LABELS sanitizer)
+  set_tests_properties(sanitizer_suite PROPERTIES RUN_SERIAL TRUE TIMEOUT 2400 LABELS "sanitizer;long")
 endif()
 
 # The install (cmake --install, a moved prefix), the man pages against --help, and the Debian
