@@ -6,7 +6,8 @@ add_custom_target(robian_build_info
           -DTEMPLATE=${CMAKE_CURRENT_SOURCE_DIR}/support/build_info.h.in -DOUTPUT=${build_info}
           -P ${PROJECT_SOURCE_DIR}/cmake/build_info.cmake
   BYPRODUCTS ${build_info} VERBATIM)
-robian_library(robian_app_support cli_status.h support/install_paths.cc support/install_paths.h)
+robian_library(robian_app_support cli_status.h support/install_paths.cc support/install_paths.h support/provenance.cc
+  support/provenance.h PUBLIC robian_engine nlohmann_json::nlohmann_json)
 add_dependencies(robian_app_support robian_build_info)
 target_include_directories(robian_app_support PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
@@ -33,7 +34,7 @@ if(ROBIAN_BUILD_GUI)
     workbench/status_text.cc workbench/status_text.h
     workbench/experiment_panel.cc workbench/experiment_panel.h
     workbench/timing_panel.cc workbench/timing_panel.h workbench/workbench_model.cc workbench/workbench_model.h
-    PUBLIC robian_runtime robian_widgets)
+    PUBLIC robian_runtime robian_widgets PRIVATE robian_app_support)
   set_target_properties(robian_workbench PROPERTIES AUTOMOC ON)
   add_executable(robian-workbench workbench/main.cc)
   target_link_libraries(robian-workbench PRIVATE robian_workbench robian_app_support robian_warnings)

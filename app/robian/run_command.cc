@@ -17,6 +17,7 @@
 #include <string>
 
 #include "app/robian/commands.h"
+#include "app/support/provenance.h"
 #include "engine/base/format.h"
 #include "engine/base/text_file.h"
 #include "engine/network_file.h"
@@ -177,11 +178,10 @@ int run_run(const RunOptions& o) {
   NetworkDocument net;
   net.spec = report.config.controller.spec;
   net.parameters = report.primary.network;
-  net.metadata["created_by"] = nlohmann::json("robian run").dump();
-  net.metadata["experiment"] = nlohmann::json(o.config).dump();
-  net.metadata["seed"] = nlohmann::json(report.config.seed).dump();
+  app::stamp(net, "robian", report.config.document, report.config.seed);
   net.metadata["error_mode"] = nlohmann::json(std::string(to_string(report.primary.mode))).dump();
-  const nlohmann::json j = report.to_json();
+  nlohmann::json j = report.to_json();
+  j.update(app::created("robian"));
   if (std::filesystem::exists(partial)) std::filesystem::rename(partial, out / "trace.csv");
   if (o.no_trace) std::filesystem::remove(out / "trace.csv");  // an earlier run's: not of this set
   save_network(out / "network.json", net);

@@ -6,6 +6,7 @@
 #include <QTimer>
 #include <QVBoxLayout>
 
+#include "app/support/provenance.h"
 #include "app/workbench/scopes_panel.h"
 #include "engine/runtime/stages.h"
 #include "widgets/learning_curve.h"
@@ -88,10 +89,13 @@ void ExperimentPanel::poll() {
   if (!done) return;
   timer_->stop();
   const bool ok = run_->report().has_value();
-  if (ok)
-    showReport(run_->report()->to_json());
-  else
+  if (ok) {
+    nlohmann::json j = run_->report()->to_json();
+    j.update(app::created("robian-workbench"));
+    showReport(j);
+  } else {
     showMessage(QString::fromStdString(run_->error()));
+  }
   run_.reset();
   emit finished(ok);
 }

@@ -161,7 +161,11 @@ int main(int argc, char** argv) {
       if (!ok)
         throw std::invalid_argument("--seed " + parser.value(seed).toStdString() +
                                     ": expected a whole number >= 0");
-      experiment.seed = experiment.pushes.seed = n;
+      try {
+        experiment = robian::with_settings(experiment, {{"seed", n}});
+      } catch (const std::exception& e) {
+        throw std::invalid_argument("--seed " + parser.value(seed).toStdString() + ": " + e.what());
+      }
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "robian-workbench: %s\n", e.what());

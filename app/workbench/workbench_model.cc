@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "app/support/provenance.h"
 #include "engine/network_file.h"
 
 namespace robian {
@@ -116,7 +117,7 @@ void WorkbenchModel::save_network(const std::filesystem::path& path) {
   NetworkDocument doc;
   doc.spec = session_->controller().config().spec;
   doc.parameters = session_->controller().parameters();
-  doc.metadata["created_by"] = "\"robian-workbench\"";
+  app::stamp(doc, "robian-workbench", config().document, config().seed);
   doc.metadata["parameter_version"] = std::to_string(session_->controller().parameter_version());
   robian::save_network(path, doc);
   mark_saved();

@@ -212,8 +212,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     PushSchedule* pushes = options.plant_factory && !options.plant_takes_pushes ? nullptr : &schedule;
     ForceAccumulator stand_stats, learn_stats;
     stand_stats.weight = learn_stats.weight = weight;
-    const bool identify_loop = options.identify_loop.value_or(c.identify_loop);
-    const bool identify = identify_loop || options.identify_delay.value_or(c.identify_delay);
+    const bool identify_loop = c.identify_loop;
+    const bool identify = identify_loop || c.identify_delay;
     std::vector<StepSample> stand_samples;
     if (identify) {  // the excitation for all but the stand stage's last second
       if (c.stand_s < 2.0)
@@ -326,19 +326,31 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
 
 ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOptions& options) {
   ExperimentConfig c = base;
+  // Each override, and its record in the document that the report carries.
+  auto apply = [&c](std::string_view key_path, auto& field, const auto& value) {
+    field = value;
+    if (c.document.is_object()) set_setting(c.document, key_path, value);
+  };
   if (options.seed) {
-    c.seed = *options.seed;
+    apply("seed", c.seed, *options.seed);
     c.pushes.seed = *options.seed;
   }
-  if (options.eta) c.controller.learner.eta = *options.eta;
-  if (options.window) c.controller.learner.window = *options.window;
-  if (options.learn_s) c.learn_s = *options.learn_s;
-  if (options.steer_s) c.steer_s = *options.steer_s;
-  if (options.stand_s) c.stand_s = *options.stand_s;
+  if (options.eta) apply("learning.eta", c.controller.learner.eta, *options.eta);
+  if (options.window) apply("learning.window", c.controller.learner.window, *options.window);
+  if (options.learn_s) apply("stages.learn_s", c.learn_s, *options.learn_s);
+  if (options.steer_s) apply("stages.steer_s", c.steer_s, *options.steer_s);
+  if (options.stand_s) apply("stages.stand_s", c.stand_s, *options.stand_s);
   if (options.error_mode) {
     c.controller.error_mode = *options.error_mode;
-    if (c.compare_mode == c.controller.error_mode) c.compare_mode.reset();
+    if (c.document.is_object())
+      set_setting(c.document, "error.mode", std::string(to_string(*options.error_mode)));
+    if (c.compare_mode == c.controller.error_mode) {
+      c.compare_mode.reset();
+      if (c.document.is_object()) c.document["error"].erase("compare_with");
+    }
   }
+  if (options.identify_delay) apply("error.model.identify_delay", c.identify_delay, *options.identify_delay);
+  if (options.identify_loop) apply("error.model.identify_loop", c.identify_loop, *options.identify_loop);
   if (options.window && *options.window > c.controller.max_window)
     throw std::invalid_argument(cat("--window ", *options.window, ": larger than the history (max_window = ",
                                     c.controller.max_window, ")"));

@@ -21,6 +21,8 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "engine/ctrnn.h"
@@ -38,7 +40,11 @@ namespace robian {
 
 struct ExperimentConfig {
   std::filesystem::path source;  // the file it came from, for messages
-  std::uint64_t seed = 1;        // network, push schedules and sensor noise derive from it
+  // The experiment file's document this was read from, its plant and pushes named by absolute
+  // paths. run_experiment writes the overrides it applies into its report's copy, so that
+  // report.json's "experiment" is what ran: `robian run --config` runs it again unchanged.
+  nlohmann::json document;
+  std::uint64_t seed = 1;  // network, push schedules and sensor noise derive from it
   TorsoConfig torso;
   PushScheduleConfig pushes;  // the learning stage's schedule; steering draws a fresh one
   ControllerConfig controller;
@@ -76,6 +82,16 @@ ExperimentConfig load_experiment(const std::filesystem::path& path);
 // The same for a document already parsed (robian sweep checks each point's before it runs):
 // `path` names it in errors and its directory is where relative file names are read from.
 ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesystem::path& path);
+
+// Sets the setting at `key_path` ("learning.eta", "stages.learn_s") of an experiment document to
+// `value`, making the objects on its way: what an override of the file does to the document.
+void set_setting(nlohmann::json& document, std::string_view key_path, nlohmann::json value);
+
+// `base` with `settings` (key path, value) written into its document and the document read again:
+// the file's checks and messages for every change (the workbench's fields, its --seed), and a
+// document that stays what runs. Throws FileError naming the key, and changes nothing.
+using Settings = std::vector<std::pair<std::string, nlohmann::json>>;
+ExperimentConfig with_settings(const ExperimentConfig& base, const Settings& settings);
 
 struct ExperimentOptions {
   bool realtime = false;

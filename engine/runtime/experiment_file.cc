@@ -51,6 +51,35 @@ void ExperimentConfig::validate() const {
   r.validate();
 }
 
+void set_setting(nlohmann::json& document, std::string_view key_path, nlohmann::json value) {
+  auto refuse = [&] {
+    throw std::invalid_argument(cat("setting ", key_path, ": not a key path of objects"));
+  };
+  // Checked whole before anything is made: a refused path changes nothing.
+  if (key_path.empty() || key_path.front() == '.' || key_path.back() == '.' ||
+      key_path.find("..") != std::string_view::npos)
+    refuse();
+  nlohmann::json* at = &document;
+  for (std::size_t start = 0;;) {
+    const std::size_t dot = key_path.find('.', start);
+    const std::string key(key_path.substr(start, dot == std::string_view::npos ? dot : dot - start));
+    if (!at->is_object()) refuse();  // only ever an existing value: what is made is an object
+    if (dot == std::string_view::npos) {
+      (*at)[key] = std::move(value);
+      return;
+    }
+    if (!at->contains(key)) (*at)[key] = nlohmann::json::object();
+    at = &(*at)[key];
+    start = dot + 1;
+  }
+}
+
+ExperimentConfig with_settings(const ExperimentConfig& base, const Settings& settings) {
+  nlohmann::json document = base.document;
+  for (const auto& [key_path, value] : settings) set_setting(document, key_path, value);
+  return parse_experiment(document, base.source);
+}
+
 ExperimentConfig load_experiment(const std::filesystem::path& path) {
   return parse_experiment(ConfigReader::load(path), path);
 }
@@ -76,6 +105,10 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   };
   c.torso = named("plant", [](const std::filesystem::path& p) { return load_torso_config(p); });
   c.pushes = named("pushes", [](const std::filesystem::path& p) { return load_push_schedule(p); });
+  c.document = root;
+  for (const char* key : {"plant", "pushes"})
+    c.document[key] =
+        std::filesystem::absolute(dir / root[key].get<std::string>()).lexically_normal().string();
   c.pushes.seed = c.seed;
 
   const auto& stages = r.object(root, "", "stages");

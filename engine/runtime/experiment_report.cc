@@ -2,6 +2,7 @@
 // figures run_experiment gathered.
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <utility>
@@ -184,7 +185,9 @@ nlohmann::json ExperimentReport::to_json() const {
   nlohmann::json j;
   j["format"] = "robian-report";
   j["version"] = 1;
-  j["config"] = config.source.string();
+  j["config"] = config.source.empty() ? std::string()
+                                      : std::filesystem::absolute(config.source).lexically_normal().string();
+  j["experiment"] = config.document;  // what ran, the overrides applied: it runs again unchanged
   j["seed"] = config.seed;
   j["scheduler"] = realtime ? "realtime" : "lockstep";
   j["steer_only"] = steer_only;

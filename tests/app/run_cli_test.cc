@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -61,8 +63,56 @@ TEST_F(RunCli, OptionsOverrideTheFileAndTheSameSeedGivesTheSameNetwork) {
   EXPECT_EQ(report["seed"], 9);
   EXPECT_EQ(report["settings"]["eta"], 0.01);
   EXPECT_EQ(report["settings"]["window"], 20);
-  EXPECT_EQ(slurp(dir_ / "a" / "network.json"), slurp(dir_ / "b" / "network.json"));
+  // The same network, and the same metadata but the time it was made.
+  NetworkDocument na = load_network(dir_ / "a" / "network.json"),
+                  nb = load_network(dir_ / "b" / "network.json");
+  na.metadata.erase("created_at");
+  nb.metadata.erase("created_at");
+  EXPECT_EQ(serialize_network(na), serialize_network(nb));
   EXPECT_EQ(slurp(dir_ / "a" / "trace.csv"), slurp(dir_ / "b" / "trace.csv"));
+}
+
+// Provenance: the report and the network say which tool made them, when, and from what: the
+// experiment inline, the overrides written into it, which runs again unchanged from anywhere.
+TEST_F(RunCli, TheReportSaysWhatRanAndItRunsAgainUnchanged) {
+  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("a") +
+                " --seed 9 --eta 0.002 --learn-seconds 2 --no-trace")
+                .status,
+            0);
+  auto report = nlohmann::json::parse(slurp(dir_ / "a" / "report.json"));
+  EXPECT_EQ(report["created_by"].get<std::string>().rfind("robian 0.1.0 (commit ", 0), 0u)
+      << report["created_by"];
+  const std::string at = report["created_at"].get<std::string>();
+  EXPECT_EQ(at.size(), 20u) << at;  // 2026-12-24T05:40:12Z
+  EXPECT_EQ(at[10], 'T');
+  EXPECT_EQ(at.back(), 'Z');
+  EXPECT_TRUE(std::filesystem::path(report["config"].get<std::string>()).is_absolute()) << report["config"];
+  const nlohmann::json& experiment = report["experiment"];
+  EXPECT_EQ(experiment["format"], "robian-experiment");
+  EXPECT_EQ(experiment["seed"], 9);
+  EXPECT_EQ(experiment["learning"]["eta"], 0.002);
+  EXPECT_EQ(experiment["stages"]["learn_s"], 2.0);
+  EXPECT_TRUE(std::filesystem::path(experiment["plant"].get<std::string>()).is_absolute());
+
+  const NetworkDocument net = load_network(dir_ / "a" / "network.json");
+  EXPECT_EQ(nlohmann::json::parse(net.metadata.at("experiment")), experiment);
+  EXPECT_EQ(net.metadata.at("seed"), "9");
+  EXPECT_EQ(nlohmann::json::parse(net.metadata.at("created_by")), report["created_by"]);
+  EXPECT_TRUE(net.metadata.count("created_at"));
+
+  // The inline experiment, written elsewhere and run without options: the same figures.
+  std::filesystem::create_directories(dir_ / "elsewhere");
+  {
+    std::ofstream f(dir_ / "elsewhere" / "again.json");
+    f << experiment.dump(1);
+  }
+  ASSERT_EQ(
+      run("run --config " + path("elsewhere/again.json") + " --out " + path("b") + " --no-trace").status, 0);
+  auto again = nlohmann::json::parse(slurp(dir_ / "b" / "report.json"));
+  for (auto* j : {&report, &again})
+    for (const char* key : {"timing", "speed", "propagation_start_lateness_us", "created_at", "config"})
+      j->erase(key);
+  EXPECT_EQ(report, again) << nlohmann::json::diff(report, again).dump(1);
 }
 
 // A run writes its directory as a set: interrupted (SIGINT), the earlier run's report, network

@@ -39,11 +39,17 @@ TEST_F(WorkbenchCli, TheExperimentReportIsRobianRunsBitForBit) {
   const std::string cmd = std::string(ROBIAN_ROBIAN) + " run --config " + config +
                           " --seed 5 --quiet --no-trace --out " + path("cli") + " > /dev/null 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const auto gui_report = nlohmann::json::parse(testing::slurp(dir_ / "gui.json"));
+  EXPECT_EQ(gui_report["created_by"].get<std::string>().rfind("robian-workbench 0.1.0 (commit ", 0), 0u)
+      << gui_report["created_by"];
+  EXPECT_EQ(gui_report["experiment"]["seed"], 5);  // what ran: the file's, with the seed chosen
+  // All but the wall clock's figures and who made it when.
   auto figures = [](nlohmann::json j) {
-    for (const char* wall : {"timing", "speed", "propagation_start_lateness_us"}) j.erase(wall);
+    for (const char* wall : {"timing", "speed", "propagation_start_lateness_us", "created_by", "created_at"})
+      j.erase(wall);
     return j;
   };
-  const auto a = figures(nlohmann::json::parse(testing::slurp(dir_ / "gui.json")));
+  const auto a = figures(gui_report);
   const auto b = figures(nlohmann::json::parse(testing::slurp(dir_ / "cli" / "report.json")));
   EXPECT_EQ(a["seed"], 5);
   EXPECT_TRUE(a["baseline"].is_object());

@@ -236,6 +236,12 @@ class WorkbenchTest : public QObject {
     QCOMPARE(QSettings("ROBIAN", "Workbench").value("recentNetworks").toStringList().value(0), path);
     const robian::NetworkDocument saved = robian::load_network(path.toStdString());
     QVERIFY(saved.parameters == w.session().controller().parameters());
+    // Its provenance: the tool, the time, the experiment inline and its seed.
+    QVERIFY(QString::fromStdString(saved.metadata.at("created_by"))
+                .startsWith("\"robian-workbench 0.1.0 (commit "));
+    QVERIFY(saved.metadata.count("created_at"));
+    QCOMPARE(nlohmann::json::parse(saved.metadata.at("experiment")), w.model().config().document);
+    QCOMPARE(saved.metadata.at("seed"), std::to_string(w.model().config().seed));
 
     // Load it into a fresh window and steer with it frozen.
     MainWindow other(config());

@@ -347,6 +347,34 @@ TEST(ExperimentFile, ThePaperConfigurationLoads) {
   EXPECT_NEAR(c.controller.weight_N, 13.0 * 9.81, 1e-9);
 }
 
+// The document it was read from, kept: its files named absolutely, so that it reads the same
+// from anywhere; a setting set at a key path, the objects on the way made.
+TEST(ExperimentFile, KeepsItsDocumentAndSetsSettingsByKeyPath) {
+  const ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  EXPECT_EQ(c.document["format"], "robian-experiment");
+  EXPECT_EQ(c.document["learning"]["eta"], 0.001);
+  const std::filesystem::path plant = c.document["plant"].get<std::string>();
+  EXPECT_TRUE(plant.is_absolute());
+  EXPECT_EQ(plant.filename(), "robian-torso.json");
+  EXPECT_TRUE(std::filesystem::exists(plant));
+  const ExperimentConfig again = parse_experiment(c.document, "/nowhere/else.json");
+  EXPECT_EQ(again.torso.total_mass(), c.torso.total_mass());
+  EXPECT_EQ(again.document, c.document);
+
+  nlohmann::json d = c.document;
+  set_setting(d, "learning.eta", 0.5);
+  set_setting(d, "error.model.identify_delay", true);  // error.model is not in paper.json
+  EXPECT_EQ(d["learning"]["eta"], 0.5);
+  EXPECT_EQ(d["learning"]["window"], 10);  // its siblings kept
+  EXPECT_EQ(d["error"]["model"]["identify_delay"], true);
+  EXPECT_TRUE(parse_experiment(d, c.source).identify_delay);
+  for (const char* bad : {"", "learning.", ".eta", "learning..eta", "seed.x", "absent..x", "absent.x."}) {
+    nlohmann::json copy = c.document;
+    EXPECT_THROW(set_setting(copy, bad, 1), std::invalid_argument) << bad;
+    EXPECT_EQ(copy, c.document) << bad << ": changed nothing";
+  }
+}
+
 TEST(ExperimentFile, BadValuesAreNamedBeforeAnythingRuns) {
   auto has = [](const std::string& message, const std::string& part) {
     EXPECT_NE(message.find(part), std::string::npos) << "message: " << message << "\nexpected: " << part;
