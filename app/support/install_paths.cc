@@ -36,7 +36,10 @@ std::string_view version() { return kBuildVersion; }
 std::string_view commit() { return kBuildCommit; }
 
 std::string version_line(std::string_view tool) {
-  return std::string(tool) + " " + std::string(version()) + " (commit " + std::string(commit()) + ")";
+  // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on a chain of operator+.
+  std::string line(tool);
+  line.append(" ").append(version()).append(" (commit ").append(commit()).append(")");
+  return line;
 }
 
 }  // namespace robian::app
