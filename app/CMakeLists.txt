@@ -28,7 +28,7 @@ target_link_libraries(robian PRIVATE robian_runtime robian_sweep robian_app_supp
 # The supervision workbench: its window as a library (the GUI tests drive it), and the program.
 if(ROBIAN_BUILD_GUI)
   robian_library(robian_workbench
-    workbench/main_window.cc workbench/main_window.h workbench/references_panel.cc workbench/references_panel.h
+    workbench/main_window.cc workbench/main_window_menus.cc workbench/main_window.h workbench/references_panel.cc workbench/references_panel.h
     workbench/control_panel.cc workbench/control_panel.h workbench/scopes_panel.cc workbench/scopes_panel.h
     workbench/setup_panel.cc workbench/setup_panel.h workbench/experiment_run.cc workbench/experiment_run.h
     workbench/status_text.cc workbench/status_text.h

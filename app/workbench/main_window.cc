@@ -35,6 +35,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "engine/base/text_file.h"
 #include "plant/link/link_plant.h"
 #include "widgets/network_view.h"
 #include "widgets/scope.h"
@@ -42,7 +43,13 @@
 #include "widgets/wheel_guard.h"
 
 namespace robian {
+
 namespace {
+// The window says which experiment file it runs.
+QString windowTitleFor(const ExperimentConfig& c) {
+  const QString file = QString::fromStdString(c.source.filename().string());
+  return file.isEmpty() ? QString("ROBIAN Workbench") : QString("ROBIAN Workbench - %1").arg(file);
+}
 
 double wall_seconds() {
   using namespace std::chrono;
@@ -53,7 +60,7 @@ double wall_seconds() {
 
 MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
     : QMainWindow(parent), model_(config) {
-  setWindowTitle("ROBIAN Workbench");
+  setWindowTitle(windowTitleFor(config));
 
   scopes_ = new ScopesPanel;
   auto* splitter = new QSplitter;
@@ -189,14 +196,50 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   layout->addStretch(1);
 }
 
+Settings MainWindow::learnerChanges() const {
+  Settings out;
+  const LearnerSettings& s = model_.config().controller.learner;
+  if (controls_->eta()->value() != s.eta) out.emplace_back("learning.eta", controls_->eta()->value());
+  if (controls_->window()->value() != s.window)
+    out.emplace_back("learning.window", controls_->window()->value());
+  return out;
+}
+
+ExperimentConfig MainWindow::editedExperiment() const {
+  Settings settings = setupPanel_->changes();
+  for (auto& change : learnerChanges()) settings.push_back(std::move(change));
+  return with_settings(model_.config(), settings);
+}
+
 QString MainWindow::applySetup() {
-  ExperimentConfig c = setupPanel_->edited(model_.config());
-  ControllerConfig& k = c.controller;
-  k.learner.eta = controls_->eta()->value();
-  k.learner.window = controls_->window()->value();
+  try {
+    return applyExperiment(editedExperiment());
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+}
+
+QString MainWindow::openExperimentFrom(const QString& path) {
+  try {
+    return applyExperiment(load_experiment(path.toStdString()));
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+}
+
+QString MainWindow::saveExperimentTo(const QString& path) {
+  try {
+    write_text_file(path.toStdString(), editedExperiment().document.dump(2) + "\n");
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+  statusBar()->showMessage("saved " + path + " (robian run --config runs it)", 5000);
+  return {};
+}
+
+QString MainWindow::applyExperiment(const ExperimentConfig& c) {
   std::unique_ptr<EngineSession> next;
   try {
-    c.validate();
     PlantFactory factory;
     if (controls_->boardChosen()) {
       BoardChoice board{controls_->boardAddress()->text().toStdString(),
@@ -223,71 +266,14 @@ QString MainWindow::applySetup() {
   network_->resetScales();  // a new network: its colour scales fit it again
   network_->setParameters(model_.session().controller().config().spec,
                           model_.session().controller().parameters());
+  setupPanel_->show(model_.config());
+  controls_->eta()->setValue(model_.config().controller.learner.eta);
+  controls_->window()->setValue(model_.config().controller.learner.window);
   setupPanel_->editors().message->clear();
+  setWindowTitle(windowTitleFor(model_.config()));
   statusBar()->showMessage("applied: a fresh network, the torso at rest; press Start", 5000);
   updateStatus();
   return {};
-}
-
-void MainWindow::buildMenus() {
-  QMenu* file = menuBar()->addMenu("&File");
-  file->addAction("&Load network...", QKeySequence::Open, this, [this] {
-    const QString path = QFileDialog::getOpenFileName(this, "Load network", QString(), "Networks (*.json)");
-    if (path.isEmpty()) return;
-    if (const QString error = loadNetworkFrom(path); !error.isEmpty())
-      QMessageBox::warning(this, "Load network", error);
-  });
-  file->addAction("&Save network...", QKeySequence::Save, this, [this] {
-    const QString path =
-        QFileDialog::getSaveFileName(this, "Save network", "network.json", "Networks (*.json)");
-    if (path.isEmpty()) return;
-    if (const QString error = saveNetworkTo(path); !error.isEmpty())
-      QMessageBox::warning(this, "Save network", error);
-  });
-  file->addAction("Save &report...", this, [this] {
-    if (!experiment_->hasReport()) {
-      QMessageBox::information(this, "Save report", "No report yet: Run the experiment first.");
-      return;
-    }
-    const QString path = QFileDialog::getSaveFileName(this, "Save report", "report.json", "Reports (*.json)");
-    if (path.isEmpty()) return;
-    if (const QString error = saveReportTo(path); !error.isEmpty())
-      QMessageBox::warning(this, "Save report", error);
-  });
-  recentMenu_ = file->addMenu("Recent networks");
-  updateRecentMenu();
-  file->addSeparator();
-  file->addAction("&Record to CSV...", this, [this] {
-    if (recording()) {
-      stopRecording();
-      return;
-    }
-    const QString path = QFileDialog::getSaveFileName(this, "Record", "trace.csv", "CSV (*.csv)");
-    if (path.isEmpty()) return;
-    if (const QString error = startRecording(path); !error.isEmpty())
-      QMessageBox::warning(this, "Record", error);
-  });
-  file->addAction("&Export visible force range...", this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, "Export", "forces.csv", "CSV (*.csv)");
-    if (path.isEmpty()) return;
-    QFile f(path);
-    if (!f.open(QIODevice::WriteOnly | QIODevice::Text)) {
-      QMessageBox::warning(this, "Export", path + ": " + f.errorString());
-      return;
-    }
-    f.write(scopes_->forces()->visibleRangeCsv().toUtf8());
-  });
-  file->addAction("Save force plot as &PNG...", this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, "Save plot", "forces.png", "PNG (*.png)");
-    if (!path.isEmpty() && !scopes_->forces()->savePng(path))
-      QMessageBox::warning(this, "Save plot", path + ": cannot write");
-  });
-  file->addSeparator();
-  file->addAction("&Quit", QKeySequence::Quit, this, &QWidget::close);
-  QMenu* run = menuBar()->addMenu("&Run");
-  run->addAction("&Start", QKeySequence(Qt::Key_F5), this, &MainWindow::start);
-  run->addAction("&Pause", QKeySequence(Qt::Key_F6), this, &MainWindow::pause);
-  run->addAction("S&top", QKeySequence(Qt::Key_F7), this, &MainWindow::stop);
 }
 
 void MainWindow::start() {
@@ -338,13 +324,11 @@ QString MainWindow::runExperiment() {
     statusBar()->showMessage(error, 5000);
     return error;
   }
-  ExperimentConfig c = model_.config();
-  c.controller.learner.eta = controls_->eta()->value();
-  c.controller.learner.window = controls_->window()->value();
+  ExperimentConfig c;
   ExperimentOptions options;
   options.realtime = controls_->scheduler()->currentIndex() == 1;
   try {
-    c.validate();
+    c = with_settings(model_.config(), learnerChanges());  // the applied setup, eta and W_T as shown
     if (controls_->boardChosen()) {  // as robian run --plant link --realtime [--board-pushes]
       BoardChoice board{controls_->boardAddress()->text().toStdString(),
                         controls_->keyFile()->text().toStdString()};

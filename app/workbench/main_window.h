@@ -84,9 +84,15 @@ class MainWindow : public QMainWindow {
   // Writes the last experiment's report.json; an empty string, or the error.
   QString saveReportTo(const QString& path);
   QComboBox* learningCurveAxis() const { return curveAxis_; }
-  // Applies the setup panel (network shape, periods, initialisation, error injection): a new
-  // session, or the error to show with nothing changed.
+  // Applies the setup panel (the experiment file's fields) and the learner's eta and W_T: a new
+  // session, or the error to show (the file's check, naming its key) with nothing changed.
   QString applySetup();
+  // File > Open experiment: a new session on the file, the panel showing it; or the error, with
+  // nothing changed.
+  QString openExperimentFrom(const QString& path);
+  // File > Save experiment as: the applied experiment with the panel's and the learner's fields as
+  // shown, checked first; `robian run --config` runs the file unchanged. Or the error.
+  QString saveExperimentTo(const QString& path);
   SetupPanel::Editors& setup() { return setupPanel_->editors(); }
   QComboBox* plantChooser() const;
   QLineEdit* boardAddress() const;
@@ -124,6 +130,9 @@ class MainWindow : public QMainWindow {
  private:
   void buildParameterPanel(QWidget* panel);
   void buildMenus();
+  Settings learnerChanges() const;            // eta and W_T, where they differ from the file's
+  ExperimentConfig editedExperiment() const;  // the applied one with every field as shown; throws
+  QString applyExperiment(const ExperimentConfig& config);
   void applyLearnerSettings();
   void updateStatus();
   void updateRecentMenu();

@@ -1,133 +1,300 @@
 #include "app/workbench/setup_panel.h"
 
+#include <QCheckBox>
 #include <QComboBox>
 #include <QDoubleSpinBox>
+#include <QFileDialog>
 #include <QFormLayout>
 #include <QHBoxLayout>
 #include <QLabel>
+#include <QLineEdit>
 #include <QPushButton>
 #include <QSpinBox>
 
 namespace robian {
+namespace {
 
-// The parameters that shape the network and its schedule: edited here, applied together by
-// Apply, which restarts the session (a different network cannot take over a running one).
+QDoubleSpinBox* number(double lo, double hi, int decimals, const char* suffix = "") {
+  auto* b = new QDoubleSpinBox;
+  b->setDecimals(decimals);
+  b->setRange(lo, hi);
+  b->setSuffix(suffix);
+  return b;
+}
+
+QComboBox* choice(const QStringList& items) {
+  auto* c = new QComboBox;
+  c->addItems(items);
+  return c;
+}
+
+QHBoxLayout* row(std::initializer_list<QWidget*> widgets) {
+  auto* h = new QHBoxLayout;
+  for (QWidget* w : widgets) h->addWidget(w);
+  return h;
+}
+
+QLabel* section(const char* title) {
+  auto* l = new QLabel(QString("<b>%1</b>").arg(title));
+  l->setContentsMargins(0, 6, 0, 0);
+  return l;
+}
+
+std::string text(const QComboBox* c) { return c->currentText().toStdString(); }
+void setText(QComboBox* c, std::string_view value) {
+  c->setCurrentText(QString::fromUtf8(value.data(), value.size()));
+}
+
+}  // namespace
+
 SetupPanel::SetupPanel(const ExperimentConfig& config, QWidget* parent)
-    : QGroupBox("Network and schedule (Apply restarts)", parent) {
-  const ControllerConfig& k = config.controller;
+    : QGroupBox("Experiment file (Apply restarts)", parent) {
+  Editors& e = editors_;
   auto* form = new QFormLayout(this);
-  editors_.hidden = new QSpinBox;
-  editors_.hidden->setRange(0, 200);
-  editors_.hidden->setValue(k.spec.topology.hidden);
-  form->addRow("hidden neurons (6 in, 3 out)", editors_.hidden);
-  editors_.activation = new QComboBox;
-  editors_.activation->addItems({"tanh", "logistic"});
-  editors_.activation->setCurrentText(QString::fromUtf8(to_string(k.spec.activation).data()));
-  form->addRow("activation", editors_.activation);
-  editors_.propagation = new QSpinBox;
-  editors_.propagation->setRange(1, 100);
-  editors_.propagation->setSuffix(" ms");
-  editors_.propagation->setValue(config.schedule.sensor_per_propagation);
-  editors_.propagation->setToolTip("A whole number of 1 ms sensor periods");
-  form->addRow("propagation period", editors_.propagation);
-  editors_.learning = new QSpinBox;
-  editors_.learning->setRange(1, 1000);
-  editors_.learning->setSuffix(" x P");
-  editors_.learning->setValue(config.schedule.propagation_per_learning);
-  editors_.learning->setToolTip("A whole number of propagation periods (1: learn after every P)");
-  form->addRow("learning period", editors_.learning);
-  auto range = [](double lo, double hi, double value, int decimals) {
-    auto* b = new QDoubleSpinBox;
-    b->setDecimals(decimals);
-    b->setRange(lo, hi);
-    b->setValue(value);
-    return b;
-  };
-  editors_.weightMin = range(-100, 100, config.init.weight_min, 2);
-  editors_.weightMax = range(-100, 100, config.init.weight_max, 2);
-  auto* weights = new QHBoxLayout;
-  weights->addWidget(editors_.weightMin);
-  weights->addWidget(editors_.weightMax);
-  form->addRow("initial weights", weights);
-  editors_.initRule = new QComboBox;
-  editors_.initRule->addItems({"table3", "scaled"});
-  editors_.initRule->setCurrentText(QString::fromUtf8(to_string(config.init.rule).data()));
-  editors_.initRule->setToolTip(
+
+  form->addRow(section("Network and schedule"));
+  e.hidden = new QSpinBox;
+  e.hidden->setRange(0, 200);
+  form->addRow("hidden neurons (6 in, 3 out)", e.hidden);
+  e.activation = choice({"tanh", "logistic"});
+  form->addRow("activation", e.activation);
+  e.propagation = new QSpinBox;
+  e.propagation->setRange(1, 100);
+  e.propagation->setSuffix(" ms");
+  e.propagation->setToolTip("A whole number of the plant's 1 ms sensor periods");
+  form->addRow("propagation period", e.propagation);
+  e.learning = new QSpinBox;
+  e.learning->setRange(1, 1000);
+  e.learning->setSuffix(" x P");
+  e.learning->setToolTip("A whole number of propagation periods (1: learn after every P)");
+  form->addRow("learning period", e.learning);
+  e.weightMin = number(-100, 100, 2);
+  e.weightMax = number(-100, 100, 2);
+  form->addRow("initial weights", row({e.weightMin, e.weightMax}));
+  e.initRule = choice({"table3", "scaled"});
+  e.initRule->setToolTip(
       "table3: weights uniform in the range above (Table III); scaled: the generic start, weights uniform in "
       "+-gain / sqrt(n), T log-uniform");
-  form->addRow("initialisation", editors_.initRule);
-  editors_.initGain = range(0, 100, config.init.gain, 2);
-  form->addRow("scaled: gain", editors_.initGain);
-  editors_.tauMin = range(0, 100, config.init.tau_min, 3);
-  editors_.tauMin->setSuffix(" s");
-  editors_.tauMax = range(0.002, 100, config.init.tau_max, 3);
-  editors_.tauMax->setSuffix(" s");
-  auto* taus = new QHBoxLayout;
-  taus->addWidget(editors_.tauMin);
-  taus->addWidget(editors_.tauMax);
-  form->addRow("initial T from, to", taus);
-  editors_.seed = new QSpinBox;
-  editors_.seed->setRange(0, 1000000);
-  editors_.seed->setValue(static_cast<int>(config.seed));
-  form->addRow("seed", editors_.seed);
-  editors_.errorMode = new QComboBox;
-  editors_.errorMode->addItems({"paper", "sensitivity", "closed_loop"});
-  editors_.errorMode->setCurrentText(QString::fromUtf8(to_string(k.error_mode).data()));
-  editors_.errorMode->setToolTip(
+  form->addRow("initialisation", e.initRule);
+  e.initGain = number(0, 100, 2);
+  form->addRow("scaled: gain", e.initGain);
+  e.tauMin = number(0, 100, 3, " s");
+  e.tauMax = number(0.002, 100, 3, " s");
+  form->addRow("initial T from, to", row({e.tauMin, e.tauMax}));
+  e.seed = new QSpinBox;
+  e.seed->setRange(0, 1000000);
+  form->addRow("seed", e.seed);
+
+  form->addRow(section("Error injection"));
+  e.errorMode = choice({"paper", "sensitivity", "closed_loop"});
+  e.errorMode->setToolTip(
       "paper: e = F (eq. 4); sensitivity: F weighted by the position loop's response; closed_loop: "
       "the backward pass through a model of the loop (docs/experiment.md)");
-  form->addRow("error injection", editors_.errorMode);
-  auto* gains = new QHBoxLayout;
-  for (int a = 0; a < 3; ++a) {
-    editors_.gain[a] = range(-100, 100, k.error_gain[a], 3);
-    gains->addWidget(editors_.gain[a]);
-  }
-  form->addRow("gains X Y Z", gains);
-  editors_.forceScale = range(0.1, 1000, k.force_scale_N, 1);
-  editors_.forceScale->setSuffix(" N");
-  form->addRow("force input scale", editors_.forceScale);
-  editors_.forceInput = new QComboBox;
-  editors_.forceInput->addItems({"measured", "push_estimate"});
-  editors_.forceInput->setCurrentText(QString::fromUtf8(to_string(k.force_input).data()));
-  editors_.forceInput->setToolTip(
+  form->addRow("error injection", e.errorMode);
+  for (auto*& g : e.gain) g = number(-100, 100, 3);
+  form->addRow("gains X Y Z", row({e.gain[0], e.gain[1], e.gain[2]}));
+  e.forceScale = number(0.1, 1000, 1, " N");
+  form->addRow("force input scale", e.forceScale);
+  e.forceInput = choice({"measured", "push_estimate"});
+  e.forceInput->setToolTip(
       "measured: the sensor's forces (the paper); push_estimate: the forces less the "
       "loop model's prediction of what the targets did");
-  form->addRow("force inputs", editors_.forceInput);
+  form->addRow("force inputs", e.forceInput);
+  e.identifyDelay = new QCheckBox("the delay");
+  e.identifyLoop = new QCheckBox("delay, bandwidths, masses");
+  e.identifyDelay->setToolTip(
+      "error.model.identify_delay: the loop model's delay, from the plant's response while it stands");
+  e.identifyLoop->setToolTip(
+      "error.model.identify_loop: the delay and each axis's bandwidth and moving mass");
+  form->addRow("identify while standing", row({e.identifyDelay, e.identifyLoop}));
+  e.positionCost = number(0, 1e6, 3);
+  e.positionCost->setToolTip("learning.position_cost: the closed-loop cost on the encoder positions");
+  form->addRow("closed loop: position cost", e.positionCost);
+  e.replay = new QCheckBox("learning in imagination");
+  e.replay->setToolTip(
+      "learning.replay: needs closed_loop and push_estimate; its settings are the file's "
+      "(docs/experiment.md, "
+      "\"Replay\")");
+  form->addRow("replay", e.replay);
+
+  form->addRow(section("Stages and pushes"));
+  e.standS = number(0, 1e5, 1, " s");
+  e.learnS = number(0.1, 1e5, 1, " s");
+  e.steerS = number(1.1, 1e5, 1, " s");
+  form->addRow("stand, learn, steer", row({e.standS, e.learnS, e.steerS}));
+  e.pushes = new QLineEdit;
+  e.pushes->setToolTip("The learning stage's push schedule (steering draws a fresh one of its kind)");
+  auto* browse = new QPushButton("...");
+  browse->setMaximumWidth(32);
+  connect(browse, &QPushButton::clicked, this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, "Push schedule", editors_.pushes->text(),
+                                                      "Push schedules (*.json)");
+    if (!path.isEmpty()) editors_.pushes->setText(path);
+  });
+  auto* pushes = new QHBoxLayout;
+  pushes->addWidget(e.pushes, 1);
+  pushes->addWidget(browse);
+  form->addRow("push file", pushes);
+
+  form->addRow(section("Learning rule and guards"));
+  e.maxWindow = new QSpinBox;
+  e.maxWindow->setRange(1, 10000);
+  e.maxWindow->setToolTip("learning.max_window: the history's size; W_T can change up to it while running");
+  form->addRow("max window", e.maxWindow);
+  e.stepRule = choice({"gradient", "normalized"});
+  form->addRow("step rule", e.stepRule);
+  e.beta1 = number(0, 0.999999, 6);
+  e.beta2 = number(0, 0.999999, 6);
+  form->addRow("normalized: beta1, beta2", row({e.beta1, e.beta2}));
+  e.etaDecay = number(0, 1e9, 1, " s");
+  e.etaDecay->setToolTip("learning.eta_decay_s: eta / (1 + t / this); 0: constant");
+  e.clipNorm = number(0, 1e9, 3);
+  e.clipNorm->setToolTip("learning.clip_norm: the gradient's norm at most this; 0: no clipping");
+  form->addRow("eta decay, clip norm", row({e.etaDecay, e.clipNorm}));
+  e.averageS = number(0, 1e9, 1, " s");
+  e.averageS->setToolTip(
+      "learning.average_s: steer with the parameters' average over this time; 0: the last");
+  form->addRow("parameter average", e.averageS);
+  e.guardWindow = number(0, 1e6, 3, " s");
+  e.guardRevert = number(0.001, 1e6, 3);
+  e.guardWindow->setToolTip("learning.guard.window_s: 0 turns the guard off");
+  e.guardRevert->setToolTip(
+      "learning.guard.revert_above: back to the best set when a window is this much worse");
+  form->addRow("guard: window, revert above", row({e.guardWindow, e.guardRevert}));
+  e.tripWindow = number(0, 1e6, 3, " s");
+  e.tripAbove = number(0.001, 1e6, 3);
+  e.tripWindow->setToolTip("learning.guard.trip_window_s: 0 turns the trip off");
+  form->addRow("trip: window, above", row({e.tripWindow, e.tripAbove}));
+
   auto* apply = new QPushButton("Apply (restarts)");
   connect(apply, &QPushButton::clicked, this, &SetupPanel::applyRequested);
   form->addRow(apply);
-  editors_.message = new QLabel;
-  editors_.message->setWordWrap(true);
-  editors_.message->setStyleSheet("color: #c0392b;");
-  form->addRow(editors_.message);
+  e.message = new QLabel;
+  e.message->setWordWrap(true);
+  e.message->setStyleSheet("color: #c0392b;");
+  form->addRow(e.message);
+
+  // Each field and the key it writes, in the file's units.
+  auto value = [](const QDoubleSpinBox* b) { return [b] { return nlohmann::json(b->value()); }; };
+  auto chosen = [](const QComboBox* c) { return [c] { return nlohmann::json(text(c)); }; };
+  auto checked = [](const QCheckBox* c) { return [c] { return nlohmann::json(c->isChecked()); }; };
+  bind("network.topology", [&e] { return nlohmann::json{6, e.hidden->value(), 3}; });
+  bind("network.activation", chosen(e.activation));
+  bind("periods.propagation_s",
+       [this] { return nlohmann::json(editors_.propagation->value() * sensorPeriod_s_); });
+  bind("periods.learning_s", [this] {
+    return nlohmann::json(editors_.learning->value() * (editors_.propagation->value() * sensorPeriod_s_));
+  });
+  bind("network.init.weights", [&e] { return nlohmann::json{e.weightMin->value(), e.weightMax->value()}; });
+  bind("network.init.rule", chosen(e.initRule));
+  bind("network.init.gain", value(e.initGain));
+  bind("network.init.tau_min_s", value(e.tauMin));
+  bind("network.init.tau_max_s", value(e.tauMax));
+  bind("seed", [&e] { return nlohmann::json(e.seed->value()); });
+  bind("error.mode", chosen(e.errorMode));
+  bind("error.gain", [&e] {
+    return nlohmann::json{e.gain[0]->value(), e.gain[1]->value(), e.gain[2]->value()};
+  });
+  bind("error.force_scale_N", value(e.forceScale));
+  bind("network.force_input", chosen(e.forceInput));
+  bind("error.model.identify_delay", checked(e.identifyDelay));
+  bind("error.model.identify_loop", checked(e.identifyLoop));
+  bind("learning.position_cost", value(e.positionCost));
+  // Greyed (another mode or input), replay is off: the file's would be refused.
+  bind("learning.replay.enabled",
+       [&e] { return nlohmann::json(e.replay->isEnabled() && e.replay->isChecked()); });
+  bind("stages.stand_s", value(e.standS));
+  bind("stages.learn_s", value(e.learnS));
+  bind("stages.steer_s", value(e.steerS));
+  bind("pushes", [&e] { return nlohmann::json(e.pushes->text().toStdString()); });
+  bind("learning.max_window", [&e] { return nlohmann::json(e.maxWindow->value()); });
+  bind("learning.step_rule", chosen(e.stepRule));
+  bind("learning.beta1", value(e.beta1));
+  bind("learning.beta2", value(e.beta2));
+  bind("learning.eta_decay_s", value(e.etaDecay));
+  bind("learning.clip_norm", value(e.clipNorm));
+  bind("learning.average_s", value(e.averageS));
+  bind("learning.guard.window_s", value(e.guardWindow));
+  bind("learning.guard.revert_above", value(e.guardRevert));
+  bind("learning.guard.trip_window_s", value(e.tripWindow));
+  bind("learning.guard.trip_above", value(e.tripAbove));
+
+  for (QComboBox* c : {e.errorMode, e.forceInput, e.initRule, e.stepRule})
+    connect(c, &QComboBox::currentTextChanged, this, [this] { greyWhatDoesNotApply(); });
+  show(config);
 }
 
-ExperimentConfig SetupPanel::edited(const ExperimentConfig& base) const {
-  ExperimentConfig c = base;
-  ControllerConfig& k = c.controller;
-  const Editors& e = editors_;
-  k.spec.topology.hidden = e.hidden->value();
-  k.spec.activation = parse_activation(e.activation->currentText().toStdString());
-  c.schedule.sensor_per_propagation = e.propagation->value();
-  c.schedule.propagation_per_learning = e.learning->value();
-  k.spec.dt = c.schedule.propagation_period_s();
-  k.sensor_steps_per_propagation = c.schedule.sensor_per_propagation;
-  c.init.weight_min = e.weightMin->value();
-  c.init.weight_max = e.weightMax->value();
-  c.init.tau_max = e.tauMax->value();
-  c.init.tau_min = e.tauMin->value();
-  c.init.gain = e.initGain->value();
-  c.init.rule = parse_init_rule(e.initRule->currentText().toStdString());
-  k.force_input = parse_force_input(e.forceInput->currentText().toStdString());
-  c.seed = static_cast<std::uint64_t>(e.seed->value());
-  c.pushes.seed = c.seed;
-  k.error_mode = parse_error_mode(e.errorMode->currentText().toStdString());
-  for (int a = 0; a < 3; ++a) k.error_gain[a] = e.gain[a]->value();
-  k.force_scale_N = e.forceScale->value();
-  // Replay imagines through the closed-loop mode's model with the push estimate as the pushes:
-  // another mode or input leaves it out (the file's replay comes back with a reload).
-  if (k.error_mode != ErrorMode::kClosedLoop || k.force_input != ForceInput::kPushEstimate) k.replay.reset();
-  return c;
+void SetupPanel::bind(std::string key, std::function<nlohmann::json()> read) {
+  fields_.push_back({std::move(key), std::move(read), {}});
+}
+
+void SetupPanel::show(const ExperimentConfig& c) {
+  const ControllerConfig& k = c.controller;
+  const LearnerSettings& s = k.learner;
+  const double learning_s = c.schedule.learning_period_s();
+  Editors& e = editors_;
+  sensorPeriod_s_ = c.schedule.sensor_period_s;
+  e.hidden->setValue(k.spec.topology.hidden);
+  setText(e.activation, to_string(k.spec.activation));
+  e.propagation->setValue(c.schedule.sensor_per_propagation);
+  e.learning->setValue(c.schedule.propagation_per_learning);
+  e.weightMin->setValue(c.init.weight_min);
+  e.weightMax->setValue(c.init.weight_max);
+  setText(e.initRule, to_string(c.init.rule));
+  e.initGain->setValue(c.init.gain);
+  e.tauMin->setValue(c.init.tau_min);
+  e.tauMax->setValue(c.init.tau_max);
+  e.seed->setValue(static_cast<int>(c.seed));
+  setText(e.errorMode, to_string(k.error_mode));
+  for (int a = 0; a < 3; ++a) e.gain[a]->setValue(k.error_gain[a]);
+  e.forceScale->setValue(k.force_scale_N);
+  setText(e.forceInput, to_string(k.force_input));
+  e.identifyDelay->setChecked(c.identify_delay);
+  e.identifyLoop->setChecked(c.identify_loop);
+  e.positionCost->setValue(k.position_cost);
+  e.replay->setChecked(k.replay.has_value());
+  e.standS->setValue(c.stand_s);
+  e.learnS->setValue(c.learn_s);
+  e.steerS->setValue(c.steer_s);
+  e.pushes->setText(QString::fromStdString(c.document.value("pushes", std::string())));
+  e.maxWindow->setValue(k.max_window);
+  setText(e.stepRule, to_string(s.step_rule));
+  e.beta1->setValue(s.beta1);
+  e.beta2->setValue(s.beta2);
+  e.etaDecay->setValue(s.eta_decay_updates * learning_s);
+  e.clipNorm->setValue(s.clip_norm);
+  e.averageS->setValue(k.average_updates * learning_s);
+  e.guardWindow->setValue(k.guard_window_s);
+  e.guardRevert->setValue(k.guard_revert_above);
+  e.tripWindow->setValue(k.trip_window_s);
+  e.tripAbove->setValue(k.trip_above);
+  greyWhatDoesNotApply();
+  for (Field& f : fields_) f.shown = f.read();
+}
+
+Settings SetupPanel::changes() const {
+  Settings out;
+  for (const Field& f : fields_)
+    if (nlohmann::json now = f.read(); now != f.shown) out.emplace_back(f.key, std::move(now));
+  return out;
+}
+
+void SetupPanel::greyWhatDoesNotApply() {
+  Editors& e = editors_;
+  const std::string mode = text(e.errorMode), input = text(e.forceInput);
+  const bool scaled = text(e.initRule) == "scaled";
+  e.weightMin->setEnabled(!scaled);
+  e.weightMax->setEnabled(!scaled);
+  e.initGain->setEnabled(scaled);
+  const bool normalized = text(e.stepRule) == "normalized";
+  e.beta1->setEnabled(normalized);
+  e.beta2->setEnabled(normalized);
+  // The loop model serves the sensitivity and closed-loop modes and the push estimate.
+  const bool model = mode != "paper" || input == "push_estimate";
+  e.identifyDelay->setEnabled(model);
+  e.identifyLoop->setEnabled(model);
+  e.positionCost->setEnabled(mode == "closed_loop");
+  e.replay->setEnabled(mode == "closed_loop" && input == "push_estimate");
 }
 
 }  // namespace robian

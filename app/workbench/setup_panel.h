@@ -1,16 +1,25 @@
-// The workbench's setup panel: what shapes the network and its schedule (hidden neurons,
-// activation, periods, initialisation rule and ranges, seed, error injection, force inputs).
-// Edited here and applied together by Apply, which restarts the session (a different network
-// cannot take over a running one): the main window builds the new session from edited().
+// The workbench's setup panel: the experiment file's settings that a running session cannot
+// take (the network's shape, its schedule and initialisation, the seed, the error injection and
+// its loop model, the stages, the push file, the step rule, the guard, ...). Each field is bound to
+// a key of the experiment file (docs/experiment.md, "Configuration"): Apply, File > Save
+// experiment as and File > Open experiment all go through the experiment document, so that the
+// file's checks name what is wrong and a saved file runs in `robian run` unchanged. A field that
+// does not apply to the chosen mode, rule or input is greyed.
 #pragma once
 
 #include <QGroupBox>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "engine/runtime/experiment.h"
 
+class QCheckBox;
 class QComboBox;
 class QDoubleSpinBox;
 class QLabel;
+class QLineEdit;
 class QSpinBox;
 
 namespace robian {
@@ -25,20 +34,44 @@ class SetupPanel : public QGroupBox {
     QDoubleSpinBox *weightMin = nullptr, *weightMax = nullptr, *tauMax = nullptr, *forceScale = nullptr;
     QDoubleSpinBox *initGain = nullptr, *tauMin = nullptr;
     QDoubleSpinBox* gain[3] = {nullptr, nullptr, nullptr};
+    // The stages, the pushes, the learner's rule and guards, the loop model.
+    QDoubleSpinBox *standS = nullptr, *learnS = nullptr, *steerS = nullptr;
+    QLineEdit* pushes = nullptr;
+    QSpinBox* maxWindow = nullptr;
+    QComboBox* stepRule = nullptr;
+    QDoubleSpinBox *beta1 = nullptr, *beta2 = nullptr, *etaDecay = nullptr, *clipNorm = nullptr;
+    QDoubleSpinBox *positionCost = nullptr, *averageS = nullptr;
+    QDoubleSpinBox *guardWindow = nullptr, *guardRevert = nullptr, *tripWindow = nullptr,
+                   *tripAbove = nullptr;
+    QCheckBox *identifyDelay = nullptr, *identifyLoop = nullptr, *replay = nullptr;
     QLabel* message = nullptr;  // where the main window shows why Apply failed
   };
 
   explicit SetupPanel(const ExperimentConfig& config, QWidget* parent = nullptr);
 
   Editors& editors() { return editors_; }
-  // `base` with the editors' values; not validated (the new session checks everything).
-  ExperimentConfig edited(const ExperimentConfig& base) const;
+  // Shows `config`'s values (a file opened, or what Apply made): every field untouched.
+  void show(const ExperimentConfig& config);
+  // The fields changed since show(), as the experiment file's settings (key path, value), for
+  // with_settings(): an untouched field writes nothing, so a value the file holds more precisely
+  // than its field shows stays as the file has it.
+  Settings changes() const;
 
  signals:
   void applyRequested();
 
  private:
+  struct Field {
+    std::string key;                       // "learning.eta"
+    std::function<nlohmann::json()> read;  // the editors' value, as the file writes it
+    nlohmann::json shown;                  // what read() gave right after show()
+  };
+  void bind(std::string key, std::function<nlohmann::json()> read);
+  void greyWhatDoesNotApply();
+
   Editors editors_;
+  std::vector<Field> fields_;
+  double sensorPeriod_s_ = 0.001;  // the plant's step: the propagation period's unit
 };
 
 }  // namespace robian

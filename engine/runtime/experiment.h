@@ -89,7 +89,8 @@ void set_setting(nlohmann::json& document, std::string_view key_path, nlohmann::
 
 // `base` with `settings` (key path, value) written into its document and the document read again:
 // the file's checks and messages for every change (the workbench's fields, its --seed), and a
-// document that stays what runs. Throws FileError naming the key, and changes nothing.
+// document that stays what runs. Throws FileError naming the key, and changes nothing. No
+// settings: `base` as it is.
 using Settings = std::vector<std::pair<std::string, nlohmann::json>>;
 ExperimentConfig with_settings(const ExperimentConfig& base, const Settings& settings);
 

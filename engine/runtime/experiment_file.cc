@@ -75,6 +75,7 @@ void set_setting(nlohmann::json& document, std::string_view key_path, nlohmann::
 }
 
 ExperimentConfig with_settings(const ExperimentConfig& base, const Settings& settings) {
+  if (settings.empty()) return base;  // nothing to read again
   nlohmann::json document = base.document;
   for (const auto& [key_path, value] : settings) set_setting(document, key_path, value);
   return parse_experiment(document, base.source);

@@ -359,6 +359,93 @@ class WorkbenchTest : public QObject {
     QCOMPARE(w.session().controller().config().spec.topology.hidden, 8);
   }
 
+  // The panel's fields are the experiment file's keys: a refusal names the key, Save as writes
+  // the fields as shown (checked first), and Open runs the file, the panel showing it.
+  void experimentFilesOpenAndSaveThroughTheirFields() {
+    QTemporaryDir dir;
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    QVERIFY(w.windowTitle().endsWith("paper.json"));
+    const robian::ExperimentConfig before = w.model().config();
+    w.setup().hidden->setValue(7);
+    w.setup().learnS->setValue(3.0);
+    w.setup().guardWindow->setValue(0.5);
+    w.etaBox()->setValue(0.002);
+    const QString path = dir.filePath("mine.json");
+    QCOMPARE(w.saveExperimentTo(path), QString());
+    QCOMPARE(w.model().config().document, before.document);  // saved, not applied
+    const robian::ExperimentConfig saved =
+        robian::load_experiment(path.toStdString());  // robian run's reader
+    QCOMPARE(saved.controller.spec.topology.hidden, 7);
+    QCOMPARE(saved.learn_s, 3.0);
+    QCOMPARE(saved.controller.guard_window_s, 0.5);
+    QCOMPARE(saved.controller.learner.eta, 0.002);
+    QCOMPARE(saved.steer_s, before.steer_s);
+    QCOMPARE(saved.seed, before.seed);
+    // Only the fields touched were written: the rest is the file's own.
+    nlohmann::json expected = before.document;
+    expected["network"]["topology"] = {6, 7, 3};
+    expected["stages"]["learn_s"] = 3.0;
+    expected["learning"]["guard"]["window_s"] = 0.5;
+    expected["learning"]["eta"] = 0.002;
+    QCOMPARE(saved.document, expected);
+
+    // Refused, naming the key; nothing written, nothing applied.
+    w.setup().maxWindow->setValue(5);  // below W_T = 10
+    QVERIFY(w.saveExperimentTo(dir.filePath("bad.json")).contains("learning.window"));
+    QVERIFY(!QFile::exists(dir.filePath("bad.json")));
+    QVERIFY(w.applySetup().contains("larger than the history"));
+    QCOMPARE(w.session().controller().config().max_window, before.controller.max_window);
+    w.setup().maxWindow->setValue(100);
+    w.setup().guardWindow->setValue(0.005);  // shorter than P (10 ms)
+    QVERIFY(w.applySetup().contains("learning.guard.window_s"));
+    w.setup().guardWindow->setValue(0.5);
+    QVERIFY(w.saveExperimentTo("/nonexistent-dir/e.json").contains("/nonexistent-dir/e.json"));
+
+    // Open: a new session on the file, the panel and the title showing it.
+    QCOMPARE(w.openExperimentFrom(path), QString());
+    QCOMPARE(w.session().controller().config().spec.topology.hidden, 7);
+    QCOMPARE(w.setup().hidden->value(), 7);
+    QCOMPARE(w.setup().learnS->value(), 3.0);
+    QCOMPARE(w.setup().guardWindow->value(), 0.5);
+    QCOMPARE(w.etaBox()->value(), 0.002);
+    QVERIFY(w.windowTitle().endsWith("mine.json"));
+    // A bad file: its error, and the session as it was.
+    QFile broken(dir.filePath("broken.json"));
+    QVERIFY(broken.open(QIODevice::WriteOnly));
+    broken.write("{\"format\": \"robian-experiment\", \"version\": 1, \"seed\": 1, \"stagse\": {}}");
+    broken.close();
+    const QString error = w.openExperimentFrom(dir.filePath("broken.json"));
+    QVERIFY2(error.contains("broken.json"), qPrintable(error));
+    QCOMPARE(w.session().controller().config().spec.topology.hidden, 7);
+    QVERIFY(w.windowTitle().endsWith("mine.json"));
+  }
+
+  // A field that does not apply to the chosen mode, rule or input is greyed.
+  void fieldsThatDoNotApplyAreGreyed() {
+    MainWindow w(robian::load_experiment(ROBIAN_RESOURCES "/experiments/improved.json"));
+    w.setPromptOnClose(false);
+    auto& e = w.setup();
+    QCOMPARE(e.errorMode->currentText(), QString("closed_loop"));
+    QVERIFY(e.replay->isEnabled() && e.replay->isChecked());
+    QVERIFY(e.positionCost->isEnabled());
+    e.forceInput->setCurrentText("measured");
+    QVERIFY(!e.replay->isEnabled());  // replay needs the push estimate
+    QVERIFY(e.identifyDelay->isEnabled());
+    e.errorMode->setCurrentText("paper");
+    QVERIFY(!e.positionCost->isEnabled());
+    QVERIFY(!e.identifyDelay->isEnabled());  // no loop model in the paper's mode with measured forces
+    e.initRule->setCurrentText("scaled");
+    QVERIFY(e.initGain->isEnabled());
+    QVERIFY(!e.weightMin->isEnabled());
+    e.initRule->setCurrentText("table3");
+    QVERIFY(!e.initGain->isEnabled());
+    e.stepRule->setCurrentText("gradient");
+    QVERIFY(!e.beta1->isEnabled());
+    e.stepRule->setCurrentText("normalized");
+    QVERIFY(e.beta1->isEnabled() && e.beta2->isEnabled());
+  }
+
   void theLinkIsAPlantChoiceWithItsStateInView() {
     robian::testing::BoardThread serving;
     const robian::BoardServer& board = serving.server;
