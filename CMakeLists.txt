@@ -65,7 +65,7 @@ add_subdirectory(engine)
 add_subdirectory(plant)
 
 if(ROBIAN_BUILD_GUI)
-  find_package(Qt6 6.2 REQUIRED COMPONENTS Core Gui Widgets Test)
+  find_package(Qt6 6.2 REQUIRED COMPONENTS Core Gui Widgets Svg Test)
   find_package(Qwt 6.2 REQUIRED)
   add_subdirectory(widgets)
 endif()

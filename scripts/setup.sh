@@ -27,7 +27,7 @@ export DEBIAN_FRONTEND=noninteractive
 
 packages=(
   build-essential cmake ninja-build pkg-config git ca-certificates bzip2
-  qt6-base-dev qt6-base-dev-tools qmake6 libgl-dev libglx-dev
+  qt6-base-dev qt6-base-dev-tools qt6-svg-dev qmake6 libgl-dev libglx-dev
   libeigen3-dev libode-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev

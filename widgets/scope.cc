@@ -292,14 +292,6 @@ QString Scope::visibleRangeCsv() const {
   return out;
 }
 
-bool Scope::savePng(const QString& path) const {
-  QImage image(size().expandedTo(QSize(640, 360)), QImage::Format_ARGB32);
-  image.fill(Qt::white);
-  QwtPlotRenderer renderer;
-  renderer.renderTo(const_cast<Scope*>(this), image);
-  return image.save(path, "PNG");
-}
-
 bool Scope::eventFilter(QObject* object, QEvent* event) {
   if (object == canvas()) {
     if (event->type() == QEvent::MouseButtonDblClick) {

@@ -77,8 +77,6 @@ class Scope : public QwtPlot {
   // The samples in the visible time range, as CSV (time and one column per channel, taken
   // from the first channel's times; other channels at their nearest earlier sample).
   QString visibleRangeCsv() const;
-  // A PNG of the plot as shown.
-  bool savePng(const QString& path) const;
 
   // Dropped points are never counted here: the ring just overwrites its oldest.
   static constexpr int kCapacity = 12000;  // 2 min at the 100 Hz propagation rate

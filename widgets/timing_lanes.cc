@@ -62,7 +62,10 @@ void TimingLanes::paintEvent(QPaintEvent*) {
   // The scale: milliseconds back from now.
   for (int k = 0; k <= 5; ++k) {
     const double t = t0 + window_s_ * k / 5.0;
-    p.drawText(QPointF(x_of(t) - 14, height() - 6), QString("%1 ms").arg((t - t1) * 1e3, 0, 'f', 0));
+    const QString label = QString("%1 ms").arg((t - t1) * 1e3, 0, 'f', 0);
+    // Centred under its tick, but inside the widget: "0 ms" at the right edge was cut.
+    const double w = p.fontMetrics().horizontalAdvance(label);
+    p.drawText(QPointF(std::clamp(x_of(t) - w / 2, 0.0, this->width() - w - 2), height() - 6), label);
   }
   for (int i = 0; i < size_; ++i) {
     const TaskEvent& e = events_[(head_ - size_ + i + kCapacity) % kCapacity];

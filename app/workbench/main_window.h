@@ -9,6 +9,7 @@
 #pragma once
 
 #include <QMainWindow>
+#include <QSize>
 #include <QString>
 #include <QStringList>
 #include <memory>
@@ -62,6 +63,14 @@ class MainWindow : public QMainWindow {
   QString startRecording(const QString& path);
   void stopRecording();
   bool recording() const { return model_.recording(); }
+
+  // The plots File > Export plot offers ("forces", "outputs", "external", "cost", "moments",
+  // "timing", "network", "learning curve"), and one of them by name (nullptr if none).
+  QStringList plotNames() const;
+  QWidget* plot(const QString& name) const;
+  // Exports a plot: an image or a document at `size` (by the suffix: .png .jpg .bmp .pdf .svg),
+  // or a scope's shown range as CSV (.csv). An empty string, or the error.
+  QString exportPlotTo(const QString& name, const QString& path, QSize size);
 
   // The widgets, for tests.
   Scope* forceScope() const { return scopes_->forces(); }

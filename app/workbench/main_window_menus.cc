@@ -5,10 +5,17 @@
 #include <QMenu>
 #include <QMenuBar>
 #include <QMessageBox>
+#include <QStatusBar>
+#include <QTabWidget>
 
 #include "app/workbench/experiment_panel.h"
+#include "app/workbench/export_dialog.h"
 #include "app/workbench/main_window.h"
+#include "widgets/learning_curve.h"
+#include "widgets/network_view.h"
+#include "widgets/plot_export.h"
 #include "widgets/scope.h"
+#include "widgets/timing_lanes.h"
 
 namespace robian {
 
@@ -65,20 +72,14 @@ void MainWindow::buildMenus() {
     if (const QString error = startRecording(path); !error.isEmpty())
       QMessageBox::warning(this, "Record", error);
   });
-  file->addAction("&Export visible force range...", this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, "Export", "forces.csv", "CSV (*.csv)");
-    if (path.isEmpty()) return;
-    QFile f(path);
-    if (!f.open(QIODevice::WriteOnly | QIODevice::Text)) {
-      QMessageBox::warning(this, "Export", path + ": " + f.errorString());
-      return;
-    }
-    f.write(scopes_->forces()->visibleRangeCsv().toUtf8());
-  });
-  file->addAction("Save force plot as &PNG...", this, [this] {
-    const QString path = QFileDialog::getSaveFileName(this, "Save plot", "forces.png", "PNG (*.png)");
-    if (!path.isEmpty() && !scopes_->forces()->savePng(path))
-      QMessageBox::warning(this, "Save plot", path + ": cannot write");
+  file->addAction("&Export plot...", QKeySequence(Qt::CTRL | Qt::Key_E), this, [this] {
+    // The plot in view, chosen first.
+    const QString current =
+        tabs_->currentIndex() == 0 ? "forces" : plotNames().value(tabs_->currentIndex() + 3);
+    ExportDialog dialog(plotNames(), current, this);
+    if (dialog.exec() != QDialog::Accepted) return;
+    if (const QString error = exportPlotTo(dialog.plot(), dialog.path(), dialog.size()); !error.isEmpty())
+      QMessageBox::warning(this, "Export plot", error);
   });
   file->addSeparator();
   file->addAction("&Quit", QKeySequence::Quit, this, &QWidget::close);
@@ -86,6 +87,44 @@ void MainWindow::buildMenus() {
   run->addAction("&Start", QKeySequence(Qt::Key_F5), this, &MainWindow::start);
   run->addAction("&Pause", QKeySequence(Qt::Key_F6), this, &MainWindow::pause);
   run->addAction("S&top", QKeySequence(Qt::Key_F7), this, &MainWindow::stop);
+}
+
+// In the tabs' order, the oscilloscopes' page first: what File > Export plot offers.
+QStringList MainWindow::plotNames() const {
+  return {"forces", "outputs", "external", "cost", "moments", "timing", "network", "learning curve"};
+}
+
+QWidget* MainWindow::plot(const QString& name) const {
+  const QStringList names = plotNames();
+  QWidget* const plots[] = {scopes_->forces(),
+                            scopes_->outputs(),
+                            scopes_->external(),
+                            scopes_->cost(),
+                            scopes_->moments(),
+                            timing_->lanes(),
+                            network_,
+                            curve_};
+  const auto i = names.indexOf(name);
+  return i < 0 ? nullptr : plots[i];
+}
+
+QString MainWindow::exportPlotTo(const QString& name, const QString& path, QSize size) {
+  QWidget* widget = plot(name);
+  if (widget == nullptr) return QString("%1: no such plot (%2)").arg(name, plotNames().join(", "));
+  QString error;
+  if (path.endsWith(".csv", Qt::CaseInsensitive)) {
+    const auto* scope = qobject_cast<const Scope*>(widget);
+    if (scope == nullptr)
+      return QString("%1: only the scopes' time series write as CSV; export it as an image").arg(name);
+    QFile f(path);
+    if (!f.open(QIODevice::WriteOnly | QIODevice::Text) || f.write(scope->visibleRangeCsv().toUtf8()) < 0 ||
+        !f.flush())
+      error = path + ": " + f.errorString();
+  } else {
+    error = exportPlot(widget, path, size);
+  }
+  if (error.isEmpty()) statusBar()->showMessage("exported " + name + " to " + path, 4000);
+  return error;
 }
 
 }  // namespace robian

@@ -10,9 +10,11 @@
 #include <QDoubleSpinBox>
 #include <QFile>
 #include <QGroupBox>
+#include <QImage>
 #include <QLabel>
 #include <QLineEdit>
 #include <QPushButton>
+#include <QSet>
 #include <QSettings>
 #include <QSpinBox>
 #include <QStatusBar>
@@ -313,9 +315,59 @@ class WorkbenchTest : public QObject {
     QVERIFY2(w.statusBar()->currentMessage().contains("/dev/full: the trace could not be written completely "
                                                       "(No space left on device)"),
              qPrintable(w.statusBar()->currentMessage()));
-    QVERIFY(w.forceScope()->savePng(dir.filePath("forces.png")));
-    QVERIFY(QImage(dir.filePath("forces.png")).width() > 100);
     QVERIFY(w.forceScope()->visibleRangeCsv().startsWith("time,F_X,F_Y,F_Z\n"));
+  }
+
+  // File > Export plot: every plot as PNG, SVG and PDF at the size asked, a scope's shown range as
+  // CSV; a bad suffix, size, plot or file named, and nothing left behind.
+  void everyPlotExportsAtTheChosenSize() {
+    QTemporaryDir dir;
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.resize(1400, 900);
+    w.show();
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(0) > 100, 10000);
+    w.pause();
+    QCOMPARE(w.plotNames().size(), 8);
+    for (const QString& name : w.plotNames()) {
+      const QString base = dir.filePath(QString(name).replace(' ', '_'));
+      QCOMPARE(w.exportPlotTo(name, base + ".png", QSize(800, 500)), QString());
+      QCOMPARE(QImage(base + ".png").size(), QSize(800, 500));
+      QCOMPARE(w.exportPlotTo(name, base + ".svg", QSize(640, 400)), QString());
+      QFile svg(base + ".svg");
+      QVERIFY(svg.open(QIODevice::ReadOnly));
+      const QByteArray text = svg.readAll();
+      QVERIFY2(text.contains("<svg") && text.contains("viewBox=\"0 0 640 400\""), qPrintable(name));
+      QCOMPARE(w.exportPlotTo(name, base + ".pdf", QSize(960, 480)), QString());
+      QFile pdf(base + ".pdf");
+      QVERIFY(pdf.open(QIODevice::ReadOnly));
+      QVERIFY(pdf.read(5) == "%PDF-");
+      QVERIFY2(pdf.size() > 1000, qPrintable(name));
+    }
+    // The force plot's PNG is not blank: its curves are drawn.
+    const QImage forces(dir.filePath("forces.png"));
+    QSet<QRgb> colours;
+    for (int y = 0; y < forces.height(); y += 4)
+      for (int x = 0; x < forces.width(); x += 4) colours.insert(forces.pixel(x, y));
+    QVERIFY(colours.size() > 10);
+    // The shown range of a scope as CSV.
+    QCOMPARE(w.exportPlotTo("cost", dir.filePath("cost.csv"), QSize(800, 500)), QString());
+    QFile csv(dir.filePath("cost.csv"));
+    QVERIFY(csv.open(QIODevice::ReadOnly));
+    QVERIFY(csv.readLine().startsWith("time,"));
+    QVERIFY(csv.readAll().count('\n') > 50);
+    // Refusals.
+    QVERIFY(w.exportPlotTo("network", dir.filePath("n.csv"), QSize(800, 500)).contains("only the scopes"));
+    QVERIFY(w.exportPlotTo("forces", dir.filePath("f.gif"), QSize(800, 500)).contains(".png, .jpg"));
+    QVERIFY(w.exportPlotTo("forces", dir.filePath("f.png"), QSize(10, 500)).contains("[64, 10000]"));
+    QVERIFY(w.exportPlotTo("forces", dir.filePath("f.png"), QSize(800, 20000)).contains("[64, 10000]"));
+    QVERIFY(w.exportPlotTo("nothing", dir.filePath("f.png"), QSize(800, 500)).contains("no such plot"));
+    QVERIFY(w.exportPlotTo("forces", "/nonexistent-dir/f.png", QSize(800, 500))
+                .contains("/nonexistent-dir/f.png"));
+    QVERIFY(w.exportPlotTo("forces", "/nonexistent-dir/f.pdf", QSize(800, 500)).contains("cannot write"));
+    QVERIFY(w.exportPlotTo("forces", "/nonexistent-dir/f.svg", QSize(800, 500)).contains("cannot write"));
+    QVERIFY(!QFile::exists(dir.filePath("f.png")) && !QFile::exists(dir.filePath("f.png.partial")));
   }
 
   void replayShowsInTheLearningTabAndAnotherModeLeavesItOut() {
