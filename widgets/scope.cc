@@ -107,8 +107,8 @@ int Scope::addChannel(const QString& name, const QColor& color) {
   // Time series are ordered in x: Qwt may weed the points that fall on one pixel column.
   c.curve->setPaintAttribute(QwtPlotCurve::FilterPointsAggressive, true);
   c.curve->attach(this);
-  c.t.assign(kCapacity, 0.0);
-  c.v.assign(kCapacity, 0.0);
+  c.t.assign(capacity_, 0.0);
+  c.v.assign(capacity_, 0.0);
   channels_.push_back(std::move(c));
   if (auto* legend = qobject_cast<QwtLegend*>(this->legend()))
     if (auto* label = qobject_cast<QwtLegendLabel*>(legend->legendWidget(itemToInfo(channels_.back().curve))))
@@ -120,13 +120,28 @@ void Scope::append(int channel, double t, double value) {
   Channel& c = channels_[channel];
   c.t[c.head] = t;
   c.v[c.head] = value;
-  c.head = (c.head + 1) % kCapacity;
-  c.size = std::min(c.size + 1, kCapacity);
+  c.head = (c.head + 1) % capacity_;
+  c.size = std::min(c.size + 1, capacity_);
   newest_t_ = std::max(newest_t_, t);
+}
+
+void Scope::setCapacity(int samples) {
+  capacity_ = std::max(1, samples);
+  for (Channel& c : channels_) {
+    c.t.assign(capacity_, 0.0);
+    c.v.assign(capacity_, 0.0);
+  }
+  clear();
+}
+
+void Scope::showUntil(std::optional<double> t1) {
+  view_end_ = t1;
+  refresh();
 }
 
 void Scope::clear() {
   for (Channel& c : channels_) c.head = c.size = 0;
+  view_end_.reset();
   for (QwtPlotMarker* m : markers_) {
     m->detach();
     delete m;
@@ -141,9 +156,9 @@ QString Scope::readout(double t) const {
   for (const Channel& c : channels_) {
     if (!c.curve->isVisible() || c.size == 0) continue;
     // The newest sample at or before t.
-    double value = c.v[(c.head - c.size + kCapacity) % kCapacity];
+    double value = c.v[(c.head - c.size + capacity_) % capacity_];
     for (int i = 0; i < c.size; ++i) {
-      const int k = (c.head - c.size + i + kCapacity) % kCapacity;
+      const int k = (c.head - c.size + i + capacity_) % capacity_;
       if (c.t[k] > t) break;
       value = c.v[k];
     }
@@ -154,20 +169,23 @@ QString Scope::readout(double t) const {
 
 double Scope::latest(int channel) const {
   const Channel& c = channels_[channel];
-  return c.size ? c.v[(c.head - 1 + kCapacity) % kCapacity] : 0.0;
+  return c.size ? c.v[(c.head - 1 + capacity_) % capacity_] : 0.0;
 }
 
 double Scope::peakIn(int channel, double t0, double t1) const {
   const Channel& c = channels_[channel];
   double peak = 0.0;
   for (int i = 0; i < c.size; ++i) {
-    const int k = (c.head - c.size + i + kCapacity) % kCapacity;
+    const int k = (c.head - c.size + i + capacity_) % capacity_;
     if (c.t[k] >= t0 && c.t[k] <= t1) peak = std::max(peak, std::abs(c.v[k]));
   }
   return peak;
 }
 
 QString Scope::markerLabel(int i) const { return markers_.at(static_cast<std::size_t>(i))->label().text(); }
+Qt::Alignment Scope::markerAlignment(int i) const {
+  return markers_.at(static_cast<std::size_t>(i))->labelAlignment();
+}
 
 void Scope::addMarker(double t, const QString& label) {
   if (!markers_.empty() && std::abs(t - markers_.back()->xValue()) < kMarkerMerge_s) {
@@ -241,7 +259,7 @@ void Scope::copyVisible(const Channel& c, double t0, double t1, QVector<double>&
   x.clear();
   y.clear();
   for (int i = 0; i < c.size; ++i) {
-    const int k = (c.head - c.size + i + kCapacity) % kCapacity;
+    const int k = (c.head - c.size + i + capacity_) % capacity_;
     if (c.t[k] < t0 || c.t[k] > t1) continue;
     x.push_back(c.t[k]);
     y.push_back(c.v[k]);
@@ -250,7 +268,7 @@ void Scope::copyVisible(const Channel& c, double t0, double t1, QVector<double>&
 
 void Scope::refresh() {
   if (paused_) return;  // the frozen view stays as the user left it
-  const double t1 = std::max(newest_t_, window_s_), t0 = t1 - window_s_;
+  const double t1 = view_end_ ? *view_end_ : std::max(newest_t_, window_s_), t0 = t1 - window_s_;
   QVector<double> x, y;
   bool any = false;
   for (Channel& c : channels_) {
@@ -264,6 +282,10 @@ void Scope::refresh() {
   else if (!axisAutoScale(QwtAxis::YLeft))
     setAxisAutoScale(QwtAxis::YLeft, true);
   setAxisScale(QwtAxis::XBottom, t0, t1);
+  // A label right of its line, but left of it in the window's last quarter: never cut by the edge.
+  for (QwtPlotMarker* m : markers_)
+    m->setLabelAlignment((m->xValue() > t1 - 0.25 * window_s_ ? Qt::AlignLeft : Qt::AlignRight) |
+                         Qt::AlignTop);
   replot();
 }
 

@@ -17,6 +17,7 @@
 #include <QString>
 #include <QVector>
 #include <QWidget>
+#include <optional>
 #include <vector>
 
 class QwtPlotCurve;
@@ -59,6 +60,8 @@ class Scope : public QwtPlot {
   void addMarker(double t, const QString& label);
   int markerCount() const { return static_cast<int>(markers_.size()); }
   QString markerLabel(int i) const;
+  // Right of its line, or left of it in the window's last quarter, where the edge would cut it.
+  Qt::Alignment markerAlignment(int i) const;
 
   void setWindowSeconds(double seconds);
   // The cursor's read-out on or off (off for a screenshot: it follows the pointer, which is no
@@ -79,7 +82,13 @@ class Scope : public QwtPlot {
   QString visibleRangeCsv() const;
 
   // Dropped points are never counted here: the ring just overwrites its oldest.
-  static constexpr int kCapacity = 12000;  // 2 min at the 100 Hz propagation rate
+  static constexpr int kCapacity = 12000;  // 2 min at the 100 Hz propagation rate, by default
+  // Another ring size (a reviewed run holds all its steps); forgets every sample.
+  void setCapacity(int samples);
+  int capacity() const { return capacity_; }
+  // The window shown ends at t1 (a reviewed run's time slider), or, with no value, follows the
+  // newest sample again. clear() returns to following.
+  void showUntil(std::optional<double> t1);
 
  signals:
   void pausedChanged(bool paused);
@@ -91,7 +100,7 @@ class Scope : public QwtPlot {
   struct Channel {
     QString name;
     QwtPlotCurve* curve = nullptr;
-    std::vector<double> t, v;  // rings of kCapacity
+    std::vector<double> t, v;  // rings of capacity_
     int head = 0, size = 0;    // next write slot, valid samples
   };
   void copyVisible(const Channel& c, double t0, double t1, QVector<double>& x, QVector<double>& y) const;
@@ -99,6 +108,8 @@ class Scope : public QwtPlot {
   std::vector<Channel> channels_;
   std::vector<QwtPlotMarker*> markers_;
   double window_s_ = 10.0;
+  int capacity_ = kCapacity;
+  std::optional<double> view_end_;  // the time slider's, else the newest sample's
   double newest_t_ = 0.0;
   bool paused_ = false;
   QwtPlotZoomer* zoomer_ = nullptr;

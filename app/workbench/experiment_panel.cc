@@ -74,12 +74,11 @@ QString ExperimentPanel::progressText() const {
 void ExperimentPanel::poll() {
   if (!run_) return;
   const bool done = run_->finished();  // (before the last samples: none come after it)
-  static const char* kStageName[3] = {"stand", "learning", "steering, frozen"};
   for (const ExperimentRun::Sample& s : run_->take_samples()) {
     StepSample shown = s.sample;
     shown.time = s.time;
-    if (s.stage != last_stage_ && s.stage >= 0 && s.stage < 3) {
-      scopes_->mark(s.time, kStageName[s.stage]);
+    if (s.stage != last_stage_) {
+      scopes_->markStage(s.time, s.stage);
       last_stage_ = s.stage;
     }
     if (s.stage == 1) curve_->addSample(s.time - learn_start_, s.sample.force);
@@ -92,7 +91,7 @@ void ExperimentPanel::poll() {
   if (ok) {
     nlohmann::json j = run_->report()->to_json();
     j.update(app::created("robian-workbench"));
-    showReport(j);
+    if (const QString error = showReport(j); !error.isEmpty()) showMessage(error);
   } else {
     showMessage(QString::fromStdString(run_->error()));
   }
@@ -106,9 +105,41 @@ void ExperimentPanel::showMessage(const QString& text) {
   notes_->setText(text);
 }
 
-void ExperimentPanel::showReport(const nlohmann::json& j) {
+QString ExperimentPanel::showReport(const nlohmann::json& j) {
+  // Everything read first (at(): a reviewed report may lack a field), then shown.
+  std::vector<SummaryRow> rows;
+  QString notes;
+  try {
+    rows = summary_rows(j);
+    notes = QString("Steering stage, %1 s, seed %2, %3.")
+                .arg(j.at("settings").at("steer_s").get<double>())
+                .arg(j.at("seed").get<unsigned long long>())
+                .arg(QString::fromStdString(j.at("scheduler").get<std::string>()));
+    if (rows.empty()) notes += " No references.";
+    if (j.contains("fraction_of_reflex_reduction") && j.at("fraction_of_reflex_reduction").is_object()) {
+      const auto& fr = j.at("fraction_of_reflex_reduction");
+      auto ratio = [&fr](const char* axis) {
+        const auto& v = fr.at(axis);
+        return v.is_null() ? QString("-") : QString::number(v.get<double>(), 'f', 2);
+      };
+      notes +=
+          QString(" Learned / reflex reduction: X %1, Y %2, Z %3.").arg(ratio("x"), ratio("y"), ratio("z"));
+    }
+    for (const char* list : {"reference_warnings", "warnings"})
+      if (j.contains(list))
+        for (const auto& w : j.at(list))
+          notes +=
+              QString("<br>%1: %2")
+                  .arg(list[0] == 'r' ? "note" : "warning", QString::fromStdString(w.get<std::string>()));
+    const auto& speed = j.at("speed");
+    notes += QString("<br>%1 s simulated in %2 s (%3x real time). File &gt; Save report writes report.json.")
+                 .arg(speed.at("simulated_s").get<double>(), 0, 'f', 0)
+                 .arg(speed.at("wall_s").get<double>(), 0, 'f', 1)
+                 .arg(speed.at("times_realtime").get<double>(), 0, 'f', 0);
+  } catch (const nlohmann::json::exception& e) {
+    return QString("not a report this build reads (%1)").arg(QString::fromUtf8(e.what()));
+  }
   report_ = j;
-  const std::vector<SummaryRow> rows = summary_rows(j);
   table_->setRowCount(static_cast<int>(rows.size()));
   QStringList names;
   for (int r = 0; r < static_cast<int>(rows.size()); ++r) {
@@ -123,29 +154,8 @@ void ExperimentPanel::showReport(const nlohmann::json& j) {
     }
   }
   table_->setVerticalHeaderLabels(names);
-  QString notes = QString("Steering stage, %1 s, seed %2, %3.")
-                      .arg(j["settings"]["steer_s"].get<double>())
-                      .arg(j["seed"].get<unsigned long long>())
-                      .arg(QString::fromStdString(j["scheduler"].get<std::string>()));
-  if (rows.empty())
-    notes += " No references: " + QString::fromStdString(j.value("references", std::string()));
-  const auto& fr = j["fraction_of_reflex_reduction"];
-  if (fr.is_object()) {
-    auto ratio = [](const nlohmann::json& v) {
-      return v.is_null() ? QString("-") : QString::number(v.get<double>(), 'f', 2);
-    };
-    notes += QString(" Learned / reflex reduction: X %1, Y %2, Z %3.")
-                 .arg(ratio(fr["x"]), ratio(fr["y"]), ratio(fr["z"]));
-  }
-  for (const auto& w : j["reference_warnings"])
-    notes += "<br>note: " + QString::fromStdString(w.get<std::string>());
-  for (const auto& w : j["warnings"]) notes += "<br>warning: " + QString::fromStdString(w.get<std::string>());
-  const auto& speed = j["speed"];
-  notes += QString("<br>%1 s simulated in %2 s (%3x real time). File &gt; Save report writes report.json.")
-               .arg(speed["simulated_s"].get<double>(), 0, 'f', 0)
-               .arg(speed["wall_s"].get<double>(), 0, 'f', 1)
-               .arg(speed["times_realtime"].get<double>(), 0, 'f', 0);
   notes_->setText(notes);
+  return {};
 }
 
 QString ExperimentPanel::saveTo(const QString& path) const {

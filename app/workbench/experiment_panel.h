@@ -46,6 +46,10 @@ class ExperimentPanel : public QWidget {
   // Writes the report as `robian run` writes report.json; an empty string, or the error.
   QString saveTo(const QString& path) const;
 
+  // A report's table and notes, as at the end of a run here (File > Open run's): an empty
+  // string, or why it cannot be shown (a field missing), with nothing changed.
+  QString showReport(const nlohmann::json& report);
+
   QTableWidget* table() const { return table_; }
   QLabel* notes() const { return notes_; }
 
@@ -55,7 +59,6 @@ class ExperimentPanel : public QWidget {
 
  private:
   void poll();
-  void showReport(const nlohmann::json& report);
   void showMessage(const QString& text);
 
   ScopesPanel* scopes_;

@@ -1,7 +1,8 @@
 // robian-workbench: the supervision GUI. With no arguments it opens on the ODE torso with the
 // paper's settings, ready to Start.
 //
-//   robian-workbench [--config EXPERIMENT.json] [--seed N] [--board ADDRESS:PORT [--key FILE]
+//   robian-workbench [--config EXPERIMENT.json] [--seed N] [--open-run DIR] [--board ADDRESS:PORT [--key
+//   FILE]
 //   [--board-pushes]]
 //                    [--start | --experiment] [--references]
 //                    [--screenshot FILE --after S] [--lockstep | --realtime] [--experiment-report OUT.json]
@@ -85,8 +86,10 @@ int main(int argc, char** argv) {
   QCommandLineOption report("experiment-report",
                             "run robian run's experiment in the window, write its report here and quit",
                             "file");
+  QCommandLineOption openRun(
+      "open-run", "review a run: its trace in the scopes, its report (File > Open run)", "directory");
   parser.addOptions({config, seed, board, key, boardPushes, start, runIt, screenshot, after, pushAt, tab,
-                     references, lockstep, realtime, report});
+                     references, lockstep, realtime, report, openRun});
   // The exit statuses of docs/cli.md, as the other tools give them: 2 for a usage problem (an
   // unknown option, a missing value, options that go together), before anything else; 1 for a
   // bad value or file.
@@ -193,6 +196,13 @@ int main(int argc, char** argv) {
                    qPrintable(error));
       return 1;
     }
+  }
+  if (parser.isSet(openRun)) {
+    if (const QString error = window.openRunFrom(parser.value(openRun)); !error.isEmpty()) {
+      std::fprintf(stderr, "robian-workbench: --open-run: %s\n", qPrintable(error));
+      return 1;
+    }
+    window.showTab(tab_index);
   }
   if (parser.isSet(start)) window.runLiveStages();
   if (parser.isSet(references)) window.references()->compute();

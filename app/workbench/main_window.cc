@@ -219,24 +219,6 @@ QString MainWindow::applySetup() {
   }
 }
 
-QString MainWindow::openExperimentFrom(const QString& path) {
-  try {
-    return applyExperiment(load_experiment(path.toStdString()));
-  } catch (const std::exception& e) {
-    return QString::fromUtf8(e.what());
-  }
-}
-
-QString MainWindow::saveExperimentTo(const QString& path) {
-  try {
-    write_text_file(path.toStdString(), editedExperiment().document.dump(2) + "\n");
-  } catch (const std::exception& e) {
-    return QString::fromUtf8(e.what());
-  }
-  statusBar()->showMessage("saved " + path + " (robian run --config runs it)", 5000);
-  return {};
-}
-
 QString MainWindow::applyExperiment(const ExperimentConfig& c) {
   std::unique_ptr<EngineSession> next;
   try {
@@ -281,6 +263,7 @@ void MainWindow::start() {
     statusBar()->showMessage("the experiment is running: Stop ends it", 5000);
     return;
   }
+  scopes_->endReview();  // the live session's samples again
   model_.session().start();
   updateStatus();
 }
@@ -342,15 +325,10 @@ QString MainWindow::runExperiment() {
     return error;
   }
   model_.session().pause();  // its samples would mix with the run's (and a board serves one client)
+  scopes_->endReview();
   experiment_->run(c, options);
   updateStatus();
   return {};
-}
-
-QString MainWindow::saveReportTo(const QString& path) {
-  const QString error = experiment_->saveTo(path);
-  if (error.isEmpty()) statusBar()->showMessage("saved " + path, 4000);
-  return error;
 }
 
 void MainWindow::runLiveStages() {
@@ -376,7 +354,7 @@ void MainWindow::followStage(Stage now) {
 }
 
 void MainWindow::markSettingsChange(const QString& text) {
-  scopes_->mark(model_.session().plant_time(), text);
+  if (!scopes_->reviewing()) scopes_->mark(model_.session().plant_time(), text);
 }
 
 void MainWindow::push(int axis, int sign) {
@@ -402,7 +380,7 @@ void MainWindow::drainTelemetry() {
       [&](const StepSample& s, double windowed, Stage stage) {
         if (experiment && stage == Stage::kLearn)  // the learning curve: the experiment's learning stage
           curve_->addSample(model_.experiment_time(s.time) - learn_start, s.force);
-        scopes_->append(s, windowed);
+        if (!scopes_->reviewing()) scopes_->append(s, windowed);  // a reviewed run holds the scopes
       },
       [&](const TaskEvent& e) { timing_->append(e); });
   if (changes.stage) followStage(*changes.stage);
@@ -432,68 +410,6 @@ void MainWindow::updateStatus() {
 }
 
 bool MainWindow::hasUnsavedNetwork() const { return model_.unsaved(); }
-
-QString MainWindow::saveNetworkTo(const QString& path) {
-  try {
-    model_.save_network(path.toStdString());
-  } catch (const std::exception& e) {
-    return QString::fromUtf8(e.what());
-  }
-  addRecent(path);
-  statusBar()->showMessage("saved " + path, 4000);
-  return {};
-}
-
-QString MainWindow::loadNetworkFrom(const QString& path) {
-  try {
-    model_.load_network(path.toStdString());
-  } catch (const std::exception& e) {
-    return QString::fromUtf8(e.what());
-  }
-  network_->resetScales();
-  addRecent(path);
-  statusBar()->showMessage("loaded " + path + (controls_->learn()->isChecked() ? "" : " (frozen)"), 4000);
-  return {};
-}
-
-QString MainWindow::startRecording(const QString& path) {
-  try {
-    model_.start_recording(path.toStdString());  // robian run's trace.csv columns
-  } catch (const std::runtime_error& e) {
-    recordLabel_->hide();
-    return QString::fromUtf8(e.what());
-  }
-  recordLabel_->setText("REC " + QFileInfo(path).fileName());
-  recordLabel_->show();
-  return {};
-}
-
-void MainWindow::stopRecording() {
-  if (const std::string error = model_.stop_recording(); !error.empty())
-    statusBar()->showMessage(QString::fromStdString(error), 10000);
-  if (recordLabel_) recordLabel_->hide();
-}
-
-void MainWindow::addRecent(const QString& path) {
-  QSettings settings("ROBIAN", "Workbench");
-  QStringList recent = settings.value("recentNetworks").toStringList();
-  recent.removeAll(path);
-  recent.prepend(path);
-  while (recent.size() > 8) recent.removeLast();
-  settings.setValue("recentNetworks", recent);
-  updateRecentMenu();
-}
-
-void MainWindow::updateRecentMenu() {
-  recentMenu_->clear();
-  const QStringList recent = QSettings("ROBIAN", "Workbench").value("recentNetworks").toStringList();
-  for (const QString& path : recent)
-    recentMenu_->addAction(path, this, [this, path] {
-      if (const QString error = loadNetworkFrom(path); !error.isEmpty())
-        QMessageBox::warning(this, "Load network", error);
-    });
-  recentMenu_->setEnabled(!recent.isEmpty());
-}
 
 void MainWindow::closeEvent(QCloseEvent* event) {
   if (promptOnClose_ && hasUnsavedNetwork()) {

@@ -73,6 +73,7 @@ class MainWindow : public QMainWindow {
   QString exportPlotTo(const QString& name, const QString& path, QSize size);
 
   // The widgets, for tests.
+  ScopesPanel* scopes() const { return scopes_; }
   Scope* forceScope() const { return scopes_->forces(); }
   Scope* outputScope() const { return scopes_->outputs(); }
   Scope* costScope() const { return scopes_->cost(); }
@@ -99,6 +100,10 @@ class MainWindow : public QMainWindow {
   // File > Open experiment: a new session on the file, the panel showing it; or the error, with
   // nothing changed.
   QString openExperimentFrom(const QString& path);
+  // File > Open run: a run's directory (robian run --out, a sweep's runs/ID, an interrupted run's
+  // trace.csv.partial): its trace in the scopes with a time slider and in the learning curve, its
+  // report in the Experiment tab. Read and checked whole first: an error changes nothing.
+  QString openRunFrom(const QString& dir);
   // File > Save experiment as: the applied experiment with the panel's and the learner's fields as
   // shown, checked first; `robian run --config` runs the file unchanged. Or the error.
   QString saveExperimentTo(const QString& path);

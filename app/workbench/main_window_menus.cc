@@ -1,16 +1,31 @@
-// The main window's menus: File (experiments, networks, reports, recording, exports) and Run.
+// The main window's menus, File (experiments, runs, networks, reports, recording, exports) and
+// Run, and the file actions they call.
+#include <QCheckBox>
 #include <QFile>
 #include <QFileDialog>
+#include <QFileInfo>
 #include <QKeySequence>
+#include <QLabel>
 #include <QMenu>
 #include <QMenuBar>
 #include <QMessageBox>
+#include <QSettings>
 #include <QStatusBar>
 #include <QTabWidget>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
 
+#include "app/workbench/control_panel.h"
 #include "app/workbench/experiment_panel.h"
 #include "app/workbench/export_dialog.h"
 #include "app/workbench/main_window.h"
+#include "app/workbench/scopes_panel.h"
+#include "app/workbench/timing_panel.h"
+#include "engine/base/file_error.h"
+#include "engine/base/format.h"
+#include "engine/base/text_file.h"
+#include "engine/runtime/trace.h"
 #include "widgets/learning_curve.h"
 #include "widgets/network_view.h"
 #include "widgets/plot_export.h"
@@ -34,6 +49,14 @@ void MainWindow::buildMenus() {
     if (path.isEmpty()) return;
     if (const QString error = saveExperimentTo(path); !error.isEmpty())
       QMessageBox::warning(this, "Save experiment as", error);
+  });
+  file->addSeparator();
+  file->addAction("Open &run...", this, [this] {
+    const QString dir =
+        QFileDialog::getExistingDirectory(this, "Open run (robian run --out, a sweep's runs/ID)");
+    if (dir.isEmpty()) return;
+    if (const QString error = openRunFrom(dir); !error.isEmpty())
+      QMessageBox::warning(this, "Open run", error);
   });
   file->addSeparator();
   file->addAction("&Load network...", QKeySequence::Open, this, [this] {
@@ -87,6 +110,152 @@ void MainWindow::buildMenus() {
   run->addAction("&Start", QKeySequence(Qt::Key_F5), this, &MainWindow::start);
   run->addAction("&Pause", QKeySequence(Qt::Key_F6), this, &MainWindow::pause);
   run->addAction("S&top", QKeySequence(Qt::Key_F7), this, &MainWindow::stop);
+}
+
+QString MainWindow::openExperimentFrom(const QString& path) {
+  try {
+    return applyExperiment(load_experiment(path.toStdString()));
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+}
+
+QString MainWindow::saveExperimentTo(const QString& path) {
+  try {
+    write_text_file(path.toStdString(), editedExperiment().document.dump(2) + "\n");
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+  statusBar()->showMessage("saved " + path + " (robian run --config runs it)", 5000);
+  return {};
+}
+
+QString MainWindow::saveReportTo(const QString& path) {
+  const QString error = experiment_->saveTo(path);
+  if (error.isEmpty()) statusBar()->showMessage("saved " + path, 4000);
+  return error;
+}
+
+QString MainWindow::saveNetworkTo(const QString& path) {
+  try {
+    model_.save_network(path.toStdString());
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+  addRecent(path);
+  statusBar()->showMessage("saved " + path, 4000);
+  return {};
+}
+
+QString MainWindow::loadNetworkFrom(const QString& path) {
+  try {
+    model_.load_network(path.toStdString());
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+  network_->resetScales();
+  addRecent(path);
+  statusBar()->showMessage("loaded " + path + (controls_->learn()->isChecked() ? "" : " (frozen)"), 4000);
+  return {};
+}
+
+QString MainWindow::startRecording(const QString& path) {
+  try {
+    model_.start_recording(path.toStdString());  // robian run's trace.csv columns
+  } catch (const std::runtime_error& e) {
+    recordLabel_->hide();
+    return QString::fromUtf8(e.what());
+  }
+  recordLabel_->setText("REC " + QFileInfo(path).fileName());
+  recordLabel_->show();
+  return {};
+}
+
+void MainWindow::stopRecording() {
+  if (const std::string error = model_.stop_recording(); !error.empty())
+    statusBar()->showMessage(QString::fromStdString(error), 10000);
+  if (recordLabel_) recordLabel_->hide();
+}
+
+void MainWindow::addRecent(const QString& path) {
+  QSettings settings("ROBIAN", "Workbench");
+  QStringList recent = settings.value("recentNetworks").toStringList();
+  recent.removeAll(path);
+  recent.prepend(path);
+  while (recent.size() > 8) recent.removeLast();
+  settings.setValue("recentNetworks", recent);
+  updateRecentMenu();
+}
+
+void MainWindow::updateRecentMenu() {
+  recentMenu_->clear();
+  const QStringList recent = QSettings("ROBIAN", "Workbench").value("recentNetworks").toStringList();
+  for (const QString& path : recent)
+    recentMenu_->addAction(path, this, [this, path] {
+      if (const QString error = loadNetworkFrom(path); !error.isEmpty())
+        QMessageBox::warning(this, "Load network", error);
+    });
+  recentMenu_->setEnabled(!recent.isEmpty());
+}
+
+QString MainWindow::openRunFrom(const QString& where) {
+  namespace fs = std::filesystem;
+  if (experiment_->running()) return "the experiment is running: Stop ends it";
+  const fs::path dir = where.toStdString();
+  std::optional<nlohmann::json> report;
+  std::optional<Trace> trace;
+  try {  // everything read and checked before anything is shown
+    if (!fs::is_directory(dir))
+      throw FileError(dir, "not a run's directory (robian run --out DIR, or a sweep's runs/ID)");
+    if (const fs::path file = dir / "report.json"; fs::exists(file)) {
+      try {
+        report = nlohmann::json::parse(read_text_file(file));
+      } catch (const nlohmann::json::exception& e) {
+        throw FileError(file, cat("not valid JSON (", e.what(), ")"));
+      }
+      if (!report->is_object() || report->value("format", "") != "robian-report")
+        throw FileError(file, "not a report (its format is not \"robian-report\")");
+    }
+    fs::path trace_file = dir / "trace.csv";
+    if (!fs::exists(trace_file)) trace_file = dir / "trace.csv.partial";  // an interrupted run's
+    if (fs::exists(trace_file)) trace = read_trace(trace_file);
+    if (!report && !trace) throw FileError(dir, "holds neither report.json nor trace.csv");
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+  if (report)
+    if (const QString error = experiment_->showReport(*report); !error.isEmpty())
+      return QString::fromStdString((dir / "report.json").string()) + ": " + error;
+  model_.session().pause();
+  if (trace) {
+    // The windowed E as the run had it: its W_T and P, from its report, else the applied setup's.
+    int window = model_.config().controller.learner.window;
+    double dt = model_.config().schedule.propagation_period_s();
+    if (report && report->contains("settings") && (*report)["settings"].is_object()) {
+      const nlohmann::json& settings = (*report)["settings"];
+      if (settings.contains("window") && settings["window"].is_number_integer() &&
+          settings["window"].get<int>() > 0)
+        window = settings["window"].get<int>();
+      if (settings.contains("propagation_period_s") && settings["propagation_period_s"].is_number() &&
+          settings["propagation_period_s"].get<double>() > 0)
+        dt = settings["propagation_period_s"].get<double>();
+    }
+    scopes_->review(*trace,
+                    QString::fromStdString(dir.filename().empty() ? dir.parent_path().filename().string()
+                                                                  : dir.filename().string()),
+                    window, dt);
+    curve_->restart();
+    std::optional<double> learn_start;
+    for (const TraceRow& row : trace->rows)
+      if (row.stage == 1) {
+        if (!learn_start) learn_start = row.sample.time;
+        curve_->addSample(row.sample.time - *learn_start, row.sample.force);
+      }
+    tabs_->setCurrentIndex(0);
+  }
+  statusBar()->showMessage(
+      "reviewing " + where + (report ? "" : " (no report)") + (trace ? "" : " (no trace)"), 8000);
+  return {};
 }
 
 // In the tabs' order, the oscilloscopes' page first: what File > Export plot offers.

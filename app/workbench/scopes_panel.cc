@@ -2,7 +2,12 @@
 
 #include <QColor>
 #include <QGridLayout>
+#include <QHBoxLayout>
+#include <QLabel>
+#include <QPushButton>
+#include <QSlider>
 
+#include "app/workbench/workbench_model.h"
 #include "widgets/scope.h"
 
 namespace robian {
@@ -29,10 +34,69 @@ ScopesPanel::ScopesPanel(QWidget* parent) : QWidget(parent) {
   }
   cost_->addChannel("cost", QColor(255, 220, 90));
   cost_->addChannel("windowed E (x 100)", QColor(255, 120, 255));
-  grid->addWidget(forces_, 0, 0);
-  grid->addWidget(outputs_, 0, 1);
-  grid->addWidget(external_, 1, 0);
-  grid->addWidget(cost_, 1, 1);
+  reviewBar_ = new QWidget;
+  auto* bar = new QHBoxLayout(reviewBar_);
+  bar->setContentsMargins(0, 0, 0, 0);
+  reviewName_ = new QLabel;
+  slider_ = new QSlider(Qt::Horizontal);
+  slider_->setRange(0, 1000);
+  slider_->setToolTip("The reviewed run's time: the scopes' window ends here");
+  auto* live = new QPushButton("Back to live");
+  bar->addWidget(reviewName_);
+  bar->addWidget(slider_, 1);
+  bar->addWidget(live);
+  reviewBar_->hide();
+  connect(slider_, &QSlider::valueChanged, this, &ScopesPanel::showReviewedUntil);
+  connect(live, &QPushButton::clicked, this, &ScopesPanel::endReview);
+  grid->addWidget(reviewBar_, 0, 0, 1, 2);
+  grid->addWidget(forces_, 1, 0);
+  grid->addWidget(outputs_, 1, 1);
+  grid->addWidget(external_, 2, 0);
+  grid->addWidget(cost_, 2, 1);
+}
+
+void ScopesPanel::markStage(double t, int stage) {
+  static const char* kStageName[3] = {"stand", "learning", "steering, frozen"};
+  if (stage >= 0 && stage < 3) mark(t, kStageName[stage]);
+}
+
+void ScopesPanel::review(const Trace& trace, const QString& name, int window_steps, double dt) {
+  const int rows = static_cast<int>(trace.rows.size());
+  for (Scope* scope : all()) scope->setCapacity(std::max(Scope::kCapacity, rows));  // every step, and clear
+  WindowedCost windowed;
+  windowed.reset(window_steps, dt);
+  int stage = -1;
+  for (const TraceRow& row : trace.rows) {
+    if (row.stage != stage) markStage(row.sample.time, stage = row.stage);
+    append(row.sample, windowed.add(row.sample.cost));
+  }
+  reviewStart_ = rows ? trace.rows.front().sample.time : 0.0;
+  reviewEnd_ = rows ? trace.rows.back().sample.time : 0.0;
+  reviewName_->setText(
+      QString("<b>reviewing</b> %1 (%2 s%3)")
+          .arg(name)
+          .arg(reviewEnd_ - reviewStart_, 0, 'f', 1)
+          .arg(trace.ends.empty() ? QString() : ", partial: " + QString::fromStdString(trace.ends)));
+  reviewBar_->show();
+  slider_->setValue(1000);
+  showReviewedUntil(1000);  // the run's end first, as at the end of a run here
+}
+
+bool ScopesPanel::reviewing() const { return !reviewBar_->isHidden(); }
+
+void ScopesPanel::showReviewedUntil(int value) {
+  if (reviewBar_->isHidden()) return;
+  const double window = forces_->windowSeconds();
+  const double first = reviewStart_ + window, last = std::max(first, reviewEnd_);
+  const double t1 = first + (last - first) * value / slider_->maximum();
+  for (Scope* scope : all()) scope->showUntil(t1);
+}
+
+void ScopesPanel::endReview() {
+  if (reviewBar_->isHidden()) return;
+  reviewBar_->hide();
+  for (Scope* scope : all()) scope->setCapacity(Scope::kCapacity);
+  emit reviewEnded();
 }
 
 void ScopesPanel::append(const StepSample& s, double windowed_cost) {

@@ -7,7 +7,11 @@
 #include <QWidget>
 #include <array>
 
+#include "engine/runtime/trace.h"
 #include "engine/telemetry/telemetry.h"
+
+class QLabel;
+class QSlider;
 
 namespace robian {
 
@@ -32,14 +36,34 @@ class ScopesPanel : public QWidget {
   void clear();
   // A labelled line at time t on the forces, the outputs and the cost (a stage, a setting).
   void mark(double t, const QString& text);
+  // The line of a stage's start (the trace's stage number: 0 stand, 1 learning, 2 steering).
+  void markStage(double t, int stage);
+
+  // A run reviewed (File > Open run): its trace in the scopes, whole, with a time slider over it
+  // and a bar naming it; the live session's samples are not shown meanwhile. `window_steps` and
+  // `dt` make the windowed E as the run had it.
+  void review(const Trace& trace, const QString& name, int window_steps, double dt);
+  bool reviewing() const;
+  // Back to the live session: the scopes empty, following the newest sample again.
+  void endReview();
+  QSlider* reviewSlider() const { return slider_; }
+
   void setWindowSeconds(double seconds);
   // Pauses every scope, or resumes them all when the forces' scope is paused.
   void togglePause();
 
+ signals:
+  void reviewEnded();
+
  private:
   std::array<Scope*, 5> all() const { return {forces_, moments_, outputs_, cost_, external_}; }
+  void showReviewedUntil(int slider_value);
 
   Scope *forces_ = nullptr, *moments_ = nullptr, *outputs_ = nullptr, *cost_ = nullptr, *external_ = nullptr;
+  QWidget* reviewBar_ = nullptr;
+  QLabel* reviewName_ = nullptr;
+  QSlider* slider_ = nullptr;
+  double reviewStart_ = 0.0, reviewEnd_ = 0.0;  // the reviewed trace's first and last times
 };
 
 }  // namespace robian

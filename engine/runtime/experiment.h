@@ -217,7 +217,8 @@ ExperimentReport run_experiment(const ExperimentConfig& config, const Experiment
 // The summary's table (docs/experiment.md, "The summary"), from a report's JSON: a row per
 // controller of the steering stage, none first, then the learned controller and the references
 // the report holds, each with its RMS force and, but for none, its reduction against none. What
-// `robian run` prints and the workbench shows; empty when the report has no references.
+// `robian run` prints and the workbench shows; empty when the report has no references. A report
+// that lacks a field it needs throws nlohmann::json::exception.
 struct SummaryRow {
   std::string name;
   std::array<double, 3> rms{};

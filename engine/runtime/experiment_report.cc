@@ -156,27 +156,29 @@ double reduction_pct(double without, double with) {
 
 std::vector<SummaryRow> summary_rows(const nlohmann::json& j) {
   std::vector<SummaryRow> rows;
-  if (!j.contains("baseline") || !j["baseline"].is_object()) return rows;  // no references
+  if (!j.is_object() || !j.contains("baseline") || !j.at("baseline").is_object())
+    return rows;  // no references
   auto add = [&](std::string name, const char* figures, const char* reduction) {
-    if (!j.contains(figures) || !j[figures].is_object()) return;
+    if (!j.contains(figures) || !j.at(figures).is_object()) return;
     SummaryRow row{std::move(name), {}, std::nullopt};
     const char* axes[3] = {"x", "y", "z"};
-    for (int a = 0; a < 3; ++a) row.rms[a] = j[figures]["rms_force_N"][axes[a]].get<double>();
+    for (int a = 0; a < 3; ++a) row.rms[a] = j.at(figures).at("rms_force_N").at(axes[a]).get<double>();
     if (reduction) {
       std::array<double, 3> r{};
-      for (int a = 0; a < 3; ++a) r[a] = j[reduction][axes[a]].get<double>();
+      for (int a = 0; a < 3; ++a) r[a] = j.at(reduction).at(axes[a]).get<double>();
       row.reduction_pct = r;
     }
     rows.push_back(std::move(row));
   };
-  const std::string mode = j["settings"]["error_mode"].get<std::string>();
+  // at(): a report read from a file may lack a field (nlohmann::json::exception, never UB).
+  const std::string mode = j.at("settings").at("error_mode").get<std::string>();
   add("none", "baseline", nullptr);
   add(cat("learned (", mode, j.contains("link") ? ", link)" : ")"), "steering", "reduction_rms_pct");
-  add(j["reflex"]["certified"].get<bool>() ? "reflex" : "reflex (NOT certified)", "reflex",
+  add(j.at("reflex").at("certified").get<bool>() ? "reflex" : "reflex (NOT certified)", "reflex",
       "reflex_reduction_rms_pct");
   add("reflex_long", "reflex_long", "reflex_long_reduction_rms_pct");
   add("onset oracle", "onset_oracle", "onset_oracle_reduction_rms_pct");
-  add(j["oracle"]["certified"].get<bool>() ? "oracle" : "oracle (NOT certified)", "oracle",
+  add(j.at("oracle").at("certified").get<bool>() ? "oracle" : "oracle (NOT certified)", "oracle",
       "oracle_reduction_rms_pct");
   return rows;
 }

@@ -1,11 +1,15 @@
 #include "engine/runtime/trace.h"
 
 #include <cerrno>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
+#include "engine/base/file_error.h"
 #include "engine/base/format.h"
+#include "engine/base/text_file.h"
 
 namespace robian {
 
@@ -67,6 +71,76 @@ void TraceWriter::finish() {
     if (keep < size) std::filesystem::resize_file(path_, keep, ec);
   }
   throw std::runtime_error(error_);
+}
+
+Trace read_trace(const std::filesystem::path& path) { return parse_trace(read_text_file(path), path); }
+
+Trace parse_trace(std::string_view text, const std::filesystem::path& source) {
+  static constexpr std::string_view kColumns[] = {
+      "time",  "stage", "fx",    "fy",       "fz",       "mx",       "my",    "mz",
+      "out_x", "out_y", "out_z", "target_x", "target_y", "target_z", "pos_x", "pos_y",
+      "pos_z", "ext_x", "ext_y", "ext_z",    "cost",     "version"};
+  constexpr std::size_t kWidth = std::size(kColumns);
+  Trace trace;
+  std::size_t line_no = 0, at = 0;
+  auto fail = [&](const std::string& what) { throw FileError(source, cat("line ", line_no, ": ", what)); };
+  double last_time = -INFINITY;
+  while (at < text.size()) {
+    const std::size_t end = std::min(text.find('\n', at), text.size());
+    std::string_view line = text.substr(at, end - at);
+    at = end + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (line_no == 1) {
+      if (line != TraceWriter::kHeader) fail(cat("expected the header \"", TraceWriter::kHeader, "\""));
+      continue;
+    }
+    if (line.rfind("# ", 0) == 0) {  // a partial trace says why it ends, on its last line
+      trace.ends = std::string(line.substr(2));
+      if (text.find_first_not_of("\r\n", at) != std::string_view::npos)
+        fail("rows after the line saying why it ends");
+      break;
+    }
+    if (line.empty()) fail("an empty line");
+    double v[kWidth];
+    std::size_t column = 0, from = 0;
+    for (; column < kWidth; ++column) {
+      const std::size_t comma = line.find(',', from);
+      const std::string_view cell = line.substr(from, comma == std::string_view::npos ? comma : comma - from);
+      const auto [ptr, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v[column]);
+      if (ec != std::errc() || ptr != cell.data() + cell.size() || !std::isfinite(v[column]))
+        fail(cat("column ", kColumns[column], ": \"", cell, "\" is not a finite number"));
+      if (comma == std::string_view::npos) {
+        if (column + 1 != kWidth) fail(cat(column + 1, " columns, expected ", kWidth));
+        break;
+      }
+      from = comma + 1;
+      if (column + 1 == kWidth) fail(cat("more than ", kWidth, " columns"));
+    }
+    if (v[0] < last_time) fail(cat("time ", v[0], " s comes after ", last_time, " s"));
+    last_time = v[0];
+    if (v[1] != 0 && v[1] != 1 && v[1] != 2) fail(cat("stage ", v[1], ": expected 0, 1 or 2"));
+    if (v[21] < 0 || v[21] != std::floor(v[21]))
+      fail(cat("version ", v[21], ": expected a whole number >= 0"));
+    TraceRow row;
+    row.stage = static_cast<int>(v[1]);
+    StepSample& s = row.sample;
+    s.time = v[0];
+    for (int a = 0; a < 3; ++a) {
+      s.force[a] = v[2 + a];
+      s.moment[a] = v[5 + a];
+      s.output[a] = v[8 + a];
+      s.target[a] = v[11 + a];
+      s.position[a] = v[14 + a];
+      s.external[a] = v[17 + a];
+    }
+    s.cost = v[20];
+    s.version = static_cast<std::uint64_t>(v[21]);
+    s.step = trace.rows.size();
+    trace.rows.push_back(row);
+  }
+  if (line_no == 0) throw FileError(source, "empty: expected the header and rows");
+  return trace;
 }
 
 }  // namespace robian

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "engine/telemetry/telemetry.h"
 
@@ -42,5 +44,21 @@ class TraceWriter {
   std::ofstream out_;
   std::string error_;
 };
+
+// A trace read back (robian run's trace.csv, a workbench recording, a partial trace): every row
+// as the step sample that wrote it (its time the row's), its stage, and the reason a partial
+// trace gives on its last line ("# interrupted: ..."), if any. Throws FileError naming the file,
+// the line and the column of the first problem: another header, a row of another width, a
+// value that is not a finite number, a time that goes back.
+struct TraceRow {
+  int stage = 0;
+  StepSample sample;
+};
+struct Trace {
+  std::vector<TraceRow> rows;
+  std::string ends;  // a partial trace's last line, without its "# "
+};
+Trace read_trace(const std::filesystem::path& path);
+Trace parse_trace(std::string_view text, const std::filesystem::path& source);
 
 }  // namespace robian

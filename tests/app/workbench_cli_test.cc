@@ -64,7 +64,7 @@ TEST_F(WorkbenchCli, BadValuesExitOneNamingTheOption) {
   for (const char* bad : {"--screenshot s.png --after inf", "--screenshot s.png --after 3000000",
                           "--screenshot s.png --after nan", "--screenshot s.png --after -1",
                           "--screenshot s.png --after 1 --push-at nan", "--tab 9", "--tab x", "--seed x",
-                          "--seed -3", "--board nonsense"}) {
+                          "--seed -3", "--board nonsense", "--open-run /nonexistent-dir"}) {
     const Result r = run(bad);
     EXPECT_EQ(r.status, 1) << bad << ": " << r.err;
     EXPECT_NE(r.err.find("robian-workbench: --"), std::string::npos) << bad << ": " << r.err;

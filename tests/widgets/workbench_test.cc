@@ -16,6 +16,7 @@
 #include <QPushButton>
 #include <QSet>
 #include <QSettings>
+#include <QSlider>
 #include <QSpinBox>
 #include <QStatusBar>
 #include <QTableWidget>
@@ -27,6 +28,7 @@
 #include "app/workbench/main_window.h"
 #include "app/workbench/references_panel.h"
 #include "engine/network_file.h"
+#include "engine/runtime/trace.h"
 #include "plant/link/board_server.h"
 #include "plant/link/link_plant.h"
 #include "tests/plant/link/board_thread.h"
@@ -473,6 +475,100 @@ class WorkbenchTest : public QObject {
     QVERIFY(w.windowTitle().endsWith("mine.json"));
   }
 
+  // File > Open run: a run's directory, its trace whole in the scopes with a time slider, its
+  // learning stage in the learning curve, its report's table in the Experiment tab; bad runs
+  // refused naming the file, with nothing changed.
+  void aRunIsReviewedInTheScopesWithItsReport() {
+    QTemporaryDir dir;
+    auto c = config();
+    c.stand_s = 0.5;
+    c.learn_s = 15.0;
+    c.steer_s = 2.0;
+    QDir().mkpath(dir.filePath("run"));
+    robian::ExperimentOptions options;
+    options.trace_csv = dir.filePath("run/trace.csv").toStdString();
+    const robian::ExperimentReport report = robian::run_experiment(c, options);
+    {
+      QFile f(dir.filePath("run/report.json"));
+      QVERIFY(f.open(QIODevice::WriteOnly));
+      f.write(QByteArray::fromStdString(report.to_json().dump(2)));
+    }
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    QCOMPARE(w.openRunFrom(dir.filePath("run")), QString());
+    const int rows = 1750;  // 0.5 + 15 + 2 s at 10 ms
+    QCOMPARE(w.forceScope()->sampleCount(0), rows);
+    QCOMPARE(w.forceScope()->markerCount(), 2);  // stand and learning share a label; steering
+    QCOMPARE(w.experiment()->table()->rowCount(), 4);
+    QCOMPARE(w.experiment()->table()->item(0, 0)->text(), QString::number(report.none.rms[0], 'f', 3));
+    QCOMPARE(w.learningCurve()->windowEnds().size(), std::size_t{1});  // one whole 10 s window of learning
+    // The slider moves the scopes' window over the run: its end first, then its start.
+    QSlider* slider = w.scopes()->reviewSlider();
+    QCOMPARE(w.forceScope()->axisInterval(QwtAxis::XBottom).maxValue(), 17.49);
+    slider->setValue(0);
+    QCOMPARE(w.forceScope()->axisInterval(QwtAxis::XBottom).minValue(), 0.0);
+    slider->setValue(500);
+    QVERIFY(std::abs(w.forceScope()->axisInterval(QwtAxis::XBottom).maxValue() - (10.0 + 7.49 / 2)) < 0.01);
+    // The live session does not draw over it, until Start.
+    w.session().start();
+    runFor(300);
+    w.session().pause();
+    runFor(50);
+    QCOMPARE(w.forceScope()->sampleCount(0), rows);
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(0) > 0 && w.forceScope()->sampleCount(0) < rows,
+                             5000);
+    QVERIFY(!w.scopes()->reviewing());
+    w.pause();
+
+    // A run longer than the scopes' ring is held whole; an interrupted run's partial trace opens.
+    QDir().mkpath(dir.filePath("long"));
+    {
+      robian::TraceWriter trace(dir.filePath("long/trace.csv.partial").toStdString());
+      for (int i = 0; i < 20000; ++i) {
+        robian::StepSample step;
+        step.time = 0.01 * i;
+        trace.write(step, 0.0, i < 450 ? 0 : 1);
+      }
+      trace.finish();
+      QFile f(dir.filePath("long/trace.csv.partial"));
+      QVERIFY(f.open(QIODevice::Append));
+      f.write("# interrupted: the run was stopped by a signal before it finished\n");
+    }
+    QCOMPARE(w.openRunFrom(dir.filePath("long")), QString());
+    QCOMPARE(w.forceScope()->sampleCount(0), 20000);
+
+    // Refusals: each names what is wrong; the review shown stays.
+    QVERIFY(w.openRunFrom(dir.filePath("nothing-here")).contains("not a run's directory"));
+    QDir().mkpath(dir.filePath("empty"));
+    QVERIFY(w.openRunFrom(dir.filePath("empty")).contains("neither report.json nor trace.csv"));
+    QDir().mkpath(dir.filePath("bad"));
+    {
+      QFile f(dir.filePath("bad/trace.csv"));
+      QVERIFY(f.open(QIODevice::WriteOnly));
+      f.write(QByteArray(robian::TraceWriter::kHeader) + "\n0.01,0,1,2,x\n");
+    }
+    QVERIFY(w.openRunFrom(dir.filePath("bad")).contains("trace.csv: line 2: column fz"));
+    {
+      QFile f(dir.filePath("bad/trace.csv"));
+      QVERIFY(f.open(QIODevice::WriteOnly));
+      f.write(QByteArray(robian::TraceWriter::kHeader) + "\n");
+      QFile r(dir.filePath("bad/report.json"));
+      QVERIFY(r.open(QIODevice::WriteOnly));
+      r.write("{\"format\": \"robian-ctrnn\"}");
+    }
+    QVERIFY(w.openRunFrom(dir.filePath("bad")).contains("not a report"));
+    {
+      QFile r(dir.filePath("bad/report.json"));
+      QVERIFY(r.open(QIODevice::WriteOnly));
+      r.write("{\"format\": \"robian-report\", \"baseline\": {}}");  // damaged: no settings
+    }
+    QVERIFY(w.openRunFrom(dir.filePath("bad")).contains("report.json: not a report this build reads"));
+    QCOMPARE(w.forceScope()->sampleCount(0), 20000);
+    QCOMPARE(w.experiment()->table()->rowCount(), 4);  // the first run's, still
+  }
+
   // A field that does not apply to the chosen mode, rule or input is greyed.
   void fieldsThatDoNotApplyAreGreyed() {
     MainWindow w(robian::load_experiment(ROBIAN_RESOURCES "/experiments/improved.json"));
@@ -615,6 +711,11 @@ class WorkbenchTest : public QObject {
     QCOMPARE(scope->markerLabel(0), QString("W_T 50, eta 0.011\nlearning on"));
     scope->addMarker(12.0, "frozen: steering");
     QCOMPARE(scope->markerCount(), 2);
+    // A label near the window's right edge goes left of its line, where the edge cannot cut it.
+    scope->append(0, 12.5, 0.0);
+    scope->refresh();  // the window: 2.5 .. 12.5 s
+    QVERIFY(scope->markerAlignment(0) & Qt::AlignRight);
+    QVERIFY(scope->markerAlignment(1) & Qt::AlignLeft);
   }
 
   // An empty plot shows -1..1, not the autoscaler's 0..1000 of no data; with samples it scales
