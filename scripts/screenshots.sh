@@ -3,7 +3,7 @@
 # stale): each is the real window on Xvfb, grabbed by robian-workbench --screenshot.
 #   scripts/screenshots.sh [BUILD_DIR]      (default build; about 3 minutes)
 # Writes docs/images/workbench.png, workbench-references.png, workbench-timing.png,
-# learning-curve.png and experiment.png.
+# learning-curve.png, experiment.png, robot.png and review.png.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${1:-$here/build}
@@ -29,4 +29,12 @@ shot workbench-timing.png --start --tab 2 --after 8
 shot learning-curve.png --config "$improved" --start --references --tab 4 --after 60.5
 # robian run's experiment, seed 11, lockstep: its result table, taken when it ends.
 shot experiment.png --config "$improved" --seed 11 --experiment --tab 5 --after 600
-echo "screenshots.sh: wrote $images/{workbench,workbench-references,workbench-timing,learning-curve,experiment}.png"
+# The robot view in the live stages, 0.8 s after a +X push: the X mass has answered it.
+shot robot.png --start --tab 6 --after 20.8 --push-at 20
+# A run reviewed: robian run's short paper experiment, its trace in the scopes, its report.
+run=$(mktemp -d /tmp/robian-shots.XXXXXX)
+trap 'rm -rf "$run"' EXIT
+"$build/app/robian" run --config "$paper" --stand-seconds 0.5 --learn-seconds 30 --steer-seconds 10 --seed 11 \
+  --out "$run/paper-seed-11" --quiet > /dev/null
+shot review.png --config "$paper" --open-run "$run/paper-seed-11" --after 1
+echo "screenshots.sh: wrote $images/{workbench,workbench-references,workbench-timing,learning-curve,experiment,robot,review}.png"

@@ -10,6 +10,7 @@
 #include "app/workbench/scopes_panel.h"
 #include "engine/runtime/stages.h"
 #include "widgets/learning_curve.h"
+#include "widgets/robot_view.h"
 
 #include <cmath>
 
@@ -18,8 +19,8 @@
 
 namespace robian {
 
-ExperimentPanel::ExperimentPanel(ScopesPanel* scopes, LearningCurve* curve, QWidget* parent)
-    : QWidget(parent), scopes_(scopes), curve_(curve) {
+ExperimentPanel::ExperimentPanel(ScopesPanel* scopes, LearningCurve* curve, RobotView* robot, QWidget* parent)
+    : QWidget(parent), scopes_(scopes), curve_(curve), robot_(robot) {
   auto* layout = new QVBoxLayout(this);
   table_ = new QTableWidget(0, 6);
   table_->setHorizontalHeaderLabels({"RMS X (N)", "RMS Y (N)", "RMS Z (N)", "reduction X", "Y", "Z"});
@@ -74,6 +75,7 @@ QString ExperimentPanel::progressText() const {
 void ExperimentPanel::poll() {
   if (!run_) return;
   const bool done = run_->finished();  // (before the last samples: none come after it)
+  std::optional<StepSample> newest;
   for (const ExperimentRun::Sample& s : run_->take_samples()) {
     StepSample shown = s.sample;
     shown.time = s.time;
@@ -83,8 +85,10 @@ void ExperimentPanel::poll() {
     }
     if (s.stage == 1) curve_->addSample(s.time - learn_start_, s.sample.force);
     scopes_->append(shown, windowed_.add(s.sample.cost));
+    newest = shown;
   }
   scopes_->refresh();
+  if (newest) robot_->showSample(*newest);
   if (!done) return;
   timer_->stop();
   const bool ok = run_->report().has_value();

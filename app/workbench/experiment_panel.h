@@ -24,13 +24,14 @@ class QTimer;
 namespace robian {
 
 class LearningCurve;
+class RobotView;
 class ScopesPanel;
 
 class ExperimentPanel : public QWidget {
   Q_OBJECT
 
  public:
-  ExperimentPanel(ScopesPanel* scopes, LearningCurve* curve, QWidget* parent = nullptr);
+  ExperimentPanel(ScopesPanel* scopes, LearningCurve* curve, RobotView* robot, QWidget* parent = nullptr);
   ~ExperimentPanel() override;
 
   // Starts the experiment (stopping one under way first); the scopes and the learning curve
@@ -63,6 +64,7 @@ class ExperimentPanel : public QWidget {
 
   ScopesPanel* scopes_;
   LearningCurve* curve_;
+  RobotView* robot_;
   QTableWidget* table_ = nullptr;
   QLabel* notes_ = nullptr;
   QTimer* timer_ = nullptr;

@@ -65,10 +65,10 @@ int main(int argc, char** argv) {
   QCommandLineOption after("after", "seconds before --screenshot", "seconds", "5");
   QCommandLineOption pushAt("push-at", "with --screenshot: a +X push of 15 N this many seconds in",
                             "seconds");
-  QCommandLineOption tab(
-      "tab",
-      "show this tab (0 oscilloscopes, 1 moments, 2 task timing, 3 network, 4 learning curve, 5 experiment)",
-      "index", "0");
+  QCommandLineOption tab("tab",
+                         "show this tab (0 oscilloscopes, 1 moments, 2 task timing, 3 network, 4 learning "
+                         "curve, 5 experiment, 6 robot)",
+                         "index", "0");
   QCommandLineOption references("references", "compute the references (none, reflex, oracle) at once");
   QCommandLineOption seed("seed", "seed of the network, the push schedules and the sensor noise (the file's)",
                           "N");
@@ -148,8 +148,8 @@ int main(int argc, char** argv) {
   if (parser.isSet(pushAt) && !seconds_of(pushAt, push_at)) return 1;
   bool tab_ok = false;
   const int tab_index = parser.value(tab).toInt(&tab_ok);
-  if (!tab_ok || tab_index < 0 || tab_index > 5) {
-    std::fprintf(stderr, "robian-workbench: --tab %s: expected 0 to 5\n", qPrintable(parser.value(tab)));
+  if (!tab_ok || tab_index < 0 || tab_index > 6) {
+    std::fprintf(stderr, "robian-workbench: --tab %s: expected 0 to 6\n", qPrintable(parser.value(tab)));
     return 1;
   }
   robian::ExperimentConfig experiment;

@@ -32,12 +32,15 @@
 #include <QTabWidget>
 #include <QTimer>
 #include <QVBoxLayout>
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
 #include "engine/base/text_file.h"
 #include "plant/link/link_plant.h"
 #include "widgets/network_view.h"
+#include "widgets/robot_view.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
 #include "widgets/wheel_guard.h"
@@ -102,8 +105,20 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   curveLayout->addWidget(learningInfo_);
   curveLayout->addWidget(curve_, 1);
   tabs->addTab(curveTab, "Learning curve");
-  experiment_ = new ExperimentPanel(scopes_, curve_);
+  robot_ = new RobotView;
+  experiment_ = new ExperimentPanel(scopes_, curve_, robot_);
   tabs->addTab(experiment_, "Experiment");
+  tabs->addTab(robot_, "Robot");
+  showTorso(model_.config());
+  // A reviewed run's robot at its slider: the newest step at or before the window's end.
+  connect(scopes_, &ScopesPanel::reviewedUntil, this, [this](double t1) {
+    if (!reviewed_ || reviewed_->rows.empty()) return;
+    const auto& rows = reviewed_->rows;
+    auto after = std::upper_bound(rows.begin(), rows.end(), t1,
+                                  [](double t, const TraceRow& row) { return t < row.sample.time; });
+    robot_->showSample((after == rows.begin() ? *after : *(after - 1)).sample);
+  });
+  connect(scopes_, &ScopesPanel::reviewEnded, this, [this] { reviewed_.reset(); });
   connect(experiment_, &ExperimentPanel::finished, this, [this](bool ok) {
     showTab(5);
     statusBar()->showMessage(ok ? "the experiment is done: its result is in the Experiment tab"
@@ -196,6 +211,12 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
   layout->addStretch(1);
 }
 
+void MainWindow::showTorso(const ExperimentConfig& c) {
+  std::array<double, 3> strokes{};
+  for (int a = 0; a < 3; ++a) strokes[a] = c.torso.actuator[a].stroke_m;
+  robot_->setTorso(c.torso.mass_neutral, strokes, c.torso.push_point);
+}
+
 Settings MainWindow::learnerChanges() const {
   Settings out;
   const LearnerSettings& s = model_.config().controller.learner;
@@ -249,6 +270,7 @@ QString MainWindow::applyExperiment(const ExperimentConfig& c) {
   network_->setParameters(model_.session().controller().config().spec,
                           model_.session().controller().parameters());
   setupPanel_->show(model_.config());
+  showTorso(model_.config());
   controls_->eta()->setValue(model_.config().controller.learner.eta);
   controls_->window()->setValue(model_.config().controller.learner.window);
   setupPanel_->editors().message->clear();
@@ -376,17 +398,21 @@ void MainWindow::applyLearnerSettings() {
 void MainWindow::drainTelemetry() {
   const bool experiment = model_.session().stage() != Stage::kFree;
   const double learn_start = StagePlan(model_.config()).start(Stage::kLearn);
+  std::optional<StepSample> newest;
   const WorkbenchModel::Changes changes = model_.drain(
       [&](const StepSample& s, double windowed, Stage stage) {
         if (experiment && stage == Stage::kLearn)  // the learning curve: the experiment's learning stage
           curve_->addSample(model_.experiment_time(s.time) - learn_start, s.force);
-        if (!scopes_->reviewing()) scopes_->append(s, windowed);  // a reviewed run holds the scopes
+        if (scopes_->reviewing()) return;  // a reviewed run holds the scopes and the robot
+        scopes_->append(s, windowed);
+        newest = s;
       },
       [&](const TaskEvent& e) { timing_->append(e); });
   if (changes.stage) followStage(*changes.stage);
   if (changes.settings) markSettingsChange(QString("W_T %1, eta %2").arg(changes.window).arg(changes.eta));
   if (model_.recording_failed()) stopRecording();  // at once, saying why, not at the user's stop
   scopes_->refresh();
+  if (newest) robot_->showSample(*newest);
   timing_->refresh();
   const double now = wall_seconds();
   if (now - lastStatusTime_ > 0.5) updateStatus();

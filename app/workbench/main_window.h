@@ -14,6 +14,8 @@
 #include <QStringList>
 #include <memory>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "app/workbench/scopes_panel.h"
 #include "app/workbench/setup_panel.h"
@@ -21,6 +23,7 @@
 #include "app/workbench/workbench_model.h"
 #include "engine/runtime/experiment.h"
 #include "engine/runtime/session.h"
+#include "engine/runtime/trace.h"
 
 class QAction;
 class QCheckBox;
@@ -44,6 +47,7 @@ class LearningCurve;
 class NetworkView;
 class ControlPanel;
 class ReferencesPanel;
+class RobotView;
 class Scope;
 class TimingLanes;
 
@@ -74,6 +78,7 @@ class MainWindow : public QMainWindow {
 
   // The widgets, for tests.
   ScopesPanel* scopes() const { return scopes_; }
+  RobotView* robot() const { return robot_; }
   Scope* forceScope() const { return scopes_->forces(); }
   Scope* outputScope() const { return scopes_->outputs(); }
   Scope* costScope() const { return scopes_->cost(); }
@@ -132,7 +137,7 @@ class MainWindow : public QMainWindow {
   // off), learn, then steer frozen, for as long as it runs. Start/Pause/Stop still apply.
   void runLiveStages();
   // Shows one of the right-hand tabs: 0 oscilloscopes, 1 moments, 2 task timing, 3 network,
-  // 4 learning curve, 5 experiment.
+  // 4 learning curve, 5 experiment, 6 robot.
   void showTab(int index);
   void push(int axis, int sign);
   // Drains the telemetry and refreshes the views (the display timer calls it).
@@ -147,6 +152,8 @@ class MainWindow : public QMainWindow {
   Settings learnerChanges() const;            // eta and W_T, where they differ from the file's
   ExperimentConfig editedExperiment() const;  // the applied one with every field as shown; throws
   QString applyExperiment(const ExperimentConfig& config);
+  void showTorso(const ExperimentConfig& config);  // the robot view's geometry
+  std::vector<std::pair<QString, QWidget*>> plots() const;
   void applyLearnerSettings();
   void updateStatus();
   void updateRecentMenu();
@@ -167,6 +174,8 @@ class MainWindow : public QMainWindow {
   QLabel *status_ = nullptr, *recordLabel_ = nullptr, *learningInfo_ = nullptr;
   ReferencesPanel* references_ = nullptr;
   ExperimentPanel* experiment_ = nullptr;
+  RobotView* robot_ = nullptr;
+  std::optional<Trace> reviewed_;  // File > Open run's trace, while it is reviewed
   LearningCurve* curve_ = nullptr;
   QComboBox* curveAxis_ = nullptr;
   QMenu* recentMenu_ = nullptr;

@@ -29,6 +29,7 @@
 #include "widgets/learning_curve.h"
 #include "widgets/network_view.h"
 #include "widgets/plot_export.h"
+#include "widgets/robot_view.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
 
@@ -97,8 +98,10 @@ void MainWindow::buildMenus() {
   });
   file->addAction("&Export plot...", QKeySequence(Qt::CTRL | Qt::Key_E), this, [this] {
     // The plot in view, chosen first.
-    const QString current =
-        tabs_->currentIndex() == 0 ? "forces" : plotNames().value(tabs_->currentIndex() + 3);
+    static const char* kTabPlot[] = {"forces",         "moments", "timing", "network",
+                                     "learning curve", "forces",  "robot"};
+    const int tab = tabs_->currentIndex();
+    const QString current = tab >= 0 && tab < 7 ? kTabPlot[tab] : "forces";
     ExportDialog dialog(plotNames(), current, this);
     if (dialog.exec() != QDialog::Accepted) return;
     if (const QString error = exportPlotTo(dialog.plot(), dialog.path(), dialog.size()); !error.isEmpty())
@@ -240,6 +243,7 @@ QString MainWindow::openRunFrom(const QString& where) {
           settings["propagation_period_s"].get<double>() > 0)
         dt = settings["propagation_period_s"].get<double>();
     }
+    reviewed_ = *trace;  // before review(): it shows the robot at the run's end
     scopes_->review(*trace,
                     QString::fromStdString(dir.filename().empty() ? dir.parent_path().filename().string()
                                                                   : dir.filename().string()),
@@ -258,23 +262,24 @@ QString MainWindow::openRunFrom(const QString& where) {
   return {};
 }
 
-// In the tabs' order, the oscilloscopes' page first: what File > Export plot offers.
+// What File > Export plot offers, in the tabs' order (the oscilloscopes' page first): one table,
+// so that a name and its widget cannot part.
+std::vector<std::pair<QString, QWidget*>> MainWindow::plots() const {
+  return {{"forces", scopes_->forces()}, {"outputs", scopes_->outputs()}, {"external", scopes_->external()},
+          {"cost", scopes_->cost()},     {"moments", scopes_->moments()}, {"timing", timing_->lanes()},
+          {"network", network_},         {"learning curve", curve_},      {"robot", robot_}};
+}
+
 QStringList MainWindow::plotNames() const {
-  return {"forces", "outputs", "external", "cost", "moments", "timing", "network", "learning curve"};
+  QStringList names;
+  for (const auto& [name, widget] : plots()) names << name;
+  return names;
 }
 
 QWidget* MainWindow::plot(const QString& name) const {
-  const QStringList names = plotNames();
-  QWidget* const plots[] = {scopes_->forces(),
-                            scopes_->outputs(),
-                            scopes_->external(),
-                            scopes_->cost(),
-                            scopes_->moments(),
-                            timing_->lanes(),
-                            network_,
-                            curve_};
-  const auto i = names.indexOf(name);
-  return i < 0 ? nullptr : plots[i];
+  for (const auto& [known, widget] : plots())
+    if (known == name) return widget;
+  return nullptr;
 }
 
 QString MainWindow::exportPlotTo(const QString& name, const QString& path, QSize size) {

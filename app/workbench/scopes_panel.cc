@@ -90,6 +90,7 @@ void ScopesPanel::showReviewedUntil(int value) {
   const double first = reviewStart_ + window, last = std::max(first, reviewEnd_);
   const double t1 = first + (last - first) * value / slider_->maximum();
   for (Scope* scope : all()) scope->showUntil(t1);
+  emit reviewedUntil(t1);
 }
 
 void ScopesPanel::endReview() {

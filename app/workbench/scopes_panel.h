@@ -54,6 +54,8 @@ class ScopesPanel : public QWidget {
 
  signals:
   void reviewEnded();
+  // The reviewed window now ends at t1 (the slider moved, or a run was opened).
+  void reviewedUntil(double t1);
 
  private:
   std::array<Scope*, 5> all() const { return {forces_, moments_, outputs_, cost_, external_}; }

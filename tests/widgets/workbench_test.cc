@@ -34,6 +34,7 @@
 #include "tests/plant/link/board_thread.h"
 #include "widgets/learning_curve.h"
 #include "widgets/network_view.h"
+#include "widgets/robot_view.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
 
@@ -331,7 +332,7 @@ class WorkbenchTest : public QObject {
     w.start();
     QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(0) > 100, 10000);
     w.pause();
-    QCOMPARE(w.plotNames().size(), 8);
+    QCOMPARE(w.plotNames().size(), 9);
     for (const QString& name : w.plotNames()) {
       const QString base = dir.filePath(QString(name).replace(' ', '_'));
       QCOMPARE(w.exportPlotTo(name, base + ".png", QSize(800, 500)), QString());
@@ -478,6 +479,22 @@ class WorkbenchTest : public QObject {
   // File > Open run: a run's directory, its trace whole in the scopes with a time slider, its
   // learning stage in the learning curve, its report's table in the Experiment tab; bad runs
   // refused naming the file, with nothing changed.
+  // The robot view follows the live run: the newest step's masses, targets, push and force.
+  void theRobotViewShowsTheNewestStep() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    w.showTab(6);
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.robot()->sample().time > 0.5, 10000);
+    w.push(0, +1);
+    QTRY_VERIFY_WITH_TIMEOUT(w.robot()->sample().external[0] > 1.0, 5000);  // the push, in view
+    w.pause();
+    runFor(100);
+    QCOMPARE(w.robot()->sample().position[0], w.outputScope()->latest(1));  // position X, as the scope has it
+    QCOMPARE(w.robot()->sample().force[0], w.forceScope()->latest(0));
+  }
+
   void aRunIsReviewedInTheScopesWithItsReport() {
     QTemporaryDir dir;
     auto c = config();
@@ -506,8 +523,10 @@ class WorkbenchTest : public QObject {
     // The slider moves the scopes' window over the run: its end first, then its start.
     QSlider* slider = w.scopes()->reviewSlider();
     QCOMPARE(w.forceScope()->axisInterval(QwtAxis::XBottom).maxValue(), 17.49);
+    QCOMPARE(w.robot()->sample().time, 17.49);  // the robot at the window's end
     slider->setValue(0);
     QCOMPARE(w.forceScope()->axisInterval(QwtAxis::XBottom).minValue(), 0.0);
+    QVERIFY(std::abs(w.robot()->sample().time - 10.0) < 0.011);
     slider->setValue(500);
     QVERIFY(std::abs(w.forceScope()->axisInterval(QwtAxis::XBottom).maxValue() - (10.0 + 7.49 / 2)) < 0.01);
     // The live session does not draw over it, until Start.
