@@ -11,6 +11,8 @@
 #include <QPicture>
 #include <QSvgGenerator>
 #include <QWidget>
+#include <filesystem>
+#include <system_error>
 
 namespace robian {
 namespace {
@@ -97,10 +99,12 @@ QString exportPlot(QWidget* widget, const QString& path, QSize size) {
     QFile::remove(partial);
     return QString("%1: cannot write").arg(path);
   }
-  QFile::remove(path);
-  if (!QFile::rename(partial, path)) {
+  // rename(2) replaces the target in one step: an earlier file is there until the new one is.
+  std::error_code ec;
+  std::filesystem::rename(partial.toStdString(), path.toStdString(), ec);
+  if (ec) {
     QFile::remove(partial);
-    return QString("%1: cannot write").arg(path);
+    return QString("%1: cannot write (%2)").arg(path, QString::fromStdString(ec.message()));
   }
   return {};
 }

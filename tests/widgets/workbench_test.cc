@@ -354,6 +354,11 @@ class WorkbenchTest : public QObject {
     for (int y = 0; y < forces.height(); y += 4)
       for (int x = 0; x < forces.width(); x += 4) colours.insert(forces.pixel(x, y));
     QVERIFY(colours.size() > 10);
+    // An earlier file is replaced whole by a new export, and kept by a refused one.
+    QCOMPARE(w.exportPlotTo("forces", dir.filePath("forces.png"), QSize(300, 200)), QString());
+    QCOMPARE(QImage(dir.filePath("forces.png")).size(), QSize(300, 200));
+    QVERIFY(!w.exportPlotTo("forces", dir.filePath("forces.png"), QSize(30, 200)).isEmpty());
+    QCOMPARE(QImage(dir.filePath("forces.png")).size(), QSize(300, 200));
     // The shown range of a scope as CSV.
     QCOMPARE(w.exportPlotTo("cost", dir.filePath("cost.csv"), QSize(800, 500)), QString());
     QFile csv(dir.filePath("cost.csv"));
