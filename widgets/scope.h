@@ -85,7 +85,6 @@ class Scope : public QwtPlot {
   static constexpr int kCapacity = 12000;  // 2 min at the 100 Hz propagation rate, by default
   // Another ring size (a reviewed run holds all its steps); forgets every sample.
   void setCapacity(int samples);
-  int capacity() const { return capacity_; }
   // The window shown ends at t1 (a reviewed run's time slider), or, with no value, follows the
   // newest sample again. clear() returns to following.
   void showUntil(std::optional<double> t1);

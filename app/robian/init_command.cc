@@ -33,8 +33,7 @@ int run_init(InitOptions& o) {
   doc.spec = o.spec;
   doc.parameters = initial_parameters(o.spec, o.ranges, o.seed);  // validates spec and ranges
   doc.metadata["seed"] = nlohmann::json(o.seed).dump();
-  const nlohmann::json made = app::created("robian");
-  for (const auto& [key, value] : made.items()) doc.metadata[key] = value.dump();
+  app::stamp(doc, "robian");
   doc.metadata["init"] = nlohmann::json{{"weight", {o.ranges.weight_min, o.ranges.weight_max}},
                                         {"bias", {o.ranges.bias_min, o.ranges.bias_max}},
                                         {"tau", {o.spec.dt, o.ranges.tau_max}}}

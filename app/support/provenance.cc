@@ -15,10 +15,14 @@ nlohmann::json created(std::string_view tool) {
   return {{"created_by", version_line(tool)}, {"created_at", stamp}};
 }
 
-void stamp(NetworkDocument& network, std::string_view tool, const nlohmann::json& experiment,
-           std::uint64_t seed) {
+void stamp(NetworkDocument& network, std::string_view tool) {
   const nlohmann::json made = created(tool);
   for (const auto& [key, value] : made.items()) network.metadata[key] = value.dump();
+}
+
+void stamp(NetworkDocument& network, std::string_view tool, const nlohmann::json& experiment,
+           std::uint64_t seed) {
+  stamp(network, tool);
   network.metadata["experiment"] = experiment.dump();
   network.metadata["seed"] = nlohmann::json(seed).dump();
 }

@@ -14,8 +14,9 @@ namespace robian::app {
 // {"created_by": "robian 0.1.0 (commit ...)", "created_at": "2026-12-24T05:40:12Z"} (UTC).
 nlohmann::json created(std::string_view tool);
 
-// The network's metadata gets created(tool), "experiment" (an experiment document, inline) and
-// "seed".
+// The network's metadata gets created(tool)'s keys.
+void stamp(NetworkDocument& network, std::string_view tool);
+// ... and "experiment" (an experiment document, inline) and "seed".
 void stamp(NetworkDocument& network, std::string_view tool, const nlohmann::json& experiment,
            std::uint64_t seed);
 

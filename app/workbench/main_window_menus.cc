@@ -97,11 +97,13 @@ void MainWindow::buildMenus() {
       QMessageBox::warning(this, "Record", error);
   });
   file->addAction("&Export plot...", QKeySequence(Qt::CTRL | Qt::Key_E), this, [this] {
-    // The plot in view, chosen first.
-    static const char* kTabPlot[] = {"forces",         "moments", "timing", "network",
-                                     "learning curve", "forces",  "robot"};
-    const int tab = tabs_->currentIndex();
-    const QString current = tab >= 0 && tab < 7 ? kTabPlot[tab] : "forces";
+    // The plot in view chosen first: the first on the page shown (the forces on a page with none).
+    QString current = "forces";
+    for (const auto& [name, widget] : plots())
+      if (tabs_->currentWidget() == widget || tabs_->currentWidget()->isAncestorOf(widget)) {
+        current = name;
+        break;
+      }
     ExportDialog dialog(plotNames(), current, this);
     if (dialog.exec() != QDialog::Accepted) return;
     if (const QString error = exportPlotTo(dialog.plot(), dialog.path(), dialog.size()); !error.isEmpty())
@@ -230,7 +232,8 @@ QString MainWindow::openRunFrom(const QString& where) {
     if (const QString error = experiment_->showReport(*report); !error.isEmpty())
       return QString::fromStdString((dir / "report.json").string()) + ": " + error;
   model_.session().pause();
-  if (trace) {
+  const bool traced = trace.has_value();
+  if (traced) {
     // The windowed E as the run had it: its W_T and P, from its report, else the applied setup's.
     int window = model_.config().controller.learner.window;
     double dt = model_.config().schedule.propagation_period_s();
@@ -243,14 +246,14 @@ QString MainWindow::openRunFrom(const QString& where) {
           settings["propagation_period_s"].get<double>() > 0)
         dt = settings["propagation_period_s"].get<double>();
     }
-    reviewed_ = *trace;  // before review(): it shows the robot at the run's end
-    scopes_->review(*trace,
+    reviewed_ = std::move(trace);  // before review(): it shows the robot at the run's end
+    scopes_->review(*reviewed_,
                     QString::fromStdString(dir.filename().empty() ? dir.parent_path().filename().string()
                                                                   : dir.filename().string()),
                     window, dt);
     curve_->restart();
     std::optional<double> learn_start;
-    for (const TraceRow& row : trace->rows)
+    for (const TraceRow& row : reviewed_->rows)
       if (row.stage == 1) {
         if (!learn_start) learn_start = row.sample.time;
         curve_->addSample(row.sample.time - *learn_start, row.sample.force);
@@ -258,7 +261,7 @@ QString MainWindow::openRunFrom(const QString& where) {
     tabs_->setCurrentIndex(0);
   }
   statusBar()->showMessage(
-      "reviewing " + where + (report ? "" : " (no report)") + (trace ? "" : " (no trace)"), 8000);
+      "reviewing " + where + (report ? "" : " (no report)") + (traced ? "" : " (no trace)"), 8000);
   return {};
 }
 

@@ -5,6 +5,7 @@
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QPushButton>
+#include <QSignalBlocker>
 #include <QSlider>
 
 #include "app/workbench/workbench_model.h"
@@ -78,8 +79,11 @@ void ScopesPanel::review(const Trace& trace, const QString& name, int window_ste
           .arg(reviewEnd_ - reviewStart_, 0, 'f', 1)
           .arg(trace.ends.empty() ? QString() : ", partial: " + QString::fromStdString(trace.ends)));
   reviewBar_->show();
-  slider_->setValue(1000);
-  showReviewedUntil(1000);  // the run's end first, as at the end of a run here
+  {
+    const QSignalBlocker quiet(slider_);  // shown once, below, whether the value changes or not
+    slider_->setValue(slider_->maximum());
+  }
+  showReviewedUntil(slider_->maximum());  // the run's end first, as at the end of a run here
 }
 
 bool ScopesPanel::reviewing() const { return !reviewBar_->isHidden(); }

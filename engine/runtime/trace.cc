@@ -76,11 +76,16 @@ void TraceWriter::finish() {
 Trace read_trace(const std::filesystem::path& path) { return parse_trace(read_text_file(path), path); }
 
 Trace parse_trace(std::string_view text, const std::filesystem::path& source) {
-  static constexpr std::string_view kColumns[] = {
-      "time",  "stage", "fx",    "fy",       "fz",       "mx",       "my",    "mz",
-      "out_x", "out_y", "out_z", "target_x", "target_y", "target_z", "pos_x", "pos_y",
-      "pos_z", "ext_x", "ext_y", "ext_z",    "cost",     "version"};
-  constexpr std::size_t kWidth = std::size(kColumns);
+  // The columns' names, for the messages, from the header the writer writes.
+  std::vector<std::string_view> columns;
+  for (std::string_view h = TraceWriter::kHeader;;) {
+    const std::size_t comma = h.find(',');
+    columns.push_back(h.substr(0, comma));
+    if (comma == std::string_view::npos) break;
+    h.remove_prefix(comma + 1);
+  }
+  constexpr std::size_t kWidth = 22;  // the values write() writes, in its order
+  if (columns.size() != kWidth) throw std::logic_error("TraceWriter::kHeader and parse_trace disagree");
   Trace trace;
   std::size_t line_no = 0, at = 0;
   auto fail = [&](const std::string& what) { throw FileError(source, cat("line ", line_no, ": ", what)); };
@@ -109,7 +114,7 @@ Trace parse_trace(std::string_view text, const std::filesystem::path& source) {
       const std::string_view cell = line.substr(from, comma == std::string_view::npos ? comma : comma - from);
       const auto [ptr, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v[column]);
       if (ec != std::errc() || ptr != cell.data() + cell.size() || !std::isfinite(v[column]))
-        fail(cat("column ", kColumns[column], ": \"", cell, "\" is not a finite number"));
+        fail(cat("column ", columns[column], ": \"", cell, "\" is not a finite number"));
       if (comma == std::string_view::npos) {
         if (column + 1 != kWidth) fail(cat(column + 1, " columns, expected ", kWidth));
         break;
