@@ -56,7 +56,8 @@ robian_test(runtime_tests engine/runtime/runtime_test.cc engine/runtime/session_
   LIBS robian_runtime LABELS realtime)
 target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
-robian_test(identification_tests engine/runtime/identification_test.cc engine/runtime/trace_test.cc LIBS robian_runtime)
+robian_test(identification_tests engine/runtime/identification_test.cc engine/runtime/trace_test.cc
+  engine/runtime/learning_record_test.cc LIBS robian_runtime)
 
 robian_test(experiment_tests engine/runtime/experiment_result_test.cc engine/runtime/reflex_experiment_test.cc
   engine/runtime/closed_loop_experiment_test.cc LIBS robian_runtime LABELS results)

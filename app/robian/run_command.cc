@@ -23,6 +23,7 @@
 #include "engine/network_file.h"
 #include "engine/runtime/board_plant.h"
 #include "engine/runtime/experiment.h"
+#include "engine/runtime/references.h"
 #include "plant/link/link_plant.h"
 
 namespace robian::cli {
@@ -32,7 +33,7 @@ struct RunOptions {
   std::string config, out, network, plant = "sim", board, key, rearm;
   bool lockstep = false, realtime = false, steer_only = false, quiet = false, reference_curves = false,
        no_references = false, no_trace = false, single_thread = false, yardsticks = false,
-       identify_delay = false, identify_loop = false, board_pushes = false;
+       identify_delay = false, identify_loop = false, board_pushes = false, reference_traces = false;
   std::optional<std::uint64_t> seed;
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
   std::optional<int> window;
@@ -100,6 +101,11 @@ int run_run(const RunOptions& o) {
         "--single-thread goes with --lockstep: a real-time run has its tasks' threads");
   if (o.no_references && o.reference_curves)
     throw std::invalid_argument("--reference-curves needs the references: drop --no-references");
+  if (o.reference_traces && o.no_references)
+    throw std::invalid_argument("--reference-traces needs the references: drop --no-references");
+  if (o.reference_traces && o.plant == "link" && !o.board_pushes)
+    throw std::invalid_argument(
+        "--reference-traces: over the link the references run only on the experiment's pushes (--board-pushes)");
   options.stand_s = o.stand_seconds;
   if (o.error_mode) options.error_mode = parse_error_mode(*o.error_mode);
   if (o.plant != "sim" && o.plant != "link")
@@ -131,7 +137,16 @@ int run_run(const RunOptions& o) {
   const std::filesystem::path out = o.out;
   std::filesystem::create_directories(out);
   const std::filesystem::path partial = out / "trace.csv.partial";
-  if (!o.no_trace) options.trace_csv = partial;
+  const std::filesystem::path learning_partial = out / "learning.csv.partial";
+  const std::filesystem::path references_partial = out / "references.partial";
+  if (!o.no_trace) {
+    options.trace_csv = partial;
+    options.learning_csv = learning_partial;
+  }
+  if (o.reference_traces) {
+    std::filesystem::create_directories(references_partial);
+    options.reference_traces = references_partial;
+  }
   ProgressBar bar(!o.quiet);
   options.progress = [&bar](const std::string& stage, double fraction) { bar.show(stage, fraction); };
   g_interrupted.store(false);
@@ -140,15 +155,19 @@ int run_run(const RunOptions& o) {
   std::signal(SIGTERM, on_interrupt);
   // The line is added whole or not at all: false when it could not be (the disk that cut the
   // trace is still full), and the trace then ends at its last whole row.
-  auto mark_partial = [&](const std::string& why) {
+  auto mark = [&](const std::filesystem::path& file, const std::string& why) {
     std::error_code ec;
-    const auto size = std::filesystem::file_size(partial, ec);
-    std::ofstream f(partial, std::ios::app);
+    const auto size = std::filesystem::file_size(file, ec);
+    std::ofstream f(file, std::ios::app);
     f << "# " << why << "\n";
     f.close();
     if (!f.fail()) return true;
-    if (!ec) std::filesystem::resize_file(partial, size, ec);
+    if (!ec) std::filesystem::resize_file(file, size, ec);
     return false;
+  };
+  auto mark_partial = [&](const std::string& why) {
+    if (std::filesystem::exists(learning_partial)) mark(learning_partial, why);
+    return mark(partial, why);
   };
   ExperimentReport report;
   try {
@@ -183,7 +202,19 @@ int run_run(const RunOptions& o) {
   nlohmann::json j = report.to_json();
   j.update(app::created("robian"));
   if (std::filesystem::exists(partial)) std::filesystem::rename(partial, out / "trace.csv");
-  if (o.no_trace) std::filesystem::remove(out / "trace.csv");  // an earlier run's: not of this set
+  if (std::filesystem::exists(learning_partial)) std::filesystem::rename(learning_partial, out / "learning.csv");
+  if (o.no_trace) {  // an earlier run's: not of this set
+    std::filesystem::remove(out / "trace.csv");
+    std::filesystem::remove(out / "learning.csv");
+  }
+  for (const char* name : {"none", "reflex", "oracle"}) {
+    const std::filesystem::path done = reference_trace_path(out, name);
+    if (o.reference_traces && std::filesystem::exists(reference_trace_path(references_partial, name)))
+      std::filesystem::rename(reference_trace_path(references_partial, name), done);
+    else
+      std::filesystem::remove(done);  // an earlier run's
+  }
+  if (o.reference_traces) std::filesystem::remove(references_partial);
   save_network(out / "network.json", net);
   write_text_file(out / "report.json", j.dump(2) + "\n");
 
@@ -240,7 +271,7 @@ int run_run(const RunOptions& o) {
               j["overruns"].get<unsigned long long>());
   std::printf("%.0f s simulated in %.2f s (%.0fx real time); wrote %s/report.json, network.json%s\n",
               report.simulated_s, report.wall_s, report.wall_s > 0 ? report.simulated_s / report.wall_s : 0.0,
-              o.out.c_str(), o.no_trace ? "" : ", trace.csv");
+              o.out.c_str(), o.no_trace ? "" : ", trace.csv, learning.csv");
   return 0;
 }
 
@@ -250,7 +281,7 @@ Runner add_run_command(CLI::App& app) {
   auto o = std::make_shared<RunOptions>();
   CLI::App* run = app.add_subcommand("run", "Run the paper's experiment headless (learning, then steering)");
   run->add_option("--config", o->config, "experiment file (resources/experiments/paper.json)")->required();
-  run->add_option("--out", o->out, "directory for report.json, network.json and trace.csv")->required();
+  run->add_option("--out", o->out, "directory for report.json, network.json, trace.csv and learning.csv")->required();
   run->add_flag("--lockstep", o->lockstep, "one thread, virtual clock, deterministic (the default)");
   run->add_flag("--realtime", o->realtime,
                 "the tasks' threads on the monotonic clock (and the torso's own), at the paper's periods");
@@ -277,7 +308,11 @@ Runner add_run_command(CLI::App& app) {
                 "with --plant link: push the board on the experiment's schedules (robian-board "
                 "--client-pushes), and run the references beside it as in simulation");
   run->add_flag("--quiet", o->quiet, "no progress bar");
-  run->add_flag("--no-trace", o->no_trace, "write no trace.csv (report.json and network.json only)");
+  run->add_flag("--no-trace", o->no_trace,
+                "write no trace.csv and learning.csv (report.json and network.json only)");
+  run->add_flag("--reference-traces", o->reference_traces,
+                "also write the references' steering runs as traces: reference-none.csv, "
+                "reference-reflex.csv, reference-oracle.csv");
   run->add_flag("--single-thread", o->single_thread,
                 "run the references after the learned controller, not beside it: one core (sweeps)");
   run->add_flag("--no-references", o->no_references,

@@ -228,6 +228,7 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       states_(kStateRingCapacity,
               11 + config.spec.size() + config.spec.topology.driven() + config.spec.topology.outputs),
       samples_(1 << 14),
+      learn_samples_(1 << 12),
       settings_mailbox_(config.learner),
       settings_requested_(config.learner),
       replace_mailbox_(initial),
@@ -246,6 +247,7 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
   record_.assign(states_.words(), 0);
   guard_best_ = initial;
   average_ = initial;
+  before_ = initial;
   guard_window_steps_ =
       config_.guard_window_s > 0
           ? std::max(1, static_cast<int>(std::lround(config_.guard_window_s / config_.spec.dt)))
@@ -410,8 +412,10 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   // The forces of this period are the first consequence of the output of step_ - 1; with the
   // sensitivity mode, the output of step_ - 1 - lookahead_ has now seen all it needs.
   force_[step_ % kDelaySlots] = sample.force;
-  if (step_ >= first_valid_step_ + 1 + static_cast<std::uint64_t>(lookahead_))
+  if (step_ >= first_valid_step_ + 1 + static_cast<std::uint64_t>(lookahead_)) {
     record_state(step_ - 1 - lookahead_);
+    sample.error = stored_error_;
+  }
 
   // eq. 5-8: inputs are the period-mean forces and the encoders, scaled to about [-1, 1].
   const int cslot = static_cast<int>(step_ % kDelaySlots);
@@ -422,6 +426,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     step_none_cost_[cslot][a] = push * push;
     inputs_[a] = config_.force_input == ForceInput::kPushEstimate ? push : sample.force[a] * scale;
     inputs_[3 + a] = encoder_[a] / config_.stroke_m[a];
+    sample.input[a] = inputs_[a];
   }
   model_sum_ = {};
   encoder_estimate(sample.force, scale);
@@ -458,6 +463,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   sample.external = external;
   sample.version = p.version;
   samples_.write(sample);
+  last_step_time_.store(now, std::memory_order_relaxed);
   ++step_;
   return command;
 }
@@ -481,6 +487,7 @@ void BalanceController::record_state(std::uint64_t step) {
       e *= config_.error_gain[j];
     }
     r[2 + n_ + d_ + j] = bits(e);
+    stored_error_[j] = e;
   }
   for (int a = 0; a < 3; ++a) {
     r[2 + n_ + d_ + o_ + a] = bits(step_cost_[step % kDelaySlots][a]);
@@ -578,6 +585,38 @@ bool BalanceController::apply_guard() {
   averaged_ = 0;  // the sets that made the bad stretch leave the average
   counters_.guard_reverts.fetch_add(1, std::memory_order_relaxed);
   return true;
+}
+
+void BalanceController::publish_learn_sample(LearnOutcome outcome, const LearnReport& report, double eta) {
+  const Parameters& p = learner_.parameters();
+  const Topology& top = config_.spec.topology;
+  LearnSample s;
+  s.time = last_step_time_.load(std::memory_order_relaxed);
+  s.iteration = counters_.learning_iterations.load(std::memory_order_relaxed);
+  s.outcome = static_cast<std::uint32_t>(outcome);
+  s.flags = (learning() ? LearnSample::kLearning : 0u) | (report.clipped ? LearnSample::kClipped : 0u) |
+            (guard_holding() ? LearnSample::kHolding : 0u);
+  s.loss = report.loss;
+  s.grad_norm = report.grad_norm;
+  s.eta = eta;
+  s.step_norm = (p.flat() - before_.flat()).norm();
+  s.version = learner_.version();
+  s.w_hidden = p.weights().middleCols(top.inputs, top.hidden).norm();
+  s.w_output = p.weights().rightCols(top.outputs).norm();
+  s.bias = p.bias().tail(d_).norm();
+  s.tau_min = p.tau().tail(d_).minCoeff();
+  s.tau_mean = p.tau().tail(d_).mean();
+  s.tau_max = p.tau().tail(d_).maxCoeff();
+  const ControllerCounters& k = counters_;
+  s.guard_ratio = k.guard_last_ratio.load(std::memory_order_relaxed);
+  s.guard_reverts = k.guard_reverts.load(std::memory_order_relaxed);
+  s.guard_new_best = k.guard_new_best.load(std::memory_order_relaxed);
+  s.guard_holds = k.guard_holds.load(std::memory_order_relaxed);
+  s.trips = k.trips.load(std::memory_order_relaxed);
+  s.replay_accepted = k.replay_accepted.load(std::memory_order_relaxed);
+  s.replay_rejected = k.replay_rejected.load(std::memory_order_relaxed);
+  s.replay_ratio = k.replay_batch_ratio.load(std::memory_order_relaxed);
+  learn_samples_.write(s);
 }
 
 void BalanceController::publish_learner_parameters() {

@@ -230,6 +230,7 @@ class BalanceController {
 
   const ControllerCounters& counters() const { return counters_; }
   RecordStream<StepSample>& samples() { return samples_; }
+  RecordStream<LearnSample>& learn_samples() { return learn_samples_; }
 
  private:
   struct Published {
@@ -265,6 +266,7 @@ class BalanceController {
   std::array<double, 6> sensitivity_{};  // s_0..s_5 of the sensitivity mode
   int lookahead_ = 0;                    // periods of future force the error needs
   std::vector<std::uint64_t> record_;    // one stored-state record, preallocated
+  std::array<double, 3> stored_error_{};  // the error of the last stored state, for the sample
   // kPushEstimate: the loop's model, stepped with the sent targets, and its period's m a.
   std::array<LinearAxisLoop, 3> model_;
   std::array<double, 3> model_sum_{};
@@ -288,6 +290,8 @@ class BalanceController {
   std::atomic<std::uint64_t> published_version_{0};
   BroadcastRing states_;
   RecordStream<StepSample> samples_;
+  RecordStream<LearnSample> learn_samples_;
+  std::atomic<double> last_step_time_{0.0};  // P -> the learning task's LearnSample
   std::atomic<bool> learning_{true};
   std::atomic<int> effective_window_{0};
   std::atomic<double> effective_eta_{0.0}, current_eta_{0.0};
@@ -317,6 +321,8 @@ class BalanceController {
   std::atomic<double> excitation_{0.0};  // identification: P's command is the excitation
   std::uint64_t excitation_until_ = 0;
   Parameters average_;  // the running average of the learner's sets
+  Parameters before_;   // the learner's set when an iteration began, for its step's norm
+  void publish_learn_sample(LearnOutcome outcome, const LearnReport& report, double eta);
   std::uint64_t averaged_ = 0;
   // Replay (config_.replay): its learner and store, the set a step makes, its longest step.
   template <typename Clock>
@@ -379,6 +385,9 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times, double d
   }
   StageTimes t;
   LearnOutcome outcome = LearnOutcome::kShortHistory;
+  LearnReport report;
+  const double eta = learner_.current_eta();
+  before_.flat() = learner_.parameters().flat();  // same size: no allocation
   // A: the temporal photograph.
   take_stored_states();
   if (apply_guard()) publish_learner_parameters();
@@ -391,7 +400,8 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times, double d
     if (outcome != LearnOutcome::kMissingParameters) {
       learner_.compute_gradient();  // C
       t.c = clock();
-      outcome = learner_.update();  // D
+      report.loss = learner_.loss();
+      outcome = learner_.update(&report);  // D
       if (outcome == LearnOutcome::kApplied) {
         publish_learner_parameters();
         current_eta_.store(learner_.current_eta(), std::memory_order_relaxed);  // decayed
@@ -425,6 +435,7 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times, double d
       counters_.short_history.fetch_add(1, std::memory_order_relaxed);
       break;
   }
+  publish_learn_sample(outcome, report, eta);
   if (times) *times = t;
   return outcome;
 }

@@ -34,6 +34,8 @@ struct ControllerRun {
   const std::function<void(const std::string&, double)>* progress;
   const std::atomic<bool>* stop;
   const std::function<void(const StepSample&, double, int)>* on_sample = nullptr;
+  LearningWriter* learning = nullptr;  // the primary mode's learning record
+  const std::function<void(const LearnSample&, double)>* on_learn = nullptr;
   // The push schedule's clock starts at the plant's time when the stand (for the learning stage
   // too: its schedule includes the stand) or the steering begins: 0 on a fresh torso, the board's
   // time over the link.
@@ -50,6 +52,7 @@ struct ControllerRun {
     controller.set_learning(learn);
     EngineStreams streams;
     RecordStream<StepSample>::Reader samples(controller.samples(), true);
+    RecordStream<LearnSample>::Reader learn_samples(controller.learn_samples(), true);
     RecordStream<TaskEvent>::Reader p_events(streams.propagation_events), l_events(streams.learning_events);
     const double t_begin = plant.measure().time;
     if (stage != Stage::kLearn) {
@@ -94,12 +97,18 @@ struct ControllerRun {
         if (on_sample && *on_sample) (*on_sample)(s, s.time + trace_offset, static_cast<int>(stage));
         if (keep) keep->push_back(s);
       });
+      learn_samples.drain([&](const LearnSample& s) {
+        if (learning) learning->write(s, trace_offset);
+        if (on_learn && *on_learn) (*on_learn)(s, s.time + trace_offset);
+      });
       p_events.drain([&](const TaskEvent& e) { result.timing.add(e); });
       l_events.drain([&](const TaskEvent& e) { result.timing.add(e); });
     };
     // A trace that can no longer be written (a full disk) ends the run at the next observation,
     // not after the rest of the experiment.
-    auto trace_failed = [&] { return trace && !trace->error().empty(); };
+    auto trace_failed = [&] {
+      return (trace && !trace->error().empty()) || (learning && !learning->error().empty());
+    };
     plan.observer = [&](double at) {
       drain();
       if (progress && *progress) (*progress)(name, std::min(1.0, at / seconds));
@@ -110,9 +119,12 @@ struct ControllerRun {
                                  : run_lockstep(plant, controller, config.schedule, plan, streams);
     drain();
     if (stop && stop->load()) throw ExperimentInterrupted();
-    if (trace_failed()) trace->finish();  // throws its error, the file cut to its last whole row
+    if (trace_failed()) {  // throws its error, the file cut to its last whole row
+      if (trace) trace->finish();
+      if (learning) learning->finish();
+    }
     if (curve) stats.close_window(plant.measure().time - t_begin);
-    result.lost_telemetry += samples.lost() + p_events.lost() + l_events.lost();
+    result.lost_telemetry += samples.lost() + learn_samples.lost() + p_events.lost() + l_events.lost();
     for (const auto& w : r.warnings)
       if (std::find(result.warnings.begin(), result.warnings.end(), w) == result.warnings.end())
         result.warnings.push_back(w);
@@ -187,13 +199,18 @@ void settle_at_neutral(Plant& plant, const ControllerConfig& settings, const Par
 }
 
 ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const ExperimentOptions& options,
-                 TraceWriter* trace, const std::function<void(const std::string&, double)>* progress) {
+                 TraceWriter* trace, LearningWriter* learning,
+                 const std::function<void(const std::string&, double)>* progress) {
   ModeRun out;
   ModeResult& result = out.result;
   result.mode = mode;
   ControllerConfig settings = controller_config(c, mode);  // identification may set its delay
   ControllerRun runner{c, StagePlan(c), realtime, trace, progress, options.stop};
-  if (trace) runner.on_sample = &options.on_sample;  // the primary mode's run (the traced one)
+  if (trace) {  // the primary mode's run (the traced one)
+    runner.on_sample = &options.on_sample;
+    runner.learning = learning;
+    runner.on_learn = &options.on_learn;
+  }
   const double weight = c.torso.total_mass() * c.torso.gravity;
   const std::string suffix = mode == ErrorMode::kPaper ? "" : cat(" (", to_string(mode), ")");
 
@@ -375,6 +392,7 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   report.steer_only = options.steer_network.has_value();
   const double start = monotonic_s();
   TraceWriter trace(options.trace_csv);
+  LearningWriter learning(options.learning_csv);
 
   // Every schedule is drawn (and so checked) before anything runs.
   const PushScheduleConfig learning_pushes = learning_schedule(c);
@@ -394,6 +412,8 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   // Over the link the pushes are the board's (people's), unknown here: no references then, unless
   // the board takes the experiment's. A compared mode runs in lockstep, never over a board.
   const bool references = (!options.plant_factory || options.plant_takes_pushes) && options.references;
+  // The references' traces overlay the learned controller's steering stage.
+  const double steer_offset = options.steer_network ? 0.0 : StagePlan(c).start(Stage::kSteer);
   report.references = references;
   if (!references || options.plant_factory) c.compare_mode.reset();
   std::exception_ptr reference_error, primary_error;
@@ -408,7 +428,9 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
         const References r = run_references(c, ReferenceRuns{.none = false,
                                                              .onset_oracle = options.yardsticks,
                                                              .reflex_long = options.yardsticks,
-                                                             .learning_curves = options.reference_curves});
+                                                             .learning_curves = options.reference_curves,
+                                                             .trace_dir = options.reference_traces,
+                                                             .trace_offset_s = steer_offset});
         report.reflex = r.reflex;
         report.reflex_long = r.reflex_long;
         report.onset_oracle = r.onset_oracle;
@@ -423,10 +445,14 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
     std::jthread reference_thread;
     if (!options.single_thread) reference_thread = std::jthread(run_reference_controllers);
     try {
-      primary = run_mode(c, c.controller.error_mode, options.realtime, options, &trace, &options.progress);
+      primary = run_mode(c, c.controller.error_mode, options.realtime, options, &trace, &learning,
+                         &options.progress);
       if (references)
-        report.none = run_on_steering(c, experiment_torso(c),
-                                      [](const Measurement& m) { return NeutralController{}.command(m); });
+        report.none = run_on_steering(
+            c, experiment_torso(c), [](const Measurement& m) { return NeutralController{}.command(m); },
+            options.reference_traces.empty() ? std::filesystem::path()
+                                             : reference_trace_path(options.reference_traces, "none"),
+            steer_offset);
     } catch (...) {
       primary_error = std::current_exception();
     }
@@ -437,8 +463,9 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
     if (e) std::rethrow_exception(e);
   // The compared mode afterwards, always in lockstep, so that it does not share the CPU with
   // the primary experiment whose speed is measured.
-  if (c.compare_mode) compared = run_mode(c, *c.compare_mode, false, options, nullptr, &options.progress);
+  if (c.compare_mode) compared = run_mode(c, *c.compare_mode, false, options, nullptr, nullptr, &options.progress);
   trace.finish();
+  learning.finish();
 
   report.config = c;
   report.primary = primary->result;

@@ -123,6 +123,10 @@ struct ExperimentOptions {
   std::optional<bool> identify_delay;         // overrides ExperimentConfig::identify_delay
   std::optional<bool> identify_loop;          // overrides ExperimentConfig::identify_loop
   std::filesystem::path trace_csv;            // empty: no trace
+  std::filesystem::path learning_csv;         // empty: no learning record (trace.h's LearningWriter)
+  // Not empty: the references' steering runs as traces in this directory (references.h,
+  // ReferenceRuns::trace_dir), none's included.
+  std::filesystem::path reference_traces;
   // Runs the learned controller on this plant instead of a simulated torso (a board over the
   // link; real time only). Its pushes are the board's, and no references are run, unless
   // plant_takes_pushes.
@@ -138,6 +142,8 @@ struct ExperimentOptions {
   // with its experiment time and stage number as the trace writes them (0 stand, 1 learning,
   // 2 steering), from the caller's thread between periods: a live view (the workbench's scopes).
   std::function<void(const StepSample&, double time, int stage)> on_sample;
+  // Every learning iteration's record of that run, with its experiment time, likewise.
+  std::function<void(const LearnSample&, double time)> on_learn;
   // Set from anywhere (a signal handler) to stop the run: run_experiment then throws
   // ExperimentInterrupted at the next observation of the learned controller's run (every 0.1 s
   // of simulated time at most in lockstep, 0.05 s of wall time in real time), once the

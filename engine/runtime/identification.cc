@@ -122,7 +122,8 @@ IdentifiedDelay identify_command_delay(const TorsoConfig& model, int steps_per_p
     double mean_f = 0.0, mean_p = 0.0, mean_q = 0.0;
     for (std::size_t i = 0; i < m; ++i)
       mean_f += run[i + 1].force[a], mean_p += predicted[i], mean_q += file[i];
-    mean_f /= m, mean_p /= m, mean_q /= m;
+    const double count = static_cast<double>(m);
+    mean_f /= count, mean_p /= count, mean_q /= count;
     double fp = 0.0, pp = 0.0;
     for (std::size_t i = 0; i < m; ++i) {
       fp += (run[i + 1].force[a] - mean_f) * (predicted[i] - mean_p);

@@ -5,6 +5,8 @@
 #pragma once
 
 #include <array>
+#include <filesystem>
+#include <string_view>
 #include <functional>
 #include <optional>
 #include <vector>
@@ -44,15 +46,25 @@ struct ReferenceRuns {
   bool onset_oracle = false;    // and the onset oracle (the causal ceiling of the room study)
   bool reflex_long = false;     // and reflex_long
   bool learning_curves = true;  // and none, the reflex and the oracle on the learning schedule
+  // Not empty: each reference's steering run as a trace (engine/runtime/trace.h, trace.csv's
+  // columns) in this directory: reference-none.csv (if none runs here), reference-reflex.csv,
+  // reference-oracle.csv; their times from trace_offset_s (the steering stage's start in the
+  // learned controller's trace), so that they overlay it.
+  std::filesystem::path trace_dir;
+  double trace_offset_s = 0.0;
 };
+// A reference's trace file in ReferenceRuns::trace_dir: "reference-<name>.csv".
+std::filesystem::path reference_trace_path(const std::filesystem::path& dir, std::string_view name);
 References run_references(const ExperimentConfig& config, ReferenceRuns runs = {});
 // reflex_long's schedule: this many times the stand and learning stages, seed + kLongReflexSeed.
 inline constexpr double kLongReflexFactor = 5.0;
 inline constexpr std::uint64_t kLongReflexSeed = 7919;
 // Any controller on the steering schedule, as the references run: a fresh torso, lockstep,
 // the controller called at every physics step.
+// With a `trace` path, its steps go there as a reference's trace does (times from trace_offset_s).
 ForceFigures run_on_steering(const ExperimentConfig& config, const TorsoConfig& torso,
-                             const std::function<Command(const Measurement&)>& controller);
+                             const std::function<Command(const Measurement&)>& controller,
+                             const std::filesystem::path& trace = {}, double trace_offset_s = 0.0);
 
 // The torso an experiment runs on: its file's, with the experiment's seed for the sensor noise
 // and the boards' command period set to the propagation period. Every torso of a run (the

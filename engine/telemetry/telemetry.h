@@ -23,6 +23,39 @@ struct StepSample {
   double cost = 0.0;                 // instantaneous cost: sum of squared scaled forces (eq. 1)
   std::uint64_t version = 0;         // parameter set that produced the output
   std::uint64_t step = 0;
+  // The network's three force inputs (eq. 5's x_i, in its units: the measured forces or the push
+  // estimate over force_scale_N; its three other inputs are position / stroke).
+  std::array<double, 3> input{};
+  // The error e_j this step stored for the learner (eq. 4; of the state 1 + lookahead steps
+  // before, the sensitivity mode's lookahead being 5), or the closed-loop mode's cost signal F /
+  // force_scale_N; 0 until a state is stored.
+  std::array<double, 3> error{};
+};
+
+// One per learning iteration (§5: A, B, C, D every learning period), for the learning tab and
+// learning.csv: what the iteration did, the step it took, and the parameters' state after it.
+// The guard's, the trip's and replay's counts are running totals, so that an observer that
+// missed a record still sees every event (as an increase).
+struct LearnSample {
+  double time = 0.0;  // s, the newest propagation step's time when the iteration ran
+  std::uint64_t iteration = 0;
+  std::uint32_t outcome = 0;  // engine/tdbptt.h's LearnOutcome
+  std::uint32_t flags = 0;
+  static constexpr std::uint32_t kLearning = 1;  // learning was on (else the task only took states)
+  static constexpr std::uint32_t kClipped = 2;   // the gradient's norm was clipped to clip_norm
+  static constexpr std::uint32_t kHolding = 4;   // the guard or the trip holds the masses at neutral
+  double loss = 0.0;       // the window's criterion (eq. 9; e y dt summed: either sign); 0 if none computed
+  double grad_norm = 0.0;  // 2-norm of the gradient before clipping; 0 when none was computed
+  double eta = 0.0;        // the step the iteration's update used (eq. 10's eta, decayed)
+  double step_norm = 0.0;  // |theta after - theta before|: the step actually taken (guard and replay included)
+  std::uint64_t version = 0;  // parameter set after the iteration
+  // The parameters after the iteration, per group (2-norms): weights into the hidden neurons,
+  // into the outputs, the driven neurons' biases; their time constants' least, mean, largest.
+  double w_hidden = 0.0, w_output = 0.0, bias = 0.0, tau_min = 0.0, tau_mean = 0.0, tau_max = 0.0;
+  double guard_ratio = 0.0;  // the guard's last judged window: cost over no control's; NaN before
+  std::uint64_t guard_reverts = 0, guard_new_best = 0, guard_holds = 0, trips = 0;
+  std::uint64_t replay_accepted = 0, replay_rejected = 0;
+  double replay_ratio = 0.0;  // replay's last minibatch: imagined cost over no control's; NaN before
 };
 
 enum class Task : std::uint32_t {

@@ -52,6 +52,30 @@ TEST_F(RunCli, WritesTheReportTheNetworkAndTheTrace) {
   const std::string trace = slurp(dir_ / "out1" / "trace.csv");
   EXPECT_EQ(trace.rfind("time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x", 0), 0u);
   EXPECT_EQ(std::count(trace.begin(), trace.end(), '\n'), 1 + 550);
+  // One row per learning iteration: the report's count.
+  const std::string learning = slurp(dir_ / "out1" / "learning.csv");
+  EXPECT_EQ(learning.rfind("time,iteration,outcome,learning,", 0), 0u);
+  EXPECT_EQ(std::count(learning.begin(), learning.end(), '\n'),
+            1 + report["learning"]["iterations"].get<long>())
+      << report.dump(1).substr(0, 400);
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "out1" / "reference-reflex.csv"));  // not asked for
+}
+
+// --reference-traces: the references' steering runs as traces that overlay the learned
+// controller's steering stage, written with the set, and gone with the next set without them.
+TEST_F(RunCli, TheReferencesTracesOverlayTheSteeringStage) {
+  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("refs") + " --reference-traces --quiet").status, 0);
+  const std::string steer_start = "3.5000,2,";  // stand 0.5 s and learning 3 s
+  for (const char* name : {"none", "reflex", "oracle"}) {
+    const std::string t = slurp(dir_ / "refs" / ("reference-" + std::string(name) + ".csv"));
+    EXPECT_EQ(std::count(t.begin(), t.end(), '\n'), 1 + 200) << name;  // 2 s of steering at 10 ms
+    EXPECT_EQ(t.find('\n' + steer_start), t.find('\n')) << name << ": " << t.substr(0, 300);
+  }
+  const std::string learned = slurp(dir_ / "refs" / "trace.csv");
+  EXPECT_NE(learned.find('\n' + steer_start), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "refs" / "references.partial"));
+  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("refs") + " --quiet").status, 0);
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "refs" / "reference-none.csv"));
 }
 
 TEST_F(RunCli, OptionsOverrideTheFileAndTheSameSeedGivesTheSameNetwork) {
@@ -236,6 +260,10 @@ TEST_F(RunCli, BadOptionsAndFilesAreNamedAndNothingRuns) {
       {"run --config " + kConfig + " --out " + path("x") + " --seed 18446744073709551616",
        "a seed is a whole number", 1},
       {"init --out " + path("n.json") + " --seed 9007199254740993", "a seed is a whole number", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --reference-traces --no-references",
+       "--reference-traces needs the references", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --plant link --board 127.0.0.1:9 --reference-traces",
+       "--reference-traces: over the link", 1},
   };
   for (const Case& c : cases) {
     const Result r = run(c.args);
