@@ -105,7 +105,8 @@ int run_run(const RunOptions& o) {
     throw std::invalid_argument("--reference-traces needs the references: drop --no-references");
   if (o.reference_traces && o.plant == "link" && !o.board_pushes)
     throw std::invalid_argument(
-        "--reference-traces: over the link the references run only on the experiment's pushes (--board-pushes)");
+        "--reference-traces: over the link the references run only on the experiment's pushes "
+        "(--board-pushes)");
   options.stand_s = o.stand_seconds;
   if (o.error_mode) options.error_mode = parse_error_mode(*o.error_mode);
   if (o.plant != "sim" && o.plant != "link")
@@ -202,7 +203,8 @@ int run_run(const RunOptions& o) {
   nlohmann::json j = report.to_json();
   j.update(app::created("robian"));
   if (std::filesystem::exists(partial)) std::filesystem::rename(partial, out / "trace.csv");
-  if (std::filesystem::exists(learning_partial)) std::filesystem::rename(learning_partial, out / "learning.csv");
+  if (std::filesystem::exists(learning_partial))
+    std::filesystem::rename(learning_partial, out / "learning.csv");
   if (o.no_trace) {  // an earlier run's: not of this set
     std::filesystem::remove(out / "trace.csv");
     std::filesystem::remove(out / "learning.csv");
@@ -281,7 +283,8 @@ Runner add_run_command(CLI::App& app) {
   auto o = std::make_shared<RunOptions>();
   CLI::App* run = app.add_subcommand("run", "Run the paper's experiment headless (learning, then steering)");
   run->add_option("--config", o->config, "experiment file (resources/experiments/paper.json)")->required();
-  run->add_option("--out", o->out, "directory for report.json, network.json, trace.csv and learning.csv")->required();
+  run->add_option("--out", o->out, "directory for report.json, network.json, trace.csv and learning.csv")
+      ->required();
   run->add_flag("--lockstep", o->lockstep, "one thread, virtual clock, deterministic (the default)");
   run->add_flag("--realtime", o->realtime,
                 "the tasks' threads on the monotonic clock (and the torso's own), at the paper's periods");

@@ -263,9 +263,9 @@ class BalanceController {
   std::array<Eigen::VectorXd, kDelaySlots> pending_y_prev_, pending_f_;
   std::array<std::uint64_t, kDelaySlots> pending_version_{};
   std::array<std::array<double, 3>, kDelaySlots> force_{};
-  std::array<double, 6> sensitivity_{};  // s_0..s_5 of the sensitivity mode
-  int lookahead_ = 0;                    // periods of future force the error needs
-  std::vector<std::uint64_t> record_;    // one stored-state record, preallocated
+  std::array<double, 6> sensitivity_{};   // s_0..s_5 of the sensitivity mode
+  int lookahead_ = 0;                     // periods of future force the error needs
+  std::vector<std::uint64_t> record_;     // one stored-state record, preallocated
   std::array<double, 3> stored_error_{};  // the error of the last stored state, for the sample
   // kPushEstimate: the loop's model, stepped with the sent targets, and its period's m a.
   std::array<LinearAxisLoop, 3> model_;

@@ -463,7 +463,8 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
     if (e) std::rethrow_exception(e);
   // The compared mode afterwards, always in lockstep, so that it does not share the CPU with
   // the primary experiment whose speed is measured.
-  if (c.compare_mode) compared = run_mode(c, *c.compare_mode, false, options, nullptr, nullptr, &options.progress);
+  if (c.compare_mode)
+    compared = run_mode(c, *c.compare_mode, false, options, nullptr, nullptr, &options.progress);
   trace.finish();
   learning.finish();
 

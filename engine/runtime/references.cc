@@ -100,8 +100,8 @@ ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso, 
                            const std::filesystem::path& trace = {}, double trace_offset_s = 0.0) {
   std::optional<PeriodTrace> rows;
   if (!trace.empty()) rows.emplace(trace, c, trace_offset_s);
-  return run_reference(c, torso, steering_schedule(c), c.steer_s, std::forward<Controller>(controller), nullptr,
-                       0.0, rows ? &*rows : nullptr);
+  return run_reference(c, torso, steering_schedule(c), c.steer_s, std::forward<Controller>(controller),
+                       nullptr, 0.0, rows ? &*rows : nullptr);
 }
 
 }  // namespace

@@ -6,9 +6,9 @@
 
 #include <array>
 #include <filesystem>
-#include <string_view>
 #include <functional>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 #include "engine/runtime/experiment.h"

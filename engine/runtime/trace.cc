@@ -20,7 +20,8 @@ CsvWriter::CsvWriter(const std::filesystem::path& path, const char* header, cons
     : path_(path), what_(what) {
   if (path.empty()) return;
   out_.open(path);
-  if (!out_) throw std::runtime_error(cat(path.string(), ": cannot write ", what, " (", std::strerror(errno), ")"));
+  if (!out_)
+    throw std::runtime_error(cat(path.string(), ": cannot write ", what, " (", std::strerror(errno), ")"));
   out_ << header << '\n';
 }
 
@@ -92,10 +93,14 @@ void TraceWriter::write(const StepSample& s, double offset, int stage) {
 
 std::string_view learn_outcome_name(std::uint32_t outcome) {
   switch (static_cast<LearnOutcome>(outcome)) {
-    case LearnOutcome::kApplied: return "applied";
-    case LearnOutcome::kShortHistory: return "short_history";
-    case LearnOutcome::kMissingParameters: return "missing_parameters";
-    case LearnOutcome::kRejectedNonFinite: return "rejected";
+    case LearnOutcome::kApplied:
+      return "applied";
+    case LearnOutcome::kShortHistory:
+      return "short_history";
+    case LearnOutcome::kMissingParameters:
+      return "missing_parameters";
+    case LearnOutcome::kRejectedNonFinite:
+      return "rejected";
   }
   return "unknown";
 }
@@ -104,14 +109,15 @@ void LearningWriter::write(const LearnSample& s, double offset) {
   if (!open()) return;
   char line[768];
   auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
-  const int n = std::snprintf(
-      line, sizeof line,
-      "%.4f,%llu,%s,%d,%d,%d,%.8g,%.8g,%.8g,%.8g,%llu,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.6g,%llu,%llu,%llu,%llu,%llu,%llu,%.6g\n",
-      s.time + offset, u(s.iteration), learn_outcome_name(s.outcome).data(), (s.flags & LearnSample::kLearning) != 0,
-      (s.flags & LearnSample::kClipped) != 0, (s.flags & LearnSample::kHolding) != 0, s.loss, s.grad_norm, s.eta,
-      s.step_norm, u(s.version), s.w_hidden, s.w_output, s.bias, s.tau_min, s.tau_mean, s.tau_max, s.guard_ratio,
-      u(s.guard_reverts), u(s.guard_new_best), u(s.guard_holds), u(s.trips), u(s.replay_accepted),
-      u(s.replay_rejected), s.replay_ratio);
+  const int n = std::snprintf(line, sizeof line,
+                              "%.4f,%llu,%s,%d,%d,%d,%.8g,%.8g,%.8g,%.8g,%llu,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%"
+                              ".6g,%llu,%llu,%llu,%llu,%llu,%llu,%.6g\n",
+                              s.time + offset, u(s.iteration), learn_outcome_name(s.outcome).data(),
+                              (s.flags & LearnSample::kLearning) != 0, (s.flags & LearnSample::kClipped) != 0,
+                              (s.flags & LearnSample::kHolding) != 0, s.loss, s.grad_norm, s.eta, s.step_norm,
+                              u(s.version), s.w_hidden, s.w_output, s.bias, s.tau_min, s.tau_mean, s.tau_max,
+                              s.guard_ratio, u(s.guard_reverts), u(s.guard_new_best), u(s.guard_holds),
+                              u(s.trips), u(s.replay_accepted), u(s.replay_rejected), s.replay_ratio);
   write_line(line, std::min(n, static_cast<int>(sizeof line) - 1));
 }
 
@@ -135,7 +141,9 @@ class CsvRows {
  public:
   CsvRows(std::string_view text, const std::filesystem::path& source) : text_(text), source_(source) {}
 
-  [[noreturn]] void fail(const std::string& what) const { throw FileError(source_, cat("line ", line_no_, ": ", what)); }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw FileError(source_, cat("line ", line_no_, ": ", what));
+  }
   // A cell as a number; nan only where allowed.
   double number(std::string_view cell, std::size_t column, bool nan_allowed = false) const {
     double v = 0.0;
@@ -250,7 +258,8 @@ std::vector<LearnSample> parse_learning(std::string_view text, const std::filesy
   double last_time = -INFINITY;
   csv.read(
       [&](std::string_view line) {
-        if (line != LearningWriter::kHeader) csv.fail(cat("expected the header \"", LearningWriter::kHeader, "\""));
+        if (line != LearningWriter::kHeader)
+          csv.fail(cat("expected the header \"", LearningWriter::kHeader, "\""));
         return columns_of(line);
       },
       [&](const std::vector<std::string_view>& cells) {
@@ -263,7 +272,8 @@ std::vector<LearnSample> parse_learning(std::string_view text, const std::filesy
         for (std::uint32_t o = 0; o < 4; ++o)
           if (cells[2] == learn_outcome_name(o)) s.outcome = o, known = true;
         if (!known)
-          csv.fail(cat("column outcome: \"", cells[2], "\": expected applied, short_history, missing_parameters or rejected"));
+          csv.fail(cat("column outcome: \"", cells[2],
+                       "\": expected applied, short_history, missing_parameters or rejected"));
         constexpr std::array<std::uint32_t, 3> kFlags{LearnSample::kLearning, LearnSample::kClipped,
                                                       LearnSample::kHolding};
         for (std::size_t f = 0; f < kFlags.size(); ++f) {
@@ -277,9 +287,10 @@ std::vector<LearnSample> parse_learning(std::string_view text, const std::filesy
         double* norms[] = {&s.w_hidden, &s.w_output, &s.bias, &s.tau_min, &s.tau_mean, &s.tau_max};
         for (std::size_t i = 0; i < 6; ++i) *norms[i] = csv.number(cells[11 + i], 11 + i);
         s.guard_ratio = csv.number(cells[17], 17, true);
-        std::uint64_t* counts[] = {&s.guard_reverts, &s.guard_new_best, &s.guard_holds,
+        std::uint64_t* counts[] = {&s.guard_reverts, &s.guard_new_best,  &s.guard_holds,
                                    &s.trips,         &s.replay_accepted, &s.replay_rejected};
-        for (std::size_t i = 0; i < 6; ++i) *counts[i] = static_cast<std::uint64_t>(csv.whole(cells[18 + i], 18 + i));
+        for (std::size_t i = 0; i < 6; ++i)
+          *counts[i] = static_cast<std::uint64_t>(csv.whole(cells[18 + i], 18 + i));
         s.replay_ratio = csv.number(cells[24], 24, true);
         out.push_back(s);
       },

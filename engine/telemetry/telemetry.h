@@ -47,7 +47,8 @@ struct LearnSample {
   double loss = 0.0;       // the window's criterion (eq. 9; e y dt summed: either sign); 0 if none computed
   double grad_norm = 0.0;  // 2-norm of the gradient before clipping; 0 when none was computed
   double eta = 0.0;        // the step the iteration's update used (eq. 10's eta, decayed)
-  double step_norm = 0.0;  // |theta after - theta before|: the step actually taken (guard and replay included)
+  double step_norm =
+      0.0;  // |theta after - theta before|: the step actually taken (guard and replay included)
   std::uint64_t version = 0;  // parameter set after the iteration
   // The parameters after the iteration, per group (2-norms): weights into the hidden neurons,
   // into the outputs, the driven neurons' biases; their time constants' least, mean, largest.

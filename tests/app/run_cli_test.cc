@@ -64,7 +64,8 @@ TEST_F(RunCli, WritesTheReportTheNetworkAndTheTrace) {
 // --reference-traces: the references' steering runs as traces that overlay the learned
 // controller's steering stage, written with the set, and gone with the next set without them.
 TEST_F(RunCli, TheReferencesTracesOverlayTheSteeringStage) {
-  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("refs") + " --reference-traces --quiet").status, 0);
+  ASSERT_EQ(run("run --config " + kConfig + " --out " + path("refs") + " --reference-traces --quiet").status,
+            0);
   const std::string steer_start = "3.5000,2,";  // stand 0.5 s and learning 3 s
   for (const char* name : {"none", "reflex", "oracle"}) {
     const std::string t = slurp(dir_ / "refs" / ("reference-" + std::string(name) + ".csv"));
@@ -262,7 +263,8 @@ TEST_F(RunCli, BadOptionsAndFilesAreNamedAndNothingRuns) {
       {"init --out " + path("n.json") + " --seed 9007199254740993", "a seed is a whole number", 1},
       {"run --config " + kConfig + " --out " + path("x") + " --reference-traces --no-references",
        "--reference-traces needs the references", 1},
-      {"run --config " + kConfig + " --out " + path("x") + " --plant link --board 127.0.0.1:9 --reference-traces",
+      {"run --config " + kConfig + " --out " + path("x") +
+           " --plant link --board 127.0.0.1:9 --reference-traces",
        "--reference-traces: over the link", 1},
   };
   for (const Case& c : cases) {

@@ -126,12 +126,14 @@ TEST_F(LearningRecord, TheReferencesTracesRunOnTheSteeringStagesClock) {
     }
     // The same pushes at the same times as the learned controller's steering.
     for (std::size_t i = 0; i < steering.size(); ++i)
-      EXPECT_EQ(ref.rows[i].sample.external, learned.rows[learned.rows.size() - steering.size() + i].sample.external)
+      EXPECT_EQ(ref.rows[i].sample.external,
+                learned.rows[learned.rows.size() - steering.size() + i].sample.external)
           << name << " " << i;
     double sum_sq = 0;
     for (const TraceRow& r : ref.rows) {
       sum_sq += r.sample.force[0] * r.sample.force[0];
-      if (std::string(name) == "none") EXPECT_EQ(r.sample.target, (std::array<double, 3>{})) << "none moves nothing";
+      if (std::string(name) == "none")
+        EXPECT_EQ(r.sample.target, (std::array<double, 3>{})) << "none moves nothing";
     }
     EXPECT_GT(sum_sq, 0.0) << name;
   }

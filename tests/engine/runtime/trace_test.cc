@@ -99,7 +99,8 @@ TEST(Trace, EveryProblemIsNamedWithItsLineAndColumn) {
       "line 2: column fz: \"abc\"");
   has(error(header() + "0.0100,0,1,2,nan,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0" + tail), "column fz");
   has(error(header() + "0.0100,0,1,2,3\n"), "line 2: 5 columns, expected 28");
-  has(error(header() + "0.0100,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0,9" + tail), "29 columns, expected 28");
+  has(error(header() + "0.0100,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0,9" + tail),
+      "29 columns, expected 28");
   has(error(header() + row + "0.0050,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0" + tail),
       "line 3: time 0.005 s comes after");
   has(error(header() + "0.0100,5,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0" + tail), "stage 5");
@@ -158,8 +159,8 @@ TEST(Learning, EveryProblemIsNamedWithItsLineAndColumn) {
   const std::string head = std::string(LearningWriter::kHeader) + "\n";
   auto row = [](const std::string& outcome, const std::string& learning, const std::string& loss,
                 const std::string& ratio) {
-    return "4.6000,1," + outcome + "," + learning + ",0,0," + loss + ",1,0.001,0,1,1,1,1,0.05,0.1,0.2," + ratio +
-           ",0,0,0,0,0,0,nan\n";
+    return "4.6000,1," + outcome + "," + learning + ",0,0," + loss + ",1,0.001,0,1,1,1,1,0.05,0.1,0.2," +
+           ratio + ",0,0,0,0,0,0,nan\n";
   };
   auto error = [](const std::string& text) {
     try {
@@ -171,9 +172,11 @@ TEST(Learning, EveryProblemIsNamedWithItsLineAndColumn) {
   };
   EXPECT_EQ(parse_learning(head + row("applied", "1", "0.5", "nan"), "ok.csv").size(), 1u);
   EXPECT_NE(error("").find("empty"), std::string::npos);
-  EXPECT_NE(error(std::string(TraceWriter::kHeader) + "\n").find("line 1: expected the header"), std::string::npos);
+  EXPECT_NE(error(std::string(TraceWriter::kHeader) + "\n").find("line 1: expected the header"),
+            std::string::npos);
   EXPECT_NE(error(head + row("done", "1", "0.5", "1")).find("column outcome: \"done\""), std::string::npos);
-  EXPECT_NE(error(head + row("applied", "2", "0.5", "1")).find("learning 2: expected 0 or 1"), std::string::npos);
+  EXPECT_NE(error(head + row("applied", "2", "0.5", "1")).find("learning 2: expected 0 or 1"),
+            std::string::npos);
   EXPECT_NE(error(head + row("applied", "1", "nan", "1")).find("column loss"), std::string::npos);
   EXPECT_NE(error(head + row("applied", "1", "0.5", "x")).find("column guard_ratio"), std::string::npos);
   EXPECT_NE(error(head + "4.6,1,applied\n").find("line 2: 3 columns, expected 25"), std::string::npos);
