@@ -1,6 +1,8 @@
 #include "widgets/network_view.h"
 
+#include <QHelpEvent>
 #include <QPainter>
+#include <QToolTip>
 #include <algorithm>
 #include <cmath>
 
@@ -51,6 +53,51 @@ int NetworkView::contentBottom() const {
   return static_cast<int>(std::ceil(l.margin + parameters_.neurons() * l.cell + 30));
 }
 
+QString NetworkView::neuronName(int i) const {
+  const int inputs = spec_.topology.inputs, hidden = spec_.topology.hidden;
+  return i < inputs            ? QString("i%1").arg(i)
+         : i < inputs + hidden ? QString("h%1").arg(i - inputs)
+                               : QString("o%1").arg(i - inputs - hidden);
+}
+
+QString NetworkView::cellText(QPoint pos) const {
+  const int n = parameters_.neurons();
+  if (n == 0) return {};
+  const Layout l = layout();
+  const double x = (pos.x() - l.margin) / l.cell, y = (pos.y() - l.margin) / l.cell;
+  if (x < 0 || y < 0 || y >= n) return {};
+  const int column = static_cast<int>(x), row = static_cast<int>(y);
+  const bool driven = row >= spec_.topology.inputs;
+  if (column < n)
+    return QString("w %1 -> %2 = %3%4")
+        .arg(neuronName(row), neuronName(column))
+        .arg(parameters_.weights()(row, column), 0, 'g', 6)
+        .arg(column < spec_.topology.inputs ? " (into an input: unused)" : "");
+  if (column == n + 1)
+    return QString("b %1 = %2%3")
+        .arg(neuronName(row))
+        .arg(parameters_.bias()[row], 0, 'g', 6)
+        .arg(driven ? "" : " (an input's: unused)");
+  if (column == n + 2)
+    return QString("T %1 = %2 s%3")
+        .arg(neuronName(row))
+        .arg(parameters_.tau()[row], 0, 'g', 6)
+        .arg(driven ? "" : " (an input's: unused)");
+  return {};
+}
+
+bool NetworkView::event(QEvent* e) {
+  if (e->type() == QEvent::ToolTip) {
+    auto* help = static_cast<QHelpEvent*>(e);
+    if (const QString text = cellText(help->pos()); !text.isEmpty())
+      QToolTip::showText(help->globalPos(), text, this);
+    else
+      QToolTip::hideText();
+    return true;
+  }
+  return QWidget::event(e);
+}
+
 void NetworkView::paintEvent(QPaintEvent*) {
   QPainter painter(this);
   painter.fillRect(rect(), palette().window());
@@ -65,12 +112,8 @@ void NetworkView::paintEvent(QPaintEvent*) {
   painter.drawText(QRectF(margin, 2, n * cell, margin - 4), Qt::AlignCenter, "weights (from row to column)");
   painter.drawText(QRectF(margin + (n + 1) * cell, 2, cell, margin - 4), Qt::AlignCenter, "b");
   painter.drawText(QRectF(margin + (n + 2) * cell, 2, cell, margin - 4), Qt::AlignCenter, "T");
-  const int inputs = spec_.topology.inputs, hidden = spec_.topology.hidden;
-  auto name = [&](int i) {  // neurons: inputs, hidden, outputs
-    return i < inputs            ? QString("i%1").arg(i)
-           : i < inputs + hidden ? QString("h%1").arg(i - inputs)
-                                 : QString("o%1").arg(i - inputs - hidden);
-  };
+  const int inputs = spec_.topology.inputs;
+  auto name = [&](int i) { return neuronName(i); };
   if (cell >= 14)
     for (int j = 0; j < n; ++j)
       painter.drawText(QRectF(margin + j * cell, margin + n * cell + 16, cell, 14), Qt::AlignCenter, name(j));

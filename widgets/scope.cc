@@ -12,6 +12,8 @@
 #include <qwt_plot_renderer.h>
 #include <qwt_plot_textlabel.h>
 #include <qwt_plot_zoomer.h>
+#include <qwt_scale_draw.h>
+#include <qwt_symbol.h>
 #include <qwt_text.h>
 
 #include <QEvent>
@@ -46,6 +48,26 @@ class ReadoutPicker : public QwtPlotPicker {
  private:
   Scope* scope_;
 };
+
+// A left axis that names its whole-numbered ticks (an event timeline's rows).
+class RowScaleDraw : public QwtScaleDraw {
+ public:
+  explicit RowScaleDraw(const QStringList& names) : names_(names) {}
+  QwtText label(double v) const override {
+    const int row = static_cast<int>(std::lround(v));
+    if (std::abs(v - row) > 1e-6 || row < 1 || row > names_.size()) return {};
+    return QwtText(names_[row - 1]);
+  }
+
+ private:
+  QStringList names_;
+};
+
+// The newest value at or before t of a time-ordered series; the first if t comes before it.
+double valueAt(const QVector<double>& t, const QVector<double>& v, double at) {
+  const auto after = std::upper_bound(t.begin(), t.end(), at);
+  return v[static_cast<int>(after == t.begin() ? 0 : after - t.begin() - 1)];
+}
 
 }  // namespace
 
@@ -125,6 +147,50 @@ void Scope::append(int channel, double t, double value) {
   newest_t_ = std::max(newest_t_, t);
 }
 
+void Scope::setChannelDots(int channel) {
+  QwtPlotCurve* curve = channels_[channel].curve;
+  curve->setStyle(QwtPlotCurve::NoCurve);
+  curve->setPaintAttribute(QwtPlotCurve::FilterPointsAggressive, false);  // each event is one
+  curve->setSymbol(
+      new QwtSymbol(QwtSymbol::Ellipse, QBrush(curve->pen().color()), QPen(Qt::NoPen), QSize(7, 7)));
+  curve->setLegendAttribute(QwtPlotCurve::LegendShowLine, false);
+  curve->setLegendAttribute(QwtPlotCurve::LegendShowSymbol, true);
+}
+
+void Scope::setRows(const QStringList& names) {
+  rows_ = true;
+  setAxisScaleDraw(QwtAxis::YLeft, new RowScaleDraw(names));
+  setAxisAutoScale(QwtAxis::YLeft, false);
+  setAxisScale(QwtAxis::YLeft, 0.5, names.size() + 0.5, 1.0);
+  replot();
+}
+
+void Scope::addOverlay(const QString& name, const QColor& color, const QVector<double>& t,
+                       const QVector<double>& v, Qt::PenStyle style) {
+  Overlay o{name, new QwtPlotCurve(name), t, v};
+  o.curve->setPen(color, 1.2, style);
+  o.curve->setRenderHint(QwtPlotItem::RenderAntialiased, false);
+  o.curve->setPaintAttribute(QwtPlotCurve::FilterPointsAggressive, true);
+  o.curve->setSamples(t, v);
+  o.curve->attach(this);
+  overlays_.push_back(std::move(o));
+  if (auto* legend = qobject_cast<QwtLegend*>(this->legend()))
+    if (auto* label = qobject_cast<QwtLegendLabel*>(legend->legendWidget(itemToInfo(overlays_.back().curve))))
+      label->setChecked(true);
+  refresh();
+}
+
+void Scope::clearOverlays() {
+  for (Overlay& o : overlays_) {
+    o.curve->detach();
+    delete o.curve;
+  }
+  overlays_.clear();
+  refresh();
+}
+
+QString Scope::overlayName(int i) const { return overlays_.at(static_cast<std::size_t>(i)).name; }
+
 void Scope::setCapacity(int samples) {
   capacity_ = std::max(1, samples);
   for (Channel& c : channels_) {
@@ -164,6 +230,9 @@ QString Scope::readout(double t) const {
     }
     text += QString("\n%1: %2").arg(c.name).arg(value, 0, 'g', 4);
   }
+  for (const Overlay& o : overlays_)
+    if (o.curve->isVisible() && !o.t.isEmpty())
+      text += QString("\n%1: %2").arg(o.name).arg(valueAt(o.t, o.v, t), 0, 'g', 4);
   return text;
 }
 
@@ -245,7 +314,7 @@ void Scope::setPaused(bool paused) {
   paused_ = paused;
   pausedLabel_->setVisible(paused);
   if (!paused) {
-    setAxisAutoScale(QwtAxis::YLeft, true);
+    if (!rows_) setAxisAutoScale(QwtAxis::YLeft, true);
     refresh();
     zoomer_->setZoomBase(false);
   } else {
@@ -276,10 +345,11 @@ void Scope::refresh() {
     c.curve->setSamples(x, y);
     any = any || !x.isEmpty();
   }
-  // Nothing to show: a plain -1..1, not the autoscaler's 0..1000 of no data.
-  if (!any)
+  for (const Overlay& o : overlays_) any = any || !o.t.isEmpty();
+  // Nothing to show: a plain -1..1, not the autoscaler's 0..1000 of no data. (A timeline's rows stay.)
+  if (!rows_ && !any)
     setAxisScale(QwtAxis::YLeft, -1.0, 1.0);
-  else if (!axisAutoScale(QwtAxis::YLeft))
+  else if (!rows_ && !axisAutoScale(QwtAxis::YLeft))
     setAxisAutoScale(QwtAxis::YLeft, true);
   setAxisScale(QwtAxis::XBottom, t0, t1);
   // A label right of its line, but left of it in the window's last quarter: never cut by the edge.

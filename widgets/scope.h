@@ -15,6 +15,7 @@
 
 #include <qwt_plot.h>
 #include <QString>
+#include <QStringList>
 #include <QVector>
 #include <QWidget>
 #include <optional>
@@ -41,6 +42,20 @@ class Scope : public QwtPlot {
   const QString& channelName(int channel) const { return channels_[channel].name; }
 
   void append(int channel, double t, double value);
+  // The channel as dots at its samples, not a line through them (events on a timeline).
+  void setChannelDots(int channel);
+  // The left axis as named rows (the first at 1, at the bottom), fixed, never autoscaled: an
+  // event timeline, each kind of event a channel of dots at its row.
+  void setRows(const QStringList& names);
+
+  // A dashed curve from elsewhere (another run, a reference's trace) over the channels, drawn
+  // whole, with its own legend entry and its value in the cursor's read-out. clearOverlays()
+  // removes them all; clear() keeps them (they are not this scope's samples).
+  void addOverlay(const QString& name, const QColor& color, const QVector<double>& t,
+                  const QVector<double>& v, Qt::PenStyle style = Qt::DashLine);
+  void clearOverlays();
+  int overlayCount() const { return static_cast<int>(overlays_.size()); }
+  QString overlayName(int i) const;
   // Forgets every channel's samples and the markers: a run that starts over at time 0 (else
   // the window would stay on the earlier run's newest time until the new one reached it).
   void clear();
@@ -104,7 +119,14 @@ class Scope : public QwtPlot {
   };
   void copyVisible(const Channel& c, double t0, double t1, QVector<double>& x, QVector<double>& y) const;
 
+  struct Overlay {
+    QString name;
+    QwtPlotCurve* curve = nullptr;
+    QVector<double> t, v;
+  };
   std::vector<Channel> channels_;
+  std::vector<Overlay> overlays_;
+  bool rows_ = false;  // setRows(): a fixed left axis
   std::vector<QwtPlotMarker*> markers_;
   double window_s_ = 10.0;
   int capacity_ = kCapacity;

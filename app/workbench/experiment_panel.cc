@@ -7,6 +7,7 @@
 #include <QVBoxLayout>
 
 #include "app/support/provenance.h"
+#include "app/workbench/learning_panel.h"
 #include "app/workbench/scopes_panel.h"
 #include "engine/runtime/stages.h"
 #include "widgets/learning_curve.h"
@@ -19,8 +20,9 @@
 
 namespace robian {
 
-ExperimentPanel::ExperimentPanel(ScopesPanel* scopes, LearningCurve* curve, RobotView* robot, QWidget* parent)
-    : QWidget(parent), scopes_(scopes), curve_(curve), robot_(robot) {
+ExperimentPanel::ExperimentPanel(ScopesPanel* scopes, LearningCurve* curve, RobotView* robot,
+                                 LearningPanel* learning, QWidget* parent)
+    : QWidget(parent), scopes_(scopes), curve_(curve), robot_(robot), learning_(learning) {
   auto* layout = new QVBoxLayout(this);
   table_ = new QTableWidget(0, 6);
   table_->setHorizontalHeaderLabels({"RMS X (N)", "RMS Y (N)", "RMS Z (N)", "reduction X", "Y", "Z"});
@@ -45,6 +47,7 @@ ExperimentPanel::~ExperimentPanel() = default;  // the run stops and joins
 void ExperimentPanel::run(const ExperimentConfig& config, const ExperimentOptions& options) {
   run_.reset();
   scopes_->clear();
+  learning_->clear();
   curve_->restart();
   curve_->setWindowSeconds(config.learning_curve_window_s);
   learn_start_ = StagePlan(config).start(Stage::kLearn);
@@ -85,9 +88,12 @@ void ExperimentPanel::poll() {
     }
     if (s.stage == 1) curve_->addSample(s.time - learn_start_, s.sample.force);
     scopes_->append(shown, windowed_.add(s.sample.cost));
+    learning_->appendStep(s.sample, s.time);
     newest = shown;
   }
+  for (const auto& [s, time] : run_->take_learn_samples()) learning_->appendLearn(s, time);
   scopes_->refresh();
+  if (learning_->isVisible()) learning_->refresh();
   if (newest) robot_->showSample(*newest);
   if (!done) return;
   timer_->stop();

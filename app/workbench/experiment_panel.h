@@ -24,6 +24,7 @@ class QTimer;
 namespace robian {
 
 class LearningCurve;
+class LearningPanel;
 class RobotView;
 class ScopesPanel;
 
@@ -31,7 +32,8 @@ class ExperimentPanel : public QWidget {
   Q_OBJECT
 
  public:
-  ExperimentPanel(ScopesPanel* scopes, LearningCurve* curve, RobotView* robot, QWidget* parent = nullptr);
+  ExperimentPanel(ScopesPanel* scopes, LearningCurve* curve, RobotView* robot, LearningPanel* learning,
+                  QWidget* parent = nullptr);
   ~ExperimentPanel() override;
 
   // Starts the experiment (stopping one under way first); the scopes and the learning curve
@@ -65,6 +67,7 @@ class ExperimentPanel : public QWidget {
   ScopesPanel* scopes_;
   LearningCurve* curve_;
   RobotView* robot_;
+  LearningPanel* learning_;
   QTableWidget* table_ = nullptr;
   QLabel* notes_ = nullptr;
   QTimer* timer_ = nullptr;

@@ -14,6 +14,10 @@ ExperimentRun::ExperimentRun(const ExperimentConfig& config, ExperimentOptions o
     std::lock_guard lock(mutex_);
     samples_.push_back({s, time, stage});
   };
+  options.on_learn = [this](const LearnSample& s, double time) {
+    std::lock_guard lock(mutex_);
+    learn_samples_.emplace_back(s, time);
+  };
   worker_ = std::thread([this, config, options = std::move(options)] {
     try {
       report_ = run_experiment(config, options);
@@ -35,6 +39,13 @@ std::vector<ExperimentRun::Sample> ExperimentRun::take_samples() {
   std::vector<Sample> out;
   std::lock_guard lock(mutex_);
   out.swap(samples_);
+  return out;
+}
+
+std::vector<std::pair<LearnSample, double>> ExperimentRun::take_learn_samples() {
+  std::vector<std::pair<LearnSample, double>> out;
+  std::lock_guard lock(mutex_);
+  out.swap(learn_samples_);
   return out;
 }
 

@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "engine/runtime/experiment.h"
@@ -34,6 +35,8 @@ class ExperimentRun {
   bool finished() const { return finished_.load(std::memory_order_acquire); }
   // The samples that came since the last call, in order.
   std::vector<Sample> take_samples();
+  // The learning iterations' records likewise, each with its experiment time.
+  std::vector<std::pair<LearnSample, double>> take_learn_samples();
   // The stage the run is in ("stand", "learn", "steer", ...) and its completed fraction.
   std::pair<std::string, double> progress() const;
   // Once finished: the report, or why there is none (interrupted, an error).
@@ -44,6 +47,7 @@ class ExperimentRun {
   std::atomic<bool> stop_{false}, finished_{false};
   mutable std::mutex mutex_;  // samples_ and the progress
   std::vector<Sample> samples_;
+  std::vector<std::pair<LearnSample, double>> learn_samples_;
   std::string stage_;
   double fraction_ = 0.0;
   std::optional<ExperimentReport> report_;  // written by the worker before finished_

@@ -1,7 +1,8 @@
 // robian-workbench: the supervision GUI. With no arguments it opens on the ODE torso with the
 // paper's settings, ready to Start.
 //
-//   robian-workbench [--config EXPERIMENT.json] [--seed N] [--open-run DIR] [--board ADDRESS:PORT [--key
+//   robian-workbench [--config EXPERIMENT.json] [--seed N] [--open-run DIR [--overlay TRACE]...]
+//                    [--board ADDRESS:PORT [--key
 //   FILE]
 //   [--board-pushes]]
 //                    [--start | --experiment] [--references]
@@ -67,7 +68,7 @@ int main(int argc, char** argv) {
                             "seconds");
   QCommandLineOption tab("tab",
                          "show this tab (0 oscilloscopes, 1 moments, 2 task timing, 3 network, 4 learning "
-                         "curve, 5 experiment, 6 robot)",
+                         "curve, 5 experiment, 6 robot, 7 learning)",
                          "index", "0");
   QCommandLineOption references("references", "compute the references (none, reflex, oracle) at once");
   QCommandLineOption seed("seed", "seed of the network, the push schedules and the sensor noise (the file's)",
@@ -86,10 +87,14 @@ int main(int argc, char** argv) {
   QCommandLineOption report("experiment-report",
                             "run robian run's experiment in the window, write its report here and quit",
                             "file");
+  QCommandLineOption overlay("overlay",
+                             "overlay a trace over the scopes as dashed curves (File > Overlay a trace): "
+                             "another run's trace.csv or directory, a reference's trace; repeatable",
+                             "trace");
   QCommandLineOption openRun(
       "open-run", "review a run: its trace in the scopes, its report (File > Open run)", "directory");
   parser.addOptions({config, seed, board, key, boardPushes, start, runIt, screenshot, after, pushAt, tab,
-                     references, lockstep, realtime, report, openRun});
+                     references, lockstep, realtime, report, openRun, overlay});
   // The exit statuses of docs/cli.md, as the other tools give them: 2 for a usage problem (an
   // unknown option, a missing value, options that go together), before anything else; 1 for a
   // bad value or file.
@@ -148,8 +153,8 @@ int main(int argc, char** argv) {
   if (parser.isSet(pushAt) && !seconds_of(pushAt, push_at)) return 1;
   bool tab_ok = false;
   const int tab_index = parser.value(tab).toInt(&tab_ok);
-  if (!tab_ok || tab_index < 0 || tab_index > 6) {
-    std::fprintf(stderr, "robian-workbench: --tab %s: expected 0 to 6\n", qPrintable(parser.value(tab)));
+  if (!tab_ok || tab_index < 0 || tab_index > 7) {
+    std::fprintf(stderr, "robian-workbench: --tab %s: expected 0 to 7\n", qPrintable(parser.value(tab)));
     return 1;
   }
   robian::ExperimentConfig experiment;
@@ -204,6 +209,11 @@ int main(int argc, char** argv) {
     }
     window.showTab(tab_index);
   }
+  for (const QString& path : parser.values(overlay))
+    if (const QString error = window.overlayFrom(path); !error.isEmpty()) {
+      std::fprintf(stderr, "robian-workbench: --overlay %s: %s\n", qPrintable(path), qPrintable(error));
+      return 1;
+    }
   if (parser.isSet(start)) window.runLiveStages();
   if (parser.isSet(references)) window.references()->compute();
   int status = 0;

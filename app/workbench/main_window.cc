@@ -2,6 +2,7 @@
 
 #include "app/workbench/control_panel.h"
 #include "app/workbench/experiment_panel.h"
+#include "app/workbench/learning_panel.h"
 #include "app/workbench/references_panel.h"
 #include "app/workbench/scopes_panel.h"
 #include "app/workbench/setup_panel.h"
@@ -106,9 +107,13 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
   curveLayout->addWidget(curve_, 1);
   tabs->addTab(curveTab, "Learning curve");
   robot_ = new RobotView;
-  experiment_ = new ExperimentPanel(scopes_, curve_, robot_);
+  learning_ = new LearningPanel;
+  experiment_ = new ExperimentPanel(scopes_, curve_, robot_, learning_);
   tabs->addTab(experiment_, "Experiment");
   tabs->addTab(robot_, "Robot");
+  tabs->addTab(learning_, "Learning");
+  connect(tabs, &QTabWidget::currentChanged, this,
+          [this] { learning_->refresh(); });  // drawn only when shown
   showTorso(model_.config());
   // A reviewed run's robot at its slider: the newest step at or before the window's end.
   connect(scopes_, &ScopesPanel::reviewedUntil, this, [this](double t1) {
@@ -117,8 +122,12 @@ MainWindow::MainWindow(const ExperimentConfig& config, QWidget* parent)
     auto after = std::upper_bound(rows.begin(), rows.end(), t1,
                                   [](double t, const TraceRow& row) { return t < row.sample.time; });
     robot_->showSample((after == rows.begin() ? *after : *(after - 1)).sample);
+    learning_->showUntil(t1);
   });
-  connect(scopes_, &ScopesPanel::reviewEnded, this, [this] { reviewed_.reset(); });
+  connect(scopes_, &ScopesPanel::reviewEnded, this, [this] {
+    reviewed_.reset();
+    learning_->endReview();
+  });
   connect(experiment_, &ExperimentPanel::finished, this, [this](bool ok) {
     showTab(5);
     statusBar()->showMessage(ok ? "the experiment is done: its result is in the Experiment tab"
@@ -319,7 +328,10 @@ void MainWindow::afterReset() {
 }
 
 // A session that starts over starts its time at 0: the scopes start over with it.
-void MainWindow::clearScopes() { scopes_->clear(); }
+void MainWindow::clearScopes() {
+  scopes_->clear();
+  learning_->clear();
+}
 
 void MainWindow::showTab(int index) { tabs_->setCurrentIndex(index); }
 
@@ -403,15 +415,20 @@ void MainWindow::drainTelemetry() {
       [&](const StepSample& s, double windowed, Stage stage) {
         if (experiment && stage == Stage::kLearn)  // the learning curve: the experiment's learning stage
           curve_->addSample(model_.experiment_time(s.time) - learn_start, s.force);
-        if (scopes_->reviewing()) return;  // a reviewed run holds the scopes and the robot
+        if (scopes_->reviewing()) return;  // a reviewed run holds the scopes, the robot and the learning tab
         scopes_->append(s, windowed);
+        learning_->appendStep(s, s.time);
         newest = s;
       },
-      [&](const TaskEvent& e) { timing_->append(e); });
+      [&](const TaskEvent& e) { timing_->append(e); },
+      [&](const LearnSample& s) {
+        if (!scopes_->reviewing()) learning_->appendLearn(s, s.time);
+      });
   if (changes.stage) followStage(*changes.stage);
   if (changes.settings) markSettingsChange(QString("W_T %1, eta %2").arg(changes.window).arg(changes.eta));
   if (model_.recording_failed()) stopRecording();  // at once, saying why, not at the user's stop
   scopes_->refresh();
+  if (learning_->isVisible()) learning_->refresh();
   if (newest) robot_->showSample(*newest);
   timing_->refresh();
   const double now = wall_seconds();

@@ -44,6 +44,7 @@ namespace robian {
 
 class ExperimentPanel;
 class LearningCurve;
+class LearningPanel;
 class NetworkView;
 class ControlPanel;
 class ReferencesPanel;
@@ -93,6 +94,8 @@ class MainWindow : public QMainWindow {
   ReferencesPanel* references() const { return references_; }
   // The learning-curve tab (filled during the experiment's learning stage) and its axis chooser.
   LearningCurve* learningCurve() const { return curve_; }
+  // The learning tab: each learning iteration's criterion, gradient, step, parameters and events.
+  LearningPanel* learning() const { return learning_; }
   // The experiment tab: robian run's experiment, its progress and its result.
   ExperimentPanel* experiment() const { return experiment_; }
   QComboBox* schedulerChooser() const;
@@ -109,6 +112,11 @@ class MainWindow : public QMainWindow {
   // trace.csv.partial): its trace in the scopes with a time slider and in the learning curve, its
   // report in the Experiment tab. Read and checked whole first: an error changes nothing.
   QString openRunFrom(const QString& dir);
+  // File > Overlay a trace: another run's trace.csv (or its directory) or a reference's
+  // (robian run --reference-traces: reference-reflex.csv ...) over the scopes as dashed curves,
+  // up to ScopesPanel::kMaxOverlays; File > Clear overlays removes them. An empty string, or the
+  // error (the file's, naming its line), with nothing changed.
+  QString overlayFrom(const QString& path);
   // File > Save experiment as: the applied experiment with the panel's and the learner's fields as
   // shown, checked first; `robian run --config` runs the file unchanged. Or the error.
   QString saveExperimentTo(const QString& path);
@@ -137,7 +145,7 @@ class MainWindow : public QMainWindow {
   // off), learn, then steer frozen, for as long as it runs. Start/Pause/Stop still apply.
   void runLiveStages();
   // Shows one of the right-hand tabs: 0 oscilloscopes, 1 moments, 2 task timing, 3 network,
-  // 4 learning curve, 5 experiment, 6 robot.
+  // 4 learning curve, 5 experiment, 6 robot, 7 learning.
   void showTab(int index);
   void push(int axis, int sign);
   // Drains the telemetry and refreshes the views (the display timer calls it).
@@ -176,7 +184,9 @@ class MainWindow : public QMainWindow {
   ExperimentPanel* experiment_ = nullptr;
   RobotView* robot_ = nullptr;
   std::optional<Trace> reviewed_;  // File > Open run's trace, while it is reviewed
+  QString overlayDir_;             // where File > Overlay looks first: the reviewed run's
   LearningCurve* curve_ = nullptr;
+  LearningPanel* learning_ = nullptr;
   QComboBox* curveAxis_ = nullptr;
   QMenu* recentMenu_ = nullptr;
   SetupPanel* setupPanel_ = nullptr;

@@ -19,6 +19,7 @@
 #include "app/workbench/control_panel.h"
 #include "app/workbench/experiment_panel.h"
 #include "app/workbench/export_dialog.h"
+#include "app/workbench/learning_panel.h"
 #include "app/workbench/main_window.h"
 #include "app/workbench/scopes_panel.h"
 #include "app/workbench/timing_panel.h"
@@ -59,6 +60,14 @@ void MainWindow::buildMenus() {
     if (const QString error = openRunFrom(dir); !error.isEmpty())
       QMessageBox::warning(this, "Open run", error);
   });
+  file->addAction("O&verlay a trace...", QKeySequence(Qt::CTRL | Qt::SHIFT | Qt::Key_V), this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, "Overlay a run's trace or a reference's",
+                                                      overlayDir_, "Traces (*.csv *.csv.partial)");
+    if (path.isEmpty()) return;
+    if (const QString error = overlayFrom(path); !error.isEmpty())
+      QMessageBox::warning(this, "Overlay", error);
+  });
+  file->addAction("Clear overlays", this, [this] { scopes_->clearOverlays(); });
   file->addSeparator();
   file->addAction("&Load network...", QKeySequence::Open, this, [this] {
     const QString path = QFileDialog::getOpenFileName(this, "Load network", QString(), "Networks (*.json)");
@@ -209,6 +218,7 @@ QString MainWindow::openRunFrom(const QString& where) {
   const fs::path dir = where.toStdString();
   std::optional<nlohmann::json> report;
   std::optional<Trace> trace;
+  std::vector<LearnSample> learning;
   try {  // everything read and checked before anything is shown
     if (!fs::is_directory(dir))
       throw FileError(dir, "not a run's directory (robian run --out DIR, or a sweep's runs/ID)");
@@ -224,6 +234,9 @@ QString MainWindow::openRunFrom(const QString& where) {
     fs::path trace_file = dir / "trace.csv";
     if (!fs::exists(trace_file)) trace_file = dir / "trace.csv.partial";  // an interrupted run's
     if (fs::exists(trace_file)) trace = read_trace(trace_file);
+    fs::path learning_file = dir / "learning.csv";
+    if (!fs::exists(learning_file)) learning_file = dir / "learning.csv.partial";
+    if (fs::exists(learning_file)) learning = read_learning(learning_file);
     if (!report && !trace) throw FileError(dir, "holds neither report.json nor trace.csv");
   } catch (const std::exception& e) {
     return QString::fromUtf8(e.what());
@@ -246,7 +259,9 @@ QString MainWindow::openRunFrom(const QString& where) {
           settings["propagation_period_s"].get<double>() > 0)
         dt = settings["propagation_period_s"].get<double>();
     }
-    reviewed_ = std::move(trace);  // before review(): it shows the robot at the run's end
+    overlayDir_ = QString::fromStdString(dir.string());  // its references' traces, if any, are there
+    reviewed_ = std::move(trace);             // before review(): it shows the robot at the run's end
+    learning_->review(*reviewed_, learning);  // before the scopes': their slider moves it too
     scopes_->review(*reviewed_,
                     QString::fromStdString(dir.filename().empty() ? dir.parent_path().filename().string()
                                                                   : dir.filename().string()),
@@ -265,12 +280,42 @@ QString MainWindow::openRunFrom(const QString& where) {
   return {};
 }
 
+QString MainWindow::overlayFrom(const QString& where) {
+  namespace fs = std::filesystem;
+  if (scopes_->overlays() == ScopesPanel::kMaxOverlays)
+    return QString("%1 overlays already: Clear overlays first").arg(ScopesPanel::kMaxOverlays);
+  fs::path file = where.toStdString();
+  Trace trace;
+  try {
+    if (fs::is_directory(file)) {  // a run's directory: its trace
+      file = fs::exists(file / "trace.csv") ? file / "trace.csv" : file / "trace.csv.partial";
+      if (!fs::exists(file)) throw FileError(where.toStdString(), "holds no trace.csv to overlay");
+    }
+    trace = read_trace(file);
+  } catch (const std::exception& e) {
+    return QString::fromUtf8(e.what());
+  }
+  // A reference's trace is named for its controller; a run's for its directory.
+  std::string name = file.stem().string();
+  if (name.rfind("reference-", 0) == 0)
+    name = name.substr(10);
+  else if (name == "trace" || name == "trace.csv")
+    name = file.parent_path().filename().string();
+  scopes_->overlay(trace, QString::fromStdString(name));
+  overlayDir_ = QString::fromStdString(file.parent_path().string());
+  statusBar()->showMessage("overlaid " + QString::fromStdString(file.string()) + " as dashed curves", 6000);
+  return {};
+}
+
 // What File > Export plot offers, in the tabs' order (the oscilloscopes' page first): one table,
 // so that a name and its widget cannot part.
 std::vector<std::pair<QString, QWidget*>> MainWindow::plots() const {
-  return {{"forces", scopes_->forces()}, {"outputs", scopes_->outputs()}, {"external", scopes_->external()},
-          {"cost", scopes_->cost()},     {"moments", scopes_->moments()}, {"timing", timing_->lanes()},
-          {"network", network_},         {"learning curve", curve_},      {"robot", robot_}};
+  std::vector<std::pair<QString, QWidget*>> out = {
+      {"forces", scopes_->forces()}, {"outputs", scopes_->outputs()}, {"external", scopes_->external()},
+      {"cost", scopes_->cost()},     {"moments", scopes_->moments()}, {"timing", timing_->lanes()},
+      {"network", network_},         {"learning curve", curve_},      {"robot", robot_}};
+  for (const auto& [name, scope] : learning_->plots()) out.emplace_back("learning: " + name, scope);
+  return out;
 }
 
 QStringList MainWindow::plotNames() const {

@@ -116,6 +116,37 @@ void ScopesPanel::append(const StepSample& s, double windowed_cost) {
   cost_->append(1, s.time, 100.0 * windowed_cost);
 }
 
+bool ScopesPanel::overlay(const Trace& trace, const QString& name) {
+  if (overlays_ == kMaxOverlays) return false;
+  static const Qt::PenStyle kStyle[kMaxOverlays] = {Qt::DashLine, Qt::DotLine, Qt::DashDotLine};
+  const Qt::PenStyle style = kStyle[overlays_++];
+  const int n = static_cast<int>(trace.rows.size());
+  QVector<double> t(n);
+  for (int i = 0; i < n; ++i) t[i] = trace.rows[i].sample.time;
+  auto series = [&](auto value) {
+    QVector<double> v(n);
+    for (int i = 0; i < n; ++i) v[i] = value(trace.rows[i].sample);
+    return v;
+  };
+  for (int a = 0; a < 3; ++a) {
+    const QColor light = kAxisColor[a].lighter(150);
+    forces_->addOverlay(QString("%1 F_%2").arg(name, kAxisName[a]), light, t,
+                        series([a](const StepSample& s) { return s.force[a]; }), style);
+    moments_->addOverlay(QString("%1 M_%2").arg(name, kAxisName[a]), light, t,
+                         series([a](const StepSample& s) { return s.moment[a]; }), style);
+    outputs_->addOverlay(QString("%1 target %2").arg(name, kAxisName[a]), light, t,
+                         series([a](const StepSample& s) { return s.target[a]; }), style);
+  }
+  cost_->addOverlay(QString("%1 cost").arg(name), QColor(255, 220, 90).lighter(130), t,
+                    series([](const StepSample& s) { return s.cost; }), style);
+  return true;
+}
+
+void ScopesPanel::clearOverlays() {
+  for (Scope* scope : all()) scope->clearOverlays();
+  overlays_ = 0;
+}
+
 void ScopesPanel::refresh() {
   for (Scope* scope : all()) scope->refresh();
 }

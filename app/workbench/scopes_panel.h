@@ -48,6 +48,15 @@ class ScopesPanel : public QWidget {
   void endReview();
   QSlider* reviewSlider() const { return slider_; }
 
+  // Another run's or a reference's trace (robian run --reference-traces) over the scopes as dashed
+  // curves, on its own times: its forces, targets, moments and cost (its pushes are the run's on
+  // the same schedule, and would only crowd the legend), each named
+  // "NAME F_X" and so on. Up to kMaxOverlays, each with its own dash pattern; false beyond.
+  static constexpr int kMaxOverlays = 3;
+  bool overlay(const Trace& trace, const QString& name);
+  void clearOverlays();
+  int overlays() const { return overlays_; }
+
   void setWindowSeconds(double seconds);
   // Pauses every scope, or resumes them all when the forces' scope is paused.
   void togglePause();
@@ -66,6 +75,7 @@ class ScopesPanel : public QWidget {
   QLabel* reviewName_ = nullptr;
   QSlider* slider_ = nullptr;
   double reviewStart_ = 0.0, reviewEnd_ = 0.0;  // the reviewed trace's first and last times
+  int overlays_ = 0;
 };
 
 }  // namespace robian

@@ -21,6 +21,8 @@ WorkbenchModel::~WorkbenchModel() {
 void WorkbenchModel::attach() {
   // The streams are new (a new session, or one that started over): read from their first record.
   samples_ = std::make_unique<RecordStream<StepSample>::Reader>(session_->controller().samples());
+  learn_samples_ =
+      std::make_unique<RecordStream<LearnSample>::Reader>(session_->controller().learn_samples());
   p_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().propagation_events);
   l_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().learning_events);
   generation_ = session_->generation();
@@ -41,7 +43,8 @@ void WorkbenchModel::restarted() {
   last_propagations_ = 0;
 }
 
-WorkbenchModel::Changes WorkbenchModel::drain(const SampleSink& sample, const EventSink& event) {
+WorkbenchModel::Changes WorkbenchModel::drain(const SampleSink& sample, const EventSink& event,
+                                              const LearnSink& learn) {
   Changes changes;
   if (session_->generation() != generation_) restarted();
   if (const Stage now = session_->stage(); now != shown_stage_) {
@@ -77,7 +80,10 @@ WorkbenchModel::Changes WorkbenchModel::drain(const SampleSink& sample, const Ev
   };
   p_events_->drain(events);
   l_events_->drain(events);
-  lost_ = samples_->lost() + p_events_->lost() + l_events_->lost();
+  learn_samples_->drain([&](const LearnSample& s) {
+    if (learn) learn(s);
+  });
+  lost_ = samples_->lost() + learn_samples_->lost() + p_events_->lost() + l_events_->lost();
   return changes;
 }
 

@@ -66,10 +66,12 @@ class WorkbenchModel {
   };
   using SampleSink = std::function<void(const StepSample&, double windowed_cost, Stage stage)>;
   using EventSink = std::function<void(const TaskEvent&)>;
+  using LearnSink = std::function<void(const LearnSample&)>;
   // Drains the telemetry: every step sample, with the windowed cost E (eq. 1 summed over the
   // last W_T steps, times dt) and its stage, to `sample`, and to the recording; every task event to `event`
-  // and the timing summary. Re-attaches by itself when the session started over.
-  Changes drain(const SampleSink& sample, const EventSink& event);
+  // and the timing summary; every learning iteration's record to `learn`. Re-attaches by itself
+  // when the session started over.
+  Changes drain(const SampleSink& sample, const EventSink& event, const LearnSink& learn = {});
 
   // The stage the window shows: the engine's, as of the last drain.
   Stage shown_stage() const { return shown_stage_; }
@@ -106,6 +108,7 @@ class WorkbenchModel {
   std::unique_ptr<EngineSession> session_;
   std::uint64_t generation_ = 0;
   std::unique_ptr<RecordStream<StepSample>::Reader> samples_;
+  std::unique_ptr<RecordStream<LearnSample>::Reader> learn_samples_;
   std::unique_ptr<RecordStream<TaskEvent>::Reader> p_events_, l_events_;
   TimingSummary timing_;
   std::uint64_t lost_ = 0;
