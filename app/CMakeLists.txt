@@ -31,7 +31,7 @@ if(ROBIAN_BUILD_GUI)
     workbench/main_window.cc workbench/main_window_menus.cc workbench/main_window.h workbench/references_panel.cc workbench/references_panel.h
     workbench/control_panel.cc workbench/control_panel.h workbench/scopes_panel.cc workbench/scopes_panel.h
     workbench/learning_panel.cc workbench/learning_panel.h
-    workbench/setup_panel.cc workbench/setup_panel.h workbench/experiment_run.cc workbench/experiment_run.h
+    workbench/setup_panel.cc workbench/setup_more.cc workbench/setup_panel.h workbench/experiment_run.cc workbench/experiment_run.h
     workbench/status_text.cc workbench/status_text.h workbench/export_dialog.cc workbench/export_dialog.h
     workbench/experiment_panel.cc workbench/experiment_panel.h
     workbench/timing_panel.cc workbench/timing_panel.h workbench/workbench_model.cc workbench/workbench_model.h

@@ -3,7 +3,7 @@
 # stale): each is the real window on Xvfb, grabbed by robian-workbench --screenshot.
 #   scripts/screenshots.sh [BUILD_DIR]      (default build; about 3 minutes)
 # Writes docs/images/workbench.png, workbench-references.png, workbench-timing.png,
-# learning-curve.png, experiment.png, robot.png and review.png.
+# learning-curve.png, experiment.png, robot.png, review.png, learning.png and overlay.png.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${1:-$here/build}
@@ -37,4 +37,11 @@ trap 'rm -rf "$run"' EXIT
 "$build/app/robian" run --config "$paper" --stand-seconds 0.5 --learn-seconds 30 --steer-seconds 10 --seed 11 \
   --out "$run/paper-seed-11" --quiet > /dev/null
 shot review.png --config "$paper" --open-run "$run/paper-seed-11" --after 1
-echo "screenshots.sh: wrote $images/{workbench,workbench-references,workbench-timing,learning-curve,experiment,robot,review}.png"
+# The learning tab and a reference's overlay on improved.json's run (replay), seed 11, with the
+# references' traces.
+"$build/app/robian" run --config "$improved" --learn-seconds 60 --steer-seconds 30 --seed 11 --reference-traces \
+  --out "$run/improved-seed-11" --quiet > /dev/null
+shot learning.png --config "$improved" --open-run "$run/improved-seed-11" --tab 7 --after 1
+shot overlay.png --config "$improved" --open-run "$run/improved-seed-11" \
+  --overlay "$run/improved-seed-11/reference-reflex.csv" --after 1
+echo "screenshots.sh: wrote $images/{workbench,workbench-references,workbench-timing,learning-curve,experiment,robot,review,learning,overlay}.png"

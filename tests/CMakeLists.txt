@@ -140,6 +140,7 @@ if(ROBIAN_BUILD_GUI)
   endfunction()
   robian_workbench_test(workbench_tests widgets/workbench_test.cc)
   robian_workbench_test(learning_tab_tests widgets/learning_tab_test.cc)
+  robian_workbench_test(setup_tests widgets/setup_test.cc)
 endif()
 
 # The real-time engine again, every source built with ThreadSanitizer: the lock-free schemes and

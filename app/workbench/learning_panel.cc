@@ -7,6 +7,7 @@
 #include <QGridLayout>
 #include <QHBoxLayout>
 #include <QLabel>
+#include <QScrollArea>
 #include <QVBoxLayout>
 #include <algorithm>
 #include <cmath>
@@ -82,10 +83,18 @@ LearningPanel::LearningPanel(QWidget* parent) : QWidget(parent) {
   head->addWidget(new QLabel("Show:"));
   head->addWidget(span_);
   layout->addLayout(head);
-  auto* grid = new QGridLayout;
+  // In a scroll area: on a small screen the eight plots scroll rather than hold the window's
+  // size up.
+  auto* plots = new QWidget;
+  auto* grid = new QGridLayout(plots);
+  grid->setContentsMargins(0, 0, 0, 0);
   const std::array<Scope*, 8> scopes = all();
   for (int i = 0; i < 8; ++i) grid->addWidget(scopes[i], i / 2, i % 2);
-  layout->addLayout(grid, 1);
+  auto* scroll = new QScrollArea;
+  scroll->setWidget(plots);
+  scroll->setWidgetResizable(true);
+  scroll->setFrameShape(QFrame::NoFrame);
+  layout->addWidget(scroll, 1);
   setWindowSeconds(span_->currentData().toDouble());
   updateSummary();
 }

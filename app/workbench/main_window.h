@@ -121,6 +121,7 @@ class MainWindow : public QMainWindow {
   // shown, checked first; `robian run --config` runs the file unchanged. Or the error.
   QString saveExperimentTo(const QString& path);
   SetupPanel::Editors& setup() { return setupPanel_->editors(); }
+  SetupPanel* setupPanel() const { return setupPanel_; }
   QComboBox* plantChooser() const;
   QLineEdit* boardAddress() const;
   QLineEdit* keyFile() const;

@@ -166,6 +166,15 @@ SetupPanel::SetupPanel(const ExperimentConfig& config, QWidget* parent)
   e.tripWindow->setToolTip("learning.guard.trip_window_s: 0 turns the trip off");
   form->addRow("trip: window, above", row({e.tripWindow, e.tripAbove}));
 
+  e.more = new QPushButton("More settings (every other key of the file)");
+  e.more->setCheckable(true);
+  e.moreBox = new QWidget;
+  buildMoreSettings(e.moreBox);
+  e.moreBox->hide();
+  connect(e.more, &QPushButton::toggled, e.moreBox, &QWidget::setVisible);
+  form->addRow(e.more);
+  form->addRow(e.moreBox);
+
   auto* apply = new QPushButton("Apply (restarts)");
   connect(apply, &QPushButton::clicked, this, &SetupPanel::applyRequested);
   form->addRow(apply);
@@ -221,6 +230,7 @@ SetupPanel::SetupPanel(const ExperimentConfig& config, QWidget* parent)
 
   for (QComboBox* c : {e.errorMode, e.forceInput, e.initRule, e.stepRule})
     connect(c, &QComboBox::currentTextChanged, this, [this] { greyWhatDoesNotApply(); });
+  connect(e.replay, &QCheckBox::toggled, this, [this] { greyWhatDoesNotApply(); });
   show(config);
 }
 
@@ -268,14 +278,24 @@ void SetupPanel::show(const ExperimentConfig& c) {
   e.guardRevert->setValue(k.guard_revert_above);
   e.tripWindow->setValue(k.trip_window_s);
   e.tripAbove->setValue(k.trip_above);
+  for (Field& f : fields_)
+    if (f.show) f.show(c);
   greyWhatDoesNotApply();
   for (Field& f : fields_) f.shown = f.read();
 }
 
+std::vector<std::string> SetupPanel::keys() const {
+  std::vector<std::string> out;
+  for (const Field& f : fields_) out.push_back(f.key);
+  return out;
+}
+
 Settings SetupPanel::changes() const {
   Settings out;
-  for (const Field& f : fields_)
+  for (const Field& f : fields_) {
+    if (f.editor && !f.editor->isEnabled()) continue;  // greyed: it does not apply
     if (nlohmann::json now = f.read(); now != f.shown) out.emplace_back(f.key, std::move(now));
+  }
   return out;
 }
 
@@ -295,6 +315,7 @@ void SetupPanel::greyWhatDoesNotApply() {
   e.identifyLoop->setEnabled(model);
   e.positionCost->setEnabled(mode == "closed_loop");
   e.replay->setEnabled(mode == "closed_loop" && input == "push_estimate");
+  greyMore(e.replay->isEnabled() && e.replay->isChecked(), model);
 }
 
 }  // namespace robian

@@ -9,6 +9,7 @@
 
 #include <QGroupBox>
 #include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@ class QComboBox;
 class QDoubleSpinBox;
 class QLabel;
 class QLineEdit;
+class QPushButton;
 class QSpinBox;
 
 namespace robian {
@@ -45,6 +47,11 @@ class SetupPanel : public QGroupBox {
                    *tripAbove = nullptr;
     QCheckBox *identifyDelay = nullptr, *identifyLoop = nullptr, *replay = nullptr;
     QLabel* message = nullptr;  // where the main window shows why Apply failed
+    // "More settings": every other key of the file (replay's, the reflex's class, the loop
+    // model's errors, the learner's bounds and kinds, the compared mode, ...), by key path.
+    QPushButton* more = nullptr;  // shows or hides them
+    QWidget* moreBox = nullptr;
+    std::map<std::string, QWidget*> byKey;  // "learning.replay.eta" -> its editor
   };
 
   explicit SetupPanel(const ExperimentConfig& config, QWidget* parent = nullptr);
@@ -56,6 +63,8 @@ class SetupPanel : public QGroupBox {
   // with_settings(): an untouched field writes nothing, so a value the file holds more precisely
   // than its field shows stays as the file has it.
   Settings changes() const;
+  // Every key path a field writes ("learning.eta" is the learner panel's, not here).
+  std::vector<std::string> keys() const;
 
  signals:
   void applyRequested();
@@ -65,8 +74,15 @@ class SetupPanel : public QGroupBox {
     std::string key;                       // "learning.eta"
     std::function<nlohmann::json()> read;  // the editors' value, as the file writes it
     nlohmann::json shown;                  // what read() gave right after show()
+    // The more settings' editor, and how it shows a config's value (in the file's units). A
+    // greyed one writes nothing: it does not apply.
+    QWidget* editor = nullptr;
+    std::function<void(const ExperimentConfig&)> show;
   };
   void bind(std::string key, std::function<nlohmann::json()> read);
+  void buildMoreSettings(QWidget* box);
+  // Greys the more settings of replay (off) and of the loop model (not used).
+  void greyMore(bool replay, bool loop_model);
   void greyWhatDoesNotApply();
 
   Editors editors_;

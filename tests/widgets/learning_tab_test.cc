@@ -10,6 +10,8 @@
 #include <QLabel>
 #include <QSettings>
 #include <QSlider>
+#include <QStatusBar>
+#include <QTableWidget>
 #include <QTemporaryDir>
 #include <QToolTip>
 #include <QtTest/QtTest>
@@ -194,6 +196,23 @@ class LearningTabTest : public QObject {
     QCOMPARE(w.forceScope()->sampleCount(0), 1);
     QCOMPARE(l->inputs()->sampleCount(0), 0);
     QCOMPARE(l->step()->sampleCount(0), 0);
+  }
+
+  // A sweep's point (runs/ID: report.json alone, as robian sweep runs them --no-trace) opens with
+  // its report's table; the scopes and the tab stay as they were.
+  void aSweepPointOpensWithItsReportAlone() {
+    QTemporaryDir dir;
+    QDir().mkpath(dir.filePath("runs/0007"));
+    const robian::ExperimentReport report = robian::run_experiment(config(), {});
+    write(dir.filePath("runs/0007/report.json"), QByteArray::fromStdString(report.to_json().dump(2)));
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    QCOMPARE(w.openRunFrom(dir.filePath("runs/0007")), QString());
+    QCOMPARE(w.experiment()->table()->rowCount(), 4);
+    QCOMPARE(w.experiment()->table()->item(0, 0)->text(), QString::number(report.none.rms[0], 'f', 3));
+    QVERIFY(!w.scopes()->reviewing());
+    QVERIFY(w.statusBar()->currentMessage().contains("no trace"));
   }
 
   // A reference's trace (robian run --reference-traces) over the reviewed run, dashed, with its

@@ -304,7 +304,7 @@ class WorkbenchTest : public QObject {
     // The columns of robian run's trace.csv.
     QCOMPARE(lines.front(),
              QByteArray("time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,"
-                        "pos_x,pos_y,pos_z,ext_x,ext_y,ext_z,cost,version"));
+                        "pos_x,pos_y,pos_z,ext_x,ext_y,ext_z,cost,version,in_x,in_y,in_z,err_x,err_y,err_z"));
     QVERIFY(lines.size() > 30);
     QCOMPARE(lines[1].split(',').size(), lines[0].split(',').size());
     QVERIFY(w.startRecording(dir.filePath("no/such/dir/rec.csv")).contains("rec.csv"));
@@ -332,7 +332,7 @@ class WorkbenchTest : public QObject {
     w.start();
     QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(0) > 100, 10000);
     w.pause();
-    QCOMPARE(w.plotNames().size(), 9);
+    QCOMPARE(w.plotNames().size(), 17);  // the learning tab's eight too
     for (const QString& name : w.plotNames()) {
       const QString base = dir.filePath(QString(name).replace(' ', '_'));
       QCOMPARE(w.exportPlotTo(name, base + ".png", QSize(800, 500)), QString());
@@ -573,7 +573,7 @@ class WorkbenchTest : public QObject {
       QVERIFY(f.open(QIODevice::WriteOnly));
       f.write(QByteArray(robian::TraceWriter::kHeader) + "\n0.01,0,1,2,x\n");
     }
-    QVERIFY(w.openRunFrom(dir.filePath("bad")).contains("trace.csv: line 2: column fz"));
+    QVERIFY(w.openRunFrom(dir.filePath("bad")).contains("trace.csv: line 2: 5 columns, expected 28"));
     {
       QFile f(dir.filePath("bad/trace.csv"));
       QVERIFY(f.open(QIODevice::WriteOnly));
