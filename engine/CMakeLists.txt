@@ -22,7 +22,9 @@ robian_library(robian_telemetry
 # supervisor drives. Still no Qt.
 find_package(Threads REQUIRED)
 robian_library(robian_runtime
-  runtime/balance_controller.cc runtime/balance_controller.h runtime/board_plant.cc runtime/board_plant.h
+  runtime/balance_controller.cc runtime/balance_controller.h runtime/controller_config.cc runtime/controller_config.h
+  runtime/controller_parts.cc runtime/controller_parts.h
+  runtime/board_plant.cc runtime/board_plant.h
   runtime/clocked_plant.cc runtime/clocked_plant.h runtime/experiment.cc runtime/experiment.h
   runtime/experiment_file.cc runtime/experiment_report.cc runtime/identification.cc runtime/identification.h runtime/force_stats.h runtime/references.cc
   runtime/references.h runtime/schedulers.cc runtime/schedulers.h runtime/session.cc runtime/session.h

@@ -108,7 +108,7 @@ void LearningPanel::appendStep(const StepSample& s, double t) {
 }
 
 void LearningPanel::event(Event e, double t) {
-  events_->append(e, t, e + 1.0);
+  events_->append(e, t, static_cast<double>(e) + 1.0);
   ++counts_[e];
 }
 

@@ -235,7 +235,7 @@ SetupPanel::SetupPanel(const ExperimentConfig& config, QWidget* parent)
 }
 
 void SetupPanel::bind(std::string key, std::function<nlohmann::json()> read) {
-  fields_.push_back({std::move(key), std::move(read), {}});
+  fields_.push_back({std::move(key), std::move(read), {}, nullptr, {}});
 }
 
 void SetupPanel::show(const ExperimentConfig& c) {

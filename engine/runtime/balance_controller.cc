@@ -23,36 +23,6 @@ std::uint64_t bits(double v) {
   return u;
 }
 
-}  // namespace
-
-namespace {
-
-// The controller's model of the torso, with the boards' command tick at the propagation period.
-TorsoConfig loop_torso(const ControllerConfig& c) {
-  TorsoConfig model = c.loop_model;
-  model.command_period_s = model.step_s * c.sensor_steps_per_propagation;
-  return model;
-}
-
-// The axis's loop (plant/linear_loop.h) on the controller's model; `period_force` and
-// `period_position` get, for each period from the one the target is held in, the period-mean
-// m a and the end-of-period position.
-void pulse_response(const ControllerConfig& c, int axis, int periods, std::vector<double>& period_force,
-                    std::vector<double>& period_position) {
-  LinearAxisLoop loop(loop_torso(c), axis);
-  const int steps = c.sensor_steps_per_propagation;
-  period_force.assign(static_cast<std::size_t>(periods), 0.0);
-  period_position.assign(static_cast<std::size_t>(periods), 0.0);
-  for (int period = 0; period < periods; ++period) {
-    double sum = 0.0;
-    for (int i = 0; i < steps; ++i) sum += loop.step(period == 0 ? 1.0 : 0.0);
-    period_force[period] = sum / steps;
-    period_position[period] = loop.position();
-  }
-}
-
-// The axis's loop as the push estimate models it: with the motor's limits and the stops, to stay
-// with the plant when it saturates.
 // The learner, in the closed-loop mode with its model when the config asks for it.
 TdbpttLearner make_learner(const ControllerConfig& c, const Parameters& initial) {
   validate_parameters(c.spec, initial);
@@ -61,159 +31,7 @@ TdbpttLearner make_learner(const ControllerConfig& c, const Parameters& initial)
   return learner;
 }
 
-LinearAxisLoop model_axis(const ControllerConfig& c, int axis) {
-  return LinearAxisLoop(loop_torso(c), axis, true);
-}
-
 }  // namespace
-
-// The response of the period-mean force to a unit target held for one propagation period, in
-// the following periods, through the boards' linearised loop, scaled so that s_0 = 1 (the
-// paper's signal is s = 1, 0, 0, ...). The full response sums to zero: a target change moves
-// impulse between periods, never adds it.
-std::array<double, 6> loop_sensitivity(const ControllerConfig& c) {
-  std::vector<double> force, position;
-  pulse_response(c, 0, 6, force, position);
-  std::array<double, 6> s{};
-  for (int period = 0; period < 6; ++period) s[period] = force[period] / force[0];
-  return s;
-}
-
-LoopModel closed_loop_model(const ControllerConfig& c) {
-  constexpr double kLongest_s = 2.0;
-  const int periods = std::max(1, static_cast<int>(std::lround(kLongest_s / c.spec.dt)));
-  std::array<std::vector<double>, 3> force, position;
-  int lags = 1;
-  for (int a = 0; a < 3; ++a) {
-    pulse_response(c, a, periods, force[a], position[a]);
-    // Keep the response until it has died out: every later entry below 1e-6 of its peak.
-    double peak_f = 0.0, peak_x = 0.0;
-    for (int l = 0; l < periods; ++l) {
-      peak_f = std::max(peak_f, std::abs(force[a][l]));
-      peak_x = std::max(peak_x, std::abs(position[a][l]));
-    }
-    for (int l = periods - 1; l >= 0; --l)
-      if (std::abs(force[a][l]) > 1e-6 * peak_f || std::abs(position[a][l]) > 1e-6 * peak_x) {
-        lags = std::max(lags, l + 1);
-        break;
-      }
-  }
-  const Topology& t = c.spec.topology;
-  LoopModel m;
-  m.lags = lags;
-  m.response = Eigen::MatrixXd::Zero(t.inputs, t.outputs * lags);
-  m.signal_response = Eigen::MatrixXd::Zero(t.outputs, t.outputs * lags);
-  for (int a = 0; a < 3; ++a)
-    for (int l = 0; l < lags; ++l) {
-      // output -> target y * stroke -> force / force_scale (the cost signal, and the input when
-      // it is the measured force; a push estimate does not move) and position / stroke.
-      const double f = c.stroke_m[a] * force[a][l] / c.force_scale_N;
-      m.signal_response(a, a * lags + l) = f;
-      if (c.force_input == ForceInput::kMeasured) m.response(a, a * lags + l) = f;
-      m.response(3 + a, a * lags + l) = position[a][l];
-    }
-  m.input_cost = Eigen::VectorXd::Zero(t.inputs);
-  m.input_cost.tail(3).setConstant(c.position_cost);
-  m.signal_cost = Eigen::VectorXd::Ones(t.outputs);
-  return m;
-}
-
-LoopModel replay_model(const ControllerConfig& c) {
-  LoopModel m = closed_loop_model(c);
-  if (c.replay && c.replay->limit_cost > 0) {
-    const int k = c.spec.topology.inputs;
-    m.input_limit = Eigen::VectorXd::Constant(k, std::numeric_limits<double>::infinity());
-    m.input_limit.tail(3).setConstant(c.replay->limit_fraction);  // the encoders, / stroke
-    m.limit_cost = c.replay->limit_cost;
-  }
-  return m;
-}
-
-std::string_view to_string(ErrorMode mode) {
-  switch (mode) {
-    case ErrorMode::kPaper:
-      return "paper";
-    case ErrorMode::kSensitivity:
-      return "sensitivity";
-    case ErrorMode::kClosedLoop:
-      return "closed_loop";
-  }
-  return "?";
-}
-
-std::string_view to_string(ForceInput input) {
-  return input == ForceInput::kMeasured ? "measured" : "push_estimate";
-}
-
-ForceInput parse_force_input(std::string_view name) {
-  if (name == "measured") return ForceInput::kMeasured;
-  if (name == "push_estimate") return ForceInput::kPushEstimate;
-  throw std::invalid_argument(cat("unknown force input \"", name, "\" (expected measured or push_estimate)"));
-}
-
-ErrorMode parse_error_mode(std::string_view name) {
-  if (name == "paper") return ErrorMode::kPaper;
-  if (name == "sensitivity") return ErrorMode::kSensitivity;
-  if (name == "closed_loop") return ErrorMode::kClosedLoop;
-  throw std::invalid_argument(
-      cat("unknown error mode \"", name, "\" (expected paper, sensitivity or closed_loop)"));
-}
-
-void ControllerConfig::validate() const {
-  spec.validate();
-  if (spec.topology.inputs != 6 || spec.topology.outputs != 3)
-    throw std::invalid_argument(cat("network: the balance controller needs 6 inputs and 3 outputs, not ",
-                                    spec.topology.inputs, " and ", spec.topology.outputs));
-  if (max_window < 1 || max_window > 10000)
-    throw std::invalid_argument(cat("max_window: ", max_window, ": must be in [1, 10000]"));
-  learner.validate(spec, max_window);
-  if (!(force_scale_N > 0) || !std::isfinite(force_scale_N))
-    throw std::invalid_argument(cat("force_scale_N: ", force_scale_N, ": must be > 0"));
-  if (!std::isfinite(weight_N)) throw std::invalid_argument("weight_N: must be finite");
-  for (int a = 0; a < 3; ++a) {
-    if (!std::isfinite(error_gain[a]))
-      throw std::invalid_argument(cat("error_gain[", a, "]: must be finite"));
-    if (!(stroke_m[a] > 0))
-      throw std::invalid_argument(cat("stroke_m[", a, "]: ", stroke_m[a], ": must be > 0"));
-  }
-  for (int a = 0; a < 3; ++a)
-    if (!(loop_model.mass[a] > 0) || !(loop_model.actuator[a].bandwidth_hz > 0) ||
-        !(loop_model.actuator[a].damping > 0))
-      throw std::invalid_argument(cat("loop model, axis ", a, ": mass ", loop_model.mass[a],
-                                      " kg, bandwidth ", loop_model.actuator[a].bandwidth_hz, " Hz, damping ",
-                                      loop_model.actuator[a].damping, ": all must be > 0"));
-  if (!(guard_window_s >= 0) || !std::isfinite(guard_window_s) || guard_window_s > 1e6)
-    throw std::invalid_argument(
-        cat("guard window: ", guard_window_s, " s: must be in [0, 1e6] (0: no guard)"));
-  if (!(guard_revert_above > 0) || !std::isfinite(guard_revert_above))
-    throw std::invalid_argument(cat("guard revert_above: ", guard_revert_above, ": must be > 0"));
-  if (!(trip_window_s >= 0) || !std::isfinite(trip_window_s) || trip_window_s > 1e6)
-    throw std::invalid_argument(
-        cat("guard trip_window_s: ", trip_window_s, " s: must be in [0, 1e6] (0: no trip)"));
-  if (!(trip_above > 0) || !std::isfinite(trip_above))
-    throw std::invalid_argument(cat("guard trip_above: ", trip_above, ": must be > 0"));
-  if (!(average_updates >= 0) || !std::isfinite(average_updates))
-    throw std::invalid_argument(cat("average_updates: ", average_updates, ": must be >= 0 (0: no average)"));
-  if (!(position_cost >= 0) || !std::isfinite(position_cost))
-    throw std::invalid_argument(cat("position_cost: ", position_cost, ": must be >= 0"));
-  if (!(loop_model.step_s > 0))
-    throw std::invalid_argument(cat("loop model: step_s ", loop_model.step_s, ": must be > 0"));
-  if (!(loop_model.command_delay_s >= 0) ||
-      !(loop_model.command_delay_s <= TorsoConfig::kMaxCommandDelaySteps * loop_model.step_s * (1 + 1e-9)))
-    throw std::invalid_argument(cat("loop model: command delay ", loop_model.command_delay_s,
-                                    " s: must be in [0, ", TorsoConfig::kMaxCommandDelaySteps,
-                                    " physics steps]"));
-  if (replay) {
-    replay->validate();
-    if (error_mode != ErrorMode::kClosedLoop || force_input != ForceInput::kPushEstimate)
-      throw std::invalid_argument(
-          "learning.replay: needs error.mode closed_loop and network.force_input push_estimate (replay "
-          "imagines the loop through the closed-loop mode's model, with the push estimate as the pushes)");
-  }
-  if (sensor_steps_per_propagation < 1)
-    throw std::invalid_argument(
-        cat("sensor_steps_per_propagation: ", sensor_steps_per_propagation, ": must be >= 1"));
-}
 
 BalanceController::BalanceController(const ControllerConfig& config, const Parameters& initial)
     : config_((config.validate(), config)),
@@ -222,11 +40,12 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       o_(config.spec.topology.outputs),
       state_(config.spec),
       inputs_(Eigen::VectorXd::Zero(config.spec.topology.inputs)),
-      model_{model_axis(config, 0), model_axis(config, 1), model_axis(config, 2)},
+      layout_(StoredRecord::of(config.spec)),
+      injector_(config),
+      model_{push_estimate_loop(config, 0), push_estimate_loop(config, 1), push_estimate_loop(config, 2)},
       parameters_(Published{initial, initial, 0}),
       observed_(Published{initial, initial, 0}),
-      states_(kStateRingCapacity,
-              11 + config.spec.size() + config.spec.topology.driven() + config.spec.topology.outputs),
+      states_(kStateRingCapacity, StoredRecord::of(config.spec).words()),
       samples_(1 << 14),
       learn_samples_(1 << 12),
       settings_mailbox_(config.learner),
@@ -234,7 +53,9 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       replace_mailbox_(initial),
       learner_(make_learner(config, initial)),
       history_(config.spec,
-               config.max_window + 8 + (learner_.closed_loop() ? learner_.loop_model().lags : 0)) {
+               config.max_window + 8 + (learner_.closed_loop() ? learner_.loop_model().lags : 0)),
+      guard_(config, initial),
+      average_(config.average_updates, initial) {
   effective_window_.store(config_.learner.window);
   effective_eta_.store(config_.learner.eta);
   current_eta_.store(config_.learner.eta);
@@ -245,13 +66,7 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
     pending_f_[i] = Eigen::VectorXd::Zero(d_);
   }
   record_.assign(states_.words(), 0);
-  guard_best_ = initial;
-  average_ = initial;
   before_ = initial;
-  guard_window_steps_ =
-      config_.guard_window_s > 0
-          ? std::max(1, static_cast<int>(std::lround(config_.guard_window_s / config_.spec.dt)))
-          : 0;
   trip_window_steps_ =
       config_.trip_window_s > 0
           ? std::max(1, static_cast<int>(std::lround(config_.trip_window_s / config_.spec.dt)))
@@ -263,18 +78,10 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
     replay_out_ = initial;
   }
   read_buffer_.assign(states_.words(), 0);
-  record_values_.assign(static_cast<std::size_t>(n_ + d_ + o_), 0.0);
-
-  if (config_.error_mode == ErrorMode::kSensitivity) {
-    sensitivity_ = loop_sensitivity(config_);
-    lookahead_ = static_cast<int>(sensitivity_.size()) - 1;
-  } else {
-    sensitivity_ = {1.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-    lookahead_ = 0;
-  }
+  record_values_.assign(static_cast<std::size_t>(layout_.words()), 0.0);
 }
 
-void BalanceController::measure(const Measurement& m) {
+void BalanceController::measure(const Measurement& m) noexcept {
   if (m.status & kStatusLinkLost) {  // stale: not a measurement of this period
     link_lost_ = true;
     return;
@@ -330,7 +137,7 @@ void BalanceController::measure(const Measurement& m) {
 // length. It needs the masses only: no model of the loop, its boards or a link's delay. The
 // encoders' quantisation makes it noisier than the model's, never biased by the network's own
 // force. The trip judges by it, and the guard checks the model's estimate against it.
-void BalanceController::encoder_estimate(const std::array<double, 3>& force, double scale) {
+void BalanceController::encoder_estimate(const std::array<double, 3>& force, double scale) noexcept {
   const int slot = static_cast<int>(step_ % kDelaySlots);
   const bool known = velocity_known_ && period_start_known_ && velocity_time_ > period_start_time_;
   if (known) {
@@ -371,7 +178,7 @@ void BalanceController::encoder_estimate(const std::array<double, 3>& force, dou
   trip_steps_ = 0;
 }
 
-Command BalanceController::propagate(double now, const std::array<double, 3>& external) {
+Command BalanceController::propagate(double now, const std::array<double, 3>& external) noexcept {
   counters_.propagations.fetch_add(1, std::memory_order_relaxed);  // every P, a held one too
   if (parameters_.update()) current_ = &parameters_.front();
   if (link_lost_ || board_held_) {
@@ -410,10 +217,11 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   }
 
   // The forces of this period are the first consequence of the output of step_ - 1; with the
-  // sensitivity mode, the output of step_ - 1 - lookahead_ has now seen all it needs.
+  // sensitivity mode, the output of step_ - 1 - lookahead has now seen all it needs.
   force_[step_ % kDelaySlots] = sample.force;
-  if (step_ >= first_valid_step_ + 1 + static_cast<std::uint64_t>(lookahead_)) {
-    record_state(step_ - 1 - lookahead_);
+  const auto lookahead = static_cast<std::uint64_t>(injector_.lookahead());
+  if (step_ >= first_valid_step_ + 1 + lookahead) {
+    record_state(step_ - 1 - lookahead);
     sample.error = stored_error_;
   }
 
@@ -468,31 +276,25 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   return command;
 }
 
-// The stored state of `step` with its error: e_j = gain_j sum_l s_l F_j(step + 1 + l), in N as in eq. 4
-// (the paper's mode: s = 1, 0, 0, ...).
-void BalanceController::record_state(std::uint64_t step) {
+// The stored state of `step`, with its error (ErrorInjector) and its costs, in StoredRecord's
+// layout.
+void BalanceController::record_state(std::uint64_t step) noexcept {
   const int slot = static_cast<int>(step % kDelaySlots);
+  const StoredRecord& at = layout_;
   std::uint64_t* r = record_.data();
-  r[0] = step;
-  r[1] = pending_version_[slot];
-  for (int i = 0; i < n_; ++i) r[2 + i] = bits(pending_y_prev_[slot][i]);
-  for (int i = 0; i < d_; ++i) r[2 + n_ + i] = bits(pending_f_[slot][i]);
+  r[StoredRecord::kStep] = step;
+  r[StoredRecord::kVersion] = pending_version_[slot];
+  for (int i = 0; i < n_; ++i) r[at.y_prev() + i] = bits(pending_y_prev_[slot][i]);
+  for (int i = 0; i < d_; ++i) r[at.f() + i] = bits(pending_f_[slot][i]);
   for (int j = 0; j < o_; ++j) {
-    double e = 0.0;
-    if (config_.error_mode == ErrorMode::kClosedLoop) {
-      // The cost signal of the step (engine/loop_model.h): its own period-mean force, scaled as the inputs.
-      e = force_[step % kDelaySlots][j] / config_.force_scale_N;
-    } else {
-      for (int l = 0; l <= lookahead_; ++l) e += sensitivity_[l] * force_[(step + 1 + l) % kDelaySlots][j];
-      e *= config_.error_gain[j];
-    }
-    r[2 + n_ + d_ + j] = bits(e);
+    const double e = injector_.error(j, step, force_);
+    r[at.error() + j] = bits(e);
     stored_error_[j] = e;
   }
   for (int a = 0; a < 3; ++a) {
-    r[2 + n_ + d_ + o_ + a] = bits(step_cost_[step % kDelaySlots][a]);
-    r[5 + n_ + d_ + o_ + a] = bits(step_none_cost_[step % kDelaySlots][a]);
-    r[8 + n_ + d_ + o_ + a] = bits(step_encoder_none_[step % kDelaySlots][a]);
+    r[at.cost() + a] = bits(step_cost_[slot][a]);
+    r[at.none() + a] = bits(step_none_cost_[slot][a]);
+    r[at.encoder_none() + a] = bits(step_encoder_none_[slot][a]);
   }
   states_.write(r);
 }
@@ -512,7 +314,7 @@ void BalanceController::take_stored_states() {
       continue;
     }
     ++next_state_;
-    const std::uint64_t step = r[0];
+    const std::uint64_t step = r[StoredRecord::kStep];
     if (history_.size() > 0 && step != last_seq_ + 1) {
       history_.clear();
       if (replay_) replay_->store().restart();
@@ -521,68 +323,43 @@ void BalanceController::take_stored_states() {
     last_seq_ = step;
     // The record's words hold doubles' bits: copied out, not read through a double pointer (which
     // strict aliasing forbids).
-    std::memcpy(record_values_.data(), r + 2, sizeof(double) * record_values_.size());
-    const double* values = record_values_.data();
-    const Eigen::Map<const Eigen::VectorXd> y_prev(values, n_);
-    const Eigen::Map<const Eigen::VectorXd> f(values + n_, d_);
-    const Eigen::Map<const Eigen::VectorXd> e(values + n_ + d_, o_);
-    history_.push(y_prev, f, e, r[1]);
+    const StoredRecord& at = layout_;
+    std::memcpy(record_values_.data(), r, sizeof(double) * record_values_.size());
+    const double* values = record_values_.data();  // (its step and version words unused here)
+    const Eigen::Map<const Eigen::VectorXd> y_prev(values + at.y_prev(), n_);
+    const Eigen::Map<const Eigen::VectorXd> f(values + at.f(), d_);
+    const Eigen::Map<const Eigen::VectorXd> e(values + at.error(), o_);
+    history_.push(y_prev, f, e, r[StoredRecord::kVersion]);
     if (replay_) replay_->store().observe({y_prev[0], y_prev[1], y_prev[2]});  // the push estimate
     std::array<double, 9> costs;
-    std::memcpy(costs.data(), r + 2 + n_ + d_ + o_, sizeof(double) * costs.size());
-    if (guard_window_steps_ > 0) guard(costs);
-  }
-}
-
-void BalanceController::guard(const std::array<double, 9>& costs) {
-  for (int a = 0; a < 3; ++a) {
-    guard_cost_[a] += costs[a];
-    guard_none_[a] += costs[3 + a];
-    guard_encoder_none_[a] += costs[6 + a];
-  }
-  if (++guard_steps_ < guard_window_steps_) return;
-  if (guard_hold_.load(std::memory_order_relaxed)) {  // holding: nothing of the network to judge
-    guard_cost_ = guard_none_ = guard_encoder_none_ = {};
-    guard_steps_ = 0;
-    return;
-  }
-  // A model that is wrong where the network acts (a link's delay it does not know) counts the
-  // network's own force as pushes: the encoders' estimate, which needs no model, bounds it.
-  for (int a = 0; a < 3; ++a) guard_none_[a] = std::min(guard_none_[a], guard_encoder_none_[a]);
-  // Each axis is judged only when its stretch had pushes to speak of: an estimated no-control
-  // RMS force above 0.5 N. The window's ratio is its worst judged axis's.
-  const double floor = 0.25 / (config_.force_scale_N * config_.force_scale_N) * guard_steps_;
-  double ratio = -1.0;
-  for (int a = 0; a < 3; ++a)
-    if (guard_none_[a] > floor) ratio = std::max(ratio, guard_cost_[a] / guard_none_[a]);
-  if (ratio >= 0.0) {
-    counters_.guard_windows.fetch_add(1, std::memory_order_relaxed);
-    counters_.guard_last_ratio.store(ratio, std::memory_order_relaxed);
-    if (ratio > config_.guard_revert_above) {
-      guard_revert_pending_ = true;
-    } else if (ratio < guard_best_ratio_) {
-      guard_best_ratio_ = ratio;
-      guard_best_ = learner_.parameters();
-      counters_.guard_new_best.fetch_add(1, std::memory_order_relaxed);
+    std::copy_n(values + at.cost(), costs.size(), costs.begin());
+    if (!guard_.enabled()) continue;
+    const FallbackGuard::Judged judged =
+        guard_.add(costs, learner_.parameters(), guard_hold_.load(std::memory_order_relaxed));
+    if (judged.judged) {
+      counters_.guard_windows.fetch_add(1, std::memory_order_relaxed);
+      counters_.guard_last_ratio.store(judged.ratio, std::memory_order_relaxed);
     }
+    if (judged.new_best) counters_.guard_new_best.fetch_add(1, std::memory_order_relaxed);
   }
-  guard_cost_ = guard_none_ = guard_encoder_none_ = {};
-  guard_steps_ = 0;
 }
 
 bool BalanceController::apply_guard() {
-  if (!guard_revert_pending_) return false;
-  guard_revert_pending_ = false;
-  if (!(guard_best_ratio_ <= config_.guard_revert_above)) {
-    // No set has been better than the limit, the initial one included: hold the masses at
-    // neutral (the no-control level) and stop learning, until a reset or a load.
-    guard_hold_.store(true, std::memory_order_relaxed);
-    counters_.guard_holds.fetch_add(1, std::memory_order_relaxed);
-    return false;
+  switch (guard_.take()) {
+    case FallbackGuard::Verdict::kNone:
+      return false;
+    case FallbackGuard::Verdict::kHold:
+      // No set has been better than the limit, the initial one included: hold the masses at
+      // neutral (the no-control level) and stop learning, until a reset or a load.
+      guard_hold_.store(true, std::memory_order_relaxed);
+      counters_.guard_holds.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    case FallbackGuard::Verdict::kRevert:
+      break;
   }
-  learner_.reset_parameters(guard_best_);
+  learner_.reset_parameters(guard_.best());
   history_.clear();
-  averaged_ = 0;  // the sets that made the bad stretch leave the average
+  average_.restart();  // the sets that made the bad stretch leave the average
   counters_.guard_reverts.fetch_add(1, std::memory_order_relaxed);
   return true;
 }
@@ -623,14 +400,7 @@ void BalanceController::publish_learner_parameters() {
   Published& next = parameters_.back();
   next.parameters = learner_.parameters();
   next.version = learner_.version();
-  if (config_.average_updates > 0) {
-    ++averaged_;
-    const double alpha = std::max(1.0 / config_.average_updates, 1.0 / static_cast<double>(averaged_));
-    average_.flat() += alpha * (next.parameters.flat() - average_.flat());
-    next.average = average_;
-  } else {
-    next.average = next.parameters;
-  }
+  next.average = average_.add(next.parameters);  // (the set itself without an average)
   parameters_.publish();
   observed_.back() = next;
   observed_.publish();

@@ -16,7 +16,9 @@
 // never waits on the learner. The stored states go from P to the learner through a broadcast
 // ring: the photograph copies only whole, published steps, so it can never see a step being
 // written (§5.2's semaphore guarantee, without the wait). P allocates nothing, takes no lock,
-// does no I/O and throws nothing.
+// does no I/O and throws nothing (measure() and propagate() are noexcept). Its parts (the error
+// injector, the stored record's layout, the fallback guard, the parameter average) are in
+// engine/runtime/controller_parts.h, its settings and their loop models in controller_config.h.
 #pragma once
 
 #include <array>
@@ -31,108 +33,15 @@
 #include "engine/history.h"
 #include "engine/loop_model.h"
 #include "engine/replay.h"
+#include "engine/runtime/controller_config.h"
+#include "engine/runtime/controller_parts.h"
 #include "engine/tdbptt.h"
 #include "engine/telemetry/lockfree.h"
 #include "engine/telemetry/telemetry.h"
 #include "plant/linear_loop.h"
 #include "plant/plant.h"
-#include "plant/torso_config.h"
 
 namespace robian {
-
-// How the error e_j on output j is injected (appendix B2 leaves it to the criterion).
-enum class ErrorMode {
-  // The paper's eq. 4: e_j = gain_j F_axis for the output that drives that axis, the
-  // period's mean force, credited to the output that produced it.
-  kPaper,
-  // Ours: the sensitivity of the period-mean force to the target position through the boards'
-  // position loop (docs/experiment.md, "Error injection"): e_j(k) = sum_l s_l F(k + 1 + l),
-  // six periods of future forces weighted by the loop's response to that target, so that the
-  // learner is told both the push of a target change and the pull-back that follows it.
-  kSensitivity,
-  // Ours, the closed-loop learning mode (docs/experiment.md, "Closed-loop learning"): no injected
-  // error; the window's cost is the measured forces' squares, and the backward pass runs through
-  // a model of the loop (closed_loop_model) from each output to the later forces and encoders.
-  kClosedLoop,
-};
-std::string_view to_string(ErrorMode mode);
-
-// What the network's three force inputs are.
-enum class ForceInput {
-  kMeasured,  // the paper's: the period-mean sensor forces (F_Y less the weight)
-  // Ours: the push the forces reveal, F less the model's prediction of what the sent targets
-  // did (m a through the boards' loop on loop_model, plant/linear_loop.h): an internal model
-  // control estimate, as the reflex reference's (plant/reference/reflex.h). With an exact model it does
-  // not depend on the outputs at all, so no gain of the network can make the loop unstable.
-  kPushEstimate,
-};
-std::string_view to_string(ForceInput input);
-ForceInput parse_force_input(std::string_view name);  // "measured" or "push_estimate"; throws otherwise
-ErrorMode parse_error_mode(std::string_view name);  // "paper", "sensitivity", "closed_loop"; throws otherwise
-
-struct ControllerConfig {
-  NetworkSpec spec{Topology{6, 5, 3}, Activation::kTanh, 0.01};
-  LearnerSettings learner;
-  int max_window = 50;  // capacity of the learner's window (W_T may change up to this)
-  ErrorMode error_mode = ErrorMode::kPaper;
-  std::array<double, 3> error_gain{1.0, 1.0, 1.0};  // per axis; sign = which way the mass must move
-  double force_scale_N = 20.0;                      // inputs and errors are forces divided by this
-  double weight_N = 127.53;  // subtracted from F_Y (§6.2: "to weight the value for the Y-axis")
-  std::array<double, 3> stroke_m{0.08, 0.04, 0.08};  // output y in [-1, 1] -> target y * stroke
-  // The torso the sensitivity and closed-loop modes take as their model of the loop: masses,
-  // the boards' command path and position loop, the physics step. A model, so it may differ
-  // from the plant (an experiment's "model" scales it).
-  TorsoConfig loop_model;
-  // The closed-loop mode's cost on the encoders, beside the forces' (weight 1): keeps the masses
-  // near neutral, which the linear model alone has no reason to (a mass's offset costs no force
-  // there, but it leaves the stroke on one side and ends in a stop).
-  double position_cost = 0.0;
-  ForceInput force_input = ForceInput::kMeasured;
-  // The fallback guard (docs/experiment.md, "Guards"): over every window of guard_window_s, the
-  // measured cost sum F^2 against the model's estimate of what no control would have cost on the
-  // same stretch (the push estimate's sum d^2). A window worse than revert_above times that
-  // puts back the best parameter set a window has ended with so far, or, when no window was ever
-  // within the limit (not even the initial set's), holds the masses at neutral and stops
-  // learning until a reset or a load; a window better than every earlier one makes its final
-  // set the best. 0 disables the guard.
-  double guard_window_s = 0.0;
-  double guard_revert_above = 1.0;
-  // The trip (docs/experiment.md, "Guards"), in P, on any plant, while learning and while a
-  // frozen network steers: over every trip_window_s, per axis, the measured cost sum F^2 against
-  // the encoders' estimate of what no control would have cost (eq. 18 with the trunk locked: the
-  // period's force less its mass's m a, from the encoders; no model of the loop, its boards or its
-  // delay). Above trip_above times that, or than a 0.5 N RMS floor, P holds the masses at neutral
-  // and learning stops, until a reset or a load. 0 disables. The guard above also takes, per axis,
-  // the smaller of the two estimates, so that a wrong model cannot hide a bad window from it.
-  double trip_window_s = 0.0;
-  double trip_above = 10.0;
-  // The learner's running average of its parameter sets over about this many updates (a mean
-  // over the first ones, then exponential; Polyak averaging), for freezing: the last set carries
-  // the noise of its last few windows, the average much less of it. 0: no average.
-  double average_updates = 0.0;
-  // Learning in imagination (engine/replay.h, docs/experiment.md "Replay"): stored pushes
-  // replayed through the loop model with the current network, in the learning task. Needs the
-  // closed-loop mode and the push estimate as the force inputs.
-  std::optional<ReplaySettings> replay;
-  int sensor_steps_per_propagation = 10;
-
-  // Throws std::invalid_argument naming the field.
-  void validate() const;
-};
-
-// The sensitivity mode's weights s_0..s_5: the response of the period-mean force to a unit
-// target held for one propagation period, in that period and the five after, through the
-// boards' linear position loop, scaled to s_0 = 1.
-std::array<double, 6> loop_sensitivity(const ControllerConfig& config);
-
-// The closed-loop mode's model (engine/loop_model.h): per axis, the response of the period-mean
-// force and of the encoder to the output held for one period, through the boards' linearised
-// loop (plant/linear_loop.h) on loop_model, in the network's units (forces / force_scale_N,
-// positions / stroke), until it has died out (at most 2 s); the cost weighs the three forces.
-LoopModel closed_loop_model(const ControllerConfig& config);
-// Replay's model: closed_loop_model's, with the stroke penalty of config.replay on the encoder
-// inputs (beyond limit_fraction of the stroke).
-LoopModel replay_model(const ControllerConfig& config);
 
 // The counters a supervisor shows; each written by one task, read by anyone.
 struct ControllerCounters {
@@ -171,10 +80,10 @@ class BalanceController {
   const ControllerConfig& config() const { return config_; }
 
   // ---- Measure and P (the propagation thread) ----
-  void measure(const Measurement& m);
+  void measure(const Measurement& m) noexcept;
   // One propagation step at time `now` (s); `external` is the known external force, for
   // telemetry only (zero on a real robot). Returns the command to send.
-  Command propagate(double now, const std::array<double, 3>& external);
+  Command propagate(double now, const std::array<double, 3>& external) noexcept;
 
   // ---- Learning (the learning thread): stages A to D, timed through `clock` ----
   struct StageTimes {
@@ -238,7 +147,7 @@ class BalanceController {
     Parameters average;  // average_updates > 0: the running average, else a copy of parameters
     std::uint64_t version = 0;
   };
-  void record_state(std::uint64_t step);
+  void record_state(std::uint64_t step) noexcept;
   void take_stored_states();
   void publish_learner_parameters();
 
@@ -259,12 +168,12 @@ class BalanceController {
   std::uint64_t step_ = 0;
   // The last few steps' y_prev, f and version, and the period-mean forces, kept until their
   // errors are known (one period later; more in the sensitivity mode).
-  static constexpr int kDelaySlots = 8;
+  static constexpr int kDelaySlots = ErrorInjector::kSlots;
   std::array<Eigen::VectorXd, kDelaySlots> pending_y_prev_, pending_f_;
   std::array<std::uint64_t, kDelaySlots> pending_version_{};
-  std::array<std::array<double, 3>, kDelaySlots> force_{};
-  std::array<double, 6> sensitivity_{};   // s_0..s_5 of the sensitivity mode
-  int lookahead_ = 0;                     // periods of future force the error needs
+  ErrorInjector::ForceRing force_{};
+  const StoredRecord layout_;
+  const ErrorInjector injector_;
   std::vector<std::uint64_t> record_;     // one stored-state record, preallocated
   std::array<double, 3> stored_error_{};  // the error of the last stored state, for the sample
   // kPushEstimate: the loop's model, stepped with the sent targets, and its period's m a.
@@ -279,7 +188,7 @@ class BalanceController {
   std::array<double, 3> last_encoder_{}, velocity_{}, period_start_velocity_{};
   double encoder_time_ = 0.0, velocity_time_ = 0.0, period_start_time_ = 0.0;
   bool encoder_known_ = false, velocity_known_ = false, period_start_known_ = false;
-  void encoder_estimate(const std::array<double, 3>& force, double scale);
+  void encoder_estimate(const std::array<double, 3>& force, double scale) noexcept;
   // The trip's window (P's).
   std::array<double, 3> trip_cost_{}, trip_none_{}, trip_none_before_{};
   int trip_steps_ = 0, trip_window_steps_ = 0;
@@ -308,22 +217,15 @@ class BalanceController {
   std::uint64_t next_state_ = 0;  // next stored-state record to read
   std::uint64_t last_seq_ = 0;
   std::vector<std::uint64_t> read_buffer_;
-  std::vector<double> record_values_;  // a stored state's y_prev, f and e, copied out of read_buffer_
-  // The fallback guard's window and best set.
-  void guard(const std::array<double, 9>& costs);  // one stored step's cost and no-control costs
-  bool apply_guard();  // puts back the best set if the guard asked; true if it did
-  std::array<double, 3> guard_cost_{}, guard_none_{}, guard_encoder_none_{};
-  int guard_steps_ = 0, guard_window_steps_ = 0;
-  double guard_best_ratio_ = std::numeric_limits<double>::infinity();
-  Parameters guard_best_;
-  bool guard_revert_pending_ = false;
+  std::vector<double> record_values_;  // a stored state's words as doubles, copied out of read_buffer_
+  FallbackGuard guard_;
+  bool apply_guard();                    // does what the guard asks: true if it put the best set back
   std::atomic<bool> guard_hold_{false};  // learner -> P: send neutral targets
   std::atomic<double> excitation_{0.0};  // identification: P's command is the excitation
   std::uint64_t excitation_until_ = 0;
-  Parameters average_;  // the running average of the learner's sets
-  Parameters before_;   // the learner's set when an iteration began, for its step's norm
+  ParameterAverage average_;
+  Parameters before_;  // the learner's set when an iteration began, for its step's norm
   void publish_learn_sample(LearnOutcome outcome, const LearnReport& report, double eta);
-  std::uint64_t averaged_ = 0;
   // Replay (config_.replay): its learner and store, the set a step makes, its longest step.
   template <typename Clock>
   int replay(Clock& clock, double deadline);  // returns the steps accepted
@@ -378,9 +280,8 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times, double d
     learner_.reset_parameters(replace_mailbox_.front());
     history_.clear();
     guard_hold_.store(false, std::memory_order_relaxed);
-    guard_best_ = replace_mailbox_.front();
-    guard_best_ratio_ = std::numeric_limits<double>::infinity();
-    averaged_ = 0;  // the average restarts from the new set
+    guard_.restart(replace_mailbox_.front());
+    average_.restart();  // the average restarts from the new set
     publish_learner_parameters();
   }
   StageTimes t;

@@ -131,7 +131,7 @@ class LearningTabTest : public QObject {
     QCOMPARE(l.eventCount(LearningPanel::kReplayRejected), 1);
     // Each at its row, at its iteration's time.
     QCOMPARE(l.events()->sampleCount(LearningPanel::kRevert), 1);
-    QCOMPARE(l.events()->latest(LearningPanel::kRevert), LearningPanel::kRevert + 1.0);
+    QCOMPARE(l.events()->latest(LearningPanel::kRevert), static_cast<double>(LearningPanel::kRevert) + 1.0);
     QCOMPARE(l.ratios()->sampleCount(0), 7);  // the guard's ratio once it judged a window
     const QString summary = l.summary()->text();
     QVERIFY2(summary.contains("8 iterations") && summary.contains("(7 learning)") &&

@@ -102,14 +102,17 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
       EXPECT_GT(controller.counters().applied.load(), 40u) << mode_case.name;
     }
     if (mode_case.replay) {
-      if (!acceptance) EXPECT_GT(controller.counters().replay_accepted.load(), 10u) << mode_case.name;
+      if (!acceptance) {
+        EXPECT_GT(controller.counters().replay_accepted.load(), 10u) << mode_case.name;
+      }
       std::uint64_t stored = 0;
-      for (const auto& c : controller.counters().replay_stored) stored += c.load();
+      for (const auto& count : controller.counters().replay_stored) stored += count.load();
       EXPECT_GT(stored, 2u) << mode_case.name << ": episodes stored, all classes";
-      if (mode_case.replay == 3)  // whole push episodes were kept, not only quiet ones
+      if (mode_case.replay == 3) {  // whole push episodes were kept, not only quiet ones
         EXPECT_GT(
             controller.counters().replay_stored[0].load() + controller.counters().replay_stored[2].load(),
             0u);
+      }
     }
     if (mode_case.guard_and_average) {
       EXPECT_GT(controller.counters().guard_windows.load(), 3u) << mode_case.name;

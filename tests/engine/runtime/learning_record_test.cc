@@ -5,6 +5,9 @@
 
 #include <cmath>
 #include <filesystem>
+#include <string>
+
+#include <unistd.h>
 
 #include "engine/runtime/experiment.h"
 #include "engine/runtime/references.h"
@@ -34,7 +37,9 @@ ExperimentConfig paper_experiment() {
 class LearningRecord : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = std::filesystem::temp_directory_path() / "robian_learning_record_test";
+    // One per process: ctest runs each test of the suite as a process of its own, side by side.
+    dir_ = std::filesystem::temp_directory_path() /
+           ("robian_learning_record_test_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
     ExperimentOptions o;
     o.trace_csv = dir_ / "trace.csv";
@@ -68,7 +73,9 @@ TEST_F(LearningRecord, OneRowPerIterationWithTheStepItTook) {
     // Every 0.1 s in the learning stage.
     EXPECT_GE(r.time, c.stand_s - 1e-9);
     EXPECT_LE(r.time, c.stand_s + c.learn_s + 1e-9);
-    if (i > 0) EXPECT_NEAR(r.time - rows[i - 1].time, 0.1, 1e-6) << i;
+    if (i > 0) {
+      EXPECT_NEAR(r.time - rows[i - 1].time, 0.1, 1e-6) << i;
+    }
     EXPECT_TRUE(r.flags & LearnSample::kLearning);
     EXPECT_EQ(r.eta, c.controller.learner.eta);  // no decay asked
     if (r.outcome == static_cast<std::uint32_t>(LearnOutcome::kApplied)) {
@@ -132,8 +139,9 @@ TEST_F(LearningRecord, TheReferencesTracesRunOnTheSteeringStagesClock) {
     double sum_sq = 0;
     for (const TraceRow& r : ref.rows) {
       sum_sq += r.sample.force[0] * r.sample.force[0];
-      if (std::string(name) == "none")
+      if (std::string(name) == "none") {
         EXPECT_EQ(r.sample.target, (std::array<double, 3>{})) << "none moves nothing";
+      }
     }
     EXPECT_GT(sum_sq, 0.0) << name;
   }
