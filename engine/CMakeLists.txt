@@ -1,7 +1,7 @@
 # The base: formatting, the strict JSON reader and file errors, atomic text files, the monotonic
 # clock. Depends on nothing of ours.
 robian_library(robian_base
-  base/file_error.h base/format.h base/json_config.cc base/json_config.h base/monotonic_clock.h
+  base/enum_names.h base/file_error.h base/format.h base/json_config.cc base/json_config.h base/monotonic_clock.h
   base/text_file.cc base/text_file.h
   PUBLIC nlohmann_json::nlohmann_json)
 

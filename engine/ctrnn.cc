@@ -4,19 +4,16 @@
 #include <random>
 #include <stdexcept>
 
+#include "engine/base/enum_names.h"
 #include "engine/base/format.h"
 
 namespace robian {
 
-std::string_view to_string(Activation activation) {
-  return activation == Activation::kTanh ? "tanh" : "logistic";
-}
-
-Activation parse_activation(std::string_view name) {
-  if (name == "tanh") return Activation::kTanh;
-  if (name == "logistic" || name == "sigmoid") return Activation::kLogistic;
-  throw std::invalid_argument(cat("activation must be \"tanh\" or \"logistic\", not \"", name, "\""));
-}
+constexpr EnumNames<Activation, 3> kActivations{
+    "activation",
+    {{{Activation::kTanh, "tanh"}, {Activation::kLogistic, "logistic"}, {Activation::kLogistic, "sigmoid"}}}};
+std::string_view to_string(Activation activation) { return kActivations.name(activation); }
+Activation parse_activation(std::string_view name) { return kActivations.parse(name); }
 
 void NetworkSpec::validate() const {
   const Topology& t = topology;
@@ -66,13 +63,10 @@ void InitRanges::validate(double dt) const {
     throw std::invalid_argument(cat("tau_min must be in [0, tau_max = ", tau_max, "], got ", tau_min));
 }
 
-std::string_view to_string(InitRule rule) { return rule == InitRule::kTable3 ? "table3" : "scaled"; }
-
-InitRule parse_init_rule(std::string_view name) {
-  if (name == "table3") return InitRule::kTable3;
-  if (name == "scaled") return InitRule::kScaled;
-  throw std::invalid_argument(cat("unknown initialisation rule \"", name, "\" (expected table3 or scaled)"));
-}
+constexpr EnumNames<InitRule, 2> kInitRules{"initialisation rule",
+                                            {{{InitRule::kTable3, "table3"}, {InitRule::kScaled, "scaled"}}}};
+std::string_view to_string(InitRule rule) { return kInitRules.name(rule); }
+InitRule parse_init_rule(std::string_view name) { return kInitRules.parse(name); }
 
 namespace {
 // Uniform in [0, 1) from the top 53 bits: the same on every platform, unlike

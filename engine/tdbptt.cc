@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "engine/base/enum_names.h"
 #include "engine/base/format.h"
 
 namespace robian {
@@ -16,13 +17,10 @@ constexpr int kSmallDriven = 32;
 
 }  // namespace
 
-std::string_view to_string(StepRule rule) { return rule == StepRule::kGradient ? "gradient" : "normalized"; }
-
-StepRule parse_step_rule(std::string_view name) {
-  if (name == "gradient") return StepRule::kGradient;
-  if (name == "normalized") return StepRule::kNormalized;
-  throw std::invalid_argument(cat("unknown step rule \"", name, "\" (expected gradient or normalized)"));
-}
+constexpr EnumNames<StepRule, 2> kStepRules{
+    "step rule", {{{StepRule::kGradient, "gradient"}, {StepRule::kNormalized, "normalized"}}}};
+std::string_view to_string(StepRule rule) { return kStepRules.name(rule); }
+StepRule parse_step_rule(std::string_view name) { return kStepRules.parse(name); }
 
 void LearnerSettings::validate(const NetworkSpec& spec, int max_window) const {
   if (!(std::isfinite(eta) && eta > 0.0))

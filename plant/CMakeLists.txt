@@ -10,14 +10,14 @@ robian_library(robian_plant
 # QP per period, plant/reference/dense_qp.h) and the certified reflex (a convex programme, IPOPT).
 robian_library(robian_reference
   reference/dense_qp.cc reference/dense_qp.h reference/reference_controllers.cc
-  reference/reference_controllers.h reference/reflex.cc reference/reflex.h
+  reference/reference_controllers.h reference/reflex.cc reference/reflex_controller.cc reference/reflex.h
   PUBLIC robian_plant Eigen3::Eigen
   PRIVATE PkgConfig::IPOPT)
 
 # The board link (docs/link-protocol.md): the protocol, the link plant, the board emulator, UDP.
 # The only user of libsodium.
 robian_library(robian_link
-  link/board_server.cc link/board_server.h link/board_session.cc link/board_session.h link/link_plant.cc link/link_plant.h link/link_protocol.cc
+  link/board_server.cc link/board_server.h link/board_session.cc link/board_session.h link/link_plant.cc link/link_plant.h link/link_key.cc link/link_protocol.cc
   link/link_protocol.h link/udp_socket.cc link/udp_socket.h
   PUBLIC robian_plant
   PRIVATE PkgConfig::SODIUM)

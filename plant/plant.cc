@@ -2,27 +2,14 @@
 
 #include <stdexcept>
 
-#include "engine/base/format.h"
+#include "engine/base/enum_names.h"
 
 namespace robian {
 
-std::string_view to_string(Axis axis) {
-  switch (axis) {
-    case Axis::kX:
-      return "x";
-    case Axis::kY:
-      return "y";
-    case Axis::kZ:
-      return "z";
-  }
-  return "?";
-}
-
-Axis parse_axis(std::string_view name) {
-  if (name == "x" || name == "X") return Axis::kX;
-  if (name == "y" || name == "Y") return Axis::kY;
-  if (name == "z" || name == "Z") return Axis::kZ;
-  throw std::invalid_argument(cat("unknown axis \"", name, "\" (expected x, y or z)"));
-}
+constexpr EnumNames<Axis, 6> kAxes{
+    "axis",
+    {{{Axis::kX, "x"}, {Axis::kY, "y"}, {Axis::kZ, "z"}, {Axis::kX, "X"}, {Axis::kY, "Y"}, {Axis::kZ, "Z"}}}};
+std::string_view to_string(Axis axis) { return kAxes.name(axis); }
+Axis parse_axis(std::string_view name) { return kAxes.parse(name); }
 
 }  // namespace robian

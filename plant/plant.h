@@ -10,7 +10,11 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
+#include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace robian {
 
@@ -69,6 +73,14 @@ struct ExternalForce {
   std::array<double, 3> force{};  // N, world frame
 };
 
+// What a plant that is a link to a board says of itself: the link's and the board's state, one
+// line for a status bar, the round trip and its counters by name (plant/link/link_plant.h).
+struct LinkReport {
+  std::string state, board_state, status;
+  double rtt_s = 0.0;
+  std::vector<std::pair<std::string, std::uint64_t>> counters;
+};
+
 class Plant {
  public:
   virtual ~Plant() = default;
@@ -99,6 +111,9 @@ class Plant {
   // tick-at-P assumption with a steady delay, instead of a delay that jumps by a period when the
   // link's latency straddles a tick.
   virtual bool propagates_on_plant_time() const { return false; }
+  // A link's report, read by anyone that shows it (the experiment's report, the status bar);
+  // none for a simulated plant.
+  virtual std::optional<LinkReport> link_report() const { return std::nullopt; }
 };
 
 }  // namespace robian

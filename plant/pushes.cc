@@ -6,20 +6,16 @@
 #include <random>
 #include <stdexcept>
 
+#include "engine/base/enum_names.h"
 #include "engine/base/format.h"
 #include "engine/base/json_config.h"
 
 namespace robian {
 
-std::string_view to_string(PushProfile profile) {
-  return profile == PushProfile::kSmooth ? "smooth" : "rectangular";
-}
-
-PushProfile parse_push_profile(std::string_view name) {
-  if (name == "rectangular") return PushProfile::kRectangular;
-  if (name == "smooth") return PushProfile::kSmooth;
-  throw std::invalid_argument(cat("unknown push profile \"", name, "\" (expected rectangular or smooth)"));
-}
+constexpr EnumNames<PushProfile, 2> kPushProfiles{
+    "push profile", {{{PushProfile::kRectangular, "rectangular"}, {PushProfile::kSmooth, "smooth"}}}};
+std::string_view to_string(PushProfile profile) { return kPushProfiles.name(profile); }
+PushProfile parse_push_profile(std::string_view name) { return kPushProfiles.parse(name); }
 
 double Push::force_at(double t) const {
   if (!(t >= start_s && t < end_s())) return 0.0;

@@ -5,22 +5,18 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "engine/base/enum_names.h"
 #include "engine/base/format.h"
 #include "engine/base/json_config.h"
 
 namespace robian {
 
-std::string_view to_string(CommandPath path) {
-  return path == CommandPath::kInterpolate ? "interpolate" : path == CommandPath::kSpline ? "spline" : "hold";
-}
-
-CommandPath parse_command_path(std::string_view name) {
-  if (name == "hold") return CommandPath::kHold;
-  if (name == "interpolate") return CommandPath::kInterpolate;
-  if (name == "spline") return CommandPath::kSpline;
-  throw std::invalid_argument(
-      cat("unknown command path \"", name, "\" (expected hold, interpolate or spline)"));
-}
+constexpr EnumNames<CommandPath, 3> kCommandPaths{"command path",
+                                                  {{{CommandPath::kHold, "hold"},
+                                                    {CommandPath::kInterpolate, "interpolate"},
+                                                    {CommandPath::kSpline, "spline"}}}};
+std::string_view to_string(CommandPath path) { return kCommandPaths.name(path); }
+CommandPath parse_command_path(std::string_view name) { return kCommandPaths.parse(name); }
 
 int TorsoConfig::steps_per_command() const {
   return std::max(1, static_cast<int>(std::lround(command_period_s / step_s)));

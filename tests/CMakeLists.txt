@@ -51,16 +51,17 @@ target_compile_definitions(link_fault_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_
 
 robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant PkgConfig::ODE)
 
-robian_test(runtime_tests engine/runtime/runtime_test.cc engine/runtime/session_test.cc engine/runtime/clocked_plant_test.cc
+robian_test(runtime_tests engine/runtime/runtime_test.cc engine/runtime/experiment_file_test.cc engine/runtime/lockfree_test.cc
+  engine/runtime/session_test.cc engine/runtime/clocked_plant_test.cc
   engine/runtime/stages_test.cc
   LIBS robian_runtime LABELS realtime)
 target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(identification_tests engine/runtime/identification_test.cc engine/runtime/trace_test.cc
-  engine/runtime/learning_record_test.cc LIBS robian_runtime)
+  engine/runtime/learning_record_test.cc engine/base/enum_names_test.cc LIBS robian_runtime)
 
 robian_test(experiment_tests engine/runtime/experiment_result_test.cc engine/runtime/reflex_experiment_test.cc
-  engine/runtime/closed_loop_experiment_test.cc LIBS robian_runtime LABELS results)
+  engine/runtime/closed_loop_experiment_test.cc engine/runtime/replay_experiment_test.cc LIBS robian_runtime LABELS results)
 target_compile_definitions(experiment_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(runtime_allocation_tests engine/runtime/allocation_test.cc LIBS robian_runtime)
@@ -139,6 +140,8 @@ if(ROBIAN_BUILD_GUI)
     set_tests_properties(${name} PROPERTIES TIMEOUT 300 LABELS gui)
   endfunction()
   robian_workbench_test(workbench_tests widgets/workbench_test.cc)
+  robian_workbench_test(workbench_files_tests widgets/workbench_files_test.cc)
+  robian_workbench_test(plots_tests widgets/plots_test.cc)
   robian_workbench_test(learning_tab_tests widgets/learning_tab_test.cc)
   robian_workbench_test(setup_tests widgets/setup_test.cc)
 endif()
@@ -151,7 +154,7 @@ option(ROBIAN_TSAN_TESTS "build and run the ThreadSanitizer tests" OFF)
 if(ROBIAN_TSAN_TESTS)
   file(GLOB_RECURSE tsan_engine_sources ${PROJECT_SOURCE_DIR}/engine/*.cc)
   file(GLOB_RECURSE tsan_plant_sources ${PROJECT_SOURCE_DIR}/plant/*.cc)
-  add_executable(runtime_tsan_tests engine/runtime/realtime_tsan_test.cc engine/runtime/runtime_test.cc
+  add_executable(runtime_tsan_tests engine/runtime/realtime_tsan_test.cc engine/runtime/runtime_test.cc engine/runtime/lockfree_test.cc
                  engine/runtime/clocked_plant_test.cc engine/runtime/session_test.cc engine/runtime/stages_test.cc
                  ${tsan_engine_sources} ${tsan_plant_sources})
   target_compile_options(runtime_tsan_tests PRIVATE -fsanitize=thread -O1 -g)

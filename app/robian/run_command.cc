@@ -59,6 +59,36 @@ class ProgressBar {
   bool enabled_;
 };
 
+// The options that set one of the experiment file's settings, by its key path.
+ExperimentConfig with_options(const ExperimentConfig& file, const RunOptions& o) {
+  Settings settings;
+  std::vector<std::pair<std::string, std::string>> names;  // key path -> option
+  auto set = [&](const char* option, const char* key, const auto& value) {
+    if (!value) return;
+    settings.emplace_back(key, *value);
+    names.emplace_back(key, option);
+  };
+  set("--seed", "seed", o.seed);
+  set("--eta", "learning.eta", o.eta);
+  set("--window", "learning.window", o.window);
+  set("--learn-seconds", "stages.learn_s", o.learn_seconds);
+  set("--steer-seconds", "stages.steer_s", o.steer_seconds);
+  set("--stand-seconds", "stages.stand_s", o.stand_seconds);
+  set("--error-mode", "error.mode", o.error_mode);
+  set("--identify-delay", "error.model.identify_delay", o.identify_delay ? std::optional<bool>(true) : std::nullopt);
+  set("--identify-loop", "error.model.identify_loop", o.identify_loop ? std::optional<bool>(true) : std::nullopt);
+  try {
+    return with_settings(file, settings);
+  } catch (const std::exception& e) {
+    // The reader names the key ("paper.json: learning.eta: 0: must be > 0"): the option it was.
+    const std::string what = e.what();
+    for (const auto& [key, option] : names)
+      if (const auto at = what.find(": " + key + ": "); at != std::string::npos)
+        throw std::invalid_argument(option + " " + what.substr(at + key.size() + 4));
+    throw;
+  }
+}
+
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted.store(true); }
 
@@ -71,30 +101,15 @@ int run_run(const RunOptions& o) {
     std::cerr << "robian run: --steer-only needs --network NET.json\n";
     return 2;
   }
-  // Everything is read and checked before anything runs or is written.
-  const ExperimentConfig config = load_experiment(o.config);
+  // Everything is read and checked before anything runs or is written. The options that set a
+  // setting are the file's keys, written into its document and read again by the file's reader:
+  // one set of checks and ranges (docs/experiment.md), its errors told by the option's name.
+  const ExperimentConfig config = with_options(load_experiment(o.config), o);
   ExperimentOptions options;
   options.realtime = o.realtime;
-  options.seed = o.seed;
-  options.eta = o.eta;
-  options.window = o.window;
-  options.learn_s = o.learn_seconds;
-  // The same ranges as the experiment file's (docs/experiment.md).
-  if (o.eta && !(*o.eta > 0 && *o.eta <= 1e3))
-    throw std::invalid_argument(cat("--eta ", *o.eta, ": must be > 0 and at most 1e3"));
-  if (o.window && *o.window < 1) throw std::invalid_argument(cat("--window ", *o.window, ": must be >= 1"));
-  if (o.learn_seconds && !(*o.learn_seconds > 0 && *o.learn_seconds <= 1e5))
-    throw std::invalid_argument(cat("--learn-seconds ", *o.learn_seconds, ": must be > 0 and at most 1e5"));
-  if (o.steer_seconds && !(*o.steer_seconds > 0 && *o.steer_seconds <= 1e5))
-    throw std::invalid_argument(cat("--steer-seconds ", *o.steer_seconds, ": must be > 0 and at most 1e5"));
-  if (o.stand_seconds && !(*o.stand_seconds >= 0 && *o.stand_seconds <= 1e5))
-    throw std::invalid_argument(cat("--stand-seconds ", *o.stand_seconds, ": must be >= 0 and at most 1e5"));
-  options.steer_s = o.steer_seconds;
   options.reference_curves = o.reference_curves;
   options.references = !o.no_references;
   options.yardsticks = o.yardsticks;
-  if (o.identify_delay) options.identify_delay = true;
-  if (o.identify_loop) options.identify_loop = true;
   options.single_thread = o.single_thread;
   if (o.single_thread && o.realtime)
     throw std::invalid_argument(
@@ -107,8 +122,6 @@ int run_run(const RunOptions& o) {
     throw std::invalid_argument(
         "--reference-traces: over the link the references run only on the experiment's pushes "
         "(--board-pushes)");
-  options.stand_s = o.stand_seconds;
-  if (o.error_mode) options.error_mode = parse_error_mode(*o.error_mode);
   if (o.plant != "sim" && o.plant != "link")
     throw std::invalid_argument(cat("--plant ", o.plant, ": expected sim or link"));
   if ((o.plant == "link") != !o.board.empty())

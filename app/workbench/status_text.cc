@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "engine/runtime/stages.h"
-#include "plant/link/link_plant.h"
 
 namespace robian {
 
@@ -38,8 +37,8 @@ StatusTexts status_texts(const WorkbenchModel& model, double loop_rate) {
           .arg(counters.applied.load())
           .arg(model.timing().total_deadline_misses())
           .arg(model.lost_telemetry());
-  if (const auto* link = dynamic_cast<const LinkPlant*>(&session.plant()))
-    text += "   " + QString::fromStdString(link->status());
+  if (const std::optional<LinkReport> link = session.plant().link_report())
+    text += "   " + QString::fromStdString(link->status);
   if (controller.config().guard_window_s > 0) {
     const double ratio = counters.guard_last_ratio.load();  // NaN before the first judged window
     text += QString("   guard: %1 windows, %2 reverts, %3 holds, %4")

@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "engine/base/enum_names.h"
 #include "engine/base/format.h"
 
 namespace robian {
@@ -103,35 +104,16 @@ LoopModel replay_model(const ControllerConfig& c) {
   return m;
 }
 
-std::string_view to_string(ErrorMode mode) {
-  switch (mode) {
-    case ErrorMode::kPaper:
-      return "paper";
-    case ErrorMode::kSensitivity:
-      return "sensitivity";
-    case ErrorMode::kClosedLoop:
-      return "closed_loop";
-  }
-  return "?";
-}
-
-std::string_view to_string(ForceInput input) {
-  return input == ForceInput::kMeasured ? "measured" : "push_estimate";
-}
-
-ForceInput parse_force_input(std::string_view name) {
-  if (name == "measured") return ForceInput::kMeasured;
-  if (name == "push_estimate") return ForceInput::kPushEstimate;
-  throw std::invalid_argument(cat("unknown force input \"", name, "\" (expected measured or push_estimate)"));
-}
-
-ErrorMode parse_error_mode(std::string_view name) {
-  if (name == "paper") return ErrorMode::kPaper;
-  if (name == "sensitivity") return ErrorMode::kSensitivity;
-  if (name == "closed_loop") return ErrorMode::kClosedLoop;
-  throw std::invalid_argument(
-      cat("unknown error mode \"", name, "\" (expected paper, sensitivity or closed_loop)"));
-}
+constexpr EnumNames<ErrorMode, 3> kErrorModes{"error mode",
+                                              {{{ErrorMode::kPaper, "paper"},
+                                                {ErrorMode::kSensitivity, "sensitivity"},
+                                                {ErrorMode::kClosedLoop, "closed_loop"}}}};
+constexpr EnumNames<ForceInput, 2> kForceInputs{
+    "force input", {{{ForceInput::kMeasured, "measured"}, {ForceInput::kPushEstimate, "push_estimate"}}}};
+std::string_view to_string(ErrorMode mode) { return kErrorModes.name(mode); }
+ErrorMode parse_error_mode(std::string_view name) { return kErrorModes.parse(name); }
+std::string_view to_string(ForceInput input) { return kForceInputs.name(input); }
+ForceInput parse_force_input(std::string_view name) { return kForceInputs.parse(name); }
 
 void ControllerConfig::validate() const {
   spec.validate();

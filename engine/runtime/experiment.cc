@@ -43,9 +43,10 @@ struct ControllerRun {
 
   // One stage of the plan: its length, learning on or off, its name and trace number; the
   // learning stage also closes the learning curve's windows.
-  RunResult run(Plant& plant, BalanceController& controller, PushSchedule* pushes, Stage stage,
-                ForceAccumulator& stats, double trace_offset, const std::string& suffix, ModeResult& result,
-                std::vector<StepSample>* keep = nullptr) {
+  // `clocked`: the plant as a torso on its own clock, if it is one (PlantSource made it).
+  RunResult run(Plant& plant, ClockedPlant* clocked, BalanceController& controller, PushSchedule* pushes,
+                Stage stage, ForceAccumulator& stats, double trace_offset, const std::string& suffix,
+                ModeResult& result, std::vector<StepSample>* keep = nullptr) {
     const double seconds = stages.length(stage);
     const bool learn = StagePlan::learning(stage), curve = stage == Stage::kLearn;
     const std::string name = std::string(StagePlan::name(stage)) + suffix;
@@ -77,7 +78,7 @@ struct ControllerRun {
     if (pushes && origin != 0.0)
       plan.disturbance = [pushes, origin](double t) { return pushes->force_at(t - origin); };
     // In real time a simulated torso runs on its own clock and applies the pushes itself.
-    if (auto* clocked = dynamic_cast<ClockedPlant*>(&plant); clocked && realtime) {
+    if (clocked && realtime) {
       clocked->set_disturbance([pushes, origin](double t) {
         return pushes ? pushes->force_at(t - origin) : std::array<double, 3>{};
       });
@@ -140,43 +141,36 @@ class PlantSource {
   PlantSource(const ExperimentConfig& c, const ExperimentOptions& o, bool realtime)
       : config_(c), options_(o), realtime_(realtime) {}
   Plant& next() {
+    clocked_ = nullptr;
     if (options_.plant_factory) {
       if (!link_) link_ = options_.plant_factory();
       return *link_;
     }
     auto torso = std::make_unique<OdeTorso>(experiment_torso(config_));
-    if (realtime_)
-      torso_ = std::make_unique<ClockedPlant>(std::move(torso));
-    else
+    if (realtime_) {
+      auto clocked = std::make_unique<ClockedPlant>(std::move(torso));
+      clocked_ = clocked.get();
+      torso_ = std::move(clocked);
+    } else {
       torso_ = std::move(torso);
+    }
     return *torso_;
   }
+  // The last next()'s plant as a torso on its own clock (real time), else nullptr.
+  ClockedPlant* clocked() const { return clocked_; }
 
  private:
   const ExperimentConfig& config_;
   const ExperimentOptions& options_;
   bool realtime_;
   std::unique_ptr<Plant> link_, torso_;
+  ClockedPlant* clocked_ = nullptr;
 };
 
 struct ModeRun {
   ModeResult result;
   double simulated_s = 0.0, wall_s = 0.0;
 };
-
-LinkSummary link_summary(const LinkPlant& plant) {
-  LinkSummary s;
-  s.state = std::string(to_string(plant.state()));
-  s.board_state = plant.board_state() == link::BoardState::kRunning ? "running"
-                  : plant.board_state() == link::BoardState::kHold  ? "hold"
-                                                                    : "stopped";
-  s.status = plant.status();
-  s.rtt_s = plant.counters().rtt_s.load();
-  plant.counters().for_each([&](const char* name, const std::atomic<std::uint64_t>& value) {
-    s.counters.emplace_back(name, value.load());
-  });
-  return s;
-}
 
 // A board's torso carries on between stages: its masses are where the learnt network left them,
 // and the steering controller's first commands would move them at once, inside the steering's
@@ -241,8 +235,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
       learner->set_excitation(ExperimentConfig::kIdentifyAmplitude,
                               static_cast<std::uint64_t>(std::lround((c.stand_s - 1.0) / period)));
     }
-    const RunResult stand = runner.run(plant, *learner, pushes, Stage::kStand, stand_stats, 0.0, suffix,
-                                       result, identify ? &stand_samples : nullptr);
+    const RunResult stand = runner.run(plant, plants.clocked(), *learner, pushes, Stage::kStand, stand_stats,
+                                       0.0, suffix, result, identify ? &stand_samples : nullptr);
     if (identify) {
       // The learner starts afresh on the model the stand stage found; steering keeps it.
       TorsoConfig model = settings.loop_model;
@@ -263,8 +257,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
       learner = std::make_unique<BalanceController>(settings, initial);
     }
     BalanceController& controller = *learner;
-    const RunResult learn =
-        runner.run(plant, controller, pushes, Stage::kLearn, learn_stats, 0.0, suffix, result);
+    const RunResult learn = runner.run(plant, plants.clocked(), controller, pushes, Stage::kLearn,
+                                       learn_stats, 0.0, suffix, result);
     controller.set_learning(false);
     network = controller.frozen_parameters();
     result.curve_t = learn_stats.curve_t;
@@ -316,8 +310,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   ForceAccumulator steer_stats;
   steer_stats.weight = weight;
   const double offset = options.steer_network ? 0.0 : runner.stages.start(Stage::kSteer);
-  const RunResult steer =
-      runner.run(plant, controller, pushes, Stage::kSteer, steer_stats, offset, suffix, result);
+  const RunResult steer = runner.run(plant, plants.clocked(), controller, pushes, Stage::kSteer, steer_stats,
+                                     offset, suffix, result);
   result.non_finite += controller.counters().non_finite_outputs;
   result.link_lost_steps += controller.counters().link_lost_steps;
   result.board_held_steps += controller.counters().board_held_steps;
@@ -330,9 +324,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
         "worse than the encoders' estimate of no control allows): the steering figures "
         "are partly the held masses'");
   result.steering = steer_stats.figures();
-  if (const auto* link = dynamic_cast<const LinkPlant*>(&plant)) {
-    result.link = link_summary(*link);
-    result.link->experiment_pushes = pushes != nullptr;
+  if (std::optional<LinkReport> link = plant.link_report()) {
+    result.link = LinkSummary{std::move(*link), pushes != nullptr};
   }
   out.simulated_s += steer.simulated_s;
   out.wall_s += steer.wall_s;
@@ -343,34 +336,6 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
 
 ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOptions& options) {
   ExperimentConfig c = base;
-  // Each override, and its record in the document that the report carries.
-  auto apply = [&c](std::string_view key_path, auto& field, const auto& value) {
-    field = value;
-    if (c.document.is_object()) set_setting(c.document, key_path, value);
-  };
-  if (options.seed) {
-    apply("seed", c.seed, *options.seed);
-    c.pushes.seed = *options.seed;
-  }
-  if (options.eta) apply("learning.eta", c.controller.learner.eta, *options.eta);
-  if (options.window) apply("learning.window", c.controller.learner.window, *options.window);
-  if (options.learn_s) apply("stages.learn_s", c.learn_s, *options.learn_s);
-  if (options.steer_s) apply("stages.steer_s", c.steer_s, *options.steer_s);
-  if (options.stand_s) apply("stages.stand_s", c.stand_s, *options.stand_s);
-  if (options.error_mode) {
-    c.controller.error_mode = *options.error_mode;
-    if (c.document.is_object())
-      set_setting(c.document, "error.mode", std::string(to_string(*options.error_mode)));
-    if (c.compare_mode == c.controller.error_mode) {
-      c.compare_mode.reset();
-      if (c.document.is_object()) c.document["error"].erase("compare_with");
-    }
-  }
-  if (options.identify_delay) apply("error.model.identify_delay", c.identify_delay, *options.identify_delay);
-  if (options.identify_loop) apply("error.model.identify_loop", c.identify_loop, *options.identify_loop);
-  if (options.window && *options.window > c.controller.max_window)
-    throw std::invalid_argument(cat("--window ", *options.window, ": larger than the history (max_window = ",
-                                    c.controller.max_window, ")"));
   c.validate();
   if (options.steer_network) {
     validate_parameters(controller_config(c, c.controller.error_mode).spec, *options.steer_network);

@@ -41,10 +41,13 @@ namespace robian {
 struct ExperimentConfig {
   std::filesystem::path source;  // the file it came from, for messages
   // The experiment file's document this was read from, its plant and pushes named by absolute
-  // paths. run_experiment writes the overrides it applies into its report's copy, so that
-  // report.json's "experiment" is what ran: `robian run --config` runs it again unchanged.
+  // paths. Every override goes through it (with_settings: the command line's, the workbench's),
+  // so that report.json's "experiment" is what ran: `robian run --config` runs it again unchanged.
   nlohmann::json document;
   std::uint64_t seed = 1;  // network, push schedules and sensor noise derive from it
+  // Another seed for a config built in code (a file's goes through with_settings): the seed, the
+  // push schedules' and, if there is one, the document's.
+  void reseed(std::uint64_t s);
   TorsoConfig torso;
   PushScheduleConfig pushes;  // the learning stage's schedule; steering draws a fresh one
   ControllerConfig controller;
@@ -111,17 +114,9 @@ struct ExperimentOptions {
   // The references after the learned controller on the caller's thread instead of beside it on a
   // thread of their own: the same results on one core (a sweep runs one point per core).
   bool single_thread = false;
-  std::optional<std::uint64_t> seed;
-  std::optional<double> eta;
-  std::optional<int> window;
-  std::optional<double> learn_s;
-  std::optional<double> steer_s;
-  std::optional<double> stand_s;
-  std::optional<ErrorMode> error_mode;
+  // (The settings' overrides, a seed, eta, the stages' lengths..., are the config's: with_settings.)
   std::optional<Parameters> steer_network;    // steer only, with this network frozen
   std::optional<Parameters> initial_network;  // learn from this network instead of Table III
-  std::optional<bool> identify_delay;         // overrides ExperimentConfig::identify_delay
-  std::optional<bool> identify_loop;          // overrides ExperimentConfig::identify_loop
   std::filesystem::path trace_csv;            // empty: no trace
   std::filesystem::path learning_csv;         // empty: no learning record (trace.h's LearningWriter)
   // Not empty: the references' steering runs as traces in this directory (references.h,
@@ -156,11 +151,8 @@ struct ForceFigures {
 };
 
 // The link's state and counters at the end of a run over a board (LinkPlant::status's figures).
-struct LinkSummary {
-  std::string state, board_state, status;
+struct LinkSummary : LinkReport {
   bool experiment_pushes = false;  // the board applied the experiment's pushes
-  double rtt_s = 0.0;
-  std::vector<std::pair<std::string, std::uint64_t>> counters;
 };
 
 struct ModeResult {

@@ -74,6 +74,12 @@ void set_setting(nlohmann::json& document, std::string_view key_path, nlohmann::
   }
 }
 
+void ExperimentConfig::reseed(std::uint64_t s) {
+  seed = s;
+  pushes.seed = s;
+  if (document.is_object()) document["seed"] = s;
+}
+
 ExperimentConfig with_settings(const ExperimentConfig& base, const Settings& settings) {
   if (settings.empty()) return base;  // nothing to read again
   nlohmann::json document = base.document;

@@ -50,7 +50,7 @@ struct ReferenceRuns {
   // columns) in this directory: reference-none.csv (if none runs here), reference-reflex.csv,
   // reference-oracle.csv; their times from trace_offset_s (the steering stage's start in the
   // learned controller's trace), so that they overlay it.
-  std::filesystem::path trace_dir;
+  std::filesystem::path trace_dir = {};
   double trace_offset_s = 0.0;
 };
 // A reference's trace file in ReferenceRuns::trace_dir: "reference-<name>.csv".

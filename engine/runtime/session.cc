@@ -21,9 +21,11 @@ void EngineSession::build() {
   // A fresh torso at rest each time, on its own clock as the robot is; a board (the factory's
   // plant) is connected once and kept: it cannot be put back at rest from here, and reconnecting
   // could fail on a Stop.
-  if (!plant_factory_)
-    plant_ = std::make_unique<ClockedPlant>(std::make_unique<OdeTorso>(torso));
-  else if (!plant_)
+  if (!plant_factory_) {
+    auto clocked = std::make_unique<ClockedPlant>(std::make_unique<OdeTorso>(torso));
+    clocked_ = clocked.get();
+    plant_ = std::move(clocked);
+  } else if (!plant_)
     plant_ = plant_factory_();
   const ControllerConfig k = controller_config(config_, config_.controller.error_mode);
   controller_ =
@@ -100,9 +102,9 @@ void EngineSession::launch() {
     // The simulated torso applies the pushes on its own thread; an emulated board that takes ours
     // is pushed as the torso is. A robot's pushes are the people's around it, never ours: none is
     // reported as applied, only the board's clock is kept.
-    if (auto* clocked = dynamic_cast<ClockedPlant*>(plant_.get())) {
-      clocked->set_disturbance(disturbance);
-      plan.clocked_plant = clocked;
+    if (clocked_) {
+      clocked_->set_disturbance(disturbance);
+      plan.clocked_plant = clocked_;
     } else if (plant_->takes_pushes()) {
       plan.disturbance = disturbance;
     } else {

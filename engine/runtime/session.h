@@ -100,6 +100,7 @@ class EngineSession {
   ExperimentConfig config_;
   PlantFactory plant_factory_;
   std::unique_ptr<Plant> plant_;
+  ClockedPlant* clocked_ = nullptr;  // plant_ when it is the simulated torso on its own clock
   std::unique_ptr<BalanceController> controller_;
   std::unique_ptr<EngineStreams> streams_;
   PushSchedule scheduled_, live_;

@@ -9,6 +9,7 @@
 #include <functional>
 #include <stdexcept>
 
+#include "engine/base/enum_names.h"
 #include "engine/base/file_error.h"
 #include "engine/base/format.h"
 #include "engine/base/text_file.h"
@@ -91,18 +92,15 @@ void TraceWriter::write(const StepSample& s, double offset, int stage) {
   write_line(line, n);
 }
 
+constexpr EnumNames<LearnOutcome, 4> kOutcomes{"outcome",
+                                               {{{LearnOutcome::kApplied, "applied"},
+                                                 {LearnOutcome::kShortHistory, "short_history"},
+                                                 {LearnOutcome::kMissingParameters, "missing_parameters"},
+                                                 {LearnOutcome::kRejectedNonFinite, "rejected"}}}};
+
+// (Its names are string literals: .data() is NUL-terminated, for printf.)
 std::string_view learn_outcome_name(std::uint32_t outcome) {
-  switch (static_cast<LearnOutcome>(outcome)) {
-    case LearnOutcome::kApplied:
-      return "applied";
-    case LearnOutcome::kShortHistory:
-      return "short_history";
-    case LearnOutcome::kMissingParameters:
-      return "missing_parameters";
-    case LearnOutcome::kRejectedNonFinite:
-      return "rejected";
-  }
-  return "unknown";
+  return kOutcomes.name(static_cast<LearnOutcome>(outcome));
 }
 
 void LearningWriter::write(const LearnSample& s, double offset) {
@@ -268,12 +266,11 @@ std::vector<LearnSample> parse_learning(std::string_view text, const std::filesy
         if (s.time < last_time) csv.fail(cat("time ", s.time, " s comes after ", last_time, " s"));
         last_time = s.time;
         s.iteration = static_cast<std::uint64_t>(csv.whole(cells[1], 1));
-        bool known = false;
-        for (std::uint32_t o = 0; o < 4; ++o)
-          if (cells[2] == learn_outcome_name(o)) s.outcome = o, known = true;
-        if (!known)
-          csv.fail(cat("column outcome: \"", cells[2],
-                       "\": expected applied, short_history, missing_parameters or rejected"));
+        try {
+          s.outcome = static_cast<std::uint32_t>(kOutcomes.parse(cells[2]));
+        } catch (const std::invalid_argument& e) {
+          csv.fail(cat("column outcome: ", e.what()));
+        }
         constexpr std::array<std::uint32_t, 3> kFlags{LearnSample::kLearning, LearnSample::kClipped,
                                                       LearnSample::kHolding};
         for (std::size_t f = 0; f < kFlags.size(); ++f) {

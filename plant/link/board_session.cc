@@ -87,7 +87,7 @@ void BoardSession::handle_hello(const link::Message& m, const link::Hello& hello
   // One command per tick of the boards.
   if (options_.command_tick_s > 0 &&
       std::abs(hello.command_period_s - options_.command_tick_s) > 1e-6 * options_.command_tick_s) {
-    char text[56];
+    char text[96];  // refuse() keeps what fits an error's 56 bytes
     std::snprintf(text, sizeof text, "command period %g s, boards tick every %g s", hello.command_period_s,
                   options_.command_tick_s);
     refuse(link::Error::kNotGranted, text, from, now);

@@ -7,40 +7,38 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/base/enum_names.h"
 #include "engine/base/monotonic_clock.h"
 
 namespace robian {
 
-std::string_view to_string(LinkState s) {
-  switch (s) {
-    case LinkState::kConnecting:
-      return "connecting";
-    case LinkState::kConnected:
-      return "connected";
-    case LinkState::kDegraded:
-      return "degraded";
-    case LinkState::kLost:
-      return "lost";
-  }
-  return "?";
-}
+constexpr EnumNames<LinkState, 4> kLinkStates{"link state",
+                                              {{{LinkState::kConnecting, "connecting"},
+                                                {LinkState::kConnected, "connected"},
+                                                {LinkState::kDegraded, "degraded"},
+                                                {LinkState::kLost, "lost"}}}};
+std::string_view to_string(LinkState s) { return kLinkStates.name(s); }
 
-std::string_view to_string(RearmPolicy p) {
-  switch (p) {
-    case RearmPolicy::kManual:
-      return "manual";
-    case RearmPolicy::kAfterHold:
-      return "hold";
-    case RearmPolicy::kAfterStop:
-      return "stop";
-  }
-  return "?";
-}
+constexpr EnumNames<RearmPolicy, 3> kRearmPolicies{"re-arm policy",
+                                                   {{{RearmPolicy::kManual, "manual"},
+                                                     {RearmPolicy::kAfterHold, "hold"},
+                                                     {RearmPolicy::kAfterStop, "stop"}}}};
+std::string_view to_string(RearmPolicy p) { return kRearmPolicies.name(p); }
+RearmPolicy parse_rearm_policy(std::string_view text) { return kRearmPolicies.parse(text); }
 
-RearmPolicy parse_rearm_policy(std::string_view text) {
-  for (RearmPolicy p : {RearmPolicy::kManual, RearmPolicy::kAfterHold, RearmPolicy::kAfterStop})
-    if (text == to_string(p)) return p;
-  throw std::invalid_argument("re-arm policy \"" + std::string(text) + "\": expected manual, hold or stop");
+std::optional<LinkReport> LinkPlant::link_report() const {
+  LinkReport r;
+  r.state = std::string(to_string(state()));
+  const link::BoardState board = board_state();
+  r.board_state = board == link::BoardState::kRunning ? "running"
+                  : board == link::BoardState::kHold  ? "hold"
+                                                      : "stopped";
+  r.status = status();
+  r.rtt_s = counters_.rtt_s.load();
+  counters_.for_each([&](const char* name, const std::atomic<std::uint64_t>& value) {
+    r.counters.emplace_back(name, value.load());
+  });
+  return r;
 }
 
 LinkPlant::LinkPlant(const LinkOptions& options) : options_(options), socket_(Endpoint{0x7F000001, 0}) {

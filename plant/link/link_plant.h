@@ -112,6 +112,7 @@ class LinkPlant : public Plant {
   const LinkCounters& counters() const { return counters_; }
   // One line for a status bar: the link's state, the board's, the round trip and every counter.
   std::string status() const;
+  std::optional<LinkReport> link_report() const override;
   // Sets ARM on the commands from the next one on, until the board reports running (after its
   // watchdog held or stopped it).
   void rearm() { rearm_request_.store(true, std::memory_order_relaxed); }

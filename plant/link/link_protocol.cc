@@ -12,6 +12,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/base/enum_names.h"
+
 namespace robian::link {
 namespace {
 
@@ -368,53 +370,30 @@ void tag_of(const Key& key, const std::uint8_t* data, std::size_t n, std::uint8_
 
 }  // namespace
 
-std::string_view to_string(Type type) {
-  switch (type) {
-    case Type::kHello:
-      return "hello";
-    case Type::kHelloAck:
-      return "hello_ack";
-    case Type::kCommand:
-      return "command";
-    case Type::kMeasurement:
-      return "measurement";
-    case Type::kHeartbeat:
-      return "heartbeat";
-    case Type::kError:
-      return "error";
-    case Type::kPush:
-      return "push";
-  }
-  return "?";
-}
+constexpr EnumNames<Type, 7> kTypes{"message type",
+                                    {{{Type::kHello, "hello"},
+                                      {Type::kHelloAck, "hello_ack"},
+                                      {Type::kCommand, "command"},
+                                      {Type::kMeasurement, "measurement"},
+                                      {Type::kHeartbeat, "heartbeat"},
+                                      {Type::kError, "error"},
+                                      {Type::kPush, "push"}}}};
+std::string_view to_string(Type type) { return kTypes.name(type); }
 
-std::string_view to_string(DecodeError e) {
-  switch (e) {
-    case DecodeError::kOk:
-      return "ok";
-    case DecodeError::kShort:
-      return "datagram too short";
-    case DecodeError::kLong:
-      return "datagram too long";
-    case DecodeError::kBadMagic:
-      return "bad magic";
-    case DecodeError::kBadVersion:
-      return "unsupported version";
-    case DecodeError::kBadType:
-      return "unknown message type";
-    case DecodeError::kBadCrc:
-      return "bad CRC";
-    case DecodeError::kMissingTag:
-      return "authentication tag missing";
-    case DecodeError::kUnexpectedTag:
-      return "authentication tag without a key";
-    case DecodeError::kBadTag:
-      return "bad authentication tag";
-    case DecodeError::kAbsurd:
-      return "absurd value";
-  }
-  return "?";
-}
+constexpr EnumNames<DecodeError, 11> kDecodeErrors{
+    "decode error",
+    {{{DecodeError::kOk, "ok"},
+      {DecodeError::kShort, "datagram too short"},
+      {DecodeError::kLong, "datagram too long"},
+      {DecodeError::kBadMagic, "bad magic"},
+      {DecodeError::kBadVersion, "unsupported version"},
+      {DecodeError::kBadType, "unknown message type"},
+      {DecodeError::kBadCrc, "bad CRC"},
+      {DecodeError::kMissingTag, "authentication tag missing"},
+      {DecodeError::kUnexpectedTag, "authentication tag without a key"},
+      {DecodeError::kBadTag, "bad authentication tag"},
+      {DecodeError::kAbsurd, "absurd value"}}}};
+std::string_view to_string(DecodeError e) { return kDecodeErrors.name(e); }
 
 std::size_t payload_size(Type type) {
   return valid_type(static_cast<std::uint8_t>(type)) ? kLayouts[static_cast<int>(type)].size : 0;
@@ -424,49 +403,6 @@ std::string_view schema(Type type) {
   return valid_type(static_cast<std::uint8_t>(type))
              ? std::string_view(kLayouts[static_cast<int>(type)].schema)
              : std::string_view{};
-}
-
-Key load_key(const std::filesystem::path& path) {
-  // Only a small regular file: a FIFO would block and a device such as /dev/zero never ends.
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw std::runtime_error(path.string() + ": not a regular file (the key file must be one)");
-  if (std::filesystem::file_size(path, ec) > 4096 || ec)
-    throw std::runtime_error(path.string() + ": a key file holds one line of 64 hexadecimal digits");
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open the key file");
-  std::string text;
-  std::getline(in, text);
-  for (std::string rest; std::getline(in, rest);)  // empty lines only, however many
-    if (!rest.empty())
-      throw std::runtime_error(path.string() +
-                               ": a key file holds one line of 64 hexadecimal digits, then "
-                               "empty lines at most");
-  if (!text.empty() && text.back() == '\r')
-    throw std::runtime_error(path.string() +
-                             ": its line ends with a carriage return (CRLF line endings): end it with a line "
-                             "feed alone");
-  if (text.size() != 64)
-    throw std::runtime_error(
-        path.string() + ": expected 64 hexadecimal digits (32 bytes), found " + std::to_string(text.size()) +
-        " characters" +
-        (text.find_first_of(" \t") != std::string::npos ? " (spaces: the line holds the digits alone)" : ""));
-  Key key;
-  for (int i = 0; i < 32; ++i) {
-    unsigned v = 0;
-    for (int k = 0; k < 2; ++k) {
-      const char c = text[2 * i + k];
-      const int d = c >= '0' && c <= '9'   ? c - '0'
-                    : c >= 'a' && c <= 'f' ? c - 'a' + 10
-                    : c >= 'A' && c <= 'F' ? c - 'A' + 10
-                                           : -1;
-      if (d < 0)
-        throw std::runtime_error(path.string() + ": '" + std::string(1, c) + "' is not a hexadecimal digit");
-      v = v * 16 + static_cast<unsigned>(d);
-    }
-    key.bytes[i] = static_cast<std::uint8_t>(v);
-  }
-  return key;
 }
 
 std::size_t encode(const Message& m, const Key* key, std::span<std::uint8_t> out) {

@@ -14,16 +14,15 @@ namespace robian {
 namespace {
 
 TEST(PaperExperiment, TheSensitivityModeLowersXAndZFromTheCompliantStart) {
-  const ExperimentConfig config = load_experiment(ROBIAN_RESOURCES "/experiments/paper-small.json");
+  ExperimentConfig config = load_experiment(ROBIAN_RESOURCES "/experiments/paper-small.json");
   ASSERT_TRUE(config.compare_mode.has_value());
   const NetworkDocument start = load_network(ROBIAN_RESOURCES "/networks/compliant-start.json");
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    config.reseed(seed);
     ExperimentOptions options;
-    options.seed = seed;
     options.initial_network = start.parameters;
     const ExperimentReport report = run_experiment(config, options);
     ExperimentOptions untrained;
-    untrained.seed = seed;
     untrained.steer_network = start.parameters;
     const ExperimentReport before = run_experiment(config, untrained);
     ASSERT_TRUE(report.compared.has_value());

@@ -230,8 +230,8 @@ TEST(LinkPushes, TheExperimentPushesABoardThatTakesThemOnItsOwnSchedule) {
   const NetworkSpec spec = controller_config(c, c.controller.error_mode).spec;
   Parameters still(spec.size());  // no weights, no biases: the masses stay near neutral
   still.tau().setConstant(1.0);
+  c.reseed(11);
   ExperimentOptions o;
-  o.seed = 11;
   o.steer_network = still;
   o.references = false;
   const ExperimentReport lockstep = run_experiment(c, o);

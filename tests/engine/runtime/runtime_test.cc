@@ -1,5 +1,6 @@
-// The real-time engine: lock-free publication under stress, the two schedulers, live settings,
-// reproducibility and configuration errors.
+// The real-time engine: the two schedulers, live settings, reproducibility and the loop models.
+// (The lock-free publication under stress: lockfree_test.cc; the experiment file:
+// experiment_file_test.cc.)
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -20,91 +21,6 @@
 
 namespace robian {
 namespace {
-
-// ---- lock-free publication ----
-
-// Every published vector holds one value throughout; a torn read would mix two.
-TEST(TripleBuffer, ReaderNeverSeesAHalfWrittenValue) {
-  constexpr int kSize = 4096;
-  TripleBuffer<std::vector<double>> buffer(std::vector<double>(kSize, 0.0));
-  std::atomic<bool> done{false}, reading{false};
-  std::thread writer([&] {
-    // From when the reader polls: on a loaded machine the writer could otherwise finish before
-    // the reader's first look (measured once beside the suite at -j2: no read at all).
-    while (!reading.load()) std::this_thread::yield();
-    for (int v = 1; v <= 20000; ++v) {
-      if (v % 1000 == 0) std::this_thread::yield();
-      auto& back = buffer.back();
-      for (double& x : back) x = v;
-      buffer.publish();
-    }
-    done = true;
-  });
-  long torn = 0, reads = 0;
-  double last = 0.0;
-  bool regressed = false;
-  reading = true;
-  while (!done.load()) {
-    if (!buffer.update()) continue;
-    const auto& front = buffer.front();
-    ++reads;
-    for (double x : front) torn += x != front[0];
-    regressed = regressed || front[0] < last;
-    last = front[0];
-  }
-  writer.join();
-  buffer.update();
-  EXPECT_EQ(torn, 0);
-  EXPECT_FALSE(regressed);
-  EXPECT_GT(reads, 0);
-  EXPECT_EQ(buffer.front()[0], 20000.0);  // the newest value is never lost
-}
-
-TEST(BroadcastRing, ReadersGetWholeRecordsInOrderAndCountWhatTheyLost) {
-  struct Record {
-    std::uint64_t index;
-    std::uint64_t copies[15];
-  };
-  RecordStream<Record> stream(64);
-  constexpr std::uint64_t kRecords = 200000;
-  std::thread writer([&] {
-    for (std::uint64_t i = 0; i < kRecords; ++i) {
-      Record r{i, {}};
-      for (auto& c : r.copies) c = i;
-      stream.write(r);
-    }
-  });
-  RecordStream<Record>::Reader reader(stream);
-  std::uint64_t got = 0, torn = 0, next_min = 0;
-  bool out_of_order = false;
-  while (got + reader.lost() < kRecords) {
-    reader.drain([&](const Record& r) {
-      for (auto c : r.copies) torn += c != r.index;
-      out_of_order = out_of_order || r.index < next_min;
-      next_min = r.index + 1;
-      ++got;
-    });
-    if (got > 0 && next_min == kRecords) break;
-  }
-  writer.join();
-  EXPECT_EQ(torn, 0u);
-  EXPECT_FALSE(out_of_order);
-  EXPECT_GT(got, 0u);
-  EXPECT_EQ(next_min, kRecords);  // the last record always arrives
-  EXPECT_LE(got + reader.lost(), kRecords + 1);
-}
-
-TEST(BroadcastRing, AReaderThatKeepsUpLosesNothing) {
-  RecordStream<TaskEvent> stream(16);
-  RecordStream<TaskEvent>::Reader reader(stream);
-  std::uint64_t seen = 0;
-  for (std::uint64_t i = 0; i < 100; ++i) {
-    stream.write(TaskEvent{i, Task::kPropagation, 0, 0, 0, 0});
-    reader.drain([&](const TaskEvent& e) { EXPECT_EQ(e.index, seen++); });
-  }
-  EXPECT_EQ(seen, 100u);
-  EXPECT_EQ(reader.lost(), 0u);
-}
 
 // ---- experiments ----
 
@@ -156,9 +72,10 @@ TEST(Experiment, LockstepRunsAreReproducibleBitForBit) {
   EXPECT_GT(a.primary.applied, 0u);
   EXPECT_EQ(a.primary.applied, a.primary.iterations - 0);  // every iteration had a full window
   // A different seed is a different experiment.
-  o.seed = 7;
+  ExperimentConfig other = c;
+  other.reseed(7);
   o.trace_csv.clear();
-  EXPECT_FALSE(run_experiment(c, o).primary.network == a.primary.network);
+  EXPECT_FALSE(run_experiment(other, o).primary.network == a.primary.network);
 }
 
 TEST(Experiment, SteerOnlyWithTheStoredNetworkReproducesTheSteeringStage) {
@@ -316,115 +233,6 @@ TEST(Scheduler, RejectsBadPeriods) {
 
 // ---- configuration files ----
 
-std::string paper_text() { return slurp(ROBIAN_RESOURCES "/experiments/paper.json"); }
-
-std::string config_error(const std::string& from, const std::string& to) {
-  std::string text = paper_text();
-  const auto at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << from;
-  if (at == std::string::npos) return "";
-  text.replace(at, from.size(), to);
-  const auto path = std::filesystem::path(ROBIAN_RESOURCES) / "experiments" / "bad-test.json";
-  { std::ofstream(path) << text; }
-  std::string message;
-  try {
-    load_experiment(path);
-  } catch (const std::exception& e) {
-    message = e.what();
-  }
-  std::filesystem::remove(path);
-  return message;
-}
-
-TEST(ExperimentFile, ThePaperConfigurationLoads) {
-  const ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
-  EXPECT_EQ(c.controller.spec.topology.size(), 14);
-  EXPECT_EQ(c.controller.learner.window, 10);
-  EXPECT_DOUBLE_EQ(c.controller.learner.eta, 0.001);
-  EXPECT_EQ(c.schedule.sensor_per_propagation, 10);
-  EXPECT_EQ(c.schedule.propagation_per_learning, 10);
-  EXPECT_DOUBLE_EQ(c.learn_s, 120.0);
-  EXPECT_NEAR(c.controller.weight_N, 13.0 * 9.81, 1e-9);
-}
-
-// The document it was read from, kept: its files named absolutely, so that it reads the same
-// from anywhere; a setting set at a key path, the objects on the way made.
-TEST(ExperimentFile, KeepsItsDocumentAndSetsSettingsByKeyPath) {
-  const ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
-  EXPECT_EQ(c.document["format"], "robian-experiment");
-  EXPECT_EQ(c.document["learning"]["eta"], 0.001);
-  const std::filesystem::path plant = c.document["plant"].get<std::string>();
-  EXPECT_TRUE(plant.is_absolute());
-  EXPECT_EQ(plant.filename(), "robian-torso.json");
-  EXPECT_TRUE(std::filesystem::exists(plant));
-  const ExperimentConfig again = parse_experiment(c.document, "/nowhere/else.json");
-  EXPECT_EQ(again.torso.total_mass(), c.torso.total_mass());
-  EXPECT_EQ(again.document, c.document);
-
-  nlohmann::json d = c.document;
-  set_setting(d, "learning.eta", 0.5);
-  set_setting(d, "error.model.identify_delay", true);  // error.model is not in paper.json
-  EXPECT_EQ(d["learning"]["eta"], 0.5);
-  EXPECT_EQ(d["learning"]["window"], 10);  // its siblings kept
-  EXPECT_EQ(d["error"]["model"]["identify_delay"], true);
-  EXPECT_TRUE(parse_experiment(d, c.source).identify_delay);
-  for (const char* bad : {"", "learning.", ".eta", "learning..eta", "seed.x", "absent..x", "absent.x."}) {
-    nlohmann::json copy = c.document;
-    EXPECT_THROW(set_setting(copy, bad, 1), std::invalid_argument) << bad;
-    EXPECT_EQ(copy, c.document) << bad << ": changed nothing";
-  }
-}
-
-TEST(ExperimentFile, BadValuesAreNamedBeforeAnythingRuns) {
-  auto has = [](const std::string& message, const std::string& part) {
-    EXPECT_NE(message.find(part), std::string::npos) << "message: " << message << "\nexpected: " << part;
-  };
-  has(config_error("\"eta\": 0.001", "\"eta\": 0"), "learning.eta: 0");
-  has(config_error("\"eta\": 0.001", "\"eta\": -1"), "learning.eta: -1");
-  has(config_error("\"window\": 10", "\"window\": 0"), "learning.window: 0");
-  has(config_error("\"window\": 10", "\"window\": 500"), "larger than the history");
-  has(config_error("\"propagation_s\": 0.01", "\"propagation_s\": 0.0105"),
-      "periods.propagation_s: 0.0105: not a whole multiple of the sensor period");
-  has(config_error("\"learning_s\": 0.1", "\"learning_s\": 0.015"),
-      "periods.learning_s: 0.015: not a whole multiple of the propagation period");
-  has(config_error("\"stages\"", "\"stagse\""), "stagse: unknown key");
-  has(config_error("\"mode\": \"paper\"", "\"mode\": \"magic\""), "unknown error mode \"magic\"");
-  has(config_error("\"topology\": [6, 5, 3]", "\"topology\": [4, 5, 3]"), "network.topology");
-  has(config_error("\"topology\": [6, 5, 3]", "\"topology\": [6, 4294967301, 3]"), "network.topology");
-  has(config_error("\"topology\": [6, 5, 3]", "\"topology\": [6, 18446744073709551615, 3]"),
-      "network.topology");
-  has(config_error("\"plant\": \"../plant/robian-torso.json\"", "\"plant\": \"../plant/none.json\""),
-      "none.json");
-  has(config_error("\"steer_s\": 60.0", "\"steer_s\": -3"), "stages.steer_s: -3");
-  // The reflex reference's class.
-  has(config_error("\"memory_s\": 0.5", "\"memory_s\": -1"), "reflex.memory_s: -1");
-  has(config_error("\"memory_s\": 0.5", "\"memory_s\": \"long\""), "reflex.memory_s");
-  has(config_error("\"impulse_levels_Ns\": [0.25, 0.5, 1.0]", "\"impulse_levels_Ns\": [0.25, 0]"),
-      "reflex.impulse_levels_Ns[1]: 0: must be a number > 0");
-  has(config_error("\"impulse_levels_Ns\": [0.25, 0.5, 1.0]", "\"impulse_levels_Ns\": 0.5"),
-      "reflex.impulse_levels_Ns: 0.5: expected a list");
-  has(config_error("\"impulse_window_s\": 0.5", "\"impulse_window_s\": 0.001"),
-      "reflex.impulse_window_s: 0.001");
-  has(config_error("\"impulse_window_s\": 0.5", "\"impulse_windows\": 0.5"),
-      "reflex.impulse_windows: unknown key");
-}
-
-TEST(ExperimentFile, TheBoardsTakeOneTargetPerPropagationPeriod) {
-  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
-  EXPECT_EQ(c.torso.command_path, CommandPath::kInterpolate);
-  c.schedule.sensor_per_propagation = 5;
-  EXPECT_DOUBLE_EQ(experiment_torso(c).command_period_s, 0.005);
-  EXPECT_EQ(experiment_torso(c).sensor.seed, c.seed);
-}
-
-}  // namespace
-}  // namespace robian
-
-namespace robian {
-namespace {
-
-// The sensitivity mode's model against the simulated torso itself: a 1 mm target pulse held
-// for one propagation period, and the period-mean force of that period and the next five.
 TEST(SensitivityMode, TheLoopModelMatchesTheSimulatedTorso) {
   TorsoConfig torso;
   torso.sensor.force_noise_N = 0.0;

@@ -174,7 +174,8 @@ TEST(Learning, EveryProblemIsNamedWithItsLineAndColumn) {
   EXPECT_NE(error("").find("empty"), std::string::npos);
   EXPECT_NE(error(std::string(TraceWriter::kHeader) + "\n").find("line 1: expected the header"),
             std::string::npos);
-  EXPECT_NE(error(head + row("done", "1", "0.5", "1")).find("column outcome: \"done\""), std::string::npos);
+  EXPECT_NE(error(head + row("done", "1", "0.5", "1")).find("column outcome: unknown outcome \"done\""),
+            std::string::npos);
   EXPECT_NE(error(head + row("applied", "2", "0.5", "1")).find("learning 2: expected 0 or 1"),
             std::string::npos);
   EXPECT_NE(error(head + row("applied", "1", "nan", "1")).find("column loss"), std::string::npos);
