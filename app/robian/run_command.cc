@@ -75,8 +75,13 @@ ExperimentConfig with_options(const ExperimentConfig& file, const RunOptions& o)
   set("--steer-seconds", "stages.steer_s", o.steer_seconds);
   set("--stand-seconds", "stages.stand_s", o.stand_seconds);
   set("--error-mode", "error.mode", o.error_mode);
-  set("--identify-delay", "error.model.identify_delay", o.identify_delay ? std::optional<bool>(true) : std::nullopt);
-  set("--identify-loop", "error.model.identify_loop", o.identify_loop ? std::optional<bool>(true) : std::nullopt);
+  // A compared mode that is now the primary one compares nothing: none, as the reader would take it.
+  if (o.error_mode && file.compare_mode && to_string(*file.compare_mode) == *o.error_mode)
+    settings.emplace_back("error.compare_with", nullptr);
+  set("--identify-delay", "error.model.identify_delay",
+      o.identify_delay ? std::optional<bool>(true) : std::nullopt);
+  set("--identify-loop", "error.model.identify_loop",
+      o.identify_loop ? std::optional<bool>(true) : std::nullopt);
   try {
     return with_settings(file, settings);
   } catch (const std::exception& e) {

@@ -238,7 +238,8 @@ TEST_F(RunCli, BadOptionsAndFilesAreNamedAndNothingRuns) {
   };
   const std::vector<Case> cases = {
       {"run --config " + kConfig + " --out " + path("x") + " --eta 0", "--eta 0: must be > 0", 1},
-      {"run --config " + kConfig + " --out " + path("x") + " --window 0", "--window 0: must lie in [1, 10000]", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --window 0",
+       "--window 0: must lie in [1, 10000]", 1},
       {"run --config " + kConfig + " --out " + path("x") + " --window 41", "larger than the history", 1},
       {"run --config " + kConfig + " --out " + path("x") + " --learn-seconds -1", "--learn-seconds -1", 1},
       {"run --config " + kConfig + " --out " + path("x") + " --error-mode magic", "unknown error mode", 1},
@@ -252,8 +253,8 @@ TEST_F(RunCli, BadOptionsAndFilesAreNamedAndNothingRuns) {
       {"run --config " + kConfig + " --out " + path("x") + " --bogus", "--bogus", 2},
       {"run --config " + kConfig + " --out " + path("x") + " --eta fast", "--eta", 1},
       // The file's ranges hold for the options too.
-      {"run --config " + kConfig + " --out " + path("x") + " --eta 1e308",
-       "--eta 1e+308: must be <= 1000", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --eta 1e308", "--eta 1e+308: must be <= 1000",
+       1},
       {"run --config " + kConfig + " --out " + path("x") + " --learn-seconds 1e12", "--learn-seconds 1e+12",
        1},
       // Seeds are whole numbers of at most 2^53, never wrapped.

@@ -18,7 +18,8 @@ namespace {
 
 enum class Colour { kRed, kGreen, kBlue };
 constexpr EnumNames<Colour, 4> kColours{
-    "colour", {{{Colour::kRed, "red"}, {Colour::kGreen, "green"}, {Colour::kBlue, "blue"}, {Colour::kRed, "rouge"}}}};
+    "colour",
+    {{{Colour::kRed, "red"}, {Colour::kGreen, "green"}, {Colour::kBlue, "blue"}, {Colour::kRed, "rouge"}}}};
 
 std::string refusal(auto parse, std::string_view text) {
   try {
@@ -30,7 +31,8 @@ std::string refusal(auto parse, std::string_view text) {
 }
 
 TEST(EnumNames, NamesParseBackAndAliasesAreAcceptedButNeverGiven) {
-  for (Colour c : {Colour::kRed, Colour::kGreen, Colour::kBlue}) EXPECT_EQ(kColours.parse(kColours.name(c)), c);
+  for (Colour c : {Colour::kRed, Colour::kGreen, Colour::kBlue})
+    EXPECT_EQ(kColours.parse(kColours.name(c)), c);
   EXPECT_EQ(kColours.parse("rouge"), Colour::kRed);
   EXPECT_EQ(kColours.name(Colour::kRed), "red");
   EXPECT_EQ(refusal([](std::string_view s) { return kColours.parse(s); }, "pink"),
@@ -44,13 +46,16 @@ TEST(EnumNames, NamesParseBackAndAliasesAreAcceptedButNeverGiven) {
 TEST(EnumNames, TheProductsEnumsRoundTrip) {
   for (ErrorMode m : {ErrorMode::kPaper, ErrorMode::kSensitivity, ErrorMode::kClosedLoop})
     EXPECT_EQ(parse_error_mode(to_string(m)), m);
-  for (ForceInput f : {ForceInput::kMeasured, ForceInput::kPushEstimate}) EXPECT_EQ(parse_force_input(to_string(f)), f);
+  for (ForceInput f : {ForceInput::kMeasured, ForceInput::kPushEstimate})
+    EXPECT_EQ(parse_force_input(to_string(f)), f);
   for (StepRule r : {StepRule::kGradient, StepRule::kNormalized}) EXPECT_EQ(parse_step_rule(to_string(r)), r);
   for (InitRule r : {InitRule::kTable3, InitRule::kScaled}) EXPECT_EQ(parse_init_rule(to_string(r)), r);
-  for (Activation a : {Activation::kTanh, Activation::kLogistic}) EXPECT_EQ(parse_activation(to_string(a)), a);
+  for (Activation a : {Activation::kTanh, Activation::kLogistic})
+    EXPECT_EQ(parse_activation(to_string(a)), a);
   for (CommandPath p : {CommandPath::kHold, CommandPath::kInterpolate, CommandPath::kSpline})
     EXPECT_EQ(parse_command_path(to_string(p)), p);
-  for (PushProfile p : {PushProfile::kRectangular, PushProfile::kSmooth}) EXPECT_EQ(parse_push_profile(to_string(p)), p);
+  for (PushProfile p : {PushProfile::kRectangular, PushProfile::kSmooth})
+    EXPECT_EQ(parse_push_profile(to_string(p)), p);
   for (Axis a : {Axis::kX, Axis::kY, Axis::kZ}) EXPECT_EQ(parse_axis(to_string(a)), a);
   EXPECT_EQ(parse_axis("X"), Axis::kX);
   EXPECT_EQ(to_string(Axis::kX), "x");
