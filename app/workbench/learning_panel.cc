@@ -65,6 +65,7 @@ LearningPanel::LearningPanel(QWidget* parent) : QWidget(parent) {
     events_->setChannelDots(e);
   }
   events_->setRows(rows);
+  events_->insertLegend(nullptr);  // its rows are named on its axis
   for (Scope* scope : all())
     scope->setCapacity(scope == inputs_ || scope == errors_ ? kStepCapacity : kLearnCapacity);
 
@@ -89,7 +90,12 @@ LearningPanel::LearningPanel(QWidget* parent) : QWidget(parent) {
   auto* grid = new QGridLayout(plots);
   grid->setContentsMargins(0, 0, 0, 0);
   const std::array<Scope*, 8> scopes = all();
-  for (int i = 0; i < 8; ++i) grid->addWidget(scopes[i], i / 2, i % 2);
+  for (int i = 0; i < 8; ++i) {
+    scopes[i]->setMinimumSize(240, 150);  // four rows fit the window's default height
+    if (i < 6) scopes[i]->setAxisTitle(QwtAxis::XBottom, QString());  // one time axis: named once, below
+    grid->addWidget(scopes[i], i / 2, i % 2);
+  }
+  for (int row = 0; row < 4; ++row) grid->setRowStretch(row, 1);
   auto* scroll = new QScrollArea;
   scroll->setWidget(plots);
   scroll->setWidgetResizable(true);
@@ -172,6 +178,8 @@ void LearningPanel::updateSummary() {
         (std::isfinite(s.replay_ratio) ? QString(" (last batch %1 of none)").arg(s.replay_ratio, 0, 'f', 2)
                                        : QString());
   if (s.flags & LearnSample::kHolding) text += "; <b>holding at neutral</b>";
+  if (learning_ > 0 && criterion_->sampleCount(0) == 0)
+    text += "; no on-line gradient (replay alone: its minibatch's cost is beside the guard's)";
   summary_->setText(text);
 }
 
