@@ -73,17 +73,15 @@ struct ControllerRun {
     }
     RunPlan plan;
     plan.seconds = seconds;
-    plan.pushes = pushes;
     plan.learn = learn;
-    if (pushes && origin != 0.0)
-      plan.disturbance = [pushes, origin](double t) { return pushes->force_at(t - origin); };
+    plan.disturbance = pushes_of(pushes, origin);
     // In real time a simulated torso runs on its own clock and applies the pushes itself.
     if (clocked && realtime) {
       clocked->set_disturbance([pushes, origin](double t) {
         return pushes ? pushes->force_at(t - origin) : std::array<double, 3>{};
       });
       plan.clocked_plant = clocked;
-      plan.pushes = nullptr;
+      plan.disturbance = {};  // (the plant's own)
     }
     plan.on_measurement = [&](const Measurement& m, const std::array<double, 3>&) {
       stats.add(m);

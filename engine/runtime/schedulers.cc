@@ -24,6 +24,11 @@
 #endif
 
 namespace robian {
+
+Disturbance pushes_of(PushSchedule* pushes, double origin) {
+  if (!pushes) return {};
+  return [pushes, origin](double t) { return pushes->force_at(t - origin); };
+}
 namespace {
 
 // One sensor period of the plant with the controller's tasks: the code both schedulers share.
@@ -62,7 +67,6 @@ struct Tick {
     const Measurement m = plant.measure();
     const std::array<double, 3> external = clocked            ? clocked->applied_push()
                                            : plan.disturbance ? plan.disturbance(m.time)
-                                           : plan.pushes      ? plan.pushes->force_at(m.time)
                                                               : std::array<double, 3>{};
     if (!clocked) plant.set_external_force({ExternalForce::Body::kTrunk, external});
     controller.measure(m);

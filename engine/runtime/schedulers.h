@@ -49,12 +49,16 @@ struct EngineStreams {
 // What a run does each sensor period besides the controller: the external disturbance, and a
 // hook that sees every measurement (for statistics; called on the propagation thread, so it
 // must not block or allocate).
+using Disturbance = std::function<std::array<double, 3>(double)>;
+// A push schedule as a run's disturbance, its clock starting at plant time `origin`; none for null.
+Disturbance pushes_of(PushSchedule* pushes, double origin = 0.0);
+
 struct RunPlan {
   double seconds = 1.0;
-  PushSchedule* pushes = nullptr;  // may be null
-  // If set, replaces `pushes`: the external force on the trunk at plant time t. Called on the
-  // propagation thread every sensor period, so it must not block or allocate.
-  std::function<std::array<double, 3>(double)> disturbance;
+  // The external force on the trunk at plant time t (none if empty; pushes_of() makes it of a
+  // push schedule). Called on the propagation thread every sensor period, so it must not block
+  // or allocate.
+  Disturbance disturbance;
   bool learn = true;  // run the learning tasks at all
   std::function<void(const Measurement&, const std::array<double, 3>& external)> on_measurement;
   // Called every `observe_every_s` of run time (lockstep) or wall time (real time), with the
@@ -65,7 +69,7 @@ struct RunPlan {
   // whose shadow memory cannot be locked).
   bool realtime_privileges = true;
   // Real time only: the plant (the one run_realtime is given) steps on its own thread and applies
-  // its own disturbance; `pushes` and `disturbance` are then not used, and the external force a
+  // its own disturbance; `disturbance` is then not used, and the external force a
   // measurement is recorded with is the plant's (ClockedPlant::applied_push). Lockstep runs
   // ignore it and step the plant on their only thread as always.
   ClockedPlant* clocked_plant = nullptr;

@@ -38,7 +38,7 @@ TEST(RealtimeUnderTsan, TenSecondsWithLiveChangesAndObservers) {
   int changes = 0;
   RunPlan plan;
   plan.seconds = seconds;
-  plan.pushes = &pushes;
+  plan.disturbance = pushes_of(&pushes);
   plan.realtime_privileges = false;
   plan.observe_every_s = 0.02;
   plan.observer = [&](double t) {

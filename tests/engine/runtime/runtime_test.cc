@@ -132,7 +132,7 @@ TEST(LiveSettings, EtaAndWindowChangeWhileLockstepRunsAndOnlyFromThenOn) {
   plan.seconds = 2.0;
   plan.observe_every_s = 0.05;
   std::vector<Parameters> before_change;
-  plan.pushes = &changed.pushes;
+  plan.disturbance = pushes_of(&changed.pushes);
   plan.observer = [&](double t) {
     if (std::abs(t - 1.0) < 1e-9) {
       LearnerSettings s = changed.controller.learner_settings();
@@ -145,7 +145,7 @@ TEST(LiveSettings, EtaAndWindowChangeWhileLockstepRunsAndOnlyFromThenOn) {
   std::vector<std::uint64_t> versions;
   run_lockstep(changed.plant, changed.controller, changed.c.schedule, plan, changed.streams);
   RunPlan plain = plan;
-  plain.pushes = &steady.pushes;
+  plain.disturbance = pushes_of(&steady.pushes);
   plain.observer = nullptr;
   run_lockstep(steady.plant, steady.controller, steady.c.schedule, plain, steady.streams);
 
@@ -193,7 +193,7 @@ TEST(RealtimeScheduler, RunsBothTasksAndTakesLiveChanges) {
   Rig rig;
   RunPlan plan;
   plan.seconds = 1.0;
-  plan.pushes = &rig.pushes;
+  plan.disturbance = pushes_of(&rig.pushes);
   plan.observe_every_s = 0.02;
 #if defined(__SANITIZE_THREAD__)
   plan.realtime_privileges = false;  // the sanitizer's shadow memory cannot be locked
