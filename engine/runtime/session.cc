@@ -95,9 +95,13 @@ void EngineSession::launch() {
         const auto s = scheduled_.force_at(t);
         for (int a = 0; a < 3; ++a) f[a] += s[a];
       }
-      plant_time_.store(t, std::memory_order_relaxed);
-      follow_stages(t);
       return f;
+    };
+    // The plant's clock and the experiment's stages follow the measurements, on the propagation
+    // thread, whoever applies the pushes.
+    plan.on_measurement = [this](const Measurement& m, const std::array<double, 3>&) {
+      plant_time_.store(m.time, std::memory_order_relaxed);
+      follow_stages(m.time);
     };
     // The simulated torso applies the pushes on its own thread; an emulated board that takes ours
     // is pushed as the torso is. A robot's pushes are the people's around it, never ours: none is
@@ -107,12 +111,6 @@ void EngineSession::launch() {
       plan.clocked_plant = clocked_;
     } else if (plant_->takes_pushes()) {
       plan.disturbance = disturbance;
-    } else {
-      plan.disturbance = [this](double t) {
-        plant_time_.store(t, std::memory_order_relaxed);
-        follow_stages(t);
-        return std::array<double, 3>{};
-      };
     }
     plan.observer = [this](double) { return !stop_requested_.load(std::memory_order_acquire); };
     const RunResult r = run_realtime(*plant_, *controller_, config_.schedule, plan, *streams_);

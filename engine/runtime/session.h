@@ -95,6 +95,7 @@ class EngineSession {
   void build();
   void join();
   void launch();  // the engine's thread; the caller holds command_mutex_ with none running
+  // The experiment's stage at plant time t (P's thread, at every measurement): learning on or off.
   void follow_stages(double t);
 
   ExperimentConfig config_;
