@@ -53,7 +53,7 @@ find_package(CLI11 2.0 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET GLOBAL ode>=0.16)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET GLOBAL libsodium)
-# The reflex reference's convex programme (plant/reference/dense_qp.cc): Debian's coinor-libipopt-dev.
+# The reflex reference's convex programme (reference/dense_qp.cc): Debian's coinor-libipopt-dev.
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET GLOBAL ipopt>=3.11)
 
 include(GNUInstallDirs)
@@ -61,8 +61,13 @@ include(layers)
 # Private libraries the install carries itself (a Qwt built for Qt 6 where the distribution has none).
 set(ROBIAN_PRIVATE_LIBDIR lib/robian)
 
+# The layers, bottom first (docs/architecture.md): each folder a piece, each piece a target.
+add_subdirectory(base)
 add_subdirectory(engine)
+add_subdirectory(telemetry)
 add_subdirectory(plant)
+add_subdirectory(reference)
+add_subdirectory(runtime)
 
 if(ROBIAN_BUILD_GUI)
   find_package(Qt6 6.2 REQUIRED COMPONENTS Core Gui Widgets Svg Test)

@@ -27,7 +27,7 @@
 #include <string>
 #include <thread>
 
-#include "engine/base/monotonic_clock.h"
+#include "base/monotonic_clock.h"
 #include "plant/link/board_server.h"
 #include "plant/link/link_plant.h"
 

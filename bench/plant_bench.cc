@@ -7,7 +7,7 @@
 #include "plant/link/link_protocol.h"
 #include "plant/ode_torso.h"
 #include "plant/pushes.h"
-#include "plant/reference/reference_controllers.h"
+#include "reference/reference_controllers.h"
 
 namespace robian {
 namespace {

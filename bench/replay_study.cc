@@ -11,7 +11,7 @@
 #include <random>
 
 #include "engine/replay.h"
-#include "engine/runtime/experiment.h"
+#include "runtime/experiment.h"
 
 using namespace robian;
 

@@ -10,8 +10,8 @@
 #include <optional>
 #include <string>
 
-#include "engine/runtime/experiment.h"
-#include "engine/runtime/references.h"
+#include "runtime/experiment.h"
+#include "runtime/references.h"
 
 using namespace robian;
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "engine/base/format.h"
+#include "base/format.h"
 
 namespace robian {
 

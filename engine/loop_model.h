@@ -22,7 +22,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "engine/base/format.h"
+#include "base/format.h"
 #include "engine/ctrnn.h"
 
 namespace robian {

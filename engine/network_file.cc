@@ -5,9 +5,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "engine/base/format.h"
-#include "engine/base/json_config.h"
-#include "engine/base/text_file.h"
+#include "base/format.h"
+#include "base/json_config.h"
+#include "base/text_file.h"
 
 namespace robian {
 namespace {

@@ -15,7 +15,7 @@
 #include <string>
 #include <string_view>
 
-#include "engine/base/file_error.h"
+#include "base/file_error.h"
 #include "engine/ctrnn.h"
 
 namespace robian {

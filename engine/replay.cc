@@ -5,7 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "engine/base/format.h"
+#include "base/format.h"
 
 namespace robian {
 

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "engine/base/enum_names.h"
-#include "engine/base/format.h"
+#include "base/enum_names.h"
+#include "base/format.h"
 
 namespace robian {
 namespace {

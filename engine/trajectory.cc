@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/base/format.h"
-#include "engine/base/text_file.h"
+#include "base/format.h"
+#include "base/text_file.h"
 #include "engine/history.h"
 #include "engine/network_file.h"
 #include "engine/tdbptt.h"

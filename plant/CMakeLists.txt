@@ -6,14 +6,6 @@ robian_library(robian_plant
   PUBLIC robian_base
   PRIVATE PkgConfig::ODE)
 
-# The reference controllers the learner is measured against: none, the oracle (a box-constrained
-# QP per period, plant/reference/dense_qp.h) and the certified reflex (a convex programme, IPOPT).
-robian_library(robian_reference
-  reference/dense_qp.cc reference/dense_qp.h reference/reference_controllers.cc
-  reference/reference_controllers.h reference/reflex.cc reference/reflex_controller.cc reference/reflex.h
-  PUBLIC robian_plant Eigen3::Eigen
-  PRIVATE PkgConfig::IPOPT)
-
 # The board link (docs/link-protocol.md): the protocol, the link plant, the board emulator, UDP.
 # The only user of libsodium.
 robian_library(robian_link

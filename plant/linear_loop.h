@@ -3,7 +3,7 @@
 // integrates it (semi-implicit Euler at the physics step). With the trunk locked the axes are
 // decoupled and the sensor force along the axis is exactly  F = m a - P  (eq. 18), so for
 // motions inside the stroke, speed and force limits this model is the ODE torso's axis
-// (Reflex.LinearLoopMatchesOde in tests/plant/reference/reflex_test.cc). The reflex reference is designed on
+// (Reflex.LinearLoopMatchesOde in tests/reference/reflex_test.cc). The reflex reference is designed on
 // it, and runs it as its internal model.
 #pragma once
 

@@ -8,7 +8,7 @@
 #include <mutex>
 #include <stdexcept>
 
-#include "engine/base/format.h"
+#include "base/format.h"
 
 namespace robian {
 namespace {

@@ -2,7 +2,7 @@
 
 #include <stdexcept>
 
-#include "engine/base/enum_names.h"
+#include "base/enum_names.h"
 
 namespace robian {
 

@@ -1,5 +1,5 @@
 // The plant: what the engine controls. The ODE torso (OdeTorso), the torso on its own clock
-// (ClockedPlant, engine/runtime/) and the Ethernet link to the robot's server board (LinkPlant,
+// (ClockedPlant, runtime/) and the Ethernet link to the robot's server board (LinkPlant,
 // plant/link/) implement it, so that the engine, the experiment and the tools run unchanged
 // against any of them.
 //

@@ -6,9 +6,9 @@
 #include <random>
 #include <stdexcept>
 
-#include "engine/base/enum_names.h"
-#include "engine/base/format.h"
-#include "engine/base/json_config.h"
+#include "base/enum_names.h"
+#include "base/format.h"
+#include "base/json_config.h"
 
 namespace robian {
 

@@ -38,33 +38,33 @@ robian_test(engine_tests
 # Counts every heap allocation, so it gets an executable of its own.
 robian_test(engine_allocation_tests engine/allocation_test.cc)
 
-robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc plant/reference/reference_controllers_test.cc
-  plant/reference/reflex_test.cc LIBS robian_reference)
+robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc reference/reference_controllers_test.cc
+  reference/reflex_test.cc LIBS robian_reference)
 target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(link_tests plant/link/link_protocol_test.cc plant/link/link_loopback_test.cc plant/link/link_session_test.cc plant/link/board_session_test.cc
   LIBS robian_link LABELS link)
 target_compile_definitions(link_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
-robian_test(link_fault_tests engine/runtime/link_fault_test.cc LIBS robian_runtime LABELS link)
+robian_test(link_fault_tests runtime/link_fault_test.cc LIBS robian_runtime LABELS link)
 target_compile_definitions(link_fault_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant PkgConfig::ODE)
 
-robian_test(runtime_tests engine/runtime/runtime_test.cc engine/runtime/experiment_file_test.cc engine/runtime/lockfree_test.cc
-  engine/runtime/session_test.cc engine/runtime/clocked_plant_test.cc
-  engine/runtime/stages_test.cc
+robian_test(runtime_tests runtime/runtime_test.cc runtime/experiment_file_test.cc runtime/lockfree_test.cc
+  runtime/session_test.cc runtime/clocked_plant_test.cc
+  runtime/stages_test.cc
   LIBS robian_runtime LABELS realtime)
 target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
-robian_test(identification_tests engine/runtime/identification_test.cc engine/runtime/trace_test.cc
-  engine/runtime/learning_record_test.cc engine/base/enum_names_test.cc LIBS robian_runtime)
+robian_test(identification_tests runtime/identification_test.cc runtime/trace_test.cc
+  runtime/learning_record_test.cc base/enum_names_test.cc LIBS robian_runtime)
 
-robian_test(experiment_tests engine/runtime/experiment_result_test.cc engine/runtime/reflex_experiment_test.cc
-  engine/runtime/closed_loop_experiment_test.cc engine/runtime/replay_experiment_test.cc LIBS robian_runtime LABELS results)
+robian_test(experiment_tests runtime/experiment_result_test.cc runtime/reflex_experiment_test.cc
+  runtime/closed_loop_experiment_test.cc runtime/replay_experiment_test.cc LIBS robian_runtime LABELS results)
 target_compile_definitions(experiment_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
-robian_test(runtime_allocation_tests engine/runtime/allocation_test.cc LIBS robian_runtime)
+robian_test(runtime_allocation_tests runtime/allocation_test.cc LIBS robian_runtime)
 
 robian_test(app_tests app/grad_cli_test.cc app/run_cli_test.cc LIBS nlohmann_json::nlohmann_json LABELS cli)
 target_compile_definitions(app_tests PRIVATE ROBIAN_CLI="$<TARGET_FILE:robian>" ROBIAN_TESTS="${PROJECT_SOURCE_DIR}/tests")
@@ -152,11 +152,15 @@ endif()
 # scripts/sanitizers.sh, so that neither the setup's build nor the test command pays for it.
 option(ROBIAN_TSAN_TESTS "build and run the ThreadSanitizer tests" OFF)
 if(ROBIAN_TSAN_TESTS)
-  file(GLOB_RECURSE tsan_engine_sources ${PROJECT_SOURCE_DIR}/engine/*.cc)
-  file(GLOB_RECURSE tsan_plant_sources ${PROJECT_SOURCE_DIR}/plant/*.cc)
-  add_executable(runtime_tsan_tests engine/runtime/realtime_tsan_test.cc engine/runtime/runtime_test.cc engine/runtime/lockfree_test.cc
-                 engine/runtime/clocked_plant_test.cc engine/runtime/session_test.cc engine/runtime/stages_test.cc
-                 ${tsan_engine_sources} ${tsan_plant_sources})
+  # Every source of the layers below the app, compiled again with the sanitizer.
+  set(tsan_sources)
+  foreach(layer base engine telemetry plant reference runtime)
+    file(GLOB_RECURSE layer_sources ${PROJECT_SOURCE_DIR}/${layer}/*.cc)
+    list(APPEND tsan_sources ${layer_sources})
+  endforeach()
+  add_executable(runtime_tsan_tests runtime/realtime_tsan_test.cc runtime/runtime_test.cc runtime/lockfree_test.cc
+                 runtime/clocked_plant_test.cc runtime/session_test.cc runtime/stages_test.cc
+                 ${tsan_sources})
   target_compile_options(runtime_tsan_tests PRIVATE -fsanitize=thread -O1 -g)
   target_link_options(runtime_tsan_tests PRIVATE -fsanitize=thread)
   target_include_directories(runtime_tsan_tests PRIVATE ${PROJECT_SOURCE_DIR})

@@ -1,6 +1,6 @@
 // The learning curve of an experiment's learning stage: the RMS force per window (10 s by
 // default) on one axis, live, with the levels none, the reflex and the oracle reach on the same
-// windows of the same schedule (engine/runtime/references.h) drawn under it, so that someone
+// windows of the same schedule (runtime/references.h) drawn under it, so that someone
 // tuning eta and W_T sees whether learning is approaching the reflex.
 //
 // The owner feeds the period-mean forces of the learning stage (addSample, times from the
@@ -15,7 +15,7 @@
 #include <optional>
 #include <vector>
 
-#include "engine/telemetry/reference_curves.h"
+#include "telemetry/reference_curves.h"
 
 class QwtPlotCurve;
 

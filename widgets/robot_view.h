@@ -10,7 +10,7 @@
 #include <QWidget>
 #include <array>
 
-#include "engine/telemetry/telemetry.h"
+#include "telemetry/telemetry.h"
 
 namespace robian {
 

@@ -7,7 +7,7 @@
 #include <array>
 #include <vector>
 
-#include "engine/telemetry/telemetry.h"
+#include "telemetry/telemetry.h"
 
 namespace robian {
 

@@ -16,7 +16,7 @@
 
 #include "app/cli_status.h"
 #include "app/support/install_paths.h"
-#include "engine/base/format.h"
+#include "base/format.h"
 #include "plant/link/board_server.h"
 
 namespace {

@@ -18,13 +18,13 @@
 
 #include "app/robian/commands.h"
 #include "app/support/provenance.h"
-#include "engine/base/format.h"
-#include "engine/base/text_file.h"
+#include "base/format.h"
+#include "base/text_file.h"
 #include "engine/network_file.h"
-#include "engine/runtime/board_plant.h"
-#include "engine/runtime/experiment.h"
-#include "engine/runtime/references.h"
 #include "plant/link/link_plant.h"
+#include "runtime/board_plant.h"
+#include "runtime/experiment.h"
+#include "runtime/references.h"
 
 namespace robian::cli {
 namespace {

@@ -20,7 +20,7 @@
 #include "app/sweep/grid.h"
 #include "app/sweep/results.h"
 #include "app/sweep/sweep.h"
-#include "engine/base/format.h"
+#include "base/format.h"
 
 namespace robian::cli {
 namespace {

@@ -5,10 +5,10 @@
 #include <map>
 #include <set>
 
-#include "engine/base/format.h"
-#include "engine/base/json_config.h"
-#include "engine/base/text_file.h"
-#include "engine/runtime/experiment.h"
+#include "base/format.h"
+#include "base/json_config.h"
+#include "base/text_file.h"
+#include "runtime/experiment.h"
 
 namespace robian::sweep {
 namespace {

@@ -14,8 +14,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "engine/base/format.h"
-#include "engine/base/text_file.h"
+#include "base/format.h"
+#include "base/text_file.h"
 
 extern char** environ;
 

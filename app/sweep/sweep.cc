@@ -13,9 +13,9 @@
 
 #include "app/support/install_paths.h"
 #include "app/sweep/process.h"
-#include "engine/base/format.h"
-#include "engine/base/json_config.h"
-#include "engine/base/text_file.h"
+#include "base/format.h"
+#include "base/json_config.h"
+#include "base/text_file.h"
 
 namespace robian::sweep {
 namespace {

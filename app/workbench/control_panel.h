@@ -9,7 +9,7 @@
 #include <QGroupBox>
 #include <QObject>
 
-#include "engine/runtime/experiment.h"
+#include "runtime/experiment.h"
 
 class QCheckBox;
 class QComboBox;

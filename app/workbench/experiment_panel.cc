@@ -9,14 +9,14 @@
 #include "app/support/provenance.h"
 #include "app/workbench/learning_panel.h"
 #include "app/workbench/scopes_panel.h"
-#include "engine/runtime/stages.h"
+#include "runtime/stages.h"
 #include "widgets/learning_curve.h"
 #include "widgets/robot_view.h"
 
 #include <cmath>
 
-#include "engine/base/text_file.h"
-#include "engine/runtime/experiment.h"
+#include "base/text_file.h"
+#include "runtime/experiment.h"
 
 namespace robian {
 

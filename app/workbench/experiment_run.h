@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-#include "engine/runtime/experiment.h"
+#include "runtime/experiment.h"
 
 namespace robian {
 

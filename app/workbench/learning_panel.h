@@ -19,8 +19,8 @@
 #include <utility>
 #include <vector>
 
-#include "engine/runtime/trace.h"
-#include "engine/telemetry/telemetry.h"
+#include "runtime/trace.h"
+#include "telemetry/telemetry.h"
 
 class QComboBox;
 class QLabel;

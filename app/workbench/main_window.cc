@@ -38,7 +38,7 @@
 #include <chrono>
 #include <cmath>
 
-#include "engine/base/text_file.h"
+#include "base/text_file.h"
 #include "plant/link/link_plant.h"
 #include "widgets/network_view.h"
 #include "widgets/robot_view.h"

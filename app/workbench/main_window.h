@@ -21,9 +21,9 @@
 #include "app/workbench/setup_panel.h"
 #include "app/workbench/timing_panel.h"
 #include "app/workbench/workbench_model.h"
-#include "engine/runtime/experiment.h"
-#include "engine/runtime/session.h"
-#include "engine/runtime/trace.h"
+#include "runtime/experiment.h"
+#include "runtime/session.h"
+#include "runtime/trace.h"
 
 class QAction;
 class QCheckBox;
@@ -127,7 +127,7 @@ class MainWindow : public QMainWindow {
   QLineEdit* keyFile() const;
   QCheckBox* boardPushes() const;
   QGroupBox* pushesBox() const;
-  // The experiment's stage, as the engine last switched it (engine/runtime/stages.h).
+  // The experiment's stage, as the engine last switched it (runtime/stages.h).
   Stage stage() const { return model_.session().stage(); }
   bool hasUnsavedNetwork() const;
   // Skip the "unsaved network" question on close (tests, --no-prompt).

@@ -7,8 +7,8 @@
 #include <QGroupBox>
 #include <future>
 
-#include "engine/runtime/experiment.h"
-#include "engine/runtime/references.h"
+#include "runtime/experiment.h"
+#include "runtime/references.h"
 
 class QLabel;
 class QTimer;

@@ -7,8 +7,8 @@
 #include <QWidget>
 #include <array>
 
-#include "engine/runtime/trace.h"
-#include "engine/telemetry/telemetry.h"
+#include "runtime/trace.h"
+#include "telemetry/telemetry.h"
 
 class QLabel;
 class QSlider;

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/runtime/experiment.h"
+#include "runtime/experiment.h"
 
 class QCheckBox;
 class QComboBox;

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "engine/runtime/stages.h"
+#include "runtime/stages.h"
 
 namespace robian {
 

@@ -4,7 +4,7 @@
 
 #include <QWidget>
 
-#include "engine/telemetry/telemetry.h"
+#include "telemetry/telemetry.h"
 
 class QTableWidget;
 

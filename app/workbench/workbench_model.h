@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "engine/runtime/session.h"
-#include "engine/runtime/stages.h"
-#include "engine/runtime/trace.h"
+#include "runtime/session.h"
+#include "runtime/stages.h"
+#include "runtime/trace.h"
 
 namespace robian {
 

@@ -4,7 +4,7 @@
 
 #include <stdexcept>
 
-#include "engine/base/monotonic_clock.h"
+#include "base/monotonic_clock.h"
 
 namespace robian {
 namespace {

@@ -7,8 +7,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "engine/base/enum_names.h"
-#include "engine/base/monotonic_clock.h"
+#include "base/enum_names.h"
+#include "base/monotonic_clock.h"
 
 namespace robian {
 

@@ -12,7 +12,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "engine/base/enum_names.h"
+#include "base/enum_names.h"
 
 namespace robian::link {
 namespace {

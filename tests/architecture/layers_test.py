@@ -15,14 +15,14 @@ import re
 import sys
 import tempfile
 
-PIECES = [  # (folder, piece), longest folders first
-    ("engine/base", "base"),
-    ("engine/telemetry", "telemetry"),
-    ("engine/runtime", "runtime"),
+PIECES = [  # (folder, piece), longest folders first: every folder is a piece
+    ("base", "base"),
     ("engine", "engine"),
+    ("telemetry", "telemetry"),
     ("plant/link", "link"),
-    ("plant/reference", "reference"),
     ("plant", "plant"),
+    ("reference", "reference"),
+    ("runtime", "runtime"),
     ("widgets", "widgets"),
     ("app", "app"),
 ]
@@ -60,7 +60,7 @@ def piece_of(path):
 
 
 def sources(root):
-    for folder in ("engine", "plant", "widgets", "app"):
+    for folder in ("base", "engine", "telemetry", "plant", "reference", "runtime", "widgets", "app"):
         for directory, _, names in os.walk(os.path.join(root, folder)):
             for name in sorted(names):
                 if name.endswith((".h", ".cc")):
@@ -116,26 +116,26 @@ def self_test():
     """The checker on a tree with one wrong include of each kind: it must report exactly those."""
     wrong = {
         "plant/a.h": '#include "engine/ctrnn.h"\n',  # the plant reaching into the engine
-        "engine/b.cc": '#include "engine/runtime/session.h"\n',  # the engine into the runtime
-        "widgets/c.h": '#include "engine/runtime/experiment.h"\n',  # widgets into the runtime
-        "plant/link/d.cc": '#include "plant/reference/reflex.h"\n',  # the link into the oracle
-        "engine/base/e.h": "#include <Eigen/Core>\n",  # the base on Eigen
+        "engine/b.cc": '#include "runtime/session.h"\n',  # the engine into the runtime
+        "widgets/c.h": '#include "runtime/experiment.h"\n',  # widgets into the runtime
+        "plant/link/d.cc": '#include "reference/reflex.h"\n',  # the link into the oracle
+        "base/e.h": "#include <Eigen/Core>\n",  # the base on Eigen
         "engine/f.cc": "#include <QString>\n",  # Qt in the engine
         "plant/g.cc": "#include <sodium.h>\n",  # libsodium outside the link
-        "plant/link/k.cc": '#include "../reference/reflex.h"\n',  # a relative path into the oracle
+        "plant/link/k.cc": '#include "../../reference/reflex.h"\n',  # a relative path into the oracle
         "widgets/l.cc": '#include "qwt_plot.h"\n#include "sodium.h"\n',  # quoted: Qwt may, libsodium not
     }
     right = {
-        "engine/runtime/h.cc": '#include "plant/link/link_plant.h"\n#include <Eigen/Core>\n',
-        "widgets/i.cc": '#include "engine/telemetry/telemetry.h"\n#include <qwt_plot.h>\n',
-        "plant/reference/j.cc": '#include "plant/plant.h"\n#include <IpIpoptApplication.hpp>\n',
-        "plant/reference/reflex.h": "",
+        "runtime/h.cc": '#include "plant/link/link_plant.h"\n#include <Eigen/Core>\n',
+        "widgets/i.cc": '#include "telemetry/telemetry.h"\n#include <qwt_plot.h>\n',
+        "reference/j.cc": '#include "plant/plant.h"\n#include <IpIpoptApplication.hpp>\n',
+        "reference/reflex.h": "",
         "engine/ctrnn.h": "",
-        "engine/runtime/session.h": "",
-        "engine/runtime/experiment.h": "",
+        "runtime/session.h": "",
+        "runtime/experiment.h": "",
         "plant/link/link_plant.h": "",
         "plant/plant.h": "",
-        "engine/telemetry/telemetry.h": "",
+        "telemetry/telemetry.h": "",
     }
     with tempfile.TemporaryDirectory() as root:
         for path, text in {**wrong, **right}.items():

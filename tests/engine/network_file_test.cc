@@ -1,6 +1,6 @@
 #include "engine/network_file.h"
-#include "engine/base/json_config.h"
-#include "engine/base/text_file.h"
+#include "base/json_config.h"
+#include "base/text_file.h"
 #include "engine/trajectory.h"
 
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 // regular file in a copy of the resources' layout (experiments/ beside plant/ and pushes/), so
 // that the seeds from resources/experiments/ find their torso and schedule; what loads is
 // validated and turned into the controller's settings as robian run would.
-#include "engine/runtime/experiment.h"
+#include "runtime/experiment.h"
 #include "tests/fuzz/fuzz_input.h"
 
 namespace {

@@ -9,7 +9,7 @@
 #include <fstream>
 #include <vector>
 
-#include "engine/base/format.h"
+#include "base/format.h"
 #include "engine/network_file.h"
 
 namespace robian {

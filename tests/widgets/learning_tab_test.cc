@@ -20,9 +20,9 @@
 #include "app/workbench/experiment_panel.h"
 #include "app/workbench/learning_panel.h"
 #include "app/workbench/main_window.h"
-#include "engine/runtime/references.h"
-#include "engine/runtime/trace.h"
 #include "engine/tdbptt.h"
+#include "runtime/references.h"
+#include "runtime/trace.h"
 #include "widgets/network_view.h"
 #include "widgets/scope.h"
 

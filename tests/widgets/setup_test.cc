@@ -15,7 +15,7 @@
 
 #include "app/workbench/main_window.h"
 #include "app/workbench/setup_panel.h"
-#include "engine/base/text_file.h"
+#include "base/text_file.h"
 
 using robian::MainWindow;
 

@@ -6,7 +6,7 @@
 #include <QTemporaryDir>
 #include <QtTest/QtTest>
 
-#include "engine/runtime/experiment.h"
+#include "runtime/experiment.h"
 
 namespace robian::testing {
 

@@ -1,0 +1,153 @@
+#include "runtime/session.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "runtime/references.h"
+
+namespace robian {
+
+EngineSession::EngineSession(const ExperimentConfig& config, PlantFactory plant_factory)
+    : config_(config), plant_factory_(std::move(plant_factory)) {
+  config_.validate();
+  build();
+}
+
+EngineSession::~EngineSession() { pause(); }
+
+void EngineSession::build() {
+  const TorsoConfig torso = experiment_torso(config_);
+  // A fresh torso at rest each time, on its own clock as the robot is; a board (the factory's
+  // plant) is connected once and kept: it cannot be put back at rest from here, and reconnecting
+  // could fail on a Stop.
+  if (!plant_factory_) {
+    auto clocked = std::make_unique<ClockedPlant>(std::make_unique<OdeTorso>(torso));
+    clocked_ = clocked.get();
+    plant_ = std::move(clocked);
+  } else if (!plant_)
+    plant_ = plant_factory_();
+  const ControllerConfig k = controller_config(config_, config_.controller.error_mode);
+  controller_ =
+      std::make_unique<BalanceController>(k, initial_parameters(k.spec, config_.init, config_.seed));
+  streams_ = std::make_unique<EngineStreams>();
+  // The experiment's schedule, repeated for as long as the session runs.
+  PushScheduleConfig p = config_.pushes;
+  p.length_s = std::min(1e6, p.longest_length_s());
+  scheduled_ = PushSchedule(p);
+  live_ = PushSchedule();
+  requests_ = std::make_unique<RecordStream<PushRequest>>(64);
+  request_reader_ = std::make_unique<RecordStream<PushRequest>::Reader>(*requests_, true);
+  plant_time_.store(0.0);
+  stages_.reset();
+  stage_.store(Stage::kFree);
+  origin_.store(0.0);
+}
+
+void EngineSession::start() {
+  std::lock_guard lock(command_mutex_);
+  if (running_.load()) return;
+  stop_requested_.store(false);
+  running_.store(true, std::memory_order_release);
+  launch();
+}
+
+void EngineSession::start_experiment() {
+  std::lock_guard lock(command_mutex_);
+  join();
+  stages_.emplace(config_);
+  origin_known_ = false;
+  origin_.store(plant_time_.load(std::memory_order_relaxed));  // until its first step says
+  stage_.store(Stage::kStand);
+  controller_->set_learning(false);
+  stop_requested_.store(false);
+  running_.store(true, std::memory_order_release);
+  launch();
+}
+
+// The stage at the plant's time t: on a change, the controller's learning with it. Called on
+// the thread that applies the pushes (the plant's clock, or P for a board). The stages count
+// from the experiment's first step: a board's clock runs from its own start, not ours.
+void EngineSession::follow_stages(double t) {
+  if (!stages_) return;
+  if (!origin_known_) {
+    origin_known_ = true;
+    origin_.store(t, std::memory_order_release);
+  }
+  const Stage now = stages_->at(t - origin_.load(std::memory_order_relaxed));
+  if (now == stage_.load(std::memory_order_relaxed)) return;
+  controller_->set_learning(StagePlan::learning(now));
+  stage_.store(now, std::memory_order_release);
+}
+
+void EngineSession::launch() {
+  engine_ = std::thread([this] {
+    RunPlan plan;
+    plan.seconds = 1e7;  // until paused
+    plan.learn = true;
+    plan.observe_every_s = 0.02;
+    auto disturbance = [this](double t) {
+      request_reader_->drain([&](const PushRequest& r) {
+        live_.push_now(static_cast<Axis>(r.axis), r.force_N, r.duration_s, t);
+      });
+      std::array<double, 3> f = live_.force_at(t);
+      if (scheduled_on_.load(std::memory_order_relaxed)) {
+        const auto s = scheduled_.force_at(t);
+        for (int a = 0; a < 3; ++a) f[a] += s[a];
+      }
+      return f;
+    };
+    // The plant's clock and the experiment's stages follow the measurements, on the propagation
+    // thread, whoever applies the pushes.
+    plan.on_measurement = [this](const Measurement& m, const std::array<double, 3>&) {
+      plant_time_.store(m.time, std::memory_order_relaxed);
+      follow_stages(m.time);
+    };
+    // The simulated torso applies the pushes on its own thread; an emulated board that takes ours
+    // is pushed as the torso is. A robot's pushes are the people's around it, never ours: none is
+    // reported as applied, only the board's clock is kept.
+    if (clocked_) {
+      clocked_->set_disturbance(disturbance);
+      plan.clocked_plant = clocked_;
+    } else if (plant_->takes_pushes()) {
+      plan.disturbance = disturbance;
+    }
+    plan.observer = [this](double) { return !stop_requested_.load(std::memory_order_acquire); };
+    const RunResult r = run_realtime(*plant_, *controller_, config_.schedule, plan, *streams_);
+    std::lock_guard w(warnings_mutex_);
+    warnings_ = r.warnings;
+  });
+}
+
+void EngineSession::join() {
+  stop_requested_.store(true, std::memory_order_release);
+  if (engine_.joinable()) engine_.join();
+  running_.store(false, std::memory_order_release);
+}
+
+void EngineSession::pause() {
+  std::lock_guard lock(command_mutex_);
+  join();
+}
+
+void EngineSession::stop() {
+  std::lock_guard lock(command_mutex_);
+  join();
+  build();
+  generation_.fetch_add(1, std::memory_order_acq_rel);
+}
+
+bool EngineSession::push(Axis axis, double force_N, double duration_s) {
+  if (!takes_pushes()) return false;  // a robot's board: its pushes are not ours to make
+  if (!std::isfinite(force_N) || !(duration_s > 0) || !std::isfinite(duration_s)) return false;
+  std::lock_guard lock(command_mutex_);
+  requests_->write(PushRequest{force_N, duration_s, static_cast<std::uint64_t>(axis)});
+  return true;
+}
+
+std::vector<std::string> EngineSession::warnings() const {
+  std::lock_guard lock(warnings_mutex_);
+  return warnings_;
+}
+
+}  // namespace robian
