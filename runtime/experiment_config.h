@@ -22,7 +22,6 @@
 
 namespace robian {
 
-
 struct ExperimentConfig {
   std::filesystem::path source;  // the file it came from, for messages
   // The experiment file's document this was read from, its plant and pushes named by absolute
