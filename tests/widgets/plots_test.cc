@@ -51,8 +51,6 @@ class PlotsTest : public QObject {
 
  private slots:
   void initTestCase() { QVERIFY(robian::testing::use_settings_in(settings_)); }
-  // A screenshot turns the scopes' cursor read-outs off (--screenshot): with the pointer over a
-  // plot the read-out box is drawn, and without it the picture has none.
   // Markers close in time are one, so that their labels never print over each other: a setting
   // stepped again replaces its line, another kind of marker adds a line under it.
   void markersCloseInTimeShareOneLabel() {
@@ -114,6 +112,8 @@ class PlotsTest : public QObject {
     QVERIFY(view->weightScale() < scale);  // a new network fits again
   }
 
+  // A screenshot turns the scopes' cursor read-outs off (--screenshot): with the pointer over a
+  // plot the read-out box is drawn, and without it the picture has none.
   void aScopeWithoutItsReadOutDrawsNoReadOut() {
     MainWindow w(config());
     w.setPromptOnClose(false);
