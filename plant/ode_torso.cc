@@ -1,278 +1,32 @@
 #include "plant/ode_torso.h"
 
 #include <ode/ode.h>
-#include <ode/threading_impl.h>
-
-#include <algorithm>
-#include <cmath>
-#include <mutex>
-#include <stdexcept>
-
-#include "base/format.h"
 
 namespace robian {
-namespace {
 
-static_assert(std::is_same_v<dReal, double>, "the torso model needs ODE built in double precision");
-
-constexpr double kMassRadius = 0.03;  // the sliding masses as small spheres (m)
-constexpr double kBaseRadius = 0.05;  // C0 as a sphere centred on O0 (m)
-
-// ODE wants its library initialised once, and its per-thread data allocated in every thread
-// that steps a world (the experiment runs several torsos on parallel threads).
-void init_ode_once() {
-  static std::once_flag once;
-  std::call_once(once, [] { dInitODE2(0); });
-  thread_local bool thread_ready = false;
-  if (!thread_ready) thread_ready = dAllocateODEDataForThread(dAllocateMaskAll) != 0;
-}
-
-double sphere_inertia(double mass, double radius) { return 0.4 * mass * radius * radius; }
-
-}  // namespace
-
-struct OdeTorso::Ode {
-  dWorldID world = nullptr;
-  std::array<dBodyID, 5> body{};  // C0, C1, X, Y, Z
-  dJointID base = nullptr;        // C0 to the lower body: the 6-axis sensor
-  dJointID trunk = nullptr;       // C1 to C0 about Y0 (fixed when locked)
-  std::array<dJointID, 3> slider{};
-  dJointFeedback base_feedback{};
-
-  // ODE's default threading object is one static instance shared by every world, which
-  // fails when two torsos step on two threads at once; each torso gets its own.
-  dThreadingImplementationID threading = nullptr;
-
-  ~Ode() {
-    if (world) {
-      dWorldSetStepThreadingImplementation(world, nullptr, nullptr);
-      dWorldDestroy(world);  // destroys its bodies and joints too
-    }
-    if (threading) dThreadingFreeImplementation(threading);
-  }
-};
-
-OdeTorso::OdeTorso(const TorsoConfig& config) : config_(config) {
-  config_.validate();
-  const double masses_own =
-      sphere_inertia(config_.m0, kBaseRadius) + sphere_inertia(config_.mass[0], kMassRadius) +
-      sphere_inertia(config_.mass[1], kMassRadius) + sphere_inertia(config_.mass[2], kMassRadius);
-  if (!(config_.inertia_y > masses_own))
-    throw std::invalid_argument(cat("inertia_y = ", config_.inertia_y,
-                                    " kg m^2 is below what C0 and the masses alone contribute (", masses_own,
-                                    ")"));
-  init_ode_once();
-  reset();
-}
+OdeTorso::OdeTorso(const TorsoConfig& config) : trunk_(config) { reset(); }
 
 OdeTorso::~OdeTorso() = default;
 
-double OdeTorso::body_mass(int i) const {
-  return i == 0 ? config_.m0 : i == 1 ? config_.m1 : config_.mass[i - 2];
-}
-
-void OdeTorso::build() {
-  const TorsoConfig& c = config_;
-  ode_ = std::make_unique<Ode>();
-  Ode& o = *ode_;
-  o.world = dWorldCreate();
-  o.threading = dThreadingAllocateSelfThreadedImplementation();
-  dWorldSetStepThreadingImplementation(o.world, dThreadingImplementationGetFunctions(o.threading),
-                                       o.threading);
-  dWorldSetGravity(o.world, 0.0, -c.gravity, 0.0);
-  // Nearly rigid constraints: the sensor mount must not sag, or eq. 18 would not hold.
-  dWorldSetCFM(o.world, 1e-10);
-  dWorldSetERP(o.world, 0.2);
-
-  auto make_body = [&](int i, const std::array<double, 3>& at, double mass, double own_inertia) {
-    dBodyID b = dBodyCreate(o.world);
-    dMass m;
-    dMassSetZero(&m);
-    dMassSetParameters(&m, mass, 0, 0, 0, own_inertia, own_inertia, own_inertia, 0, 0, 0);
-    dBodySetMass(b, &m);
-    dBodySetPosition(b, at[0], at[1], at[2]);
-    dBodySetAutoDisableFlag(b, 0);
-    o.body[i] = b;
-  };
-  // C1 carries whatever of Iy (Table I: the whole trunk about Y0) the other bodies do not:
-  // at neutral every centre lies on Y0, so only their own inertia counts.
-  const double own_masses = sphere_inertia(c.mass[0], kMassRadius) + sphere_inertia(c.mass[1], kMassRadius) +
-                            sphere_inertia(c.mass[2], kMassRadius);
-  const double i_base = sphere_inertia(c.m0, kBaseRadius);
-  make_body(0, {0.0, 0.0, 0.0}, c.m0, i_base);
-  make_body(1, {0.0, c.l1, 0.0}, c.m1, c.inertia_y - own_masses - i_base);
-  for (int a = 0; a < 3; ++a)
-    make_body(2 + a, c.mass_neutral[a], c.mass[a], sphere_inertia(c.mass[a], kMassRadius));
-
-  o.base = dJointCreateFixed(o.world, nullptr);
-  dJointAttach(o.base, o.body[0], nullptr);
-  dJointSetFixed(o.base);
-  dJointSetFeedback(o.base, &o.base_feedback);
-
-  if (c.rotation_locked) {
-    o.trunk = dJointCreateFixed(o.world, nullptr);
-    dJointAttach(o.trunk, o.body[1], o.body[0]);
-    dJointSetFixed(o.trunk);
-  } else {
-    o.trunk = dJointCreateHinge(o.world, nullptr);
-    dJointAttach(o.trunk, o.body[1], o.body[0]);
-    dJointSetHingeAnchor(o.trunk, 0.0, 0.0, 0.0);
-    dJointSetHingeAxis(o.trunk, 0.0, 1.0, 0.0);
-  }
-
-  for (int a = 0; a < 3; ++a) {
-    dJointID s = dJointCreateSlider(o.world, nullptr);
-    dJointAttach(s, o.body[2 + a], o.body[1]);
-    dJointSetSliderAxis(s, a == 0, a == 1, a == 2);
-    dJointSetSliderParam(s, dParamLoStop, -c.actuator[a].stroke_m);
-    dJointSetSliderParam(s, dParamHiStop, c.actuator[a].stroke_m);
-    dJointSetSliderParam(s, dParamFMax, 0.0);  // no ODE motor: the board's loop applies a force
-    o.slider[a] = s;
-  }
-}
-
 void OdeTorso::reset() {
-  build();
-  measurement_ = Measurement{};
-  exact_ = Wrench{};
-  // At rest the sensor carries the trunk's weight (eq. 18 with no acceleration).
-  exact_.force[1] = config_.total_mass() * config_.gravity;
-  measurement_.wrench = exact_;
-  for (int a = 0; a < 3; ++a) {
-    measurement_.wrench.force[a] += config_.sensor.force_bias_N[a];
-    measurement_.wrench.moment[a] += config_.sensor.moment_bias_Nm[a];
-  }
-  held_target_ = {};
-  received_ = {};
-  late_steps_ = 0;
-  late_commands_ = 0;
-  late_rng_.seed(config_.sensor.seed ^ 0x6c617465ull);  // "late": apart from the noise's
-  for (int a = 0; a < 3; ++a) boards_[a] = ClientBoard(config_, a);
-  motor_force_ = {};
-  motor_saturated_ = {};
-  force_trunk_ = {};
-  force_base_ = {};
-  rejected_commands_ = 0;
-  rng_.seed(config_.sensor.seed);
-  has_spare_ = false;
-  read_state(before_);
-  after_ = before_;
+  const TorsoConfig& c = trunk_.config();
+  world_ = std::make_unique<OdeWorld>();
+  dWorldSetGravity(world_->id(), 0.0, -c.gravity, 0.0);
+  // Nearly rigid constraints: the sensor mount must not sag, or eq. 18 would not hold.
+  dWorldSetCFM(world_->id(), 1e-10);
+  dWorldSetERP(world_->id(), 0.2);
+  trunk_.build(world_->id(), nullptr, {0.0, 0.0, 0.0});
 }
 
-void OdeTorso::set_external_force(const ExternalForce& f) {
-  auto& target = f.body == ExternalForce::Body::kTrunk ? force_trunk_ : force_base_;
-  for (int a = 0; a < 3; ++a) target[a] = std::isfinite(f.force[a]) ? f.force[a] : 0.0;
-}
+void OdeTorso::set_external_force(const ExternalForce& f) { trunk_.set_external_force(f); }
 
-void OdeTorso::clear_external_forces() {
-  force_trunk_ = {};
-  force_base_ = {};
-}
-
-std::array<double, 3> OdeTorso::mass_positions() const {
-  std::array<double, 3> p{};
-  for (int a = 0; a < 3; ++a) p[a] = dJointGetSliderPosition(ode_->slider[a]);
-  return p;
-}
-
-void OdeTorso::read_state(std::array<BodyState, 5>& out) const {
-  for (int i = 0; i < 5; ++i) {
-    const dReal* p = dBodyGetPosition(ode_->body[i]);
-    const dReal* v = dBodyGetLinearVel(ode_->body[i]);
-    out[i].position = {p[0], p[1], p[2]};
-    out[i].velocity = {v[0], v[1], v[2]};
-  }
-}
-
-double OdeTorso::gaussian() {
-  // Box-Muller on our own uniform draws, so the noise sequence is the same everywhere.
-  if (has_spare_) {
-    has_spare_ = false;
-    return spare_gaussian_;
-  }
-  const double u1 = (static_cast<double>(rng_() >> 11) + 1.0) * 0x1.0p-53;  // ]0, 1]
-  const double u2 = static_cast<double>(rng_() >> 11) * 0x1.0p-53;
-  const double r = std::sqrt(-2.0 * std::log(u1));
-  spare_gaussian_ = r * std::sin(2.0 * M_PI * u2);
-  has_spare_ = true;
-  return r * std::cos(2.0 * M_PI * u2);
-}
+void OdeTorso::clear_external_forces() { trunk_.clear_external_forces(); }
 
 void OdeTorso::advance(const Command& command) {
-  init_ode_once();
-  const TorsoConfig& c = config_;
-  Ode& o = *ode_;
-  std::uint32_t status = c.rotation_locked ? kStatusOk : kStatusRotationUnlocked;
-
-  // A non-finite command is refused whole: the masses hold the last accepted targets.
-  const bool finite =
-      std::all_of(command.target.begin(), command.target.end(), [](double x) { return std::isfinite(x); });
-  if (finite) {
-    std::array<double, 3> target{};
-    for (int a = 0; a < 3; ++a)
-      target[a] = std::clamp(command.target[a], -c.actuator[a].stroke_m, c.actuator[a].stroke_m);
-    if (c.command_late_probability > 0.0 && target != received_ && late_steps_ == 0 &&
-        static_cast<double>(late_rng_() >> 11) * 0x1.0p-53 < c.command_late_probability) {
-      late_steps_ = c.steps_per_command();  // it misses the tick: one more period of the one before
-      ++late_commands_;
-      miss_next_tick();
-    }
-    received_ = target;
-  } else {
-    ++rejected_commands_;
-    status |= kStatusCommandRejected;
-  }
-
-  if (late_steps_ > 0)
-    --late_steps_;
-  else
-    held_target_ = received_;  // the newest target: a late one arrives with (or before) the next
-
-  // The client boards: command path and position loop, within the motor's curve.
-  for (int a = 0; a < 3; ++a) {
-    const ActuatorConfig& act = c.actuator[a];
-    const double x = dJointGetSliderPosition(o.slider[a]), v = dJointGetSliderPositionRate(o.slider[a]);
-    const double f = boards_[a].force(held_target_[a], x, v);
-    motor_force_[a] = act.available_force(f, v);
-    motor_saturated_[a] = motor_force_[a] != f;
-    dJointAddSliderForce(o.slider[a], motor_force_[a]);
-  }
-
-  const auto& f1 = force_trunk_;
-  const auto& p1 = c.push_point;
-  dBodyAddForceAtPos(o.body[1], f1[0], f1[1], f1[2], p1[0], p1[1], p1[2]);
-  dBodyAddForce(o.body[0], force_base_[0], force_base_[1], force_base_[2]);
-
-  read_state(before_);
-  dWorldStep(o.world, c.step_s);
-  read_state(after_);
-
-  // The sensor: what the lower body exerts on C0, at C0's centre O0 (eq. 18's F0, M0).
-  const dJointFeedback& fb = o.base_feedback;
-  for (int a = 0; a < 3; ++a) {
-    exact_.force[a] = fb.f1[a];
-    exact_.moment[a] = fb.t1[a];
-  }
-
-  Measurement& m = measurement_;
-  m.time += c.step_s;
-  const SensorConfig& sc = c.sensor;
-  for (int a = 0; a < 3; ++a) {
-    m.wrench.force[a] =
-        exact_.force[a] + sc.force_bias_N[a] + (sc.force_noise_N > 0 ? sc.force_noise_N * gaussian() : 0.0);
-    m.wrench.moment[a] = exact_.moment[a] + sc.moment_bias_Nm[a] +
-                         (sc.moment_noise_Nm > 0 ? sc.moment_noise_Nm * gaussian() : 0.0);
-    // Incremental encoders count whole steps of the resolution.
-    const double position = dJointGetSliderPosition(o.slider[a]);
-    m.encoder[a] = std::round(position / sc.encoder_resolution_m) * sc.encoder_resolution_m;
-    if (std::abs(position) >= c.actuator[a].stroke_m * (1.0 - 1e-6)) status |= kStatusStrokeLimit;
-    if (motor_saturated_[a]) status |= kStatusForceSaturated;
-  }
-  m.trunk_angle = c.rotation_locked ? 0.0 : dJointGetHingeAngle(o.trunk);
-  if (boards_[0].tick_missed()) status |= kStatusTickMissed;
-  m.status = status;
-  m.applied = held_target_;
-  m.applied_known = true;
+  init_ode_for_this_thread();
+  const std::uint32_t status = trunk_.before_step(command);
+  dWorldStep(world_->id(), trunk_.config().step_s);
+  trunk_.after_step(status);
 }
 
 }  // namespace robian
