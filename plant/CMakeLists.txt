@@ -1,7 +1,8 @@
 # The plant: its data types (Axis, Wrench, Command, Measurement), the Plant interface, the ODE
 # torso and its client boards, torso files, push schedules. Qt-free; knows nothing of the engine.
 robian_library(robian_plant
-  client_board.h linear_loop.h ode_torso.cc ode_torso.h plant.cc plant.h pushes.cc pushes.h r3p_trunk.cc r3p_trunk.h
+  balance.cc balance.h biped_config.cc biped_config.h client_board.h linear_loop.h ode_biped.cc ode_biped.h
+  ode_torso.cc ode_torso.h plant.cc plant.h pushes.cc pushes.h r3p_trunk.cc r3p_trunk.h
   torso_config.cc torso_config.h
   PUBLIC robian_base
   PRIVATE PkgConfig::ODE)

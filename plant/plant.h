@@ -1,5 +1,5 @@
-// The plant: what the engine controls. The ODE torso (OdeTorso), the torso on its own clock
-// (ClockedPlant, runtime/) and the Ethernet link to the robot's server board (LinkPlant,
+// The plant: what the engine controls. The ODE torso (OdeTorso), the biped (OdeBiped), the torso
+// on its own clock (ClockedPlant, runtime/) and the Ethernet link to the robot's server board (LinkPlant,
 // plant/link/) implement it, so that the engine, the experiment and the tools run unchanged
 // against any of them.
 //
@@ -15,6 +15,8 @@
 #include <string_view>
 #include <utility>
 #include <vector>
+
+#include "plant/balance.h"
 
 namespace robian {
 
@@ -114,6 +116,12 @@ class Plant {
   // A link's report, read by anyone that shows it (the experiment's report, the status bar);
   // none for a simulated plant.
   virtual std::optional<LinkReport> link_report() const { return std::nullopt; }
+  // A plant with feet (the biped) says how it stands after its last step; none for a trunk
+  // bolted down or a board.
+  virtual std::optional<Balance> balance() const { return std::nullopt; }
+  // After a fall, the robot stood up again at its standing posture, at rest, its clock going on;
+  // false for a plant that cannot fall.
+  virtual bool stand_up() { return false; }
 };
 
 }  // namespace robian

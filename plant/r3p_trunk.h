@@ -75,6 +75,8 @@ class R3pTrunk {
 
   const TorsoConfig& config() const { return config_; }
   const Measurement& measurement() const { return measurement_; }
+  // The plant's clock after a rebuild that is no reset (a biped standing up again): it goes on.
+  void set_time(double t) { measurement_.time = t; }
   dxBody* body(int i) const;
   void set_external_force(const ExternalForce& f);
   void clear_external_forces();

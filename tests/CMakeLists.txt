@@ -38,7 +38,7 @@ robian_test(engine_tests
 # Counts every heap allocation, so it gets an executable of its own.
 robian_test(engine_allocation_tests engine/allocation_test.cc)
 
-robian_test(plant_tests plant/ode_torso_test.cc plant/pushes_test.cc reference/reference_controllers_test.cc
+robian_test(plant_tests plant/ode_torso_test.cc plant/ode_biped_test.cc plant/pushes_test.cc reference/reference_controllers_test.cc
   reference/reflex_test.cc LIBS robian_reference)
 target_compile_definitions(plant_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
