@@ -64,6 +64,8 @@ void LegsConfig::validate() const {
         cat("contact.damping_Ns_per_m = ", contact_damping_Ns_per_m, ": must be >= 0"));
   if (!(fall_tilt_deg > 0.0 && fall_tilt_deg < 90.0))
     throw std::invalid_argument(cat("fall.tilt_deg = ", fall_tilt_deg, ": must lie in ]0, 90["));
+  if (!(stand_up_after_s >= 0.0 && std::isfinite(stand_up_after_s)))
+    throw std::invalid_argument(cat("fall.stand_up_after_s = ", stand_up_after_s, ": must be >= 0"));
   positive("balance.contact_threshold_N", contact_threshold_N);
   positive("balance.slide_speed_mps", slide_speed_mps);
   if (iterations < 1 || iterations > 1000)
@@ -130,8 +132,9 @@ PlantConfig load_biped_config(const std::filesystem::path& path) {
   l.contact_damping_Ns_per_m = r.number(contact, "contact", "damping_Ns_per_m", 0.0, 1e7);
 
   const Json& fall = r.object(root, "", "fall");
-  r.only_keys(fall, "fall", {"tilt_deg"});
+  r.only_keys(fall, "fall", {"tilt_deg", "stand_up_after_s"});
   l.fall_tilt_deg = r.number(fall, "fall", "tilt_deg", 0.0, 90.0, true);
+  l.stand_up_after_s = r.number(fall, "fall", "stand_up_after_s", 0.0, 3600.0);
 
   const Json& balance = r.object(root, "", "balance");
   r.only_keys(balance, "balance", {"contact_threshold_N", "slide_speed_mps"});

@@ -53,6 +53,9 @@ struct LegsConfig {
   double restitution = 0.0;  // of an impact's normal speed (ODE's bounce): 0 the soles', 1 elastic
   // A fall: a body other than a foot touches the ground, or the trunk tilts past this angle.
   double fall_tilt_deg = 30.0;
+  // After a fall the robot lies this long, then stands again at its posture, at rest, its clock
+  // going on (an operator lifting it): the experiment counts the fall and carries on.
+  double stand_up_after_s = 1.0;
   // A foot bears weight above this normal force (N) and slides above this sole speed (m/s).
   double contact_threshold_N = 1.0;
   double slide_speed_mps = 0.01;

@@ -15,6 +15,7 @@ constexpr double kTrunkRadius = 0.12, kTrunkHeight = 0.55;
 
 // Joints of one leg, in LegsConfig's order: hip roll, hip pitch, knee, ankle pitch, ankle roll.
 constexpr int kLegJoints = 5;
+constexpr double kSettle_s = 0.5;
 
 }  // namespace
 
@@ -64,6 +65,22 @@ void OdeBiped::reset() {
 bool OdeBiped::stand_up() {
   build(trunk_.measurement().time);
   return true;
+}
+
+Measurement OdeBiped::measure() const {
+  Measurement m = trunk_.measurement();
+  const Balance& b = balance_;
+  Stance& s = m.stance;
+  s.known = true;
+  s.fallen = b.fallen;
+  for (int f = 0; f < 2; ++f) {
+    s.bearing |= static_cast<std::uint8_t>(b.feet[f].bearing << f);
+    s.sliding |= static_cast<std::uint8_t>(b.feet[f].sliding << f);
+  }
+  s.falls = static_cast<std::uint32_t>(b.falls);
+  s.cop = b.cop;
+  s.margin_m = b.margin_m;
+  return m;
 }
 
 void OdeBiped::build(double time) {
@@ -146,16 +163,22 @@ void OdeBiped::build(double time) {
   }
 
   trunk_.build(w, o.pelvis, {0.0, o0_y, 0.0});
-  trunk_.set_time(time);
   dGeomID trunk_geom = capsule(trunk_.body(1), kTrunkRadius, kTrunkHeight);
   dGeomSetOffsetWorldPosition(trunk_geom, 0.0, o0_y + 0.5 * kTrunkHeight, 0.0);
 
   o.ground = dCreatePlane(nullptr, 0.0, 1.0, 0.0, 0.0);
   o.contacts = dJointGroupCreate(0);
   contact_count_ = 0;
+  fallen_s_ = 0.0;
   balance_ = Balance{};
   balance_.falls = falls_;
-  measure_balance();
+  // Placed on the ground, it settles into its soles and joints before its clock runs: its first
+  // measurement is a robot standing, not one landing.
+  init_ode_for_this_thread();
+  for (int k = 0; k < std::lround(kSettle_s / t.step_s); ++k) step(Command{});
+  trunk_.restart(time);
+  balance_.fallen = false;
+  balance_.falls = falls_;
 }
 
 std::array<double, 5> OdeBiped::joint_angles(int side) const {
@@ -225,8 +248,7 @@ void OdeBiped::collide() {
   }
 }
 
-void OdeBiped::advance(const Command& command) {
-  init_ode_for_this_thread();
+void OdeBiped::step(const Command& command) {
   const std::uint32_t status = trunk_.before_step(command);
   servo();
   collide();
@@ -236,6 +258,13 @@ void OdeBiped::advance(const Command& command) {
     dWorldQuickStep(world_->id(), trunk_.config().step_s);
   trunk_.after_step(status);
   measure_balance();
+}
+
+void OdeBiped::advance(const Command& command) {
+  init_ode_for_this_thread();
+  step(command);
+  fallen_s_ = balance_.fallen ? fallen_s_ + trunk_.config().step_s : 0.0;
+  if (balance_.fallen && fallen_s_ >= legs_.stand_up_after_s - 1e-9) stand_up();
 }
 
 void OdeBiped::measure_balance() {

@@ -33,12 +33,12 @@ class OdeBiped final : public Plant {
 
   void reset() override;  // standing at rest on both feet, time 0, no fall counted
   void advance(const Command& command) override;
-  Measurement measure() const override { return trunk_.measurement(); }
+  Measurement measure() const override;
   double period() const override { return trunk_.config().step_s; }
   void set_external_force(const ExternalForce& f) override { trunk_.set_external_force(f); }
   void clear_external_forces() override { trunk_.clear_external_forces(); }
   std::optional<Balance> balance() const override { return balance_; }
-  bool stand_up() override;
+  bool stand_up() override;  // at once (advance() does it stand_up_after_s after a fall)
 
   const TorsoConfig& torso() const { return trunk_.config(); }
   const LegsConfig& legs() const { return legs_; }
@@ -60,6 +60,7 @@ class OdeBiped final : public Plant {
  private:
   struct Ode;  // the world's lower body, geoms and contacts
   void build(double time);
+  void step(const Command& command);  // one physics step, the trunk's and the legs'
   void servo();
   void collide();
   void measure_balance();
@@ -71,6 +72,7 @@ class OdeBiped final : public Plant {
   Balance balance_;
   int contact_count_ = 0;
   std::uint64_t falls_ = 0;
+  double fallen_s_ = 0.0;  // how long it has lain
 };
 
 }  // namespace robian

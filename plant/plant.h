@@ -55,6 +55,17 @@ enum PlantStatus : std::uint32_t {
   kStatusBoardHeld = 1u << 10,
 };
 
+// How a plant with feet stands at a measurement: a summary of Plant::balance() that travels with
+// it (the biped's; unknown for a trunk bolted down and over the link).
+struct Stance {
+  bool known = false;
+  bool fallen = false;                    // since the last stand-up
+  std::uint8_t bearing = 0, sliding = 0;  // per foot: bit 0 the right (-Z), bit 1 the left (+Z)
+  std::uint32_t falls = 0;                // since the plant was made
+  GroundPoint cop{};                      // both feet's centre of pressure (x, z), m
+  double margin_m = 0.0;                  // the CoP inside the support polygon's edge (m)
+};
+
 struct Measurement {
   double time = 0.0;                // s since reset
   Wrench wrench;                    // 6-axis sensor at O0, sensor frame (N, N m)
@@ -66,6 +77,7 @@ struct Measurement {
   // what was applied rather than what was sent stays with a plant whose board missed a tick.
   std::array<double, 3> applied{};
   bool applied_known = false;
+  Stance stance;
 };
 
 // An external force on one body, constant while it lasts.

@@ -120,8 +120,12 @@ void R3pTrunk::build(dxWorld* world, dxBody* base, const std::array<double, 3>& 
     dJointSetSliderParam(s, dParamFMax, 0.0);  // no ODE motor: the board's loop applies a force
     o.slider[a] = s;
   }
+  restart(0.0);
+}
 
+void R3pTrunk::restart(double time) {
   measurement_ = Measurement{};
+  measurement_.time = time;
   exact_ = Wrench{};
   // At rest the sensor carries the trunk's weight (eq. 18 with no acceleration).
   exact_.force[1] = config_.total_mass() * config_.gravity;

@@ -66,6 +66,10 @@ class R3pTrunk {
   // to `base` (nullptr: to the world), and puts every state back at rest: boards, sensor noise,
   // late commands, counters. The world's gravity, CFM and ERP are the caller's.
   void build(dxWorld* world, dxBody* base, const std::array<double, 3>& origin);
+  // Every state but the bodies' back to rest at plant time `time`: the boards, the sensor's
+  // noise, late commands, counters (build() ends with it; a biped calls it again once it has
+  // settled on its feet).
+  void restart(double time);
 
   // Before the world's step: the command taken (a non-finite one refused whole), the boards'
   // forces on the sliders, the pushes on C1 and C0. Returns the step's status bits so far.
@@ -75,8 +79,6 @@ class R3pTrunk {
 
   const TorsoConfig& config() const { return config_; }
   const Measurement& measurement() const { return measurement_; }
-  // The plant's clock after a rebuild that is no reset (a biped standing up again): it goes on.
-  void set_time(double t) { measurement_.time = t; }
   dxBody* body(int i) const;
   void set_external_force(const ExternalForce& f);
   void clear_external_forces();

@@ -144,7 +144,7 @@ class PlantSource {
       if (!link_) link_ = options_.plant_factory();
       return *link_;
     }
-    auto torso = std::make_unique<OdeTorso>(experiment_torso(config_));
+    auto torso = make_plant(experiment_plant(config_));
     if (realtime_) {
       auto clocked = std::make_unique<ClockedPlant>(std::move(torso));
       clocked_ = clocked.get();
@@ -259,6 +259,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
                                        learn_stats, 0.0, suffix, result);
     controller.set_learning(false);
     network = controller.frozen_parameters();
+    result.learning_balance = learn_stats.balance;
     result.curve_t = learn_stats.curve_t;
     result.curve_rms = learn_stats.curve;
     const auto& k = controller.counters();

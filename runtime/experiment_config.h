@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "engine/ctrnn.h"
+#include "plant/biped_config.h"
 #include "plant/pushes.h"
 #include "plant/torso_config.h"
 #include "reference/reflex.h"
@@ -33,7 +34,8 @@ struct ExperimentConfig {
   // push schedules' and, if there is one, the document's.
   void reseed(std::uint64_t s);
   TorsoConfig torso;
-  PushScheduleConfig pushes;  // the learning stage's schedule; steering draws a fresh one
+  std::optional<LegsConfig> legs;  // the plant file's, if it is a biped's: the torso on its legs
+  PushScheduleConfig pushes;       // the learning stage's schedule; steering draws a fresh one
   ControllerConfig controller;
   InitRanges init;
   Schedule schedule;

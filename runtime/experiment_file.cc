@@ -110,7 +110,10 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
       throw FileError(path, cat(key, " (", file, "): ", e.what()));
     }
   };
-  c.torso = named("plant", [](const std::filesystem::path& p) { return load_torso_config(p); });
+  const PlantConfig plant =
+      named("plant", [](const std::filesystem::path& p) { return load_plant_config(p); });
+  c.torso = plant.torso;
+  c.legs = plant.legs;
   c.pushes = named("pushes", [](const std::filesystem::path& p) { return load_push_schedule(p); });
   c.document = root;
   for (const char* key : {"plant", "pushes"})

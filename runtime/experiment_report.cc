@@ -17,8 +17,24 @@ namespace {
 
 nlohmann::json xyz(const std::array<double, 3>& v) { return {{"x", v[0]}, {"y", v[1]}, {"z", v[2]}}; }
 
+// A finite number, or null (JSON has no infinity: a margin never measured, no support at all).
+nlohmann::json finite_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+nlohmann::json balance_json(const BalanceFigures& b) {
+  return {{"falls", b.falls},
+          {"first_fall_s", b.first_fall_s < 0 ? nlohmann::json(nullptr) : nlohmann::json(b.first_fall_s)},
+          {"min_margin_m", finite_or_null(b.min_margin_m)},
+          {"lifted_s", b.lifted_s},
+          {"sliding_s", b.sliding_s},
+          {"fallen_s", b.fallen_s}};
+}
+
 nlohmann::json figures_json(const ForceFigures& f) {
-  return {{"rms_force_N", xyz(f.rms)}, {"peak_force_N", xyz(f.peak)}};
+  nlohmann::json j{{"rms_force_N", xyz(f.rms)}, {"peak_force_N", xyz(f.peak)}};
+  if (f.balance) j["balance"] = balance_json(*f.balance);
+  return j;
 }
 
 std::array<double, 3> reductions(const std::array<double, 3>& without, const std::array<double, 3>& with) {
@@ -73,6 +89,7 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
                      {"steering_trip_windows", m.steering_trip_windows},
                      {"steering_trips", m.steering_trips},
                      {"steering_trip_max_ratio", m.steering_trip_max_ratio}}}};
+  if (m.learning_balance) j["learning"]["balance"] = balance_json(*m.learning_balance);
   if (m.identified)
     j["learning"]["identification"] = {{"delay_s", m.identified->delay_s},
                                        {"steps", m.identified->steps},
@@ -160,9 +177,21 @@ std::vector<SummaryRow> summary_rows(const nlohmann::json& j) {
     return rows;  // no references
   auto add = [&](std::string name, const char* figures, const char* reduction) {
     if (!j.contains(figures) || !j.at(figures).is_object()) return;
-    SummaryRow row{std::move(name), {}, std::nullopt};
+    SummaryRow row{std::move(name), {}, std::nullopt, std::nullopt};
     const char* axes[3] = {"x", "y", "z"};
     for (int a = 0; a < 3; ++a) row.rms[a] = j.at(figures).at("rms_force_N").at(axes[a]).get<double>();
+    if (const auto& f = j.at(figures); f.contains("balance")) {
+      const auto& b = f.at("balance");
+      BalanceFigures balance;
+      balance.falls = b.at("falls").get<std::uint64_t>();
+      balance.first_fall_s = b.at("first_fall_s").is_null() ? -1.0 : b.at("first_fall_s").get<double>();
+      balance.min_margin_m = b.at("min_margin_m").is_null() ? -std::numeric_limits<double>::infinity()
+                                                            : b.at("min_margin_m").get<double>();
+      balance.lifted_s = b.at("lifted_s").get<double>();
+      balance.sliding_s = b.at("sliding_s").get<double>();
+      balance.fallen_s = b.at("fallen_s").get<double>();
+      row.balance = balance;
+    }
     if (reduction) {
       std::array<double, 3> r{};
       for (int a = 0; a < 3; ++a) r[a] = j.at(reduction).at(axes[a]).get<double>();

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -20,8 +21,20 @@
 
 namespace robian {
 
+// How a robot with feet stood through a stage (Measurement::stance); none for a trunk bolted
+// down or a board over the link.
+struct BalanceFigures {
+  std::uint64_t falls = 0;
+  double first_fall_s = -1.0;                                     // from the stage's start; -1: it never fell
+  double min_margin_m = std::numeric_limits<double>::infinity();  // the CoP's least, while standing
+  double lifted_s = 0.0;                                          // standing with a foot off the ground
+  double sliding_s = 0.0;                                         // with a sole sliding
+  double fallen_s = 0.0;                                          // lying, before it stood up again
+};
+
 struct ForceFigures {
   std::array<double, 3> rms{}, peak{};  // N, per axis; Y less the weight
+  std::optional<BalanceFigures> balance;
 };
 
 // The link's state and counters at the end of a run over a board (LinkPlant::status's figures).
@@ -32,9 +45,10 @@ struct LinkSummary : LinkReport {
 struct ModeResult {
   ErrorMode mode = ErrorMode::kPaper;
   ForceFigures steering;
-  std::vector<double> curve_t;                   // end of each learning-curve window (s)
-  std::array<std::vector<double>, 3> curve_rms;  // RMS force per window, per axis
-  Parameters network;                            // frozen after learning
+  std::optional<BalanceFigures> learning_balance;  // the learning stage's, on a robot with feet
+  std::vector<double> curve_t;                     // end of each learning-curve window (s)
+  std::array<std::vector<double>, 3> curve_rms;    // RMS force per window, per axis
+  Parameters network;                              // frozen after learning
   std::uint64_t iterations = 0, applied = 0, rejected = 0, missing = 0, history_gaps = 0, non_finite = 0;
   std::uint64_t guard_windows = 0, guard_reverts = 0, guard_new_best = 0;  // the fallback guard
   std::uint64_t guard_holds = 0, guard_held_steps = 0;
@@ -88,6 +102,7 @@ struct SummaryRow {
   std::string name;
   std::array<double, 3> rms{};
   std::optional<std::array<double, 3>> reduction_pct;
+  std::optional<BalanceFigures> balance;  // on a robot with feet
 };
 std::vector<SummaryRow> summary_rows(const nlohmann::json& report);
 

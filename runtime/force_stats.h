@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include "runtime/experiment_report.h"
@@ -22,8 +23,13 @@ struct ForceAccumulator {
   double window_end = 0.0;
   std::vector<double> curve_t;
   std::array<std::vector<double>, 3> curve;
+  // A robot with feet: its stance through the stage.
+  std::optional<BalanceFigures> balance;
+  std::uint32_t falls_before = 0;
+  double start_time = 0.0, last_time = 0.0;
 
   void add(const Measurement& m) {
+    if (m.stance.known) add_stance(m);
     for (int a = 0; a < 3; ++a) {
       const double f = m.wrench.force[a] - (a == 1 ? weight : 0.0);
       sum_sq[a] += f * f;
@@ -32,6 +38,26 @@ struct ForceAccumulator {
     }
     ++count;
     ++window_count;
+  }
+  void add_stance(const Measurement& m) {
+    const Stance& s = m.stance;
+    if (!balance) {
+      balance.emplace();
+      falls_before = s.falls;
+      start_time = last_time = m.time;
+    }
+    BalanceFigures& b = *balance;
+    const double dt = std::max(0.0, m.time - last_time);
+    last_time = m.time;
+    if (s.falls > falls_before && b.falls == 0) b.first_fall_s = m.time - start_time;
+    b.falls = s.falls - falls_before;
+    if (s.fallen) {
+      b.fallen_s += dt;
+      return;
+    }
+    b.min_margin_m = std::min(b.min_margin_m, s.margin_m);
+    if (s.bearing != 3) b.lifted_s += dt;
+    if (s.sliding != 0) b.sliding_s += dt;
   }
   // Closes the current learning-curve window at time t.
   void close_window(double t) {
@@ -49,6 +75,7 @@ struct ForceAccumulator {
       f.rms[a] = count ? std::sqrt(sum_sq[a] / static_cast<double>(count)) : 0.0;
       f.peak[a] = peak[a];
     }
+    f.balance = balance;
     return f;
   }
 };

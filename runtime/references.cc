@@ -66,7 +66,8 @@ ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso,
                            const PushScheduleConfig& schedule, double seconds, Controller&& controller,
                            ForceAccumulator* curve = nullptr, double curve_from = 0.0,
                            PeriodTrace* trace = nullptr) {
-  OdeTorso plant(torso);
+  const std::unique_ptr<Plant> robot = make_plant(PlantConfig{torso, c.legs});  // the torso, or on its legs
+  Plant& plant = *robot;
   PushSchedule pushes(schedule);
   ForceAccumulator stats;
   stats.weight = c.torso.total_mass() * c.torso.gravity;
@@ -189,6 +190,8 @@ References run_references(const ExperimentConfig& c, ReferenceRuns runs) {
   out.wall_s = monotonic_s() - t0;
   return out;
 }
+
+PlantConfig experiment_plant(const ExperimentConfig& c) { return PlantConfig{experiment_torso(c), c.legs}; }
 
 TorsoConfig experiment_torso(const ExperimentConfig& c) {
   TorsoConfig t = c.torso;

@@ -59,8 +59,8 @@ References run_references(const ExperimentConfig& config, ReferenceRuns runs = {
 // reflex_long's schedule: this many times the stand and learning stages, seed + kLongReflexSeed.
 inline constexpr double kLongReflexFactor = 5.0;
 inline constexpr std::uint64_t kLongReflexSeed = 7919;
-// Any controller on the steering schedule, as the references run: a fresh torso, lockstep,
-// the controller called at every physics step.
+// Any controller on the steering schedule, as the references run: a fresh plant (`torso`, on the
+// experiment's legs if it has them), lockstep, the controller called at every physics step.
 // With a `trace` path, its steps go there as a reference's trace does (times from trace_offset_s).
 ForceFigures run_on_steering(const ExperimentConfig& config, const TorsoConfig& torso,
                              const std::function<Command(const Measurement&)>& controller,
@@ -70,6 +70,8 @@ ForceFigures run_on_steering(const ExperimentConfig& config, const TorsoConfig& 
 // and the boards' command period set to the propagation period. Every torso of a run (the
 // learned controller's, the references', the workbench's session) comes from here.
 TorsoConfig experiment_torso(const ExperimentConfig& config);
+// The plant it runs on: that torso, on the experiment's legs if its plant file is a biped's.
+PlantConfig experiment_plant(const ExperimentConfig& config);
 
 // The learning stage's and the steering stage's push schedules of an experiment.
 PushScheduleConfig learning_schedule(const ExperimentConfig& config);

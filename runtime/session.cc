@@ -22,7 +22,7 @@ void EngineSession::build() {
   // plant) is connected once and kept: it cannot be put back at rest from here, and reconnecting
   // could fail on a Stop.
   if (!plant_factory_) {
-    auto clocked = std::make_unique<ClockedPlant>(std::make_unique<OdeTorso>(torso));
+    auto clocked = std::make_unique<ClockedPlant>(make_plant(PlantConfig{torso, config_.legs}));
     clocked_ = clocked.get();
     plant_ = std::move(clocked);
   } else if (!plant_)

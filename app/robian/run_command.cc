@@ -250,6 +250,16 @@ int run_run(const RunOptions& o) {
                     (*row.reduction_pct)[2]);
       std::printf("\n");
     }
+    const std::vector<SummaryRow> rows = summary_rows(j);
+    if (!rows.empty() && rows.front().balance) {  // a robot with feet: how each stood
+      std::printf("steering balance            falls  first fall s  min margin mm  lifted s  sliding s\n");
+      for (const SummaryRow& row : rows)
+        if (const auto& b = row.balance)
+          std::printf("%-26s %6llu  %12s  %13.1f  %8.2f  %9.2f\n", row.name.c_str(),
+                      static_cast<unsigned long long>(b->falls),
+                      b->first_fall_s < 0 ? "-" : cat(b->first_fall_s).c_str(), 1e3 * b->min_margin_m,
+                      b->lifted_s, b->sliding_s);
+    }
     const auto& fr = j["fraction_of_reflex_reduction"];
     auto ratio = [](const nlohmann::json& v) {
       char text[32];

@@ -164,7 +164,8 @@ TEST(OdeBiped, InFlightItsEnergyFollowsTheIntegratorAndContactsMakeNone) {
 }
 
 TEST(OdeBiped, AFallIsCountedAndStandingUpUndoesIt) {
-  const PlantConfig c = quiet_biped();
+  PlantConfig c = quiet_biped();
+  c.legs->stand_up_after_s = 1e3;  // stood up by hand here
   OdeBiped robot(c.torso, *c.legs);
   stand(robot, 3.0, {60.0, 0.0, 0.0});  // twice the threshold: it falls forward
   Balance b = *robot.balance();
@@ -183,6 +184,28 @@ TEST(OdeBiped, AFallIsCountedAndStandingUpUndoesIt) {
   robot.reset();
   EXPECT_EQ(robot.balance()->falls, 0u);
   EXPECT_EQ(robot.measure().time, 0.0);
+}
+
+TEST(OdeBiped, AfterAFallItStandsUpByItselfAndCarriesOn) {
+  const PlantConfig c = quiet_biped();  // stands up 1 s after a fall
+  OdeBiped robot(c.torso, *c.legs);
+  double fell_at = -1.0, stood_at = -1.0;
+  for (int k = 0; k < 6000; ++k) {
+    robot.set_external_force({ExternalForce::Body::kTrunk, {k < 1000 ? 60.0 : 0.0, 0.0, 0.0}});
+    robot.advance(Command{});
+    const Measurement m = robot.measure();
+    ASSERT_TRUE(m.stance.known);
+    if (m.stance.fallen && fell_at < 0) fell_at = m.time;
+    if (fell_at >= 0 && !m.stance.fallen && stood_at < 0) stood_at = m.time;
+  }
+  ASSERT_GT(fell_at, 0.0);
+  EXPECT_NEAR(stood_at - fell_at, c.legs->stand_up_after_s, 2e-3);
+  const Measurement m = robot.measure();
+  EXPECT_EQ(m.stance.falls, 1u);
+  EXPECT_FALSE(m.stance.fallen);
+  EXPECT_EQ(m.stance.bearing, 3);  // on both feet again
+  EXPECT_GT(m.stance.margin_m, 0.1);
+  EXPECT_NEAR(m.time, 6.0, 1e-9);
 }
 
 TEST(OdeBiped, ALateralPushNearTheThresholdLiftsTheFarFoot) {
