@@ -50,7 +50,6 @@ struct LegsConfig {
   double friction = 0.8;
   double contact_stiffness_N_per_m = 4.0e4;
   double contact_damping_Ns_per_m = 800.0;
-  double restitution = 0.0;  // of an impact's normal speed (ODE's bounce): 0 the soles', 1 elastic
   // A fall: a body other than a foot touches the ground, or the trunk tilts past this angle.
   double fall_tilt_deg = 30.0;
   // After a fall the robot lies this long, then stands again at its posture, at rest, its clock

@@ -224,10 +224,7 @@ void OdeBiped::collide() {
   const double h = trunk_.config().step_s;
   const double k = l.contact_stiffness_N_per_m, c = l.contact_damping_Ns_per_m;
   dSurfaceParameters surface{};
-  surface.mode =
-      dContactSoftERP | dContactSoftCFM | dContactApprox1 | (l.restitution > 0 ? dContactBounce : 0);
-  surface.bounce = l.restitution;
-  surface.bounce_vel = 0.0;
+  surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
   surface.mu = l.friction;
   surface.soft_erp = h * k / (h * k + c);  // a spring k and damper c per contact point
   surface.soft_cfm = 1.0 / (h * k + c);

@@ -61,7 +61,7 @@ struct Stance {
   bool known = false;
   bool fallen = false;                    // since the last stand-up
   std::uint8_t bearing = 0, sliding = 0;  // per foot: bit 0 the right (-Z), bit 1 the left (+Z)
-  std::uint32_t falls = 0;                // since the plant was made
+  std::uint32_t falls = 0;                // since the plant's last reset()
   GroundPoint cop{};                      // both feet's centre of pressure (x, z), m
   double margin_m = 0.0;                  // the CoP inside the support polygon's edge (m)
 };

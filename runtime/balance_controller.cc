@@ -121,6 +121,7 @@ void BalanceController::measure(const Measurement& m) noexcept {
     }
   }
   encoder_ = m.encoder;
+  stance_ = m.stance;
   if (encoder_known_ && m.time > encoder_time_) {  // (a repeated measurement moves nothing)
     for (int a = 0; a < 3; ++a) velocity_[a] = (m.encoder[a] - last_encoder_[a]) / (m.time - encoder_time_);
     velocity_time_ = m.time;
@@ -269,6 +270,12 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   sample.target = command.target;
   sample.position = encoder_;
   sample.external = external;
+  if (stance_.known) {
+    sample.bearing = stance_.bearing;
+    sample.fallen = stance_.fallen;
+    sample.cop = stance_.cop;
+    sample.margin_m = stance_.margin_m;
+  }
   sample.version = p.version;
   samples_.write(sample);
   last_step_time_.store(now, std::memory_order_relaxed);

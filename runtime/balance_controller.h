@@ -160,6 +160,7 @@ class BalanceController {
   Eigen::VectorXd inputs_;
   std::array<double, 6> wrench_sum_{};
   std::array<double, 3> encoder_{};
+  Stance stance_;  // the newest measurement's, for the step sample
   int measured_ = 0;
   bool link_lost_ = false;              // a measurement of this period said the link was lost
   bool board_held_ = false;             // ... or that the board held its masses, not at our targets

@@ -43,6 +43,12 @@ class PeriodTrace {
       s.cost += (s.force[a] * scale) * (s.force[a] * scale);
     }
     s.external = push;
+    if (m.stance.known) {
+      s.bearing = m.stance.bearing;
+      s.fallen = m.stance.fallen;
+      s.cop = m.stance.cop;
+      s.margin_m = m.stance.margin_m;
+    }
     writer_.write(s, offset_, 2);
     sum_ = {};
     count_ = 0;

@@ -88,6 +88,9 @@ void TraceWriter::write(const StepSample& s, double offset, int stage) {
                      static_cast<unsigned long long>(s.version));
   three(line, n, kCap, s.input);
   three(line, n, kCap, s.error);
+  // (A margin of -inf, no support at all, as -1e3 m: the file's numbers are finite.)
+  n += std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), ",%d,%d,%.6g,%.6g,%.6g", s.bearing,
+                     s.fallen ? 1 : 0, s.cop[0], s.cop[1], std::max(-1e3, std::min(1e3, s.margin_m)));
   line[n++] = '\n';
   write_line(line, n);
 }
@@ -213,11 +216,13 @@ Trace parse_trace(std::string_view text, const std::filesystem::path& source) {
           trace.inputs = false;
           return columns_of(line);
         }
+        if (line == TraceWriter::kHeaderWithoutStance) return columns_of(line);
         if (line != TraceWriter::kHeader) csv.fail(cat("expected the header \"", TraceWriter::kHeader, "\""));
         return columns_of(line);
       },
       [&](const std::vector<std::string_view>& cells) {
-        std::array<double, 28> v{};
+        std::array<double, 33> v{};
+        v[28] = -1;  // an older trace: no stance
         for (std::size_t c = 0; c < cells.size(); ++c) v[c] = csv.number(cells[c], c);
         if (v[0] < last_time) csv.fail(cat("time ", v[0], " s comes after ", last_time, " s"));
         last_time = v[0];
@@ -239,6 +244,13 @@ Trace parse_trace(std::string_view text, const std::filesystem::path& source) {
         }
         s.cost = v[20];
         s.version = static_cast<std::uint64_t>(v[21]);
+        if (v[28] != -1 && v[28] != 0 && v[28] != 1 && v[28] != 2 && v[28] != 3)
+          csv.fail(cat("bearing ", v[28], ": expected -1 (no feet) or 0 to 3"));
+        if (v[29] != 0 && v[29] != 1) csv.fail(cat("fallen ", v[29], ": expected 0 or 1"));
+        s.bearing = static_cast<int>(v[28]);
+        s.fallen = v[29] != 0;
+        s.cop = {v[30], v[31]};
+        s.margin_m = v[32];
         s.step = trace.rows.size();
         trace.rows.push_back(row);
       },

@@ -48,8 +48,12 @@ class TraceWriter : public CsvWriter {
  public:
   static constexpr const char* kHeader =
       "time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,pos_x,pos_y,pos_z,"
+      "ext_x,ext_y,ext_z,cost,version,in_x,in_y,in_z,err_x,err_y,err_z,bearing,fallen,cop_x,cop_z,margin";
+  // The headers before the stance, and before the network's inputs and errors, were written:
+  // such traces are still read.
+  static constexpr const char* kHeaderWithoutStance =
+      "time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,pos_x,pos_y,pos_z,"
       "ext_x,ext_y,ext_z,cost,version,in_x,in_y,in_z,err_x,err_y,err_z";
-  // The header before the network's inputs and errors were written: such traces are still read.
   static constexpr const char* kHeaderWithoutInputs =
       "time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,pos_x,pos_y,pos_z,"
       "ext_x,ext_y,ext_z,cost,version";

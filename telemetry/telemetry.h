@@ -30,6 +30,13 @@ struct StepSample {
   // before, the sensitivity mode's lookahead being 5), or the closed-loop mode's cost signal F /
   // force_scale_N; 0 until a state is stored.
   std::array<double, 3> error{};
+  // A robot with feet (the plant's stance at the step's last measurement): the feet bearing
+  // weight (bit 0 the right, bit 1 the left; -1 for a plant without feet), whether it lies
+  // fallen, both feet's centre of pressure (x, z, m) and its margin inside the support polygon (m).
+  int bearing = -1;
+  bool fallen = false;
+  std::array<double, 2> cop{};
+  double margin_m = 0.0;
 };
 
 // One per learning iteration (§5: A, B, C, D every learning period), for the learning tab and

@@ -32,6 +32,12 @@ TEST(Trace, ReadsBackWhatTheWriterWrote) {
       s.version = static_cast<std::uint64_t>(i / 10);
       s.input = {0.1 * i, -0.2, 0.3};
       s.error = {-0.4, 0.05 * i, 0.6};
+      if (i >= 20) {  // a robot with feet, the last ten rows
+        s.bearing = i % 4;
+        s.fallen = i == 29;
+        s.cop = {0.01 * i, -0.02};
+        s.margin_m = i == 28 ? -INFINITY : 0.05;  // no support: written as -1000 m
+      }
       w.write(s, 100.0, i < 10 ? 0 : i < 20 ? 1 : 2);
     }
     w.finish();
@@ -51,6 +57,13 @@ TEST(Trace, ReadsBackWhatTheWriterWrote) {
   EXPECT_DOUBLE_EQ(t.rows[12].sample.input[0], 1.2);
   EXPECT_DOUBLE_EQ(t.rows[12].sample.error[1], 0.6);
   EXPECT_DOUBLE_EQ(t.rows[12].sample.error[2], 0.6);
+  EXPECT_EQ(t.rows[12].sample.bearing, -1);  // no feet
+  EXPECT_EQ(t.rows[23].sample.bearing, 3);
+  EXPECT_FALSE(t.rows[23].sample.fallen);
+  EXPECT_TRUE(t.rows[29].sample.fallen);
+  EXPECT_DOUBLE_EQ(t.rows[23].sample.cop[0], 0.23);
+  EXPECT_DOUBLE_EQ(t.rows[23].sample.margin_m, 0.05);
+  EXPECT_DOUBLE_EQ(t.rows[28].sample.margin_m, -1000.0);
   std::filesystem::remove(path);
 }
 
@@ -69,17 +82,28 @@ TEST(Trace, AnOlderTraceWithoutTheInputsIsStillRead) {
                FileError);
 }
 
+TEST(Trace, AnOlderTraceWithoutTheStanceIsStillRead) {
+  const Trace t = parse_trace(std::string(TraceWriter::kHeaderWithoutStance) +
+                                  "\n0.0100,1,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,3,0.5,0,0,0,0,0\n",
+                              "older.csv");
+  ASSERT_EQ(t.rows.size(), 1u);
+  EXPECT_TRUE(t.inputs);
+  EXPECT_DOUBLE_EQ(t.rows[0].sample.input[0], 0.5);
+  EXPECT_EQ(t.rows[0].sample.bearing, -1);
+}
+
 TEST(Trace, APartialTraceSaysWhyItEnds) {
-  const Trace t = parse_trace(header() +
-                                  "0.0100,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0,0,0,0,0,0,0\n"
-                                  "# interrupted: the run was stopped by a signal\n",
-                              "p.csv");
+  const Trace t =
+      parse_trace(header() +
+                      "0.0100,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0,0,0,0,0,0,0,-1,0,0,0,0\n"
+                      "# interrupted: the run was stopped by a signal\n",
+                  "p.csv");
   EXPECT_EQ(t.rows.size(), 1u);
   EXPECT_EQ(t.ends, "interrupted: the run was stopped by a signal");
 }
 
 TEST(Trace, EveryProblemIsNamedWithItsLineAndColumn) {
-  const std::string tail = ",0,0,0,0,0,0\n";  // the inputs and errors
+  const std::string tail = ",0,0,0,0,0,0,-1,0,0,0,0\n";  // the inputs and errors, the stance
   const std::string row = "0.0100,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0" + tail;
   auto error = [](const std::string& text) {
     try {
@@ -98,17 +122,21 @@ TEST(Trace, EveryProblemIsNamedWithItsLineAndColumn) {
   has(error(header() + "0.0100,0,1,2,abc,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0" + tail),
       "line 2: column fz: \"abc\"");
   has(error(header() + "0.0100,0,1,2,nan,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0" + tail), "column fz");
-  has(error(header() + "0.0100,0,1,2,3\n"), "line 2: 5 columns, expected 28");
+  has(error(header() + "0.0100,0,1,2,3\n"), "line 2: 5 columns, expected 33");
   has(error(header() + "0.0100,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0,9" + tail),
-      "29 columns, expected 28");
+      "34 columns, expected 33");
   has(error(header() + row + "0.0050,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0" + tail),
       "line 3: time 0.005 s comes after");
   has(error(header() + "0.0100,5,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0" + tail), "stage 5");
   has(error(header() + "0.0100,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,1.5" + tail), "version 1.5");
-  has(error(header() + "0.0100,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0,0,0,inf,0,0,0\n"), "column in_z");
+  has(error(header() + "0.0100,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0,0,0,inf,0,0,0,-1,0,0,0,0\n"),
+      "column in_z");
+  const std::string head = "0.0100,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0,0,0,0,0,0,0";
+  has(error(header() + head + ",7,0,0,0,0\n"), "bearing 7: expected -1 (no feet) or 0 to 3");
+  has(error(header() + head + ",3,2,0,0,0\n"), "fallen 2: expected 0 or 1");
   has(error(header() + row + "\n" + row), "line 3: an empty line");
   has(error(header() + "# stopped\n" + row), "rows after the line saying why it ends");
-  has(error(header() + row.substr(0, row.size() - 3) + ",\n"), "column err_z");
+  has(error(header() + row.substr(0, row.size() - 3) + ",\n"), "column margin");
   EXPECT_THROW(read_trace("/nonexistent-dir/trace.csv"), FileError);
 }
 
