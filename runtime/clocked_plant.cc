@@ -2,7 +2,16 @@
 
 namespace robian {
 
-ClockedPlant::ClockedPlant(std::unique_ptr<Plant> inner) : inner_(std::move(inner)) { publish_current(); }
+ClockedPlant::ClockedPlant(std::unique_ptr<Plant> inner)
+    : inner_(std::move(inner)), can_fall_(inner_->balance().has_value()) {
+  publish_current();
+}
+
+bool ClockedPlant::stand_up() {
+  if (!can_fall_) return false;
+  stand_up_requested_.store(true, std::memory_order_release);
+  return true;
+}
 
 void ClockedPlant::set_disturbance(Disturbance disturbance) {
   disturbance_ = std::move(disturbance);
@@ -19,6 +28,7 @@ void ClockedPlant::publish_current() {
 
 void ClockedPlant::step() {
   if (commands_.update()) command_ = commands_.front();
+  if (stand_up_requested_.exchange(false, std::memory_order_acq_rel)) inner_->stand_up();
   inner_->set_external_force({ExternalForce::Body::kTrunk, push_});
   inner_->advance(command_);
   publish_current();

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <functional>
 #include <memory>
 
@@ -48,6 +49,8 @@ class ClockedPlant final : public Plant {
   // The pushes are the plant's own (its disturbance), as a board's are people's.
   void set_external_force(const ExternalForce&) override {}
   bool takes_pushes() const override { return false; }  // set_disturbance's, on its own clock
+  // A plant that can fall stands up at its next step, on the plant's thread (false: it cannot).
+  bool stand_up() override;
   void clear_external_forces() override {}
 
  private:
@@ -58,6 +61,8 @@ class ClockedPlant final : public Plant {
   void publish_current();
 
   std::unique_ptr<Plant> inner_;
+  const bool can_fall_;  // the inner plant has feet (asked once, before any thread steps it)
+  std::atomic<bool> stand_up_requested_{false};
   Disturbance disturbance_;
   // Plant thread's own: the command it steps with and the push it applies next.
   Command command_;

@@ -74,6 +74,9 @@ class EngineSession {
   // that takes no pushes (a robot's: people push it).
   // At most 8 pushes act at once and 64 wait in the queue; beyond that one is dropped.
   bool push(Axis axis, double force_N, double duration_s);
+  // A simulated biped stands up again at its next step (after a fall, or at any time); false for
+  // a plant that cannot fall (a trunk bolted down, a board).
+  bool stand_up() { return clocked_ && clocked_->stand_up(); }
   // The experiment's push schedule (repeating) on or off.
   void set_scheduled_pushes(bool on) { scheduled_on_.store(on, std::memory_order_relaxed); }
   bool scheduled_pushes() const { return scheduled_on_.load(std::memory_order_relaxed); }

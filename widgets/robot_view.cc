@@ -9,7 +9,7 @@ namespace robian {
 namespace {
 
 const QColor kAxisColor[3] = {QColor(255, 90, 80), QColor(120, 200, 255), QColor(120, 240, 120)};
-const QColor kPush(255, 200, 60), kSensor(230, 120, 255), kFrame(150, 170, 150);
+const QColor kPush(255, 200, 60), kSensor(230, 120, 255), kFrame(150, 170, 150), kSupport(120, 230, 160);
 
 // An arrow from `from` to `to` (pixels), its head on `to`.
 void arrow(QPainter& p, QPointF from, QPointF to, const QColor& color) {
@@ -40,6 +40,11 @@ void RobotView::setTorso(const std::array<std::array<double, 3>, 3>& mass_neutra
   update();
 }
 
+void RobotView::setLegs(const std::optional<LegsDrawing>& legs) {
+  legs_ = legs;
+  update();
+}
+
 void RobotView::showSample(const StepSample& s) {
   sample_ = s;
   update();
@@ -62,10 +67,14 @@ void RobotView::paintEvent(QPaintEvent*) {
   // Metres to pixels: the trunk (its top at the push point, plus the strokes) fills each half.
   const double reach = std::max({stroke_[0], stroke_[2], 0.05}) + 0.12;
   const double top = std::max({push_point_[1], neutral_[0][1], neutral_[2][1]}) + 0.08;
-  const double head = 44, foot = 40;  // the titles and the key above, the values below
-  const double scale = std::min((half_w - 30) / (2 * reach), (height() - head - foot) / (top + 0.08));
-  // O0 where the drawing (from 0.06 m below it to the trunk's top) sits centred in its space.
-  const double base = head + (height() - head - foot - (top + 0.08) * scale) / 2 + (top + 0.02) * scale;
+  const double head = 44, foot = legs_ ? 56 : 40;  // the titles and the key above, the values below
+  // Below O0: 0.06 m of the mount, or the legs down to the ground.
+  const double below = legs_ ? legs_->sensor_height + 0.02 : 0.06;
+  const double wide = legs_ ? std::max(reach, 0.5 * (legs_->hip_width + legs_->foot_width) + 0.05) : reach;
+  const double scale = std::min((half_w - 30) / (2 * wide), (height() - head - foot) / (top + 0.02 + below));
+  // O0 where the drawing (from below it to the trunk's top) sits centred in its space.
+  const double base =
+      head + (height() - head - foot - (top + 0.02 + below) * scale) / 2 + (top + 0.02) * scale;
   for (int k = 0; k < 2; ++k) {
     const Plane& plane = planes[k];
     const double cx = half_w * k + half_w / 2;
@@ -74,6 +83,7 @@ void RobotView::paintEvent(QPaintEvent*) {
     };
     p.setPen(kFrame);
     p.drawText(QRectF(half_w * k, 6, half_w, 18), Qt::AlignHCenter, plane.title);
+    if (legs_) drawLegs(p, plane.across, cx, base, scale);
     // The sensor at O0 and the trunk above it.
     p.fillRect(QRectF(at(-0.03, 0.0), at(0.03, -0.02)), QColor(90, 110, 90));
     p.setPen(QPen(kFrame, 1.5));
@@ -126,6 +136,15 @@ void RobotView::paintEvent(QPaintEvent*) {
                                                             .arg(plane.across == 0 ? "X" : "Z")
                                                             .arg(s.external[plane.across], 0, 'f', 1)
                                                             .arg(s.external[1], 0, 'f', 1));
+    if (legs_ && s.bearing >= 0) {
+      p.setPen(s.fallen ? QColor(255, 80, 80) : kSupport);
+      p.drawText(QPointF(half_w * k + 10, height() - 38),
+                 s.fallen ? QString("FALLEN")
+                          : QString("CoP %1 %2 mm, margin %3 mm")
+                                .arg(plane.across == 0 ? "X" : "Z")
+                                .arg(1e3 * s.cop[plane.across == 0 ? 0 : 1], 0, 'f', 1)
+                                .arg(1e3 * s.margin_m, 0, 'f', 1));
+    }
     p.setPen(kSensor);
     p.drawText(QPointF(half_w * k + 10, height() - 6), QString("sensor F_%1 %2 N, F_Y %3 N")
                                                            .arg(plane.across == 0 ? "X" : "Z")
@@ -137,6 +156,55 @@ void RobotView::paintEvent(QPaintEvent*) {
              QString("t = %1 s   filled: measured, dashed: target; arrows %2 N per 0.1 m")
                  .arg(s.time, 0, 'f', 2)
                  .arg(kNewtonsPerDecimetre, 0, 'f', 0));
+}
+
+// The legs in one plane (`across` 0: sagittal, 2: frontal), straight as their servos hold them,
+// the soles on the ground line (filled while bearing), the support's extent along the plane and
+// the centre of pressure on it.
+void RobotView::drawLegs(QPainter& p, int across, double cx, double base, double scale) const {
+  const LegsDrawing& l = *legs_;
+  const StepSample& s = sample_;
+  auto at = [&](double across_m, double up_m) {  // from O0, up_m above the ground
+    return QPointF(cx + across_m * scale, base - (up_m - l.sensor_height) * scale);
+  };
+  // Sagittal: the two legs one behind the other; frontal: side by side, Z to the right as the
+  // frontal plane's axis (the right foot, -Z, on the left).
+  const double side[2] = {across == 0 ? 0.0 : -0.5 * l.hip_width, across == 0 ? 0.0 : 0.5 * l.hip_width};
+  p.setPen(QPen(kFrame.darker(130), 1.5));
+  p.drawLine(at(-0.5 * (l.hip_width + 0.1), l.hip_height), at(0.5 * (l.hip_width + 0.1), l.hip_height));
+  p.drawLine(at(0.0, l.hip_height), at(0.0, l.sensor_height));  // the pelvis up to O0
+  double lo = INFINITY, hi = -INFINITY;
+  for (int f = 0; f < 2; ++f) {
+    p.setPen(QPen(kFrame, 4));
+    p.drawLine(at(side[f], l.hip_height), at(side[f], l.ankle_height));
+    const double centre = across == 0 ? l.foot_ahead : side[f];
+    const double half = 0.5 * (across == 0 ? l.foot_length : l.foot_width);
+    const bool bearing = s.bearing >= 0 && (s.bearing >> f & 1);
+    const QRectF sole(at(centre - half, l.foot_height), at(centre + half, 0.0));
+    p.setPen(QPen(kSupport, 1.5));
+    p.setBrush(bearing ? QBrush(kSupport.darker(160)) : Qt::NoBrush);
+    p.drawRect(sole);
+    p.setBrush(Qt::NoBrush);
+    if (bearing) lo = std::min(lo, centre - half), hi = std::max(hi, centre + half);
+  }
+  p.setPen(QPen(kFrame.darker(160), 1));
+  p.drawLine(at(-0.5 * l.hip_width - 0.3, 0.0) - QPointF(0, -1),
+             at(0.5 * l.hip_width + 0.3, 0.0) - QPointF(0, -1));
+  if (s.bearing < 0 || s.fallen) return;
+  if (lo < hi) {  // the support along this plane's axis
+    p.setPen(QPen(kSupport, 4));
+    p.drawLine(at(lo, 0.0) + QPointF(0, 5), at(hi, 0.0) + QPointF(0, 5));
+  }
+  const double cop = s.cop[across == 0 ? 0 : 1];
+  if (std::isfinite(cop)) {
+    const QPointF c = at(cop, 0.0) + QPointF(0, 5);
+    QPainterPath mark;
+    mark.moveTo(c);
+    mark.lineTo(c + QPointF(-6, 10));
+    mark.lineTo(c + QPointF(6, 10));
+    mark.closeSubpath();
+    p.fillPath(mark, s.margin_m > 0 ? kSupport.lighter(130) : QColor(255, 80, 80));
+  }
 }
 
 }  // namespace robian

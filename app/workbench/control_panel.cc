@@ -97,8 +97,14 @@ ControlPanel::ControlPanel(const ExperimentConfig& config, QWidget* shortcuts) :
   plant_ = new QGroupBox("Plant (Apply restarts)");
   auto* plantForm = new QFormLayout(plant_);
   plantChooser_ = new QComboBox;
-  plantChooser_->addItem("ODE simulation of the torso");
+  plantChooser_->addItem("ODE simulation: the experiment's plant file");
   plantChooser_->addItem("Board over the link (UDP)");
+  plantChooser_->addItem("ODE simulation of the whole biped, standing");
+  plantChooser_->addItem("ODE simulation of the trunk, bolted down");
+  plantChooser_->setToolTip(
+      "The simulation runs the experiment's plant file (a torso's or a biped's), or the shipped biped "
+      "(robian-biped.json) or bolted trunk (robian-torso.json) instead: Apply writes it as the "
+      "experiment's plant");
   plantForm->addRow("plant", plantChooser_);
   boardAddress_ = new QLineEdit("127.0.0.1:9000");
   boardAddress_->setValidator(new QRegularExpressionValidator(
@@ -162,6 +168,12 @@ ControlPanel::ControlPanel(const ExperimentConfig& config, QWidget* shortcuts) :
   autoPushes_->setChecked(true);
   connect(autoPushes_, &QCheckBox::toggled, this, &ControlPanel::scheduleToggled);
   pushLayout->addWidget(autoPushes_, 5, 0, 1, 3);
+  standUp_ = new QPushButton("Stand up");
+  standUp_->setToolTip(
+      "The biped stands up again at its posture, at rest (it does so by itself a moment "
+      "after a fall: fall.stand_up_after_s)");
+  connect(standUp_, &QPushButton::clicked, this, &ControlPanel::standUpRequested);
+  pushLayout->addWidget(standUp_, 6, 0, 1, 3);
 
   view_ = new QGroupBox("View");
   auto* viewForm = new QFormLayout(view_);
@@ -179,6 +191,17 @@ ControlPanel::ControlPanel(const ExperimentConfig& config, QWidget* shortcuts) :
 }
 
 bool ControlPanel::boardChosen() const { return plantChooser_->currentIndex() == 1; }
+
+std::optional<std::string> ControlPanel::shippedPlantChosen() const {
+  switch (plantChooser_->currentIndex()) {
+    case 2:
+      return "plant/robian-biped.json";
+    case 3:
+      return "plant/robian-torso.json";
+    default:
+      return std::nullopt;
+  }
+}
 double ControlPanel::pushForce() const { return pushForce_->value(); }
 double ControlPanel::pushDuration() const { return pushDuration_->value(); }
 

@@ -6,6 +6,9 @@
 // among the other panels; actions go out as signals, values are read from the editors.
 #pragma once
 
+#include <optional>
+#include <string>
+
 #include <QGroupBox>
 #include <QObject>
 
@@ -33,6 +36,7 @@ class ControlPanel : public QObject {
   QGroupBox* learningBox() const { return learning_; }
   QGroupBox* plantBox() const { return plant_; }
   QGroupBox* pushesBox() const { return pushes_; }
+  QPushButton* standUp() const { return standUp_; }
   QGroupBox* viewBox() const { return view_; }
 
   QCheckBox* learn() const { return learn_; }
@@ -48,6 +52,8 @@ class ControlPanel : public QObject {
   // The experiment's scheduler: 0 lockstep, 1 real time.
   QComboBox* scheduler() const { return scheduler_; }
   bool boardChosen() const;
+  // A shipped plant file chosen instead of the experiment's (relative to the resources).
+  std::optional<std::string> shippedPlantChosen() const;
   double pushForce() const;
   double pushDuration() const;
   void setRunning(bool running);  // Start or Pause enabled
@@ -63,12 +69,13 @@ class ControlPanel : public QObject {
   void scheduleToggled(bool on);
   void learnerSettingsEdited();
   void pushRequested(int axis, int sign);
+  void standUpRequested();
   void plotWindowChanged(double seconds);
   void plotsPauseToggled();
 
  private:
   QGroupBox *run_ = nullptr, *learning_ = nullptr, *plant_ = nullptr, *pushes_ = nullptr, *view_ = nullptr;
-  QPushButton *start_ = nullptr, *pause_ = nullptr;
+  QPushButton *start_ = nullptr, *pause_ = nullptr, *standUp_ = nullptr;
   QCheckBox *learn_ = nullptr, *autoPushes_ = nullptr;
   QDoubleSpinBox *eta_ = nullptr, *pushForce_ = nullptr, *pushDuration_ = nullptr;
   QSpinBox* window_ = nullptr;

@@ -38,9 +38,12 @@
 #include <chrono>
 #include <cmath>
 
+#include <QPushButton>
 #include "base/text_file.h"
 #include "plant/link/link_plant.h"
 #include "widgets/network_view.h"
+
+#include "app/support/install_paths.h"
 #include "widgets/robot_view.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
@@ -192,6 +195,10 @@ void MainWindow::buildParameterPanel(QWidget* panel) {
           [this](bool on) { model_.session().set_scheduled_pushes(on); });
   connect(controls_, &ControlPanel::learnerSettingsEdited, this, &MainWindow::applyLearnerSettings);
   connect(controls_, &ControlPanel::pushRequested, this, &MainWindow::push);
+  connect(controls_, &ControlPanel::standUpRequested, this, [this] {
+    statusBar()->showMessage(model_.session().stand_up() ? "the biped stands up" : "this plant cannot fall",
+                             3000);
+  });
   connect(controls_, &ControlPanel::plotWindowChanged, scopes_, &ScopesPanel::setWindowSeconds);
   connect(controls_, &ControlPanel::plotsPauseToggled, scopes_, &ScopesPanel::togglePause);
   layout->addWidget(controls_->runBox());
@@ -224,6 +231,14 @@ void MainWindow::showTorso(const ExperimentConfig& c) {
   std::array<double, 3> strokes{};
   for (int a = 0; a < 3; ++a) strokes[a] = c.torso.actuator[a].stroke_m;
   robot_->setTorso(c.torso.mass_neutral, strokes, c.torso.push_point);
+  std::optional<LegsDrawing> legs;
+  if (c.legs) {
+    const LegsConfig& l = *c.legs;
+    legs = LegsDrawing{l.sensor_height(), l.hip_height(), l.ankle_height_m, l.hip_width_m,
+                       l.foot_length_m,   l.foot_width_m, l.foot_height_m,  l.foot_ahead_m};
+  }
+  robot_->setLegs(legs);
+  controls_->standUp()->setEnabled(c.legs && !controls_->boardChosen());
 }
 
 Settings MainWindow::learnerChanges() const {
@@ -238,6 +253,8 @@ Settings MainWindow::learnerChanges() const {
 ExperimentConfig MainWindow::editedExperiment() const {
   Settings settings = setupPanel_->changes();
   for (auto& change : learnerChanges()) settings.push_back(std::move(change));
+  if (const auto plant = controls_->shippedPlantChosen())
+    settings.emplace_back("plant", app::resource(*plant).string());
   return with_settings(model_.config(), settings);
 }
 

@@ -252,6 +252,46 @@ class WorkbenchTest : public QObject {
     QCOMPARE(w.robot()->sample().force[0], w.forceScope()->latest(0));
   }
 
+  // The biped is a plant choice: Apply puts the trunk on its legs, the robot view draws them with
+  // the soles bearing and the CoP, a fall shows, and Stand up stands it again.
+  void theBipedIsAPlantChoiceStandingInTheRobotView() {
+    MainWindow w(config());
+    w.setPromptOnClose(false);
+    w.show();
+    w.showTab(6);
+    auto* standUp = [&] {
+      for (auto* b : w.findChildren<QPushButton*>())
+        if (b->text() == "Stand up") return b;
+      return static_cast<QPushButton*>(nullptr);
+    }();
+    QVERIFY(standUp);
+    QVERIFY(!w.robot()->legs());
+    QVERIFY(!standUp->isEnabled());  // the trunk bolted down cannot fall
+    w.plantChooser()->setCurrentIndex(2);
+    QCOMPARE(w.applySetup(), QString());
+    QVERIFY(w.session().config().legs);
+    QVERIFY(w.robot()->legs());
+    QVERIFY(standUp->isEnabled());
+    w.start();
+    QTRY_VERIFY_WITH_TIMEOUT(w.robot()->sample().time > 0.5, 10000);
+    QCOMPARE(w.robot()->sample().bearing, 3);                // on both feet
+    QVERIFY(w.robot()->sample().margin_m > 0.0);             // the CoP inside the soles
+    QVERIFY(w.session().push(robian::Axis::kX, 60.0, 2.0));  // twice its threshold
+    QTRY_VERIFY_WITH_TIMEOUT(w.robot()->sample().fallen, 10000);
+    const QImage fallen = w.robot()->grab().toImage();
+    standUp->click();
+    QTRY_VERIFY_WITH_TIMEOUT(!w.robot()->sample().fallen, 5000);
+    QVERIFY(w.robot()->grab().toImage() != fallen);
+    w.pause();
+    // Back to the trunk bolted down: no legs, nothing to stand up.
+    w.plantChooser()->setCurrentIndex(3);
+    QCOMPARE(w.applySetup(), QString());
+    QVERIFY(!w.session().config().legs);
+    QVERIFY(!w.robot()->legs());
+    QVERIFY(!standUp->isEnabled());
+    QVERIFY(!w.session().stand_up());
+  }
+
   void theLinkIsAPlantChoiceWithItsStateInView() {
     robian::testing::BoardThread serving;
     const robian::BoardServer& board = serving.server;
