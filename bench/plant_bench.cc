@@ -1,10 +1,13 @@
 // Plant benchmarks: one 1 kHz simulation step of the ODE torso (target: at most 20 us), with
-// the masses moving and a push on, the push schedule's lookup, and the oracle's planning.
+// the masses moving and a push on, and of the biped with either of ODE's steps, the push schedule's lookup,
+// and the oracle's planning.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 
+#include "plant/biped_config.h"
 #include "plant/link/link_protocol.h"
+#include "plant/ode_biped.h"
 #include "plant/ode_torso.h"
 #include "plant/pushes.h"
 #include "reference/reference_controllers.h"
@@ -27,6 +30,25 @@ void BM_TorsoStep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_TorsoStep);
+
+// One 1 kHz step of the biped standing (plant/ode_biped.h), the masses moving and a push on,
+// with ODE's direct step (0) or its iterative one (1, 30 sweeps).
+void BM_BipedStep(benchmark::State& state) {
+  PlantConfig c = load_plant_config(ROBIAN_RESOURCES "/plant/robian-biped.json");
+  c.legs->stepper = state.range(0) == 0 ? LegsConfig::Stepper::kExact : LegsConfig::Stepper::kIterative;
+  OdeBiped biped(c.torso, *c.legs);
+  biped.set_external_force({ExternalForce::Body::kTrunk, {8.0, 0.0, -5.0}});
+  long k = 0;
+  for (auto _ : state) {
+    Command cmd;
+    const double t = 0.001 * static_cast<double>(k++);
+    cmd.target = {0.02 * std::sin(6.0 * t), 0.01 * std::sin(4.0 * t), 0.02 * std::cos(5.0 * t)};
+    biped.advance(cmd);
+    benchmark::DoNotOptimize(biped.measure());
+  }
+  state.SetLabel(state.range(0) == 0 ? "dWorldStep" : "dWorldQuickStep, 30 iterations");
+}
+BENCHMARK(BM_BipedStep)->Arg(0)->Arg(1);
 
 void BM_PushLookup(benchmark::State& state) {
   PushScheduleConfig c;

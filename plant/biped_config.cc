@@ -165,7 +165,7 @@ PlantConfig load_plant_config(const std::filesystem::path& path) {
   return PlantConfig{load_torso_config(path), std::nullopt};  // its errors name a torso's fields
 }
 
-std::unique_ptr<Plant> make_plant(const PlantConfig& config) {
+std::unique_ptr<SimulatedPlant> make_plant(const PlantConfig& config) {
   if (config.legs) return std::make_unique<OdeBiped>(config.torso, *config.legs);
   return std::make_unique<OdeTorso>(config.torso);
 }

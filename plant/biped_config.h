@@ -90,6 +90,6 @@ PlantConfig load_biped_config(const std::filesystem::path& path);
 PlantConfig load_plant_config(const std::filesystem::path& path);
 
 // The simulated plant of a configuration: an OdeTorso, or an OdeBiped.
-std::unique_ptr<Plant> make_plant(const PlantConfig& config);
+std::unique_ptr<SimulatedPlant> make_plant(const PlantConfig& config);
 
 }  // namespace robian

@@ -23,7 +23,7 @@
 
 namespace robian {
 
-class OdeBiped final : public Plant {
+class OdeBiped final : public SimulatedPlant {
  public:
   // Throws std::invalid_argument if either configuration is not physical.
   OdeBiped(const TorsoConfig& torso, const LegsConfig& legs);
@@ -43,6 +43,8 @@ class OdeBiped final : public Plant {
   const TorsoConfig& torso() const { return trunk_.config(); }
   const LegsConfig& legs() const { return legs_; }
   const R3pTrunk& trunk() const { return trunk_; }
+  void miss_next_tick() override { trunk_.miss_next_tick(); }
+  std::array<double, 3> mass_positions() const override { return trunk_.mass_positions(); }
 
   // Simulation truth, for validation (no real robot has these).
   double total_mass() const;

@@ -16,7 +16,7 @@
 
 namespace robian {
 
-class OdeTorso final : public Plant {
+class OdeTorso final : public SimulatedPlant {
  public:
   // Throws std::invalid_argument if the configuration is not physical.
   explicit OdeTorso(const TorsoConfig& config);
@@ -37,7 +37,7 @@ class OdeTorso final : public Plant {
   std::uint64_t late_commands() const { return trunk_.late_commands(); }
   // The boards' next command tick finds no new target: robian-board's, when its session applied
   // no command since the last tick (TorsoConfig::extrapolate_missed_ticks says what they do).
-  void miss_next_tick() { trunk_.miss_next_tick(); }
+  void miss_next_tick() override { trunk_.miss_next_tick(); }
 
   // Simulation truth, for validation and reference controllers (no real robot has these).
   // Bodies 0..4 are C0, C1 and the X, Y, Z masses.
@@ -52,7 +52,7 @@ class OdeTorso final : public Plant {
   const std::array<double, 3>& trunk_force() const { return trunk_.trunk_force(); }
   const std::array<double, 3>& base_force() const { return trunk_.base_force(); }
   // Positions of the masses along their joints (m from neutral), unquantised.
-  std::array<double, 3> mass_positions() const { return trunk_.mass_positions(); }
+  std::array<double, 3> mass_positions() const override { return trunk_.mass_positions(); }
 
  private:
   std::unique_ptr<OdeWorld> world_;

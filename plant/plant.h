@@ -136,4 +136,15 @@ class Plant {
   virtual bool stand_up() { return false; }
 };
 
+// A plant we simulate (the ODE torso, the biped): its trunk's boards and masses are in reach, as
+// a board emulator needs them (plant/link/board_server.h).
+class SimulatedPlant : public Plant {
+ public:
+  // The boards' next command tick finds no new target (robian-board's session, when no command
+  // came since the last tick).
+  virtual void miss_next_tick() = 0;
+  // The masses' positions along their joints (m from neutral), unquantised.
+  virtual std::array<double, 3> mass_positions() const = 0;
+};
+
 }  // namespace robian

@@ -43,7 +43,8 @@ int main(int argc, char** argv) {
   app.add_option("--stop", options.watchdog_stop_s, "no valid command this long: safe stop (s)")
       ->capture_default_str();
   app.add_option("--plant", plant_file,
-                 "torso parameters (robian-torso file; default: plant/robian-torso.json of the resources)");
+                 "the simulated plant: a robian-torso file (the trunk bolted down) or a robian-biped file "
+                 "(the whole robot standing); default: plant/robian-torso.json of the resources");
   auto* own =
       app.add_option("--pushes", pushes_file, "a push schedule the emulated people apply to the trunk");
   app.add_flag("--client-pushes", options.client_pushes,
@@ -72,7 +73,7 @@ int main(int argc, char** argv) {
           robian::cat("--stop ", options.watchdog_stop_s, ": must lie in [--hold, 600] s"));
     if (plant_file.empty()) plant_file = robian::app::resource("plant/robian-torso.json").string();
     if (!pushes_file.empty()) options.pushes = robian::load_push_schedule(pushes_file);
-    robian::BoardServer server(robian::load_torso_config(plant_file), options);
+    robian::BoardServer server(robian::load_plant_config(plant_file), options);
     // The emulator stands in for a board with a processor of its own: on a shared machine the
     // rest of the load must not stall its 1 kHz loop (the priority of the simulated torso's own
     // clock thread in robian run --realtime).

@@ -24,13 +24,13 @@ BoardOptions with_tick(BoardOptions options, const TorsoConfig& torso) {
 
 }  // namespace
 
-BoardServer::BoardServer(const TorsoConfig& torso, const BoardOptions& options)
-    : torso_config_(torso),
+BoardServer::BoardServer(const PlantConfig& plant, const BoardOptions& options)
+    : torso_config_(plant.torso),
       options_(options),
-      torso_(torso),
+      plant_(make_plant(plant)),
       socket_(options.bind),
       pushes_(options.pushes ? PushSchedule(*options.pushes) : PushSchedule()),
-      session_(with_tick(options, torso), torso.step_s, fresh_cookie_key(), *this, counters_) {
+      session_(with_tick(options, plant.torso), plant.torso.step_s, fresh_cookie_key(), *this, counters_) {
   if (options.pushes && options.client_pushes)
     throw std::invalid_argument("a board's pushes are either its own schedule's or its client's, not both");
   // Room for a few tens of milliseconds of a 200 000 a second flood, so that a board thread the
@@ -87,15 +87,15 @@ void BoardServer::run(const std::atomic<bool>& stop) {
     if (now - due > options_.watchdog_stop_s) base += now - due;
     receive_all();
     session_.step(now);
-    const double t = torso_.measure().time;
-    torso_.set_external_force(
+    const double t = plant_->measure().time;
+    plant_->set_external_force(
         {ExternalForce::Body::kTrunk, options_.client_pushes ? session_.push() : pushes_.force_at(t)});
     // The torso's boards take their targets now: a tick with no new command is a missed one.
-    if (k % tick_steps == 0 && !session_.command_tick()) torso_.miss_next_tick();
+    if (k % tick_steps == 0 && !session_.command_tick()) plant_->miss_next_tick();
     Command targets;
     targets.target = session_.targets();
-    torso_.advance(targets);
-    const Measurement& m = torso_.measure();
+    plant_->advance(targets);
+    const Measurement m = plant_->measure();
     link::Measurement out;
     out.board_time_s = m.time;
     out.force = m.wrench.force;

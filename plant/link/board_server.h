@@ -1,6 +1,8 @@
 // The board side of the link (docs/link-protocol.md, "Session"): an emulator of the robot's
-// server board that runs the ODE torso in real time and speaks the protocol. Its session rules
-// are BoardSession's; this is the socket, the clock and the torso around them.
+// server board that runs the simulated plant (the ODE torso, or the biped) in real time and
+// speaks the protocol. Its session rules are BoardSession's; this is the socket, the clock and
+// the plant around them. A biped that falls stands up by itself (fall.stand_up_after_s); its
+// stance is not on the wire.
 //
 // The `robian-board` program runs one; tests run one on a thread. run() and the constructor
 // belong to one thread; state() and counters() may be read from any.
@@ -9,9 +11,9 @@
 #include <atomic>
 #include <string>
 
+#include "plant/biped_config.h"
 #include "plant/link/board_session.h"
 #include "plant/link/udp_socket.h"
-#include "plant/ode_torso.h"
 #include "plant/pushes.h"
 
 namespace robian {
@@ -21,7 +23,9 @@ class BoardServer : BoardIo {
   // Datagrams read per system call.
   static constexpr std::size_t kBatch = 64;
 
-  BoardServer(const TorsoConfig& torso, const BoardOptions& options);
+  BoardServer(const PlantConfig& plant, const BoardOptions& options);
+  BoardServer(const TorsoConfig& torso, const BoardOptions& options)
+      : BoardServer(PlantConfig{torso, std::nullopt}, options) {}
 
   Endpoint endpoint() const { return socket_.local(); }
   // Runs the board in real time, one torso step per sensor period, until `stop` is set.
@@ -34,12 +38,12 @@ class BoardServer : BoardIo {
 
  private:
   void send(const link::Payload& p, const Endpoint& to) override;
-  std::array<double, 3> mass_positions() const override { return torso_.mass_positions(); }
+  std::array<double, 3> mass_positions() const override { return plant_->mass_positions(); }
   void receive_all();
 
   TorsoConfig torso_config_;
   BoardOptions options_;
-  OdeTorso torso_;
+  std::unique_ptr<SimulatedPlant> plant_;
   UdpSocket socket_;
   ReceiveBatch batch_{kBatch, link::kMaxDatagram};
   PushSchedule pushes_;

@@ -13,7 +13,9 @@
 namespace robian::testing {
 
 struct BoardThread {
-  explicit BoardThread(const BoardOptions& o = {}, const TorsoConfig& torso = {}) : server(torso, o) {
+  explicit BoardThread(const BoardOptions& o = {}, const TorsoConfig& torso = {})
+      : BoardThread(o, PlantConfig{torso, std::nullopt}) {}
+  BoardThread(const BoardOptions& o, const PlantConfig& plant) : server(plant, o) {
     thread = std::thread([this] { server.run(stop); });
   }
   ~BoardThread() {

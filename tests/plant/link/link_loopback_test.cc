@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <string>
 #include <thread>
+
+#include "plant/biped_config.h"
 
 #include "tests/plant/link/board_thread.h"
 
@@ -48,6 +51,29 @@ TEST(LinkLoopback, CommandsMoveTheMassesAndMeasurementsComeBack) {
   EXPECT_GT(plant.counters().rtt_s.load(), 0.0);
   EXPECT_GT(board.server.counters().commands_applied.load(), 30u);
   EXPECT_EQ(board.server.counters().malformed.load(), 0u);
+}
+
+// robian-board on the biped (its --plant a robian-biped file): the same protocol, the robot's
+// masses moving on its legs, the trunk's weight at the sensor.
+TEST(LinkLoopback, ABoardOnTheBipedServesItTheSameWay) {
+  testing::BoardThread board(BoardOptions{},
+                             load_plant_config(std::string(ROBIAN_RESOURCES) + "/plant/robian-biped.json"));
+  LinkOptions o;
+  o.board = board.server.endpoint();
+  o.connect_timeout_s = 2.0;
+  o.rearm = RearmPolicy::kAfterHold;
+  LinkPlant plant(o);
+  plant.connect();
+  EXPECT_EQ(plant.state(), LinkState::kConnected);
+  Command c;
+  c.target = {0.02, 0.0, -0.01};
+  drive(plant, c, 800);
+  EXPECT_TRUE(drive_until(plant, c, [&] { return plant.board_state() == link::BoardState::kRunning; }));
+  EXPECT_NEAR(plant.measure().encoder[0], 0.02, 2e-3);
+  EXPECT_NEAR(plant.measure().encoder[2], -0.01, 2e-3);
+  EXPECT_NEAR(plant.measure().wrench.force[1], 13.0 * 9.81, 2.0);  // the trunk's weight, on its legs
+  EXPECT_FALSE(plant.measure().stance.known);                      // the stance is not on the wire
+  EXPECT_GT(board.server.counters().commands_applied.load(), 30u);
 }
 
 TEST(LinkLoopback, TheWatchdogHoldsThenStopsAndOnlyAReArmResumes) {
