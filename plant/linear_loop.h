@@ -24,11 +24,15 @@ class LinearAxisLoop {
         actuator_(torso.actuator[axis]),
         mass_(torso.mass[axis]),
         h_(torso.step_s),
-        limits_(limits) {}
+        limits_(limits),
+        base_gain_(torso.base_mode[axis].gain),
+        base_w_(2.0 * 3.141592653589793 * torso.base_mode[axis].frequency_hz),
+        base_zeta_(torso.base_mode[axis].damping) {}
 
   void reset() {
     board_.reset();
     x_ = v_ = 0.0;
+    q_ = qd_ = base_force_ = 0.0;
   }
   // One physics step with `target` the newest target. Returns m a over the step: the motor's
   // force less what it carries (the weight on Y), which is the sensor force less the push.
@@ -40,8 +44,16 @@ class LinearAxisLoop {
     v_ += h_ * f / mass_;
     x_ += h_ * v_;
     if (limits_ && std::abs(x_) > actuator_.stroke_m) x_ = std::copysign(actuator_.stroke_m, x_), v_ = 0.0;
-    return f;
+    if (base_gain_ == 0.0) return f;
+    // The base's mode, driven by the mass's force, integrated as the loop is (TorsoConfig's BaseMode).
+    const double q_acc = f - 2.0 * base_zeta_ * base_w_ * qd_ - base_w_ * base_w_ * q_;
+    qd_ += h_ * q_acc;
+    q_ += h_ * qd_;
+    base_force_ = base_gain_ * q_acc;
+    return f + base_force_;
   }
+  // The base mode's share of the last step's force (0 without one).
+  double base_force() const { return base_force_; }
   void set_phase(long long steps) { board_.set_phase(steps); }  // see ClientBoard::set_phase
   void miss_next_tick() { board_.miss_next_tick(); }            // see ClientBoard::miss_next_tick
   double position() const { return x_; }
@@ -54,6 +66,8 @@ class LinearAxisLoop {
   double mass_, h_;
   bool limits_;
   double x_ = 0.0, v_ = 0.0;
+  double base_gain_, base_w_, base_zeta_;
+  double q_ = 0.0, qd_ = 0.0, base_force_ = 0.0;
 };
 
 }  // namespace robian

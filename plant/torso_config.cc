@@ -66,6 +66,12 @@ void TorsoConfig::validate() const {
   if (!(sensor.force_noise_N >= 0.0 && sensor.moment_noise_Nm >= 0.0))
     throw std::invalid_argument("sensor noise must be >= 0");
   positive("sensor.encoder_resolution_m", sensor.encoder_resolution_m);
+  for (const BaseMode& b : base_mode)
+    if (b.gain != 0.0 && !(std::abs(b.gain) <= 10.0 && b.frequency_hz > 0.0 && b.frequency_hz <= 100.0 &&
+                           b.damping >= 0.0 && b.damping <= 10.0))
+      throw std::invalid_argument(
+          cat("base mode: gain ", b.gain, ", ", b.frequency_hz, " Hz, damping ", b.damping,
+              ": expected a gain in [-10, 10], a frequency in ]0, 100] Hz and a damping in [0, 10]"));
 }
 
 double ActuatorConfig::available_force(double command, double velocity) const {

@@ -53,6 +53,18 @@ struct SensorConfig {
   std::uint64_t seed = 1;
 };
 
+// What a base that moves under the trunk does to the sensor, along one axis, as a loop model sees
+// it (plant/linear_loop.h): a robot rocking on its soles carries the trunk with it, and the sensor
+// feels the trunk's inertia, gain * q'' with  q'' + 2 zeta w q' + w^2 q = m a  (the moving mass's
+// force; w = 2 pi frequency_hz). Identified from a standing robot's response
+// (runtime/identification.h, identify_loop); none (gain 0) for the trunk bolted down. Only the
+// models have it: the ODE plants are their own physics.
+struct BaseMode {
+  double gain = 0.0;  // dimensionless; negative where the base moves against the mass
+  double frequency_hz = 0.0;
+  double damping = 0.0;  // zeta
+};
+
 struct TorsoConfig {
   double gravity = 9.81;      // m/s^2, along -Y0
   double step_s = 0.001;      // physics step = sensor period (§5.2: measurement every 1 ms)
@@ -88,6 +100,7 @@ struct TorsoConfig {
   // and the next target's line starts from there (command_path.missed_tick: "hold", "extrapolate").
   bool extrapolate_missed_ticks = false;
   SensorConfig sensor;
+  std::array<BaseMode, 3> base_mode{};  // a loop model's (above); the plants ignore it
 
   TorsoConfig() { place_masses(); }
   // Fig. 7 geometry (our reading; the figure gives L1 and L2 only): C1's centre at height L1

@@ -55,7 +55,8 @@ FallbackGuard::Judged FallbackGuard::add(const std::array<double, 9>& costs, con
       out.ratio = ratio;
       if (ratio > revert_above_) {
         revert_pending_ = true;
-      } else if (ratio < best_ratio_) {
+        if (reverted_) best_ratio_ = std::numeric_limits<double>::infinity();  // best() did not hold
+      } else if (reverted_ = false; ratio < best_ratio_) {
         best_ratio_ = ratio;
         best_ = current;  // same size: no allocation
         out.new_best = true;
@@ -71,11 +72,13 @@ FallbackGuard::Verdict FallbackGuard::take() {
   if (!revert_pending_) return Verdict::kNone;
   revert_pending_ = false;
   // No set has been better than the limit, the initial one included: hold at neutral.
-  return best_ratio_ <= revert_above_ ? Verdict::kRevert : Verdict::kHold;
+  reverted_ = best_ratio_ <= revert_above_;
+  return reverted_ ? Verdict::kRevert : Verdict::kHold;
 }
 
 void FallbackGuard::restart(const Parameters& p) {
   best_ = p;
+  reverted_ = false;
   best_ratio_ = std::numeric_limits<double>::infinity();
 }
 

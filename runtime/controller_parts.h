@@ -80,6 +80,8 @@ class FallbackGuard {
 
   enum class Verdict { kNone, kRevert, kHold };
   // What the windows judged since the last call ask, once: put best() back, or hold at neutral.
+  // A revert that does not help (the next judged window still above the limit: a best set that
+  // no longer holds, as on a robot rocking on its soles) holds at neutral.
   Verdict take();
   const Parameters& best() const { return best_; }
   // A new set (a reset or a load) is the best so far, not yet judged.
@@ -93,6 +95,7 @@ class FallbackGuard {
   double best_ratio_ = std::numeric_limits<double>::infinity();
   Parameters best_;
   bool revert_pending_ = false;
+  bool reverted_ = false;  // the last verdict put best() back, and no window has been within the limit since
 };
 
 // The running average of the published parameter sets over about `updates` of them (a mean over

@@ -249,6 +249,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
       for (int a = 0; a < 3; ++a) {
         settings.loop_model.actuator[a].bandwidth_hz *= found.bandwidth_scale[a];
         settings.loop_model.mass[a] *= found.mass_scale[a];
+        settings.loop_model.base_mode[a] = found.base_mode[a];
       }
       result.link_lost_steps += learner->counters().link_lost_steps;
       result.board_held_steps += learner->counters().board_held_steps;

@@ -100,6 +100,10 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
     auto& id = j["learning"]["identification"];
     id["bandwidth_scale"] = m.identified->bandwidth_scale;
     id["mass_scale"] = m.identified->mass_scale;
+    nlohmann::json base = nlohmann::json::array();
+    for (const BaseMode& b : m.identified->base_mode)
+      base.push_back({{"gain", b.gain}, {"frequency_hz", b.frequency_hz}, {"damping", b.damping}});
+    id["base_mode"] = base;
     id["force_fit_rms_N"] = m.identified->force_fit_rms_N;
     id["file_force_rms_N"] = m.identified->file_force_rms_N;
   }

@@ -62,6 +62,75 @@ double replay_axis(const TorsoConfig& t, int axis, int steps_per_propagation, co
   return sse;
 }
 
+void centre(std::vector<double>& v) {
+  double mean = 0.0;
+  for (double x : v) mean += x;
+  mean /= static_cast<double>(std::max<std::size_t>(1, v.size()));
+  for (double& x : v) x -= mean;
+}
+
+// The run's measured period-mean force along `axis`, for the `count` samples after the first, its
+// mean removed.
+std::vector<double> centred_force(const StepSample* run, int axis, std::size_t count) {
+  std::vector<double> f(count);
+  for (std::size_t i = 0; i < count; ++i) f[i] = run[i + 1].force[axis];
+  centre(f);
+  return f;
+}
+
+struct Fit {
+  double mass = 1.0, base_gain = 0.0, sse = 0.0;
+  BaseMode base;
+};
+
+// f ~ k p, k clamped to [0.25, 4].
+Fit fit_mass(const std::vector<double>& f, const std::vector<double>& p) {
+  double fp = 0.0, pp = 0.0;
+  for (std::size_t i = 0; i < f.size(); ++i) fp += f[i] * p[i], pp += p[i] * p[i];
+  Fit fit;
+  fit.mass = pp > 1e-12 ? std::clamp(fp / pp, 0.25, 4.0) : 1.0;
+  for (std::size_t i = 0; i < f.size(); ++i) fit.sse += (f[i] - fit.mass * p[i]) * (f[i] - fit.mass * p[i]);
+  return fit;
+}
+
+// f ~ k p + g b by least squares (the 2 x 2 normal equations); an infinite sse where k leaves
+// [0.25, 4] or the system is singular.
+Fit fit_mass_and_base(const std::vector<double>& f, const std::vector<double>& p,
+                      const std::vector<double>& b) {
+  double pp = 0.0, pb = 0.0, bb = 0.0, fp = 0.0, fb = 0.0;
+  for (std::size_t i = 0; i < f.size(); ++i)
+    pp += p[i] * p[i], pb += p[i] * b[i], bb += b[i] * b[i], fp += f[i] * p[i], fb += f[i] * b[i];
+  Fit fit;
+  const double det = pp * bb - pb * pb;
+  if (!(det > 1e-12 * pp * bb)) return Fit{1.0, 0.0, std::numeric_limits<double>::infinity(), {}};
+  fit.mass = (fp * bb - fb * pb) / det;
+  fit.base_gain = (pp * fb - pb * fp) / det;
+  if (fit.mass < 0.25 || fit.mass > 4.0) return Fit{1.0, 0.0, std::numeric_limits<double>::infinity(), {}};
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const double e = f[i] - fit.mass * p[i] - fit.base_gain * b[i];
+    fit.sse += e * e;
+  }
+  return fit;
+}
+
+// The period-mean force of a unit-gain base mode driven by one axis's loop (`t`) under the run's
+// targets, for each sample after the first: the regressor of its gain.
+void base_regressor(TorsoConfig t, int axis, const BaseMode& mode, int steps_per_propagation,
+                    const StepSample* run, std::size_t length, std::vector<double>& out) {
+  t.base_mode[axis] = mode;
+  LinearAxisLoop loop(t, axis);
+  const double origin = run[0].position[axis];
+  out.clear();
+  for (std::size_t i = 0; i < length; ++i) {
+    double sum = 0.0;
+    for (int k = 0; k < steps_per_propagation; ++k) {
+      loop.step(run[i].target[axis] - origin);
+      sum += loop.base_force();
+    }
+    if (i + 1 < length) out.push_back(sum / steps_per_propagation);
+  }
+}
+
 TorsoConfig scaled(const TorsoConfig& model, int delay_steps, int axis, double bandwidth) {
   TorsoConfig t = model;
   t.command_delay_s = delay_steps * t.step_s;
@@ -111,31 +180,37 @@ IdentifiedDelay identify_command_delay(const TorsoConfig& model, int steps_per_p
   if (!loop) return out;
 
   // The mass: the measured period-mean force against the identified loop's, their means removed
-  // (the weight, a bias), by least squares per axis.
-  std::vector<double> predicted, file;
+  // (the weight, a bias), by least squares per axis; jointly with a base mode where the force left
+  // unexplained needs one (a robot rocking on its soles).
+  std::vector<double> predicted, file, base;
   double sse = 0.0, file_sse = 0.0;
   for (int a = 0; a < 3; ++a) {
-    replay_axis(scaled(model, out.steps, a, out.bandwidth_scale[a]), a, steps_per_propagation, run, length,
-                &predicted);
+    const TorsoConfig identified = scaled(model, out.steps, a, out.bandwidth_scale[a]);
+    replay_axis(identified, a, steps_per_propagation, run, length, &predicted);
     replay_axis(scaled(model, out.steps, a, 1.0), a, steps_per_propagation, run, length, &file);
-    const std::size_t m = predicted.size();
-    double mean_f = 0.0, mean_p = 0.0, mean_q = 0.0;
-    for (std::size_t i = 0; i < m; ++i)
-      mean_f += run[i + 1].force[a], mean_p += predicted[i], mean_q += file[i];
-    const double count = static_cast<double>(m);
-    mean_f /= count, mean_p /= count, mean_q /= count;
-    double fp = 0.0, pp = 0.0;
-    for (std::size_t i = 0; i < m; ++i) {
-      fp += (run[i + 1].force[a] - mean_f) * (predicted[i] - mean_p);
-      pp += (predicted[i] - mean_p) * (predicted[i] - mean_p);
+    const std::vector<double> f = centred_force(run, a, predicted.size());
+    centre(predicted);
+    centre(file);
+    Fit fit = fit_mass(f, predicted);
+    if (std::sqrt(fit.sse / static_cast<double>(f.size())) > kBaseMinResidual_N) {
+      Fit best = fit;
+      for (double hz = kBaseFrequencyLow_hz; hz <= kBaseFrequencyHigh_hz + 1e-9; hz += kBaseFrequencyStep_hz)
+        for (double zeta : kBaseDampings) {
+          base_regressor(identified, a, BaseMode{1.0, hz, zeta}, steps_per_propagation, run, length, base);
+          centre(base);
+          const Fit with = fit_mass_and_base(f, predicted, base);
+          if (std::abs(with.base_gain) <= kBaseMaxGain && with.sse < best.sse)
+            best = with, best.base = BaseMode{0.0, hz, zeta};
+        }
+      // The model's base is driven by its own mass's force, k times the file's: its gain divides by k.
+      if (best.sse <= (1.0 - kBaseMinGain) * fit.sse) {
+        fit = best;
+        out.base_mode[a] = BaseMode{best.base_gain / best.mass, best.base.frequency_hz, best.base.damping};
+      }
     }
-    const double k = pp > 1e-12 ? std::clamp(fp / pp, 0.25, 4.0) : 1.0;
-    out.mass_scale[a] = k;
-    for (std::size_t i = 0; i < m; ++i) {
-      const double f = run[i + 1].force[a] - mean_f;
-      sse += (f - k * (predicted[i] - mean_p)) * (f - k * (predicted[i] - mean_p));
-      file_sse += (f - (file[i] - mean_q)) * (f - (file[i] - mean_q));
-    }
+    out.mass_scale[a] = fit.mass;
+    sse += fit.sse;
+    for (std::size_t i = 0; i < f.size(); ++i) file_sse += (f[i] - file[i]) * (f[i] - file[i]);
   }
   out.force_fit_rms_N = std::sqrt(sse / n);
   out.file_force_rms_N = std::sqrt(file_sse / n);

@@ -57,8 +57,9 @@ robian_test(runtime_tests runtime/runtime_test.cc runtime/experiment_file_test.c
   LIBS robian_runtime LABELS realtime)
 target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
-robian_test(identification_tests runtime/identification_test.cc runtime/trace_test.cc
+robian_test(identification_tests runtime/identification_test.cc runtime/trace_test.cc runtime/controller_parts_test.cc
   runtime/learning_record_test.cc base/enum_names_test.cc LIBS robian_runtime)
+target_compile_definitions(identification_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(experiment_tests runtime/experiment_result_test.cc runtime/reflex_experiment_test.cc
   runtime/closed_loop_experiment_test.cc runtime/replay_experiment_test.cc LIBS robian_runtime LABELS results)

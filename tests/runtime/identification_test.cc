@@ -5,6 +5,8 @@
 
 #include <stdexcept>
 
+#include "plant/biped_config.h"
+#include "plant/linear_loop.h"
 #include "plant/ode_torso.h"
 
 namespace robian {
@@ -132,6 +134,83 @@ TEST(Identification, TheExcitationIsBoundedAndDiffersBetweenAxes) {
   }
   EXPECT_GT(switches, 30);  // of at most 99
   EXPECT_GT(differ, 300);
+}
+
+}  // namespace
+}  // namespace robian
+
+namespace robian {
+namespace {
+
+// The same excitation on any simulated plant (the biped standing).
+std::vector<StepSample> excite_plant(SimulatedPlant& plant, const TorsoConfig& torso, int steps) {
+  std::vector<StepSample> samples;
+  std::array<double, 3> force{};
+  for (int k = 0; k < steps; ++k) {
+    StepSample s;
+    s.step = static_cast<std::uint64_t>(k);
+    s.position = plant.measure().encoder;
+    s.force = force;
+    const auto e = excitation(s.step, 0.02);
+    Command c;
+    for (int a = 0; a < 3; ++a) c.target[a] = s.target[a] = e[a] * torso.actuator[a].stroke_m;
+    force = {};
+    for (int i = 0; i < 10; ++i) {
+      plant.advance(c);
+      for (int a = 0; a < 3; ++a) force[a] += plant.measure().wrench.force[a] / 10.0;
+    }
+    samples.push_back(s);
+  }
+  return samples;
+}
+
+// A robot standing on its soles rocks when its masses move: the sensor feels the trunk carried
+// by the rocking base, which the bolted trunk's loop cannot explain (its mass factor then hits
+// its bound). identify_loop finds the rocking as a base mode on X and Z (measured on the shipped
+// biped: 5.5 and 6 Hz, damping 0.18, gains -0.77 and -0.73), the masses' factors back near 1,
+// and a loop that explains the force far better; none on the bolted trunk.
+TEST(Identification, FindsTheRockingOfABipedAsABaseModeAndNoneOnTheBoltedTrunk) {
+  PlantConfig biped = load_plant_config(std::string(ROBIAN_RESOURCES) + "/plant/robian-biped.json");
+  biped.torso.command_period_s = 0.01;
+  const std::unique_ptr<SimulatedPlant> robot = make_plant(biped);
+  const IdentifiedDelay found =
+      identify_command_delay(biped.torso, 10, excite_plant(*robot, biped.torso, 400), 30, true);
+  for (int a : {0, 2}) {
+    const BaseMode& b = found.base_mode[a];
+    EXPECT_GT(b.frequency_hz, 4.0) << "axis " << a;
+    EXPECT_LT(b.frequency_hz, 8.0) << "axis " << a;
+    EXPECT_LT(b.gain, -0.3) << "axis " << a;  // the base moves against the mass
+    EXPECT_GT(b.gain, -1.0) << "axis " << a;
+    EXPECT_NEAR(found.mass_scale[a], 1.0, 0.1) << "axis " << a;
+  }
+  EXPECT_LT(found.force_fit_rms_N, 0.15 * found.file_force_rms_N);
+  // The bolted trunk: its loop explains its force, nothing is left for a base.
+  TorsoConfig torso = biped.torso;
+  const std::unique_ptr<SimulatedPlant> bolted = make_plant(PlantConfig{torso, std::nullopt});
+  const IdentifiedDelay none = identify_command_delay(torso, 10, excite_plant(*bolted, torso, 400), 30, true);
+  for (int a = 0; a < 3; ++a) EXPECT_EQ(none.base_mode[a].gain, 0.0) << "axis " << a;
+  EXPECT_LT(none.force_fit_rms_N, kBaseMinResidual_N);
+}
+
+// The loop model with a base mode rings at the mode's frequency after a target step, and without
+// one is the plain loop, bit for bit.
+TEST(Identification, ALoopWithABaseModeRingsAtItsFrequency) {
+  TorsoConfig t;
+  t.command_path = CommandPath::kHold;
+  LinearAxisLoop plain(t, 0);
+  t.base_mode[0] = BaseMode{-0.8, 5.0, 0.05};
+  LinearAxisLoop rocking(t, 0);
+  LinearAxisLoop zero_gain((t.base_mode[0].gain = 0.0, t), 0);
+  int crossings = 0;
+  double last = 0.0;
+  for (int k = 0; k < 2000; ++k) {
+    const double f = plain.step(0.01);
+    EXPECT_EQ(zero_gain.step(0.01), f);
+    const double r = rocking.step(0.01) - f;
+    if (k > 300 && (r > 0) != (last > 0)) ++crossings;  // after the loop has settled: the mode alone
+    last = r;
+  }
+  EXPECT_NEAR(crossings / 2.0 / 1.7, 5.0, 0.6);  // 1.7 s of ringing at 5 Hz
 }
 
 }  // namespace

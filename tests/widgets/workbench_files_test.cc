@@ -131,7 +131,8 @@ class WorkbenchFilesTest : public QObject {
     // The columns of robian run's trace.csv.
     QCOMPARE(lines.front(),
              QByteArray("time,stage,fx,fy,fz,mx,my,mz,out_x,out_y,out_z,target_x,target_y,target_z,"
-                        "pos_x,pos_y,pos_z,ext_x,ext_y,ext_z,cost,version,in_x,in_y,in_z,err_x,err_y,err_z"));
+                        "pos_x,pos_y,pos_z,ext_x,ext_y,ext_z,cost,version,in_x,in_y,in_z,err_x,err_y,err_z,"
+                        "bearing,fallen,cop_x,cop_z,margin"));
     QVERIFY(lines.size() > 30);
     QCOMPARE(lines[1].split(',').size(), lines[0].split(',').size());
     QVERIFY(w.startRecording(dir.filePath("no/such/dir/rec.csv")).contains("rec.csv"));
@@ -366,7 +367,7 @@ class WorkbenchFilesTest : public QObject {
       QVERIFY(f.open(QIODevice::WriteOnly));
       f.write(QByteArray(robian::TraceWriter::kHeader) + "\n0.01,0,1,2,x\n");
     }
-    QVERIFY(w.openRunFrom(dir.filePath("bad")).contains("trace.csv: line 2: 5 columns, expected 28"));
+    QVERIFY(w.openRunFrom(dir.filePath("bad")).contains("trace.csv: line 2: 5 columns, expected 33"));
     {
       QFile f(dir.filePath("bad/trace.csv"));
       QVERIFY(f.open(QIODevice::WriteOnly));
