@@ -22,3 +22,6 @@ target_link_libraries(link_flood_bench PRIVATE robian_link Threads::Threads robi
 
 add_executable(replay_study replay_study.cc)
 target_link_libraries(replay_study PRIVATE robian_runtime CLI11::CLI11 robian_warnings)
+
+add_executable(toppling_boundary toppling_boundary.cc)
+target_link_libraries(toppling_boundary PRIVATE robian_runtime CLI11::CLI11 robian_warnings)

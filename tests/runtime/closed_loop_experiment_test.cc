@@ -271,11 +271,15 @@ TEST(Trip, HoldsAnUnstableLearnerWithinOneGuardWindowAndLeavesAHealthyOneAlone) 
 }
 
 // The frozen network of an unguarded run diverged; steering it with the trip on holds the masses.
+// (Unguarded: neither the trip nor the fallback guard, which holds this run at neutral once a
+// revert has not helped.)
 TEST(Trip, WatchesTheFrozenNetworkWhileItSteers) {
 #ifdef ROBIAN_SANITIZED
   GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
 #endif
-  const ExperimentReport unguarded = run_short(delayed(false, false));
+  ExperimentConfig bare = delayed(false, false);
+  bare.controller.guard_window_s = 0.0;
+  const ExperimentReport unguarded = run_short(bare);
   ASSERT_EQ(unguarded.primary.trips, 0u);
   ASSERT_GT(unguarded.primary.steering.rms[0], 5.0 * unguarded.none.rms[0]);  // it diverged
   const ExperimentReport watched = run_short(delayed(false, true), unguarded.primary.network);
