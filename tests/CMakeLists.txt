@@ -62,7 +62,8 @@ robian_test(identification_tests runtime/identification_test.cc runtime/trace_te
 target_compile_definitions(identification_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(experiment_tests runtime/experiment_result_test.cc runtime/reflex_experiment_test.cc
-  runtime/closed_loop_experiment_test.cc runtime/replay_experiment_test.cc LIBS robian_runtime LABELS results)
+  runtime/closed_loop_experiment_test.cc runtime/replay_experiment_test.cc runtime/biped_experiment_test.cc
+  LIBS robian_runtime LABELS results)
 target_compile_definitions(experiment_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
 
 robian_test(runtime_allocation_tests runtime/allocation_test.cc LIBS robian_runtime)
