@@ -46,7 +46,7 @@ std::vector<Key> more_keys() {
   using C = const ExperimentConfig&;
   const Applies R = Applies::kReplay, M = Applies::kLoopModel;
   return {
-      {"plant", "plant file (the torso)", Kind::kText, 0, 0, 0, "", Applies::kAlways,
+      {"plant", "plant file (a torso or a biped)", Kind::kText, 0, 0, 0, "", Applies::kAlways,
        [](C c) { return J(c.document.value("plant", std::string())); }},
       {"stages.steer_quiet_s", "steering: quiet first", Kind::kNumber, 0, 1e5, 2, " s", Applies::kAlways,
        [](C c) { return J(c.steer_quiet_s); }},
