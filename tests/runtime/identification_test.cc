@@ -13,30 +13,34 @@ namespace robian {
 namespace {
 
 // The stand stage as the experiment runs it: the excitation at every propagation step (10
-// physics steps), the encoders read before each, on an ODE torso whose boards see each target
-// `delay_steps` late, with its encoders' quantisation and sensor noise; each sample's force is
-// the mean over the period before it, as P's is.
-std::vector<StepSample> excite(TorsoConfig plant, int delay_steps, int steps) {
-  plant.command_delay_s = delay_steps * plant.step_s;
-  OdeTorso torso(plant);
+// physics steps), the encoders read before each, on a simulated plant (excite: an ODE torso
+// whose boards see each target `delay_steps` late), with its encoders' quantisation and sensor
+// noise; each sample's force is the mean over the period before it, as P's is.
+std::vector<StepSample> excite_plant(SimulatedPlant& plant, const TorsoConfig& torso, int steps) {
   std::vector<StepSample> samples;
   std::array<double, 3> force{};
   for (int k = 0; k < steps; ++k) {
     StepSample s;
     s.step = static_cast<std::uint64_t>(k);
-    s.position = torso.measure().encoder;
+    s.position = plant.measure().encoder;
     s.force = force;
     const auto e = excitation(s.step, 0.02);
     Command c;
-    for (int a = 0; a < 3; ++a) c.target[a] = s.target[a] = e[a] * plant.actuator[a].stroke_m;
+    for (int a = 0; a < 3; ++a) c.target[a] = s.target[a] = e[a] * torso.actuator[a].stroke_m;
     force = {};
     for (int i = 0; i < 10; ++i) {
-      torso.advance(c);
-      for (int a = 0; a < 3; ++a) force[a] += torso.measure().wrench.force[a] / 10.0;
+      plant.advance(c);
+      for (int a = 0; a < 3; ++a) force[a] += plant.measure().wrench.force[a] / 10.0;
     }
     samples.push_back(s);
   }
   return samples;
+}
+
+std::vector<StepSample> excite(TorsoConfig plant, int delay_steps, int steps) {
+  plant.command_delay_s = delay_steps * plant.step_s;
+  OdeTorso torso(plant);
+  return excite_plant(torso, plant, steps);
 }
 
 // A plant 30 % off its torso file (moving masses x1.3, the trunk lighter by as much; loop
@@ -134,34 +138,6 @@ TEST(Identification, TheExcitationIsBoundedAndDiffersBetweenAxes) {
   }
   EXPECT_GT(switches, 30);  // of at most 99
   EXPECT_GT(differ, 300);
-}
-
-}  // namespace
-}  // namespace robian
-
-namespace robian {
-namespace {
-
-// The same excitation on any simulated plant (the biped standing).
-std::vector<StepSample> excite_plant(SimulatedPlant& plant, const TorsoConfig& torso, int steps) {
-  std::vector<StepSample> samples;
-  std::array<double, 3> force{};
-  for (int k = 0; k < steps; ++k) {
-    StepSample s;
-    s.step = static_cast<std::uint64_t>(k);
-    s.position = plant.measure().encoder;
-    s.force = force;
-    const auto e = excitation(s.step, 0.02);
-    Command c;
-    for (int a = 0; a < 3; ++a) c.target[a] = s.target[a] = e[a] * torso.actuator[a].stroke_m;
-    force = {};
-    for (int i = 0; i < 10; ++i) {
-      plant.advance(c);
-      for (int a = 0; a < 3; ++a) force[a] += plant.measure().wrench.force[a] / 10.0;
-    }
-    samples.push_back(s);
-  }
-  return samples;
 }
 
 // A robot standing on its soles rocks when its masses move: the sensor feels the trunk carried
