@@ -3,7 +3,8 @@
 # stale): each is the real window on Xvfb, grabbed by robian-workbench --screenshot.
 #   scripts/screenshots.sh [BUILD_DIR]      (default build; about 3 minutes)
 # Writes docs/images/workbench.png, workbench-references.png, workbench-timing.png,
-# learning-curve.png, experiment.png, robot.png, review.png, learning.png and overlay.png.
+# learning-curve.png, experiment.png, robot.png, robot-biped.png, review.png, learning.png and
+# overlay.png.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${1:-$here/build}
@@ -31,6 +32,8 @@ shot learning-curve.png --config "$improved" --start --references --tab 4 --afte
 shot experiment.png --config "$improved" --seed 11 --experiment --tab 5 --after 600
 # The robot view in the live stages, 0.8 s after a +X push: the X mass has answered it.
 shot robot.png --start --tab 6 --after 20.8 --push-at 20
+# The biped (biped.json) in its stand, the identification's excitation rocking it on its soles.
+shot robot-biped.png --config "$here/resources/experiments/biped.json" --start --tab 6 --after 2.2
 # A run reviewed: robian run's short paper experiment, its trace in the scopes, its report.
 run=$(mktemp -d /tmp/robian-shots.XXXXXX)
 trap 'rm -rf "$run"' EXIT
