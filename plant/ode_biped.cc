@@ -324,22 +324,15 @@ void OdeBiped::measure_balance() {
   b.falls = falls_;
 }
 
-namespace {
-
-// Every body of the robot: the lower body's, then the trunk's.
 template <typename F>
-void for_each_body(const std::array<dBodyID, 7>& lower, const R3pTrunk& trunk, F&& f) {
-  for (dBodyID b : lower) f(b);
-  for (int i = 0; i < R3pTrunk::kBodies; ++i) f(trunk.body(i));
+void OdeBiped::for_each_body(F&& f) const {
+  const Ode& o = *ode_;
+  for (dBodyID b : {o.pelvis, o.thigh[0], o.thigh[1], o.shank[0], o.shank[1], o.foot[0], o.foot[1]}) f(b);
+  for (int i = 0; i < R3pTrunk::kBodies; ++i) f(trunk_.body(i));
 }
 
-}  // namespace
-
 void OdeBiped::raise(double height_m) {
-  const Ode& o = *ode_;
-  const std::array<dBodyID, 7> lower{o.pelvis,   o.thigh[0], o.thigh[1], o.shank[0],
-                                     o.shank[1], o.foot[0],  o.foot[1]};
-  for_each_body(lower, trunk_, [&](dBodyID b) {
+  for_each_body([&](dBodyID b) {
     const dReal* p = dBodyGetPosition(b);
     dBodySetPosition(b, p[0], p[1] + height_m, p[2]);
   });
@@ -349,12 +342,9 @@ void OdeBiped::raise(double height_m) {
 double OdeBiped::total_mass() const { return legs_.lower_mass() + trunk_.config().total_mass(); }
 
 std::array<double, 3> OdeBiped::centre_of_mass() const {
-  const Ode& o = *ode_;
-  const std::array<dBodyID, 7> lower{o.pelvis,   o.thigh[0], o.thigh[1], o.shank[0],
-                                     o.shank[1], o.foot[0],  o.foot[1]};
   std::array<double, 3> sum{};
   double mass = 0.0;
-  for_each_body(lower, trunk_, [&](dBodyID b) {
+  for_each_body([&](dBodyID b) {
     dMass m;
     dBodyGetMass(b, &m);
     const dReal* p = dBodyGetPosition(b);
@@ -366,12 +356,9 @@ std::array<double, 3> OdeBiped::centre_of_mass() const {
 }
 
 double OdeBiped::energy() const {
-  const Ode& o = *ode_;
-  const std::array<dBodyID, 7> lower{o.pelvis,   o.thigh[0], o.thigh[1], o.shank[0],
-                                     o.shank[1], o.foot[0],  o.foot[1]};
   const double g = trunk_.config().gravity;
   double e = 0.0;
-  for_each_body(lower, trunk_, [&](dBodyID b) {
+  for_each_body([&](dBodyID b) {
     dMass m;
     dBodyGetMass(b, &m);
     const dReal* p = dBodyGetPosition(b);

@@ -66,6 +66,8 @@ class OdeBiped final : public SimulatedPlant {
   void servo();
   void collide();
   void measure_balance();
+  template <typename F>
+  void for_each_body(F&& f) const;  // every body: the lower body's, then the trunk's
 
   LegsConfig legs_;
   std::unique_ptr<OdeWorld> world_;

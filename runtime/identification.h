@@ -37,9 +37,9 @@ struct IdentifiedDelay {
 // max_steps. Throws std::invalid_argument when there are fewer than 20 consecutive samples.
 // With `loop`, also each axis's bandwidth factor, among kBandwidthScales, jointly with the delay
 // (the delay shared by the axes), then each axis's mass factor, clamped to [0.25, 4], jointly
-// with a base mode (its frequency and damping on kBaseFrequencies_hz x kBaseDampings, its gain by
-// least squares), kept where the force left unexplained without it is above kBaseMinResidual_N
-// and the mode removes at least kBaseMinGain of its square.
+// with a base mode (its frequency and damping on the grid of kBaseFrequencyLow_hz to kBaseFrequencyHigh_hz by
+// kBaseFrequencyStep_hz x kBaseDampings, its gain by least squares), kept where the force left unexplained
+// without it is above kBaseMinResidual_N and the mode removes at least kBaseMinGain of its square.
 IdentifiedDelay identify_command_delay(const TorsoConfig& model, int steps_per_propagation,
                                        const std::vector<StepSample>& samples, int max_steps,
                                        bool loop = false);

@@ -1,15 +1,5 @@
 #include "app/workbench/main_window.h"
 
-#include "app/workbench/control_panel.h"
-#include "app/workbench/experiment_panel.h"
-#include "app/workbench/learning_panel.h"
-#include "app/workbench/references_panel.h"
-#include "app/workbench/scopes_panel.h"
-#include "app/workbench/setup_panel.h"
-#include "app/workbench/status_text.h"
-#include "app/workbench/timing_panel.h"
-#include "widgets/learning_curve.h"
-
 #include <QAction>
 #include <QCheckBox>
 #include <QCloseEvent>
@@ -24,6 +14,7 @@
 #include <QLineEdit>
 #include <QMenuBar>
 #include <QMessageBox>
+#include <QPushButton>
 #include <QScrollArea>
 #include <QSettings>
 #include <QSignalBlocker>
@@ -38,12 +29,19 @@
 #include <chrono>
 #include <cmath>
 
-#include <QPushButton>
+#include "app/support/install_paths.h"
+#include "app/workbench/control_panel.h"
+#include "app/workbench/experiment_panel.h"
+#include "app/workbench/learning_panel.h"
+#include "app/workbench/references_panel.h"
+#include "app/workbench/scopes_panel.h"
+#include "app/workbench/setup_panel.h"
+#include "app/workbench/status_text.h"
+#include "app/workbench/timing_panel.h"
 #include "base/text_file.h"
 #include "plant/link/link_plant.h"
+#include "widgets/learning_curve.h"
 #include "widgets/network_view.h"
-
-#include "app/support/install_paths.h"
 #include "widgets/robot_view.h"
 #include "widgets/scope.h"
 #include "widgets/timing_lanes.h"
