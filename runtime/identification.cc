@@ -131,6 +131,31 @@ void base_regressor(TorsoConfig t, int axis, const BaseMode& mode, int steps_per
   }
 }
 
+// The grid's best base mode refined off the grid by a compass search over its frequency and
+// damping (the gain by least squares at each point): the grid's quarter-hertz and coarse dampings
+// leave a resonance that the closed loop's feedback through the push estimate is sensitive to.
+Fit refine_base(const std::vector<double>& f, const std::vector<double>& p, const TorsoConfig& t, int axis,
+                int steps_per_propagation, const StepSample* run, std::size_t length, Fit best) {
+  std::vector<double> b;
+  double step_hz = 0.5 * kBaseFrequencyStep_hz, step_zeta = 0.25 * best.base.damping;
+  while (step_hz > 1e-3) {
+    bool moved = false;
+    for (const auto& [dh, dz] : {std::pair{1.0, 0.0}, {-1.0, 0.0}, {0.0, 1.0}, {0.0, -1.0}}) {
+      const double hz = best.base.frequency_hz + dh * step_hz, zeta = best.base.damping + dz * step_zeta;
+      if (hz < kBaseFrequencyLow_hz || hz > kBaseFrequencyHigh_hz || zeta < kBaseDampings.front() ||
+          zeta > kBaseDampings.back())
+        continue;
+      base_regressor(t, axis, BaseMode{1.0, hz, zeta}, steps_per_propagation, run, length, b);
+      centre(b);
+      const Fit with = fit_mass_and_base(f, p, b);
+      if (std::abs(with.base_gain) <= kBaseMaxGain && with.sse < best.sse)
+        best = with, best.base = BaseMode{0.0, hz, zeta}, moved = true;
+    }
+    if (!moved) step_hz *= 0.5, step_zeta *= 0.5;
+  }
+  return best;
+}
+
 TorsoConfig scaled(const TorsoConfig& model, int delay_steps, int axis, double bandwidth) {
   TorsoConfig t = model;
   t.command_delay_s = delay_steps * t.step_s;
@@ -204,8 +229,8 @@ IdentifiedDelay identify_command_delay(const TorsoConfig& model, int steps_per_p
         }
       // The model's base is driven by its own mass's force, k times the file's: its gain divides by k.
       if (best.sse <= (1.0 - kBaseMinGain) * fit.sse) {
-        fit = best;
-        out.base_mode[a] = BaseMode{best.base_gain / best.mass, best.base.frequency_hz, best.base.damping};
+        fit = refine_base(f, predicted, identified, a, steps_per_propagation, run, length, best);
+        out.base_mode[a] = BaseMode{fit.base_gain / fit.mass, fit.base.frequency_hz, fit.base.damping};
       }
     }
     out.mass_scale[a] = fit.mass;
