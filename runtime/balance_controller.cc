@@ -43,6 +43,7 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       layout_(StoredRecord::of(config.spec)),
       injector_(config),
       model_{push_estimate_loop(config, 0), push_estimate_loop(config, 1), push_estimate_loop(config, 2)},
+      watch_(config),
       parameters_(Published{initial, initial, 0}),
       observed_(Published{initial, initial, 0}),
       states_(kStateRingCapacity, StoredRecord::of(config.spec).words()),
@@ -132,55 +133,11 @@ void BalanceController::measure(const Measurement& m) noexcept {
   ++measured_;
 }
 
-// The encoders' estimate of this period's push, eq. 18 with the trunk locked: along each axis
-// the sensor force is its mass's m a less the push, and the period's mean acceleration is the
-// change of the mass's velocity over the period (from the encoders, sample to sample) over its
-// length. It needs the masses only: no model of the loop, its boards or a link's delay. The
-// encoders' quantisation makes it noisier than the model's, never biased by the network's own
-// force. The trip judges by it, and the guard checks the model's estimate against it.
-void BalanceController::encoder_estimate(const std::array<double, 3>& force, double scale) noexcept {
-  const int slot = static_cast<int>(step_ % kDelaySlots);
-  const bool known = velocity_known_ && period_start_known_ && velocity_time_ > period_start_time_;
-  if (known) {
-    const double span = velocity_time_ - period_start_time_;
-    for (int a = 0; a < 3; ++a) {
-      const double acceleration = (velocity_[a] - period_start_velocity_[a]) / span;
-      const double push = (force[a] - config_.loop_model.mass[a] * acceleration) * scale;
-      step_encoder_none_[slot][a] = push * push;
-    }
-  } else {
-    step_encoder_none_[slot].fill(std::numeric_limits<double>::infinity());  // unknown: the model's
-  }
-  period_start_velocity_ = velocity_, period_start_time_ = velocity_time_;
-  period_start_known_ = velocity_known_;
-  if (trip_window_steps_ == 0 || !known) return;
-  for (int a = 0; a < 3; ++a) {
-    trip_cost_[a] += step_cost_[slot][a];
-    trip_none_[a] += step_encoder_none_[slot][a];
-  }
-  if (++trip_steps_ < trip_window_steps_) return;
-  // One sum over the axes: a network still learning may answer a push on one axis with its
-  // masses on another, which the guard's revert is for; an unstable loop puts out far more than
-  // any push of this window and the one before it could explain (its answer may outlast a push).
-  const double floor = 0.25 * scale * scale * trip_steps_;  // a 0.5 N RMS floor
-  double cost = 0.0, none = 0.0;
-  for (int a = 0; a < 3; ++a) cost += trip_cost_[a], none += trip_none_[a] + trip_none_before_[a];
-  const double ratio = cost / std::max(none, floor);
-  trip_none_before_ = trip_none_;
-  counters_.trip_windows.fetch_add(1, std::memory_order_relaxed);
-  counters_.trip_last_ratio.store(ratio, std::memory_order_relaxed);
-  if (ratio > counters_.trip_max_ratio.load(std::memory_order_relaxed))
-    counters_.trip_max_ratio.store(ratio, std::memory_order_relaxed);
-  if (ratio > config_.trip_above && !guard_hold_.load(std::memory_order_relaxed)) {
-    guard_hold_.store(true, std::memory_order_relaxed);
-    counters_.trips.fetch_add(1, std::memory_order_relaxed);
-  }
-  trip_cost_ = trip_none_ = {};
-  trip_steps_ = 0;
-}
-
 Command BalanceController::propagate(double now, const std::array<double, 3>& external) noexcept {
   counters_.propagations.fetch_add(1, std::memory_order_relaxed);  // every P, a held one too
+  // Before the parameters: a watch hold the learner lifted comes with the set it put back.
+  const bool watch_held = watch_hold_.load(std::memory_order_acquire);
+  const bool guard_held = guard_hold_.load(std::memory_order_acquire);  // (a retry's, the same)
   if (parameters_.update()) current_ = &parameters_.front();
   if (link_lost_ || board_held_) {
     // Over a lost link, or a board that holds its masses (HOLD or stopped, until it is armed
@@ -192,6 +149,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     wrench_sum_ = {};
     model_sum_ = {};
     encoder_known_ = velocity_known_ = period_start_known_ = false;
+    watch_.restart();
     measured_ = 0;
     ++step_;
     first_valid_step_ = step_;
@@ -239,6 +197,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   }
   model_sum_ = {};
   encoder_estimate(sample.force, scale);
+  watch_oscillation(sample.force);
 
   robian::propagate(config_.spec, p.parameters, inputs_, state_);
   const int slot = static_cast<int>(step_ % kDelaySlots);
@@ -258,9 +217,12 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     command = last_command_;
     counters_.non_finite_outputs.fetch_add(1, std::memory_order_relaxed);
   }
-  if (guard_hold_.load(std::memory_order_relaxed)) {  // the guard found nothing better than none
+  if (guard_held ||
+      guard_hold_.load(std::memory_order_relaxed)) {  // the guard found nothing better than none
     command = Command{};
     counters_.guard_held_steps.fetch_add(1, std::memory_order_relaxed);
+  } else if (watch_.probing() || watch_held || watch_hold_.load(std::memory_order_relaxed)) {
+    command = Command{};  // the watch's probe (would the changes die without the loop?), or its trip
   }
   if (const double amplitude = excitation_.load(std::memory_order_relaxed); amplitude > 0) {
     const std::array<double, 3> e = excitation(step_, step_ < excitation_until_ ? amplitude : 0.0);
@@ -349,26 +311,6 @@ void BalanceController::take_stored_states() {
     }
     if (judged.new_best) counters_.guard_new_best.fetch_add(1, std::memory_order_relaxed);
   }
-}
-
-bool BalanceController::apply_guard() {
-  switch (guard_.take()) {
-    case FallbackGuard::Verdict::kNone:
-      return false;
-    case FallbackGuard::Verdict::kHold:
-      // No set has been better than the limit, the initial one included: hold the masses at
-      // neutral (the no-control level) and stop learning, until a reset or a load.
-      guard_hold_.store(true, std::memory_order_relaxed);
-      counters_.guard_holds.fetch_add(1, std::memory_order_relaxed);
-      return false;
-    case FallbackGuard::Verdict::kRevert:
-      break;
-  }
-  learner_.reset_parameters(guard_.best());
-  history_.clear();
-  average_.restart();  // the sets that made the bad stretch leave the average
-  counters_.guard_reverts.fetch_add(1, std::memory_order_relaxed);
-  return true;
 }
 
 void BalanceController::publish_learn_sample(LearnOutcome outcome, const LearnReport& report, double eta) {

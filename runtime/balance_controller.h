@@ -61,6 +61,12 @@ struct ControllerCounters {
   // The trip: windows judged, trips (each a hold at neutral), the last window's worst ratio.
   std::atomic<std::uint64_t> trip_windows{0}, trips{0};
   std::atomic<double> trip_last_ratio{std::numeric_limits<double>::quiet_NaN()}, trip_max_ratio{0.0};
+  // The oscillation watch: probes (short holds to see whether the loop made the changes) and
+  // trips (it did: while learning, the guard's revert; otherwise a hold at neutral, counted in
+  // `trips` too).
+  std::atomic<std::uint64_t> oscillation_probes{0}, oscillation_trips{0};
+  // Retries (retry_s): holds lifted with the set replay learnt while the robot was held.
+  std::atomic<std::uint64_t> guard_retries{0};
   // Replay: steps accepted and rejected by the held-out test, replay stopped by the real-time
   // deadline, episodes rolled out, episodes stored per class (X, Y, Z, quiet); the held-out
   // imagined cost of the set kept, the last minibatch's cost and the replay step now.
@@ -193,6 +199,8 @@ class BalanceController {
   // The trip's window (P's).
   std::array<double, 3> trip_cost_{}, trip_none_{}, trip_none_before_{};
   int trip_steps_ = 0, trip_window_steps_ = 0;
+  OscillationWatch watch_;  // P's
+  void watch_oscillation(const std::array<double, 3>& force) noexcept;
 
   // Shared.
   TripleBuffer<Published> parameters_;        // learner -> P
@@ -222,6 +230,16 @@ class BalanceController {
   FallbackGuard guard_;
   bool apply_guard();                    // does what the guard asks: true if it put the best set back
   std::atomic<bool> guard_hold_{false};  // learner -> P: send neutral targets
+  // P -> learner: the oscillation watch tripped while learning; P holds the masses (watch_hold_)
+  // until the learner has put the guard's best set back (or holds for good).
+  std::atomic<bool> oscillation_found_{false}, watch_hold_{false};
+  // retry_s: P's time when the hold under way began (NaN: none), and the retry after it.
+  double hold_since_ = std::numeric_limits<double>::quiet_NaN();
+  void retry_after_hold();  // after retry_s of a hold while learning, lifts it with the learner's set
+  bool retrying() const {   // held while learning, replay going on for a retry
+    return config_.retry_s > 0 && learning_.load(std::memory_order_relaxed) &&
+           guard_hold_.load(std::memory_order_relaxed);
+  }
   std::atomic<double> excitation_{0.0};  // identification: P's command is the excitation
   std::uint64_t excitation_until_ = 0;
   ParameterAverage average_;
@@ -281,6 +299,9 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times, double d
     learner_.reset_parameters(replace_mailbox_.front());
     history_.clear();
     guard_hold_.store(false, std::memory_order_relaxed);
+    hold_since_ = std::numeric_limits<double>::quiet_NaN();
+    oscillation_found_.store(false, std::memory_order_relaxed);
+    watch_hold_.store(false, std::memory_order_relaxed);
     guard_.restart(replace_mailbox_.front());
     average_.restart();  // the average restarts from the new set
     publish_learner_parameters();
@@ -292,7 +313,11 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times, double d
   before_.flat() = learner_.parameters().flat();  // same size: no allocation
   // A: the temporal photograph.
   take_stored_states();
-  if (apply_guard()) publish_learner_parameters();
+  if (apply_guard()) {
+    publish_learner_parameters();
+    watch_hold_.store(false, std::memory_order_release);  // after the set P will take with it
+  }
+  retry_after_hold();
   const bool online = !replay_ || replay_->settings().online_step;
   const bool enough = online && learning() && learner_.photograph(history_);
   t.a = clock();
@@ -315,7 +340,7 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times, double d
   } else {
     t.b = t.c = t.d = t.a;
   }
-  if (replay_ && learning()) {
+  if (replay_ && (learning() || retrying())) {
     // Replay instead of the on-line step: the iteration applied a set if a replay step was accepted.
     if (replay(clock, deadline) > 0 && !online) outcome = LearnOutcome::kApplied;
     t.r = clock();

@@ -7,6 +7,7 @@
 
 #include "base/enum_names.h"
 #include "base/format.h"
+#include "runtime/controller_parts.h"
 
 namespace robian {
 
@@ -148,6 +149,19 @@ void ControllerConfig::validate() const {
         cat("guard trip_window_s: ", trip_window_s, " s: must be in [0, 1e6] (0: no trip)"));
   if (!(trip_above > 0) || !std::isfinite(trip_above))
     throw std::invalid_argument(cat("guard trip_above: ", trip_above, ": must be > 0"));
+  if (!(oscillation_s >= 0) || !std::isfinite(oscillation_s) || oscillation_s > 1e6)
+    throw std::invalid_argument(
+        cat("guard oscillation_s: ", oscillation_s, " s: must be in [0, 1e6] (0: no oscillation watch)"));
+  if (oscillation_s > 0 && oscillation_s < OscillationWatch::kSlice_s)
+    throw std::invalid_argument(cat("guard oscillation_s: ", oscillation_s, " s: at least one slice of ",
+                                    OscillationWatch::kSlice_s, " s (0: no oscillation watch)"));
+  if (!(retry_s >= 0) || !std::isfinite(retry_s) || retry_s > 1e6)
+    throw std::invalid_argument(cat("guard retry_s: ", retry_s, " s: must be in [0, 1e6] (0: no retry)"));
+  if (retry_s > 0 && !replay)
+    throw std::invalid_argument(cat("guard retry_s: ", retry_s,
+                                    " s: needs replay (the held robot's pushes are what it learns from)"));
+  if (!(oscillation_N > 0) || !std::isfinite(oscillation_N))
+    throw std::invalid_argument(cat("guard oscillation_N: ", oscillation_N, ": must be > 0"));
   if (!(average_updates >= 0) || !std::isfinite(average_updates))
     throw std::invalid_argument(cat("average_updates: ", average_updates, ": must be >= 0 (0: no average)"));
   if (!(position_cost >= 0) || !std::isfinite(position_cost))

@@ -84,6 +84,19 @@ struct ControllerConfig {
   // the smaller of the two estimates, so that a wrong model cannot hide a bad window from it.
   double trip_window_s = 0.0;
   double trip_above = 10.0;
+  // The oscillation watch (OscillationWatch, runtime/controller_parts.h), in P, on any plant,
+  // while learning and while a frozen network steers: a trip that needs no push estimate. When the
+  // sensor's force has changed by more than oscillation_N RMS from period to period for
+  // oscillation_s, P holds the masses for a short probe; if the changes then die, the loop made
+  // them, and P holds the masses at neutral as the trip does. 0 disables.
+  double oscillation_s = 0.0;
+  double oscillation_N = 1.0;
+  // A hold is not the end (docs/experiment.md, "Guards"), with replay: while the guard or a trip
+  // holds the masses during learning, replay goes on learning from the pushes the held robot
+  // meets (its push estimate is then exact), and after retry_s of holding the learner lifts the
+  // hold with the set it has, which the guard and the watches judge afresh. 0: a hold lasts until
+  // a reset or a load.
+  double retry_s = 0.0;
   // The learner's running average of its parameter sets over about this many updates (a mean
   // over the first ones, then exponential; Polyak averaging), for freezing: the last set carries
   // the noise of its last few windows, the average much less of it. 0: no average.

@@ -83,9 +83,16 @@ class FallbackGuard {
   // A revert that does not help (the next judged window still above the limit: a best set that
   // no longer holds, as on a robot rocking on its soles) holds at neutral.
   Verdict take();
+  // The oscillation watch found the loop oscillating on its own: as a window above the limit, the
+  // next take() puts best() back, or holds if that did not help before; the window under way
+  // starts again, for the set put back.
+  void report_oscillation();
   const Parameters& best() const { return best_; }
   // A new set (a reset or a load) is the best so far, not yet judged.
   void restart(const Parameters& p);
+  // After a hold, the learner tries `p` (ControllerConfig::retry_s): restart(p), and the window
+  // under way, which the hold filled, starts again.
+  void retry(const Parameters& p);
 
  private:
   int window_steps_ = 0;
@@ -96,6 +103,51 @@ class FallbackGuard {
   Parameters best_;
   bool revert_pending_ = false;
   bool reverted_ = false;  // the last verdict put best() back, and no window has been within the limit since
+};
+
+// The oscillation watch (docs/experiment.md, "Guards"), in P: a trip that needs no estimate of
+// the pushes, for a loop that oscillates on its own. A push's answer dies out once the push ends;
+// a limit cycle keeps the sensor's force changing from period to period. A slice of kSlice_s is
+// active when, on some axis, the period-mean force changed by more than `oscillation_N` from one
+// period to the next in at least half its periods: a count, so that the one large change of a
+// push's edge does not make a slice active, and the smooth pushes of the learning schedules, with
+// their gaps, never make `oscillation_s` of active slices in a row. A run whose last slice's mean
+// change is under half its first's is a transient dying on its own (a plant starting up), not
+// judged: its slices count again from the next. Otherwise P probes: it holds the
+// masses at neutral for kProbe_s. If the changes then stop (fewer than half the periods of the
+// probe's second half above the level), the loop made them: a trip, as the trip's (a hold at
+// neutral; while learning with the guard on, its revert instead, OscillationWatch's caller
+// says). A second is what a biped rocking on the edges of its soles, at 20 N, needs to calm
+// down once its masses stop (half a second was too short: measured on biped.json's seed 22). Otherwise the
+// plant shakes on its own (a person, a vibration): the probe ends, and the next one needs twice the time. The
+// measured force only: the same on the bolted trunk, the biped and a link, whatever the loop model gets wrong
+// (the biped's rocking on its soles, which the push estimates count as pushes). Allocation-free and noexcept.
+class OscillationWatch {
+ public:
+  static constexpr double kSlice_s = 0.5, kProbe_s = 1.0;
+  explicit OscillationWatch(const ControllerConfig& config);
+  bool enabled() const { return needed_slices_ > 0; }
+
+  enum class Action { kNone, kProbe, kRelease, kTrip };
+  // One propagation period's mean force (N, the weight removed); `held`: the masses are held at
+  // neutral already (the guard, the trip) or follow the identification's excitation, nothing of
+  // the loop to watch. kProbe: hold the masses
+  // from this step on, while probing(); kRelease: the probe cleared the loop; kTrip: it did not.
+  Action add(const std::array<double, 3>& force, bool held) noexcept;
+  bool probing() const { return probe_left_ > 0; }
+  // The periods are no longer consecutive (a lost link, a board that held): changes start over.
+  void restart() noexcept;
+
+ private:
+  void start_over() noexcept;
+  int slice_steps_ = 1, probe_steps_ = 2, needed_slices_ = 0;
+  double level_N_ = 1.0;
+  std::array<double, 3> last_{};
+  std::array<int, 3> above_{};    // per axis, periods of this slice (or probe half) above the level
+  std::array<double, 3> size_{};  // per axis, the slice's sum of |change|
+  double first_size_ = 0.0;       // the worst axis's mean |change| in the first active slice of the run
+  bool known_ = false;
+  int steps_ = 0, active_slices_ = 0, probe_left_ = 0;
 };
 
 // The running average of the published parameter sets over about `updates` of them (a mean over

@@ -274,9 +274,11 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     result.guard_reverts = k.guard_reverts;
     result.guard_new_best = k.guard_new_best;
     result.guard_holds = k.guard_holds;
+    result.guard_retries = k.guard_retries;
     result.guard_held_steps = k.guard_held_steps;
     result.guard_held_at_end = controller.guard_holding();
     result.trip_windows = k.trip_windows, result.trips = k.trips, result.trip_max_ratio = k.trip_max_ratio;
+    result.oscillation_probes = k.oscillation_probes, result.oscillation_trips = k.oscillation_trips;
     result.non_finite = k.non_finite_outputs;
     result.replay = settings.replay.has_value();
     result.replay_accepted = k.replay_accepted;
@@ -318,11 +320,15 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   result.steering_trip_windows = controller.counters().trip_windows;
   result.steering_trips = controller.counters().trips;
   result.steering_trip_max_ratio = controller.counters().trip_max_ratio;
+  result.steering_oscillation_probes = controller.counters().oscillation_probes;
+  result.steering_oscillation_trips = controller.counters().oscillation_trips;
   if (result.steering_trips > 0)
     result.warnings.push_back(
-        "the trip held the masses at neutral while the frozen network steered (its forces were "
-        "worse than the encoders' estimate of no control allows): the steering figures "
-        "are partly the held masses'");
+        cat("the trip held the masses at neutral while the frozen network steered (",
+            result.steering_oscillation_trips > 0
+                ? "the oscillation watch found the loop oscillating on its own"
+                : "its forces were worse than the encoders' estimate of no control allows",
+            "): the steering figures are partly the held masses'"));
   result.steering = steer_stats.figures();
   if (std::optional<LinkReport> link = plant.link_report()) {
     result.link = LinkSummary{std::move(*link), pushes != nullptr};

@@ -6,6 +6,7 @@
 
 #include "base/format.h"
 #include "base/json_config.h"
+#include "runtime/controller_parts.h"
 #include "runtime/experiment_config.h"
 #include "runtime/references.h"
 
@@ -14,7 +15,10 @@ namespace robian {
 ControllerConfig controller_config(const ExperimentConfig& c, ErrorMode mode) {
   ControllerConfig k = c.controller;
   k.error_mode = mode;
-  if (mode != ErrorMode::kClosedLoop) k.replay.reset();  // replay imagines through the closed-loop model
+  if (mode != ErrorMode::kClosedLoop) {
+    k.replay.reset();  // replay imagines through the closed-loop model
+    k.retry_s = 0.0;   // and a retry's set is what replay learnt while held
+  }
   k.spec.dt = c.schedule.propagation_period_s();
   k.sensor_steps_per_propagation = c.schedule.sensor_per_propagation;
   k.weight_N = c.torso.total_mass() * c.torso.gravity;
@@ -207,7 +211,9 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   s.eta_decay_updates = r.number_or(learning_json, "learning", "eta_decay_s", 0.0, 0.0, 1e9) / learning;
   if (learning_json.contains("guard")) {
     const auto& guard = r.object(learning_json, "learning", "guard");
-    r.only_keys(guard, "learning.guard", {"window_s", "revert_above", "trip_window_s", "trip_above"});
+    r.only_keys(guard, "learning.guard",
+                {"window_s", "revert_above", "trip_window_s", "trip_above", "oscillation_s", "oscillation_N",
+                 "retry_s"});
     // A window is 0 (off) or at least one propagation period.
     const auto window = [&](const char* key, const char* off) {
       const double w = r.number_or(guard, "learning.guard", key, 0.0, 0.0, 1e6);
@@ -223,6 +229,12 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
         r.number_or(guard, "learning.guard", "revert_above", 1.0, 0.0, 1e6, true);
     c.controller.trip_window_s = window("trip_window_s", "the trip");
     c.controller.trip_above = r.number_or(guard, "learning.guard", "trip_above", 10.0, 0.0, 1e6, true);
+    c.controller.oscillation_s = r.number_or(guard, "learning.guard", "oscillation_s", 0.0, 0.0, 1e6);
+    if (c.controller.oscillation_s > 0 && c.controller.oscillation_s < OscillationWatch::kSlice_s)
+      r.fail("learning.guard.oscillation_s", cat(c.controller.oscillation_s, " s: at least one slice of ",
+                                                 OscillationWatch::kSlice_s, " s; 0 turns the watch off"));
+    c.controller.oscillation_N = r.number_or(guard, "learning.guard", "oscillation_N", 1.0, 0.0, 1e6, true);
+    c.controller.retry_s = window("retry_s", "the retries");
   }
   c.controller.average_updates =
       r.number_or(learning_json, "learning", "average_s", 0.0, 0.0, 1e9) / learning;
@@ -331,6 +343,8 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
       c.controller.replay = p;
     }
   }
+  if (c.controller.retry_s > 0 && !c.controller.replay)
+    r.fail("learning.guard.retry_s", "needs learning.replay: a held robot's pushes are what it learns from");
   c.controller = controller_config(c, c.controller.error_mode);
   c.reflex.period_s = propagation;
   if (root.contains("reflex")) {  // optional: the reflex reference's class

@@ -81,6 +81,7 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
                      {"reverts", m.guard_reverts},
                      {"new_best", m.guard_new_best},
                      {"holds", m.guard_holds},
+                     {"retries", m.guard_retries},
                      {"held_steps", m.guard_held_steps},
                      {"held_at_end", m.guard_held_at_end},
                      {"trip_windows", m.trip_windows},
@@ -88,7 +89,11 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
                      {"trip_max_ratio", m.trip_max_ratio},
                      {"steering_trip_windows", m.steering_trip_windows},
                      {"steering_trips", m.steering_trips},
-                     {"steering_trip_max_ratio", m.steering_trip_max_ratio}}}};
+                     {"steering_trip_max_ratio", m.steering_trip_max_ratio},
+                     {"oscillation_probes", m.oscillation_probes},
+                     {"oscillation_trips", m.oscillation_trips},
+                     {"steering_oscillation_probes", m.steering_oscillation_probes},
+                     {"steering_oscillation_trips", m.steering_oscillation_trips}}}};
   if (m.learning_balance) j["learning"]["balance"] = balance_json(*m.learning_balance);
   if (m.identified)
     j["learning"]["identification"] = {{"delay_s", m.identified->delay_s},

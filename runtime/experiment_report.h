@@ -61,6 +61,11 @@ struct ModeResult {
   // the frozen network steered, and the largest window ratio seen in each.
   std::uint64_t trip_windows = 0, trips = 0, steering_trip_windows = 0, steering_trips = 0;
   double trip_max_ratio = 0.0, steering_trip_max_ratio = 0.0;
+  // The oscillation watch (learning.guard.oscillation_s): its probes and its trips (in `trips`
+  // too), while learning and while the frozen network steered.
+  std::uint64_t guard_retries = 0;  // learning.guard.retry_s: holds lifted with replay's set
+  std::uint64_t oscillation_probes = 0, oscillation_trips = 0, steering_oscillation_probes = 0,
+                steering_oscillation_trips = 0;
   // Replay (learning.replay): steps accepted and rejected, deadline stops, rollouts, episodes
   // stored per class (X, Y, Z, quiet), the last held-out cost and the replay step at the end.
   bool replay = false;

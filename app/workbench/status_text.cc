@@ -47,7 +47,12 @@ StatusTexts status_texts(const WorkbenchModel& model, double loop_rate) {
                 .arg(counters.guard_holds.load())
                 .arg(std::isfinite(ratio) ? QString("last %1 of none").arg(ratio, 0, 'f', 2)
                                           : QString("no window judged yet"));
+    if (controller.config().retry_s > 0) text += QString(", %1 retries").arg(counters.guard_retries.load());
   }
+  if (controller.config().oscillation_s > 0)  // the oscillation watch (docs/experiment.md, "Guards")
+    text += QString("   watch: %1 probes, %2 trips")
+                .arg(counters.oscillation_probes.load())
+                .arg(counters.oscillation_trips.load());
   // Replay's counters (docs/experiment.md, "Replay"): in the status bar and the learning curve tab.
   QString learningInfo = QString("learning: %1 updates").arg(counters.applied.load());
   if (const auto& replay = controller.config().replay) {

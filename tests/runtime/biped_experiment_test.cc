@@ -1,8 +1,11 @@
-// resources/experiments/biped.json's claims on a seed it was not tuned on (nothing was tuned on
-// the biped: the settings are improved.json's), with margins from the measured figures
-// (docs/plant.md, "What the biped shows"). Seed 21 is one of the two of six that learn; the
-// others are held at none or, on one, learn a rocking the guard cannot see, which this test does
-// not hide: it checks what seed 21 does, and the balance figures every controller reports.
+// resources/experiments/biped.json's claims on seeds it was not tuned on (the settings are
+// improved.json's, with the oscillation watch and the retry after a hold, which were tried on
+// seeds 1-4 only), with margins from the measured figures (docs/plant.md, "What the biped
+// shows"). Seeds 21 and 26 are two of the five of 21-26 that learn. On seed 26 the initial network
+// rocks the robot from one foot to the other, which the push estimates count as pushes: the
+// watch, which needs no estimate, finds it, and the learner retries after a hold (it fell in
+// steering before). This test checks what seeds 21 and 26 do, and the balance figures every
+// controller reports.
 #include <gtest/gtest.h>
 
 #include "tests/runtime/improved_experiment.h"
@@ -25,7 +28,7 @@ TEST(BipedExperiment, SeedTwentyOneLearnsWithTheRockingIdentifiedAndNoneFalls) {
     EXPECT_GT(r.primary.identified->base_mode[a].frequency_hz, 4.0) << "axis " << a;
     EXPECT_LT(r.primary.identified->base_mode[a].gain, -0.3) << "axis " << a;
   }
-  // Measured: X 39.2, Y 18.6, Z 43.1 %; the oracle 61.4 / 63.2 % on X / Z.
+  // Measured: X 38.2, Y 18.8, Z 42.6 %; the oracle 61.4 / 63.2 % on X / Z.
   const auto learned = reductions(r);
   EXPECT_GT(learned[0], 30.0);
   EXPECT_GT(learned[2], 33.0);
@@ -44,6 +47,33 @@ TEST(BipedExperiment, SeedTwentyOneLearnsWithTheRockingIdentifiedAndNoneFalls) {
   // The reflex, designed on the bolted trunk, drives the robot onto its toes (measured: least
   // margin 0 mm, RMS force 7 times none's on X).
   EXPECT_GT(r.reflex.rms[0], 3.0 * r.none.rms[0]);
+}
+
+// Seed 26's initial network sets up a lateral rocking from the stand on (measured before the
+// watch: 30 N RMS on Z, the guard's ratio under its limit, a fall in steering). The watch finds it
+// at its first probe; with no set judged yet the guard holds; replay learns from the held robot's
+// pushes, and after retry_s the learner tries its set. Measured (120 s of learning, 60 s of
+// steering): 3 trips, 3 holds, 3 retries, then X 24.4, Z 41.4 %; no fall.
+TEST(BipedExperiment, SeedTwentySixRockingOnItsOwnIsTrippedRetriedAndLearnsWithoutAFall) {
+#ifdef ROBIAN_SANITIZED
+  GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
+#endif
+  ExperimentConfig c = improved("biped.json");
+  c.steer_s = 20.0;  // a third of the steering: the same frozen set
+  ASSERT_GT(c.controller.oscillation_s, 0.0);
+  ASSERT_GT(c.controller.retry_s, 0.0);
+  const ExperimentReport r = run(c, 26);
+  EXPECT_GE(r.primary.oscillation_trips, 1u);
+  EXPECT_GE(r.primary.guard_retries, 1u);
+  EXPECT_FALSE(r.primary.guard_held_at_end);
+  ASSERT_TRUE(r.primary.learning_balance.has_value());
+  ASSERT_TRUE(r.primary.steering.balance.has_value());
+  EXPECT_EQ(r.primary.learning_balance->falls, 0u);
+  EXPECT_EQ(r.primary.steering.balance->falls, 0u);
+  EXPECT_EQ(r.primary.steering_oscillation_probes, 0u);  // the frozen set is calm
+  const auto learned = reductions(r);
+  EXPECT_GT(learned[0], 15.0);  // measured 23.3 (20 s of steering)
+  EXPECT_GT(learned[2], 28.0);  // measured 38.8
 }
 
 }  // namespace

@@ -228,7 +228,7 @@ ExperimentConfig delayed(bool model_knows, bool trip) {
   ExperimentConfig c = improved("improved.json");
   c.torso.command_delay_s = 0.002;
   c.model_delay_s = model_knows ? 0.002 : 0.0;
-  if (!trip) c.controller.trip_window_s = 0.0;
+  if (!trip) c.controller.trip_window_s = c.controller.oscillation_s = 0.0;  // nor the oscillation watch
   return c;
 }
 
@@ -271,8 +271,8 @@ TEST(Trip, HoldsAnUnstableLearnerWithinOneGuardWindowAndLeavesAHealthyOneAlone) 
 }
 
 // The frozen network of an unguarded run diverged; steering it with the trip on holds the masses.
-// (Unguarded: neither the trip nor the fallback guard, which holds this run at neutral once a
-// revert has not helped.)
+// (Unguarded: neither the trip, the oscillation watch nor the fallback guard, which holds this run at
+// neutral once a revert has not helped; the watch alone holds it too.)
 TEST(Trip, WatchesTheFrozenNetworkWhileItSteers) {
 #ifdef ROBIAN_SANITIZED
   GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
@@ -346,6 +346,28 @@ TEST(TripFile, BadTripAndDelaySettingsAreRefusedNamingTheField) {
             std::string::npos);
   EXPECT_EQ(message([&](auto& j) { j["error"]["model"] = {{"delay_s", 0.002}}; }), "(accepted)");
   EXPECT_EQ(message([&](auto& j) { guard(j) = {{"trip_window_s", 1.0}}; }), "(accepted)");  // a trip alone
+  for (const nlohmann::json& bad : {nlohmann::json(0.2), nlohmann::json(-1), nlohmann::json("long")})
+    EXPECT_NE(message([&](auto& j) { guard(j)["oscillation_s"] = bad; }).find("learning.guard.oscillation_s"),
+              std::string::npos)
+        << bad;
+  for (const nlohmann::json& bad : {nlohmann::json(0), nlohmann::json(-1), nlohmann::json(nullptr)})
+    EXPECT_NE(message([&](auto& j) { guard(j)["oscillation_N"] = bad; }).find("learning.guard.oscillation_N"),
+              std::string::npos)
+        << bad;
+  EXPECT_EQ(message([&](auto& j) {
+              guard(j) = {{"oscillation_s", 2.0}, {"oscillation_N", 1.5}};
+            }),
+            "(accepted)");  // the watch alone
+  for (const nlohmann::json& bad : {nlohmann::json(-1), nlohmann::json(0.001), nlohmann::json("soon")})
+    EXPECT_NE(message([&](auto& j) { guard(j)["retry_s"] = bad; }).find("learning.guard.retry_s"),
+              std::string::npos)
+        << bad;
+  EXPECT_NE(message([&](auto& j) {
+              guard(j)["retry_s"] = 20.0;
+              j["learning"]["replay"]["enabled"] = false;  // a retry's set is what replay learnt while held
+            }).find("learning.guard.retry_s"),
+            std::string::npos);
+  EXPECT_EQ(message([&](auto& j) { guard(j)["retry_s"] = 20.0; }), "(accepted)");
   EXPECT_NE(message([&](auto& j) {
               j["error"]["model"] = {{"identify_delay", "yes"}};
             }).find("error.model.identify_delay"),

@@ -148,6 +148,14 @@ class PlotsTest : public QObject {
     w.references()->compute();
     w.runLiveStages();
     QTRY_COMPARE_WITH_TIMEOUT(w.stage(), robian::Stage::kSteer, 20000);
+    // The status line counts the oscillation watch's probes and trips (improved.json has it on).
+    QTRY_VERIFY_WITH_TIMEOUT(
+        [&] {
+          for (const QLabel* label : w.findChildren<QLabel*>())
+            if (label->text().contains(QRegularExpression("watch: \\d+ probes, \\d+ trips"))) return true;
+          return false;
+        }(),
+        5000);
     QVERIFY2(w.learningCurve()->windowEnds().size() >= 2,
              qPrintable(QString::number(w.learningCurve()->windowEnds().size())));
     QCOMPARE(w.learningCurve()->windowEnds().front(), 3.0);
