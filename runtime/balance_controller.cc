@@ -95,6 +95,23 @@ void BalanceController::measure(const Measurement& m) noexcept {
     wrench_sum_[a] += m.wrench.force[a];
     wrench_sum_[3 + a] += m.wrench.moment[a];
   }
+  if (m.stance.known && m.stance.fallen) {  // lying: no balance to keep, nothing to learn from
+    fallen_ = stood_up_pending_ = true;
+    stance_ = m.stance;
+    encoder_ = m.encoder;
+    ++measured_;
+    return;
+  }
+  // Stood up again at rest, its masses at neutral: P starts afresh, as on a fresh robot. The
+  // network's state and the push estimate's model held the fall; the model resumes at the
+  // plant's time.
+  const bool stood_up = stood_up_pending_;
+  if (stood_up) {
+    stood_up_pending_ = false;
+    state_.reset();
+    for (auto& axis : model_) axis.reset();
+    counters_.stand_ups.fetch_add(1, std::memory_order_relaxed);
+  }
   // The model takes the physics steps the plant took since the last measurement, with the target
   // it had; by the measurement's time, so that the first one (the plant at rest, before any step)
   // and a lost one keep the model in phase with the boards' command ticks. The target is the one
@@ -105,7 +122,7 @@ void BalanceController::measure(const Measurement& m) noexcept {
     const double h = config_.loop_model.step_s;
     // A long gap (or a controller that starts on a plant already running, a board that has run
     // since its start): resume at the plant's time, the boards' command tick in phase with its.
-    if (std::abs(m.time - model_time_) > 100 * h) {  // (backwards too: a board that restarted)
+    if (stood_up || std::abs(m.time - model_time_) > 100 * h) {  // (backwards too: a board that restarted)
       model_time_ = m.time - h;
       for (auto& axis : model_) axis.set_phase(std::llround(model_time_ / h));
     }
@@ -139,13 +156,23 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   const bool watch_held = watch_hold_.load(std::memory_order_acquire);
   const bool guard_held = guard_hold_.load(std::memory_order_acquire);  // (a retry's, the same)
   if (parameters_.update()) current_ = &parameters_.front();
-  if (link_lost_ || board_held_) {
+  if (link_lost_ || board_held_ || fallen_) {
     // Over a lost link, or a board that holds its masses (HOLD or stopped, until it is armed
     // again): hold the last command, and skip the step, so that the learner sees a gap in the
-    // stored states and learns from none of this (its window restarts after).
-    (link_lost_ ? counters_.link_lost_steps : counters_.board_held_steps)
+    // stored states and learns from none of this (its window restarts after). A fallen robot's
+    // masses go to neutral, where its stand-up puts them.
+    (link_lost_    ? counters_.link_lost_steps
+     : board_held_ ? counters_.board_held_steps
+                   : counters_.fallen_steps)
         .fetch_add(1, std::memory_order_relaxed);
-    link_lost_ = board_held_ = false;
+    if (fallen_ && !link_lost_ && !board_held_) {
+      last_command_ = Command{};
+      StepSample sample = period_sample(now, external);  // the trace shows it lying
+      sample.version = current_->version;
+      samples_.write(sample);
+      last_step_time_.store(now, std::memory_order_relaxed);
+    }
+    link_lost_ = board_held_ = fallen_ = false;
     wrench_sum_ = {};
     model_sum_ = {};
     encoder_known_ = velocity_known_ = period_start_known_ = false;
@@ -157,16 +184,8 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   }
   const Published& p = *current_;
 
-  // The period's mean wrench (the Measure task ran sensor_steps_per_propagation times).
-  StepSample sample;
-  sample.time = now;
-  sample.step = step_;
+  StepSample sample = period_sample(now, external);
   const double k = measured_ > 0 ? 1.0 / measured_ : 0.0;
-  for (int a = 0; a < 3; ++a) {
-    sample.force[a] = wrench_sum_[a] * k;
-    sample.moment[a] = wrench_sum_[3 + a] * k;
-  }
-  sample.force[1] -= config_.weight_N;
   wrench_sum_ = {};
   const double scale = 1.0 / config_.force_scale_N;
   measured_ = 0;
@@ -230,6 +249,27 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   }
   last_command_ = command;
   sample.target = command.target;
+  sample.version = p.version;
+  samples_.write(sample);
+  last_step_time_.store(now, std::memory_order_relaxed);
+  ++step_;
+  return command;
+}
+
+// The period's sample as measured: its mean wrench (the Measure task ran
+// sensor_steps_per_propagation times), the encoders, the push and the stance; the network's part
+// is propagate's.
+StepSample BalanceController::period_sample(double now,
+                                            const std::array<double, 3>& external) const noexcept {
+  StepSample sample;
+  sample.time = now;
+  sample.step = step_;
+  const double k = measured_ > 0 ? 1.0 / measured_ : 0.0;
+  for (int a = 0; a < 3; ++a) {
+    sample.force[a] = wrench_sum_[a] * k;
+    sample.moment[a] = wrench_sum_[3 + a] * k;
+  }
+  sample.force[1] -= config_.weight_N;
   sample.position = encoder_;
   sample.external = external;
   if (stance_.known) {
@@ -238,11 +278,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     sample.cop = stance_.cop;
     sample.margin_m = stance_.margin_m;
   }
-  sample.version = p.version;
-  samples_.write(sample);
-  last_step_time_.store(now, std::memory_order_relaxed);
-  ++step_;
-  return command;
+  return sample;
 }
 
 // The stored state of `step`, with its error (ErrorInjector) and its costs, in StoredRecord's

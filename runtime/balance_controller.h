@@ -52,6 +52,8 @@ struct ControllerCounters {
   std::atomic<std::uint64_t> history_gaps{0};        // stored states lost to a lapping writer
   std::atomic<std::uint64_t> link_lost_steps{0};     // P held the command: the plant link was lost
   std::atomic<std::uint64_t> board_held_steps{0};    // P held the command: the board was not running
+  std::atomic<std::uint64_t> fallen_steps{0};        // P held the masses at neutral: the robot lay fallen
+  std::atomic<std::uint64_t> stand_ups{0};           // P started afresh on a robot stood up again
   // The fallback guard: windows judged, reverts to the best set, new best sets, holds at neutral
   // (nothing better than none was ever seen) and the steps P held; and the last
   // judged window's cost over the estimated no-control cost (NaN before the first).
@@ -153,6 +155,7 @@ class BalanceController {
     Parameters average;  // average_updates > 0: the running average, else a copy of parameters
     std::uint64_t version = 0;
   };
+  StepSample period_sample(double now, const std::array<double, 3>& external) const noexcept;
   void record_state(std::uint64_t step) noexcept;
   void take_stored_states();
   void publish_learner_parameters();
@@ -168,8 +171,11 @@ class BalanceController {
   std::array<double, 3> encoder_{};
   Stance stance_;  // the newest measurement's, for the step sample
   int measured_ = 0;
-  bool link_lost_ = false;              // a measurement of this period said the link was lost
-  bool board_held_ = false;             // ... or that the board held its masses, not at our targets
+  bool link_lost_ = false;   // a measurement of this period said the link was lost
+  bool board_held_ = false;  // ... or that the board held its masses, not at our targets
+  // A robot that has fallen (a plant that knows its stance): nothing to balance until it stands
+  // up again, and then nothing of before the fall to go on from.
+  bool fallen_ = false, stood_up_pending_ = false;
   std::uint64_t first_valid_step_ = 0;  // steps before it cannot be stored (a skipped step's neighbours)
   Command last_command_;
   std::uint64_t step_ = 0;
