@@ -5,11 +5,12 @@
 // Writes a CSV (axis, controller, amplitude_N, duration_s, fell) and an SVG of the two
 // boundaries per axis.
 //   build/bench/toppling_boundary [--config resources/experiments/biped.json] [--network N.json]
-//                                 [--out runs/toppling]
+//                                 [--seed S] [--out runs/toppling]
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <vector>
 
 #include "engine/network_file.h"
@@ -25,9 +26,10 @@ constexpr double kDurations_s[] = {0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5, 2.0};
 constexpr double kPushAt_s = 0.5, kWatch_s = 3.0;
 
 // One push on a fresh biped: did it fall? `network` null: none.
-bool falls(const ExperimentConfig& c, const Parameters* network, Axis axis, double force, double duration) {
+// `k`: the settings it steers with (steering_settings: the loop model its push estimate needs).
+bool falls(const ExperimentConfig& c, const ControllerConfig& k, const Parameters* network, Axis axis,
+           double force, double duration) {
   const std::unique_ptr<Plant> plant = make_plant(experiment_plant(c));
-  ControllerConfig k = controller_config(c, c.controller.error_mode);
   BalanceController controller(k, network ? *network : initial_parameters(k.spec, c.init, c.seed));
   controller.set_learning(false);
   if (!network) controller.hold_at_neutral();
@@ -58,12 +60,17 @@ int main(int argc, char** argv) {
   app.add_option("--config", config, "a biped's experiment file");
   app.add_option("--network", network_file, "a learned network (robian run's network.json) to steer with");
   app.add_option("--out", out, "directory for toppling.csv and toppling.svg");
+  std::optional<std::uint64_t> seed;
+  app.add_option("--seed", seed,
+                 "the seed the network learnt with: its stand's identification is redone with it");
   CLI11_PARSE(app, argc, argv);
   try {
-    const ExperimentConfig c = load_experiment(config);
+    ExperimentConfig c = load_experiment(config);
+    if (seed) c.reseed(*seed);
     if (!c.legs) throw std::invalid_argument(config + ": its plant is not a biped's");
     std::optional<Parameters> network;
     if (!network_file.empty()) network = load_network(network_file).parameters;
+    const ControllerConfig settings = steering_settings(c);
     std::filesystem::create_directories(out);
     std::ofstream csv(std::filesystem::path(out) / "toppling.csv");
     csv << "axis,controller,amplitude_N,duration_s,fell\n";
@@ -78,7 +85,7 @@ int main(int argc, char** argv) {
         for (double a : kAmplitudes_N) {
           g.emplace_back();
           for (double d : kDurations_s) {
-            const bool f = falls(c, who == 0 ? nullptr : &*network, axis, a, d);
+            const bool f = falls(c, settings, who == 0 ? nullptr : &*network, axis, a, d);
             g.back().push_back(f);
             csv << to_string(axis) << "," << (who == 0 ? "none" : "learned") << "," << a << "," << d << ","
                 << (f ? 1 : 0) << "\n";

@@ -65,6 +65,7 @@ struct ControllerRun {
       schedule_origin = from_stand;
     }
     const double origin = schedule_origin;
+    if (pushes) stats.pushes = &pushes->pushes(), stats.push_origin = origin;
     double next_window = t_begin + config.learning_curve_window_s;
     if (curve) {  // the hook runs on the propagation thread: no allocation there
       const auto windows = static_cast<std::size_t>(seconds / config.learning_curve_window_s) + 2;
@@ -190,6 +191,46 @@ void settle_at_neutral(Plant& plant, const ControllerConfig& settings, const Par
   if (stop && stop->load()) throw ExperimentInterrupted();
 }
 
+// The stand stage on `plant`. With identification, the excitation for all but its last second,
+// then the loop model the plant's response implies, into `settings`: learning and steering use it.
+RunResult stand_stage(ControllerRun& stages, Plant& plant, ClockedPlant* clocked,
+                      BalanceController& controller, PushSchedule* pushes, ForceAccumulator& stats,
+                      const std::string& suffix, ControllerConfig& settings, ModeResult& result) {
+  const ExperimentConfig& c = stages.config;
+  const bool identify = c.identify_loop || c.identify_delay;
+  std::vector<StepSample> samples;
+  if (identify) {
+    if (c.stand_s < 2.0)
+      throw std::invalid_argument(cat(c.identify_loop ? "identify_loop" : "identify_delay",
+                                      ": the stand stage is ", c.stand_s,
+                                      " s; identification needs at least 2 s of it"));
+    const double period = c.schedule.propagation_period_s();
+    controller.set_excitation(ExperimentConfig::kIdentifyAmplitude,
+                              static_cast<std::uint64_t>(std::lround((c.stand_s - 1.0) / period)));
+  }
+  const RunResult run = stages.run(plant, clocked, controller, pushes, Stage::kStand, stats, 0.0, suffix,
+                                   result, identify ? &samples : nullptr);
+  if (identify) {
+    TorsoConfig model = settings.loop_model;
+    model.command_period_s = model.step_s * settings.sensor_steps_per_propagation;
+    const IdentifiedDelay found = identify_command_delay(
+        model, settings.sensor_steps_per_propagation, samples,
+        std::min(TorsoConfig::kMaxCommandDelaySteps,
+                 static_cast<int>(std::lround(ExperimentConfig::kIdentifyMaxDelay_s / model.step_s))),
+        c.identify_loop);
+    result.identified = found;
+    settings.loop_model.command_delay_s = found.delay_s;
+    for (int a = 0; a < 3; ++a) {
+      settings.loop_model.actuator[a].bandwidth_hz *= found.bandwidth_scale[a];
+      settings.loop_model.mass[a] *= found.mass_scale[a];
+      settings.loop_model.base_mode[a] = found.base_mode[a];
+    }
+    result.link_lost_steps += controller.counters().link_lost_steps;
+    result.board_held_steps += controller.counters().board_held_steps;
+  }
+  return run;
+}
+
 ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const ExperimentOptions& options,
                  TraceWriter* trace, LearningWriter* learning,
                  const std::function<void(const std::string&, double)>* progress) {
@@ -207,9 +248,29 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   const std::string suffix = mode == ErrorMode::kPaper ? "" : cat(" (", to_string(mode), ")");
 
   PlantSource plants(c, options, realtime);
+  const bool identify = c.identify_loop || c.identify_delay;
+  // A board's pushes are its own, unless it takes the experiment's.
+  auto experiment_pushes = [&](PushSchedule& schedule) {
+    return options.plant_factory && !options.plant_takes_pushes ? nullptr : &schedule;
+  };
   Parameters network;
   if (options.steer_network) {
     network = *options.steer_network;
+    if (identify) {
+      // The steering's loop model (its push estimate's) is the plant's, found as the learning
+      // run found it: the same stand, with the initial network, on a torso of its own.
+      Plant& plant = plants.next();
+      PushSchedule schedule(learning_schedule(c));
+      ForceAccumulator stand_stats;
+      stand_stats.weight = weight;
+      BalanceController standing(settings, initial_parameters(settings.spec, c.init, c.seed));
+      ControllerRun untraced{c,       StagePlan(c), realtime,
+                             nullptr, progress,     options.stop};  // steering's trace only
+      const RunResult run = stand_stage(untraced, plant, plants.clocked(), standing,
+                                        experiment_pushes(schedule), stand_stats, suffix, settings, result);
+      out.simulated_s += run.simulated_s;
+      out.wall_s += run.wall_s;
+    }
   } else {
     // Stand, then learn, on one torso; the network is frozen at the end.
     const Parameters initial = options.initial_network ? *options.initial_network
@@ -217,44 +278,13 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     auto learner = std::make_unique<BalanceController>(settings, initial);
     Plant& plant = plants.next();
     PushSchedule schedule(learning_schedule(c));
-    // A board's pushes are its own, unless it takes the experiment's.
-    PushSchedule* pushes = options.plant_factory && !options.plant_takes_pushes ? nullptr : &schedule;
+    PushSchedule* pushes = experiment_pushes(schedule);
     ForceAccumulator stand_stats, learn_stats;
     stand_stats.weight = learn_stats.weight = weight;
-    const bool identify_loop = c.identify_loop;
-    const bool identify = identify_loop || c.identify_delay;
-    std::vector<StepSample> stand_samples;
-    if (identify) {  // the excitation for all but the stand stage's last second
-      if (c.stand_s < 2.0)
-        throw std::invalid_argument(cat(identify_loop ? "identify_loop" : "identify_delay",
-                                        ": the stand stage is ", c.stand_s,
-                                        " s; identification needs at least 2 s of it"));
-      const double period = c.schedule.propagation_period_s();
-      learner->set_excitation(ExperimentConfig::kIdentifyAmplitude,
-                              static_cast<std::uint64_t>(std::lround((c.stand_s - 1.0) / period)));
-    }
-    const RunResult stand = runner.run(plant, plants.clocked(), *learner, pushes, Stage::kStand, stand_stats,
-                                       0.0, suffix, result, identify ? &stand_samples : nullptr);
-    if (identify) {
-      // The learner starts afresh on the model the stand stage found; steering keeps it.
-      TorsoConfig model = settings.loop_model;
-      model.command_period_s = model.step_s * settings.sensor_steps_per_propagation;
-      const IdentifiedDelay found = identify_command_delay(
-          model, settings.sensor_steps_per_propagation, stand_samples,
-          std::min(TorsoConfig::kMaxCommandDelaySteps,
-                   static_cast<int>(std::lround(ExperimentConfig::kIdentifyMaxDelay_s / model.step_s))),
-          identify_loop);
-      result.identified = found;
-      settings.loop_model.command_delay_s = found.delay_s;
-      for (int a = 0; a < 3; ++a) {
-        settings.loop_model.actuator[a].bandwidth_hz *= found.bandwidth_scale[a];
-        settings.loop_model.mass[a] *= found.mass_scale[a];
-        settings.loop_model.base_mode[a] = found.base_mode[a];
-      }
-      result.link_lost_steps += learner->counters().link_lost_steps;
-      result.board_held_steps += learner->counters().board_held_steps;
-      learner = std::make_unique<BalanceController>(settings, initial);
-    }
+    const RunResult stand_run =
+        stand_stage(runner, plant, plants.clocked(), *learner, pushes, stand_stats, suffix, settings, result);
+    // The learner starts afresh on the model the stand stage found.
+    if (identify) learner = std::make_unique<BalanceController>(settings, initial);
     BalanceController& controller = *learner;
     const RunResult learn = runner.run(plant, plants.clocked(), controller, pushes, Stage::kLearn,
                                        learn_stats, 0.0, suffix, result);
@@ -270,6 +300,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     result.missing = k.missing_parameters;
     result.history_gaps = k.history_gaps;
     result.link_lost_steps += k.link_lost_steps, result.board_held_steps += k.board_held_steps;
+    result.fallen_steps += k.fallen_steps, result.stand_ups += k.stand_ups;
     result.guard_windows = k.guard_windows;
     result.guard_reverts = k.guard_reverts;
     result.guard_new_best = k.guard_new_best;
@@ -289,8 +320,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
     result.replay_holdout_cost = k.replay_holdout_cost;
     result.replay_eta = k.replay_eta;
     result.replay_batch_ratio = k.replay_batch_ratio;
-    out.simulated_s += stand.simulated_s + learn.simulated_s;
-    out.wall_s += stand.wall_s + learn.wall_s;
+    out.simulated_s += stand_run.simulated_s + learn.simulated_s;
+    out.wall_s += stand_run.wall_s + learn.wall_s;
   }
   result.network = network;
 
@@ -308,7 +339,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   Plant& plant = plants.next();
   if (options.plant_factory) settle_at_neutral(plant, settings, network, c.schedule, options.stop);
   PushSchedule schedule(steering_schedule(c));
-  PushSchedule* pushes = options.plant_factory && !options.plant_takes_pushes ? nullptr : &schedule;
+  PushSchedule* pushes = experiment_pushes(schedule);
   ForceAccumulator steer_stats;
   steer_stats.weight = weight;
   const double offset = options.steer_network ? 0.0 : runner.stages.start(Stage::kSteer);
@@ -317,6 +348,8 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   result.non_finite += controller.counters().non_finite_outputs;
   result.link_lost_steps += controller.counters().link_lost_steps;
   result.board_held_steps += controller.counters().board_held_steps;
+  result.fallen_steps += controller.counters().fallen_steps;
+  result.stand_ups += controller.counters().stand_ups;
   result.steering_trip_windows = controller.counters().trip_windows;
   result.steering_trips = controller.counters().trips;
   result.steering_trip_max_ratio = controller.counters().trip_max_ratio;
@@ -340,6 +373,20 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
 
 }  // namespace
 
+ControllerConfig steering_settings(const ExperimentConfig& c) {
+  ControllerConfig settings = controller_config(c, c.controller.error_mode);
+  if (!c.identify_loop && !c.identify_delay) return settings;
+  ControllerRun stages{c, StagePlan(c), false, nullptr, nullptr, nullptr};
+  const std::unique_ptr<Plant> plant = make_plant(experiment_plant(c));
+  PushSchedule schedule(learning_schedule(c));
+  ForceAccumulator stats;
+  stats.weight = c.torso.total_mass() * c.torso.gravity;
+  ModeResult result;
+  BalanceController standing(settings, initial_parameters(settings.spec, c.init, c.seed));
+  stand_stage(stages, *plant, nullptr, standing, &schedule, stats, "", settings, result);
+  return settings;
+}
+
 ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOptions& options) {
   ExperimentConfig c = base;
   c.validate();
@@ -350,11 +397,14 @@ ExperimentReport run_experiment(const ExperimentConfig& base, const ExperimentOp
   if (options.plant_factory && !options.realtime)
     throw std::invalid_argument("a board over the link runs in real time only (--realtime)");
   if (options.plant_takes_pushes)  // the board would refuse a larger push as absurd
-    for (const PushPhase& phase : c.pushes.phases)
-      if (phase.amplitude_N[1] > link::kMaxPushN)
-        throw std::invalid_argument(cat("pushes: an amplitude up to ", phase.amplitude_N[1],
-                                        " N; a push message to the board carries at most ", link::kMaxPushN,
-                                        " N (--board-pushes)"));
+    for (const auto& [key, schedule] :
+         {std::pair<const char*, const PushScheduleConfig*>{"pushes", &c.pushes},
+          {"steer_pushes", c.steer_pushes ? &*c.steer_pushes : &c.pushes}})
+      for (const PushPhase& phase : schedule->phases)
+        if (phase.amplitude_N[1] > link::kMaxPushN)
+          throw std::invalid_argument(cat(key, ": an amplitude up to ", phase.amplitude_N[1],
+                                          " N; a push message to the board carries at most ", link::kMaxPushN,
+                                          " N (--board-pushes)"));
   if (options.initial_network)
     validate_parameters(controller_config(c, c.controller.error_mode).spec, *options.initial_network);
 

@@ -90,4 +90,9 @@ struct ExperimentInterrupted : std::runtime_error {
 
 ExperimentReport run_experiment(const ExperimentConfig& config, const ExperimentOptions& options);
 
+// The settings a frozen network steers `config`'s plant with: controller_config's, and with
+// identification the loop model the stand stage finds on a fresh plant in lockstep, as
+// run_experiment's learning and --steer-only runs find it (a bench that steers by itself).
+ControllerConfig steering_settings(const ExperimentConfig& config);
+
 }  // namespace robian

@@ -36,6 +36,9 @@ struct ExperimentConfig {
   TorsoConfig torso;
   std::optional<LegsConfig> legs;  // the plant file's, if it is a biped's: the torso on its legs
   PushScheduleConfig pushes;       // the learning stage's schedule; steering draws a fresh one
+  // The steering stage's kind of schedule, if not the learning stage's (steer_pushes): pushes
+  // calibrated to the biped's toppling limit, say. Drawn with the steering's seed all the same.
+  std::optional<PushScheduleConfig> steer_pushes;
   ControllerConfig controller;
   InitRanges init;
   Schedule schedule;

@@ -35,6 +35,7 @@ ControllerConfig controller_config(const ExperimentConfig& c, ErrorMode mode) {
 void ExperimentConfig::validate() const {
   torso.validate();
   pushes.validate();
+  if (steer_pushes) steer_pushes->validate();
   controller.validate();
   init.validate(schedule.propagation_period_s());
   schedule.validate();
@@ -81,6 +82,7 @@ void set_setting(nlohmann::json& document, std::string_view key_path, nlohmann::
 void ExperimentConfig::reseed(std::uint64_t s) {
   seed = s;
   pushes.seed = s;
+  if (steer_pushes) steer_pushes->seed = s;
   if (document.is_object()) document["seed"] = s;
 }
 
@@ -98,9 +100,9 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
 ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesystem::path& path) {
   const ConfigReader r(path.filename());
   r.header(root, "robian-experiment", 1);
-  r.only_keys(
-      root, "",
-      {"comment", "seed", "plant", "pushes", "stages", "periods", "network", "learning", "error", "reflex"});
+  r.only_keys(root, "",
+              {"comment", "seed", "plant", "pushes", "steer_pushes", "stages", "periods", "network",
+               "learning", "error", "reflex"});
   ExperimentConfig c;
   c.source = path;
   c.seed = static_cast<std::uint64_t>(r.integer(root, "", "seed", 0, std::int64_t{1} << 53));
@@ -119,11 +121,20 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   c.torso = plant.torso;
   c.legs = plant.legs;
   c.pushes = named("pushes", [](const std::filesystem::path& p) { return load_push_schedule(p); });
+  const bool steer_pushes = root.contains("steer_pushes") && !root["steer_pushes"].is_null();
+  if (steer_pushes)
+    c.steer_pushes =
+        named("steer_pushes", [](const std::filesystem::path& p) { return load_push_schedule(p); });
   c.document = root;
-  for (const char* key : {"plant", "pushes"})
+  auto absolute = [&](const char* key) {
     c.document[key] =
         std::filesystem::absolute(dir / root[key].get<std::string>()).lexically_normal().string();
+  };
+  absolute("plant");
+  absolute("pushes");
+  if (steer_pushes) absolute("steer_pushes");
   c.pushes.seed = c.seed;
+  if (c.steer_pushes) c.steer_pushes->seed = c.seed;
 
   const auto& stages = r.object(root, "", "stages");
   r.only_keys(stages, "stages", {"stand_s", "learn_s", "steer_s", "steer_quiet_s"});

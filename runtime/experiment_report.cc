@@ -28,7 +28,9 @@ nlohmann::json balance_json(const BalanceFigures& b) {
           {"min_margin_m", finite_or_null(b.min_margin_m)},
           {"lifted_s", b.lifted_s},
           {"sliding_s", b.sliding_s},
-          {"fallen_s", b.fallen_s}};
+          {"fallen_s", b.fallen_s},
+          {"fall_times_s", b.fall_times_s},
+          {"fall_pushes", b.fall_pushes}};
 }
 
 nlohmann::json figures_json(const ForceFigures& f) {
@@ -76,6 +78,8 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
                    {"non_finite_outputs", m.non_finite},
                    {"link_lost_steps", m.link_lost_steps},
                    {"board_held_steps", m.board_held_steps},
+                   {"fallen_steps", m.fallen_steps},
+                   {"stand_ups", m.stand_ups},
                    {"guard",
                     {{"windows", m.guard_windows},
                      {"reverts", m.guard_reverts},
@@ -199,6 +203,10 @@ std::vector<SummaryRow> summary_rows(const nlohmann::json& j) {
       balance.lifted_s = b.at("lifted_s").get<double>();
       balance.sliding_s = b.at("sliding_s").get<double>();
       balance.fallen_s = b.at("fallen_s").get<double>();
+      if (b.contains("fall_pushes")) {  // reports before they were kept have the count alone
+        balance.fall_times_s = b.at("fall_times_s").get<std::vector<double>>();
+        balance.fall_pushes = b.at("fall_pushes").get<std::vector<int>>();
+      }
       row.balance = balance;
     }
     if (reduction) {

@@ -30,6 +30,10 @@ struct BalanceFigures {
   double lifted_s = 0.0;                                          // standing with a foot off the ground
   double sliding_s = 0.0;                                         // with a sole sliding
   double fallen_s = 0.0;                                          // lying, before it stood up again
+  // Each fall (the first 1000): when it began (from the stage's start) and the push that began
+  // last before it (its index in the stage's schedule; -1 none, or no schedule known).
+  std::vector<double> fall_times_s;
+  std::vector<int> fall_pushes;
 };
 
 struct ForceFigures {
@@ -55,8 +59,9 @@ struct ModeResult {
   // P steps that held the last command and stored nothing, over every stage: the plant's link
   // was lost, or the board held its masses (HOLD or stopped) until it was armed again.
   std::uint64_t link_lost_steps = 0, board_held_steps = 0;
-  bool guard_held_at_end = false;             // learning ended holding: steering held the masses too
-  std::optional<IdentifiedDelay> identified;  // identify_delay: what the stand stage found
+  std::uint64_t fallen_steps = 0, stand_ups = 0;  // P's steps with the robot lying, and its stand-ups
+  bool guard_held_at_end = false;                 // learning ended holding: steering held the masses too
+  std::optional<IdentifiedDelay> identified;      // identify_delay: what the stand stage found
   // The trip (learning.guard.trip_window_s): windows judged and trips, while learning and while
   // the frozen network steered, and the largest window ratio seen in each.
   std::uint64_t trip_windows = 0, trips = 0, steering_trip_windows = 0, steering_trips = 0;

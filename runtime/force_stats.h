@@ -8,6 +8,7 @@
 #include <optional>
 #include <vector>
 
+#include "plant/pushes.h"
 #include "runtime/experiment_report.h"
 
 namespace robian {
@@ -27,6 +28,19 @@ struct ForceAccumulator {
   std::optional<BalanceFigures> balance;
   std::uint32_t falls_before = 0;
   double start_time = 0.0, last_time = 0.0;
+  // The stage's pushes, by start, their clock `push_origin` behind the plant's: a fall is told by
+  // the push that began last before it.
+  const std::vector<Push>* pushes = nullptr;
+  double push_origin = 0.0;
+  static constexpr std::size_t kFallsKept = 1000;
+  std::vector<double> fall_times_s = reserved<double>();
+  std::vector<int> fall_pushes = reserved<int>();
+  template <typename T>
+  static std::vector<T> reserved() {
+    std::vector<T> v;
+    v.reserve(kFallsKept);
+    return v;
+  }
 
   void add(const Measurement& m) {
     if (m.stance.known) add_stance(m);
@@ -49,8 +63,15 @@ struct ForceAccumulator {
     BalanceFigures& b = *balance;
     const double dt = std::max(0.0, m.time - last_time);
     last_time = m.time;
-    if (s.falls > falls_before && b.falls == 0) b.first_fall_s = m.time - start_time;
-    b.falls = s.falls - falls_before;
+    while (b.falls < s.falls - falls_before) {
+      if (b.falls == 0) b.first_fall_s = m.time - start_time;
+      ++b.falls;
+      // Kept within the reserve: the hook may run on the propagation thread, which never allocates.
+      if (fall_times_s.size() < fall_times_s.capacity()) {
+        fall_times_s.push_back(m.time - start_time);
+        fall_pushes.push_back(push_before(m.time - push_origin));
+      }
+    }
     if (s.fallen) {
       b.fallen_s += dt;
       return;
@@ -58,6 +79,12 @@ struct ForceAccumulator {
     b.min_margin_m = std::min(b.min_margin_m, s.margin_m);
     if (s.bearing != 3) b.lifted_s += dt;
     if (s.sliding != 0) b.sliding_s += dt;
+  }
+  int push_before(double t) const {
+    if (!pushes) return -1;
+    const auto after = std::upper_bound(pushes->begin(), pushes->end(), t,
+                                        [](double at, const Push& p) { return at < p.start_s; });
+    return static_cast<int>(after - pushes->begin()) - 1;
   }
   // Closes the current learning-curve window at time t.
   void close_window(double t) {
@@ -76,6 +103,7 @@ struct ForceAccumulator {
       f.peak[a] = peak[a];
     }
     f.balance = balance;
+    if (f.balance) f.balance->fall_times_s = fall_times_s, f.balance->fall_pushes = fall_pushes;
     return f;
   }
 };

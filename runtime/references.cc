@@ -77,6 +77,7 @@ ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso,
   PushSchedule pushes(schedule);
   ForceAccumulator stats;
   stats.weight = c.torso.total_mass() * c.torso.gravity;
+  stats.pushes = &pushes.pushes();
   if (curve) curve->weight = stats.weight;
   double next_window = curve_from + c.learning_curve_window_s;
   const long ticks = std::lround(seconds / c.torso.step_s);
@@ -134,8 +135,8 @@ PushScheduleConfig learning_schedule(const ExperimentConfig& c) {
 }
 
 PushScheduleConfig steering_schedule(const ExperimentConfig& c) {
-  PushScheduleConfig s = c.pushes;
-  s.seed = c.pushes.seed + 1;  // a fresh schedule of the same kind
+  PushScheduleConfig s = c.steer_pushes.value_or(c.pushes);
+  s.seed = c.pushes.seed + 1;  // a fresh schedule (of the same kind, without steer_pushes)
   s.start_s = c.steer_quiet_s;
   s.length_s = c.steer_s;
   return s;

@@ -37,7 +37,7 @@ struct RunOptions {
   std::optional<std::uint64_t> seed;
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
   std::optional<int> window;
-  std::optional<std::string> error_mode;
+  std::optional<std::string> error_mode, steer_pushes;
 };
 
 // A one-line progress bar on a terminal; nothing when stderr is not one.
@@ -75,6 +75,9 @@ ExperimentConfig with_options(const ExperimentConfig& file, const RunOptions& o)
   set("--steer-seconds", "stages.steer_s", o.steer_seconds);
   set("--stand-seconds", "stages.stand_s", o.stand_seconds);
   set("--error-mode", "error.mode", o.error_mode);
+  // The file's paths are its own directory's; the option's, the working directory's.
+  set("--steer-pushes", "steer_pushes",
+      o.steer_pushes ? std::optional(std::filesystem::absolute(*o.steer_pushes).string()) : std::nullopt);
   // A compared mode that is now the primary one compares nothing: none, as the reader would take it.
   if (o.error_mode && file.compare_mode && to_string(*file.compare_mode) == *o.error_mode)
     settings.emplace_back("error.compare_with", nullptr);
@@ -324,6 +327,9 @@ Runner add_run_command(CLI::App& app) {
   run->add_option("--steer-seconds", o->steer_seconds, "length of each steering run");
   run->add_option("--stand-seconds", o->stand_seconds, "standing still before learning");
   run->add_option("--error-mode", o->error_mode, "paper, sensitivity or closed_loop");
+  run->add_option("--steer-pushes", o->steer_pushes,
+                  "the steering stage's kind of push schedule (resources/pushes/biped-toppling.json), "
+                  "instead of the learning stage's");
   run->add_option("--network", o->network,
                   "start learning from this stored network (or, with --steer-only, steer with it)");
   run->add_flag("--steer-only", o->steer_only, "no learning: steer with --network frozen");

@@ -16,6 +16,7 @@ namespace {
 using testing::slurp;
 
 const std::string kConfig = std::string(ROBIAN_TESTS) + "/app/short-experiment.json";
+const std::string kSteerPushes = std::string(ROBIAN_TESTS) + "/app/short-steer-pushes.json";
 
 class RunCli : public testing::CliTest {};
 
@@ -229,6 +230,19 @@ TEST_F(RunCli, SteerOnlyRunsAStoredNetworkFrozen) {
   // The stored network comes back unchanged.
   EXPECT_EQ(load_network(dir_ / "steer" / "network.json").parameters,
             load_network(dir_ / "learned" / "network.json").parameters);
+
+  // On a steering schedule of another kind (pushes along Y only): X and Z are left quiet, and the
+  // report names the file it drew from.
+  const Result other = run("run --config " + kConfig + " --out " + path("other") + " --network " +
+                           path("learned/network.json") + " --steer-only --steer-pushes " + kSteerPushes);
+  ASSERT_EQ(other.status, 0) << other.err;
+  const auto moved = nlohmann::json::parse(slurp(dir_ / "other" / "report.json"));
+  EXPECT_LT(moved["baseline"]["rms_force_N"]["x"].get<double>(),
+            0.5 * steer["baseline"]["rms_force_N"]["x"].get<double>());
+  EXPECT_GT(moved["baseline"]["rms_force_N"]["y"].get<double>(),
+            steer["baseline"]["rms_force_N"]["y"].get<double>());
+  EXPECT_EQ(std::filesystem::path(moved["experiment"]["steer_pushes"].get<std::string>()).filename(),
+            "short-steer-pushes.json");
 }
 
 TEST_F(RunCli, BadOptionsAndFilesAreNamedAndNothingRuns) {
@@ -262,6 +276,9 @@ TEST_F(RunCli, BadOptionsAndFilesAreNamedAndNothingRuns) {
       {"run --config " + kConfig + " --out " + path("x") + " --seed 18446744073709551616",
        "a seed is a whole number", 1},
       {"init --out " + path("n.json") + " --seed 9007199254740993", "a seed is a whole number", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --steer-pushes " + path("missing.json"),
+       "steer_pushes (", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --steer-pushes " + kConfig, "steer_pushes (", 1},
       {"run --config " + kConfig + " --out " + path("x") + " --reference-traces --no-references",
        "--reference-traces needs the references", 1},
       {"run --config " + kConfig + " --out " + path("x") +

@@ -8,6 +8,8 @@
 // controller reports.
 #include <gtest/gtest.h>
 
+#include "plant/pushes.h"
+#include "runtime/references.h"
 #include "tests/runtime/improved_experiment.h"
 
 namespace robian {
@@ -74,6 +76,49 @@ TEST(BipedExperiment, SeedTwentySixRockingOnItsOwnIsTrippedRetriedAndLearnsWitho
   const auto learned = reductions(r);
   EXPECT_GT(learned[0], 15.0);  // measured 23.3 (20 s of steering)
   EXPECT_GT(learned[2], 28.0);  // measured 38.8
+}
+
+// --steer-only on the biped finds its loop model as the learning run found it (the same stand,
+// identified again), so that it steers the same bits; and on pushes past the toppling limit
+// (steer_pushes) each fall is told by its push.
+TEST(BipedExperiment, SteerOnlyIdentifiesAgainAndSteersTheSameAndFallsAreToldByTheirPushes) {
+#ifdef ROBIAN_SANITIZED
+  GTEST_SKIP() << "ten times slower here; the Release tree runs it";
+#endif
+  ExperimentConfig c = improved("biped.json");
+  c.reseed(21);
+  c.learn_s = 20.0;
+  c.steer_s = 20.0;
+  const ExperimentReport full = run_experiment(c, {});
+  ExperimentOptions steer;
+  steer.steer_network = full.primary.network;
+  ExperimentOptions alone = steer;
+  alone.references = false;
+  const ExperimentReport again = run_experiment(c, alone);
+  ASSERT_TRUE(again.primary.identified.has_value());
+  EXPECT_EQ(again.primary.identified->base_mode[0].frequency_hz,
+            full.primary.identified->base_mode[0].frequency_hz);
+  EXPECT_EQ(again.primary.steering.rms, full.primary.steering.rms);
+
+  ExperimentConfig past = c;
+  past.steer_pushes = load_push_schedule(std::string(ROBIAN_RESOURCES) + "/pushes/biped-toppling.json");
+  past.steer_s = 30.0;  // seed 22's schedule: none falls at its second and sixth pushes (measured)
+  const ExperimentReport r = run_experiment(past, steer);
+  const std::vector<Push> pushes = PushSchedule(steering_schedule(past)).pushes();
+  for (const ForceFigures* f : {&r.none, &r.primary.steering}) {
+    ASSERT_TRUE(f->balance.has_value());
+    const BalanceFigures& b = *f->balance;
+    ASSERT_EQ(b.fall_times_s.size(), b.falls);
+    ASSERT_EQ(b.fall_pushes.size(), b.falls);
+    for (std::size_t i = 0; i < b.falls; ++i) {
+      const int p = b.fall_pushes[i];
+      ASSERT_GE(p, 0);
+      ASSERT_LT(p, static_cast<int>(pushes.size()));
+      EXPECT_GE(b.fall_times_s[i], pushes[p].start_s);  // (a fresh robot: the stage's clock is the plant's)
+      if (p + 1 < static_cast<int>(pushes.size())) EXPECT_LT(b.fall_times_s[i], pushes[p + 1].start_s);
+    }
+  }
+  EXPECT_GE(r.none.balance->falls, 2u);
 }
 
 }  // namespace

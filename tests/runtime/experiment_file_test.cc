@@ -113,6 +113,46 @@ TEST(ExperimentFile, BadValuesAreNamedBeforeAnythingRuns) {
       "reflex.impulse_windows: unknown key");
 }
 
+// steer_pushes: the steering stage's kind of schedule, drawn with the steering's seed; a bad one
+// is refused by its key, as pushes is.
+TEST(ExperimentFile, SteeringDrawsFromItsOwnScheduleWhenTheFileNamesOne) {
+  const ExperimentConfig plain = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  EXPECT_FALSE(plain.steer_pushes.has_value());
+  EXPECT_EQ(steering_schedule(plain).phases.size(), plain.pushes.phases.size());
+
+  nlohmann::json d = plain.document;
+  set_setting(d, "steer_pushes", ROBIAN_RESOURCES "/pushes/biped-toppling.json");
+  ExperimentConfig c = parse_experiment(d, plain.source);
+  ASSERT_TRUE(c.steer_pushes.has_value());
+  const PushScheduleConfig steering = steering_schedule(c);
+  ASSERT_EQ(steering.phases.size(), 2u);
+  EXPECT_DOUBLE_EQ(steering.phases[0].amplitude_N[1], 55.0);
+  EXPECT_EQ(steering.seed, c.seed + 1);
+  EXPECT_DOUBLE_EQ(steering.length_s, c.steer_s);
+  EXPECT_EQ(learning_schedule(c).phases.size(), 3u);  // learning keeps the file's pushes
+  c.reseed(7);
+  EXPECT_EQ(steering_schedule(c).seed, 8u);
+  const std::filesystem::path named = c.document["steer_pushes"].get<std::string>();
+  EXPECT_TRUE(named.is_absolute());
+  set_setting(d, "steer_pushes", nullptr);  // null: the learning stage's kind again
+  EXPECT_FALSE(parse_experiment(d, plain.source).steer_pushes.has_value());
+
+  auto refused = [&](const nlohmann::json& value) {
+    nlohmann::json bad = plain.document;
+    set_setting(bad, "steer_pushes", value);
+    try {
+      parse_experiment(bad, plain.source);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(refused("no-such-pushes.json").find("steer_pushes (no-such-pushes.json)"), std::string::npos)
+      << refused("no-such-pushes.json");
+  EXPECT_NE(refused(3).find("steer_pushes"), std::string::npos) << refused(3);
+  EXPECT_NE(refused("../plant/robian-torso.json").find("steer_pushes"), std::string::npos);
+}
+
 TEST(ExperimentFile, TheBoardsTakeOneTargetPerPropagationPeriod) {
   ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
   EXPECT_EQ(c.torso.command_path, CommandPath::kInterpolate);

@@ -15,6 +15,7 @@
 #include "plant/ode_torso.h"
 #include "runtime/balance_controller.h"
 #include "runtime/experiment.h"
+#include "runtime/force_stats.h"
 #include "runtime/references.h"
 #include "runtime/schedulers.h"
 #include "telemetry/lockfree.h"
@@ -87,6 +88,80 @@ TEST(Experiment, SteerOnlyWithTheStoredNetworkReproducesTheSteeringStage) {
   EXPECT_TRUE(again.steer_only);
   EXPECT_EQ(again.primary.steering.rms, full.primary.steering.rms);
   EXPECT_EQ(again.primary.applied, 0u);
+}
+
+// A robot with feet: each fall of the stage kept with the push that began last before it, in the
+// schedule's clock (push_origin behind the plant's); falls before the stage are not its own.
+TEST(ForceStats, EachFallIsToldByThePushThatBeganLastBeforeIt) {
+  const std::vector<Push> pushes{{1.0, 0.5, Axis::kX, 30.0, PushProfile::kSmooth},
+                                 {3.0, 0.5, Axis::kZ, 40.0, PushProfile::kSmooth},
+                                 {6.0, 1.0, Axis::kX, -50.0, PushProfile::kSmooth}};
+  auto stage = [](const std::vector<Push>* schedule) {
+    ForceAccumulator stats;
+    stats.pushes = schedule;
+    stats.push_origin = 0.5;
+    Measurement m;
+    m.stance.known = true;
+    m.stance.falls = 2;  // before the stage
+    m.stance.margin_m = 0.05;
+    for (int k = 0; k <= 10000; ++k) {
+      m.time = 0.25 + 1e-3 * k;
+      for (double at : {0.8, 2.0, 3.2, 7.0})
+        if (std::abs(m.time - at) < 1e-9) ++m.stance.falls;  // schedule 0.3, 1.5, 2.7, 6.5 s
+      stats.add(m);
+    }
+    return stats.figures();
+  };
+  const ForceFigures f = stage(&pushes);
+  ASSERT_TRUE(f.balance.has_value());
+  EXPECT_EQ(f.balance->falls, 4u);
+  EXPECT_NEAR(f.balance->first_fall_s, 0.55, 1e-9);
+  ASSERT_EQ(f.balance->fall_times_s.size(), 4u);
+  EXPECT_NEAR(f.balance->fall_times_s[3], 6.75, 1e-9);
+  EXPECT_EQ(f.balance->fall_pushes, (std::vector<int>{-1, 0, 0, 2}));
+  EXPECT_EQ(stage(nullptr).balance->fall_pushes, (std::vector<int>{-1, -1, -1, -1}));  // no schedule known
+}
+
+// A robot that falls: P holds the masses at neutral while it lies, and once it stands again steers
+// as a fresh controller would (the network's state and the push estimate's model start afresh).
+TEST(BalanceControllerFalls, LyingHoldsNeutralAndAStandUpStartsAfresh) {
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
+  const ControllerConfig k = controller_config(c, ErrorMode::kClosedLoop);
+  const Parameters p = initial_parameters(k.spec, c.init, 5);
+  const int per = k.sensor_steps_per_propagation;
+  const double h = c.torso.step_s;
+  // Periods [from, to) of measurements; lying ones fallen, the others a push-like force.
+  auto drive = [&](BalanceController& controller, int from, int to, int lying_from, int lying_to) {
+    std::vector<Command> out;
+    for (int period = from; period < to; ++period) {
+      const bool lying = period >= lying_from && period < lying_to;
+      for (int i = 0; i < per; ++i) {
+        Measurement m;
+        m.time = (period * per + i) * h;
+        m.wrench.force = {8.0 * std::sin(3.0 * m.time), k.weight_N + 2.0 * std::cos(5.0 * m.time),
+                          lying ? -120.0 : 6.0 * std::sin(2.0 * m.time)};
+        m.encoder = {0.002 * std::sin(4.0 * m.time), 0.0, -0.001};
+        m.stance.known = true;
+        m.stance.fallen = lying;
+        m.stance.falls = period >= lying_from ? 1 : 0;
+        controller.measure(m);
+      }
+      out.push_back(controller.propagate((period + 1) * per * h, {}));
+    }
+    return out;
+  };
+  BalanceController fell(k, p), fresh(k, p);
+  fell.set_learning(false);
+  fresh.set_learning(false);
+  const std::vector<Command> before = drive(fell, 0, 200, 100, 150);
+  for (int period = 100; period < 150; ++period)
+    EXPECT_EQ(before[period].target, (std::array<double, 3>{})) << "lying, period " << period;
+  EXPECT_NE(before[99].target, (std::array<double, 3>{}));
+  EXPECT_EQ(fell.counters().fallen_steps.load(), 50u);
+  EXPECT_EQ(fell.counters().stand_ups.load(), 1u);
+  const std::vector<Command> fresh_after = drive(fresh, 150, 200, 0, 0);
+  for (int period = 150; period < 200; ++period)
+    EXPECT_EQ(before[period].target, fresh_after[period - 150].target) << "stood up, period " << period;
 }
 
 TEST(Experiment, ReportHasTheFieldsScriptsRelyOn) {
