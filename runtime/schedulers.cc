@@ -24,6 +24,25 @@
 #endif
 
 namespace robian {
+namespace {
+
+// A sanitizer build never takes the real-time privileges, whatever the plan asks. Its shadow
+// memory cannot be locked; and ThreadSanitizer guards its own state with spin locks, so that a
+// SCHED_FIFO thread spinning on one held by a thread it preempts, on the same CPU, never lets it
+// run: the EngineSession tests hung so under TSan, about once in four runs.
+#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__) || defined(ROBIAN_SANITIZED)
+constexpr bool kSanitizerBuild = true;
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer) || __has_feature(address_sanitizer)
+constexpr bool kSanitizerBuild = true;
+#else
+constexpr bool kSanitizerBuild = false;
+#endif
+#else
+constexpr bool kSanitizerBuild = false;
+#endif
+
+}  // namespace
 
 Disturbance pushes_of(PushSchedule* pushes, double origin) {
   if (!pushes) return {};
@@ -224,17 +243,21 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
   schedule.validate();
   plant.resume();  // a board that stopped on its own since the last run is armed again
   RunResult result;
+  const bool privileges = plan.realtime_privileges && !kSanitizerBuild;
+  if (plan.realtime_privileges && kSanitizerBuild)
+    result.warnings.push_back(
+        "a sanitizer build: no real-time privileges (SCHED_FIFO, pinning, locked memory)");
   // Memory is locked once per process and stays locked: locking takes a while (every page of
   // the process), which between two runs of an experiment would be a gap in the control.
   static std::atomic<int> lock_state{0};  // 0 not tried, 1 locked, 2 refused
   static std::mutex lock_mutex;
-  if (plan.realtime_privileges) {
+  if (privileges) {
     std::lock_guard guard(lock_mutex);
     if (lock_state.load() == 0) lock_state.store(mlockall(MCL_CURRENT | MCL_FUTURE) == 0 ? 1 : 2);
     if (lock_state.load() == 2) result.warnings.push_back("mlockall refused; memory may page");
   }
   std::optional<NoDeepIdle> no_deep_idle;
-  if (plan.realtime_privileges) no_deep_idle.emplace(result.warnings);
+  if (privileges) no_deep_idle.emplace(result.warnings);
 
   const long ticks = std::lround(plan.seconds / schedule.sensor_period_s);
   const double sensor = schedule.sensor_period_s, learning = schedule.learning_period_s();
@@ -298,7 +321,7 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
     restore_float_mode(float_mode);
   });
   const int cpus = static_cast<int>(std::thread::hardware_concurrency());
-  if (plan.realtime_privileges) {
+  if (privileges) {
     make_realtime(propagation, 80, cpus >= 2 ? cpus - 1 : -1, result.warnings, "propagation");
     make_realtime(learner, 70, cpus >= 2 ? 0 : -1, result.warnings, "learning");
     if (plant_thread.joinable())

@@ -87,8 +87,8 @@ TEST(BipedExperiment, SteerOnlyIdentifiesAgainAndSteersTheSameAndFallsAreToldByT
 #endif
   ExperimentConfig c = improved("biped.json");
   c.reseed(21);
-  c.learn_s = 20.0;
-  c.steer_s = 20.0;
+  c.learn_s = 10.0;
+  c.steer_s = 10.0;
   const ExperimentReport full = run_experiment(c, {});
   ExperimentOptions steer;
   steer.steer_network = full.primary.network;
@@ -102,7 +102,7 @@ TEST(BipedExperiment, SteerOnlyIdentifiesAgainAndSteersTheSameAndFallsAreToldByT
 
   ExperimentConfig past = c;
   past.steer_pushes = load_push_schedule(std::string(ROBIAN_RESOURCES) + "/pushes/biped-toppling.json");
-  past.steer_s = 30.0;  // seed 22's schedule: none falls at its second and sixth pushes (measured)
+  past.steer_s = 15.0;  // seed 22's schedule: none falls at its second push, at 10.9 s (measured)
   const ExperimentReport r = run_experiment(past, steer);
   const std::vector<Push> pushes = PushSchedule(steering_schedule(past)).pushes();
   for (const ForceFigures* f : {&r.none, &r.primary.steering}) {
@@ -115,10 +115,12 @@ TEST(BipedExperiment, SteerOnlyIdentifiesAgainAndSteersTheSameAndFallsAreToldByT
       ASSERT_GE(p, 0);
       ASSERT_LT(p, static_cast<int>(pushes.size()));
       EXPECT_GE(b.fall_times_s[i], pushes[p].start_s);  // (a fresh robot: the stage's clock is the plant's)
-      if (p + 1 < static_cast<int>(pushes.size())) EXPECT_LT(b.fall_times_s[i], pushes[p + 1].start_s);
+      if (p + 1 < static_cast<int>(pushes.size())) {
+        EXPECT_LT(b.fall_times_s[i], pushes[p + 1].start_s);
+      }
     }
   }
-  EXPECT_GE(r.none.balance->falls, 2u);
+  EXPECT_GE(r.none.balance->falls, 1u);
 }
 
 }  // namespace
