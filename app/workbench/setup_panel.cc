@@ -135,6 +135,23 @@ SetupPanel::SetupPanel(const ExperimentConfig& config, QWidget* parent)
   pushes->addWidget(e.pushes, 1);
   pushes->addWidget(browse);
   form->addRow("push file", pushes);
+  e.steerPushes = new QLineEdit;
+  e.steerPushes->setPlaceholderText("the push file's kind");
+  e.steerPushes->setToolTip(
+      "steer_pushes: the steering stage's kind of push schedule (resources/pushes/biped-toppling.json: the "
+      "biped's toppling limit); empty: the push file's. The experiment run's steering and references use it; "
+      "the live session pushes on the push file's schedule");
+  auto* steer_browse = new QPushButton("...");
+  steer_browse->setMaximumWidth(32);
+  connect(steer_browse, &QPushButton::clicked, this, [this] {
+    const QString path = QFileDialog::getOpenFileName(
+        this, "Steering push schedule", editors_.steerPushes->text(), "Push schedules (*.json)");
+    if (!path.isEmpty()) editors_.steerPushes->setText(path);
+  });
+  auto* steer_pushes = new QHBoxLayout;
+  steer_pushes->addWidget(e.steerPushes, 1);
+  steer_pushes->addWidget(steer_browse);
+  form->addRow("steering push file", steer_pushes);
 
   form->addRow(section("Learning rule and guards"));
   e.maxWindow = new QSpinBox;
@@ -216,6 +233,10 @@ SetupPanel::SetupPanel(const ExperimentConfig& config, QWidget* parent)
   bind("stages.learn_s", value(e.learnS));
   bind("stages.steer_s", value(e.steerS));
   bind("pushes", [&e] { return nlohmann::json(e.pushes->text().toStdString()); });
+  bind("steer_pushes", [&e] {
+    const std::string path = e.steerPushes->text().trimmed().toStdString();
+    return path.empty() ? nlohmann::json(nullptr) : nlohmann::json(path);
+  });
   bind("learning.max_window", [&e] { return nlohmann::json(e.maxWindow->value()); });
   bind("learning.step_rule", chosen(e.stepRule));
   bind("learning.beta1", value(e.beta1));
@@ -267,6 +288,8 @@ void SetupPanel::show(const ExperimentConfig& c) {
   e.learnS->setValue(c.learn_s);
   e.steerS->setValue(c.steer_s);
   e.pushes->setText(QString::fromStdString(c.document.value("pushes", std::string())));
+  e.steerPushes->setText(
+      c.steer_pushes ? QString::fromStdString(c.document["steer_pushes"].get<std::string>()) : QString());
   e.maxWindow->setValue(k.max_window);
   setText(e.stepRule, to_string(s.step_rule));
   e.beta1->setValue(s.beta1);

@@ -38,7 +38,7 @@ class SetupPanel : public QGroupBox {
     QDoubleSpinBox* gain[3] = {nullptr, nullptr, nullptr};
     // The stages, the pushes, the learner's rule and guards, the loop model.
     QDoubleSpinBox *standS = nullptr, *learnS = nullptr, *steerS = nullptr;
-    QLineEdit* pushes = nullptr;
+    QLineEdit *pushes = nullptr, *steerPushes = nullptr;
     QSpinBox* maxWindow = nullptr;
     QComboBox* stepRule = nullptr;
     QDoubleSpinBox *beta1 = nullptr, *beta2 = nullptr, *etaDecay = nullptr, *clipNorm = nullptr;

@@ -67,6 +67,27 @@ class SetupTest : public QObject {
     }
   }
 
+  // The steering push file (steer_pushes): empty is the push file's kind, a file is its own, a
+  // bad one is refused by its key and changes nothing.
+  void theSteeringPushFileIsSetAndCleared() {
+    const auto c = robian::load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
+    MainWindow w(c);
+    w.setPromptOnClose(false);
+    auto& e = w.setup();
+    QVERIFY(e.steerPushes->text().isEmpty());
+    e.steerPushes->setText(ROBIAN_RESOURCES "/pushes/biped-toppling.json");
+    QCOMPARE(w.applySetup(), QString());
+    QVERIFY(w.model().config().steer_pushes.has_value());
+    QCOMPARE(w.model().config().steer_pushes->phases.size(), std::size_t{2});
+    QCOMPARE(e.steerPushes->text(), QString(ROBIAN_RESOURCES "/pushes/biped-toppling.json"));
+    e.steerPushes->setText("no-such-schedule.json");
+    QVERIFY(w.applySetup().contains("steer_pushes (no-such-schedule.json)"));
+    QVERIFY(w.model().config().steer_pushes.has_value());  // the applied one, still
+    e.steerPushes->clear();
+    QCOMPARE(w.applySetup(), QString());
+    QVERIFY(!w.model().config().steer_pushes.has_value());
+  }
+
   // The more settings show the file's values, and write only the ones changed; greyed ones write
   // nothing; the new values reach the applied experiment.
   void theMoreSettingsShowWriteAndGrey() {
