@@ -20,6 +20,7 @@ struct Case {
   // 0: none, 1: replay with the acceptance test, 2: without, beside the on-line step, 3: whole
   // episodes (the pushes then come with quiet between them, for episodes to end).
   int replay = 0;
+  bool falls = false;  // the stance says the robot lies now and then: P's gap and its stand-up
 };
 
 TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
@@ -28,7 +29,8 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
         Case{"closed loop, guard, average", ErrorMode::kClosedLoop, true},
         Case{"replay, acceptance", ErrorMode::kClosedLoop, true, 1},
         Case{"replay and on-line step", ErrorMode::kClosedLoop, false, 2},
-        Case{"replay, whole episodes", ErrorMode::kClosedLoop, false, 3}}) {
+        Case{"replay, whole episodes", ErrorMode::kClosedLoop, false, 3},
+        Case{"replay, falls and stand-ups", ErrorMode::kClosedLoop, true, 2, true}}) {
     const ErrorMode mode = mode_case.mode;
     TorsoConfig torso;
     OdeTorso plant(torso);
@@ -70,7 +72,11 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
     auto clock = [] { return 0.0; };
     Command c;  // held between P's, as the schedulers hold it
     auto tick = [&](long i) {
-      const Measurement m = plant.measure();
+      Measurement m = plant.measure();
+      if (mode_case.falls) {
+        m.stance.known = true;
+        m.stance.fallen = (i >= 4000 && i < 4500) || (i >= 6000 && i < 6300);
+      }
       controller.measure(m);
       if (i % 10 == 0) {
         c = controller.propagate(m.time, {5.0, 0.0, -3.0});
@@ -116,6 +122,11 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
     }
     if (mode_case.guard_and_average) {
       EXPECT_GT(controller.counters().guard_windows.load(), 3u) << mode_case.name;
+    }
+    if (mode_case.falls) {
+      // Each period with a measurement lying: P at ticks 4000..4490 and 6000..6290.
+      EXPECT_EQ(controller.counters().fallen_steps.load(), 51u + 31u) << mode_case.name;
+      EXPECT_EQ(controller.counters().stand_ups.load(), 2u) << mode_case.name;
     }
   }
 }
