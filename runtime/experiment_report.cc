@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "base/format.h"
-
+#include "runtime/balance_controller.h"
 #include "runtime/experiment_report.h"
 
 namespace robian {
@@ -151,6 +151,36 @@ nlohmann::json timing_json(const TimingSummary& t) {
 }
 
 }  // namespace
+
+void record_learning(const BalanceController& learner, bool replay, ModeResult& result) {
+  const auto& k = learner.counters();
+  result.iterations = k.learning_iterations;
+  result.applied = k.applied;
+  result.rejected = k.rejected;
+  result.missing = k.missing_parameters;
+  result.history_gaps = k.history_gaps;
+  result.link_lost_steps += k.link_lost_steps, result.board_held_steps += k.board_held_steps;
+  result.fallen_steps += k.fallen_steps, result.stand_ups += k.stand_ups;
+  result.guard_windows = k.guard_windows;
+  result.guard_reverts = k.guard_reverts;
+  result.guard_new_best = k.guard_new_best;
+  result.guard_holds = k.guard_holds;
+  result.guard_retries = k.guard_retries;
+  result.guard_held_steps = k.guard_held_steps;
+  result.guard_held_at_end = learner.guard_holding();
+  result.trip_windows = k.trip_windows, result.trips = k.trips, result.trip_max_ratio = k.trip_max_ratio;
+  result.oscillation_probes = k.oscillation_probes, result.oscillation_trips = k.oscillation_trips;
+  result.non_finite = k.non_finite_outputs;
+  result.replay = replay;
+  result.replay_accepted = k.replay_accepted;
+  result.replay_rejected = k.replay_rejected;
+  result.replay_deadline_stops = k.replay_deadline_stops;
+  result.replay_rollouts = k.replay_rollouts;
+  for (int i = 0; i < 4; ++i) result.replay_stored[i] = k.replay_stored[i];
+  result.replay_holdout_cost = k.replay_holdout_cost;
+  result.replay_eta = k.replay_eta;
+  result.replay_batch_ratio = k.replay_batch_ratio;
+}
 
 std::vector<std::string> reference_warnings(const ExperimentReport& r) {
   std::vector<std::string> out;

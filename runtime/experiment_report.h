@@ -83,6 +83,11 @@ struct ModeResult {
   std::optional<LinkSummary> link;  // over the link: the client's view after steering
 };
 
+class BalanceController;
+// The learning stage's counters into `result`, as the learner left them (the steering's are the
+// run's): iterations, updates, the guards', replay's (`replay`: it was on).
+void record_learning(const BalanceController& learner, bool replay, ModeResult& result);
+
 struct ExperimentReport {
   ExperimentConfig config;
   bool realtime = false;
