@@ -225,8 +225,11 @@ RunResult stand_stage(ControllerRun& stages, Plant& plant, ClockedPlant* clocked
       settings.loop_model.mass[a] *= found.mass_scale[a];
       settings.loop_model.base_mode[a] = found.base_mode[a];
     }
+    // (The controller that stood is not the one that learns or steers: its gaps are counted here.)
     result.link_lost_steps += controller.counters().link_lost_steps;
     result.board_held_steps += controller.counters().board_held_steps;
+    result.fallen_steps += controller.counters().fallen_steps;
+    result.stand_ups += controller.counters().stand_ups;
   }
   return run;
 }

@@ -63,11 +63,13 @@ struct ForceAccumulator {
     BalanceFigures& b = *balance;
     const double dt = std::max(0.0, m.time - last_time);
     last_time = m.time;
-    while (b.falls < s.falls - falls_before) {
+    // (A plant reset within the stage counts its falls afresh: none of them is new here.)
+    const std::uint64_t falls = s.falls >= falls_before ? s.falls - falls_before : b.falls;
+    while (b.falls < falls) {
       if (b.falls == 0) b.first_fall_s = m.time - start_time;
       ++b.falls;
       // Kept within the reserve: the hook may run on the propagation thread, which never allocates.
-      if (fall_times_s.size() < fall_times_s.capacity()) {
+      if (fall_times_s.size() < kFallsKept) {
         fall_times_s.push_back(m.time - start_time);
         fall_pushes.push_back(push_before(m.time - push_origin));
       }

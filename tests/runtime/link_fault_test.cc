@@ -302,6 +302,18 @@ TEST(LinkPushes, OnlyARunThatAsksPushesAndNoPushExceedsTheMessage) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("at most 1000 N"), std::string::npos) << e.what();
   }
+  // The steering's schedule of its own kind too, named by its key.
+  ExperimentConfig steer = load_experiment(ROBIAN_RESOURCES "/experiments/paper.json");
+  steer.steer_pushes = steer.pushes;
+  steer.steer_pushes->toppling_limit_N = 5000;
+  steer.steer_pushes->phases[0].amplitude_N = {100, 2000};
+  try {
+    (void)run_experiment(steer, o);
+    FAIL() << "ran";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("steer_pushes: an amplitude up to 2000 N"), std::string::npos)
+        << e.what();
+  }
 }
 
 // Asking a board that does not take pushes to take them fails at connection, naming the fix.

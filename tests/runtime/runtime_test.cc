@@ -120,6 +120,16 @@ TEST(ForceStats, EachFallIsToldByThePushThatBeganLastBeforeIt) {
   EXPECT_NEAR(f.balance->fall_times_s[3], 6.75, 1e-9);
   EXPECT_EQ(f.balance->fall_pushes, (std::vector<int>{-1, 0, 0, 2}));
   EXPECT_EQ(stage(nullptr).balance->fall_pushes, (std::vector<int>{-1, -1, -1, -1}));  // no schedule known
+  // A plant reset within the stage counts its falls afresh, below the stage's first count: no fall.
+  ForceAccumulator reset;
+  Measurement m;
+  m.stance.known = true;
+  m.stance.falls = 3;
+  reset.add(m);
+  m.time = 1.0;
+  m.stance.falls = 0;
+  reset.add(m);
+  EXPECT_EQ(reset.figures().balance->falls, 0u);
 }
 
 // A robot that falls: P holds the masses at neutral while it lies, and once it stands again steers
