@@ -316,6 +316,38 @@ TEST(LinkPushes, OnlyARunThatAsksPushesAndNoPushExceedsTheMessage) {
   }
 }
 
+// Over the link, the robot's path: a biped whose initial network rocks it from foot to foot (seed
+// 26; in lockstep the oscillation watch trips it at its first probe) is tripped there too. The
+// watch runs in P, on the board's measurements, and needs no estimate of the pushes.
+TEST(LinkWatch, ABipedRockingOnItsOwnOverABoardIsTripped) {
+#ifdef ROBIAN_SANITIZED
+  GTEST_SKIP() << "the biped's learner in real time, three times slower here: the Release tree runs it";
+#endif
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/biped.json");
+  c.compare_mode.reset();
+  c.reseed(26);
+  c.learn_s = 8.0;
+  c.steer_s = 1.5;
+  ASSERT_GT(c.controller.oscillation_s, 0.0);
+  BoardOptions b;
+  b.client_pushes = true;
+  testing::BoardThread board(b, experiment_plant(c));
+  BoardChoice choice;
+  choice.address = board.server.endpoint().to_string();
+  choice.client_pushes = true;
+  ExperimentOptions o;
+  o.realtime = true;
+  o.plant_factory = board_plant_factory(c, choice);
+  o.plant_takes_pushes = true;
+  o.references = false;
+  const ExperimentReport r = run_experiment(c, o);
+  std::printf("over the board: %llu probes, %llu trips, %llu holds\n",
+              static_cast<unsigned long long>(r.primary.oscillation_probes),
+              static_cast<unsigned long long>(r.primary.oscillation_trips),
+              static_cast<unsigned long long>(r.primary.guard_holds));
+  EXPECT_GE(r.primary.oscillation_trips, 1u);
+}
+
 // Asking a board that does not take pushes to take them fails at connection, naming the fix.
 TEST(LinkPushes, ABoardThatTakesNoPushesIsRefusedWhenTheRunNeedsThem) {
   testing::BoardThread board;
