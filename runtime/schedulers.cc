@@ -26,20 +26,21 @@
 namespace robian {
 namespace {
 
-// A sanitizer build never takes the real-time privileges, whatever the plan asks. Its shadow
-// memory cannot be locked; and ThreadSanitizer guards its own state with spin locks, so that a
-// SCHED_FIFO thread spinning on one held by a thread it preempts, on the same CPU, never lets it
-// run: the EngineSession tests hung so under TSan, about once in four runs.
-#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__) || defined(ROBIAN_SANITIZED)
-constexpr bool kSanitizerBuild = true;
+// A ThreadSanitizer build never takes the real-time privileges, whatever the plan asks. TSan
+// guards its own state with spin locks, so that a SCHED_FIFO thread spinning on one held by a
+// thread it preempts, on the same CPU, never lets it run: the EngineSession tests hung so under
+// TSan, about once in four runs. (The address-sanitizer tree keeps them: its real-time tests
+// need the priority at three times the cost, and it never hung.)
+#if defined(__SANITIZE_THREAD__)
+constexpr bool kThreadSanitizer = true;
 #elif defined(__has_feature)
-#if __has_feature(thread_sanitizer) || __has_feature(address_sanitizer)
-constexpr bool kSanitizerBuild = true;
+#if __has_feature(thread_sanitizer)
+constexpr bool kThreadSanitizer = true;
 #else
-constexpr bool kSanitizerBuild = false;
+constexpr bool kThreadSanitizer = false;
 #endif
 #else
-constexpr bool kSanitizerBuild = false;
+constexpr bool kThreadSanitizer = false;
 #endif
 
 }  // namespace
@@ -243,10 +244,10 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
   schedule.validate();
   plant.resume();  // a board that stopped on its own since the last run is armed again
   RunResult result;
-  const bool privileges = plan.realtime_privileges && !kSanitizerBuild;
-  if (plan.realtime_privileges && kSanitizerBuild)
+  const bool privileges = plan.realtime_privileges && !kThreadSanitizer;
+  if (plan.realtime_privileges && kThreadSanitizer)
     result.warnings.push_back(
-        "a sanitizer build: no real-time privileges (SCHED_FIFO, pinning, locked memory)");
+        "a ThreadSanitizer build: no real-time privileges (SCHED_FIFO, pinning, locked memory)");
   // Memory is locked once per process and stays locked: locking takes a while (every page of
   // the process), which between two runs of an experiment would be a gap in the control.
   static std::atomic<int> lock_state{0};  // 0 not tried, 1 locked, 2 refused

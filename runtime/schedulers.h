@@ -65,8 +65,9 @@ struct RunPlan {
   // run time reached. Returning false stops the run.
   std::function<bool(double)> observer;
   double observe_every_s = 0.1;
-  // Real time only: ask for SCHED_FIFO, CPU pinning and locked memory. A sanitizer build never
-  // takes them (its shadow memory cannot be locked, and TSan's spin locks starve under FIFO).
+  // Real time only: ask for SCHED_FIFO, CPU pinning and locked memory (the tests turn it off
+  // under sanitizers, whose shadow memory cannot be locked). A ThreadSanitizer build never takes
+  // them: TSan's own spin locks starve under SCHED_FIFO.
   bool realtime_privileges = true;
   // Real time only: the plant (the one run_realtime is given) steps on its own thread and applies
   // its own disturbance; `disturbance` is then not used, and the external force a
