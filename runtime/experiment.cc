@@ -226,10 +226,7 @@ RunResult stand_stage(ControllerRun& stages, Plant& plant, ClockedPlant* clocked
       settings.loop_model.base_mode[a] = found.base_mode[a];
     }
     // (The controller that stood is not the one that learns or steers: its gaps are counted here.)
-    result.link_lost_steps += controller.counters().link_lost_steps;
-    result.board_held_steps += controller.counters().board_held_steps;
-    result.fallen_steps += controller.counters().fallen_steps;
-    result.stand_ups += controller.counters().stand_ups;
+    record_gaps(controller, result);
   }
   return run;
 }
@@ -323,10 +320,7 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   const RunResult steer = runner.run(plant, plants.clocked(), controller, pushes, Stage::kSteer, steer_stats,
                                      offset, suffix, result);
   result.non_finite += controller.counters().non_finite_outputs;
-  result.link_lost_steps += controller.counters().link_lost_steps;
-  result.board_held_steps += controller.counters().board_held_steps;
-  result.fallen_steps += controller.counters().fallen_steps;
-  result.stand_ups += controller.counters().stand_ups;
+  record_gaps(controller, result);
   result.steering_trip_windows = controller.counters().trip_windows;
   result.steering_trips = controller.counters().trips;
   result.steering_trip_max_ratio = controller.counters().trip_max_ratio;

@@ -152,15 +152,20 @@ nlohmann::json timing_json(const TimingSummary& t) {
 
 }  // namespace
 
+void record_gaps(const BalanceController& controller, ModeResult& result) {
+  const auto& k = controller.counters();
+  result.link_lost_steps += k.link_lost_steps, result.board_held_steps += k.board_held_steps;
+  result.fallen_steps += k.fallen_steps, result.stand_ups += k.stand_ups;
+}
+
 void record_learning(const BalanceController& learner, bool replay, ModeResult& result) {
+  record_gaps(learner, result);
   const auto& k = learner.counters();
   result.iterations = k.learning_iterations;
   result.applied = k.applied;
   result.rejected = k.rejected;
   result.missing = k.missing_parameters;
   result.history_gaps = k.history_gaps;
-  result.link_lost_steps += k.link_lost_steps, result.board_held_steps += k.board_held_steps;
-  result.fallen_steps += k.fallen_steps, result.stand_ups += k.stand_ups;
   result.guard_windows = k.guard_windows;
   result.guard_reverts = k.guard_reverts;
   result.guard_new_best = k.guard_new_best;

@@ -87,6 +87,8 @@ class BalanceController;
 // The learning stage's counters into `result`, as the learner left them (the steering's are the
 // run's): iterations, updates, the guards', replay's (`replay`: it was on).
 void record_learning(const BalanceController& learner, bool replay, ModeResult& result);
+// A controller's P gaps into `result`'s sums: lost link, held board, lying robot, stand-ups.
+void record_gaps(const BalanceController& controller, ModeResult& result);
 
 struct ExperimentReport {
   ExperimentConfig config;
