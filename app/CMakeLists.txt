@@ -19,7 +19,7 @@ robian_library(robian_sweep
   PRIVATE robian_app_support)
 
 # The headless command-line tool.
-add_executable(robian robian/main.cc robian/grad_command.cc robian/init_command.cc robian/run_command.cc
+add_executable(robian robian/main.cc robian/grad_command.cc robian/init_command.cc robian/run_command.cc robian/settings_command.cc
                robian/sweep_command.cc)
 target_include_directories(robian PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(robian PRIVATE robian_runtime robian_sweep robian_app_support

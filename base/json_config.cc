@@ -66,6 +66,11 @@ void ConfigReader::header(const Json& root, std::string_view format, int version
 
 void ConfigReader::only_keys(const Json& obj, const std::string& where,
                              std::initializer_list<std::string_view> keys) const {
+  only_keys(obj, where, std::span<const std::string_view>(keys.begin(), keys.size()));
+}
+
+void ConfigReader::only_keys(const Json& obj, const std::string& where,
+                             std::span<const std::string_view> keys) const {
   if (!obj.is_object()) fail(where, "must be a JSON object");
   for (auto it = obj.begin(); it != obj.end(); ++it) {
     bool known = it.key() == "format" || it.key() == "version" || it.key() == "comment";

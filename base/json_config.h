@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -49,6 +50,7 @@ class ConfigReader {
   void header(const Json& root, std::string_view format, int version) const;
   void only_keys(const Json& obj, const std::string& where,
                  std::initializer_list<std::string_view> keys) const;
+  void only_keys(const Json& obj, const std::string& where, std::span<const std::string_view> keys) const;
 
   const Json& object(const Json& parent, const std::string& where, const char* key) const;
   // A finite number in [lo, hi]; open_lo excludes lo itself.

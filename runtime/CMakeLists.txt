@@ -7,7 +7,7 @@ robian_library(robian_runtime
   controller_parts.cc controller_parts.h
   board_plant.cc board_plant.h
   clocked_plant.cc clocked_plant.h experiment.cc experiment.h experiment_config.h experiment_report.h
-  experiment_file.cc experiment_report.cc identification.cc identification.h force_stats.h references.cc
+  experiment_file.cc experiment_keys.cc experiment_keys.h experiment_report.cc identification.cc identification.h force_stats.h references.cc
   references.h schedulers.cc schedulers.h session.cc session.h
   stages.cc stages.h trace.cc trace.h
   PUBLIC robian_engine robian_plant robian_reference robian_link robian_telemetry Threads::Threads

@@ -38,7 +38,8 @@ void BalanceController::encoder_estimate(const std::array<double, 3>& force, dou
   // One sum over the axes: a network still learning may answer a push on one axis with its
   // masses on another, which the guard's revert is for; an unstable loop puts out far more than
   // any push of this window and the one before it could explain (its answer may outlast a push).
-  const double floor = 0.25 * scale * scale * trip_steps_;  // a 0.5 N RMS floor
+  const double floor_N = config_.trip_floor_N;  // as an RMS force over the window
+  const double floor = floor_N * floor_N * scale * scale * trip_steps_;
   double cost = 0.0, none = 0.0;
   for (int a = 0; a < 3; ++a) cost += trip_cost_[a], none += trip_none_[a] + trip_none_before_[a];
   const double ratio = cost / std::max(none, floor);

@@ -149,6 +149,8 @@ void ControllerConfig::validate() const {
         cat("guard trip_window_s: ", trip_window_s, " s: must be in [0, 1e6] (0: no trip)"));
   if (!(trip_above > 0) || !std::isfinite(trip_above))
     throw std::invalid_argument(cat("guard trip_above: ", trip_above, ": must be > 0"));
+  if (!(trip_floor_N > 0) || !std::isfinite(trip_floor_N))
+    throw std::invalid_argument(cat("guard trip_floor_N: ", trip_floor_N, ": must be > 0"));
   if (!(oscillation_s >= 0) || !std::isfinite(oscillation_s) || oscillation_s > 1e6)
     throw std::invalid_argument(
         cat("guard oscillation_s: ", oscillation_s, " s: must be in [0, 1e6] (0: no oscillation watch)"));

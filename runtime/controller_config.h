@@ -79,11 +79,12 @@ struct ControllerConfig {
   // frozen network steers: over every trip_window_s, per axis, the measured cost sum F^2 against
   // the encoders' estimate of what no control would have cost (eq. 18 with the trunk locked: the
   // period's force less its mass's m a, from the encoders; no model of the loop, its boards or its
-  // delay). Above trip_above times that, or than a 0.5 N RMS floor, P holds the masses at neutral
+  // delay). Above trip_above times that, or than a trip_floor_N RMS floor, P holds the masses at neutral
   // and learning stops, until a reset or a load. 0 disables. The guard above also takes, per axis,
   // the smaller of the two estimates, so that a wrong model cannot hide a bad window from it.
   double trip_window_s = 0.0;
   double trip_above = 10.0;
+  double trip_floor_N = 0.5;  // the RMS floor (learning.guard.trip_floor_N)
   // The oscillation watch (OscillationWatch, runtime/controller_parts.h), in P, on any plant,
   // while learning and while a frozen network steers: a trip that needs no push estimate. When the
   // sensor's force has changed by more than oscillation_N RMS from period to period for

@@ -8,6 +8,7 @@
 #include "base/json_config.h"
 #include "runtime/controller_parts.h"
 #include "runtime/experiment_config.h"
+#include "runtime/experiment_keys.h"
 #include "runtime/references.h"
 
 namespace robian {
@@ -97,15 +98,82 @@ ExperimentConfig load_experiment(const std::filesystem::path& path) {
   return parse_experiment(ConfigReader::load(path), path);
 }
 
+namespace {
+
+// The reader's view of the key table (experiment_keys.h): a key's range, and what its absence
+// means, are the table's, and so are the keys an object may hold.
+class Keys {
+ public:
+  explicit Keys(const ConfigReader& r) : r_(r) {}
+  void set_period(double s) { period_ = s; }
+
+  void only(const nlohmann::json& object, std::string_view path) const {
+    const std::vector<std::string_view> children = experiment_key_children(path);
+    r_.only_keys(object, std::string(path), children);
+  }
+  const nlohmann::json& object(const nlohmann::json& parent, std::string_view path) const {
+    const ExperimentKey& k = key(path);
+    return r_.object(parent, std::string(k.parent()), std::string(k.leaf()).c_str());
+  }
+  double number(const nlohmann::json& parent, std::string_view path) const {
+    const ExperimentKey& k = key(path);
+    return r_.number(parent, std::string(k.parent()), std::string(k.leaf()).c_str(), k.lower(period_), k.hi,
+                     k.open_lo);
+  }
+  double number_or(const nlohmann::json& parent, std::string_view path, double fallback) const {
+    const ExperimentKey& k = key(path);
+    return r_.number_or(parent, std::string(k.parent()), std::string(k.leaf()).c_str(), fallback,
+                        k.lower(period_), k.hi, k.open_lo);
+  }
+  std::int64_t integer(const nlohmann::json& parent, std::string_view path) const {
+    const ExperimentKey& k = key(path);
+    return r_.integer(parent, std::string(k.parent()), std::string(k.leaf()).c_str(),
+                      static_cast<std::int64_t>(k.lo), static_cast<std::int64_t>(k.hi));
+  }
+  std::array<double, 2> range(const nlohmann::json& parent, std::string_view path) const {
+    const ExperimentKey& k = key(path);
+    return r_.range(parent, std::string(k.parent()), std::string(k.leaf()).c_str(), k.lo, k.hi);
+  }
+  std::array<double, 3> vector3(const nlohmann::json& parent, std::string_view path) const {
+    const ExperimentKey& k = key(path);
+    return r_.vector3(parent, std::string(k.parent()), std::string(k.leaf()).c_str(), k.lo, k.hi);
+  }
+  // Every plain key: the file's value, or its field's default when it (or its object) is absent.
+  void read_plain(const nlohmann::json& root, ExperimentConfig& c) const {
+    for (const ExperimentKey& k : experiment_keys()) {
+      if (!k.plain) continue;
+      const nlohmann::json* parent = &root;
+      for (std::string_view rest = k.parent(); parent && !rest.empty();) {
+        const auto dot = rest.find('.');
+        const std::string name(rest.substr(0, dot));
+        parent = parent->is_object() && parent->contains(name) ? &(*parent)[name] : nullptr;
+        rest = dot == std::string_view::npos ? std::string_view() : rest.substr(dot + 1);
+      }
+      k.plain(c) = parent ? number_or(*parent, k.path, k.plain_default()) : k.plain_default();
+    }
+  }
+
+ private:
+  static const ExperimentKey& key(std::string_view path) {
+    const ExperimentKey* k = find_experiment_key(path);
+    if (!k) throw std::logic_error(cat("the experiment key table has no ", path));
+    return *k;
+  }
+
+  const ConfigReader& r_;
+  double period_ = 0.0;  // the propagation period, once read
+};
+
+}  // namespace
+
 ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesystem::path& path) {
   const ConfigReader r(path.filename());
+  Keys keys(r);
   r.header(root, "robian-experiment", 1);
-  r.only_keys(root, "",
-              {"comment", "seed", "plant", "pushes", "steer_pushes", "stages", "periods", "network",
-               "learning", "error", "reflex"});
+  keys.only(root, "");
   ExperimentConfig c;
   c.source = path;
-  c.seed = static_cast<std::uint64_t>(r.integer(root, "", "seed", 0, std::int64_t{1} << 53));
+  c.seed = static_cast<std::uint64_t>(keys.integer(root, "seed"));
   const auto dir = path.parent_path();
   // The files it names are read here; their errors say which key of this file named them.
   auto named = [&](const char* key, auto load) {
@@ -136,22 +204,23 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   c.pushes.seed = c.seed;
   if (c.steer_pushes) c.steer_pushes->seed = c.seed;
 
-  const auto& stages = r.object(root, "", "stages");
-  r.only_keys(stages, "stages", {"stand_s", "learn_s", "steer_s", "steer_quiet_s"});
-  c.stand_s = r.number(stages, "stages", "stand_s", 0.0, 1e5);
-  c.learn_s = r.number(stages, "stages", "learn_s", 0.0, 1e5, true);
-  c.steer_s = r.number(stages, "stages", "steer_s", 0.0, 1e5, true);
-  c.steer_quiet_s = r.number_or(stages, "stages", "steer_quiet_s", 1.0, 0.0, 1e5);
+  const auto& stages = keys.object(root, "stages");
+  keys.only(stages, "stages");
+  c.stand_s = keys.number(stages, "stages.stand_s");
+  c.learn_s = keys.number(stages, "stages.learn_s");
+  c.steer_s = keys.number(stages, "stages.steer_s");
+  c.steer_quiet_s = keys.number_or(stages, "stages.steer_quiet_s", 1.0);
   if (c.steer_quiet_s >= c.steer_s)
     r.fail("stages.steer_quiet_s", cat(c.steer_quiet_s, ": must be below steer_s"));
 
   // Periods must be whole multiples: the sensor runs at the plant's step, P at a multiple of
   // it, learning at a multiple of P.
-  const auto& periods = r.object(root, "", "periods");
-  r.only_keys(periods, "periods", {"propagation_s", "learning_s"});
+  const auto& periods = keys.object(root, "periods");
+  keys.only(periods, "periods");
   const double sensor = c.torso.step_s;
-  const double propagation = r.number(periods, "periods", "propagation_s", 0.0, 10.0, true);
-  const double learning = r.number(periods, "periods", "learning_s", 0.0, 1000.0, true);
+  const double propagation = keys.number(periods, "periods.propagation_s");
+  const double learning = keys.number(periods, "periods.learning_s");
+  keys.set_period(propagation);
   auto multiple = [&](const char* field, double value, double of, const char* of_name) {
     const double ratio = value / of;
     if (std::abs(ratio - std::round(ratio)) > 1e-9 * std::max(1.0, ratio) || std::round(ratio) < 1)
@@ -162,8 +231,8 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   c.schedule.sensor_per_propagation = multiple("propagation_s", propagation, sensor, "sensor period");
   c.schedule.propagation_per_learning = multiple("learning_s", learning, propagation, "propagation period");
 
-  const auto& network = r.object(root, "", "network");
-  r.only_keys(network, "network", {"topology", "activation", "init", "force_input"});
+  const auto& network = keys.object(root, "network");
+  keys.only(network, "network");
   if (network.contains("force_input")) {
     try {
       c.controller.force_input = parse_force_input(r.string(network, "network", "force_input"));
@@ -186,98 +255,81 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   c.controller.spec.activation = r.checked(
       "network.activation", [&] { return parse_activation(r.string(network, "network", "activation")); });
   c.controller.spec.dt = propagation;
-  const auto& init = r.object(network, "network", "init");
-  r.only_keys(init, "network.init", {"rule", "weights", "gain", "bias", "tau_min_s", "tau_max_s"});
+  const auto& init = keys.object(network, "network.init");
+  keys.only(init, "network.init");
   if (init.contains("rule")) {
     c.init.rule = r.checked("network.init.rule",
                             [&] { return parse_init_rule(r.string(init, "network.init", "rule")); });
   }
   if (c.init.rule == InitRule::kTable3) {
-    const auto w = r.range(init, "network.init", "weights", -1e3, 1e3);
+    const auto w = keys.range(init, "network.init.weights");
     c.init.weight_min = w[0];
     c.init.weight_max = w[1];
   } else {
-    c.init.gain = r.number(init, "network.init", "gain", 0.0, 1e3, true);
+    c.init.gain = keys.number(init, "network.init.gain");
   }
-  const auto b = r.range(init, "network.init", "bias", -1e3, 1e3);
-  c.init.tau_min = r.number_or(init, "network.init", "tau_min_s", 0.0, 0.0, 1e4);
+  const auto b = keys.range(init, "network.init.bias");
   c.init.bias_min = b[0];
   c.init.bias_max = b[1];
-  c.init.tau_max = r.number(init, "network.init", "tau_max_s", propagation, 1e4, true);
+  c.init.tau_max = keys.number(init, "network.init.tau_max_s");
 
-  const auto& learning_json = r.object(root, "", "learning");
-  r.only_keys(learning_json, "learning",
-              {"eta", "window", "max_window", "clip_norm", "tau_min_s", "tau_max_s", "learn", "step_rule",
-               "position_cost", "eta_decay_s", "beta1", "beta2", "guard", "average_s", "replay"});
+  const auto& learning_json = keys.object(root, "learning");
+  keys.only(learning_json, "learning");
   LearnerSettings& s = c.controller.learner;
-  s.eta = r.number(learning_json, "learning", "eta", 0.0, 1e3, true);
-  c.controller.max_window = static_cast<int>(r.integer(learning_json, "learning", "max_window", 1, 10000));
-  s.window = static_cast<int>(r.integer(learning_json, "learning", "window", 1, 10000));
+  s.eta = keys.number(learning_json, "learning.eta");
+  c.controller.max_window = static_cast<int>(keys.integer(learning_json, "learning.max_window"));
+  s.window = static_cast<int>(keys.integer(learning_json, "learning.window"));
   if (s.window > c.controller.max_window)
     r.fail("learning.window",
            cat(s.window, ": larger than the history (max_window = ", c.controller.max_window, ")"));
-  s.clip_norm = r.number_or(learning_json, "learning", "clip_norm", 0.0, 0.0, 1e9);
-  c.controller.position_cost = r.number_or(learning_json, "learning", "position_cost", 0.0, 0.0, 1e6);
-  s.tau_min = r.number_or(learning_json, "learning", "tau_min_s", 0.0, 0.0, 1e9);
-  s.eta_decay_updates = r.number_or(learning_json, "learning", "eta_decay_s", 0.0, 0.0, 1e9) / learning;
+  s.eta_decay_updates = keys.number_or(learning_json, "learning.eta_decay_s", 0.0) / learning;
   if (learning_json.contains("guard")) {
-    const auto& guard = r.object(learning_json, "learning", "guard");
-    r.only_keys(guard, "learning.guard",
-                {"window_s", "revert_above", "trip_window_s", "trip_above", "oscillation_s", "oscillation_N",
-                 "retry_s"});
+    const auto& guard = keys.object(learning_json, "learning.guard");
+    keys.only(guard, "learning.guard");
     // A window is 0 (off) or at least one propagation period.
     const auto window = [&](const char* key, const char* off) {
-      const double w = r.number_or(guard, "learning.guard", key, 0.0, 0.0, 1e6);
+      const std::string at = cat("learning.guard.", key);
+      const double w = keys.number_or(guard, at, 0.0);
       if (w > 0 && w < propagation)
-        r.checked(cat("learning.guard.", key), [&] {
+        r.checked(at, [&] {
           throw std::invalid_argument(
               cat(w, " s: shorter than the propagation period (", propagation, " s); 0 turns ", off, " off"));
         });
       return w;
     };
     c.controller.guard_window_s = window("window_s", "the guard's windows");
-    c.controller.guard_revert_above =
-        r.number_or(guard, "learning.guard", "revert_above", 1.0, 0.0, 1e6, true);
     c.controller.trip_window_s = window("trip_window_s", "the trip");
-    c.controller.trip_above = r.number_or(guard, "learning.guard", "trip_above", 10.0, 0.0, 1e6, true);
-    c.controller.oscillation_s = r.number_or(guard, "learning.guard", "oscillation_s", 0.0, 0.0, 1e6);
+    c.controller.oscillation_s = keys.number_or(guard, "learning.guard.oscillation_s", 0.0);
     if (c.controller.oscillation_s > 0 && c.controller.oscillation_s < OscillationWatch::kSlice_s)
       r.fail("learning.guard.oscillation_s", cat(c.controller.oscillation_s, " s: at least one slice of ",
                                                  OscillationWatch::kSlice_s, " s; 0 turns the watch off"));
-    c.controller.oscillation_N = r.number_or(guard, "learning.guard", "oscillation_N", 1.0, 0.0, 1e6, true);
     c.controller.retry_s = window("retry_s", "the retries");
   }
-  c.controller.average_updates =
-      r.number_or(learning_json, "learning", "average_s", 0.0, 0.0, 1e9) / learning;
-  s.beta1 = r.number_or(learning_json, "learning", "beta1", s.beta1, 0.0, 0.999999);
-  s.beta2 = r.number_or(learning_json, "learning", "beta2", s.beta2, 0.0, 0.999999);
+  c.controller.average_updates = keys.number_or(learning_json, "learning.average_s", 0.0) / learning;
   if (learning_json.contains("step_rule")) {
     s.step_rule = r.checked("learning.step_rule", [&] {
       return parse_step_rule(r.string(learning_json, "learning", "step_rule"));
     });
   }
-  s.tau_max = r.number_or(learning_json, "learning", "tau_max_s", 1e4, propagation, 1e9);
+  s.tau_max = keys.number_or(learning_json, "learning.tau_max_s", 1e4);
   if (learning_json.contains("learn")) {
-    const auto& learn = r.object(learning_json, "learning", "learn");
-    r.only_keys(learn, "learning.learn", {"weights", "bias", "tau"});
+    const auto& learn = keys.object(learning_json, "learning.learn");
+    keys.only(learn, "learning.learn");
     s.learn_weights = r.boolean(learn, "learning.learn", "weights");
     s.learn_bias = r.boolean(learn, "learning.learn", "bias");
     s.learn_tau = r.boolean(learn, "learning.learn", "tau");
   }
 
-  const auto& error = r.object(root, "", "error");
-  r.only_keys(error, "error", {"mode", "compare_with", "gain", "force_scale_N", "model"});
+  const auto& error = keys.object(root, "error");
+  keys.only(error, "error");
   if (error.contains("model")) {  // the loop model's error, for studies: it scales the torso file's
-    const auto& model = r.object(error, "error", "model");
-    r.only_keys(model, "error.model",
-                {"mass_scale", "bandwidth_scale", "delay_s", "identify_delay", "identify_loop"});
+    const auto& model = keys.object(error, "error.model");
+    keys.only(model, "error.model");
     if (model.contains("identify_delay"))
       c.identify_delay = r.boolean(model, "error.model", "identify_delay");
     if (model.contains("identify_loop")) c.identify_loop = r.boolean(model, "error.model", "identify_loop");
-    c.model_mass_scale = r.number_or(model, "error.model", "mass_scale", 1.0, 0.1, 10.0);
-    c.model_bandwidth_scale = r.number_or(model, "error.model", "bandwidth_scale", 1.0, 0.1, 10.0);
     if (model.contains("delay_s")) {
-      c.model_delay_s = r.number(model, "error.model", "delay_s", 0.0, 1.0);
+      c.model_delay_s = keys.number(model, "error.model.delay_s");
       TorsoConfig delayed = c.torso;
       delayed.command_delay_s = *c.model_delay_s;
       r.checked("error.model.delay_s", [&] { delayed.validate(); });
@@ -291,32 +343,28 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
     r.fail("error.mode", e.what());
   }
   if (c.compare_mode == c.controller.error_mode) c.compare_mode.reset();
-  c.controller.error_gain = r.vector3(error, "error", "gain", -1e6, 1e6);
-  c.controller.force_scale_N = r.number(error, "error", "force_scale_N", 0.0, 1e6, true);
+  c.controller.error_gain = keys.vector3(error, "error.gain");
+  c.controller.force_scale_N = keys.number(error, "error.force_scale_N");
   if (learning_json.contains("replay")) {
     // Learning in imagination (engine/replay.h): times in seconds, the onset in newtons.
-    const auto& replay = r.object(learning_json, "learning", "replay");
+    const auto& replay = keys.object(learning_json, "learning.replay");
     const std::string where = "learning.replay";
-    r.only_keys(replay, where,
-                {"comment",    "enabled",           "onset_N",    "warmup_s",         "episode_s",
-                 "release_s",  "quiet_every_s",     "capacity",   "holdout_capacity", "holdout_every",
-                 "batch",      "steps_per_period",  "eta",        "eta_min",          "shrink",
-                 "grow",       "limit_fraction",    "limit_cost", "online_step",      "mirror",
-                 "acceptance", "deadline_fraction", "follow_s"});
+    keys.only(replay, where);
     if (!replay.contains("enabled") || r.boolean(replay, where, "enabled")) {
       ReplaySettings p;
       auto steps = [&](const char* key, int fallback, int least) {
-        const double seconds = r.number_or(replay, where, key, fallback * propagation, 0.0, 1e5);
+        const std::string at = cat(where, ".", key);
+        const double seconds = keys.number_or(replay, at, fallback * propagation);
         const long n = std::lround(seconds / propagation);
         if (n < least ||
             std::abs(static_cast<double>(n) * propagation - seconds) > 1e-9 * std::max(1.0, seconds))
-          r.fail(cat(where, ".", key), cat(seconds, " s: must be a whole number of propagation periods (",
-                                           propagation, " s), at least ", least));
+          r.fail(at, cat(seconds, " s: must be a whole number of propagation periods (", propagation,
+                         " s), at least ", least));
         return static_cast<int>(n);
       };
-      p.onset_threshold = r.number_or(replay, where, "onset_N",
-                                      p.onset_threshold * c.controller.force_scale_N, 0.0, 1e6, true) /
-                          c.controller.force_scale_N;
+      p.onset_threshold =
+          keys.number_or(replay, "learning.replay.onset_N", p.onset_threshold * c.controller.force_scale_N) /
+          c.controller.force_scale_N;
       p.episode_steps = steps("episode_s", p.episode_steps, 2);
       p.warmup_steps = steps("warmup_s", p.warmup_steps, 0);
       if (p.warmup_steps >= p.episode_steps)
@@ -326,27 +374,29 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
       if (p.follow_steps >= p.episode_steps - p.warmup_steps - p.release_steps)
         r.fail(cat(where, ".follow_s"), "must be shorter than episode_s less warmup_s and release_s");
       p.quiet_every = steps("quiet_every_s", p.quiet_every, 1);
-      auto count = [&](const char* key, int fallback, int lo, int hi) {
-        return replay.contains(key) ? static_cast<int>(r.integer(replay, where, key, lo, hi)) : fallback;
+      auto count = [&](const char* key, int fallback) {
+        const std::string at = cat(where, ".", key);
+        return replay.contains(key) ? static_cast<int>(keys.integer(replay, at)) : fallback;
       };
-      p.capacity = count("capacity", p.capacity, 1, 1000);
-      p.holdout_capacity = count("holdout_capacity", p.holdout_capacity, 1, 1000);
-      p.holdout_every = count("holdout_every", p.holdout_every, 2, 1000);
-      p.batch = count("batch", p.batch, 1, 1000);
-      p.steps_per_period = count("steps_per_period", p.steps_per_period, 1, 1000);
-      p.eta = r.number_or(replay, where, "eta", p.eta, 0.0, 1e3, true);
-      p.eta_min = r.number_or(replay, where, "eta_min", std::min(p.eta_min, p.eta), 0.0, p.eta, true);
-      p.shrink = r.number_or(replay, where, "shrink", p.shrink, 0.0, 1.0, true);
+      p.capacity = count("capacity", p.capacity);
+      p.holdout_capacity = count("holdout_capacity", p.holdout_capacity);
+      p.holdout_every = count("holdout_every", p.holdout_every);
+      p.batch = count("batch", p.batch);
+      p.steps_per_period = count("steps_per_period", p.steps_per_period);
+      p.eta = keys.number_or(replay, "learning.replay.eta", p.eta);
+      p.eta_min = keys.number_or(replay, "learning.replay.eta_min", std::min(p.eta_min, p.eta));
+      if (p.eta_min > p.eta)
+        r.fail(cat(where, ".eta_min"), cat(p.eta_min, ": must be at most eta (", p.eta, ")"));
+      p.shrink = keys.number_or(replay, "learning.replay.shrink", p.shrink);
       if (!(p.shrink < 1.0)) r.fail(cat(where, ".shrink"), cat(p.shrink, ": must be below 1"));
-      p.grow = r.number_or(replay, where, "grow", p.grow, 1.0, 10.0);
-      p.limit_fraction = r.number_or(replay, where, "limit_fraction", p.limit_fraction, 0.0, 10.0, true);
-      p.limit_cost = r.number_or(replay, where, "limit_cost", p.limit_cost, 0.0, 1e9);
+      p.grow = keys.number_or(replay, "learning.replay.grow", p.grow);
+      p.limit_fraction = keys.number_or(replay, "learning.replay.limit_fraction", p.limit_fraction);
+      p.limit_cost = keys.number_or(replay, "learning.replay.limit_cost", p.limit_cost);
       p.online_step =
           replay.contains("online_step") ? r.boolean(replay, where, "online_step") : p.online_step;
       p.mirror = replay.contains("mirror") ? r.boolean(replay, where, "mirror") : p.mirror;
       p.acceptance = replay.contains("acceptance") ? r.boolean(replay, where, "acceptance") : p.acceptance;
-      p.deadline_fraction =
-          r.number_or(replay, where, "deadline_fraction", p.deadline_fraction, 0.0, 1.0, true);
+      p.deadline_fraction = keys.number_or(replay, "learning.replay.deadline_fraction", p.deadline_fraction);
       if (c.controller.error_mode != ErrorMode::kClosedLoop ||
           c.controller.force_input != ForceInput::kPushEstimate)
         r.fail(where, "needs error.mode \"closed_loop\" and network.force_input \"push_estimate\"");
@@ -356,18 +406,10 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
   }
   if (c.controller.retry_s > 0 && !c.controller.replay)
     r.fail("learning.guard.retry_s", "needs learning.replay: a held robot's pushes are what it learns from");
-  c.controller = controller_config(c, c.controller.error_mode);
   c.reflex.period_s = propagation;
   if (root.contains("reflex")) {  // optional: the reflex reference's class
-    const auto& reflex = r.object(root, "", "reflex");
-    r.only_keys(reflex, "reflex",
-                {"memory_s", "limit_fraction", "saturations_N", "impulse_levels_Ns", "impulse_window_s",
-                 "admittances"});
-    c.reflex.memory_s = r.number_or(reflex, "reflex", "memory_s", c.reflex.memory_s, propagation, 10.0);
-    c.reflex.limit_fraction =
-        r.number_or(reflex, "reflex", "limit_fraction", c.reflex.limit_fraction, 0.0, 1.0, true);
-    c.reflex.impulse_window_s =
-        r.number_or(reflex, "reflex", "impulse_window_s", c.reflex.impulse_window_s, propagation, 10.0);
+    const auto& reflex = keys.object(root, "reflex");
+    keys.only(reflex, "reflex");
     auto levels = [&](const char* key, std::vector<double>& out) {
       if (!reflex.contains(key)) return;
       const auto& list = reflex[key];
@@ -402,6 +444,8 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
       }
     }
   }
+  keys.read_plain(root, c);  // the plain numbers: from the table alone
+  c.controller = controller_config(c, c.controller.error_mode);
   r.checked("", [&] { c.validate(); });
   return c;
 }

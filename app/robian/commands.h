@@ -12,6 +12,7 @@ using Runner = std::function<int()>;
 Runner add_grad_command(CLI::App& app);
 Runner add_init_command(CLI::App& app);
 Runner add_run_command(CLI::App& app);
+Runner add_settings_command(CLI::App& app);
 Runner add_sweep_command(CLI::App& app);
 
 // A seed option's check: a plain whole number of at most 2^53 (what the experiment file

@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::vector<robian::cli::Runner> commands{
       robian::cli::add_init_command(app), robian::cli::add_grad_command(app),
-      robian::cli::add_run_command(app), robian::cli::add_sweep_command(app)};
+      robian::cli::add_run_command(app), robian::cli::add_settings_command(app),
+      robian::cli::add_sweep_command(app)};
   // CLI11 would only say "a subcommand is required" for a mistyped one: name it.
   if (argc > 1 && argv[1][0] != '-' &&
       app.get_subcommands([&](const CLI::App* s) { return s->get_name() == argv[1]; }).empty()) {

@@ -1,6 +1,6 @@
 // robian run --config EXPERIMENT.json --out DIR [--lockstep | --realtime] [--seed N] [--eta X]
 //            [--window N] [--learn-seconds S] [--steer-seconds S] [--stand-seconds S]
-//            [--error-mode M] [--network NET.json --steer-only]
+//            [--error-mode M] [--set KEY=VALUE ...] [--network NET.json --steer-only]
 //
 // Runs the paper's experiment headless and writes DIR/report.json, DIR/network.json and
 // DIR/trace.csv (docs/cli.md, docs/experiment.md).
@@ -24,6 +24,7 @@
 #include "plant/link/link_plant.h"
 #include "runtime/board_plant.h"
 #include "runtime/experiment.h"
+#include "runtime/experiment_keys.h"
 #include "runtime/references.h"
 
 namespace robian::cli {
@@ -38,7 +39,26 @@ struct RunOptions {
   std::optional<double> eta, learn_seconds, steer_seconds, stand_seconds;
   std::optional<int> window;
   std::optional<std::string> error_mode, steer_pushes;
+  std::vector<std::string> set;  // --set KEY=VALUE, in order
 };
+
+// --set KEY=VALUE: any key of the experiment file (robian settings lists them), its value JSON
+// ("0.002", "[1, 2, 3]", "true", "null") or, when it is not JSON, the text itself.
+std::pair<std::string, nlohmann::json> parse_set(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw std::invalid_argument(cat("--set ", text, ": expected KEY=VALUE (robian settings lists the keys)"));
+  const std::string key = text.substr(0, eq), value = text.substr(eq + 1);
+  const ExperimentKey* k = find_experiment_key(key);
+  if (!k)
+    throw std::invalid_argument(
+        cat("--set ", key, ": not a key of the experiment file (robian settings lists them)"));
+  if (k->kind == KeyKind::kObject)
+    throw std::invalid_argument(cat("--set ", key, ": an object; set its keys one by one"));
+  nlohmann::json v = nlohmann::json::parse(value, nullptr, false);
+  if (v.is_discarded()) v = value;
+  return {key, std::move(v)};
+}
 
 // A one-line progress bar on a terminal; nothing when stderr is not one.
 class ProgressBar {
@@ -85,6 +105,11 @@ ExperimentConfig with_options(const ExperimentConfig& file, const RunOptions& o)
       o.identify_delay ? std::optional<bool>(true) : std::nullopt);
   set("--identify-loop", "error.model.identify_loop",
       o.identify_loop ? std::optional<bool>(true) : std::nullopt);
+  for (const std::string& text : o.set) {  // after the named options: the last word is --set's
+    auto [key, value] = parse_set(text);
+    names.emplace_back(key, cat("--set ", key, "="));
+    settings.emplace_back(std::move(key), std::move(value));
+  }
   try {
     return with_settings(file, settings);
   } catch (const std::exception& e) {
@@ -92,7 +117,8 @@ ExperimentConfig with_options(const ExperimentConfig& file, const RunOptions& o)
     const std::string what = e.what();
     for (const auto& [key, option] : names)
       if (const auto at = what.find(": " + key + ": "); at != std::string::npos)
-        throw std::invalid_argument(option + " " + what.substr(at + key.size() + 4));
+        throw std::invalid_argument(option + (option.back() == '=' ? "" : " ") +
+                                    what.substr(at + key.size() + 4));
     throw;
   }
 }
@@ -330,6 +356,9 @@ Runner add_run_command(CLI::App& app) {
   run->add_option("--steer-pushes", o->steer_pushes,
                   "the steering stage's kind of push schedule (resources/pushes/biped-toppling.json), "
                   "instead of the learning stage's");
+  run->add_option("--set", o->set,
+                  "KEY=VALUE: set any key of the experiment file (robian settings lists them, with "
+                  "their ranges), e.g. --set learning.guard.trip_above=5; may be repeated");
   run->add_option("--network", o->network,
                   "start learning from this stored network (or, with --steer-only, steer with it)");
   run->add_flag("--steer-only", o->steer_only, "no learning: steer with --network frozen");

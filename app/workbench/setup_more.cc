@@ -1,6 +1,7 @@
 // The setup panel's "More settings": every key of the experiment file the panel's main fields do
-// not hold, one editor each, built from one table (key path, label, kind, range, and the value a
-// config has there, in the file's units), so that a key and its editor cannot part.
+// not hold, one editor each, built from the key table (runtime/experiment_keys.h: path, label,
+// kind, range, and the value a config has there, in the file's units), so that a key and its
+// editor cannot part and a key added to the table has its field.
 #include <QCheckBox>
 #include <QComboBox>
 #include <QDoubleSpinBox>
@@ -9,128 +10,20 @@
 #include <QLabel>
 #include <QLineEdit>
 #include <QSpinBox>
+#include <algorithm>
+#include <cmath>
 
 #include "app/workbench/setup_panel.h"
-#include "engine/replay.h"
+#include "runtime/experiment_keys.h"
 
 namespace robian {
 namespace {
 
-enum class Kind { kNumber, kInteger, kBool, kList, kText };
-enum class Applies { kAlways, kReplay, kLoopModel };
-
-struct Key {
-  const char* key;
-  const char* label;
-  Kind kind;
-  double lo = 0, hi = 0;
-  int decimals = 3;
-  const char* suffix = "";
-  Applies applies = Applies::kAlways;
-  std::function<nlohmann::json(const ExperimentConfig&)> value;
-};
-
-ReplaySettings replay_of(const ExperimentConfig& c) { return c.controller.replay.value_or(ReplaySettings{}); }
-double period(const ExperimentConfig& c) { return c.schedule.propagation_period_s(); }
-// A replay length in steps, in the file's seconds.
-std::function<nlohmann::json(const ExperimentConfig&)> replay_seconds(int ReplaySettings::*steps) {
-  return [steps](const ExperimentConfig& c) { return nlohmann::json(replay_of(c).*steps * period(c)); };
-}
-template <typename T>
-std::function<nlohmann::json(const ExperimentConfig&)> replay_field(T ReplaySettings::*field) {
-  return [field](const ExperimentConfig& c) { return nlohmann::json(replay_of(c).*field); };
-}
-
-std::vector<Key> more_keys() {
-  using J = nlohmann::json;
-  using C = const ExperimentConfig&;
-  const Applies R = Applies::kReplay, M = Applies::kLoopModel;
-  return {
-      {"plant", "plant file (a torso or a biped)", Kind::kText, 0, 0, 0, "", Applies::kAlways,
-       [](C c) { return J(c.document.value("plant", std::string())); }},
-      {"stages.steer_quiet_s", "steering: quiet first", Kind::kNumber, 0, 1e5, 2, " s", Applies::kAlways,
-       [](C c) { return J(c.steer_quiet_s); }},
-      {"network.init.bias", "initial biases [from, to]", Kind::kList, 0, 0, 0, "", Applies::kAlways,
-       [](C c) {
-         return J{c.init.bias_min, c.init.bias_max};
-       }},
-      {"learning.tau_min_s", "learning: T_j at least", Kind::kNumber, 0, 1e9, 4, " s", Applies::kAlways,
-       [](C c) { return J(c.controller.learner.tau_min); }},
-      {"learning.tau_max_s", "learning: T_j at most", Kind::kNumber, 0.001, 1e9, 3, " s", Applies::kAlways,
-       [](C c) { return J(c.controller.learner.tau_max); }},
-      {"error.model.mass_scale", "loop model: mass x", Kind::kNumber, 0.1, 10, 3, "", M,
-       [](C c) { return J(c.model_mass_scale); }},
-      {"error.model.bandwidth_scale", "loop model: bandwidth x", Kind::kNumber, 0.1, 10, 3, "", M,
-       [](C c) { return J(c.model_bandwidth_scale); }},
-      {"error.model.delay_s", "loop model: command delay", Kind::kNumber, 0, 1, 4, " s", M,
-       [](C c) { return J(c.model_delay_s.value_or(c.torso.command_delay_s)); }},
-      {"learning.guard.oscillation_s", "oscillation watch: active for (0: off)", Kind::kNumber, 0, 1e6, 2,
-       " s", Applies::kAlways, [](C c) { return J(c.controller.oscillation_s); }},
-      {"learning.guard.oscillation_N", "oscillation watch: change above", Kind::kNumber, 0.001, 1e6, 3, " N",
-       Applies::kAlways, [](C c) { return J(c.controller.oscillation_N); }},
-      {"learning.guard.retry_s", "guard: retry after a hold (0: never)", Kind::kNumber, 0, 1e6, 2, " s", R,
-       [](C c) { return J(c.controller.retry_s); }},
-      {"learning.replay.onset_N", "replay: onset", Kind::kNumber, 0.001, 1e6, 2, " N", R,
-       [](C c) { return J(replay_of(c).onset_threshold * c.controller.force_scale_N); }},
-      {"learning.replay.warmup_s", "replay: warm-up", Kind::kNumber, 0, 1e5, 3, " s", R,
-       replay_seconds(&ReplaySettings::warmup_steps)},
-      {"learning.replay.episode_s", "replay: episode", Kind::kNumber, 0, 1e5, 3, " s", R,
-       replay_seconds(&ReplaySettings::episode_steps)},
-      {"learning.replay.release_s", "replay: release", Kind::kNumber, 0, 1e5, 3, " s", R,
-       replay_seconds(&ReplaySettings::release_steps)},
-      {"learning.replay.follow_s", "replay: follow-through", Kind::kNumber, 0, 1e5, 3, " s", R,
-       replay_seconds(&ReplaySettings::follow_steps)},
-      {"learning.replay.quiet_every_s", "replay: a quiet episode every", Kind::kNumber, 0, 1e5, 3, " s", R,
-       replay_seconds(&ReplaySettings::quiet_every)},
-      {"learning.replay.capacity", "replay: episodes per class", Kind::kInteger, 1, 1000, 0, "", R,
-       replay_field(&ReplaySettings::capacity)},
-      {"learning.replay.holdout_capacity", "replay: held out per class", Kind::kInteger, 1, 1000, 0, "", R,
-       replay_field(&ReplaySettings::holdout_capacity)},
-      {"learning.replay.holdout_every", "replay: hold out every", Kind::kInteger, 2, 1000, 0, "", R,
-       replay_field(&ReplaySettings::holdout_every)},
-      {"learning.replay.batch", "replay: minibatch", Kind::kInteger, 1, 1000, 0, "", R,
-       replay_field(&ReplaySettings::batch)},
-      {"learning.replay.steps_per_period", "replay: steps per period", Kind::kInteger, 1, 1000, 0, "", R,
-       replay_field(&ReplaySettings::steps_per_period)},
-      {"learning.replay.eta", "replay: eta", Kind::kNumber, 1e-9, 1e3, 6, "", R,
-       replay_field(&ReplaySettings::eta)},
-      {"learning.replay.eta_min", "replay: eta at least", Kind::kNumber, 1e-12, 1e3, 8, "", R,
-       replay_field(&ReplaySettings::eta_min)},
-      {"learning.replay.shrink", "replay: eta x after a rejection", Kind::kNumber, 0.001, 0.999, 3, "", R,
-       replay_field(&ReplaySettings::shrink)},
-      {"learning.replay.grow", "replay: eta x after an acceptance", Kind::kNumber, 1, 10, 3, "", R,
-       replay_field(&ReplaySettings::grow)},
-      {"learning.replay.limit_fraction", "replay: stroke penalty beyond", Kind::kNumber, 0.001, 10, 3, "", R,
-       replay_field(&ReplaySettings::limit_fraction)},
-      {"learning.replay.limit_cost", "replay: stroke penalty", Kind::kNumber, 0, 1e9, 1, "", R,
-       replay_field(&ReplaySettings::limit_cost)},
-      {"learning.replay.deadline_fraction", "replay: real-time deadline", Kind::kNumber, 0.001, 1, 3, "", R,
-       replay_field(&ReplaySettings::deadline_fraction)},
-      {"learning.replay.online_step", "replay: keep the on-line step", Kind::kBool, 0, 0, 0, "", R,
-       replay_field(&ReplaySettings::online_step)},
-      {"learning.replay.mirror", "replay: mirrored pushes too", Kind::kBool, 0, 0, 0, "", R,
-       replay_field(&ReplaySettings::mirror)},
-      {"learning.replay.acceptance", "replay: held-out acceptance test", Kind::kBool, 0, 0, 0, "", R,
-       replay_field(&ReplaySettings::acceptance)},
-      {"reflex.memory_s", "reflex: memory", Kind::kNumber, 0.001, 10, 3, " s", Applies::kAlways,
-       [](C c) { return J(c.reflex.memory_s); }},
-      {"reflex.limit_fraction", "reflex: within this of the limits", Kind::kNumber, 0.001, 1, 3, "",
-       Applies::kAlways, [](C c) { return J(c.reflex.limit_fraction); }},
-      {"reflex.impulse_window_s", "reflex: impulse window", Kind::kNumber, 0.001, 10, 3, " s",
-       Applies::kAlways, [](C c) { return J(c.reflex.impulse_window_s); }},
-      {"reflex.saturations_N", "reflex: saturations (N)", Kind::kList, 0, 0, 0, "", Applies::kAlways,
-       [](C c) { return J(c.reflex.saturations_N); }},
-      {"reflex.impulse_levels_Ns", "reflex: impulse levels (N s)", Kind::kList, 0, 0, 0, "", Applies::kAlways,
-       [](C c) { return J(c.reflex.impulse_levels_Ns); }},
-      {"reflex.admittances", "reflex: admittances [[M, B, K], ...]", Kind::kList, 0, 0, 0, "",
-       Applies::kAlways,
-       [](C c) {
-         J laws = J::array();
-         for (const Admittance& a : c.reflex.admittances)
-           laws.push_back({a.mass_kg, a.damping_Ns_per_m, a.stiffness_N_per_m});
-         return laws;
-       }},
-  };
+// Keys the more settings leave to another field: the learning panel's live ones, and the
+// objects (their keys have fields of their own; learning.learn's three go together).
+bool has_own_field(const ExperimentKey& k) {
+  return k.path == "learning.eta" || k.path == "learning.window" || k.kind == KeyKind::kObject ||
+         k.kind == KeyKind::kChoice;
 }
 
 }  // namespace
@@ -176,22 +69,35 @@ void SetupPanel::buildMoreSettings(QWidget* box) {
     tau->setChecked(c.controller.learner.learn_tau);
   };
 
-  for (const Key& k : more_keys()) {
+  const std::vector<std::string> bound = keys();
+  auto is_bound = [&](std::string_view path) {
+    for (const std::string& b : bound)
+      if (path == b || (path.size() > b.size() && path.substr(0, b.size()) == b && path[b.size()] == '.'))
+        return true;  // the key, or one inside a key bound whole (learning.learn.tau)
+    return false;
+  };
+  for (const ExperimentKey& k : experiment_keys()) {
+    if (has_own_field(k) || is_bound(k.path)) continue;
     QWidget* editor = nullptr;
     std::function<nlohmann::json()> read;
     std::function<void(const nlohmann::json&)> set;
     switch (k.kind) {
-      case Kind::kNumber: {
+      case KeyKind::kObject:
+      case KeyKind::kChoice:
+        continue;  // has_own_field
+      case KeyKind::kNumber: {
         auto* b = new QDoubleSpinBox;
         b->setDecimals(k.decimals);
-        b->setRange(k.lo, k.hi);
-        b->setSuffix(k.suffix);
+        const double step = std::pow(10.0, -k.decimals);
+        b->setRange(k.open_lo || k.lo_is_period ? std::max(k.lo, 0.0) + step : k.lo, k.hi);
+        if (!k.unit.empty())
+          b->setSuffix(QString(" %1").arg(QString::fromUtf8(k.unit.data(), k.unit.size())));
         read = [b] { return nlohmann::json(b->value()); };
         set = [b](const nlohmann::json& v) { b->setValue(v.get<double>()); };
         editor = b;
         break;
       }
-      case Kind::kInteger: {
+      case KeyKind::kInteger: {
         auto* b = new QSpinBox;
         b->setRange(static_cast<int>(k.lo), static_cast<int>(k.hi));
         read = [b] { return nlohmann::json(b->value()); };
@@ -199,21 +105,21 @@ void SetupPanel::buildMoreSettings(QWidget* box) {
         editor = b;
         break;
       }
-      case Kind::kBool: {
+      case KeyKind::kBool: {
         auto* b = new QCheckBox;
         read = [b] { return nlohmann::json(b->isChecked()); };
         set = [b](const nlohmann::json& v) { b->setChecked(v.get<bool>()); };
         editor = b;
         break;
       }
-      case Kind::kText: {
+      case KeyKind::kText: {
         auto* l = new QLineEdit;
         read = [l] { return nlohmann::json(l->text().toStdString()); };
         set = [l](const nlohmann::json& v) { l->setText(QString::fromStdString(v.get<std::string>())); };
         editor = l;
         break;
       }
-      case Kind::kList: {
+      case KeyKind::kList: {
         // JSON as the file writes it; text that is not JSON goes to the file's reader as it is,
         // which names the key and says what it expects.
         auto* l = new QLineEdit;
@@ -227,12 +133,14 @@ void SetupPanel::buildMoreSettings(QWidget* box) {
         break;
       }
     }
-    editor->setToolTip(QString("%1 (docs/experiment.md)").arg(k.key));
-    form->addRow(k.label, editor);
-    e.byKey[k.key] = editor;
-    bind(k.key, read);
+    const QString path = QString::fromUtf8(k.path.data(), k.path.size());
+    editor->setToolTip(QString("%1 (docs/settings.md)").arg(path));
+    form->addRow(QString::fromUtf8(k.label.data(), k.label.size()), editor);
+    const std::string key(k.path);
+    e.byKey[key] = editor;
+    bind(key, read);
     fields_.back().editor = editor;
-    fields_.back().show = [set, value = k.value](const ExperimentConfig& c) { set(value(c)); };
+    fields_.back().show = [set, &k](const ExperimentConfig& c) { set(key_value(k, c)); };
     editor->setProperty("applies", static_cast<int>(k.applies));
   }
 }

@@ -10,15 +10,28 @@
 #include <QLineEdit>
 #include <QPushButton>
 #include <QSpinBox>
+#include <algorithm>
+#include <cmath>
+
+#include "runtime/experiment_keys.h"
 
 namespace robian {
 namespace {
 
-QDoubleSpinBox* number(double lo, double hi, int decimals, const char* suffix = "") {
+// An editor for the experiment file's number at `key`: its range, unit and precision are the key
+// table's (runtime/experiment_keys.h), the reader's own. An open lower end is the first value
+// above it the field can show; a range that starts at the propagation period starts at the
+// field's least step (the reader refuses what is shorter, naming the key).
+QDoubleSpinBox* number(std::string_view key) {
+  const ExperimentKey* k = find_experiment_key(key);
+  Q_ASSERT(k);
   auto* b = new QDoubleSpinBox;
-  b->setDecimals(decimals);
-  b->setRange(lo, hi);
-  b->setSuffix(suffix);
+  b->setDecimals(k->decimals);
+  const double step = std::pow(10.0, -k->decimals);
+  b->setRange(k->open_lo || k->lo_is_period ? std::max(k->lo, 0.0) + step : k->lo, k->hi);
+  if (!k->unit.empty()) b->setSuffix(QString(" %1").arg(QString::fromUtf8(k->unit.data(), k->unit.size())));
+  b->setToolTip(QString("%1: %2").arg(QString::fromUtf8(key.data(), key.size()),
+                                      QString::fromUtf8(k->label.data(), k->label.size())));
   return b;
 }
 
@@ -68,18 +81,18 @@ SetupPanel::SetupPanel(const ExperimentConfig& config, QWidget* parent)
   e.learning->setSuffix(" x P");
   e.learning->setToolTip("A whole number of propagation periods (1: learn after every P)");
   form->addRow("learning period", e.learning);
-  e.weightMin = number(-100, 100, 2);
-  e.weightMax = number(-100, 100, 2);
+  e.weightMin = number("network.init.weights");
+  e.weightMax = number("network.init.weights");
   form->addRow("initial weights", row({e.weightMin, e.weightMax}));
   e.initRule = choice({"table3", "scaled"});
   e.initRule->setToolTip(
       "table3: weights uniform in the range above (Table III); scaled: the generic start, weights uniform in "
       "+-gain / sqrt(n), T log-uniform");
   form->addRow("initialisation", e.initRule);
-  e.initGain = number(0, 100, 2);
+  e.initGain = number("network.init.gain");
   form->addRow("scaled: gain", e.initGain);
-  e.tauMin = number(0, 100, 3, " s");
-  e.tauMax = number(0.002, 100, 3, " s");
+  e.tauMin = number("network.init.tau_min_s");
+  e.tauMax = number("network.init.tau_max_s");
   form->addRow("initial T from, to", row({e.tauMin, e.tauMax}));
   e.seed = new QSpinBox;
   e.seed->setRange(0, 1000000);
@@ -91,9 +104,9 @@ SetupPanel::SetupPanel(const ExperimentConfig& config, QWidget* parent)
       "paper: e = F (eq. 4); sensitivity: F weighted by the position loop's response; closed_loop: "
       "the backward pass through a model of the loop (docs/experiment.md)");
   form->addRow("error injection", e.errorMode);
-  for (auto*& g : e.gain) g = number(-100, 100, 3);
+  for (auto*& g : e.gain) g = number("error.gain");
   form->addRow("gains X Y Z", row({e.gain[0], e.gain[1], e.gain[2]}));
-  e.forceScale = number(0.1, 1000, 1, " N");
+  e.forceScale = number("error.force_scale_N");
   form->addRow("force input scale", e.forceScale);
   e.forceInput = choice({"measured", "push_estimate"});
   e.forceInput->setToolTip(
@@ -107,7 +120,7 @@ SetupPanel::SetupPanel(const ExperimentConfig& config, QWidget* parent)
   e.identifyLoop->setToolTip(
       "error.model.identify_loop: the delay and each axis's bandwidth and moving mass");
   form->addRow("identify while standing", row({e.identifyDelay, e.identifyLoop}));
-  e.positionCost = number(0, 1e6, 3);
+  e.positionCost = number("learning.position_cost");
   e.positionCost->setToolTip("learning.position_cost: the closed-loop cost on the encoder positions");
   form->addRow("closed loop: position cost", e.positionCost);
   e.replay = new QCheckBox("learning in imagination");
@@ -118,9 +131,9 @@ SetupPanel::SetupPanel(const ExperimentConfig& config, QWidget* parent)
   form->addRow("replay", e.replay);
 
   form->addRow(section("Stages and pushes"));
-  e.standS = number(0, 1e5, 1, " s");
-  e.learnS = number(0.1, 1e5, 1, " s");
-  e.steerS = number(1.1, 1e5, 1, " s");
+  e.standS = number("stages.stand_s");
+  e.learnS = number("stages.learn_s");
+  e.steerS = number("stages.steer_s");
   form->addRow("stand, learn, steer", row({e.standS, e.learnS, e.steerS}));
   e.pushes = new QLineEdit;
   e.pushes->setToolTip("The learning stage's push schedule (steering draws a fresh one of its kind)");
@@ -155,38 +168,38 @@ SetupPanel::SetupPanel(const ExperimentConfig& config, QWidget* parent)
 
   form->addRow(section("Learning rule and guards"));
   e.maxWindow = new QSpinBox;
-  e.maxWindow->setRange(1, 10000);
+  if (const ExperimentKey* k = find_experiment_key("learning.max_window"))
+    e.maxWindow->setRange(static_cast<int>(k->lo), static_cast<int>(k->hi));
   e.maxWindow->setToolTip("learning.max_window: the history's size; W_T can change up to it while running");
   form->addRow("max window", e.maxWindow);
   e.stepRule = choice({"gradient", "normalized"});
   form->addRow("step rule", e.stepRule);
-  e.beta1 = number(0, 0.999999, 6);
-  e.beta2 = number(0, 0.999999, 6);
+  e.beta1 = number("learning.beta1");
+  e.beta2 = number("learning.beta2");
   form->addRow("normalized: beta1, beta2", row({e.beta1, e.beta2}));
-  e.etaDecay = number(0, 1e9, 1, " s");
+  e.etaDecay = number("learning.eta_decay_s");
   e.etaDecay->setToolTip("learning.eta_decay_s: eta / (1 + t / this); 0: constant");
-  e.clipNorm = number(0, 1e9, 3);
+  e.clipNorm = number("learning.clip_norm");
   e.clipNorm->setToolTip("learning.clip_norm: the gradient's norm at most this; 0: no clipping");
   form->addRow("eta decay, clip norm", row({e.etaDecay, e.clipNorm}));
-  e.averageS = number(0, 1e9, 1, " s");
+  e.averageS = number("learning.average_s");
   e.averageS->setToolTip(
       "learning.average_s: steer with the parameters' average over this time; 0: the last");
   form->addRow("parameter average", e.averageS);
-  e.guardWindow = number(0, 1e6, 3, " s");
-  e.guardRevert = number(0.001, 1e6, 3);
+  e.guardWindow = number("learning.guard.window_s");
+  e.guardRevert = number("learning.guard.revert_above");
   e.guardWindow->setToolTip("learning.guard.window_s: 0 turns the guard off");
   e.guardRevert->setToolTip(
       "learning.guard.revert_above: back to the best set when a window is this much worse");
   form->addRow("guard: window, revert above", row({e.guardWindow, e.guardRevert}));
-  e.tripWindow = number(0, 1e6, 3, " s");
-  e.tripAbove = number(0.001, 1e6, 3);
+  e.tripWindow = number("learning.guard.trip_window_s");
+  e.tripAbove = number("learning.guard.trip_above");
   e.tripWindow->setToolTip("learning.guard.trip_window_s: 0 turns the trip off");
   form->addRow("trip: window, above", row({e.tripWindow, e.tripAbove}));
 
   e.more = new QPushButton("More settings (every other key of the file)");
   e.more->setCheckable(true);
-  e.moreBox = new QWidget;
-  buildMoreSettings(e.moreBox);
+  e.moreBox = new QWidget;  // its editors come after the main fields' keys are bound
   e.moreBox->hide();
   connect(e.more, &QPushButton::toggled, e.moreBox, &QWidget::setVisible);
   form->addRow(e.more);
@@ -248,6 +261,7 @@ SetupPanel::SetupPanel(const ExperimentConfig& config, QWidget* parent)
   bind("learning.guard.revert_above", value(e.guardRevert));
   bind("learning.guard.trip_window_s", value(e.tripWindow));
   bind("learning.guard.trip_above", value(e.tripAbove));
+  buildMoreSettings(e.moreBox);  // every key not bound above
 
   for (QComboBox* c : {e.errorMode, e.forceInput, e.initRule, e.stepRule})
     connect(c, &QComboBox::currentTextChanged, this, [this] { greyWhatDoesNotApply(); });

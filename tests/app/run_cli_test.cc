@@ -98,6 +98,46 @@ TEST_F(RunCli, OptionsOverrideTheFileAndTheSameSeedGivesTheSameNetwork) {
   EXPECT_EQ(slurp(dir_ / "a" / "trace.csv"), slurp(dir_ / "b" / "trace.csv"));
 }
 
+// --set writes any key of the experiment file into the document that runs, after the named
+// options; the report's experiment holds it.
+TEST_F(RunCli, SetWritesAnyKeyOfTheFileIntoWhatRuns) {
+  const Result r = run("run --config " + kConfig + " --out " + path("a") +
+                       " --no-references --eta 0.01 --set learning.eta=0.002"
+                       " --set learning.guard.trip_floor_N=2.5 --set reflex.saturations_N=[5,10]");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto report = nlohmann::json::parse(slurp(dir_ / "a" / "report.json"));
+  EXPECT_EQ(report["experiment"]["learning"]["eta"], 0.002);  // --set comes after --eta
+  EXPECT_EQ(report["experiment"]["learning"]["guard"]["trip_floor_N"], 2.5);
+  EXPECT_EQ(report["experiment"]["reflex"]["saturations_N"], nlohmann::json({5, 10}));
+}
+
+// robian settings lists every key of the table, with its range and default; --config the values
+// a file has; --markdown is docs/settings.md's table.
+TEST_F(RunCli, SettingsListsTheKeysTheirRangesAndAFilesValues) {
+  const Result all = run("settings");
+  ASSERT_EQ(all.status, 0) << all.err;
+  EXPECT_NE(all.out.find("learning.guard.trip_floor_N"), std::string::npos);
+  EXPECT_NE(all.out.find("]0, 1000000]"), std::string::npos);
+  EXPECT_NE(all.out.find("default: 0.5"), std::string::npos);
+  const Result values = run("settings --config " + kConfig);
+  ASSERT_EQ(values.status, 0) << values.err;
+  const auto file = nlohmann::json::parse(slurp(kConfig));
+  std::istringstream lines(values.out);
+  bool seen = false;
+  for (std::string line; std::getline(lines, line);)
+    if (line.rfind("learning.eta ", 0) == 0) {
+      seen = true;
+      EXPECT_NE(line.find(file["learning"]["eta"].dump()), std::string::npos) << line;
+    }
+  EXPECT_TRUE(seen);
+  const Result markdown = run("settings --markdown");
+  ASSERT_EQ(markdown.status, 0);
+  EXPECT_NE(slurp(std::string(ROBIAN_TESTS) + "/../docs/settings.md").find(markdown.out), std::string::npos);
+  const Result bad = run("settings --config " + path("missing.json"));
+  EXPECT_EQ(bad.status, 1);
+  EXPECT_NE(bad.err.find("missing.json"), std::string::npos);
+}
+
 // Provenance: the report and the network say which tool made them, when, and from what: the
 // experiment inline, the overrides written into it, which runs again unchanged from anywhere.
 TEST_F(RunCli, TheReportSaysWhatRanAndItRunsAgainUnchanged) {
@@ -279,6 +319,16 @@ TEST_F(RunCli, BadOptionsAndFilesAreNamedAndNothingRuns) {
       {"run --config " + kConfig + " --out " + path("x") + " --steer-pushes " + path("missing.json"),
        "steer_pushes (", 1},
       {"run --config " + kConfig + " --out " + path("x") + " --steer-pushes " + kConfig, "steer_pushes (", 1},
+      // --set: a key of the table, a value the file's reader takes, the option named.
+      {"run --config " + kConfig + " --out " + path("x") + " --set learning.guard.trip_flor_N=1",
+       "--set learning.guard.trip_flor_N: not a key of the experiment file", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --set learning.guard.trip_above",
+       "expected KEY=VALUE", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --set learning.guard=1", "an object", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --set learning.guard.trip_above=0",
+       "--set learning.guard.trip_above=0: must be > 0", 1},
+      {"run --config " + kConfig + " --out " + path("x") + " --set learning.guard.trip_floor_N=high",
+       "--set learning.guard.trip_floor_N=", 1},
       {"run --config " + kConfig + " --out " + path("x") + " --reference-traces --no-references",
        "--reference-traces needs the references", 1},
       {"run --config " + kConfig + " --out " + path("x") +

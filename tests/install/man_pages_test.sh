@@ -26,12 +26,12 @@ help_of() {
 }
 help_of "$robian" --help
 help=$HELP
-for command in init grad run sweep "sweep collect" "sweep point"; do
+for command in init grad run settings sweep "sweep collect" "sweep point"; do
   help_of "$robian" $command --help
   help+=$'\n'$HELP
 done
 check "$man_dir/robian.1" "$help"
-for command in init grad run sweep; do
+for command in init grad run settings sweep; do
   grep -q "^\.SS robian $command" "$man_dir/robian.1" || fail "robian.1 has no section for $command"
 done
 help_of "$board" --help

@@ -270,6 +270,27 @@ TEST(Trip, HoldsAnUnstableLearnerWithinOneGuardWindowAndLeavesAHealthyOneAlone) 
   for (int axis = 0; axis < 3; ++axis) EXPECT_GT(learned[axis], 5.0) << "axis " << axis;
 }
 
+// The trip's RMS floor is a setting (learning.guard.trip_floor_N): above every window's force, it
+// leaves the blind learner above untripped, which the default 0.5 N trips.
+TEST(Trip, ItsFloorIsASetting) {
+#ifdef ROBIAN_SANITIZED
+  GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
+#endif
+  ExperimentConfig c = delayed(false, true);
+  c.controller.oscillation_s = 0.0;  // its trips are counted with the trip's
+  c.reseed(11);
+  c.learn_s = 12.0;
+  c.steer_s = 5.0;
+  ExperimentOptions o;
+  o.references = false;
+  const ExperimentReport tripped = run_experiment(c, o);
+  EXPECT_EQ(tripped.primary.trips, 1u);
+  c.controller.trip_floor_N = 1e5;
+  const ExperimentReport untripped = run_experiment(c, o);
+  EXPECT_EQ(untripped.primary.trips, 0u);
+  EXPECT_LT(untripped.primary.trip_max_ratio, c.controller.trip_above);
+}
+
 // The frozen network of an unguarded run diverged; steering it with the trip on holds the masses.
 // (Unguarded: neither the trip, the oscillation watch nor the fallback guard, which holds this run at
 // neutral once a revert has not helped; the watch alone holds it too.)

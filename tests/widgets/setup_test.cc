@@ -16,6 +16,7 @@
 #include "app/workbench/main_window.h"
 #include "app/workbench/setup_panel.h"
 #include "base/text_file.h"
+#include "runtime/experiment_keys.h"
 
 using robian::MainWindow;
 
@@ -65,6 +66,53 @@ class SetupTest : public QObject {
         QVERIFY2(found, qPrintable(QString("%1: %2 has no field").arg(name, key.c_str())));
       }
     }
+  }
+
+  // Every key of the key table (runtime/experiment_keys.h) has a field, and a number's field
+  // has the table's range: the reader's.
+  void everyKeyOfTheTableHasAFieldWithItsRange() {
+    const auto c = robian::load_experiment(ROBIAN_RESOURCES "/experiments/biped.json");
+    MainWindow w(c);
+    w.setPromptOnClose(false);
+    const std::vector<std::string> bound = w.setupPanel()->keys();
+    std::set<std::string> fields(bound.begin(), bound.end());
+    fields.insert({"learning.eta", "learning.window"});  // the live learning panel's
+    for (const robian::ExperimentKey& k : robian::experiment_keys()) {
+      if (k.kind == robian::KeyKind::kObject) continue;
+      bool found = false;
+      for (std::string at(k.path); !found; at = at.substr(0, at.rfind('.'))) {
+        found = fields.count(at) > 0;
+        if (at.find('.') == std::string::npos) break;
+      }
+      QVERIFY2(found, qPrintable(QString("%1 has no field").arg(std::string(k.path).c_str())));
+    }
+    auto& e = w.setup();
+    const robian::ExperimentKey* revert = robian::find_experiment_key("learning.guard.revert_above");
+    QCOMPARE(e.guardRevert->maximum(), revert->hi);
+    QVERIFY(e.guardRevert->minimum() > revert->lo);  // ]0, ...]: the first value above 0 it shows
+    QCOMPARE(e.maxWindow->maximum(),
+             static_cast<int>(robian::find_experiment_key("learning.max_window")->hi));
+  }
+
+  // A key added to the table alone (learning.guard.trip_floor_N) has its field in the more
+  // settings: it shows the file's value, writes a change, and Apply reaches the controller.
+  void aKeyAddedToTheTableHasItsField() {
+    const auto c = robian::load_experiment(ROBIAN_RESOURCES "/experiments/biped.json");
+    MainWindow w(c);
+    w.setPromptOnClose(false);
+    auto& e = w.setup();
+    auto* floor = qobject_cast<QDoubleSpinBox*>(e.byKey.at("learning.guard.trip_floor_N"));
+    QVERIFY(floor);
+    QCOMPARE(floor->value(), 0.5);
+    QCOMPARE(floor->maximum(), robian::find_experiment_key("learning.guard.trip_floor_N")->hi);
+    QCOMPARE(floor->suffix(), QString(" N"));
+    floor->setValue(2.0);
+    const robian::Settings changes = w.setupPanel()->changes();
+    QCOMPARE(changes.size(), std::size_t{1});
+    QCOMPARE(changes[0].first, std::string("learning.guard.trip_floor_N"));
+    QCOMPARE(w.applySetup(), QString());
+    QCOMPARE(w.model().config().controller.trip_floor_N, 2.0);
+    QCOMPARE(w.model().config().document["learning"]["guard"]["trip_floor_N"], nlohmann::json(2.0));
   }
 
   // The steering push file (steer_pushes): empty is the push file's kind, a file is its own, a
