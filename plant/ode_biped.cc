@@ -67,7 +67,7 @@ bool OdeBiped::stand_up() {
   return true;
 }
 
-Measurement OdeBiped::measure() const {
+Measurement OdeBiped::measure() {
   Measurement m = trunk_.measurement();
   const Balance& b = balance_;
   Stance& s = m.stance;

@@ -33,7 +33,7 @@ class OdeBiped final : public SimulatedPlant {
 
   void reset() override;  // standing at rest on both feet, time 0, no fall counted
   void advance(const Command& command) override;
-  Measurement measure() const override;
+  Measurement measure() override;
   double period() const override { return trunk_.config().step_s; }
   void set_external_force(const ExternalForce& f) override { trunk_.set_external_force(f); }
   void clear_external_forces() override { trunk_.clear_external_forces(); }

@@ -26,7 +26,7 @@ class OdeTorso final : public SimulatedPlant {
 
   void reset() override;
   void advance(const Command& command) override;
-  Measurement measure() const override { return trunk_.measurement(); }
+  Measurement measure() override { return trunk_.measurement(); }
   double period() const override { return trunk_.config().step_s; }
   void set_external_force(const ExternalForce& f) override;
   void clear_external_forces() override;

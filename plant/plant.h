@@ -95,6 +95,17 @@ struct LinkReport {
   std::vector<std::pair<std::string, std::uint64_t>> counters;
 };
 
+// A plant's trunk as something we push (the experiment's pushes, a user's): the simulated torso
+// and biped, and a board emulator while it takes its client's pushes.
+class Disturbable {
+ public:
+  virtual void set_external_force(const ExternalForce& f) = 0;
+  virtual void clear_external_forces() = 0;
+
+ protected:
+  ~Disturbable() = default;
+};
+
 class Plant {
  public:
   virtual ~Plant() = default;
@@ -105,15 +116,15 @@ class Plant {
   // ODE torso steps at once; a clocked torso or a board takes the command and steps on its own
   // clock. A non-finite target is refused and counted; the plant then holds its positions.
   virtual void advance(const Command& command) = 0;
-  virtual Measurement measure() const = 0;
+  // The newest measurement. Not const: a plant on another clock takes it from what that clock
+  // published, and a link from what it received.
+  virtual Measurement measure() = 0;
   virtual double period() const = 0;
 
-  virtual void set_external_force(const ExternalForce& f) = 0;
-  virtual void clear_external_forces() = 0;
-  // Whether set_external_force() reaches the plant's trunk: the ODE torso's does; a clocked torso
-  // takes its pushes on its own clock instead (ClockedPlant::set_disturbance); a board only if it
-  // takes its client's pushes (an emulator), never a robot's, which people push.
-  virtual bool takes_pushes() const { return true; }
+  // The trunk as something to push, or none: a clocked torso takes its pushes on its own clock
+  // (ClockedPlant::set_disturbance), a robot's board never (people push it), an emulated board
+  // only while it takes its client's (which its hello_ack says: it may change on a reconnect).
+  virtual Disturbable* disturbable() { return nullptr; }
   // A run (a stage of the experiment, a Start) begins: a plant that stops on its own (a board's
   // watchdog, when no command came for its stop time) is asked to run again, as an operator's
   // Start would. Nothing to do for a simulated torso.
@@ -138,8 +149,9 @@ class Plant {
 
 // A plant we simulate (the ODE torso, the biped): its trunk's boards and masses are in reach, as
 // a board emulator needs them (plant/link/board_server.h).
-class SimulatedPlant : public Plant {
+class SimulatedPlant : public Plant, public Disturbable {
  public:
+  Disturbable* disturbable() override { return this; }
   // The boards' next command tick finds no new target (robian-board's session, when no command
   // came since the last tick).
   virtual void miss_next_tick() = 0;

@@ -3,7 +3,7 @@
 namespace robian {
 
 ClockedPlant::ClockedPlant(std::unique_ptr<Plant> inner)
-    : inner_(std::move(inner)), can_fall_(inner_->balance().has_value()) {
+    : inner_(std::move(inner)), can_fall_(inner_->balance().has_value()), pushed_(inner_->disturbable()) {
   publish_current();
 }
 
@@ -29,7 +29,7 @@ void ClockedPlant::publish_current() {
 void ClockedPlant::step() {
   if (commands_.update()) command_ = commands_.front();
   if (stand_up_requested_.exchange(false, std::memory_order_acq_rel)) inner_->stand_up();
-  inner_->set_external_force({ExternalForce::Body::kTrunk, push_});
+  if (pushed_) pushed_->set_external_force({ExternalForce::Body::kTrunk, push_});
   inner_->advance(command_);
   publish_current();
 }
@@ -42,7 +42,7 @@ void ClockedPlant::reset() {
   publish_current();
 }
 
-Measurement ClockedPlant::measure() const {
+Measurement ClockedPlant::measure() {
   published_.update();
   return published_.front().measurement;
 }

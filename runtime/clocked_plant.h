@@ -42,16 +42,14 @@ class ClockedPlant final : public Plant {
   // The controller's side, from one thread at a time.
   void reset() override;  // between runs only: back to rest, time 0, and publishes that
   void advance(const Command& command) override { commands_.publish(command); }
-  Measurement measure() const override;
+  Measurement measure() override;
   // The push applied from the time of the newest measure() on (0 without a disturbance).
   std::array<double, 3> applied_push() const { return published_.front().push; }
   double period() const override { return inner_->period(); }
-  // The pushes are the plant's own (its disturbance), as a board's are people's.
-  void set_external_force(const ExternalForce&) override {}
-  bool takes_pushes() const override { return false; }  // set_disturbance's, on its own clock
+  // Not disturbable from the controller's side: its pushes are its own (set_disturbance's, on its
+  // own clock), as a board's are people's.
   // A plant that can fall stands up at its next step, on the plant's thread (false: it cannot).
   bool stand_up() override;
-  void clear_external_forces() override {}
 
  private:
   struct Sample {
@@ -61,14 +59,15 @@ class ClockedPlant final : public Plant {
   void publish_current();
 
   std::unique_ptr<Plant> inner_;
-  const bool can_fall_;  // the inner plant has feet (asked once, before any thread steps it)
+  const bool can_fall_;        // the inner plant has feet (asked once, before any thread steps it)
+  Disturbable* const pushed_;  // the inner plant's trunk (asked once too), or none
   std::atomic<bool> stand_up_requested_{false};
   Disturbance disturbance_;
   // Plant thread's own: the command it steps with and the push it applies next.
   Command command_;
   std::array<double, 3> push_{};
   TripleBuffer<Command> commands_;
-  mutable TripleBuffer<Sample> published_;
+  TripleBuffer<Sample> published_;
 };
 
 }  // namespace robian

@@ -77,13 +77,7 @@ struct ControllerRun {
     plan.learn = learn;
     plan.disturbance = pushes_of(pushes, origin);
     // In real time a simulated torso runs on its own clock and applies the pushes itself.
-    if (clocked && realtime) {
-      clocked->set_disturbance([pushes, origin](double t) {
-        return pushes ? pushes->force_at(t - origin) : std::array<double, 3>{};
-      });
-      plan.clocked_plant = clocked;
-      plan.disturbance = {};  // (the plant's own)
-    }
+    if (clocked && realtime) plan.clocked_plant = clocked;
     plan.on_measurement = [&](const Measurement& m, const std::array<double, 3>&) {
       stats.add(m);
       if (curve && m.time >= next_window - 1e-9) {

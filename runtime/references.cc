@@ -72,8 +72,9 @@ ForceFigures run_reference(const ExperimentConfig& c, const TorsoConfig& torso,
                            const PushScheduleConfig& schedule, double seconds, Controller&& controller,
                            ForceAccumulator* curve = nullptr, double curve_from = 0.0,
                            PeriodTrace* trace = nullptr) {
-  const std::unique_ptr<Plant> robot = make_plant(PlantConfig{torso, c.legs});  // the torso, or on its legs
-  Plant& plant = *robot;
+  const std::unique_ptr<SimulatedPlant> robot =
+      make_plant(PlantConfig{torso, c.legs});  // the torso, or on its legs
+  SimulatedPlant& plant = *robot;
   PushSchedule pushes(schedule);
   ForceAccumulator stats;
   stats.weight = c.torso.total_mass() * c.torso.gravity;

@@ -88,7 +88,9 @@ struct Tick {
     const std::array<double, 3> external = clocked            ? clocked->applied_push()
                                            : plan.disturbance ? plan.disturbance(m.time)
                                                               : std::array<double, 3>{};
-    if (!clocked) plant.set_external_force({ExternalForce::Body::kTrunk, external});
+    // Asked at every step: a link's board may say otherwise after a reconnection.
+    if (Disturbable* pushed = clocked ? nullptr : plant.disturbable())
+      pushed->set_external_force({ExternalForce::Body::kTrunk, external});
     controller.measure(m);
     if (plan.on_measurement) plan.on_measurement(m, external);
     const bool p = due(k, m.time);
@@ -243,6 +245,8 @@ RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedu
                        const RunPlan& plan, EngineStreams& streams) {
   schedule.validate();
   plant.resume();  // a board that stopped on its own since the last run is armed again
+  // A plant on its own clock applies the run's disturbance itself, on its thread.
+  if (plan.clocked_plant) plan.clocked_plant->set_disturbance(plan.disturbance);
   RunResult result;
   const bool privileges = plan.realtime_privileges && !kThreadSanitizer;
   if (plan.realtime_privileges && kThreadSanitizer)

@@ -69,10 +69,11 @@ struct RunPlan {
   // under sanitizers, whose shadow memory cannot be locked). A ThreadSanitizer build never takes
   // them: TSan's own spin locks starve under SCHED_FIFO.
   bool realtime_privileges = true;
-  // Real time only: the plant (the one run_realtime is given) steps on its own thread and applies
-  // its own disturbance; `disturbance` is then not used, and the external force a
-  // measurement is recorded with is the plant's (ClockedPlant::applied_push). Lockstep runs
-  // ignore it and step the plant on their only thread as always.
+  // Real time only: the plant (the one run_realtime is given) steps on its own thread, which
+  // applies `disturbance` (run_realtime hands it over: ClockedPlant::set_disturbance), and the
+  // external force a measurement is recorded with is the one applied with it
+  // (ClockedPlant::applied_push). Lockstep runs ignore it and step the plant on their only thread
+  // as always.
   ClockedPlant* clocked_plant = nullptr;
 };
 

@@ -106,12 +106,8 @@ void EngineSession::launch() {
     // The simulated torso applies the pushes on its own thread; an emulated board that takes ours
     // is pushed as the torso is. A robot's pushes are the people's around it, never ours: none is
     // reported as applied, only the board's clock is kept.
-    if (clocked_) {
-      clocked_->set_disturbance(disturbance);
-      plan.clocked_plant = clocked_;
-    } else if (plant_->takes_pushes()) {
-      plan.disturbance = disturbance;
-    }
+    if (clocked_ || plant_->disturbable()) plan.disturbance = disturbance;
+    plan.clocked_plant = clocked_;
     plan.observer = [this](double) { return !stop_requested_.load(std::memory_order_acquire); };
     const RunResult r = run_realtime(*plant_, *controller_, config_.schedule, plan, *streams_);
     std::lock_guard w(warnings_mutex_);

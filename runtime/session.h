@@ -82,7 +82,7 @@ class EngineSession {
   bool scheduled_pushes() const { return scheduled_on_.load(std::memory_order_relaxed); }
   // The session's pushes (the schedule's and push()'s) reach its plant: a simulated torso, or a
   // board that takes its client's (robian-board --client-pushes).
-  bool takes_pushes() const { return !plant_factory_ || plant_->takes_pushes(); }
+  bool takes_pushes() const { return !plant_factory_ || plant_->disturbable() != nullptr; }
 
   Plant& plant() { return *plant_; }
   const Plant& plant() const { return *plant_; }

@@ -158,7 +158,7 @@ void LinkPlant::connect() {
                            std::to_string(options_.connect_timeout_s) + " s (" + last_error + ")");
 }
 
-Measurement LinkPlant::measure() const {
+Measurement LinkPlant::measure() {
   Measurement m = measurement_;
   const LinkState s = state_.load(std::memory_order_relaxed);
   if (s == LinkState::kDegraded) m.status |= kStatusLinkDegraded;

@@ -71,7 +71,7 @@ struct LinkCounters {
   }
 };
 
-class LinkPlant : public Plant {
+class LinkPlant : public Plant, public Disturbable {
  public:
   explicit LinkPlant(const LinkOptions& options);
 
@@ -86,12 +86,14 @@ class LinkPlant : public Plant {
   void advance(const Command& command) override;
   // The newest measurement, with kStatusLinkDegraded or kStatusLinkLost when the link is, and
   // kStatusBoardHeld when the board reported itself not running (HOLD or stopped).
-  Measurement measure() const override;
+  Measurement measure() override;
   double period() const override { return options_.measurement_period_s; }
   // Sends the trunk's push when it changed or once per command period, each component within
   // the push message's +-link::kMaxPushN (beyond it: clamped and counted).
   void set_external_force(const ExternalForce& f) override;
   void clear_external_forces() override { set_external_force({}); }
+  // Pushed only while we push and the board takes them (takes_pushes).
+  Disturbable* disturbable() override { return takes_pushes() ? this : nullptr; }
   // The board's command ticks fall on its time's multiples of the command period.
   bool propagates_on_plant_time() const override { return true; }
   // A run begins (a stage, a Start): ARM again unless the policy is manual, after a safe stop
@@ -101,9 +103,7 @@ class LinkPlant : public Plant {
     if (options_.rearm != RearmPolicy::kManual) rearm();
   }
   // We push and the board applies our pushes (robian-board --client-pushes): known once connected.
-  bool takes_pushes() const override {
-    return options_.pushes && takes_pushes_.load(std::memory_order_relaxed);
-  }
+  bool takes_pushes() const { return options_.pushes && takes_pushes_.load(std::memory_order_relaxed); }
   // The board takes pushes (its hello_ack said so), whether or not we send any.
   bool board_takes_pushes() const { return takes_pushes_.load(std::memory_order_relaxed); }
 

@@ -48,9 +48,9 @@ TEST(ClockedPlant, SteppedByHandItIsTheLockstepTickBitForBit) {
     clocked.step();
   }
   EXPECT_NEAR(clocked.measure().time, 0.6, 1e-9);
-  // The pushes are the plant's own: an external force from the controller's side changes nothing.
+  // The pushes are the plant's own: nothing of it is disturbable from the controller's side.
+  EXPECT_EQ(clocked.disturbable(), nullptr);
   const Command last{{0.01, 0.0, 0.0}};
-  clocked.set_external_force({ExternalForce::Body::kTrunk, {1e4, 0, 0}});
   clocked.advance(last);
   clocked.step();
   direct.set_external_force({ExternalForce::Body::kTrunk, push_at(direct.measure().time)});
@@ -80,13 +80,6 @@ TEST(ClockedPlant, InRealTimeItStepsOnItsOwnThreadAndPPairsEachMeasurementWithIt
   std::mutex mutex;
   std::set<std::thread::id> disturbance_threads;
   long calls = 0;
-  clocked.set_disturbance([&](double t) {
-    std::lock_guard lock(mutex);  // (the test's bookkeeping only; the plant's thread is alone here)
-    disturbance_threads.insert(std::this_thread::get_id());
-    ++calls;
-    return push_at(t);
-  });
-  const long calls_before = calls;
   std::vector<std::pair<double, std::array<double, 3>>> seen;
   seen.reserve(1000);
   std::thread::id measuring_thread;
@@ -95,6 +88,13 @@ TEST(ClockedPlant, InRealTimeItStepsOnItsOwnThreadAndPPairsEachMeasurementWithIt
   plan.learn = true;
   plan.realtime_privileges = false;
   plan.clocked_plant = &clocked;
+  // The run's disturbance, handed to the plant's thread by run_realtime.
+  plan.disturbance = [&](double t) {
+    std::lock_guard lock(mutex);  // (the test's bookkeeping only; the plant's thread is alone here)
+    disturbance_threads.insert(std::this_thread::get_id());
+    ++calls;
+    return push_at(t);
+  };
   plan.on_measurement = [&](const Measurement& m, const std::array<double, 3>& external) {
     if (seen.size() < seen.capacity()) seen.emplace_back(m.time, external);
     measuring_thread = std::this_thread::get_id();
@@ -104,9 +104,9 @@ TEST(ClockedPlant, InRealTimeItStepsOnItsOwnThreadAndPPairsEachMeasurementWithIt
   EXPECT_FALSE(r.stopped_early);
   // Exactly one step per sensor period of the run, whatever the load: the plant's time is the run's.
   EXPECT_NEAR(clocked.measure().time, 0.5, 1e-9);
-  EXPECT_EQ(calls - calls_before, 500);
+  EXPECT_EQ(calls, 1 + 500);  // the hand-over's, at the plant's time 0, then one per step
   // The disturbance ran on one thread, the plant's: neither this one nor the propagation thread.
-  ASSERT_EQ(disturbance_threads.size(), 2u);  // set_disturbance's first call here, then the plant's
+  ASSERT_EQ(disturbance_threads.size(), 2u);  // the hand-over's call here, then the plant's
   EXPECT_EQ(disturbance_threads.count(std::this_thread::get_id()), 1u);
   EXPECT_EQ(disturbance_threads.count(measuring_thread), 0u);
   // Every measurement P's thread saw came with the push applied from its time on.

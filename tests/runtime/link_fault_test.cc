@@ -275,6 +275,7 @@ TEST(LinkPushes, OnlyARunThatAsksPushesAndNoPushExceedsTheMessage) {
   auto& quiet = dynamic_cast<LinkPlant&>(*plant);
   EXPECT_TRUE(quiet.board_takes_pushes());
   EXPECT_FALSE(quiet.takes_pushes());
+  EXPECT_EQ(quiet.disturbable(), nullptr);  // nothing of it for a run to push
   quiet.set_external_force({ExternalForce::Body::kTrunk, {50, 0, 0}});
   EXPECT_EQ(quiet.counters().pushes_sent.load(), 0u);
 
@@ -284,6 +285,7 @@ TEST(LinkPushes, OnlyARunThatAsksPushesAndNoPushExceedsTheMessage) {
   auto pushing = board_plant_factory(c, choice)();
   auto& link = dynamic_cast<LinkPlant&>(*pushing);
   EXPECT_TRUE(link.takes_pushes());
+  EXPECT_EQ(link.disturbable(), static_cast<Disturbable*>(&link));
   link.set_external_force({ExternalForce::Body::kTrunk, {5000, 0, -20}});
   EXPECT_EQ(link.counters().pushes_clamped.load(), 1u);
   EXPECT_TRUE(testing::wait_until([&] { return another.server.counters().pushes_taken.load() == 1; }));

@@ -487,10 +487,9 @@ TEST(Scheduler, EveryRunBeginsByResumingThePlant) {
     int resumed = 0;
     void reset() override { torso.reset(); }
     void advance(const Command& c) override { torso.advance(c); }
-    Measurement measure() const override { return torso.measure(); }
+    Measurement measure() override { return torso.measure(); }
     double period() const override { return torso.period(); }
-    void set_external_force(const ExternalForce& f) override { torso.set_external_force(f); }
-    void clear_external_forces() override { torso.clear_external_forces(); }
+    Disturbable* disturbable() override { return &torso; }
     void resume() override { ++resumed; }
   };
   TorsoConfig torso = load_torso_config(std::string(ROBIAN_RESOURCES) + "/plant/robian-torso.json");
