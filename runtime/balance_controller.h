@@ -79,6 +79,9 @@ struct ControllerCounters {
   std::atomic<double> replay_batch_cost{std::numeric_limits<double>::quiet_NaN()};
   std::atomic<double> replay_batch_ratio{std::numeric_limits<double>::quiet_NaN()};  // of none's
   std::atomic<double> replay_eta{0.0};
+
+  // Every counter back to its initial value (BalanceController::reset).
+  void reset() noexcept;
 };
 
 class BalanceController {
@@ -86,6 +89,14 @@ class BalanceController {
   explicit BalanceController(const ControllerConfig& config, const Parameters& initial);
 
   const ControllerConfig& config() const { return config_; }
+
+  // Back to the state it was constructed in, with `initial` as its parameters: P's state, the
+  // learner and its history, the guards, the average, replay, the counters, the requests not yet
+  // taken. Only while neither P nor the learner runs (a session's Stop). Its telemetry goes on:
+  // samples(), learn_samples() and their readers stay as they are, and what follows is what a
+  // new controller would write. Throws std::invalid_argument for a set that does not fit its
+  // network, and changes nothing then.
+  void reset(const Parameters& initial);
 
   // ---- Measure and P (the propagation thread) ----
   void measure(const Measurement& m) noexcept;

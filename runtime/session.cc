@@ -11,33 +11,33 @@ namespace robian {
 EngineSession::EngineSession(const ExperimentConfig& config, PlantFactory plant_factory)
     : config_(config), plant_factory_(std::move(plant_factory)) {
   config_.validate();
-  build();
-}
-
-EngineSession::~EngineSession() { pause(); }
-
-void EngineSession::build() {
   const TorsoConfig torso = experiment_torso(config_);
-  // A fresh torso at rest each time, on its own clock as the robot is; a board (the factory's
-  // plant) is connected once and kept: it cannot be put back at rest from here, and reconnecting
-  // could fail on a Stop.
+  // The torso on its own clock, as the robot is; a board (the factory's plant) is connected once
+  // and kept: it cannot be put back at rest from here, and reconnecting could fail on a Stop.
   if (!plant_factory_) {
     auto clocked = std::make_unique<ClockedPlant>(make_plant(PlantConfig{torso, config_.legs}));
     clocked_ = clocked.get();
     plant_ = std::move(clocked);
-  } else if (!plant_)
+  } else {
     plant_ = plant_factory_();
+  }
   const ControllerConfig k = controller_config(config_, config_.controller.error_mode);
   controller_ =
       std::make_unique<BalanceController>(k, initial_parameters(k.spec, config_.init, config_.seed));
-  streams_ = std::make_unique<EngineStreams>();
-  // The experiment's schedule, repeated for as long as the session runs.
+  requests_ = std::make_unique<RecordStream<PushRequest>>(64);
+  request_reader_ = std::make_unique<RecordStream<PushRequest>::Reader>(*requests_, true);
+  restart_pushes();
+}
+
+EngineSession::~EngineSession() { pause(); }
+
+void EngineSession::restart_pushes() {
+  // The experiment's schedule, repeated for as long as the session runs, from its start.
   PushScheduleConfig p = config_.pushes;
   p.length_s = std::min(1e6, p.longest_length_s());
   scheduled_ = PushSchedule(p);
   live_ = PushSchedule();
-  requests_ = std::make_unique<RecordStream<PushRequest>>(64);
-  request_reader_ = std::make_unique<RecordStream<PushRequest>::Reader>(*requests_, true);
+  request_reader_->drain([](const PushRequest&) {});  // asked before the Stop: not for the new run
   plant_time_.store(0.0);
   stages_.reset();
   stage_.store(Stage::kFree);
@@ -109,7 +109,7 @@ void EngineSession::launch() {
     if (clocked_ || plant_->disturbable()) plan.disturbance = disturbance;
     plan.clocked_plant = clocked_;
     plan.observer = [this](double) { return !stop_requested_.load(std::memory_order_acquire); };
-    const RunResult r = run_realtime(*plant_, *controller_, config_.schedule, plan, *streams_);
+    const RunResult r = run_realtime(*plant_, *controller_, config_.schedule, plan, streams_);
     std::lock_guard w(warnings_mutex_);
     warnings_ = r.warnings;
   });
@@ -129,7 +129,11 @@ void EngineSession::pause() {
 void EngineSession::stop() {
   std::lock_guard lock(command_mutex_);
   join();
-  build();
+  // Everything in place: the torso back at rest (a board stays as it is), the controller reset
+  // with a network drawn afresh, the telemetry's streams going on.
+  if (clocked_) clocked_->reset();
+  controller_->reset(initial_parameters(controller_->config().spec, config_.init, config_.seed));
+  restart_pushes();
   generation_.fetch_add(1, std::memory_order_acq_rel);
 }
 

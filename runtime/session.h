@@ -9,7 +9,7 @@
 //   s.push(Axis::kX, 15.0, 0.3);     // a push now, applied by the plant's clock thread
 //   s.controller().set_learner_settings(...);   // eta, W_T: taken without stopping
 //   s.pause(); s.start();            // resumes where it was
-//   s.stop();                        // back to a torso at rest and a fresh network
+//   s.stop();                        // back to a torso at rest and a fresh network, in place
 //   s.stop(); s.start_experiment();  // §6 from rest: stand, learn, steer, on the engine's clock
 #pragma once
 
@@ -63,8 +63,9 @@ class EngineSession {
   // The plant's time at the experiment's first step: the origin of the stages' clock.
   double experiment_origin() const { return origin_.load(std::memory_order_acquire); }
   // Stops and starts over: a torso at rest (a board stays as it is), the network drawn afresh
-  // from the seed, no experiment. The controller and the streams are new objects: observers
-  // re-attach when generation() changes.
+  // from the seed, no experiment. In place: plant(), controller() and streams() are the same
+  // objects for the session's life, and a reader of their streams reads on into the next run.
+  // generation() counts the Stops, for views that clear on one.
   void stop();
   std::uint64_t generation() const { return generation_.load(std::memory_order_acquire); }
   bool running() const { return running_.load(std::memory_order_acquire); }
@@ -88,14 +89,14 @@ class EngineSession {
   const Plant& plant() const { return *plant_; }
   BalanceController& controller() { return *controller_; }
   const BalanceController& controller() const { return *controller_; }
-  EngineStreams& streams() { return *streams_; }
+  EngineStreams& streams() { return streams_; }
 
   // The plant's clock as its thread last left it (s), and the run's warnings.
   double plant_time() const { return plant_time_.load(std::memory_order_relaxed); }
   std::vector<std::string> warnings() const;
 
  private:
-  void build();
+  void restart_pushes();  // the schedule from its start, no live push, no request left
   void join();
   void launch();  // the engine's thread; the caller holds command_mutex_ with none running
   // The experiment's stage at plant time t (P's thread, at every measurement): learning on or off.
@@ -106,7 +107,7 @@ class EngineSession {
   std::unique_ptr<Plant> plant_;
   ClockedPlant* clocked_ = nullptr;  // plant_ when it is the simulated torso on its own clock
   std::unique_ptr<BalanceController> controller_;
-  std::unique_ptr<EngineStreams> streams_;
+  EngineStreams streams_;
   PushSchedule scheduled_, live_;
   std::atomic<bool> scheduled_on_{true};
   std::optional<StagePlan> stages_;  // written only while no engine thread runs

@@ -10,7 +10,7 @@ namespace robian {
 
 WorkbenchModel::WorkbenchModel(const ExperimentConfig& config)
     : config_(config), session_(std::make_unique<EngineSession>(config)) {
-  attach();
+  attach(false);
 }
 
 WorkbenchModel::~WorkbenchModel() {
@@ -18,14 +18,16 @@ WorkbenchModel::~WorkbenchModel() {
   session_->pause();
 }
 
-void WorkbenchModel::attach() {
-  // The streams are new (a new session, or one that started over): read from their first record.
-  samples_ = std::make_unique<RecordStream<StepSample>::Reader>(session_->controller().samples());
+void WorkbenchModel::attach(bool from_now) {
+  // A new session's streams are read from their first record; those of one that started over go
+  // on, and are read from now: what the run before the Stop wrote is not this run's.
+  EngineSession& s = *session_;
+  samples_ = std::make_unique<RecordStream<StepSample>::Reader>(s.controller().samples(), from_now);
   learn_samples_ =
-      std::make_unique<RecordStream<LearnSample>::Reader>(session_->controller().learn_samples());
-  p_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().propagation_events);
-  l_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(session_->streams().learning_events);
-  generation_ = session_->generation();
+      std::make_unique<RecordStream<LearnSample>::Reader>(s.controller().learn_samples(), from_now);
+  p_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(s.streams().propagation_events, from_now);
+  l_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(s.streams().learning_events, from_now);
+  generation_ = s.generation();
   timing_ = TimingSummary{};
   shown_stage_ = Stage::kFree;  // the next drain reports the stage the session is in
 }
@@ -33,11 +35,16 @@ void WorkbenchModel::attach() {
 void WorkbenchModel::replace(std::unique_ptr<EngineSession> next, const ExperimentConfig& config) {
   session_ = std::move(next);
   config_ = config;
-  restarted();
+  attach(false);
+  forget_counts();
 }
 
 void WorkbenchModel::restarted() {
-  attach();
+  attach(true);
+  forget_counts();
+}
+
+void WorkbenchModel::forget_counts() {
   applied_at_save_ = 0;
   window_ = 0;
   last_propagations_ = 0;

@@ -53,8 +53,7 @@ class WorkbenchModel {
   // A new session for a new experiment (Apply): the old one goes, the streams are followed
   // anew, the network counts as saved.
   void replace(std::unique_ptr<EngineSession> next, const ExperimentConfig& config);
-  // The session started over (stop(), start_experiment()): its new streams followed, the
-  // counters from zero.
+  // The session started over (stop()): its streams read from now on, the counters from zero.
   void restarted();
 
   // What a drain saw change: the stage the engine switched to, the learner settings it took.
@@ -69,7 +68,7 @@ class WorkbenchModel {
   using LearnSink = std::function<void(const LearnSample&)>;
   // Drains the telemetry: every step sample, with the windowed cost E (eq. 1 summed over the
   // last W_T steps, times dt) and its stage, to `sample`, and to the recording; every task event to `event`
-  // and the timing summary; every learning iteration's record to `learn`. Re-attaches by itself
+  // and the timing summary; every learning iteration's record to `learn`. Reads from now on by itself
   // when the session started over.
   Changes drain(const SampleSink& sample, const EventSink& event, const LearnSink& learn = {});
 
@@ -102,7 +101,8 @@ class WorkbenchModel {
   void mark_saved();
 
  private:
-  void attach();
+  void attach(bool from_now);
+  void forget_counts();  // what was counted of the run before: the network counts as saved
 
   ExperimentConfig config_;
   std::unique_ptr<EngineSession> session_;

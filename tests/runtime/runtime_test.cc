@@ -174,6 +174,72 @@ TEST(BalanceControllerFalls, LyingHoldsNeutralAndAStandUpStartsAfresh) {
     EXPECT_EQ(before[period].target, fresh_after[period - 150].target) << "stood up, period " << period;
 }
 
+// reset() puts a controller back as it was made: after pushes, learning, replay and the guards'
+// windows, and a reset, it steers and learns as a new one does, bit for bit, and a reader of its
+// samples attached before the reset reads on, into the new run.
+TEST(BalanceControllerReset, IsANewControllerWhoseStreamsGoOn) {
+  const ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
+  const ControllerConfig k = controller_config(c, c.controller.error_mode);
+  ASSERT_TRUE(k.replay && k.guard_window_s > 0 && k.trip_window_s > 0);
+  const Parameters p = initial_parameters(k.spec, c.init, 5);
+  auto run = [&](BalanceController& controller, std::uint64_t seed) {
+    OdeTorso torso(experiment_torso(c));
+    PushScheduleConfig schedule = c.pushes;
+    schedule.seed = seed;
+    PushSchedule pushes(schedule);
+    RunPlan plan;
+    plan.seconds = 15.0;
+    plan.learn = true;
+    plan.disturbance = pushes_of(&pushes);
+    EngineStreams streams;
+    run_lockstep(torso, controller, c.schedule, plan, streams);
+  };
+  BalanceController used(k, p), fresh(k, p);
+  RecordStream<StepSample>::Reader reader(used.samples());
+  run(used, 7);
+  ASSERT_GT(used.counters().applied.load(), 0u);
+  ASSERT_GT(used.counters().replay_rollouts.load(), 0u);
+  ASSERT_NE(used.parameters().flat(), p.flat());
+  std::size_t first_run = 0;
+  reader.drain([&](const StepSample&) { ++first_run; });
+  EXPECT_EQ(first_run, 1500u);
+
+  // A set of another network's shape is refused, and changes nothing.
+  const Parameters other =
+      initial_parameters(NetworkSpec{Topology{6, 2, 3}, Activation::kTanh, 0.01}, c.init, 5);
+  const std::uint64_t propagations = used.counters().propagations.load();
+  EXPECT_THROW(used.reset(other), std::invalid_argument);
+  EXPECT_EQ(used.counters().propagations.load(), propagations);
+
+  used.reset(p);
+  EXPECT_EQ(used.counters().propagations.load(), 0u);
+  EXPECT_EQ(used.counters().replay_rollouts.load(), 0u);
+  EXPECT_EQ(used.parameters().flat(), p.flat());
+  EXPECT_EQ(used.parameter_version(), 0u);
+  run(used, 8);
+  run(fresh, 8);
+  EXPECT_EQ(used.parameters().flat(), fresh.parameters().flat());
+  EXPECT_EQ(used.parameter_version(), fresh.parameter_version());
+  for (auto member : {&ControllerCounters::propagations, &ControllerCounters::learning_iterations,
+                      &ControllerCounters::applied, &ControllerCounters::guard_windows,
+                      &ControllerCounters::trip_windows, &ControllerCounters::replay_accepted,
+                      &ControllerCounters::replay_rollouts, &ControllerCounters::history_gaps})
+    EXPECT_EQ((used.counters().*member).load(), (fresh.counters().*member).load());
+  std::vector<StepSample> after, new_one;
+  reader.drain([&](const StepSample& s) { after.push_back(s); });
+  RecordStream<StepSample>::Reader fresh_reader(fresh.samples());
+  fresh_reader.drain([&](const StepSample& s) { new_one.push_back(s); });
+  ASSERT_EQ(after.size(), 1500u);
+  ASSERT_EQ(after.size(), new_one.size());
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    ASSERT_EQ(after[i].time, new_one[i].time) << i;
+    ASSERT_EQ(after[i].force, new_one[i].force) << i;
+    ASSERT_EQ(after[i].output, new_one[i].output) << i;
+    ASSERT_EQ(after[i].error, new_one[i].error) << i;
+    ASSERT_EQ(after[i].version, new_one[i].version) << i;
+  }
+}
+
 TEST(Experiment, ReportHasTheFieldsScriptsRelyOn) {
   const ExperimentReport r = run_experiment(short_experiment(), {});
   const auto j = r.to_json();

@@ -201,12 +201,40 @@ TEST(EngineSession, PauseKeepsTheStateAndStopStartsOver) {
   EXPECT_EQ(session.controller().effective_window(), 20);
   EXPECT_GT(session.controller().parameter_version(), version);
 
+  // Stop starts over in place: the same plant, controller and streams, a reader of them reading
+  // on into the next run, which starts from rest with the initial network and the file's W_T.
   const auto generation = session.generation();
+  BalanceController* const controller = &session.controller();
+  EngineStreams* const streams = &session.streams();
+  Plant* const plant = &session.plant();
+  RecordStream<StepSample>::Reader samples(session.controller().samples(), true);
+  RecordStream<TaskEvent>::Reader events(session.streams().propagation_events, true);
   session.stop();
   EXPECT_FALSE(session.running());
   EXPECT_EQ(session.generation(), generation + 1);
   EXPECT_EQ(session.plant_time(), 0.0);
   EXPECT_EQ(session.controller().parameter_version(), 0u);
+  EXPECT_EQ(session.controller().counters().propagations.load(), 0u);
+  EXPECT_EQ(session.controller().effective_window(), session.config().controller.learner.window);
+  EXPECT_EQ(&session.controller(), controller);
+  EXPECT_EQ(&session.streams(), streams);
+  EXPECT_EQ(&session.plant(), plant);
+  const Parameters initial =
+      initial_parameters(session.config().controller.spec, session.config().init, session.config().seed);
+  EXPECT_EQ(session.controller().parameters().flat(), initial.flat());
+  samples.drain([](const StepSample&) {});  // the run before the Stop's tail
+  events.drain([](const TaskEvent&) {});
+  session.start();
+  wait_until([&] { return session.controller().counters().propagations.load() >= 20; });
+  session.pause();
+  std::vector<StepSample> after;
+  samples.drain([&](const StepSample& sample) { after.push_back(sample); });
+  std::size_t p_events = 0;
+  events.drain([&](const TaskEvent&) { ++p_events; });
+  ASSERT_GE(after.size(), 10u);
+  EXPECT_LT(after.front().time, 0.05);  // the new run's, from the plant at rest
+  EXPECT_EQ(after.front().version, 0u);
+  EXPECT_GE(p_events, 10u);
 }
 
 }  // namespace
