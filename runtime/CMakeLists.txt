@@ -3,7 +3,7 @@
 # supervisor drives. Still no Qt.
 find_package(Threads REQUIRED)
 robian_library(robian_runtime
-  balance_controller.cc balance_controller_guards.cc balance_controller.h controller_config.cc controller_config.h
+  balance_controller.cc balance_controller_guards.cc balance_controller_reset.cc balance_controller.h controller_config.cc controller_config.h
   controller_parts.cc controller_parts.h
   board_plant.cc board_plant.h
   clocked_plant.cc clocked_plant.h experiment.cc experiment.h experiment_config.h experiment_report.h

@@ -166,6 +166,9 @@ class BalanceController {
     Parameters average;  // average_updates > 0: the running average, else a copy of parameters
     std::uint64_t version = 0;
   };
+  // The learner, in the closed-loop mode with its model when the config asks for it; validates
+  // `initial` against the network.
+  static TdbpttLearner make_learner(const ControllerConfig& c, const Parameters& initial);
   StepSample period_sample(double now, const std::array<double, 3>& external) const noexcept;
   void record_state(std::uint64_t step) noexcept;
   void take_stored_states();
