@@ -41,7 +41,8 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       inputs_(Eigen::VectorXd::Zero(config.spec.topology.inputs)),
       layout_(StoredRecord::of(config.spec)),
       injector_(config),
-      model_{push_estimate_loop(config, 0), push_estimate_loop(config, 1), push_estimate_loop(config, 2)},
+      push_model_{push_estimate_loop(config, 0), push_estimate_loop(config, 1),
+                  push_estimate_loop(config, 2)},
       watch_(config),
       parameters_(Published{initial, initial, 0}),
       observed_(Published{initial, initial, 0}),
@@ -108,7 +109,7 @@ void BalanceController::measure(const Measurement& m) noexcept {
   if (stood_up) {
     stood_up_pending_ = false;
     state_.reset();
-    for (auto& axis : model_) axis.reset();
+    for (auto& axis : push_model_) axis.reset();
     counters_.stand_ups.fetch_add(1, std::memory_order_relaxed);
   }
   // The model takes the physics steps the plant took since the last measurement, with the target
@@ -118,23 +119,24 @@ void BalanceController::measure(const Measurement& m) noexcept {
   // one sent. It always runs: the guard's estimate of the no-control cost needs it too.
   {
     const std::array<double, 3>& target = m.applied_known ? m.applied : last_command_.target;
-    const double h = config_.loop_model.step_s;
+    const double h = config_.model_torso.step_s;
     // A long gap (or a controller that starts on a plant already running, a board that has run
     // since its start): resume at the plant's time, the boards' command tick in phase with its.
-    if (stood_up || std::abs(m.time - model_time_) > 100 * h) {  // (backwards too: a board that restarted)
-      model_time_ = m.time - h;
-      for (auto& axis : model_) axis.set_phase(std::llround(model_time_ / h));
+    if (stood_up ||
+        std::abs(m.time - push_model_time_) > 100 * h) {  // (backwards too: a board that restarted)
+      push_model_time_ = m.time - h;
+      for (auto& axis : push_model_) axis.set_phase(std::llround(push_model_time_ / h));
     }
     // A missed tick (status bit 4) fell in the steps since the last measurement: the models'
     // next tick, among these steps, is missed too.
     bool missed = m.status & kStatusTickMissed;
-    while (model_time_ + 0.5 * h < m.time) {
+    while (push_model_time_ + 0.5 * h < m.time) {
       for (int a = 0; a < 3; ++a) {
-        if (missed) model_[a].miss_next_tick();
-        model_sum_[a] += model_[a].step(target[a]);
+        if (missed) push_model_[a].miss_next_tick();
+        push_model_sum_[a] += push_model_[a].step(target[a]);
       }
       missed = false;
-      model_time_ += h;
+      push_model_time_ += h;
     }
   }
   encoder_ = m.encoder;
@@ -173,7 +175,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     }
     link_lost_ = board_held_ = fallen_ = false;
     wrench_sum_ = {};
-    model_sum_ = {};
+    push_model_sum_ = {};
     encoder_known_ = velocity_known_ = period_start_known_ = false;
     watch_.restart();
     measured_ = 0;
@@ -205,7 +207,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   // eq. 5-8: inputs are the period-mean forces and the encoders, scaled to about [-1, 1].
   const int cslot = static_cast<int>(step_ % kDelaySlots);
   for (int a = 0; a < 3; ++a) {
-    const double push = (sample.force[a] - model_sum_[a] * k) * scale;  // -P / scale, by the model
+    const double push = (sample.force[a] - push_model_sum_[a] * k) * scale;  // -P / scale, by the model
     const double measured = sample.force[a] * scale;
     step_cost_[cslot][a] = measured * measured;
     step_none_cost_[cslot][a] = push * push;
@@ -213,7 +215,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     inputs_[3 + a] = encoder_[a] / config_.stroke_m[a];
     sample.input[a] = inputs_[a];
   }
-  model_sum_ = {};
+  push_model_sum_ = {};
   encoder_estimate(sample.force, scale);
   watch_oscillation(sample.force);
 

@@ -204,9 +204,9 @@ class BalanceController {
   std::vector<std::uint64_t> record_;     // one stored-state record, preallocated
   std::array<double, 3> stored_error_{};  // the error of the last stored state, for the sample
   // kPushEstimate: the loop's model, stepped with the sent targets, and its period's m a.
-  std::array<LinearAxisLoop, 3> model_;
-  std::array<double, 3> model_sum_{};
-  double model_time_ = 0.0;  // the plant time the model has reached
+  std::array<LinearAxisLoop, 3> push_model_;
+  std::array<double, 3> push_model_sum_{};
+  double push_model_time_ = 0.0;  // the plant time the model has reached
   // Per axis, (F / scale)^2 and (d / scale)^2 of each recent step, d by the model and by the
   // encoders: what the guard and the trip judge by.
   std::array<std::array<double, 3>, kDelaySlots> step_cost_{}, step_none_cost_{}, step_encoder_none_{};

@@ -21,7 +21,7 @@ void BalanceController::encoder_estimate(const std::array<double, 3>& force, dou
     const double span = velocity_time_ - period_start_time_;
     for (int a = 0; a < 3; ++a) {
       const double acceleration = (velocity_[a] - period_start_velocity_[a]) / span;
-      const double push = (force[a] - config_.loop_model.mass[a] * acceleration) * scale;
+      const double push = (force[a] - config_.model_torso.mass[a] * acceleration) * scale;
       step_encoder_none_[slot][a] = push * push;
     }
   } else {

@@ -51,9 +51,9 @@ void BalanceController::reset(const Parameters& initial) {
   force_ = {};
   std::fill(record_.begin(), record_.end(), 0);
   stored_error_ = {};
-  for (auto& axis : model_) axis.reset();
-  model_sum_ = {};
-  model_time_ = 0.0;
+  for (auto& axis : push_model_) axis.reset();
+  push_model_sum_ = {};
+  push_model_time_ = 0.0;
   step_cost_ = step_none_cost_ = {};
   for (auto& slot : step_encoder_none_) slot.fill(std::numeric_limits<double>::infinity());
   last_encoder_ = velocity_ = period_start_velocity_ = {};

@@ -15,7 +15,7 @@ namespace {
 
 // The controller's model of the torso, with the boards' command tick at the propagation period.
 TorsoConfig loop_torso(const ControllerConfig& c) {
-  TorsoConfig model = c.loop_model;
+  TorsoConfig model = c.model_torso;
   model.command_period_s = model.step_s * c.sensor_steps_per_propagation;
   return model;
 }
@@ -134,11 +134,11 @@ void ControllerConfig::validate() const {
       throw std::invalid_argument(cat("stroke_m[", a, "]: ", stroke_m[a], ": must be > 0"));
   }
   for (int a = 0; a < 3; ++a)
-    if (!(loop_model.mass[a] > 0) || !(loop_model.actuator[a].bandwidth_hz > 0) ||
-        !(loop_model.actuator[a].damping > 0))
-      throw std::invalid_argument(cat("loop model, axis ", a, ": mass ", loop_model.mass[a],
-                                      " kg, bandwidth ", loop_model.actuator[a].bandwidth_hz, " Hz, damping ",
-                                      loop_model.actuator[a].damping, ": all must be > 0"));
+    if (!(model_torso.mass[a] > 0) || !(model_torso.actuator[a].bandwidth_hz > 0) ||
+        !(model_torso.actuator[a].damping > 0))
+      throw std::invalid_argument(cat("loop model, axis ", a, ": mass ", model_torso.mass[a],
+                                      " kg, bandwidth ", model_torso.actuator[a].bandwidth_hz,
+                                      " Hz, damping ", model_torso.actuator[a].damping, ": all must be > 0"));
   if (!(guard_window_s >= 0) || !std::isfinite(guard_window_s) || guard_window_s > 1e6)
     throw std::invalid_argument(
         cat("guard window: ", guard_window_s, " s: must be in [0, 1e6] (0: no guard)"));
@@ -168,11 +168,11 @@ void ControllerConfig::validate() const {
     throw std::invalid_argument(cat("average_updates: ", average_updates, ": must be >= 0 (0: no average)"));
   if (!(position_cost >= 0) || !std::isfinite(position_cost))
     throw std::invalid_argument(cat("position_cost: ", position_cost, ": must be >= 0"));
-  if (!(loop_model.step_s > 0))
-    throw std::invalid_argument(cat("loop model: step_s ", loop_model.step_s, ": must be > 0"));
-  if (!(loop_model.command_delay_s >= 0) ||
-      !(loop_model.command_delay_s <= TorsoConfig::kMaxCommandDelaySteps * loop_model.step_s * (1 + 1e-9)))
-    throw std::invalid_argument(cat("loop model: command delay ", loop_model.command_delay_s,
+  if (!(model_torso.step_s > 0))
+    throw std::invalid_argument(cat("loop model: step_s ", model_torso.step_s, ": must be > 0"));
+  if (!(model_torso.command_delay_s >= 0) ||
+      !(model_torso.command_delay_s <= TorsoConfig::kMaxCommandDelaySteps * model_torso.step_s * (1 + 1e-9)))
+    throw std::invalid_argument(cat("loop model: command delay ", model_torso.command_delay_s,
                                     " s: must be in [0, ", TorsoConfig::kMaxCommandDelaySteps,
                                     " physics steps]"));
   if (replay) {

@@ -39,7 +39,7 @@ std::string_view to_string(ErrorMode mode);
 enum class ForceInput {
   kMeasured,  // the paper's: the period-mean sensor forces (F_Y less the weight)
   // Ours: the push the forces reveal, F less the model's prediction of what the sent targets
-  // did (m a through the boards' loop on loop_model, plant/linear_loop.h): an internal model
+  // did (m a through the boards' loop on model_torso, plant/linear_loop.h): an internal model
   // control estimate, as the reflex reference's (reference/reflex.h). With an exact model it does
   // not depend on the outputs at all, so no gain of the network can make the loop unstable.
   kPushEstimate,
@@ -60,7 +60,7 @@ struct ControllerConfig {
   // The torso the sensitivity and closed-loop modes take as their model of the loop: masses,
   // the boards' command path and position loop, the physics step. A model, so it may differ
   // from the plant (an experiment's "model" scales it).
-  TorsoConfig loop_model;
+  TorsoConfig model_torso;
   // The closed-loop mode's cost on the encoders, beside the forces' (weight 1): keeps the masses
   // near neutral, which the linear model alone has no reason to (a mass's offset costs no force
   // there, but it leaves the stroke on one side and ends in a stop).
@@ -119,7 +119,7 @@ std::array<double, 6> loop_sensitivity(const ControllerConfig& config);
 
 // The closed-loop mode's model (engine/loop_model.h): per axis, the response of the period-mean
 // force and of the encoder to the output held for one period, through the boards' linearised
-// loop (plant/linear_loop.h) on loop_model, in the network's units (forces / force_scale_N,
+// loop (plant/linear_loop.h) on model_torso, in the network's units (forces / force_scale_N,
 // positions / stroke), until it has died out (at most 2 s); the cost weighs the three forces.
 LoopModel closed_loop_model(const ControllerConfig& config);
 // Replay's model: closed_loop_model's, with the stroke penalty of config.replay on the encoder

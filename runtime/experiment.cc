@@ -205,7 +205,7 @@ RunResult stand_stage(ControllerRun& stages, Plant& plant, ClockedPlant* clocked
   const RunResult run = stages.run(plant, clocked, controller, pushes, Stage::kStand, stats, 0.0, suffix,
                                    result, identify ? &samples : nullptr);
   if (identify) {
-    TorsoConfig model = settings.loop_model;
+    TorsoConfig model = settings.model_torso;
     model.command_period_s = model.step_s * settings.sensor_steps_per_propagation;
     const IdentifiedDelay found = identify_command_delay(
         model, settings.sensor_steps_per_propagation, samples,
@@ -213,11 +213,11 @@ RunResult stand_stage(ControllerRun& stages, Plant& plant, ClockedPlant* clocked
                  static_cast<int>(std::lround(ExperimentConfig::kIdentifyMaxDelay_s / model.step_s))),
         c.identify_loop);
     result.identified = found;
-    settings.loop_model.command_delay_s = found.delay_s;
+    settings.model_torso.command_delay_s = found.delay_s;
     for (int a = 0; a < 3; ++a) {
-      settings.loop_model.actuator[a].bandwidth_hz *= found.bandwidth_scale[a];
-      settings.loop_model.mass[a] *= found.mass_scale[a];
-      settings.loop_model.base_mode[a] = found.base_mode[a];
+      settings.model_torso.actuator[a].bandwidth_hz *= found.bandwidth_scale[a];
+      settings.model_torso.mass[a] *= found.mass_scale[a];
+      settings.model_torso.base_mode[a] = found.base_mode[a];
     }
     // (The controller that stood is not the one that learns or steers: its gaps are counted here.)
     record_gaps(controller, result);

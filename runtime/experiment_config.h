@@ -47,7 +47,7 @@ struct ExperimentConfig {
   std::optional<ErrorMode> compare_mode;  // run this mode too, side by side
   double learning_curve_window_s = 10.0;
   ReflexOptions reflex;  // the reflex reference's class (period_s: the propagation period)
-  // The controller's loop model (ControllerConfig::loop_model) is the torso's, times these.
+  // The controller's loop model (ControllerConfig::model_torso) is the torso's, times these.
   double model_mass_scale = 1.0, model_bandwidth_scale = 1.0;
   // The loop model's command delay (s), instead of the torso file's: a plant behind a link.
   std::optional<double> model_delay_s;

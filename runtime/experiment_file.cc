@@ -24,12 +24,12 @@ ControllerConfig controller_config(const ExperimentConfig& c, ErrorMode mode) {
   k.sensor_steps_per_propagation = c.schedule.sensor_per_propagation;
   k.weight_N = c.torso.total_mass() * c.torso.gravity;
   for (int a = 0; a < 3; ++a) k.stroke_m[a] = c.torso.actuator[a].stroke_m;
-  k.loop_model = experiment_torso(c);
+  k.model_torso = experiment_torso(c);
   for (int a = 0; a < 3; ++a) {
-    k.loop_model.mass[a] *= c.model_mass_scale;
-    k.loop_model.actuator[a].bandwidth_hz *= c.model_bandwidth_scale;
+    k.model_torso.mass[a] *= c.model_mass_scale;
+    k.model_torso.actuator[a].bandwidth_hz *= c.model_bandwidth_scale;
   }
-  if (c.model_delay_s) k.loop_model.command_delay_s = *c.model_delay_s;
+  if (c.model_delay_s) k.model_torso.command_delay_s = *c.model_delay_s;
   return k;
 }
 

@@ -37,7 +37,7 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
     ControllerConfig k;
     k.error_mode = mode;
     k.weight_N = torso.total_mass() * torso.gravity;
-    k.loop_model = torso;
+    k.model_torso = torso;
     for (int a = 0; a < 3; ++a) k.stroke_m[a] = torso.actuator[a].stroke_m;
     if (mode == ErrorMode::kClosedLoop) {
       k.force_input = ForceInput::kPushEstimate;

@@ -389,7 +389,7 @@ TEST(SensitivityMode, TheLoopModelMatchesTheSimulatedTorso) {
   torso.sensor.force_noise_N = 0.0;
   OdeTorso plant(torso);
   ControllerConfig k;
-  k.loop_model = torso;
+  k.model_torso = torso;
   const auto model = loop_sensitivity(k);
   std::array<double, 6> measured{};
   for (int period = 0; period < 6; ++period) {
@@ -418,7 +418,7 @@ TEST(ClosedLoopMode, TheLoopModelMatchesTheSimulatedTorso) {
   torso.sensor.force_noise_N = 0.0;
   torso.sensor.encoder_resolution_m = 1e-9;
   ControllerConfig k;
-  k.loop_model = torso;
+  k.model_torso = torso;
   for (int a = 0; a < 3; ++a) k.stroke_m[a] = torso.actuator[a].stroke_m;
   const LoopModel model = closed_loop_model(k);
   ASSERT_GE(model.lags, 40);
@@ -457,7 +457,7 @@ ControllerConfig closed_loop_on(const TorsoConfig& torso) {
   k.error_mode = ErrorMode::kClosedLoop;
   k.force_input = ForceInput::kPushEstimate;
   k.weight_N = torso.total_mass() * torso.gravity;
-  k.loop_model = torso;
+  k.model_torso = torso;
   for (int a = 0; a < 3; ++a) k.stroke_m[a] = torso.actuator[a].stroke_m;
   return k;
 }
