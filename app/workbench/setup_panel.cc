@@ -24,7 +24,7 @@ namespace {
 // field's least step (the reader refuses what is shorter, naming the key).
 QDoubleSpinBox* number(std::string_view key) {
   const ExperimentKey* k = find_experiment_key(key);
-  Q_ASSERT(k);
+  if (!k) qFatal("setup panel: %.*s is not a key of the experiment file", int(key.size()), key.data());
   auto* b = new QDoubleSpinBox;
   b->setDecimals(k->decimals);
   const double step = std::pow(10.0, -k->decimals);
