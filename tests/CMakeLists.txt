@@ -51,7 +51,8 @@ target_compile_definitions(link_fault_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_
 
 robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant PkgConfig::ODE)
 
-robian_test(runtime_tests runtime/runtime_test.cc runtime/experiment_file_test.cc runtime/experiment_keys_test.cc
+robian_test(runtime_tests runtime/runtime_test.cc runtime/balance_controller_test.cc runtime/experiment_file_test.cc
+  runtime/experiment_keys_test.cc
   runtime/lockfree_test.cc
   runtime/session_test.cc runtime/clocked_plant_test.cc
   runtime/stages_test.cc

@@ -1,0 +1,127 @@
+// The balance controller as a whole: a fall and the stand-up after it, and reset(), each against
+// a controller made new.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "plant/ode_torso.h"
+#include "runtime/balance_controller.h"
+#include "runtime/experiment.h"
+#include "runtime/references.h"
+#include "runtime/schedulers.h"
+#include "telemetry/lockfree.h"
+
+namespace robian {
+namespace {
+
+// A robot that falls: P holds the masses at neutral while it lies, and once it stands again steers
+// as a fresh controller would (the network's state and the push estimate's model start afresh).
+TEST(BalanceControllerFalls, LyingHoldsNeutralAndAStandUpStartsAfresh) {
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
+  const ControllerConfig k = controller_config(c, ErrorMode::kClosedLoop);
+  const Parameters p = initial_parameters(k.spec, c.init, 5);
+  const int per = k.sensor_steps_per_propagation;
+  const double h = c.torso.step_s;
+  // Periods [from, to) of measurements; lying ones fallen, the others a push-like force.
+  auto drive = [&](BalanceController& controller, int from, int to, int lying_from, int lying_to) {
+    std::vector<Command> out;
+    for (int period = from; period < to; ++period) {
+      const bool lying = period >= lying_from && period < lying_to;
+      for (int i = 0; i < per; ++i) {
+        Measurement m;
+        m.time = (period * per + i) * h;
+        m.wrench.force = {8.0 * std::sin(3.0 * m.time), k.weight_N + 2.0 * std::cos(5.0 * m.time),
+                          lying ? -120.0 : 6.0 * std::sin(2.0 * m.time)};
+        m.encoder = {0.002 * std::sin(4.0 * m.time), 0.0, -0.001};
+        m.stance.known = true;
+        m.stance.fallen = lying;
+        m.stance.falls = period >= lying_from ? 1 : 0;
+        controller.measure(m);
+      }
+      out.push_back(controller.propagate((period + 1) * per * h, {}));
+    }
+    return out;
+  };
+  BalanceController fell(k, p), fresh(k, p);
+  fell.set_learning(false);
+  fresh.set_learning(false);
+  const std::vector<Command> before = drive(fell, 0, 200, 100, 150);
+  for (int period = 100; period < 150; ++period)
+    EXPECT_EQ(before[period].target, (std::array<double, 3>{})) << "lying, period " << period;
+  EXPECT_NE(before[99].target, (std::array<double, 3>{}));
+  EXPECT_EQ(fell.counters().fallen_steps.load(), 50u);
+  EXPECT_EQ(fell.counters().stand_ups.load(), 1u);
+  const std::vector<Command> fresh_after = drive(fresh, 150, 200, 0, 0);
+  for (int period = 150; period < 200; ++period)
+    EXPECT_EQ(before[period].target, fresh_after[period - 150].target) << "stood up, period " << period;
+}
+
+// reset() puts a controller back as it was made: after pushes, learning, replay and the guards'
+// windows, and a reset, it steers and learns as a new one does, bit for bit, and a reader of its
+// samples attached before the reset reads on, into the new run.
+TEST(BalanceControllerReset, IsANewControllerWhoseStreamsGoOn) {
+  const ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
+  const ControllerConfig k = controller_config(c, c.controller.error_mode);
+  ASSERT_TRUE(k.replay && k.guard_window_s > 0 && k.trip_window_s > 0);
+  const Parameters p = initial_parameters(k.spec, c.init, 5);
+  auto run = [&](BalanceController& controller, std::uint64_t seed) {
+    OdeTorso torso(experiment_torso(c));
+    PushScheduleConfig schedule = c.pushes;
+    schedule.seed = seed;
+    PushSchedule pushes(schedule);
+    RunPlan plan;
+    plan.seconds = 15.0;
+    plan.learn = true;
+    plan.disturbance = pushes_of(&pushes);
+    EngineStreams streams;
+    run_lockstep(torso, controller, c.schedule, plan, streams);
+  };
+  BalanceController used(k, p), fresh(k, p);
+  RecordStream<StepSample>::Reader reader(used.samples());
+  run(used, 7);
+  ASSERT_GT(used.counters().applied.load(), 0u);
+  ASSERT_GT(used.counters().replay_rollouts.load(), 0u);
+  ASSERT_NE(used.parameters().flat(), p.flat());
+  std::size_t first_run = 0;
+  reader.drain([&](const StepSample&) { ++first_run; });
+  EXPECT_EQ(first_run, 1500u);
+
+  // A set of another network's shape is refused, and changes nothing.
+  const Parameters other =
+      initial_parameters(NetworkSpec{Topology{6, 2, 3}, Activation::kTanh, 0.01}, c.init, 5);
+  const std::uint64_t propagations = used.counters().propagations.load();
+  EXPECT_THROW(used.reset(other), std::invalid_argument);
+  EXPECT_EQ(used.counters().propagations.load(), propagations);
+
+  used.reset(p);
+  EXPECT_EQ(used.counters().propagations.load(), 0u);
+  EXPECT_EQ(used.counters().replay_rollouts.load(), 0u);
+  EXPECT_EQ(used.parameters().flat(), p.flat());
+  EXPECT_EQ(used.parameter_version(), 0u);
+  run(used, 8);
+  run(fresh, 8);
+  EXPECT_EQ(used.parameters().flat(), fresh.parameters().flat());
+  EXPECT_EQ(used.parameter_version(), fresh.parameter_version());
+  for (auto member : {&ControllerCounters::propagations, &ControllerCounters::learning_iterations,
+                      &ControllerCounters::applied, &ControllerCounters::guard_windows,
+                      &ControllerCounters::trip_windows, &ControllerCounters::replay_accepted,
+                      &ControllerCounters::replay_rollouts, &ControllerCounters::history_gaps})
+    EXPECT_EQ((used.counters().*member).load(), (fresh.counters().*member).load());
+  std::vector<StepSample> after, new_one;
+  reader.drain([&](const StepSample& s) { after.push_back(s); });
+  RecordStream<StepSample>::Reader fresh_reader(fresh.samples());
+  fresh_reader.drain([&](const StepSample& s) { new_one.push_back(s); });
+  ASSERT_EQ(after.size(), 1500u);
+  ASSERT_EQ(after.size(), new_one.size());
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    ASSERT_EQ(after[i].time, new_one[i].time) << i;
+    ASSERT_EQ(after[i].force, new_one[i].force) << i;
+    ASSERT_EQ(after[i].output, new_one[i].output) << i;
+    ASSERT_EQ(after[i].error, new_one[i].error) << i;
+    ASSERT_EQ(after[i].version, new_one[i].version) << i;
+  }
+}
+
+}  // namespace
+}  // namespace robian
