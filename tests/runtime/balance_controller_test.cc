@@ -65,13 +65,19 @@ TEST(BalanceControllerReset, IsANewControllerWhoseStreamsGoOn) {
   const ControllerConfig k = controller_config(c, c.controller.error_mode);
   ASSERT_TRUE(k.replay && k.guard_window_s > 0 && k.trip_window_s > 0);
   const Parameters p = initial_parameters(k.spec, c.init, 5);
+#ifdef ROBIAN_SANITIZED
+  constexpr double kSeconds = 10.0;  // ten times slower there, beside real-time tests
+#else
+  constexpr double kSeconds = 15.0;
+#endif
+  const std::size_t steps = static_cast<std::size_t>(std::lround(kSeconds / k.spec.dt));
   auto run = [&](BalanceController& controller, std::uint64_t seed) {
     OdeTorso torso(experiment_torso(c));
     PushScheduleConfig schedule = c.pushes;
     schedule.seed = seed;
     PushSchedule pushes(schedule);
     RunPlan plan;
-    plan.seconds = 15.0;
+    plan.seconds = kSeconds;
     plan.learn = true;
     plan.disturbance = pushes_of(&pushes);
     EngineStreams streams;
@@ -85,7 +91,7 @@ TEST(BalanceControllerReset, IsANewControllerWhoseStreamsGoOn) {
   ASSERT_NE(used.parameters().flat(), p.flat());
   std::size_t first_run = 0;
   reader.drain([&](const StepSample&) { ++first_run; });
-  EXPECT_EQ(first_run, 1500u);
+  EXPECT_EQ(first_run, steps);
 
   // A set of another network's shape is refused, and changes nothing.
   const Parameters other =
@@ -112,7 +118,7 @@ TEST(BalanceControllerReset, IsANewControllerWhoseStreamsGoOn) {
   reader.drain([&](const StepSample& s) { after.push_back(s); });
   RecordStream<StepSample>::Reader fresh_reader(fresh.samples());
   fresh_reader.drain([&](const StepSample& s) { new_one.push_back(s); });
-  ASSERT_EQ(after.size(), 1500u);
+  ASSERT_EQ(after.size(), steps);
   ASSERT_EQ(after.size(), new_one.size());
   for (std::size_t i = 0; i < after.size(); ++i) {
     ASSERT_EQ(after[i].time, new_one[i].time) << i;

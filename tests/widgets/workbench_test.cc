@@ -274,8 +274,9 @@ class WorkbenchTest : public QObject {
     QVERIFY(standUp->isEnabled());
     w.start();
     QTRY_VERIFY_WITH_TIMEOUT(w.robot()->sample().time > 0.5, 10000);
-    QCOMPARE(w.robot()->sample().bearing, 3);                // on both feet
-    QVERIFY(w.robot()->sample().margin_m > 0.0);             // the CoP inside the soles
+    // On both feet, the CoP inside the soles. (In the sanitizer tree, beside another test's
+    // learning on the other core, the real-time start may rock it before it stands.)
+    QTRY_VERIFY_WITH_TIMEOUT(w.robot()->sample().bearing == 3 && w.robot()->sample().margin_m > 0.0, 10000);
     QVERIFY(w.session().push(robian::Axis::kX, 60.0, 2.0));  // twice its threshold
     QTRY_VERIFY_WITH_TIMEOUT(w.robot()->sample().fallen, 10000);
     const QImage fallen = w.robot()->grab().toImage();
