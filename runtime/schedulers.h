@@ -56,8 +56,9 @@ Disturbance pushes_of(PushSchedule* pushes, double origin = 0.0);
 struct RunPlan {
   double seconds = 1.0;
   // The external force on the trunk at plant time t (none if empty; pushes_of() makes it of a
-  // push schedule). Called on the propagation thread every sensor period, so it must not block
-  // or allocate.
+  // push schedule). Called every sensor period on the thread that steps the plant: the
+  // propagation thread, or a clocked plant's own (clocked_plant below, which run_realtime hands it
+  // to, calling it once on the caller's thread as it does). It must not block or allocate.
   Disturbance disturbance;
   bool learn = true;  // run the learning tasks at all
   std::function<void(const Measurement&, const std::array<double, 3>& external)> on_measurement;
