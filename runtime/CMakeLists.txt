@@ -8,7 +8,7 @@ robian_library(robian_runtime
   board_plant.cc board_plant.h
   clocked_plant.cc clocked_plant.h experiment.cc experiment.h experiment_config.h experiment_report.h
   experiment_file.cc experiment_keys.cc experiment_keys.h experiment_report.cc identification.cc identification.h force_stats.h references.cc
-  references.h schedulers.cc schedulers.h session.cc session.h
+  realtime_executor.cc realtime_executor.h references.h scheduler_tick.h schedulers.cc schedulers.h session.cc session.h
   stages.cc stages.h trace.cc trace.h
   PUBLIC robian_engine robian_plant robian_reference robian_link robian_telemetry Threads::Threads
          nlohmann_json::nlohmann_json)

@@ -27,9 +27,10 @@ EngineSession::EngineSession(const ExperimentConfig& config, PlantFactory plant_
   requests_ = std::make_unique<RecordStream<PushRequest>>(64);
   request_reader_ = std::make_unique<RecordStream<PushRequest>::Reader>(*requests_, true);
   restart_pushes();
+  executor_ = make_executor();
 }
 
-EngineSession::~EngineSession() { pause(); }
+EngineSession::~EngineSession() = default;  // the executor, last made, goes first: its threads end
 
 void EngineSession::restart_pushes() {
   // The experiment's schedule, repeated for as long as the session runs, from its start.
@@ -46,23 +47,18 @@ void EngineSession::restart_pushes() {
 
 void EngineSession::start() {
   std::lock_guard lock(command_mutex_);
-  if (running_.load()) return;
-  stop_requested_.store(false);
-  running_.store(true, std::memory_order_release);
-  launch();
+  executor_->start();
 }
 
 void EngineSession::start_experiment() {
   std::lock_guard lock(command_mutex_);
-  join();
+  executor_->pause();
   stages_.emplace(config_);
   origin_known_ = false;
   origin_.store(plant_time_.load(std::memory_order_relaxed));  // until its first step says
   stage_.store(Stage::kStand);
   controller_->set_learning(false);
-  stop_requested_.store(false);
-  running_.store(true, std::memory_order_release);
-  launch();
+  executor_->start();
 }
 
 // The stage at the plant's time t: on a change, the controller's learning with it. Called on
@@ -80,60 +76,50 @@ void EngineSession::follow_stages(double t) {
   stage_.store(now, std::memory_order_release);
 }
 
-void EngineSession::launch() {
-  engine_ = std::thread([this] {
-    RunPlan plan;
-    plan.seconds = 1e7;  // until paused
-    plan.learn = true;
-    plan.observe_every_s = 0.02;
-    auto disturbance = [this](double t) {
-      request_reader_->drain([&](const PushRequest& r) {
-        live_.push_now(static_cast<Axis>(r.axis), r.force_N, r.duration_s, t);
-      });
-      std::array<double, 3> f = live_.force_at(t);
-      if (scheduled_on_.load(std::memory_order_relaxed)) {
-        const auto s = scheduled_.force_at(t);
-        for (int a = 0; a < 3; ++a) f[a] += s[a];
-      }
-      return f;
-    };
-    // The plant's clock and the experiment's stages follow the measurements, on the propagation
-    // thread, whoever applies the pushes.
-    plan.on_measurement = [this](const Measurement& m, const std::array<double, 3>&) {
-      plant_time_.store(m.time, std::memory_order_relaxed);
-      follow_stages(m.time);
-    };
-    // The simulated torso applies the pushes on its own thread; an emulated board that takes ours
-    // is pushed as the torso is. A robot's pushes are the people's around it, never ours: none is
-    // reported as applied, only the board's clock is kept.
-    if (clocked_ || plant_->disturbable()) plan.disturbance = disturbance;
-    plan.clocked_plant = clocked_;
-    plan.observer = [this](double) { return !stop_requested_.load(std::memory_order_acquire); };
-    const RunResult r = run_realtime(*plant_, *controller_, config_.schedule, plan, streams_);
-    std::lock_guard w(warnings_mutex_);
-    warnings_ = r.warnings;
-  });
-}
-
-void EngineSession::join() {
-  stop_requested_.store(true, std::memory_order_release);
-  if (engine_.joinable()) engine_.join();
-  running_.store(false, std::memory_order_release);
+// The engine's threads for the session's life: made here, parked by pause() and stop().
+std::unique_ptr<RealtimeExecutor> EngineSession::make_executor() {
+  RunPlan plan;
+  plan.seconds = std::numeric_limits<double>::infinity();  // until paused
+  plan.learn = true;
+  // The simulated torso applies the pushes on its own thread; an emulated board that takes ours
+  // is pushed as the torso is (the scheduler asks it at every step). A robot's pushes are the
+  // people's around it, never ours: none is applied or reported, only the board's clock is kept.
+  plan.disturbance = [this](double t) {
+    request_reader_->drain(
+        [&](const PushRequest& r) { live_.push_now(static_cast<Axis>(r.axis), r.force_N, r.duration_s, t); });
+    std::array<double, 3> f = live_.force_at(t);
+    if (scheduled_on_.load(std::memory_order_relaxed)) {
+      const auto s = scheduled_.force_at(t);
+      for (int a = 0; a < 3; ++a) f[a] += s[a];
+    }
+    return f;
+  };
+  // The plant's clock and the experiment's stages follow the measurements, on the propagation
+  // thread, whoever applies the pushes.
+  plan.on_measurement = [this](const Measurement& m, const std::array<double, 3>&) {
+    plant_time_.store(m.time, std::memory_order_relaxed);
+    follow_stages(m.time);
+  };
+  plan.clocked_plant = clocked_;
+  return std::make_unique<RealtimeExecutor>(*plant_, *controller_, config_.schedule, std::move(plan),
+                                            streams_);
 }
 
 void EngineSession::pause() {
   std::lock_guard lock(command_mutex_);
-  join();
+  executor_->pause();
 }
 
 void EngineSession::stop() {
   std::lock_guard lock(command_mutex_);
-  join();
+  executor_->pause();
   // Everything in place: the torso back at rest (a board stays as it is), the controller reset
-  // with a network drawn afresh, the telemetry's streams going on.
+  // with a network drawn afresh, the telemetry's streams going on, the threads parked for a
+  // fresh run.
   if (clocked_) clocked_->reset();
   controller_->reset(initial_parameters(controller_->config().spec, config_.init, config_.seed));
   restart_pushes();
+  executor_->rewind();
   generation_.fetch_add(1, std::memory_order_acq_rel);
 }
 
@@ -145,9 +131,6 @@ bool EngineSession::push(Axis axis, double force_N, double duration_s) {
   return true;
 }
 
-std::vector<std::string> EngineSession::warnings() const {
-  std::lock_guard lock(warnings_mutex_);
-  return warnings_;
-}
+std::vector<std::string> EngineSession::warnings() const { return executor_->warnings(); }
 
 }  // namespace robian

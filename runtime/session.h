@@ -1,7 +1,7 @@
 // A live engine for a supervisor: the torso, the balance controller and the engine's real-time
-// threads (propagation, learning and, for the simulated torso, the plant's clock), run by a
-// thread of the session's own and started, paused and commanded from another thread (the
-// workbench's GUI thread, or a test). Qt-free. Observers read the controller's telemetry
+// threads (propagation, learning and, for the simulated torso, the plant's clock: one
+// RealtimeExecutor, made once and parked between runs), started, paused and commanded from another
+// thread (the workbench's GUI thread, or a test). Qt-free. Observers read the controller's telemetry
 // streams at their own pace.
 //
 //   EngineSession s(load_experiment("resources/experiments/paper.json"));
@@ -28,6 +28,7 @@
 #include "runtime/board_plant.h"
 #include "runtime/clocked_plant.h"
 #include "runtime/experiment.h"
+#include "runtime/realtime_executor.h"
 #include "runtime/schedulers.h"
 #include "runtime/stages.h"
 #include "telemetry/lockfree.h"
@@ -40,16 +41,16 @@ class EngineSession {
   // board over the link: its pushes are the people's around the robot, so push() refuses, the
   // schedule does nothing, and the external force in the telemetry is zero).
   explicit EngineSession(const ExperimentConfig& config, PlantFactory plant_factory = {});
-  ~EngineSession();  // stops the threads
+  ~EngineSession();  // ends the threads
   EngineSession(const EngineSession&) = delete;
   EngineSession& operator=(const EngineSession&) = delete;
 
   const ExperimentConfig& config() const { return config_; }
 
-  // Starts (or resumes) the real-time threads; no-op when running.
+  // Starts (or resumes) the real-time threads from the tick they left; no-op when running.
   void start();
-  // Stops the threads and keeps the torso's and the network's state (and the experiment's stage)
-  // for start().
+  // Parks the threads (within a learning period) and keeps the torso's and the network's state
+  // (and the experiment's stage) for start().
   void pause();
   // The experiment of §6 from where the session is (call stop() first for a torso at rest and a
   // fresh network, with the settings then applied): pauses, then starts with learning off, and
@@ -68,7 +69,7 @@ class EngineSession {
   // generation() counts the Stops, for views that clear on one.
   void stop();
   std::uint64_t generation() const { return generation_.load(std::memory_order_acquire); }
-  bool running() const { return running_.load(std::memory_order_acquire); }
+  bool running() const { return executor_->running(); }
 
   // A push on the trunk now, for `duration_s`: queued here, applied by the torso's thread at its
   // next step. False (nothing queued) for a non-finite or non-positive value, or over a board
@@ -97,8 +98,7 @@ class EngineSession {
 
  private:
   void restart_pushes();  // the schedule from its start, no live push, no request left
-  void join();
-  void launch();  // the engine's thread; the caller holds command_mutex_ with none running
+  std::unique_ptr<RealtimeExecutor> make_executor();
   // The experiment's stage at plant time t (P's thread, at every measurement): learning on or off.
   void follow_stages(double t);
 
@@ -110,7 +110,7 @@ class EngineSession {
   EngineStreams streams_;
   PushSchedule scheduled_, live_;
   std::atomic<bool> scheduled_on_{true};
-  std::optional<StagePlan> stages_;  // written only while no engine thread runs
+  std::optional<StagePlan> stages_;  // written only while the engine's threads are parked
   bool origin_known_ = false;        // the pushes' thread's, once running
   std::atomic<Stage> stage_{Stage::kFree};
   std::atomic<double> origin_{0.0};
@@ -123,12 +123,10 @@ class EngineSession {
   std::unique_ptr<RecordStream<PushRequest>::Reader> request_reader_;
   std::mutex command_mutex_;  // orders the command callers among themselves
 
-  std::thread engine_;
-  std::atomic<bool> running_{false}, stop_requested_{false};
   std::atomic<double> plant_time_{0.0};
   std::atomic<std::uint64_t> generation_{0};
-  mutable std::mutex warnings_mutex_;
-  std::vector<std::string> warnings_;
+  // Last: made once the rest is, and its threads ended before the rest goes.
+  std::unique_ptr<RealtimeExecutor> executor_;
 };
 
 }  // namespace robian

@@ -54,7 +54,7 @@ robian_test(plant_allocation_tests plant/allocation_test.cc LIBS robian_plant Pk
 robian_test(runtime_tests runtime/runtime_test.cc runtime/balance_controller_test.cc runtime/experiment_file_test.cc
   runtime/experiment_keys_test.cc
   runtime/lockfree_test.cc
-  runtime/session_test.cc runtime/clocked_plant_test.cc
+  runtime/session_test.cc runtime/clocked_plant_test.cc runtime/realtime_executor_test.cc
   runtime/stages_test.cc
   LIBS robian_runtime LABELS realtime)
 target_compile_definitions(runtime_tests PRIVATE ROBIAN_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
@@ -164,7 +164,7 @@ if(ROBIAN_TSAN_TESTS)
   endforeach()
   add_executable(runtime_tsan_tests runtime/realtime_tsan_test.cc runtime/runtime_test.cc runtime/lockfree_test.cc
                  runtime/clocked_plant_test.cc runtime/session_test.cc runtime/stages_test.cc
-                 ${tsan_sources})
+                 runtime/realtime_executor_test.cc ${tsan_sources})
   target_compile_options(runtime_tsan_tests PRIVATE -fsanitize=thread -O1 -g)
   target_link_options(runtime_tsan_tests PRIVATE -fsanitize=thread)
   target_include_directories(runtime_tsan_tests PRIVATE ${PROJECT_SOURCE_DIR})
