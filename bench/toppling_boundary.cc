@@ -46,8 +46,7 @@ bool falls(const ExperimentConfig& c, const ControllerConfig& k, const Parameter
   plan.on_measurement = [&fell](const Measurement& m, const std::array<double, 3>&) {
     fell = fell || m.stance.fallen;
   };
-  EngineStreams streams;
-  run_lockstep(*plant, controller, c.schedule, plan, streams);
+  run_lockstep(*plant, controller, c.schedule, plan);
   return fell;
 }
 

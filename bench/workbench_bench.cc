@@ -27,7 +27,8 @@ int main(int argc, char** argv) {
       for (int i = 0; i < robian::Scope::kCapacity; ++i)
         s->append(c, -120.0 + i * 0.01, std::sin(i * 0.01 + c));
   w.start();
-  robian::RecordStream<robian::TaskEvent>::Reader events(w.session().streams().propagation_events);
+  robian::RecordStream<robian::TaskEvent>::Reader events(
+      w.session().controller().streams().propagation_events);
   robian::TimingSummary engine;
   std::vector<double> ticks;
   QElapsedTimer clock;

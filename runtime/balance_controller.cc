@@ -47,8 +47,6 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       parameters_(Published{initial, initial, 0}),
       observed_(Published{initial, initial, 0}),
       states_(kStateRingCapacity, StoredRecord::of(config.spec).words()),
-      samples_(1 << 14),
-      learn_samples_(1 << 12),
       settings_mailbox_(config.learner),
       settings_requested_(config.learner),
       replace_mailbox_(initial),
@@ -170,7 +168,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
       last_command_ = Command{};
       StepSample sample = period_sample(now, external);  // the trace shows it lying
       sample.version = current_->version;
-      samples_.write(sample);
+      streams_.samples.write(sample);
       last_step_time_.store(now, std::memory_order_relaxed);
     }
     link_lost_ = board_held_ = fallen_ = false;
@@ -251,7 +249,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   last_command_ = command;
   sample.target = command.target;
   sample.version = p.version;
-  samples_.write(sample);
+  streams_.samples.write(sample);
   last_step_time_.store(now, std::memory_order_relaxed);
   ++step_;
   return command;
@@ -379,7 +377,7 @@ void BalanceController::publish_learn_sample(LearnOutcome outcome, const LearnRe
   s.replay_accepted = k.replay_accepted.load(std::memory_order_relaxed);
   s.replay_rejected = k.replay_rejected.load(std::memory_order_relaxed);
   s.replay_ratio = k.replay_batch_ratio.load(std::memory_order_relaxed);
-  learn_samples_.write(s);
+  streams_.learn_samples.write(s);
 }
 
 void BalanceController::publish_learner_parameters() {

@@ -39,6 +39,7 @@
 #include "runtime/controller_config.h"
 #include "runtime/controller_parts.h"
 #include "telemetry/lockfree.h"
+#include "telemetry/streams.h"
 #include "telemetry/telemetry.h"
 
 namespace robian {
@@ -93,7 +94,7 @@ class BalanceController {
   // Back to the state it was constructed in, with `initial` as its parameters: P's state, the
   // learner and its history, the guards, the average, replay, the counters, the requests not yet
   // taken. Only while neither P nor the learner runs (a session's Stop). Its telemetry goes on:
-  // samples(), learn_samples() and their readers stay as they are, and what follows is what a
+  // streams() and their readers stay as they are, and what follows is what a
   // new controller would write. Throws std::invalid_argument for a set that does not fit its
   // network, and changes nothing then.
   void reset(const Parameters& initial);
@@ -157,8 +158,9 @@ class BalanceController {
   std::uint64_t parameter_version() const { return published_version_.load(std::memory_order_acquire); }
 
   const ControllerCounters& counters() const { return counters_; }
-  RecordStream<StepSample>& samples() { return samples_; }
-  RecordStream<LearnSample>& learn_samples() { return learn_samples_; }
+  // The controller's telemetry, for its life: its samples, and its tasks' events, which the
+  // scheduler running them writes.
+  EngineStreams& streams() { return streams_; }
 
  private:
   struct Published {
@@ -227,8 +229,7 @@ class BalanceController {
   mutable TripleBuffer<Published> observed_;  // learner -> observers (read under command_mutex_)
   std::atomic<std::uint64_t> published_version_{0};
   BroadcastRing states_;
-  RecordStream<StepSample> samples_;
-  RecordStream<LearnSample> learn_samples_;
+  EngineStreams streams_;
   std::atomic<double> last_step_time_{0.0};  // P -> the learning task's LearnSample
   std::atomic<bool> learning_{true};
   std::atomic<int> effective_window_{0};

@@ -51,10 +51,11 @@ struct ControllerRun {
     const bool learn = StagePlan::learning(stage), curve = stage == Stage::kLearn;
     const std::string name = std::string(StagePlan::name(stage)) + suffix;
     controller.set_learning(learn);
-    EngineStreams streams;
-    RecordStream<StepSample>::Reader samples(controller.samples(), true);
-    RecordStream<LearnSample>::Reader learn_samples(controller.learn_samples(), true);
-    RecordStream<TaskEvent>::Reader p_events(streams.propagation_events), l_events(streams.learning_events);
+    EngineStreams& streams = controller.streams();  // this stage's records: read from now
+    RecordStream<StepSample>::Reader samples(streams.samples, true);
+    RecordStream<LearnSample>::Reader learn_samples(streams.learn_samples, true);
+    RecordStream<TaskEvent>::Reader p_events(streams.propagation_events, true),
+        l_events(streams.learning_events, true);
     const double t_begin = plant.measure().time;
     if (stage != Stage::kLearn) {
       schedule_origin = t_begin;
@@ -109,8 +110,8 @@ struct ControllerRun {
       return !(stop && stop->load()) && !trace_failed();
     };
     plan.observe_every_s = realtime ? 0.05 : 0.1;
-    const RunResult r = realtime ? run_realtime(plant, controller, config.schedule, plan, streams)
-                                 : run_lockstep(plant, controller, config.schedule, plan, streams);
+    const RunResult r = realtime ? run_realtime(plant, controller, config.schedule, plan)
+                                 : run_lockstep(plant, controller, config.schedule, plan);
     drain();
     if (stop && stop->load()) throw ExperimentInterrupted();
     if (trace_failed()) {  // throws its error, the file cut to its last whole row
@@ -176,12 +177,11 @@ void settle_at_neutral(Plant& plant, const ControllerConfig& settings, const Par
   BalanceController hold(settings, network);
   hold.set_learning(false);
   hold.hold_at_neutral();
-  EngineStreams streams;
   RunPlan plan;
   plan.seconds = kSettle_s;
   plan.learn = false;
   plan.observer = [stop](double) { return !(stop && stop->load()); };
-  run_realtime(plant, hold, schedule, plan, streams);
+  run_realtime(plant, hold, schedule, plan);
   if (stop && stop->load()) throw ExperimentInterrupted();
 }
 

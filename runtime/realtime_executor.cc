@@ -82,12 +82,12 @@ class RealtimeExecutor::NoDeepIdle {
 };
 
 RealtimeExecutor::RealtimeExecutor(Plant& plant, BalanceController& controller, const Schedule& schedule,
-                                   RunPlan plan, EngineStreams& streams)
+                                   RunPlan plan)
     : plant_(plant),
       controller_(controller),
       schedule_(schedule),
       plan_(std::move(plan)),
-      streams_(streams),
+      streams_(controller.streams()),
       ticks_([&] {
         schedule.validate();
         if (!(plan_.seconds >= 0))
@@ -266,8 +266,8 @@ void RealtimeExecutor::learning_thread() {
 }
 
 RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedule& schedule,
-                       const RunPlan& plan, EngineStreams& streams) {
-  RealtimeExecutor executor(plant, controller, schedule, plan, streams);
+                       const RunPlan& plan) {
+  RealtimeExecutor executor(plant, controller, schedule, plan);
   RunResult result;
   const double wall_start = monotonic_s() + 0.01;  // the first release
   executor.start();

@@ -4,7 +4,7 @@
 // (runtime/schedulers.h) is one executor started, watched and paused; a session keeps one for its
 // life, so that Pause and Start neither respawn a thread nor ask for privileges again.
 //
-//   RealtimeExecutor ex(plant, controller, schedule, plan, streams);  // threads made, parked
+//   RealtimeExecutor ex(plant, controller, schedule, plan);  // threads made, parked
 //   ex.start();  ...  ex.pause();   // parked at their next release; plant and controller keep
 //   ex.start();                     // their state, and the threads go on from the tick they left
 //   plant.reset(); controller.reset(p); ex.rewind(); ex.start();      // a fresh run, in place
@@ -37,10 +37,9 @@ class RealtimeExecutor {
  public:
   // `plan.seconds` bounds the ticks over all starts since construction or the last rewind
   // (+inf: none); `plan.observer` and `observe_every_s` are run_realtime's, unused here. The
-  // plant, controller, streams and the plan's callbacks must outlive the executor. Throws
+  // plant, controller and the plan's callbacks must outlive the executor. Throws
   // std::invalid_argument naming a bad schedule or a negative or non-number length.
-  RealtimeExecutor(Plant& plant, BalanceController& controller, const Schedule& schedule, RunPlan plan,
-                   EngineStreams& streams);
+  RealtimeExecutor(Plant& plant, BalanceController& controller, const Schedule& schedule, RunPlan plan);
   ~RealtimeExecutor();  // parks and joins the threads
   RealtimeExecutor(const RealtimeExecutor&) = delete;
   RealtimeExecutor& operator=(const RealtimeExecutor&) = delete;
@@ -83,8 +82,8 @@ class RealtimeExecutor {
   BalanceController& controller_;
   const Schedule schedule_;
   const RunPlan plan_;
-  EngineStreams& streams_;
-  const long ticks_;  // the plan's bound, in ticks
+  EngineStreams& streams_;  // the controller's
+  const long ticks_;        // the plan's bound, in ticks
   const bool privileges_;
 
   mutable std::mutex mutex_;  // guards the epoch, the counters below and the warnings

@@ -54,7 +54,8 @@ void restore_float_mode(unsigned previous) {
 }
 
 RunResult run_lockstep(Plant& plant, BalanceController& controller, const Schedule& schedule,
-                       const RunPlan& plan, EngineStreams& streams) {
+                       const RunPlan& plan) {
+  EngineStreams& streams = controller.streams();
   schedule.validate();
   plant.resume();  // a board that stopped on its own since the last run is armed again
   const unsigned float_mode = enable_flush_to_zero();

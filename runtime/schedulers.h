@@ -41,11 +41,6 @@ struct Schedule {
   void validate() const;  // throws std::invalid_argument naming the field
 };
 
-struct EngineStreams {
-  RecordStream<TaskEvent> propagation_events{1 << 15};  // P
-  RecordStream<TaskEvent> learning_events{1 << 13};     // A', A, B, C, D', D
-};
-
 // What a run does each sensor period besides the controller: the external disturbance, and a
 // hook that sees every measurement (for statistics; called on the propagation thread, so it
 // must not block or allocate).
@@ -85,11 +80,12 @@ struct RunResult {
   bool stopped_early = false;
 };
 
+// Both write the task events into the controller's streams (BalanceController::streams()).
 RunResult run_lockstep(Plant& plant, BalanceController& controller, const Schedule& schedule,
-                       const RunPlan& plan, EngineStreams& streams);
+                       const RunPlan& plan);
 
 RunResult run_realtime(Plant& plant, BalanceController& controller, const Schedule& schedule,
-                       const RunPlan& plan, EngineStreams& streams);
+                       const RunPlan& plan);
 
 // Sets flush-to-zero and denormals-are-zero for the calling thread, returning the previous
 // mode; long windows of saturated neurons would otherwise slow down on denormals.

@@ -101,8 +101,7 @@ std::unique_ptr<RealtimeExecutor> EngineSession::make_executor() {
     follow_stages(m.time);
   };
   plan.clocked_plant = clocked_;
-  return std::make_unique<RealtimeExecutor>(*plant_, *controller_, config_.schedule, std::move(plan),
-                                            streams_);
+  return std::make_unique<RealtimeExecutor>(*plant_, *controller_, config_.schedule, std::move(plan));
 }
 
 void EngineSession::pause() {

@@ -64,8 +64,8 @@ class EngineSession {
   // The plant's time at the experiment's first step: the origin of the stages' clock.
   double experiment_origin() const { return origin_.load(std::memory_order_acquire); }
   // Stops and starts over: a torso at rest (a board stays as it is), the network drawn afresh
-  // from the seed, no experiment. In place: plant(), controller() and streams() are the same
-  // objects for the session's life, and a reader of their streams reads on into the next run.
+  // from the seed, no experiment. In place: plant() and controller() (and so its streams()) are
+  // the same objects for the session's life, and a reader of the streams reads on into the next run.
   // generation() counts the Stops, for views that clear on one.
   void stop();
   std::uint64_t generation() const { return generation_.load(std::memory_order_acquire); }
@@ -90,7 +90,6 @@ class EngineSession {
   const Plant& plant() const { return *plant_; }
   BalanceController& controller() { return *controller_; }
   const BalanceController& controller() const { return *controller_; }
-  EngineStreams& streams() { return streams_; }
 
   // The plant's clock as its thread last left it (s), and the run's warnings.
   double plant_time() const { return plant_time_.load(std::memory_order_relaxed); }
@@ -107,7 +106,6 @@ class EngineSession {
   std::unique_ptr<Plant> plant_;
   ClockedPlant* clocked_ = nullptr;  // plant_ when it is the simulated torso on its own clock
   std::unique_ptr<BalanceController> controller_;
-  EngineStreams streams_;
   PushSchedule scheduled_, live_;
   std::atomic<bool> scheduled_on_{true};
   std::optional<StagePlan> stages_;  // written only while the engine's threads are parked

@@ -22,11 +22,13 @@ void WorkbenchModel::attach(bool from_now) {
   // A new session's streams are read from their first record; those of one that started over go
   // on, and are read from now: what the run before the Stop wrote is not this run's.
   EngineSession& s = *session_;
-  samples_ = std::make_unique<RecordStream<StepSample>::Reader>(s.controller().samples(), from_now);
+  samples_ = std::make_unique<RecordStream<StepSample>::Reader>(s.controller().streams().samples, from_now);
   learn_samples_ =
-      std::make_unique<RecordStream<LearnSample>::Reader>(s.controller().learn_samples(), from_now);
-  p_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(s.streams().propagation_events, from_now);
-  l_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(s.streams().learning_events, from_now);
+      std::make_unique<RecordStream<LearnSample>::Reader>(s.controller().streams().learn_samples, from_now);
+  p_events_ = std::make_unique<RecordStream<TaskEvent>::Reader>(s.controller().streams().propagation_events,
+                                                                from_now);
+  l_events_ =
+      std::make_unique<RecordStream<TaskEvent>::Reader>(s.controller().streams().learning_events, from_now);
   generation_ = s.generation();
   timing_ = TimingSummary{};
   shown_stage_ = Stage::kFree;  // the next drain reports the stage the session is in

@@ -68,7 +68,7 @@ TEST(RuntimeSteadyState, MeasurePropagateAndLearnAllocateNothing) {
       k.replay = r;
     }
     BalanceController controller(k, initial_parameters(k.spec, InitRanges{}, 2));
-    RecordStream<StepSample>::Reader samples(controller.samples());
+    RecordStream<StepSample>::Reader samples(controller.streams().samples);
     auto clock = [] { return 0.0; };
     Command c;  // held between P's, as the schedulers hold it
     auto tick = [&](long i) {

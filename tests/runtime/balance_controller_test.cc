@@ -80,11 +80,10 @@ TEST(BalanceControllerReset, IsANewControllerWhoseStreamsGoOn) {
     plan.seconds = kSeconds;
     plan.learn = true;
     plan.disturbance = pushes_of(&pushes);
-    EngineStreams streams;
-    run_lockstep(torso, controller, c.schedule, plan, streams);
+    run_lockstep(torso, controller, c.schedule, plan);
   };
   BalanceController used(k, p), fresh(k, p);
-  RecordStream<StepSample>::Reader reader(used.samples());
+  RecordStream<StepSample>::Reader reader(used.streams().samples);
   run(used, 7);
   ASSERT_GT(used.counters().applied.load(), 0u);
   ASSERT_GT(used.counters().replay_rollouts.load(), 0u);
@@ -116,7 +115,7 @@ TEST(BalanceControllerReset, IsANewControllerWhoseStreamsGoOn) {
     EXPECT_EQ((used.counters().*member).load(), (fresh.counters().*member).load());
   std::vector<StepSample> after, new_one;
   reader.drain([&](const StepSample& s) { after.push_back(s); });
-  RecordStream<StepSample>::Reader fresh_reader(fresh.samples());
+  RecordStream<StepSample>::Reader fresh_reader(fresh.streams().samples);
   fresh_reader.drain([&](const StepSample& s) { new_one.push_back(s); });
   ASSERT_EQ(after.size(), steps);
   ASSERT_EQ(after.size(), new_one.size());

@@ -99,8 +99,7 @@ TEST(ClockedPlant, InRealTimeItStepsOnItsOwnThreadAndPPairsEachMeasurementWithIt
     if (seen.size() < seen.capacity()) seen.emplace_back(m.time, external);
     measuring_thread = std::this_thread::get_id();
   };
-  EngineStreams streams;
-  const RunResult r = run_realtime(clocked, controller, config.schedule, plan, streams);
+  const RunResult r = run_realtime(clocked, controller, config.schedule, plan);
   EXPECT_FALSE(r.stopped_early);
   // Exactly one step per sensor period of the run, whatever the load: the plant's time is the run's.
   EXPECT_NEAR(clocked.measure().time, 0.5, 1e-9);
@@ -129,8 +128,7 @@ TEST(ClockedPlant, AStoppedRunStopsThePlantsThreadToo) {
   plan.clocked_plant = &clocked;
   plan.observe_every_s = 0.02;
   plan.observer = [](double at) { return at < 0.2; };
-  EngineStreams streams;
-  const RunResult r = run_realtime(clocked, controller, config.schedule, plan, streams);
+  const RunResult r = run_realtime(clocked, controller, config.schedule, plan);
   EXPECT_TRUE(r.stopped_early);
   const double stopped_at = clocked.measure().time;
   EXPECT_LT(stopped_at, 5.0);

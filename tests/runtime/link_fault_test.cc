@@ -70,11 +70,10 @@ TEST(LinkFaults, TheControllerRunsOverFivePercentLossWithJitterDuplicatesAndCorr
   ControllerConfig k;
   k.weight_N = 13.0 * 9.81;
   BalanceController controller(k, initial_parameters(k.spec, InitRanges{}, 3));
-  EngineStreams streams;
   RunPlan plan;
   plan.seconds = 3.0;
   plan.realtime_privileges = false;
-  const RunResult r = run_realtime(plant, controller, Schedule{}, plan, streams);
+  const RunResult r = run_realtime(plant, controller, Schedule{}, plan);
   EXPECT_NEAR(r.simulated_s, 3.0, 1e-9);
   // P runs on the board's time, once per 10 ms of it: 300 over 3 s, one fewer as the run's ends
   // fall in the board's periods, or a few more when the board catches up after a stall of its own

@@ -54,7 +54,6 @@ struct Rig {
   }
   ClockedPlant clocked;
   BalanceController controller;
-  EngineStreams streams;
   std::atomic<long> measurements{0};
   std::atomic<double> last_time{0.0};
   std::mutex ids_mutex;
@@ -63,10 +62,10 @@ struct Rig {
 
 TEST(RealtimeExecutor, PauseAndStartKeepTheSameThreadsAndGoOnFromTheTickTheyLeft) {
   Rig rig;
-  RecordStream<TaskEvent>::Reader p_events(rig.streams.propagation_events),
-      l_events(rig.streams.learning_events);
+  RecordStream<TaskEvent>::Reader p_events(rig.controller.streams().propagation_events),
+      l_events(rig.controller.streams().learning_events);
   RealtimeExecutor ex(rig.clocked, rig.controller, Schedule{},
-                      rig.plan(std::numeric_limits<double>::infinity()), rig.streams);
+                      rig.plan(std::numeric_limits<double>::infinity()));
   EXPECT_FALSE(ex.running());
   std::vector<std::uint64_t> p_instances, l_instances;
   auto drain = [&] {
@@ -107,7 +106,7 @@ TEST(RealtimeExecutor, PauseAndStartKeepTheSameThreadsAndGoOnFromTheTickTheyLeft
 TEST(RealtimeExecutor, APauseParksEveryThreadBeforeItReturns) {
   Rig rig;
   RealtimeExecutor ex(rig.clocked, rig.controller, Schedule{},
-                      rig.plan(std::numeric_limits<double>::infinity()), rig.streams);
+                      rig.plan(std::numeric_limits<double>::infinity()));
   ex.start();
   wait_for([&] { return ex.reached_s() > 0.2; });
   ex.pause();
@@ -124,7 +123,7 @@ TEST(RealtimeExecutor, APauseParksEveryThreadBeforeItReturns) {
 
 TEST(RealtimeExecutor, ABoundedPlanEndsOnItsOwnWithItsTicksPlantSteps) {
   Rig rig;
-  RealtimeExecutor ex(rig.clocked, rig.controller, Schedule{}, rig.plan(0.3), rig.streams);
+  RealtimeExecutor ex(rig.clocked, rig.controller, Schedule{}, rig.plan(0.3));
   ex.start();
   wait_for([&] { return ex.finished(); });
   ASSERT_TRUE(ex.finished());
@@ -141,8 +140,8 @@ TEST(RealtimeExecutor, ABoundedPlanEndsOnItsOwnWithItsTicksPlantSteps) {
 
 TEST(RealtimeExecutor, ARewindMakesTheNextStartAFreshRun) {
   Rig rig;
-  RecordStream<TaskEvent>::Reader p_events(rig.streams.propagation_events);
-  RealtimeExecutor ex(rig.clocked, rig.controller, Schedule{}, rig.plan(0.2), rig.streams);
+  RecordStream<TaskEvent>::Reader p_events(rig.controller.streams().propagation_events);
+  RealtimeExecutor ex(rig.clocked, rig.controller, Schedule{}, rig.plan(0.2));
   ex.start();
   EXPECT_THROW(ex.rewind(), std::logic_error);  // refused while running, and nothing changes
   wait_for([&] { return ex.finished(); });
@@ -170,7 +169,7 @@ TEST(RealtimeExecutor, RefusesABadLengthOrScheduleNamingIt) {
   Rig rig;
   auto message = [&](double seconds, Schedule s) {
     try {
-      RealtimeExecutor ex(rig.clocked, rig.controller, s, rig.plan(seconds), rig.streams);
+      RealtimeExecutor ex(rig.clocked, rig.controller, s, rig.plan(seconds));
     } catch (const std::invalid_argument& e) {
       return std::string(e.what());
     }
@@ -188,14 +187,14 @@ TEST(RealtimeExecutor, DestroyedRunningItEndsItsThreads) {
   Rig rig;
   {
     RealtimeExecutor ex(rig.clocked, rig.controller, Schedule{},
-                        rig.plan(std::numeric_limits<double>::infinity()), rig.streams);
+                        rig.plan(std::numeric_limits<double>::infinity()));
     ex.start();
     wait_for([&] { return ex.reached_s() > 0.1; });
   }  // joins: a hang here is the test's timeout
   const long measured = rig.measurements.load();
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_EQ(rig.measurements.load(), measured);
-  RealtimeExecutor never_started(rig.clocked, rig.controller, Schedule{}, rig.plan(1.0), rig.streams);
+  RealtimeExecutor never_started(rig.clocked, rig.controller, Schedule{}, rig.plan(1.0));
 }
 
 }  // namespace

@@ -30,9 +30,9 @@ TEST(RealtimeUnderTsan, TenSecondsWithLiveChangesAndObservers) {
   k.error_mode = ErrorMode::kSensitivity;
   const Parameters initial = initial_parameters(k.spec, InitRanges{}, 5);
   BalanceController controller(k, initial);
-  EngineStreams streams;
-  RecordStream<StepSample>::Reader samples(controller.samples());
-  RecordStream<TaskEvent>::Reader p_events(streams.propagation_events), l_events(streams.learning_events);
+  RecordStream<StepSample>::Reader samples(controller.streams().samples);
+  RecordStream<TaskEvent>::Reader p_events(controller.streams().propagation_events),
+      l_events(controller.streams().learning_events);
   std::uint64_t seen = 0;
   TimingSummary summary;
   int changes = 0;
@@ -64,7 +64,7 @@ TEST(RealtimeUnderTsan, TenSecondsWithLiveChangesAndObservers) {
       (void)controller.effective_window();
     }
   });
-  const RunResult r = run_realtime(plant, controller, Schedule{}, plan, streams);
+  const RunResult r = run_realtime(plant, controller, Schedule{}, plan);
   done = true;
   commander.join();
   EXPECT_NEAR(r.simulated_s, seconds, 1e-9);

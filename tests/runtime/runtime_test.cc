@@ -166,7 +166,6 @@ struct Rig {
     return config;
   }();
   BalanceController controller{k, initial_parameters(k.spec, c.init, 3)};
-  EngineStreams streams;
 };
 
 TEST(LiveSettings, EtaAndWindowChangeWhileLockstepRunsAndOnlyFromThenOn) {
@@ -186,11 +185,11 @@ TEST(LiveSettings, EtaAndWindowChangeWhileLockstepRunsAndOnlyFromThenOn) {
     return true;
   };
   std::vector<std::uint64_t> versions;
-  run_lockstep(changed.plant, changed.controller, changed.c.schedule, plan, changed.streams);
+  run_lockstep(changed.plant, changed.controller, changed.c.schedule, plan);
   RunPlan plain = plan;
   plain.disturbance = pushes_of(&steady.pushes);
   plain.observer = nullptr;
-  run_lockstep(steady.plant, steady.controller, steady.c.schedule, plain, steady.streams);
+  run_lockstep(steady.plant, steady.controller, steady.c.schedule, plain);
 
   EXPECT_EQ(changed.controller.effective_window(), 25);
   EXPECT_DOUBLE_EQ(changed.controller.effective_eta(), 0.05);
@@ -201,7 +200,8 @@ TEST(LiveSettings, EtaAndWindowChangeWhileLockstepRunsAndOnlyFromThenOn) {
 
   // Before the change both runs are the same, bit for bit: compare their first second of
   // telemetry.
-  RecordStream<StepSample>::Reader a(changed.controller.samples()), b(steady.controller.samples());
+  RecordStream<StepSample>::Reader a(changed.controller.streams().samples),
+      b(steady.controller.streams().samples);
   std::vector<StepSample> sa, sb;
   a.drain([&](const StepSample& s) { sa.push_back(s); });
   b.drain([&](const StepSample& s) { sb.push_back(s); });
@@ -251,13 +251,14 @@ TEST(RealtimeScheduler, RunsBothTasksAndTakesLiveChanges) {
     }
     return true;
   };
-  const RunResult r = run_realtime(rig.plant, rig.controller, rig.c.schedule, plan, rig.streams);
+  const RunResult r = run_realtime(rig.plant, rig.controller, rig.c.schedule, plan);
   EXPECT_NEAR(r.simulated_s, 1.0, 1e-9);
   EXPECT_EQ(rig.controller.counters().propagations.load(), 100u);
   EXPECT_GE(rig.controller.counters().learning_iterations.load(), 8u);
   EXPECT_EQ(rig.controller.effective_window(), 30);
   TimingSummary summary;
-  RecordStream<TaskEvent>::Reader p(rig.streams.propagation_events), l(rig.streams.learning_events);
+  RecordStream<TaskEvent>::Reader p(rig.controller.streams().propagation_events),
+      l(rig.controller.streams().learning_events);
   p.drain([&](const TaskEvent& e) { summary.add(e); });
   l.drain([&](const TaskEvent& e) { summary.add(e); });
   EXPECT_EQ(summary.duration[static_cast<int>(Task::kPropagation)].count(), 100u);
@@ -373,7 +374,7 @@ TEST(ClosedLoopMode, AMissedTickIsNoPushToTheNetwork) {
     BalanceController controller(k, p);
     controller.set_learning(false);
     controller.set_excitation(0.3, 1000000);  // the targets move the masses, whatever the outputs
-    RecordStream<StepSample>::Reader samples(controller.samples());
+    RecordStream<StepSample>::Reader samples(controller.streams().samples);
     double worst = 0.0;
     Command c;
     for (long i = 0; i < 10000; ++i) {
@@ -403,7 +404,7 @@ TEST(ClosedLoopMode, ABoardThatHoldsIsHeldThroughAndTaughtNothing) {
   const ControllerConfig k = closed_loop_on(torso);
   BalanceController controller(k, initial_parameters(k.spec, InitRanges{}, 1));
   controller.set_excitation(0.3, 1000000);  // targets that change, whatever the network does
-  RecordStream<StepSample>::Reader samples(controller.samples());
+  RecordStream<StepSample>::Reader samples(controller.streams().samples);
   constexpr long kHeldFrom = 3000, kHeldTo = 3500;  // sensor periods: P steps 300-350 see them
   Command c, before_hold;
   int held_ps = 0, changed_while_held = 0;
@@ -455,13 +456,12 @@ TEST(Scheduler, EveryRunBeginsByResumingThePlant) {
   ControllerConfig k;
   k.weight_N = torso.total_mass() * torso.gravity;
   BalanceController controller(k, initial_parameters(k.spec, InitRanges{}, 1));
-  EngineStreams streams;
   RunPlan plan;
   plan.seconds = 0.05;
   plan.realtime_privileges = false;
-  run_lockstep(plant, controller, Schedule{}, plan, streams);
+  run_lockstep(plant, controller, Schedule{}, plan);
   EXPECT_EQ(plant.resumed, 1);
-  run_realtime(plant, controller, Schedule{}, plan, streams);
+  run_realtime(plant, controller, Schedule{}, plan);
   EXPECT_EQ(plant.resumed, 2);
 }
 

@@ -23,7 +23,7 @@ using testing::wait_until;
 TEST(EngineSession, PushesReachThePlantAndShowInTheTelemetry) {
   EngineSession session(quiet_config());
   session.set_scheduled_pushes(false);
-  RecordStream<StepSample>::Reader samples(session.controller().samples());
+  RecordStream<StepSample>::Reader samples(session.controller().streams().samples);
   session.start();
   EXPECT_TRUE(session.running());
   wait_until([&] { return session.plant_time() > 0.2; });
@@ -59,7 +59,7 @@ TEST(EngineSession, OverABoardNoPushIsMadeOrReported) {
     return plant;
   });
   ASSERT_TRUE(session.scheduled_pushes());
-  RecordStream<StepSample>::Reader samples(session.controller().samples());
+  RecordStream<StepSample>::Reader samples(session.controller().streams().samples);
   session.start();
   EXPECT_FALSE(session.push(Axis::kZ, -12.0, 0.2));
   long steps = 0;
@@ -92,7 +92,7 @@ TEST(EngineSession, TheExperimentsStagesSwitchOnThePlantsClock) {
   session.start_experiment();
   EXPECT_EQ(session.stage(), Stage::kStand);
   EXPECT_FALSE(session.controller().learning());
-  RecordStream<StepSample>::Reader samples(session.controller().samples(), true);
+  RecordStream<StepSample>::Reader samples(session.controller().streams().samples, true);
   double first_update = -1.0, last_change = -1.0;
   std::uint64_t last_version = 0;
   bool saw_learn = false;
@@ -148,7 +148,7 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
   session.start_experiment();
   // The learning stage is seen in what it did, from the samples (a poll of the stage, under
   // ThreadSanitizer on a loaded machine, once missed a 0.6 s stage whole).
-  RecordStream<StepSample>::Reader samples(session.controller().samples(), true);
+  RecordStream<StepSample>::Reader samples(session.controller().streams().samples, true);
   double first_update = -1.0;  // the board's time of the first step with learnt parameters
   std::uint64_t first_version = 0;
   wait_until([&] { return session.experiment_origin() > 3.3; });
@@ -205,10 +205,10 @@ TEST(EngineSession, PauseKeepsTheStateAndStopStartsOver) {
   // on into the next run, which starts from rest with the initial network and the file's W_T.
   const auto generation = session.generation();
   BalanceController* const controller = &session.controller();
-  EngineStreams* const streams = &session.streams();
+  EngineStreams* const streams = &session.controller().streams();
   Plant* const plant = &session.plant();
-  RecordStream<StepSample>::Reader samples(session.controller().samples(), true);
-  RecordStream<TaskEvent>::Reader events(session.streams().propagation_events, true);
+  RecordStream<StepSample>::Reader samples(session.controller().streams().samples, true);
+  RecordStream<TaskEvent>::Reader events(session.controller().streams().propagation_events, true);
   session.stop();
   EXPECT_FALSE(session.running());
   EXPECT_EQ(session.generation(), generation + 1);
@@ -217,7 +217,7 @@ TEST(EngineSession, PauseKeepsTheStateAndStopStartsOver) {
   EXPECT_EQ(session.controller().counters().propagations.load(), 0u);
   EXPECT_EQ(session.controller().effective_window(), session.config().controller.learner.window);
   EXPECT_EQ(&session.controller(), controller);
-  EXPECT_EQ(&session.streams(), streams);
+  EXPECT_EQ(&session.controller().streams(), streams);
   EXPECT_EQ(&session.plant(), plant);
   const Parameters initial =
       initial_parameters(session.config().controller.spec, session.config().init, session.config().seed);
