@@ -48,19 +48,18 @@ std::string_view to_string(ForceInput input);
 ForceInput parse_force_input(std::string_view name);  // "measured" or "push_estimate"; throws otherwise
 ErrorMode parse_error_mode(std::string_view name);  // "paper", "sensitivity", "closed_loop"; throws otherwise
 
-struct ControllerConfig {
+// What an experiment file sets of the controller (its network, learning and error objects):
+// ExperimentConfig holds exactly this, and controller_config() (runtime/experiment_config.h)
+// makes the whole ControllerConfig of it and the plant and schedule it runs on.
+struct ControllerSettings {
+  // The network's topology and activation; its dt is the propagation period, which the reader
+  // and controller_config() take from the schedule.
   NetworkSpec spec{Topology{6, 5, 3}, Activation::kTanh, 0.01};
   LearnerSettings learner;
   int max_window = 50;  // capacity of the learner's window (W_T may change up to this)
   ErrorMode error_mode = ErrorMode::kPaper;
   std::array<double, 3> error_gain{1.0, 1.0, 1.0};  // per axis; sign = which way the mass must move
   double force_scale_N = 20.0;                      // inputs and errors are forces divided by this
-  double weight_N = 127.53;  // subtracted from F_Y (§6.2: "to weight the value for the Y-axis")
-  std::array<double, 3> stroke_m{0.08, 0.04, 0.08};  // output y in [-1, 1] -> target y * stroke
-  // The torso the sensitivity and closed-loop modes take as their model of the loop: masses,
-  // the boards' command path and position loop, the physics step. A model, so it may differ
-  // from the plant (an experiment's "model" scales it).
-  TorsoConfig model_torso;
   // The closed-loop mode's cost on the encoders, beside the forces' (weight 1): keeps the masses
   // near neutral, which the linear model alone has no reason to (a mass's offset costs no force
   // there, but it leaves the stroke on one side and ends in a stop).
@@ -106,7 +105,17 @@ struct ControllerConfig {
   // replayed through the loop model with the current network, in the learning task. Needs the
   // closed-loop mode and the push estimate as the force inputs.
   std::optional<ReplaySettings> replay;
-  int sensor_steps_per_propagation = 10;
+};
+
+// The controller's whole configuration: its settings, and what the plant and the schedule imply.
+struct ControllerConfig : ControllerSettings {
+  double weight_N = 127.53;  // subtracted from F_Y (§6.2: "to weight the value for the Y-axis")
+  std::array<double, 3> stroke_m{0.08, 0.04, 0.08};  // output y in [-1, 1] -> target y * stroke
+  // The torso the sensitivity and closed-loop modes take as their model of the loop: masses,
+  // the boards' command path and position loop, the physics step. A model, so it may differ
+  // from the plant (an experiment's "model" scales it).
+  TorsoConfig model_torso;
+  int sensor_steps_per_propagation = 10;  // the schedule's
 
   // Throws std::invalid_argument naming the field.
   void validate() const;

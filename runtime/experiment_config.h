@@ -39,7 +39,7 @@ struct ExperimentConfig {
   // The steering stage's kind of schedule, if not the learning stage's (steer_pushes): pushes
   // calibrated to the biped's toppling limit, say. Drawn with the steering's seed all the same.
   std::optional<PushScheduleConfig> steer_pushes;
-  ControllerConfig controller;
+  ControllerSettings controller;  // the whole ControllerConfig of a run: controller_config()
   InitRanges init;
   Schedule schedule;
   double stand_s = 4.5, learn_s = 120.0, steer_s = 60.0;

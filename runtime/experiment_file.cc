@@ -14,7 +14,7 @@
 namespace robian {
 
 ControllerConfig controller_config(const ExperimentConfig& c, ErrorMode mode) {
-  ControllerConfig k = c.controller;
+  ControllerConfig k{c.controller};
   k.error_mode = mode;
   if (mode != ErrorMode::kClosedLoop) {
     k.replay.reset();  // replay imagines through the closed-loop model
@@ -37,7 +37,7 @@ void ExperimentConfig::validate() const {
   torso.validate();
   pushes.validate();
   if (steer_pushes) steer_pushes->validate();
-  controller.validate();
+  controller_config(*this, controller.error_mode).validate();
   init.validate(schedule.propagation_period_s());
   schedule.validate();
   auto positive = [](const char* what, double v) {
@@ -445,7 +445,6 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
     }
   }
   keys.read_plain(root, c);  // the plain numbers: from the table alone
-  c.controller = controller_config(c, c.controller.error_mode);
   r.checked("", [&] { c.validate(); });
   return c;
 }

@@ -274,7 +274,7 @@ nlohmann::json ExperimentReport::to_json() const {
   j["seed"] = config.seed;
   j["scheduler"] = realtime ? "realtime" : "lockstep";
   j["steer_only"] = steer_only;
-  const ControllerConfig& k = config.controller;
+  const ControllerSettings& k = config.controller;
   j["settings"] = {{"topology", {k.spec.topology.inputs, k.spec.topology.hidden, k.spec.topology.outputs}},
                    {"activation", to_string(k.spec.activation)},
                    {"eta", k.learner.eta},

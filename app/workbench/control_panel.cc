@@ -22,7 +22,7 @@ const char* kAxisName[3] = {"X", "Y", "Z"};
 }  // namespace
 
 ControlPanel::ControlPanel(const ExperimentConfig& config, QWidget* shortcuts) : QObject(shortcuts) {
-  const ControllerConfig& k = config.controller;
+  const ControllerSettings& k = config.controller;
 
   run_ = new QGroupBox("Run");
   auto* runLayout = new QGridLayout(run_);

@@ -274,7 +274,7 @@ void SetupPanel::bind(std::string key, std::function<nlohmann::json()> read) {
 }
 
 void SetupPanel::show(const ExperimentConfig& c) {
-  const ControllerConfig& k = c.controller;
+  const ControllerSettings& k = c.controller;
   const LearnerSettings& s = k.learner;
   const double learning_s = c.schedule.learning_period_s();
   Editors& e = editors_;

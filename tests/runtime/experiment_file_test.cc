@@ -48,7 +48,13 @@ TEST(ExperimentFile, ThePaperConfigurationLoads) {
   EXPECT_EQ(c.schedule.sensor_per_propagation, 10);
   EXPECT_EQ(c.schedule.propagation_per_learning, 10);
   EXPECT_DOUBLE_EQ(c.learn_s, 120.0);
-  EXPECT_NEAR(c.controller.weight_N, 13.0 * 9.81, 1e-9);
+  // What the plant and the schedule imply is made of them, not stored beside the settings.
+  const ControllerConfig k = controller_config(c, c.controller.error_mode);
+  EXPECT_NEAR(k.weight_N, 13.0 * 9.81, 1e-9);
+  EXPECT_EQ(k.sensor_steps_per_propagation, 10);
+  EXPECT_DOUBLE_EQ(k.spec.dt, 0.01);
+  EXPECT_DOUBLE_EQ(k.stroke_m[0], c.torso.actuator[0].stroke_m);
+  EXPECT_EQ(k.model_torso.mass, c.torso.mass);
 }
 
 // The document it was read from, kept: its files named absolutely, so that it reads the same

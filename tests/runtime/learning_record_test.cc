@@ -30,7 +30,6 @@ ExperimentConfig paper_experiment() {
   c.controller.learner.eta = 0.01;
   c.controller.max_window = 40;
   c.controller.error_gain = {1.0, 0.5, 2.0};
-  c.controller.weight_N = c.torso.total_mass() * c.torso.gravity;
   return c;
 }
 

@@ -39,7 +39,6 @@ ExperimentConfig short_experiment() {
   c.controller.spec = NetworkSpec{Topology{6, 5, 3}, Activation::kTanh, 0.01};
   c.controller.learner.eta = 0.01;
   c.controller.max_window = 40;
-  c.controller.weight_N = c.torso.total_mass() * c.torso.gravity;
   c.compare_mode = ErrorMode::kSensitivity;
   return c;
 }
@@ -161,7 +160,7 @@ struct Rig {
     return p;
   }()};
   ControllerConfig k = [&] {
-    ControllerConfig config = c.controller;
+    ControllerConfig config{c.controller};  // the file's settings, the defaults' loop model
     config.weight_N = c.torso.total_mass() * c.torso.gravity;
     return config;
   }();
