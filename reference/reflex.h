@@ -163,12 +163,12 @@ class ReflexController {
   Command command(const Measurement& m);
 
  private:
-  struct Axis {
+  struct AxisState {
     std::vector<double> taps, phi, now;  // phi: each feature's last values, rings; now: the newest
     ReflexFeatures bank;
   };
   PushEstimator estimator_;
-  std::array<Axis, 3> axes_;
+  std::array<AxisState, 3> axes_;
   ReflexOptions options_;
   std::vector<int> taps_of_, offset_;  // per feature: taps, and where its taps start
   std::array<double, 3> stroke_{};

@@ -76,7 +76,7 @@ ReflexController::ReflexController(const TorsoConfig& torso, const ReflexDesign&
 
 void ReflexController::reset() {
   estimator_.reset();
-  for (Axis& ax : axes_) {
+  for (AxisState& ax : axes_) {
     ax.bank.reset();
     std::fill(ax.phi.begin(), ax.phi.end(), 0.0);
   }
@@ -88,7 +88,7 @@ Command ReflexController::command(const Measurement& m) {
   std::array<double, 3> estimate{};
   if (estimator_.observe(m, estimate)) {
     for (int a = 0; a < 3; ++a) {
-      Axis& ax = axes_[a];
+      AxisState& ax = axes_[a];
       ax.bank.push(estimate[a], ax.now.data());
       double u = 0.0;
       for (std::size_t f = 0; f < ax.now.size(); ++f) {

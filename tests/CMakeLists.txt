@@ -18,12 +18,15 @@ function(robian_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
 endfunction()
 
-# The layers of docs/architecture.md on every include, and the repository's .clang-format.
+# The layers of docs/architecture.md on every include, its naming scheme on every header, and the
+# repository's .clang-format.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME architecture_layers COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/architecture/layers_test.py
          ${PROJECT_SOURCE_DIR})
+add_test(NAME architecture_naming COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/architecture/naming_test.py
+         ${PROJECT_SOURCE_DIR})
 add_test(NAME clang_format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/architecture/format_test.sh ${PROJECT_SOURCE_DIR})
-set_tests_properties(architecture_layers clang_format PROPERTIES LABELS architecture)
+set_tests_properties(architecture_layers architecture_naming clang_format PROPERTIES LABELS architecture)
 set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
 
 robian_test(engine_tests

@@ -232,7 +232,7 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path, std::si
   std::set<std::string> written;  // the experiment keys the axes write, each at most once
   for (const auto& name : order) {
     const std::string where = "axes." + name;
-    Axis axis;
+    GridAxis axis;
     axis.name = name;
     bool whole = false;
     const auto named =
@@ -310,7 +310,7 @@ Grid parse_grid(const Json& document, const std::filesystem::path& path, std::si
     point.index = index;
     point.experiment = base;
     for (std::size_t a = 0; a < grid.axes.size(); ++a) {
-      const Axis& axis = grid.axes[a];
+      const GridAxis& axis = grid.axes[a];
       const Json& value = axis.values[index[a]];
       if (axis.name == "scenario") {
         for (const auto& [k, file] : value.items()) point.experiment[k] = file;

@@ -20,7 +20,7 @@ namespace robian::sweep {
 using Json = nlohmann::json;
 
 // One axis: the experiment key it sets (a path of object keys, "learning.eta") and its values.
-struct Axis {
+struct GridAxis {
   std::string name;                 // as in the grid: "eta", "scenario", "learning.clip_norm"
   std::vector<std::string> path;    // where in the experiment it writes; empty for "scenario"
   std::vector<Json> values;         // as they go into the experiment (paths made absolute)
@@ -45,7 +45,7 @@ struct Grid {
   std::filesystem::path source;      // the grid file
   std::filesystem::path experiment;  // the base experiment file
   Json document;                     // the grid file as read
-  std::vector<Axis> axes;            // in the canonical order (see docs/sweeps.md)
+  std::vector<GridAxis> axes;        // in the canonical order (see docs/sweeps.md)
   RunSettings run;
   std::vector<Point> points;  // the product of the axes, the last axis varying fastest
 };
