@@ -16,7 +16,7 @@ namespace {
 // The controller's model of the torso, with the boards' command tick at the propagation period.
 TorsoConfig loop_torso(const ControllerConfig& c) {
   TorsoConfig model = c.model_torso;
-  model.command_period_s = model.step_s * c.sensor_steps_per_propagation;
+  model.command_period_s = model.step_s * c.sensor_steps_per_propagation();
   return model;
 }
 
@@ -26,7 +26,7 @@ TorsoConfig loop_torso(const ControllerConfig& c) {
 void pulse_response(const ControllerConfig& c, int axis, int periods, std::vector<double>& period_force,
                     std::vector<double>& period_position) {
   LinearAxisLoop loop(loop_torso(c), axis);
-  const int steps = c.sensor_steps_per_propagation;
+  const int steps = c.sensor_steps_per_propagation();
   period_force.assign(static_cast<std::size_t>(periods), 0.0);
   period_position.assign(static_cast<std::size_t>(periods), 0.0);
   for (int period = 0; period < periods; ++period) {
@@ -182,9 +182,11 @@ void ControllerConfig::validate() const {
           "learning.replay: needs error.mode closed_loop and network.force_input push_estimate (replay "
           "imagines the loop through the closed-loop mode's model, with the push estimate as the pushes)");
   }
-  if (sensor_steps_per_propagation < 1)
-    throw std::invalid_argument(
-        cat("sensor_steps_per_propagation: ", sensor_steps_per_propagation, ": must be >= 1"));
+  const int steps = model_torso.step_s > 0 ? sensor_steps_per_propagation() : 0;
+  if (steps < 1 || std::abs(spec.dt - steps * model_torso.step_s) > 1e-9 * spec.dt)
+    throw std::invalid_argument(cat("propagation period ", spec.dt,
+                                    " s: must be a whole number (>= 1) of the model's ", model_torso.step_s,
+                                    " s physics step"));
 }
 
 }  // namespace robian

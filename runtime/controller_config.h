@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <limits>
 #include <optional>
 #include <string_view>
@@ -115,7 +116,11 @@ struct ControllerConfig : ControllerSettings {
   // the boards' command path and position loop, the physics step. A model, so it may differ
   // from the plant (an experiment's "model" scales it).
   TorsoConfig model_torso;
-  int sensor_steps_per_propagation = 10;  // the schedule's
+  // The sensor periods in a propagation period: the schedule's ratio, which lives there alone; the
+  // controller knows it as its period over its model's physics step (the plant's, the sensor's).
+  int sensor_steps_per_propagation() const {
+    return static_cast<int>(std::lround(spec.dt / model_torso.step_s));
+  }
 
   // Throws std::invalid_argument naming the field.
   void validate() const;

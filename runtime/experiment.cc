@@ -206,9 +206,9 @@ RunResult stand_stage(ControllerRun& stages, Plant& plant, ClockedPlant* clocked
                                    result, identify ? &samples : nullptr);
   if (identify) {
     TorsoConfig model = settings.model_torso;
-    model.command_period_s = model.step_s * settings.sensor_steps_per_propagation;
+    model.command_period_s = model.step_s * settings.sensor_steps_per_propagation();
     const IdentifiedDelay found = identify_command_delay(
-        model, settings.sensor_steps_per_propagation, samples,
+        model, settings.sensor_steps_per_propagation(), samples,
         std::min(TorsoConfig::kMaxCommandDelaySteps,
                  static_cast<int>(std::lround(ExperimentConfig::kIdentifyMaxDelay_s / model.step_s))),
         c.identify_loop);

@@ -21,7 +21,6 @@ ControllerConfig controller_config(const ExperimentConfig& c, ErrorMode mode) {
     k.retry_s = 0.0;   // and a retry's set is what replay learnt while held
   }
   k.spec.dt = c.schedule.propagation_period_s();
-  k.sensor_steps_per_propagation = c.schedule.sensor_per_propagation;
   k.weight_N = c.torso.total_mass() * c.torso.gravity;
   for (int a = 0; a < 3; ++a) k.stroke_m[a] = c.torso.actuator[a].stroke_m;
   k.model_torso = experiment_torso(c);

@@ -21,7 +21,7 @@ TEST(BalanceControllerFalls, LyingHoldsNeutralAndAStandUpStartsAfresh) {
   ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
   const ControllerConfig k = controller_config(c, ErrorMode::kClosedLoop);
   const Parameters p = initial_parameters(k.spec, c.init, 5);
-  const int per = k.sensor_steps_per_propagation;
+  const int per = k.sensor_steps_per_propagation();
   const double h = c.torso.step_s;
   // Periods [from, to) of measurements; lying ones fallen, the others a push-like force.
   auto drive = [&](BalanceController& controller, int from, int to, int lying_from, int lying_to) {

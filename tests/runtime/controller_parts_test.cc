@@ -257,5 +257,25 @@ TEST(OscillationWatch, BadSettingsAreRefusedNamingThem) {
   }
 }
 
+// The sensor ratio lives in the schedule alone; the controller takes it from its period and its
+// model's physics step, and refuses a period that is no whole number of steps.
+TEST(ControllerConfig, TheSensorRatioIsItsPeriodOverItsModelsStep) {
+  const ExperimentConfig c = load_experiment(std::string(ROBIAN_RESOURCES) + "/experiments/improved.json");
+  ControllerConfig k = controller_config(c, ErrorMode::kClosedLoop);
+  EXPECT_EQ(k.sensor_steps_per_propagation(), c.schedule.sensor_per_propagation);
+  k.spec.dt = 0.02;
+  EXPECT_EQ(k.sensor_steps_per_propagation(), 20);
+  EXPECT_NO_THROW(k.validate());
+  for (double bad : {0.0105, 0.0004}) {
+    k.spec.dt = bad;
+    try {
+      k.validate();
+      ADD_FAILURE() << "a period of " << bad << " s accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("whole number"), std::string::npos) << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace robian

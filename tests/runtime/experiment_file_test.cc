@@ -51,7 +51,7 @@ TEST(ExperimentFile, ThePaperConfigurationLoads) {
   // What the plant and the schedule imply is made of them, not stored beside the settings.
   const ControllerConfig k = controller_config(c, c.controller.error_mode);
   EXPECT_NEAR(k.weight_N, 13.0 * 9.81, 1e-9);
-  EXPECT_EQ(k.sensor_steps_per_propagation, 10);
+  EXPECT_EQ(k.sensor_steps_per_propagation(), 10);
   EXPECT_DOUBLE_EQ(k.spec.dt, 0.01);
   EXPECT_DOUBLE_EQ(k.stroke_m[0], c.torso.actuator[0].stroke_m);
   EXPECT_EQ(k.model_torso.mass, c.torso.mass);
