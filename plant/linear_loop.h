@@ -7,7 +7,9 @@
 // it, and runs it as its internal model.
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <utility>
 
 #include "plant/client_board.h"
 #include "plant/torso_config.h"
@@ -68,6 +70,45 @@ class LinearAxisLoop {
   double x_ = 0.0, v_ = 0.0;
   double base_gain_, base_w_, base_zeta_;
   double q_ = 0.0, qd_ = 0.0, base_force_ = 0.0;
+};
+
+// The push estimate's model, an internal model control's: the three axes' loops stepped with
+// the targets the boards applied, their m a summed over the steps since the last clear(). With
+// the trunk locked the sensor force is m a - P (eq. 18), so the period's mean force less this
+// sum's mean is minus the period's mean push, whatever the controller did. One piece for the
+// reflex's PushEstimator (reference/reflex.h) and the balance controller's push inputs
+// (runtime/balance_controller.h); each keeps its own clock of periods: the reflex counts the
+// lockstep's steps, the controller follows the plant's time across gaps, a link and stand-ups.
+// Allocation-free.
+class PushModel {
+ public:
+  explicit PushModel(std::array<LinearAxisLoop, 3> loops) : loops_(std::move(loops)) {}
+  // The loops at rest (the sum is kept: clear() it too for a fresh start).
+  void reset_loops() {
+    for (auto& loop : loops_) loop.reset();
+  }
+  void set_phase(long long steps) {
+    for (auto& loop : loops_) loop.set_phase(steps);
+  }
+  // One physics step with the targets the boards had; `missed`: their command tick in it was.
+  void step(const std::array<double, 3>& target, bool missed) {
+    for (int a = 0; a < 3; ++a) {
+      if (missed) loops_[a].miss_next_tick();
+      sum_[a] += loops_[a].step(target[a]);
+    }
+    ++steps_;
+  }
+  const std::array<double, 3>& sum() const { return sum_; }  // N s / step: m a summed
+  int steps() const { return steps_; }                       // the steps summed
+  void clear() {
+    sum_ = {};
+    steps_ = 0;
+  }
+
+ private:
+  std::array<LinearAxisLoop, 3> loops_;
+  std::array<double, 3> sum_{};
+  int steps_ = 0;
 };
 
 }  // namespace robian

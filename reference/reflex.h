@@ -134,11 +134,11 @@ class PushEstimator {
   void sent(const Command& c);
 
  private:
-  std::array<LinearAxisLoop, 3> model_;
+  PushModel model_;
   Command sent_;             // the targets sent for the step under way
   bool sent_valid_ = false;  // (none before the first step)
-  std::array<double, 3> sum_force_{}, sum_model_{};
-  int count_ = 0, count_model_ = 0, steps_ = 10;
+  std::array<double, 3> sum_force_{};
+  int count_ = 0, steps_ = 10;
   std::uint64_t calls_ = 0;
   double weight_N_ = 0.0;
 };

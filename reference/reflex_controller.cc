@@ -10,26 +10,23 @@
 namespace robian {
 
 PushEstimator::PushEstimator(const TorsoConfig& torso, int steps_per_period)
-    : model_{LinearAxisLoop(torso, 0, true), LinearAxisLoop(torso, 1, true), LinearAxisLoop(torso, 2, true)},
+    : model_(
+          {LinearAxisLoop(torso, 0, true), LinearAxisLoop(torso, 1, true), LinearAxisLoop(torso, 2, true)}),
       steps_(steps_per_period),
       weight_N_(torso.total_mass() * torso.gravity) {}
 
 void PushEstimator::reset() {
-  for (auto& m : model_) m.reset();
-  sum_force_ = sum_model_ = {};
-  count_ = count_model_ = 0;
+  model_.reset_loops();
+  model_.clear();
+  sum_force_ = {};
+  count_ = 0;
   calls_ = 0;
   sent_valid_ = false;
 }
 
 bool PushEstimator::observe(const Measurement& m, std::array<double, 3>& d) {
   if (sent_valid_) {  // the step this measurement ends, with the targets its boards had
-    const std::array<double, 3>& target = m.applied_known ? m.applied : sent_.target;
-    for (int a = 0; a < 3; ++a) {
-      if (m.status & kStatusTickMissed) model_[a].miss_next_tick();
-      sum_model_[a] += model_[a].step(target[a]);
-    }
-    ++count_model_;
+    model_.step(m.applied_known ? m.applied : sent_.target, m.status & kStatusTickMissed);
     sent_valid_ = false;
   }
   const bool tick = calls_++ % static_cast<std::uint64_t>(steps_) == 0;
@@ -37,11 +34,12 @@ bool PushEstimator::observe(const Measurement& m, std::array<double, 3>& d) {
   ++count_;
   if (!tick) return false;
   for (int a = 0; a < 3; ++a) {
-    const double model = count_model_ > 0 ? sum_model_[a] / count_model_ : 0.0;
+    const double model = model_.steps() > 0 ? model_.sum()[a] / model_.steps() : 0.0;
     d[a] = sum_force_[a] / count_ - model;
   }
-  sum_force_ = sum_model_ = {};
-  count_ = count_model_ = 0;
+  sum_force_ = {};
+  count_ = 0;
+  model_.clear();
   return true;
 }
 

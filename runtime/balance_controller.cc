@@ -41,8 +41,8 @@ BalanceController::BalanceController(const ControllerConfig& config, const Param
       inputs_(Eigen::VectorXd::Zero(config.spec.topology.inputs)),
       layout_(StoredRecord::of(config.spec)),
       injector_(config),
-      push_model_{push_estimate_loop(config, 0), push_estimate_loop(config, 1),
-                  push_estimate_loop(config, 2)},
+      push_model_(
+          {push_estimate_loop(config, 0), push_estimate_loop(config, 1), push_estimate_loop(config, 2)}),
       watch_(config),
       parameters_(Published{initial, initial, 0}),
       observed_(Published{initial, initial, 0}),
@@ -107,7 +107,7 @@ void BalanceController::measure(const Measurement& m) noexcept {
   if (stood_up) {
     stood_up_pending_ = false;
     state_.reset();
-    for (auto& axis : push_model_) axis.reset();
+    push_model_.reset_loops();
     counters_.stand_ups.fetch_add(1, std::memory_order_relaxed);
   }
   // The model takes the physics steps the plant took since the last measurement, with the target
@@ -123,16 +123,13 @@ void BalanceController::measure(const Measurement& m) noexcept {
     if (stood_up ||
         std::abs(m.time - push_model_time_) > 100 * h) {  // (backwards too: a board that restarted)
       push_model_time_ = m.time - h;
-      for (auto& axis : push_model_) axis.set_phase(std::llround(push_model_time_ / h));
+      push_model_.set_phase(std::llround(push_model_time_ / h));
     }
     // A missed tick (status bit 4) fell in the steps since the last measurement: the models'
     // next tick, among these steps, is missed too.
     bool missed = m.status & kStatusTickMissed;
     while (push_model_time_ + 0.5 * h < m.time) {
-      for (int a = 0; a < 3; ++a) {
-        if (missed) push_model_[a].miss_next_tick();
-        push_model_sum_[a] += push_model_[a].step(target[a]);
-      }
+      push_model_.step(target, missed);
       missed = false;
       push_model_time_ += h;
     }
@@ -173,7 +170,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     }
     link_lost_ = board_held_ = fallen_ = false;
     wrench_sum_ = {};
-    push_model_sum_ = {};
+    push_model_.clear();
     encoder_known_ = velocity_known_ = period_start_known_ = false;
     watch_.restart();
     measured_ = 0;
@@ -205,7 +202,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   // eq. 5-8: inputs are the period-mean forces and the encoders, scaled to about [-1, 1].
   const int cslot = static_cast<int>(step_ % kDelaySlots);
   for (int a = 0; a < 3; ++a) {
-    const double push = (sample.force[a] - push_model_sum_[a] * k) * scale;  // -P / scale, by the model
+    const double push = (sample.force[a] - push_model_.sum()[a] * k) * scale;  // -P / scale, by the model
     const double measured = sample.force[a] * scale;
     step_cost_[cslot][a] = measured * measured;
     step_none_cost_[cslot][a] = push * push;
@@ -213,7 +210,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     inputs_[3 + a] = encoder_[a] / config_.stroke_m[a];
     sample.input[a] = inputs_[a];
   }
-  push_model_sum_ = {};
+  push_model_.clear();
   encoder_estimate(sample.force, scale);
   watch_oscillation(sample.force);
 

@@ -206,8 +206,7 @@ class BalanceController {
   std::vector<std::uint64_t> record_;     // one stored-state record, preallocated
   std::array<double, 3> stored_error_{};  // the error of the last stored state, for the sample
   // kPushEstimate: the loop's model, stepped with the sent targets, and its period's m a.
-  std::array<LinearAxisLoop, 3> push_model_;
-  std::array<double, 3> push_model_sum_{};
+  PushModel push_model_;
   double push_model_time_ = 0.0;  // the plant time the model has reached
   // Per axis, (F / scale)^2 and (d / scale)^2 of each recent step, d by the model and by the
   // encoders: what the guard and the trip judge by.

@@ -51,8 +51,8 @@ void BalanceController::reset(const Parameters& initial) {
   force_ = {};
   std::fill(record_.begin(), record_.end(), 0);
   stored_error_ = {};
-  for (auto& axis : push_model_) axis.reset();
-  push_model_sum_ = {};
+  push_model_.reset_loops();
+  push_model_.clear();
   push_model_time_ = 0.0;
   step_cost_ = step_none_cost_ = {};
   for (auto& slot : step_encoder_none_) slot.fill(std::numeric_limits<double>::infinity());

@@ -76,6 +76,53 @@ INSTANTIATE_TEST_SUITE_P(EveryPath, LinearLoopMatchesOde,
                          testing::Values(CommandPath::kHold, CommandPath::kInterpolate, CommandPath::kSpline),
                          [](const auto& param_info) { return std::string(to_string(param_info.param)); });
 
+// The push estimate's model, shared by the reflex and the balance controller: on the ODE torso
+// pushed, a period's mean force less the model's mean m a is minus the period's mean push.
+TEST(PushModel, TheMeanForceLessTheModelsIsMinusTheMeanPush) {
+  TorsoConfig torso = default_torso();
+  OdeTorso ode(torso);
+  PushModel model(
+      {LinearAxisLoop(torso, 0, true), LinearAxisLoop(torso, 1, true), LinearAxisLoop(torso, 2, true)});
+  const double weight = torso.total_mass() * torso.gravity;
+  std::array<double, 3> force_sum{}, push_sum{};
+  double worst = 0.0, largest_push = 0.0;
+  Command c;
+  for (int n = 1; n <= 3000; ++n) {
+    const double t = n * torso.step_s;
+    const std::array<double, 3> push{20.0 * std::sin(2.0 * t), 5.0 * std::cos(t), -12.0 * std::sin(3.0 * t)};
+    ode.set_external_force({ExternalForce::Body::kTrunk, push});
+    ode.advance(c);
+    model.step(c.target, false);
+    const Measurement m = ode.measure();
+    for (int a = 0; a < 3; ++a) {
+      force_sum[a] += m.wrench.force[a] - (a == 1 ? weight : 0.0);
+      push_sum[a] += push[a];
+    }
+    if (n % 10 == 0) {  // a period: its estimate, and a new target
+      ASSERT_EQ(model.steps(), 10);
+      for (int a = 0; a < 3; ++a) {
+        const double estimate = force_sum[a] / 10 - model.sum()[a] / model.steps();
+        worst = std::max(worst, std::abs(estimate + push_sum[a] / 10));
+        largest_push = std::max(largest_push, std::abs(push_sum[a] / 10));
+      }
+      force_sum = push_sum = {};
+      model.clear();
+      c.target = {0.04 * std::sin(5.0 * t), 0.01 * std::sin(3.0 * t), 0.04 * std::cos(4.0 * t) - 0.04};
+    }
+  }
+  EXPECT_GT(largest_push, 15.0);
+  EXPECT_LT(worst, 1e-3) << "N";
+  // reset_loops() puts the loops at rest and keeps the sum; clear() empties it.
+  model.step(c.target, false);
+  const std::array<double, 3> kept = model.sum();
+  model.reset_loops();
+  EXPECT_EQ(model.sum(), kept);
+  EXPECT_EQ(model.steps(), 1);
+  model.clear();
+  EXPECT_EQ(model.sum(), (std::array<double, 3>{}));
+  EXPECT_EQ(model.steps(), 0);
+}
+
 // -- the command paths do what docs/plant.md says ---------------------------------------------
 
 // The reference each path makes of one target step, read through a board with no loop error.
