@@ -6,6 +6,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -143,7 +144,13 @@ void RealtimeExecutor::start() {
   plant_.resume();  // a board that stopped on its own since the last run is armed again
   {
     std::lock_guard lock(mutex_);
-    if (privileges_) no_deep_idle_ = std::make_unique<NoDeepIdle>(warnings_);
+    if (privileges_) {  // its refusal told once, however many starts
+      std::vector<std::string> refused;
+      no_deep_idle_ = std::make_unique<NoDeepIdle>(refused);
+      for (auto& w : refused)
+        if (std::find(warnings_.begin(), warnings_.end(), w) == warnings_.end())
+          warnings_.push_back(std::move(w));
+    }
     epoch_.first_tick = reached_.load(std::memory_order_relaxed);
     epoch_.base = monotonic_s() + 0.01 - static_cast<double>(epoch_.first_tick) * schedule_.sensor_period_s;
     ++starts_;

@@ -61,7 +61,7 @@ class RealtimeExecutor {
   bool finished() const { return finished_.load(std::memory_order_acquire); }
   // The simulated time the ticks reached, since construction or the last rewind.
   double reached_s() const;
-  // Privileges the system refused: at construction, and at each start (deep idle states).
+  // Privileges the system refused: at construction, and at a start (deep idle states, told once).
   std::vector<std::string> warnings() const;
 
  private:

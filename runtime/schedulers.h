@@ -52,8 +52,10 @@ struct RunPlan {
   double seconds = 1.0;
   // The external force on the trunk at plant time t (none if empty; pushes_of() makes it of a
   // push schedule). Called every sensor period on the thread that steps the plant: the
-  // propagation thread, or a clocked plant's own (clocked_plant below, which run_realtime hands it
-  // to, calling it once on the caller's thread as it does). It must not block or allocate.
+  // propagation thread, while the plant takes pushes (Plant::disturbable(), asked at every step: a
+  // plant that takes none is given none, and none is reported), or a clocked plant's own
+  // (clocked_plant below, which the real-time executor hands it to, calling it once on the caller's
+  // thread as it does). It must not block or allocate.
   Disturbance disturbance;
   bool learn = true;  // run the learning tasks at all
   std::function<void(const Measurement&, const std::array<double, 3>& external)> on_measurement;
