@@ -98,7 +98,7 @@ class PushModel {
     }
     ++steps_;
   }
-  const std::array<double, 3>& sum() const { return sum_; }  // N s / step: m a summed
+  const std::array<double, 3>& sum() const { return sum_; }  // m a (N), summed over the steps
   int steps() const { return steps_; }                       // the steps summed
   void clear() {
     sum_ = {};
