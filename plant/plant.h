@@ -77,8 +77,27 @@ struct Measurement {
   // what was applied rather than what was sent stays with a plant whose board missed a tick.
   std::array<double, 3> applied{};
   bool applied_known = false;
+  // The world's vertical (up) in the sensor frame, where the plant measures it: an inclinometer on
+  // C0 (the biped, whose sensor turns with the robot). A sensor that does not turn (the torso
+  // bolted down) and a plant that cannot tell (a board over the link) leave it at Y.
+  std::array<double, 3> up{0.0, 1.0, 0.0};
   Stance stance;
 };
+
+// What the trunk's weight puts on the sensor's axes beyond F_Y's share, which §6.2 subtracts ("to
+// weight the value for the Y-axis"): W (up - Y), exactly 0 for a sensor that does not turn.
+inline std::array<double, 3> tilted_weight(const Measurement& m, double weight_N) {
+  return {weight_N * m.up[0], weight_N * (m.up[1] - 1.0), weight_N * m.up[2]};
+}
+
+// The sensor's force less the trunk's weight however the sensor is turned (gravity compensation):
+// what pushes and the masses' motion put on it. For a sensor that does not turn, F_Y - weight_N
+// and the other axes as measured, to the bit.
+inline std::array<double, 3> force_less_weight(const Measurement& m, double weight_N) {
+  const std::array<double, 3> tilted = tilted_weight(m, weight_N);
+  return {m.wrench.force[0] - tilted[0], m.wrench.force[1] - weight_N - tilted[1],
+          m.wrench.force[2] - tilted[2]};
+}
 
 // An external force on one body, constant while it lasts.
 struct ExternalForce {

@@ -260,12 +260,14 @@ void R3pTrunk::after_step(std::uint32_t status) {
       exact_.moment[a] = fb.t1[a];
     }
   } else {
-    dVector3 f, t;
+    dVector3 f, t, up;
     dBodyVectorFromWorld(o.body[0], fb.f1[0], fb.f1[1], fb.f1[2], f);
     dBodyVectorFromWorld(o.body[0], fb.t1[0], fb.t1[1], fb.t1[2], t);
+    dBodyVectorFromWorld(o.body[0], 0.0, 1.0, 0.0, up);  // the inclinometer: exact, as the sensor
     for (int a = 0; a < 3; ++a) {
       exact_.force[a] = f[a];
       exact_.moment[a] = t[a];
+      measurement_.up[a] = up[a];
     }
   }
 

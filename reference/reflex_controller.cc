@@ -30,7 +30,8 @@ bool PushEstimator::observe(const Measurement& m, std::array<double, 3>& d) {
     sent_valid_ = false;
   }
   const bool tick = calls_++ % static_cast<std::uint64_t>(steps_) == 0;
-  for (int a = 0; a < 3; ++a) sum_force_[a] += m.wrench.force[a] - (a == 1 ? weight_N_ : 0.0);
+  const std::array<double, 3> force = force_less_weight(m, weight_N_);
+  for (int a = 0; a < 3; ++a) sum_force_[a] += force[a];
   ++count_;
   if (!tick) return false;
   for (int a = 0; a < 3; ++a) {

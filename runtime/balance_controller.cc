@@ -89,9 +89,11 @@ void BalanceController::measure(const Measurement& m) noexcept {
     board_held_ = true;
     return;
   }
+  const std::array<double, 3> tilted = tilted_weight(m, config_.weight_N);
   for (int a = 0; a < 3; ++a) {
     wrench_sum_[a] += m.wrench.force[a];
     wrench_sum_[3 + a] += m.wrench.moment[a];
+    tilted_sum_[a] += tilted[a];
   }
   if (m.stance.known && m.stance.fallen) {  // lying: no balance to keep, nothing to learn from
     fallen_ = stood_up_pending_ = true;
@@ -170,6 +172,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     }
     link_lost_ = board_held_ = fallen_ = false;
     wrench_sum_ = {};
+    tilted_sum_ = {};
     push_model_.clear();
     encoder_known_ = velocity_known_ = period_start_known_ = false;
     watch_.restart();
@@ -183,6 +186,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
   StepSample sample = period_sample(now, external);
   const double k = measured_ > 0 ? 1.0 / measured_ : 0.0;
   wrench_sum_ = {};
+  tilted_sum_ = {};
   const double scale = 1.0 / config_.force_scale_N;
   measured_ = 0;
   for (int a = 0; a < 3; ++a) {
@@ -261,8 +265,8 @@ StepSample BalanceController::period_sample(double now,
   sample.time = now;
   sample.step = step_;
   const double k = measured_ > 0 ? 1.0 / measured_ : 0.0;
-  for (int a = 0; a < 3; ++a) {
-    sample.force[a] = wrench_sum_[a] * k;
+  for (int a = 0; a < 3; ++a) {  // force_less_weight, averaged
+    sample.force[a] = wrench_sum_[a] * k - tilted_sum_[a] * k;
     sample.moment[a] = wrench_sum_[3 + a] * k;
   }
   sample.force[1] -= config_.weight_N;

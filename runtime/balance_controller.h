@@ -184,6 +184,7 @@ class BalanceController {
   const Published* current_ = nullptr;  // P's parameter set: the triple buffer's front
   Eigen::VectorXd inputs_;
   std::array<double, 6> wrench_sum_{};
+  std::array<double, 3> tilted_sum_{};  // tilted_weight's, beside the forces' sum
   std::array<double, 3> encoder_{};
   Stance stance_;  // the newest measurement's, for the step sample
   int measured_ = 0;

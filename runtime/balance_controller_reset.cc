@@ -36,6 +36,7 @@ void BalanceController::reset(const Parameters& initial) {
   state_.reset();
   inputs_.setZero();
   wrench_sum_ = {};
+  tilted_sum_ = {};
   encoder_ = {};
   stance_ = Stance{};
   measured_ = 0;

@@ -1,5 +1,6 @@
-// Force statistics from the 1 kHz sensor: RMS and peak per axis (F_Y less the weight), with a
-// learning curve in windows of fixed length. Shared by the experiment and its references.
+// Force statistics from the 1 kHz sensor: RMS and peak per axis (less the trunk's weight:
+// force_less_weight), with a learning curve in windows of fixed length. Shared by the experiment
+// and its references.
 #pragma once
 
 #include <algorithm>
@@ -44,8 +45,9 @@ struct ForceAccumulator {
 
   void add(const Measurement& m) {
     if (m.stance.known) add_stance(m);
+    const std::array<double, 3> force = force_less_weight(m, weight);
     for (int a = 0; a < 3; ++a) {
-      const double f = m.wrench.force[a] - (a == 1 ? weight : 0.0);
+      const double f = force[a];
       sum_sq[a] += f * f;
       peak[a] = std::max(peak[a], std::abs(f));
       window_sq[a] += f * f;

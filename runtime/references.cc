@@ -17,8 +17,8 @@ namespace robian {
 namespace {
 
 // A reference's run as trace rows, per propagation period as the learned controller's P writes
-// them: the period's mean wrench (F_Y less the weight), the command and the encoders at its last
-// sensor step, the push; its outputs are the targets over the strokes, its inputs and errors 0.
+// them: the period's mean wrench (the force less the weight: force_less_weight), the command and the encoders
+// at its last sensor step, the push; its outputs are the targets over the strokes, its inputs and errors 0.
 class PeriodTrace {
  public:
   PeriodTrace(const std::filesystem::path& path, const ExperimentConfig& c, double offset)
@@ -27,7 +27,11 @@ class PeriodTrace {
         steps_(c.schedule.sensor_per_propagation),
         controller_(controller_config(c, c.controller.error_mode)) {}
   void add(long k, const Measurement& m, const Command& command, const std::array<double, 3>& push) {
-    for (int i = 0; i < 3; ++i) sum_[i] += m.wrench.force[i], sum_[3 + i] += m.wrench.moment[i];
+    const std::array<double, 3> tilted = tilted_weight(m, controller_.weight_N);
+    for (int i = 0; i < 3; ++i) {
+      sum_[i] += m.wrench.force[i], sum_[3 + i] += m.wrench.moment[i];
+      tilted_[i] += tilted[i];
+    }
     ++count_;
     if (k % steps_ != 0) return;
     StepSample s;
@@ -35,7 +39,7 @@ class PeriodTrace {
     s.step = static_cast<std::uint64_t>(k / steps_);
     const double scale = 1.0 / controller_.force_scale_N;
     for (int a = 0; a < 3; ++a) {
-      s.force[a] = sum_[a] / count_ - (a == 1 ? controller_.weight_N : 0.0);
+      s.force[a] = sum_[a] / count_ - tilted_[a] / count_ - (a == 1 ? controller_.weight_N : 0.0);
       s.moment[a] = sum_[3 + a] / count_;
       s.target[a] = command.target[a];
       s.output[a] = command.target[a] / controller_.stroke_m[a];
@@ -51,6 +55,7 @@ class PeriodTrace {
     }
     writer_.write(s, offset_, 2);
     sum_ = {};
+    tilted_ = {};
     count_ = 0;
   }
   void finish() { writer_.finish(); }
@@ -61,6 +66,7 @@ class PeriodTrace {
   long steps_;
   ControllerConfig controller_;
   std::array<double, 6> sum_{};
+  std::array<double, 3> tilted_{};  // tilted_weight's sum: the forces less the weight, as the controller's
   int count_ = 0;
 };
 

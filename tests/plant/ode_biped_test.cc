@@ -232,6 +232,41 @@ TEST(OdeBiped, ALateralPushNearTheThresholdLiftsTheFarFoot) {
   EXPECT_GT(b.cop[1], 0.5 * l.hip_width_m);
 }
 
+// The sensor turns with the robot, and the inclinometer on C0 says how (Measurement::up): leaning
+// on one foot under a steady lateral push, up is the trunk's tilt, and the force less the weight
+// (force_less_weight) is what the push alone puts on the sensor. F_Y less the weight alone would
+// read a share of the trunk's weight on Z as if it were a push.
+TEST(OdeBiped, ItsInclinometerTellsTheSensorsTiltAndTheWeightComesOffWholly) {
+  const PlantConfig c = quiet_biped();
+  OdeBiped robot(c.torso, *c.legs);
+  const LegsConfig& l = *c.legs;
+  const double h = l.sensor_height() + c.torso.push_point[1];
+  const double threshold = robot.total_mass() * c.torso.gravity * 0.5 * (l.hip_width_m + l.foot_width_m) / h;
+  const double push = 0.95 * threshold;
+  for (int k = 0; k < 4000; ++k) {
+    robot.set_external_force({ExternalForce::Body::kTrunk, {0.0, 0.0, push * std::min(1.0, k / 2000.0)}});
+    robot.advance(Command{});
+  }
+  const Balance b = *robot.balance();
+  ASSERT_FALSE(b.fallen);
+  ASSERT_FALSE(b.feet[0].bearing);  // on the left foot alone
+  const Measurement m = robot.measure();
+  const std::array<double, 3>& up = m.up;
+  EXPECT_NEAR(std::hypot(up[0], up[1], up[2]), 1.0, 1e-12);
+  EXPECT_NEAR(std::acos(up[1]), b.tilt_rad, 1e-9);
+  const double weight = c.torso.total_mass() * c.torso.gravity;
+  const std::array<double, 3> force = force_less_weight(m, weight);
+  // The trunk at rest on its mount: the base holds its weight and the push, F0 = W up - R^T P, so
+  // the force less the weight is the push turned into the sensor frame (measured: 0.17 N off, the
+  // robot still settling).
+  EXPECT_NEAR(std::hypot(force[0], force[1], force[2]), push, 0.3);
+  EXPECT_NEAR(force[0] * up[0] + force[1] * up[1] + force[2] * up[2], 0.0, 0.05);  // P is horizontal
+  // F_Y less the weight alone is off by the tilted weight's share, W sin(tilt) on Z (measured: 0.49
+  // N at 0.0038 rad), which the assertion above would see.
+  const std::array<double, 3>& f = m.wrench.force;
+  EXPECT_GT(std::hypot(f[0], f[1] - weight, f[2]) - push, 0.45);
+}
+
 TEST(SupportPolygon, HullAndMargin) {
   const GroundPoint square[] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0.5, 0.5}, {1, 0}};
   const SupportPolygon p = convex_hull(square, 6);

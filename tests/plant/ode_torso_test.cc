@@ -38,6 +38,20 @@ TEST(OdeTorso, AtRestTheSensorCarriesTheTrunksWeight) {
   EXPECT_NEAR(torso.measure().time, 0.5, 1e-12);
 }
 
+// Bolted down, the sensor never turns: its vertical is Y, and the force less the weight is F_Y - W
+// and the other axes as measured, to the bit (the experiment's figures on the torso rest on it).
+TEST(OdeTorso, ItsSensorNeverTurnsAndOnlyFYHasTheWeightTakenOff) {
+  OdeTorso torso(quiet_config());
+  torso.set_external_force({ExternalForce::Body::kTrunk, {12.0, -3.0, 7.0}});
+  for (int i = 0; i < 300; ++i) {
+    torso.advance(Command{{0.03 * std::sin(0.02 * i), 0.01, -0.02}});
+    const Measurement m = torso.measure();
+    ASSERT_EQ(m.up, (std::array<double, 3>{0.0, 1.0, 0.0})) << "step " << i;
+    const std::array<double, 3> f = force_less_weight(m, 127.53);
+    ASSERT_EQ(f, (std::array<double, 3>{m.wrench.force[0], m.wrench.force[1] - 127.53, m.wrench.force[2]}));
+  }
+}
+
 TEST(OdeTorso, SensorWrenchFollowsEquation18) {
   // Moving masses plus external forces F1 (on C1, at the push point) and F2 (on C0).
   OdeTorso torso(quiet_config());

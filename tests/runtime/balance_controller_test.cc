@@ -57,6 +57,47 @@ TEST(BalanceControllerFalls, LyingHoldsNeutralAndAStandUpStartsAfresh) {
     EXPECT_EQ(before[period].target, fresh_after[period - 150].target) << "stood up, period " << period;
 }
 
+// A sensor that turns with the robot (Measurement::up, the biped's inclinometer) has the trunk's
+// weight taken off along its own vertical: a trunk tilted by 0.15 rad, pushed alike in the sensor
+// frame, steers as an upright one. Without it, W sin(0.15) = 19 N on Z would read as a push.
+TEST(BalanceControllerTilt, ATiltedSensorHasTheWeightTakenOffAlongItsVertical) {
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
+  const ControllerConfig k = controller_config(c, ErrorMode::kClosedLoop);
+  const Parameters p = initial_parameters(k.spec, c.init, 5);
+  const int per = k.sensor_steps_per_propagation();
+  const double h = c.torso.step_s;
+  auto drive = [&](BalanceController& controller, double tilt) {
+    const std::array<double, 3> up{0.0, std::cos(tilt), -std::sin(tilt)};
+    std::vector<Command> out;
+    for (int period = 0; period < 200; ++period) {
+      for (int i = 0; i < per; ++i) {
+        Measurement m;
+        m.time = (period * per + i) * h;
+        m.up = up;
+        const std::array<double, 3> push{8.0 * std::sin(3.0 * m.time), 2.0 * std::cos(5.0 * m.time),
+                                         6.0 * std::sin(2.0 * m.time)};
+        for (int a = 0; a < 3; ++a) m.wrench.force[a] = k.weight_N * up[a] + push[a];
+        m.encoder = {0.002 * std::sin(4.0 * m.time), 0.0, -0.001};
+        controller.measure(m);
+      }
+      out.push_back(controller.propagate((period + 1) * per * h, {}));
+    }
+    return out;
+  };
+  BalanceController upright(k, p), tilted(k, p);
+  upright.set_learning(false);
+  tilted.set_learning(false);
+  const std::vector<Command> a = drive(upright, 0.0), b = drive(tilted, 0.15);
+  double differs = 0.0, moves = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (int axis = 0; axis < 3; ++axis) {
+      differs = std::max(differs, std::abs(a[i].target[axis] - b[i].target[axis]));
+      moves = std::max(moves, std::abs(a[i].target[axis]));
+    }
+  EXPECT_GT(moves, 1e-3);  // it steers: the comparison is not of two idle controllers
+  EXPECT_LT(differs, 1e-9);
+}
+
 // reset() puts a controller back as it was made: after pushes, learning, replay and the guards'
 // windows, and a reset, it steers and learns as a new one does, bit for bit, and a reader of its
 // samples attached before the reset reads on, into the new run.

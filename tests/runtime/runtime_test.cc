@@ -131,6 +131,26 @@ TEST(ForceStats, EachFallIsToldByThePushThatBeganLastBeforeIt) {
   EXPECT_EQ(reset.figures().balance->falls, 0u);
 }
 
+// The report's forces are the sensor's less the trunk's weight however the sensor is turned
+// (force_less_weight): a trunk at rest on a tilted sensor has none, and an upright one F_Y - W.
+TEST(ForceStats, TheWeightComesOffAlongTheSensorsVertical) {
+  const double w = 127.5;
+  ForceAccumulator tilted, upright;
+  tilted.weight = upright.weight = w;
+  Measurement m;
+  m.up = {0.0, std::cos(0.2), std::sin(0.2)};
+  for (int a = 0; a < 3; ++a) m.wrench.force[a] = w * m.up[a] + (a == 0 ? 3.0 : 0.0);
+  tilted.add(m);
+  Measurement n;
+  n.wrench.force = {3.0, w + 4.0, -2.0};
+  upright.add(n);
+  const ForceFigures t = tilted.figures(), u = upright.figures();
+  EXPECT_NEAR(t.rms[0], 3.0, 1e-12);
+  EXPECT_NEAR(t.rms[1], 0.0, 1e-12);
+  EXPECT_NEAR(t.rms[2], 0.0, 1e-12);                         // not W sin(0.2) = 25 N
+  EXPECT_EQ(u.rms, (std::array<double, 3>{3.0, 4.0, 2.0}));  // F_Y less the weight, to the bit
+}
+
 TEST(Experiment, ReportHasTheFieldsScriptsRelyOn) {
   const ExperimentReport r = run_experiment(short_experiment(), {});
   const auto j = r.to_json();
