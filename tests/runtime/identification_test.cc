@@ -143,7 +143,8 @@ TEST(Identification, TheExcitationIsBoundedAndDiffersBetweenAxes) {
 // A robot standing on its soles rocks when its masses move: the sensor feels the trunk carried
 // by the rocking base, which the bolted trunk's loop cannot explain (its mass factor then hits
 // its bound). identify_loop finds the rocking as a base mode on X and Z (measured on the shipped
-// biped: 5.5 and 6 Hz, damping 0.18, gains -0.77 and -0.73), the masses' factors back near 1,
+// biped's stand stage: 5.6 and 5.9 Hz, damping 0.17 and 0.19, gains -0.76 and -0.74), the
+// masses' factors back near 1,
 // and a loop that explains the force far better; none on the bolted trunk.
 TEST(Identification, FindsTheRockingOfABipedAsABaseModeAndNoneOnTheBoltedTrunk) {
   PlantConfig biped = load_plant_config(std::string(ROBIAN_RESOURCES) + "/plant/robian-biped.json");
