@@ -101,6 +101,7 @@ void BoardServer::run(const std::atomic<bool>& stop) {
     out.force = m.wrench.force;
     out.moment = m.wrench.moment;
     out.encoder = m.encoder;
+    out.up = m.up;
     out.status = m.status;
     session_.publish(out);
   }

@@ -273,6 +273,7 @@ bool LinkPlant::take(std::size_t i, double now) {
   measurement_.wrench.force = meas->force;
   measurement_.wrench.moment = meas->moment;
   measurement_.encoder = meas->encoder;
+  measurement_.up = meas->up;
   measurement_.status = meas->status;
   if (meas->state != link::BoardState::kRunning) measurement_.status |= kStatusBoardHeld;
   board_state_.store(meas->state);

@@ -112,7 +112,8 @@ template <class Walk>
 void fields(Walk& w, Measurement& m) {
   w.u64("seq", m.seq), w.u64("last_applied_command", m.last_applied_command);
   w.f64("board_time_s", m.board_time_s), w.f64x3("force", m.force), w.f64x3("moment", m.moment);
-  w.f64x3("encoder", m.encoder), w.u32("status", m.status), w.enum32("state", m.state, 2);
+  w.f64x3("encoder", m.encoder), w.f64x3("up", m.up), w.u32("status", m.status),
+      w.enum32("state", m.state, 2);
 }
 template <class Walk>
 void fields(Walk& w, Heartbeat& m) {
@@ -128,7 +129,7 @@ void fields(Walk& w, Push& m) {
 }
 // Each message's name and layout version, the first words of its schema string.
 constexpr const char* kTitle[] = {
-    "", "hello v2", "hello_ack v2", "command v1", "measurement v1", "heartbeat v1", "error v1", "push v1"};
+    "", "hello v2", "hello_ack v2", "command v1", "measurement v2", "heartbeat v1", "error v1", "push v1"};
 
 struct WriteWalk {
   Writer& out;
@@ -283,7 +284,8 @@ bool plausible(const Command& m) {
 }
 bool plausible(const Measurement& m) {
   return m.seq != 0 && finite_in(m.board_time_s, 0.0, 1e9) && finite_in(m.force, 1e5) &&
-         finite_in(m.moment, 1e5) && finite_in(m.encoder, 1.0) && (m.status & ~0x1Fu) == 0;
+         finite_in(m.moment, 1e5) && finite_in(m.encoder, 1.0) && finite_in(m.up, 1.0) &&
+         std::abs(std::hypot(m.up[0], m.up[1], m.up[2]) - 1.0) <= 0.01 && (m.status & ~0x1Fu) == 0;
 }
 bool plausible(const Heartbeat& m) { return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9); }
 // No one pushes a 13 kg trunk with a kilonewton: a larger force is a broken sender.

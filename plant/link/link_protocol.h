@@ -21,7 +21,7 @@
 namespace robian::link {
 
 inline constexpr std::uint32_t kMagic = 0x31424F52;  // "ROB1" in little-endian byte order
-inline constexpr std::uint8_t kVersion = 2;
+inline constexpr std::uint8_t kVersion = 3;
 inline constexpr std::size_t kHeaderSize = 16, kCrcSize = 4, kTagSize = 16;
 
 enum class Type : std::uint8_t {
@@ -79,6 +79,9 @@ struct Measurement {
   std::uint64_t last_applied_command = 0;  // seq of the command the board applies now (0: none)
   double board_time_s = 0.0;
   std::array<double, 3> force{}, moment{}, encoder{};
+  // The world's vertical in the sensor frame (an inclinometer on C0): a unit vector; a board that
+  // has none, or whose sensor does not turn, sends Y.
+  std::array<double, 3> up{0.0, 1.0, 0.0};
   std::uint32_t status = 0;  // plant/plant.h's PlantStatus flags
   BoardState state = BoardState::kRunning;
 };
@@ -116,7 +119,7 @@ struct Message {
 
 // Payload sizes on the wire, and the largest datagram.
 std::size_t payload_size(Type type);
-inline constexpr std::size_t kMaxDatagram = kHeaderSize + 104 + kCrcSize + kTagSize;
+inline constexpr std::size_t kMaxDatagram = kHeaderSize + 128 + kCrcSize + kTagSize;
 
 // The schema string of each type, whose CRC-32 joins the datagram's CRC (docs/link-protocol.md).
 std::string_view schema(Type type);

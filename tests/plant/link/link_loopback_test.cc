@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <string>
 #include <thread>
 
@@ -47,7 +48,8 @@ TEST(LinkLoopback, CommandsMoveTheMassesAndMeasurementsComeBack) {
   EXPECT_GT(plant.counters().received.load(), 300u);
   EXPECT_NEAR(plant.measure().encoder[0], 0.02, 2e-3);
   EXPECT_NEAR(plant.measure().encoder[2], -0.01, 2e-3);
-  EXPECT_NEAR(plant.measure().wrench.force[1], 13.0 * 9.81, 1.0);  // the trunk's weight
+  EXPECT_NEAR(plant.measure().wrench.force[1], 13.0 * 9.81, 1.0);         // the trunk's weight
+  EXPECT_EQ(plant.measure().up, (std::array<double, 3>{0.0, 1.0, 0.0}));  // bolted down: never turns
   EXPECT_GT(plant.counters().rtt_s.load(), 0.0);
   EXPECT_GT(board.server.counters().commands_applied.load(), 30u);
   EXPECT_EQ(board.server.counters().malformed.load(), 0u);
@@ -73,6 +75,12 @@ TEST(LinkLoopback, ABoardOnTheBipedServesItTheSameWay) {
   EXPECT_NEAR(plant.measure().encoder[2], -0.01, 2e-3);
   EXPECT_NEAR(plant.measure().wrench.force[1], 13.0 * 9.81, 2.0);  // the trunk's weight, on its legs
   EXPECT_FALSE(plant.measure().stance.known);                      // the stance is not on the wire
+  // The inclinometer is: the robot leans a little over its masses' offset, and the client sees the
+  // board's vertical, not the Y it would assume without one.
+  const std::array<double, 3> up = plant.measure().up;
+  EXPECT_NEAR(std::hypot(up[0], up[1], up[2]), 1.0, 1e-9);
+  EXPECT_GT(up[1], 0.999);
+  EXPECT_TRUE(up[0] != 0.0 || up[2] != 0.0);
   EXPECT_GT(board.server.counters().commands_applied.load(), 30u);
 }
 

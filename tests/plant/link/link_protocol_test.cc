@@ -39,7 +39,7 @@ TEST(LinkProtocol, TheCommandLayoutIsTheDocumentedOne) {
   const auto d = wire(Message{0x0102030405060708ull, sample_command()});
   ASSERT_EQ(d.size(), kHeaderSize + 48 + kCrcSize);
   EXPECT_EQ(std::string(d.begin(), d.begin() + 4), "ROB1");
-  EXPECT_EQ(d[4], 2);              // version
+  EXPECT_EQ(d[4], 3);              // version
   EXPECT_EQ(d[5], 3);              // command
   EXPECT_EQ(d[6] | d[7] << 8, 0);  // untagged
   EXPECT_EQ(d[8], 0x08);           // counter, little-endian
@@ -67,6 +67,7 @@ TEST(LinkProtocol, EveryTypeRoundTripsWithAndWithoutAKey) {
   meas.force = {1, 127.5, -2};
   meas.moment = {0.1, 0, -0.3};
   meas.encoder = {0.01, 0, -0.04};
+  meas.up = {0.0, std::cos(0.1), -std::sin(0.1)};
   meas.status = 1;
   meas.state = BoardState::kHold;
   Error err;
@@ -111,7 +112,8 @@ TEST(LinkProtocol, MalformedDatagramsAreRefusedWithTheirReason) {
   EXPECT_EQ(with([](auto& d) { d.push_back(0); }), DecodeError::kLong);
   EXPECT_EQ(with([](auto& d) { d[0] = 'X'; }), DecodeError::kBadMagic);
   EXPECT_EQ(with([](auto& d) { d[4] = 1; }), DecodeError::kBadVersion);  // version 1's layouts
-  EXPECT_EQ(with([](auto& d) { d[4] = 3; }), DecodeError::kBadVersion);
+  EXPECT_EQ(with([](auto& d) { d[4] = 2; }), DecodeError::kBadVersion);  // version 2's measurement
+  EXPECT_EQ(with([](auto& d) { d[4] = 4; }), DecodeError::kBadVersion);
   EXPECT_EQ(with([](auto& d) { d[5] = 9; }), DecodeError::kBadType);
   EXPECT_EQ(with([](auto& d) { d[5] = 0; }), DecodeError::kBadType);
   EXPECT_EQ(with([](auto& d) { d[20] ^= 1; }), DecodeError::kBadCrc);
@@ -167,6 +169,21 @@ TEST(LinkProtocol, AbsurdValuesAreRefusedEvenWithAGoodCrc) {
   m.seq = 1;
   m.force[1] = INFINITY;
   EXPECT_EQ(decode(wire(Message{1, m}), nullptr, out), DecodeError::kAbsurd);
+  // The inclinometer's vertical: a unit vector within 1 %, each component finite.
+  m.force[1] = 127.5;
+  EXPECT_EQ(decode(wire(Message{1, m}), nullptr, out), DecodeError::kOk);
+  m.up = {0.0, std::cos(0.3), std::sin(0.3)};
+  EXPECT_EQ(decode(wire(Message{1, m}), nullptr, out), DecodeError::kOk);
+  for (const std::array<double, 3>& up :
+       std::initializer_list<std::array<double, 3>>{{0.0, 0.0, 0.0},
+                                                    {0.0, 1.02, 0.0},
+                                                    {0.0, 0.98, 0.0},
+                                                    {0.0, 1.0, std::nan("")},
+                                                    {0.0, -INFINITY, 0.0}}) {
+    m.up = up;
+    EXPECT_EQ(decode(wire(Message{1, m}), nullptr, out), DecodeError::kAbsurd)
+        << up[0] << " " << up[1] << " " << up[2];
+  }
   Error e;
   e.text.fill('x');  // not NUL-terminated
   EXPECT_EQ(decode(wire(Message{1, e}), nullptr, out), DecodeError::kAbsurd);
@@ -197,13 +214,13 @@ TEST(LinkProtocol, TheLayoutsAreTheDocumentedOnes) {
       schema(Type::kCommand),
       "command v1: u64 seq, f64 time_s, f64 target_x, f64 target_y, f64 target_z, u32 flags, u32 reserved");
   EXPECT_EQ(schema(Type::kMeasurement),
-            "measurement v1: u64 seq, u64 last_applied_command, f64 board_time_s, f64 force_x, f64 force_y, "
+            "measurement v2: u64 seq, u64 last_applied_command, f64 board_time_s, f64 force_x, f64 force_y, "
             "f64 force_z, f64 moment_x, f64 moment_y, f64 moment_z, f64 encoder_x, f64 encoder_y, f64 "
-            "encoder_z, u32 status, u32 state");
+            "encoder_z, f64 up_x, f64 up_y, f64 up_z, u32 status, u32 state");
   EXPECT_EQ(schema(Type::kHeartbeat), "heartbeat v1: u64 seq, f64 time_s");
   EXPECT_EQ(schema(Type::kError), "error v1: u32 code, u32 detail, char56 text");
   EXPECT_EQ(schema(Type::kPush), "push v1: u64 seq, f64 time_s, f64 force_x, f64 force_y, f64 force_z");
-  const std::size_t sizes[] = {64, 48, 48, 104, 16, 64, 40};
+  const std::size_t sizes[] = {64, 48, 48, 128, 16, 64, 40};
   for (int t = 1; t <= 7; ++t) EXPECT_EQ(payload_size(static_cast<Type>(t)), sizes[t - 1]) << t;
   // A measurement's state is a u32 on the wire: one beyond the u16 of BoardState is refused,
   // not wrapped to "running".
@@ -212,7 +229,7 @@ TEST(LinkProtocol, TheLayoutsAreTheDocumentedOnes) {
   std::array<std::uint8_t, kMaxDatagram> buffer{};
   const std::size_t n = encode(Message{1, m}, nullptr, buffer);
   ASSERT_GT(n, 0u);
-  buffer[kHeaderSize + 100 + 2] = 1;  // state = 65536
+  buffer[kHeaderSize + 124 + 2] = 1;  // state = 65536
   // The CRC made right again, as anyone can: the body's, then the schema's CRC (its CRC_EXTRA).
   auto crc32 = [](std::uint32_t crc, const std::uint8_t* p, std::size_t len) {
     for (std::size_t i = 0; i < len; ++i) {
@@ -232,7 +249,7 @@ TEST(LinkProtocol, TheLayoutsAreTheDocumentedOnes) {
   for (int i = 0; i < 4; ++i) buffer[body + i] = static_cast<std::uint8_t>(crc >> (8 * i));
   Message out;
   EXPECT_EQ(decode({buffer.data(), n}, nullptr, out), DecodeError::kAbsurd);
-  buffer[kHeaderSize + 100 + 2] = 0;  // and the same bytes with state 0 pass: the CRC is right
+  buffer[kHeaderSize + 124 + 2] = 0;  // and the same bytes with state 0 pass: the CRC is right
   const std::uint32_t crc0 = crc32(crc32(0xFFFFFFFFu, buffer.data(), body), extra_bytes, 4) ^ 0xFFFFFFFFu;
   for (int i = 0; i < 4; ++i) buffer[body + i] = static_cast<std::uint8_t>(crc0 >> (8 * i));
   EXPECT_EQ(decode({buffer.data(), n}, nullptr, out), DecodeError::kOk);
