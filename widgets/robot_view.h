@@ -2,7 +2,7 @@
 // forward, Y0 up) and its frontal plane (Z0 lateral, Y0 up), side by side. Each mass on its rail
 // between its stroke limits, at its measured position (filled) and its target (hollow); the mass
 // whose rail leaves the plane is drawn where its rail crosses it. The external push on the trunk
-// and the force the 6-axis sensor measures at O0 (F_Y less the weight) are arrows in each plane,
+// and the force the 6-axis sensor measures at O0 (less the trunk's weight) are arrows in each plane,
 // both at one scale, with their values. On a biped (setLegs) the legs stand under the trunk on
 // the ground line, each sole filled while it bears weight, the support's extent along the plane
 // and the centre of pressure on it, with its margin; a fall says so. It draws one step sample,

@@ -19,7 +19,7 @@ const char* kAxisName[3] = {"X", "Y", "Z"};
 
 ScopesPanel::ScopesPanel(QWidget* parent) : QWidget(parent) {
   auto* grid = new QGridLayout(this);
-  forces_ = new Scope("Forces at the sensor (F_Y less the weight)", "N");
+  forces_ = new Scope("Forces at the sensor, less the trunk's weight", "N");
   moments_ = new Scope("Moments at O0", "N m");
   outputs_ = new Scope("Targets (network outputs) and measured positions", "m");
   cost_ = new Scope("Instantaneous cost (eq. 1, scaled forces)", "");
