@@ -208,17 +208,29 @@ TEST(OdeBiped, AfterAFallItStandsUpByItselfAndCarriesOn) {
   EXPECT_NEAR(m.time, 6.0, 1e-9);
 }
 
+// The push at trunk height (the push point) that tips the robot sideways, quasi-statically: m g
+// (from the centre to a sole's outer edge) / (its height).
+double lateral_threshold(const OdeBiped& robot, const PlantConfig& c) {
+  const LegsConfig& l = *c.legs;
+  const double h = l.sensor_height() + c.torso.push_point[1];
+  return robot.total_mass() * c.torso.gravity * 0.5 * (l.hip_width_m + l.foot_width_m) / h;
+}
+
+// A push towards +Z rising over 2 s to `push`, then held, for `steps` steps in all.
+void lean(OdeBiped& robot, double push, int steps) {
+  for (int k = 0; k < steps; ++k) {
+    robot.set_external_force({ExternalForce::Body::kTrunk, {0.0, 0.0, push * std::min(1.0, k / 2000.0)}});
+    robot.advance(Command{});
+  }
+}
+
 TEST(OdeBiped, ALateralPushNearTheThresholdLiftsTheFarFoot) {
   const PlantConfig c = quiet_biped();
   OdeBiped robot(c.torso, *c.legs);
   const LegsConfig& l = *c.legs;
   const double h = l.sensor_height() + c.torso.push_point[1];
-  const double threshold = robot.total_mass() * c.torso.gravity * 0.5 * (l.hip_width_m + l.foot_width_m) / h;
-  for (int k = 0; k < 3000; ++k) {
-    robot.set_external_force(
-        {ExternalForce::Body::kTrunk, {0.0, 0.0, 0.9 * threshold * std::min(1.0, k / 2000.0)}});
-    robot.advance(Command{});
-  }
+  const double threshold = lateral_threshold(robot, c);
+  lean(robot, 0.9 * threshold, 3000);
   const Balance b = *robot.balance();
   EXPECT_FALSE(b.fallen);
   // Pushed towards +Z: the left foot (+Z) bears it all, the right lifts; the polygon is the left
@@ -239,14 +251,8 @@ TEST(OdeBiped, ALateralPushNearTheThresholdLiftsTheFarFoot) {
 TEST(OdeBiped, ItsInclinometerTellsTheSensorsTiltAndTheWeightComesOffWholly) {
   const PlantConfig c = quiet_biped();
   OdeBiped robot(c.torso, *c.legs);
-  const LegsConfig& l = *c.legs;
-  const double h = l.sensor_height() + c.torso.push_point[1];
-  const double threshold = robot.total_mass() * c.torso.gravity * 0.5 * (l.hip_width_m + l.foot_width_m) / h;
-  const double push = 0.95 * threshold;
-  for (int k = 0; k < 4000; ++k) {
-    robot.set_external_force({ExternalForce::Body::kTrunk, {0.0, 0.0, push * std::min(1.0, k / 2000.0)}});
-    robot.advance(Command{});
-  }
+  const double push = 0.95 * lateral_threshold(robot, c);
+  lean(robot, push, 4000);
   const Balance b = *robot.balance();
   ASSERT_FALSE(b.fallen);
   ASSERT_FALSE(b.feet[0].bearing);  // on the left foot alone
