@@ -46,7 +46,8 @@ total = {"none": 0, "learned": 0, "worse": 0, "reflex": 0, "onset": 0, "oracle":
 for s in seeds:
     r = json.load(open(f"{out}/toppling-{s}/report.json"))
     pushes = pushes_in(f"{out}/toppling-{s}/trace.csv")
-    fell = {k: set(r[key]["balance"]["fall_pushes"]) for k, key in
+    # (A report from before the script asked for --yardsticks has no onset oracle: its column is 0.)
+    fell = {k: set(r[key]["balance"]["fall_pushes"]) if key in r else set() for k, key in
             (("none", "baseline"), ("learned", "steering"), ("reflex", "reflex"), ("onset", "onset_oracle"),
              ("oracle", "oracle"))}
     # A learning stage that ended with the guard holding steers with the masses held at neutral,

@@ -78,8 +78,8 @@ struct Measurement {
   std::array<double, 3> applied{};
   bool applied_known = false;
   // The world's vertical (up) in the sensor frame, where the plant measures it: an inclinometer on
-  // C0 (the biped, whose sensor turns with the robot). A sensor that does not turn (the torso
-  // bolted down) and a plant that cannot tell (a board over the link) leave it at Y.
+  // C0 (the biped, whose sensor turns with the robot; a board sends its own, link protocol 3). A
+  // sensor that does not turn (the torso bolted down) and a board without one leave it at Y.
   std::array<double, 3> up{0.0, 1.0, 0.0};
   Stance stance;
 };

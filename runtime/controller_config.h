@@ -38,7 +38,7 @@ std::string_view to_string(ErrorMode mode);
 
 // What the network's three force inputs are.
 enum class ForceInput {
-  kMeasured,  // the paper's: the period-mean sensor forces (F_Y less the weight)
+  kMeasured,  // the paper's: the period-mean sensor forces (less the weight: force_less_weight)
   // Ours: the push the forces reveal, F less the model's prediction of what the sent targets
   // did (m a through the boards' loop on model_torso, plant/linear_loop.h): an internal model
   // control estimate, as the reflex reference's (reference/reflex.h). With an exact model it does
@@ -110,7 +110,7 @@ struct ControllerSettings {
 
 // The controller's whole configuration: its settings, and what the plant and the schedule imply.
 struct ControllerConfig : ControllerSettings {
-  double weight_N = 127.53;  // subtracted from F_Y (§6.2: "to weight the value for the Y-axis")
+  double weight_N = 127.53;  // taken off F_Y (§6.2: "to weight the value for the Y-axis"), along up
   std::array<double, 3> stroke_m{0.08, 0.04, 0.08};  // output y in [-1, 1] -> target y * stroke
   // The torso the sensitivity and closed-loop modes take as their model of the loop: masses,
   // the boards' command path and position loop, the physics step. A model, so it may differ

@@ -7,8 +7,9 @@
 //   5. the same steering schedule with no controller (the masses at neutral), with the
 //      certified reflex (reference/reflex.h) and with the oracle
 //      (reference/reference_controllers.h).
-// Every figure is taken from the 1 kHz sensor (F_Y less the trunk's weight). A second error-
-// injection mode can run alongside (learning and steering again), for a side-by-side report.
+// Every figure is taken from the 1 kHz sensor, less the trunk's weight (force_less_weight). A
+// second error-injection mode can run alongside (learning and steering again), for a side-by-side
+// report.
 // The settings: experiment_config.h; the report: experiment_report.h.
 #pragma once
 

@@ -37,7 +37,7 @@ struct BalanceFigures {
 };
 
 struct ForceFigures {
-  std::array<double, 3> rms{}, peak{};  // N, per axis; Y less the weight
+  std::array<double, 3> rms{}, peak{};  // N, per axis, less the trunk's weight (force_less_weight)
   std::optional<BalanceFigures> balance;
 };
 

@@ -284,7 +284,7 @@ bool plausible(const Command& m) {
 }
 bool plausible(const Measurement& m) {
   return m.seq != 0 && finite_in(m.board_time_s, 0.0, 1e9) && finite_in(m.force, 1e5) &&
-         finite_in(m.moment, 1e5) && finite_in(m.encoder, 1.0) && finite_in(m.up, 1.0) &&
+         finite_in(m.moment, 1e5) && finite_in(m.encoder, 1.0) && finite_in(m.up, 1.01) &&
          std::abs(std::hypot(m.up[0], m.up[1], m.up[2]) - 1.0) <= 0.01 && (m.status & ~0x1Fu) == 0;
 }
 bool plausible(const Heartbeat& m) { return m.seq != 0 && finite_in(m.time_s, 0.0, 1e9); }

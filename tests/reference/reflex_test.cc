@@ -334,6 +334,29 @@ TEST(PushEstimator, ATargetThatMissedItsTickIsNotReadAsAPush) {
   }
 }
 
+// The reflex's estimate takes the trunk's weight off along the sensor's vertical (force_less_weight):
+// a trunk at rest on a sensor tilted by 0.2 rad reads no push, where F_Y less the weight alone
+// would read W sin(0.2) = 25 N on Z.
+TEST(PushEstimator, ATiltedSensorAtRestReadsNoPush) {
+  const TorsoConfig torso = default_torso();
+  const double weight = torso.total_mass() * torso.gravity;
+  PushEstimator estimator(torso, 10);
+  Measurement m;
+  m.up = {0.0, std::cos(0.2), std::sin(0.2)};
+  for (int a = 0; a < 3; ++a) m.wrench.force[a] = weight * m.up[a];
+  int periods = 0;
+  for (int n = 0; n < 100; ++n) {
+    m.time = n * torso.step_s;
+    std::array<double, 3> d{};
+    if (estimator.observe(m, d)) {
+      ++periods;
+      for (int a = 0; a < 3; ++a) EXPECT_NEAR(d[a], 0.0, 1e-9) << "axis " << a << ", step " << n;
+    }
+    estimator.sent(Command{});
+  }
+  EXPECT_EQ(periods, 10);
+}
+
 // A board that continues its line at a tick that found no new target spares the sensor the stop and
 // the double step after it: the masses ramping at 0.2 m/s, one tick missed.
 TEST(CommandPath, ExtrapolatingAMissedTickSparesTheSensorItsSpike) {

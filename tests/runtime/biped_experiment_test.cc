@@ -24,13 +24,13 @@ TEST(BipedExperiment, SeedTwentyOneLearnsWithTheRockingIdentifiedAndNoneFalls) {
   GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
 #endif
   const ExperimentReport r = run(improved("biped.json"), 21);
-  // The rocking found while it stood (measured 5.5 and 6 Hz, gains -0.77 and -0.73).
+  // The rocking found while it stood (measured 5.6 and 5.9 Hz, gains -0.76 and -0.74).
   ASSERT_TRUE(r.primary.identified.has_value());
   for (int a : {0, 2}) {
     EXPECT_GT(r.primary.identified->base_mode[a].frequency_hz, 4.0) << "axis " << a;
     EXPECT_LT(r.primary.identified->base_mode[a].gain, -0.3) << "axis " << a;
   }
-  // Measured: X 38.2, Y 18.8, Z 42.6 %; the oracle 61.4 / 63.2 % on X / Z.
+  // Measured: X 38.4, Y 18.7, Z 42.2 %; the oracle 61.3 / 63.2 % on X / Z.
   const auto learned = reductions(r);
   EXPECT_GT(learned[0], 30.0);
   EXPECT_GT(learned[2], 33.0);
@@ -55,7 +55,8 @@ TEST(BipedExperiment, SeedTwentyOneLearnsWithTheRockingIdentifiedAndNoneFalls) {
 // watch: 30 N RMS on Z, the guard's ratio under its limit, a fall in steering). The watch finds it
 // at its first probe; with no set judged yet the guard holds; replay learns from the held robot's
 // pushes, and after retry_s the learner tries its set. Measured (120 s of learning, 60 s of
-// steering): 3 trips, 3 holds, 3 retries, then X 24.4, Z 41.4 %; no fall.
+// steering): 1 trip, 2 holds, 2 retries, then X 29.4, Z 42.5 %; no fall (3 trips, 3 holds, 3
+// retries and X 24.4, Z 41.4 % before the weight came off along the sensor's vertical).
 TEST(BipedExperiment, SeedTwentySixRockingOnItsOwnIsTrippedRetriedAndLearnsWithoutAFall) {
 #ifdef ROBIAN_SANITIZED
   GTEST_SKIP() << "numbers, the Release tree checks them: deterministic, and ten times slower here";
@@ -74,8 +75,8 @@ TEST(BipedExperiment, SeedTwentySixRockingOnItsOwnIsTrippedRetriedAndLearnsWitho
   EXPECT_EQ(r.primary.steering.balance->falls, 0u);
   EXPECT_EQ(r.primary.steering_oscillation_probes, 0u);  // the frozen set is calm
   const auto learned = reductions(r);
-  EXPECT_GT(learned[0], 15.0);  // measured 23.3 (20 s of steering)
-  EXPECT_GT(learned[2], 28.0);  // measured 38.8
+  EXPECT_GT(learned[0], 15.0);  // measured 27.9 (20 s of steering; 23.3 before)
+  EXPECT_GT(learned[2], 28.0);  // measured 39.8 (38.8 before)
 }
 
 // --steer-only on the biped finds its loop model as the learning run found it (the same stand,

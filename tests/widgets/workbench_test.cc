@@ -309,7 +309,7 @@ class WorkbenchTest : public QObject {
     w.start();
     QTRY_VERIFY_WITH_TIMEOUT(w.forceScope()->sampleCount(1) > 50, 10000);
     QTRY_VERIFY_WITH_TIMEOUT(w.statusText()->text().contains("link connected"), 5000);
-    QVERIFY(std::abs(w.forceScope()->latest(1)) < 5.0);  // F_Y less the weight, from the board
+    QVERIFY(std::abs(w.forceScope()->latest(1)) < 5.0);  // less the weight, from the board
     w.pause();
   }
 

@@ -174,6 +174,10 @@ TEST(LinkProtocol, AbsurdValuesAreRefusedEvenWithAGoodCrc) {
   EXPECT_EQ(decode(wire(Message{1, m}), nullptr, out), DecodeError::kOk);
   m.up = {0.0, std::cos(0.3), std::sin(0.3)};
   EXPECT_EQ(decode(wire(Message{1, m}), nullptr, out), DecodeError::kOk);
+  m.up = {0.0, 1.008, 0.0};  // a real inclinometer's scale error, upright: within 1 %
+  EXPECT_EQ(decode(wire(Message{1, m}), nullptr, out), DecodeError::kOk);
+  m.up = {0.0, -1.0, 0.0};  // upside down is a vertical too
+  EXPECT_EQ(decode(wire(Message{1, m}), nullptr, out), DecodeError::kOk);
   for (const std::array<double, 3>& up :
        std::initializer_list<std::array<double, 3>>{{0.0, 0.0, 0.0},
                                                     {0.0, 1.02, 0.0},
