@@ -17,8 +17,9 @@ namespace robian {
 namespace {
 
 // A reference's run as trace rows, per propagation period as the learned controller's P writes
-// them: the period's mean wrench (the force less the weight: force_less_weight), the command and the encoders
-// at its last sensor step, the push; its outputs are the targets over the strokes, its inputs and errors 0.
+// them: the period's mean wrench (the force less the trunk's weight, as force_less_weight), the
+// command and the encoders at its last sensor step, the push; its outputs are the targets over the
+// strokes, its inputs and errors 0.
 class PeriodTrace {
  public:
   PeriodTrace(const std::filesystem::path& path, const ExperimentConfig& c, double offset)
