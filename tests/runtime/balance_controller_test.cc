@@ -98,6 +98,37 @@ TEST(BalanceControllerTilt, ATiltedSensorHasTheWeightTakenOffAlongItsVertical) {
   EXPECT_LT(differs, 1e-9);
 }
 
+// reset() in the middle of a period forgets its measurements, the tilted weight's share with the
+// rest: what follows steers as on a controller made new.
+TEST(BalanceControllerTilt, AResetMidPeriodForgetsTheTiltedMeasurements) {
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
+  const ControllerConfig k = controller_config(c, ErrorMode::kClosedLoop);
+  const Parameters p = initial_parameters(k.spec, c.init, 5);
+  const int per = k.sensor_steps_per_propagation();
+  const double h = c.torso.step_s;
+  auto measurement = [&](double time, double tilt) {
+    Measurement m;
+    m.time = time;
+    m.up = {0.0, std::cos(tilt), -std::sin(tilt)};
+    for (int a = 0; a < 3; ++a) m.wrench.force[a] = k.weight_N * m.up[a] + (a == 0 ? 4.0 : 0.0);
+    return m;
+  };
+  BalanceController reset(k, p), fresh(k, p);
+  reset.set_learning(false);
+  fresh.set_learning(false);
+  for (int i = 0; i < per / 2; ++i) reset.measure(measurement(i * h, 0.4));  // half a period, tilted
+  reset.reset(p);
+  for (int period = 0; period < 20; ++period) {
+    for (int i = 0; i < per; ++i) {
+      const Measurement m = measurement((period * per + i) * h, 0.0);
+      reset.measure(m);
+      fresh.measure(m);
+    }
+    const double now = (period + 1) * per * h;
+    EXPECT_EQ(reset.propagate(now, {}).target, fresh.propagate(now, {}).target) << "period " << period;
+  }
+}
+
 // reset() puts a controller back as it was made: after pushes, learning, replay and the guards'
 // windows, and a reset, it steers and learns as a new one does, bit for bit, and a reader of its
 // samples attached before the reset reads on, into the new run.
