@@ -96,6 +96,12 @@ void BalanceController::measure(const Measurement& m) noexcept {
     tilted_sum_[a] += tilted[a];
   }
   if (m.stance.known && m.stance.fallen) {  // lying: no balance to keep, nothing to learn from
+    // The fall's first measurement, the masses at the network's command (a held robot's fall is
+    // none's): the fall trip's.
+    if (config_.fall_trip && !stood_up_pending_ && network_steered_) {
+      counters_.fall_trips.fetch_add(1, std::memory_order_relaxed);
+      trip_in_p();
+    }
     fallen_ = stood_up_pending_ = true;
     stance_ = m.stance;
     encoder_ = m.encoder;
@@ -165,6 +171,7 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
         .fetch_add(1, std::memory_order_relaxed);
     if (fallen_ && !link_lost_ && !board_held_) {
       last_command_ = Command{};
+      network_steered_ = false;
       StepSample sample = period_sample(now, external);  // the trace shows it lying
       sample.version = current_->version;
       streams_.samples.write(sample);
@@ -236,16 +243,20 @@ Command BalanceController::propagate(double now, const std::array<double, 3>& ex
     command = last_command_;
     counters_.non_finite_outputs.fetch_add(1, std::memory_order_relaxed);
   }
+  network_steered_ = finite;
   if (guard_held ||
       guard_hold_.load(std::memory_order_relaxed)) {  // the guard found nothing better than none
     command = Command{};
     counters_.guard_held_steps.fetch_add(1, std::memory_order_relaxed);
+    network_steered_ = false;
   } else if (watch_.probing() || watch_held || watch_hold_.load(std::memory_order_relaxed)) {
     command = Command{};  // the watch's probe (would the changes die without the loop?), or its trip
+    network_steered_ = false;
   }
   if (const double amplitude = excitation_.load(std::memory_order_relaxed); amplitude > 0) {
     const std::array<double, 3> e = excitation(step_, step_ < excitation_until_ ? amplitude : 0.0);
     for (int a = 0; a < 3; ++a) command.target[a] = e[a] * config_.stroke_m[a];
+    network_steered_ = false;
   }
   last_command_ = command;
   sample.target = command.target;

@@ -68,6 +68,9 @@ struct ControllerCounters {
   // trips (it did: while learning, the guard's revert; otherwise a hold at neutral, counted in
   // `trips` too).
   std::atomic<std::uint64_t> oscillation_probes{0}, oscillation_trips{0};
+  // The fall trip (fall_trip): falls while the masses moved at the network's command, each a trip
+  // as the watch's (a hold at neutral counted in `trips` too, or while learning the guard's answer).
+  std::atomic<std::uint64_t> fall_trips{0};
   // Retries (retry_s): holds lifted with the set replay learnt while the robot was held.
   std::atomic<std::uint64_t> guard_retries{0};
   // Replay: steps accepted and rejected by the held-out test, replay stopped by the real-time
@@ -251,9 +254,11 @@ class BalanceController {
   FallbackGuard guard_;
   bool apply_guard();                    // does what the guard asks: true if it put the best set back
   std::atomic<bool> guard_hold_{false};  // learner -> P: send neutral targets
-  // P -> learner: the oscillation watch tripped while learning; P holds the masses (watch_hold_)
-  // until the learner has put the guard's best set back (or holds for good).
-  std::atomic<bool> oscillation_found_{false}, watch_hold_{false};
+  // P -> learner: the oscillation watch or the fall trip tripped while learning; P holds the masses
+  // (watch_hold_) until the learner has put the guard's best set back (or holds for good).
+  std::atomic<bool> trip_found_{false}, watch_hold_{false};
+  void trip_in_p() noexcept;      // a trip P found (the watch's, a fall's): the answer above, or a hold
+  bool network_steered_ = false;  // P's last command was the network's (not a hold, a probe, an excitation)
   // retry_s: P's time when the hold under way began (NaN: none), and the retry after it.
   double hold_since_ = std::numeric_limits<double>::quiet_NaN();
   void retry_after_hold();  // after retry_s of a hold while learning, lifts it with the learner's set
@@ -321,7 +326,7 @@ LearnOutcome BalanceController::learn(Clock&& clock, StageTimes* times, double d
     history_.clear();
     guard_hold_.store(false, std::memory_order_relaxed);
     hold_since_ = std::numeric_limits<double>::quiet_NaN();
-    oscillation_found_.store(false, std::memory_order_relaxed);
+    trip_found_.store(false, std::memory_order_relaxed);
     watch_hold_.store(false, std::memory_order_relaxed);
     guard_.restart(replace_mailbox_.front());
     average_.restart();  // the average restarts from the new set

@@ -67,19 +67,23 @@ void BalanceController::watch_oscillation(const std::array<double, 3>& force) no
       break;
     case OscillationWatch::Action::kTrip:
       counters_.oscillation_trips.fetch_add(1, std::memory_order_relaxed);
-      if (guard_.enabled() && learning()) {
-        // While learning, the guard's answer to a bad stretch: its best set back, or a hold if
-        // that did not help before. P holds the masses until the learner has decided.
-        watch_hold_.store(true, std::memory_order_relaxed);
-        oscillation_found_.store(true, std::memory_order_release);
-      } else {
-        guard_hold_.store(true, std::memory_order_relaxed);
-        counters_.trips.fetch_add(1, std::memory_order_relaxed);
-      }
+      trip_in_p();
       break;
     case OscillationWatch::Action::kRelease:
     case OscillationWatch::Action::kNone:
       break;
+  }
+}
+
+void BalanceController::trip_in_p() noexcept {
+  if (guard_.enabled() && learning()) {
+    // While learning, the guard's answer to a bad stretch: its best set back, or a hold if
+    // that did not help before. P holds the masses until the learner has decided.
+    watch_hold_.store(true, std::memory_order_relaxed);
+    trip_found_.store(true, std::memory_order_release);
+  } else {
+    guard_hold_.store(true, std::memory_order_relaxed);
+    counters_.trips.fetch_add(1, std::memory_order_relaxed);
   }
 }
 
@@ -107,10 +111,9 @@ void BalanceController::retry_after_hold() {
 }
 
 bool BalanceController::apply_guard() {
-  const bool oscillation = oscillation_found_.exchange(false, std::memory_order_acquire);
-  if (oscillation) {
-    guard_.report_oscillation();
-    // The episodes stored while the loop oscillated hold its own motion as pushes.
+  if (trip_found_.exchange(false, std::memory_order_acquire)) {
+    guard_.report_trip();
+    // The episodes stored before a trip hold the loop's own motion (or a fall's) as pushes.
     if (replay_) replay_->store().clear();
   }
   switch (guard_.take()) {

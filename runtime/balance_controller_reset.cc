@@ -9,14 +9,14 @@ namespace robian {
 
 void ControllerCounters::reset() noexcept {
   // A counter added to the struct is reset here too: the size says when one was.
-  static_assert(sizeof(ControllerCounters) == 37 * 8, "reset() does not know every counter");
+  static_assert(sizeof(ControllerCounters) == 38 * 8, "reset() does not know every counter");
   for (auto* c :
        {&propagations,      &learning_iterations, &applied,         &rejected,        &missing_parameters,
         &short_history,     &non_finite_outputs,  &history_gaps,    &link_lost_steps, &board_held_steps,
         &fallen_steps,      &stand_ups,           &guard_windows,   &guard_reverts,   &guard_new_best,
         &guard_holds,       &guard_held_steps,    &trip_windows,    &trips,           &oscillation_probes,
         &oscillation_trips, &guard_retries,       &replay_accepted, &replay_rejected, &replay_deadline_stops,
-        &replay_rollouts})
+        &replay_rollouts,   &fall_trips})
     c->store(0, std::memory_order_relaxed);
   for (auto& c : replay_stored) c.store(0, std::memory_order_relaxed);
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -86,8 +86,9 @@ void BalanceController::reset(const Parameters& initial) {
   last_seq_ = 0;
   guard_ = FallbackGuard(config_, initial);
   guard_hold_.store(false, std::memory_order_relaxed);
-  oscillation_found_.store(false, std::memory_order_relaxed);
+  trip_found_.store(false, std::memory_order_relaxed);
   watch_hold_.store(false, std::memory_order_relaxed);
+  network_steered_ = false;
   hold_since_ = std::numeric_limits<double>::quiet_NaN();
   excitation_.store(0.0, std::memory_order_relaxed);
   excitation_until_ = 0;

@@ -92,6 +92,12 @@ struct ControllerSettings {
   // them, and P holds the masses at neutral as the trip does. 0 disables.
   double oscillation_s = 0.0;
   double oscillation_N = 1.0;
+  // The fall trip (docs/experiment.md, "Guards"), on a plant that tells its stance (the biped): a
+  // fall while the masses moved at the network's command is a trip, the watch's kind of answer:
+  // while learning with the guard on, its best set back or a hold; otherwise a hold at neutral.
+  // The robot stands up held: a network it fell under does not steer it again until a reset or a
+  // load (or, while learning, a retry).
+  bool fall_trip = false;
   // A hold is not the end (docs/experiment.md, "Guards"), with replay: while the guard or a trip
   // holds the masses during learning, replay goes on learning from the pushes the held robot
   // meets (its push estimate is then exact), and after retry_s of holding the learner lifts the

@@ -76,7 +76,7 @@ FallbackGuard::Verdict FallbackGuard::take() {
   return reverted_ ? Verdict::kRevert : Verdict::kHold;
 }
 
-void FallbackGuard::report_oscillation() {
+void FallbackGuard::report_trip() {
   revert_pending_ = true;
   if (reverted_) best_ratio_ = std::numeric_limits<double>::infinity();  // best() did not hold
   // The window under way was the oscillating set's: the set put back is judged on its own.

@@ -83,10 +83,11 @@ class FallbackGuard {
   // A revert that does not help (the next judged window still above the limit: a best set that
   // no longer holds, as on a robot rocking on its soles) holds at neutral.
   Verdict take();
-  // The oscillation watch found the loop oscillating on its own: as a window above the limit, the
-  // next take() puts best() back, or holds if that did not help before; the window under way
-  // starts again, for the set put back.
-  void report_oscillation();
+  // P tripped on what the windows cannot judge (the oscillation watch: the loop oscillating on its
+  // own; the fall trip: a fall under the network): as a window above the limit, the next take()
+  // puts best() back, or holds if that did not help before; the window under way starts again,
+  // for the set put back.
+  void report_trip();
   const Parameters& best() const { return best_; }
   // A new set (a reset or a load) is the best so far, not yet judged.
   void restart(const Parameters& p);

@@ -320,13 +320,15 @@ ModeRun run_mode(const ExperimentConfig& c, ErrorMode mode, bool realtime, const
   result.steering_trip_max_ratio = controller.counters().trip_max_ratio;
   result.steering_oscillation_probes = controller.counters().oscillation_probes;
   result.steering_oscillation_trips = controller.counters().oscillation_trips;
+  result.steering_fall_trips = controller.counters().fall_trips;
   if (result.steering_trips > 0)
-    result.warnings.push_back(
-        cat("the trip held the masses at neutral while the frozen network steered (",
-            result.steering_oscillation_trips > 0
-                ? "the oscillation watch found the loop oscillating on its own"
-                : "its forces were worse than the encoders' estimate of no control allows",
-            "): the steering figures are partly the held masses'"));
+    result.warnings.push_back(cat(
+        "the trip held the masses at neutral while the frozen network steered (",
+        result.steering_oscillation_trips > 0 ? "the oscillation watch found the loop oscillating on its own"
+        : result.steering_fall_trips > 0
+            ? "the robot fell under the network (the fall trip)"
+            : "its forces were worse than the encoders' estimate of no control allows",
+        "): the steering figures are partly the held masses'"));
   result.steering = steer_stats.figures();
   if (std::optional<LinkReport> link = plant.link_report()) {
     result.link = LinkSummary{std::move(*link), pushes != nullptr};

@@ -303,6 +303,7 @@ ExperimentConfig parse_experiment(const nlohmann::json& root, const std::filesys
       r.fail("learning.guard.oscillation_s", cat(c.controller.oscillation_s, " s: at least one slice of ",
                                                  OscillationWatch::kSlice_s, " s; 0 turns the watch off"));
     c.controller.retry_s = window("retry_s", "the retries");
+    if (guard.contains("fall_trip")) c.controller.fall_trip = r.boolean(guard, "learning.guard", "fall_trip");
   }
   c.controller.average_updates = keys.number_or(learning_json, "learning.average_s", 0.0) / learning;
   if (learning_json.contains("step_rule")) {

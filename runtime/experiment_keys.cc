@@ -158,6 +158,9 @@ std::vector<ExperimentKey> make_keys() {
     {.path = "learning.guard.retry_s", .label = "guard: retry after a hold (0: never; needs replay)", .lo = 0,
         .hi = 1e6, .unit = "s", .decimals = 2, .applies = kReplay, .absent = "0 (never)",
         .value = [](C c) { return J(c.controller.retry_s); }},
+    {.path = "learning.guard.fall_trip", .kind = K::kBool,
+        .label = "fall trip: a fall under the network holds it (a biped)", .absent = "false",
+        .value = [](C c) { return J(c.controller.fall_trip); }},
 
     {.path = "learning.replay", .kind = K::kObject, .label = "replay (learning in imagination)",
         .absent = "off (needs error.mode closed_loop and network.force_input push_estimate)"},

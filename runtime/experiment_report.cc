@@ -97,7 +97,9 @@ nlohmann::json mode_json(const ModeResult& m, const ForceFigures& none, const Fo
                      {"oscillation_probes", m.oscillation_probes},
                      {"oscillation_trips", m.oscillation_trips},
                      {"steering_oscillation_probes", m.steering_oscillation_probes},
-                     {"steering_oscillation_trips", m.steering_oscillation_trips}}}};
+                     {"steering_oscillation_trips", m.steering_oscillation_trips},
+                     {"fall_trips", m.fall_trips},
+                     {"steering_fall_trips", m.steering_fall_trips}}}};
   if (m.learning_balance) j["learning"]["balance"] = balance_json(*m.learning_balance);
   if (m.identified)
     j["learning"]["identification"] = {{"delay_s", m.identified->delay_s},
@@ -175,6 +177,7 @@ void record_learning(const BalanceController& learner, bool replay, ModeResult& 
   result.guard_held_at_end = learner.guard_holding();
   result.trip_windows = k.trip_windows, result.trips = k.trips, result.trip_max_ratio = k.trip_max_ratio;
   result.oscillation_probes = k.oscillation_probes, result.oscillation_trips = k.oscillation_trips;
+  result.fall_trips = k.fall_trips;
   result.non_finite = k.non_finite_outputs;
   result.replay = replay;
   result.replay_accepted = k.replay_accepted;

@@ -71,6 +71,8 @@ struct ModeResult {
   std::uint64_t guard_retries = 0;  // learning.guard.retry_s: holds lifted with replay's set
   std::uint64_t oscillation_probes = 0, oscillation_trips = 0, steering_oscillation_probes = 0,
                 steering_oscillation_trips = 0;
+  // The fall trip (learning.guard.fall_trip): falls under the network, while learning and steering.
+  std::uint64_t fall_trips = 0, steering_fall_trips = 0;
   // Replay (learning.replay): steps accepted and rejected, deadline stops, rollouts, episodes
   // stored per class (X, Y, Z, quiet), the last held-out cost and the replay step at the end.
   bool replay = false;

@@ -53,6 +53,7 @@ StatusTexts status_texts(const WorkbenchModel& model, double loop_rate) {
     text += QString("   watch: %1 probes, %2 trips")
                 .arg(counters.oscillation_probes.load())
                 .arg(counters.oscillation_trips.load());
+  if (controller.config().fall_trip) text += QString("   fall trips: %1").arg(counters.fall_trips.load());
   // Replay's counters (docs/experiment.md, "Replay"): in the status bar and the learning curve tab.
   QString learningInfo = QString("learning: %1 updates").arg(counters.applied.load());
   if (const auto& replay = controller.config().replay) {

@@ -1,5 +1,5 @@
-// The balance controller as a whole: a fall and the stand-up after it, and reset(), each against
-// a controller made new.
+// The balance controller as a whole: a fall and the stand-up after it, the fall trip, and reset(),
+// each against a controller made new.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,46 +15,108 @@
 namespace robian {
 namespace {
 
+// Periods [from, to) of measurements on a robot lying in [lying_from, lying_to) and otherwise
+// pushed by a smooth force; each period's command.
+std::vector<Command> drive_falling(BalanceController& controller, double h, int from, int to, int lying_from,
+                                   int lying_to) {
+  const ControllerConfig& k = controller.config();
+  const int per = k.sensor_steps_per_propagation();
+  std::vector<Command> out;
+  for (int period = from; period < to; ++period) {
+    const bool lying = period >= lying_from && period < lying_to;
+    for (int i = 0; i < per; ++i) {
+      Measurement m;
+      m.time = (period * per + i) * h;
+      m.wrench.force = {8.0 * std::sin(3.0 * m.time), k.weight_N + 2.0 * std::cos(5.0 * m.time),
+                        lying ? -120.0 : 6.0 * std::sin(2.0 * m.time)};
+      m.encoder = {0.002 * std::sin(4.0 * m.time), 0.0, -0.001};
+      m.stance.known = true;
+      m.stance.fallen = lying;
+      m.stance.falls = period >= lying_from ? 1 : 0;
+      controller.measure(m);
+    }
+    out.push_back(controller.propagate((period + 1) * per * h, {}));
+  }
+  return out;
+}
+
+struct FallRig {
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
+  ControllerConfig k = controller_config(c, ErrorMode::kClosedLoop);
+  Parameters p = initial_parameters(k.spec, c.init, 5);
+  double h = c.torso.step_s;
+};
+
 // A robot that falls: P holds the masses at neutral while it lies, and once it stands again steers
 // as a fresh controller would (the network's state and the push estimate's model start afresh).
 TEST(BalanceControllerFalls, LyingHoldsNeutralAndAStandUpStartsAfresh) {
-  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
-  const ControllerConfig k = controller_config(c, ErrorMode::kClosedLoop);
-  const Parameters p = initial_parameters(k.spec, c.init, 5);
-  const int per = k.sensor_steps_per_propagation();
-  const double h = c.torso.step_s;
-  // Periods [from, to) of measurements; lying ones fallen, the others a push-like force.
-  auto drive = [&](BalanceController& controller, int from, int to, int lying_from, int lying_to) {
-    std::vector<Command> out;
-    for (int period = from; period < to; ++period) {
-      const bool lying = period >= lying_from && period < lying_to;
-      for (int i = 0; i < per; ++i) {
-        Measurement m;
-        m.time = (period * per + i) * h;
-        m.wrench.force = {8.0 * std::sin(3.0 * m.time), k.weight_N + 2.0 * std::cos(5.0 * m.time),
-                          lying ? -120.0 : 6.0 * std::sin(2.0 * m.time)};
-        m.encoder = {0.002 * std::sin(4.0 * m.time), 0.0, -0.001};
-        m.stance.known = true;
-        m.stance.fallen = lying;
-        m.stance.falls = period >= lying_from ? 1 : 0;
-        controller.measure(m);
-      }
-      out.push_back(controller.propagate((period + 1) * per * h, {}));
-    }
-    return out;
-  };
-  BalanceController fell(k, p), fresh(k, p);
+  const FallRig rig;
+  BalanceController fell(rig.k, rig.p), fresh(rig.k, rig.p);
   fell.set_learning(false);
   fresh.set_learning(false);
-  const std::vector<Command> before = drive(fell, 0, 200, 100, 150);
+  const std::vector<Command> before = drive_falling(fell, rig.h, 0, 200, 100, 150);
   for (int period = 100; period < 150; ++period)
     EXPECT_EQ(before[period].target, (std::array<double, 3>{})) << "lying, period " << period;
   EXPECT_NE(before[99].target, (std::array<double, 3>{}));
   EXPECT_EQ(fell.counters().fallen_steps.load(), 50u);
   EXPECT_EQ(fell.counters().stand_ups.load(), 1u);
-  const std::vector<Command> fresh_after = drive(fresh, 150, 200, 0, 0);
+  EXPECT_EQ(fell.counters().fall_trips.load(), 0u);  // (the fall trip is off in improved.json)
+  const std::vector<Command> fresh_after = drive_falling(fresh, rig.h, 150, 200, 0, 0);
   for (int period = 150; period < 200; ++period)
     EXPECT_EQ(before[period].target, fresh_after[period - 150].target) << "stood up, period " << period;
+}
+
+// The fall trip: a frozen network the robot fell under stands it up held at neutral, and stays
+// held; a robot that fell with its masses held (none's fall) trips nothing.
+TEST(BalanceControllerFalls, AFallUnderTheNetworkHoldsItForGood) {
+  FallRig rig;
+  rig.k.fall_trip = true;
+  BalanceController steering(rig.k, rig.p), held(rig.k, rig.p);
+  steering.set_learning(false);
+  held.set_learning(false);
+  held.hold_at_neutral();
+  const std::vector<Command> out = drive_falling(steering, rig.h, 0, 300, 100, 150);
+  EXPECT_NE(out[99].target, (std::array<double, 3>{}));
+  for (int period = 100; period < 300; ++period)
+    EXPECT_EQ(out[period].target, (std::array<double, 3>{})) << "fallen or stood up, period " << period;
+  EXPECT_EQ(steering.counters().fall_trips.load(), 1u);
+  EXPECT_EQ(steering.counters().trips.load(), 1u);
+  EXPECT_EQ(steering.counters().stand_ups.load(), 1u);
+  EXPECT_TRUE(steering.guard_holding());
+  // A second fall, held: not the network's.
+  (void)drive_falling(steering, rig.h, 300, 400, 320, 340);
+  EXPECT_EQ(steering.counters().fall_trips.load(), 1u);
+
+  (void)drive_falling(held, rig.h, 0, 200, 100, 150);
+  EXPECT_EQ(held.counters().fall_trips.load(), 0u);
+  EXPECT_EQ(held.counters().trips.load(), 0u);
+
+  // reset() forgets the trip: the network steers again.
+  steering.reset(rig.p);
+  steering.set_learning(false);
+  EXPECT_FALSE(steering.guard_holding());
+  EXPECT_NE(drive_falling(steering, rig.h, 0, 100, 200, 200)[99].target, (std::array<double, 3>{}));
+}
+
+// While learning with the guard on, the fall trip is the guard's business, as the oscillation
+// watch's trip is: P holds the masses until the learner answers; with no window judged within the
+// limit yet (no best set to put back), the answer is a hold.
+TEST(BalanceControllerFalls, AFallWhileLearningIsTheGuardsToAnswer) {
+  FallRig rig;
+  rig.k.fall_trip = true;
+  ASSERT_GT(rig.k.guard_window_s, 0.0);
+  BalanceController learning(rig.k, rig.p);
+  learning.set_learning(true);
+  const std::vector<Command> out = drive_falling(learning, rig.h, 0, 200, 100, 150);
+  EXPECT_NE(out[99].target, (std::array<double, 3>{}));
+  for (int period = 150; period < 200; ++period)  // stood up, the learner not asked yet
+    EXPECT_EQ(out[period].target, (std::array<double, 3>{})) << "period " << period;
+  EXPECT_EQ(learning.counters().fall_trips.load(), 1u);
+  EXPECT_EQ(learning.counters().trips.load(), 0u);  // (not a hold of P's own)
+  EXPECT_EQ(learning.counters().guard_holds.load(), 0u);
+  (void)learning.learn([] { return 0.0; });
+  EXPECT_EQ(learning.counters().guard_holds.load(), 1u);
+  EXPECT_TRUE(learning.guard_holding());
 }
 
 // A sensor that turns with the robot (Measurement::up, the biped's inclinometer) has the trunk's

@@ -8,6 +8,8 @@
 // controller reports.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "plant/pushes.h"
 #include "runtime/references.h"
 #include "tests/runtime/improved_experiment.h"
@@ -122,7 +124,17 @@ TEST(BipedExperiment, SteerOnlyIdentifiesAgainAndSteersTheSameAndFallsAreToldByT
     }
   }
   EXPECT_GE(r.none.balance->falls, 1u);
+  // The fall trip (biped.json): the network falls where none does (measured: once, at none's
+  // fall), which holds it for the rest, with the run's warning; report.json has the count.
+  EXPECT_EQ(r.primary.steering.balance->falls, 1u);
+  EXPECT_EQ(r.primary.steering.balance->fall_pushes, r.none.balance->fall_pushes);
+  EXPECT_EQ(r.primary.steering_fall_trips, 1u);
+  EXPECT_GE(r.primary.steering_trips, 1u);
+  EXPECT_TRUE(std::any_of(r.primary.warnings.begin(), r.primary.warnings.end(),
+                          [](const std::string& w) { return w.find("fall trip") != std::string::npos; }));
+  const nlohmann::json guard = r.to_json()["modes"]["closed_loop"]["learning"]["guard"];
+  EXPECT_EQ(guard["steering_fall_trips"].get<std::uint64_t>(), 1u);
+  EXPECT_EQ(guard["fall_trips"].get<std::uint64_t>(), r.primary.fall_trips);
 }
-
 }  // namespace
 }  // namespace robian

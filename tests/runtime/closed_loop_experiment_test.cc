@@ -389,6 +389,14 @@ TEST(TripFile, BadTripAndDelaySettingsAreRefusedNamingTheField) {
             }).find("learning.guard.retry_s"),
             std::string::npos);
   EXPECT_EQ(message([&](auto& j) { guard(j)["retry_s"] = 20.0; }), "(accepted)");
+  for (const nlohmann::json& bad : {nlohmann::json(1), nlohmann::json("yes"), nlohmann::json(nullptr)})
+    EXPECT_NE(message([&](auto& j) { guard(j)["fall_trip"] = bad; }).find("learning.guard.fall_trip"),
+              std::string::npos)
+        << bad;
+  EXPECT_EQ(message([&](auto& j) {
+              guard(j) = {{"fall_trip", true}};
+            }),
+            "(accepted)");  // the fall trip alone
   EXPECT_NE(message([&](auto& j) {
               j["error"]["model"] = {{"identify_delay", "yes"}};
             }).find("error.model.identify_delay"),

@@ -84,16 +84,16 @@ TEST(FallbackGuard, AnOscillationRevertsThenHoldsIfTheBestSetOscillatesToo) {
   const double none = 1.0 / (rig.config.force_scale_N * rig.config.force_scale_N);
   for (int k = 0; k < rig.window / 2; ++k)
     rig.guard.add({9 * none, 9 * none, 9 * none, none, none, none, none, none, none}, bad, false);
-  rig.guard.report_oscillation();
+  rig.guard.report_trip();
   EXPECT_EQ(rig.guard.take(), FallbackGuard::Verdict::kRevert);
   EXPECT_EQ(rig.guard.best().flat(), good.flat());
   const FallbackGuard::Judged next = rig.window_at(0.8, good);  // a whole window of the set put back
   EXPECT_NEAR(next.ratio, 0.8, 1e-9);
   EXPECT_EQ(rig.guard.take(), FallbackGuard::Verdict::kNone);
   // It oscillates again after a window within the limit: reverted again; then at once again: hold.
-  rig.guard.report_oscillation();
+  rig.guard.report_trip();
   EXPECT_EQ(rig.guard.take(), FallbackGuard::Verdict::kRevert);
-  rig.guard.report_oscillation();
+  rig.guard.report_trip();
   EXPECT_EQ(rig.guard.take(), FallbackGuard::Verdict::kHold);
 }
 
