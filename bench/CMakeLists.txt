@@ -25,3 +25,6 @@ target_link_libraries(replay_study PRIVATE robian_runtime CLI11::CLI11 robian_wa
 
 add_executable(toppling_boundary toppling_boundary.cc)
 target_link_libraries(toppling_boundary PRIVATE robian_runtime CLI11::CLI11 robian_warnings)
+
+add_executable(causal_balance causal_balance.cc)
+target_link_libraries(causal_balance PRIVATE robian_runtime CLI11::CLI11 robian_warnings)

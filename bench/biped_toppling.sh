@@ -4,8 +4,8 @@
 # from OUT/biped-S, as bench/biped_seeds.sh leaves it), then steers frozen with --steer-pushes
 # resources/pushes/biped-toppling.json beside none, the reflex and the oracle on the same schedule.
 # The table: per seed, the pushes, each controller's falls (a fall is told by the push that began
-# last before it), the learned controller's falls where none stood, and its RMS reduction. The
-# steering runs with --yardsticks, so the onset oracle (the causal ceiling: each push's course known
+# last before it), the learned controller's falls where none stood, its RMS reduction, and the
+# trips that held it (the oscillation watch's, the fall trip's). The steering runs with --yardsticks, so the onset oracle (the causal ceiling: each push's course known
 # from its first instant) has its column too. A seed whose learning ended held at neutral steers as
 # none ("held").
 #   bench/biped_toppling.sh [OUT] [SEEDS...]      (default: runs/biped-seeds, seeds 21-26)
@@ -40,7 +40,7 @@ def pushes_in(trace):
             count += now and not on
             on = now
     return count
-print("| seed | pushes | falls: none | learned | learned where none stood | reflex | onset oracle | oracle | learned's RMS reduction, X / Z | watch trips |")
+print("| seed | pushes | falls: none | learned | learned where none stood | reflex | onset oracle | oracle | learned's RMS reduction, X / Z | trips: watch, fall |")
 print("|---|---|---|---|---|---|---|---|---|---|")
 total = {"none": 0, "learned": 0, "worse": 0, "reflex": 0, "onset": 0, "oracle": 0, "pushes": 0}
 for s in seeds:
@@ -57,7 +57,8 @@ for s in seeds:
         fell["learned"] = fell["none"]
     worse = fell["learned"] - fell["none"]
     red = r["reduction_rms_pct"] if not held else {"x": 0.0, "z": 0.0}
-    trips = r["learning"]["guard"]["steering_oscillation_trips"] if not held else "held"
+    g = r["learning"]["guard"]
+    trips = f"{g['steering_oscillation_trips']}, {g.get('steering_fall_trips', 0)}" if not held else "held"
     for k in ("none", "learned", "reflex", "onset", "oracle"):
         total[k] += len(fell[k])
     total["worse"] += len(worse)
