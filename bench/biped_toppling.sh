@@ -5,9 +5,9 @@
 # resources/pushes/biped-toppling.json beside none, the reflex and the oracle on the same schedule.
 # The table: per seed, the pushes, each controller's falls (a fall is told by the push that began
 # last before it), the learned controller's falls where none stood, its RMS reduction, and the
-# trips that held it (the oscillation watch's, the fall trip's). The steering runs with --yardsticks, so the onset oracle (the causal ceiling: each push's course known
-# from its first instant) has its column too. A seed whose learning ended held at neutral steers as
-# none ("held").
+# trips that held it (the oscillation watch's, the fall trip's). The steering runs with
+# --yardsticks, so the onset oracle (the causal ceiling: each push's course known from its first
+# instant) has its column too. A seed whose learning ended held at neutral steers as none ("held").
 #   bench/biped_toppling.sh [OUT] [SEEDS...]      (default: runs/biped-seeds, seeds 21-26)
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -88,9 +88,11 @@ void TraceWriter::write(const StepSample& s, double offset, int stage) {
                      static_cast<unsigned long long>(s.version));
   three(line, n, kCap, s.input);
   three(line, n, kCap, s.error);
-  // (A margin of -inf, no support at all, as -1e3 m: the file's numbers are finite.)
+  // (The file's numbers are finite: a margin of -inf, no support at all, as -1e3 m, and the CoP of
+  // no foot bearing weight, which is none, as 0.)
+  const auto cop = [&s](int i) { return std::isfinite(s.cop[i]) ? s.cop[i] : 0.0; };
   n += std::snprintf(line + n, sizeof line - static_cast<std::size_t>(n), ",%d,%d,%.6g,%.6g,%.6g", s.bearing,
-                     s.fallen ? 1 : 0, s.cop[0], s.cop[1], std::max(-1e3, std::min(1e3, s.margin_m)));
+                     s.fallen ? 1 : 0, cop(0), cop(1), std::max(-1e3, std::min(1e3, s.margin_m)));
   line[n++] = '\n';
   write_line(line, n);
 }
@@ -223,7 +225,8 @@ Trace parse_trace(std::string_view text, const std::filesystem::path& source) {
       [&](const std::vector<std::string_view>& cells) {
         std::array<double, 33> v{};
         v[28] = -1;  // an older trace: no stance
-        for (std::size_t c = 0; c < cells.size(); ++c) v[c] = csv.number(cells[c], c);
+        // (Traces written before the CoP of no support was written as 0 have "nan" there.)
+        for (std::size_t c = 0; c < cells.size(); ++c) v[c] = csv.number(cells[c], c, c == 30 || c == 31);
         if (v[0] < last_time) csv.fail(cat("time ", v[0], " s comes after ", last_time, " s"));
         last_time = v[0];
         if (v[1] != 0 && v[1] != 1 && v[1] != 2) csv.fail(cat("stage ", v[1], ": expected 0, 1 or 2"));
@@ -249,7 +252,9 @@ Trace parse_trace(std::string_view text, const std::filesystem::path& source) {
         if (v[29] != 0 && v[29] != 1) csv.fail(cat("fallen ", v[29], ": expected 0 or 1"));
         s.bearing = static_cast<int>(v[28]);
         s.fallen = v[29] != 0;
-        s.cop = {v[30], v[31]};
+        if ((std::isnan(v[30]) || std::isnan(v[31])) && v[28] != 0)
+          csv.fail(cat("column cop_x or cop_z: nan where a foot bears weight (bearing ", v[28], ")"));
+        s.cop = {std::isnan(v[30]) ? 0.0 : v[30], std::isnan(v[31]) ? 0.0 : v[31]};
         s.margin_m = v[32];
         s.step = trace.rows.size();
         trace.rows.push_back(row);

@@ -3,12 +3,15 @@
 // trace as eq. 4 and 5 define them; the references' traces on the learned controller's clock.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <string>
 
 #include <unistd.h>
 
+#include "plant/pushes.h"
 #include "runtime/experiment.h"
 #include "runtime/references.h"
 #include "runtime/trace.h"
@@ -145,6 +148,56 @@ TEST_F(LearningRecord, TheReferencesTracesRunOnTheSteeringStagesClock) {
     EXPECT_GT(sum_sq, 0.0) << name;
   }
   EXPECT_NEAR(steering.front(), c.stand_s + c.learn_s, 1e-9);
+}
+
+// On the biped, whose sensor turns with the robot, a reference's trace has the trunk's weight
+// taken off along the sensor's vertical (force_less_weight), as the learned controller's P does:
+// each row is the period's mean of it, recomputed here from the measurements the reference saw.
+// The pushes past the toppling limit tilt the robot enough that F_Y - W alone is off by newtons.
+TEST(ReferenceTrace, OnATiltingRobotTheWeightComesOffAlongTheSensorsVertical) {
+  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/biped.json");
+  c.steer_pushes = load_push_schedule(std::string(ROBIAN_RESOURCES) + "/pushes/biped-toppling.json");
+  c.steer_s = 20.0;
+  const TorsoConfig torso = experiment_torso(c);
+  const double weight = torso.total_mass() * torso.gravity;
+  const long per = c.schedule.sensor_per_propagation;
+  std::vector<std::array<double, 3>> expected, upright;  // per row: along up, and F_Y - W alone
+  std::array<double, 3> sum{}, sum_upright{};
+  long k = 0, count = 0;
+  const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                     ("robian_reference_trace_test_" + std::to_string(::getpid()) + ".csv");
+  (void)run_on_steering(
+      c, torso,
+      [&](const Measurement& m) {
+        const std::array<double, 3> f = force_less_weight(m, weight);
+        for (int a = 0; a < 3; ++a) {
+          sum[a] += f[a];
+          sum_upright[a] += m.wrench.force[a] - (a == 1 ? weight : 0.0);
+        }
+        ++count;
+        if (k++ % per == 0) {
+          std::array<double, 3> mean{}, mean_upright{};
+          for (int a = 0; a < 3; ++a) mean[a] = sum[a] / count, mean_upright[a] = sum_upright[a] / count;
+          expected.push_back(mean);
+          upright.push_back(mean_upright);
+          sum = sum_upright = {};
+          count = 0;
+        }
+        return Command{};
+      },
+      path);
+  const Trace trace = read_trace(path);
+  std::filesystem::remove(path);
+  ASSERT_EQ(trace.rows.size(), expected.size());
+  double largest_tilt_share = 0.0;
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const double traced = trace.rows[i].sample.force[a];
+      EXPECT_NEAR(traced, expected[i][a], 1e-5 * std::max(1.0, std::abs(expected[i][a]))) << i << " " << a;
+      largest_tilt_share = std::max(largest_tilt_share, std::abs(upright[i][a] - expected[i][a]));
+    }
+  }
+  EXPECT_GT(largest_tilt_share, 1.0) << largest_tilt_share;  // N: what F_Y - W alone would leave
 }
 
 }  // namespace

@@ -37,6 +37,8 @@ TEST(Trace, ReadsBackWhatTheWriterWrote) {
         s.fallen = i == 29;
         s.cop = {0.01 * i, -0.02};
         s.margin_m = i == 28 ? -INFINITY : 0.05;  // no support: written as -1000 m
+        if (i == 28) s.cop = {NAN, NAN};          // no foot bears weight: written as 0
+        if (i == 28) s.bearing = 0;
       }
       w.write(s, 100.0, i < 10 ? 0 : i < 20 ? 1 : 2);
     }
@@ -64,6 +66,8 @@ TEST(Trace, ReadsBackWhatTheWriterWrote) {
   EXPECT_DOUBLE_EQ(t.rows[23].sample.cop[0], 0.23);
   EXPECT_DOUBLE_EQ(t.rows[23].sample.margin_m, 0.05);
   EXPECT_DOUBLE_EQ(t.rows[28].sample.margin_m, -1000.0);
+  EXPECT_EQ(t.rows[28].sample.bearing, 0);
+  EXPECT_EQ(t.rows[28].sample.cop, (std::array<double, 2>{0.0, 0.0}));
   std::filesystem::remove(path);
 }
 
@@ -134,6 +138,11 @@ TEST(Trace, EveryProblemIsNamedWithItsLineAndColumn) {
   const std::string head = "0.0100,0,1,2,3,4,5,6,0,0,0,0,0,0,0,0,0,0,0,0,0.5,0,0,0,0,0,0,0";
   has(error(header() + head + ",7,0,0,0,0\n"), "bearing 7: expected -1 (no feet) or 0 to 3");
   has(error(header() + head + ",3,2,0,0,0\n"), "fallen 2: expected 0 or 1");
+  has(error(header() + head + ",1,0,nan,0,0\n"), "nan where a foot bears weight (bearing 1)");
+  has(error(header() + head + ",0,1,0,inf,-1000\n"), "column cop_z");
+  // An older trace's CoP of no support, "nan", reads as the 0 the writer writes now.
+  const Trace lying = parse_trace(header() + head + ",0,1,nan,nan,-1000\n", "older.csv");
+  EXPECT_EQ(lying.rows.at(0).sample.cop, (std::array<double, 2>{0.0, 0.0}));
   has(error(header() + row + "\n" + row), "line 3: an empty line");
   has(error(header() + "# stopped\n" + row), "rows after the line saying why it ends");
   has(error(header() + row.substr(0, row.size() - 3) + ",\n"), "column margin");
