@@ -21,7 +21,12 @@ EngineSession::EngineSession(const ExperimentConfig& config, PlantFactory plant_
   } else {
     plant_ = plant_factory_();
   }
-  const ControllerConfig k = controller_config(config_, config_.controller.error_mode);
+  // On a simulated plant, the loop model the file asks to identify (error.model.identify_loop,
+  // identify_delay) is found as a steer-only run finds it: the stand stage, in lockstep on a plant
+  // of its own (half a second here on the biped). Over a board the file's model stands: the
+  // board's robot cannot stand for it from here (the experiment identifies on it, §6).
+  const ControllerConfig k =
+      plant_factory_ ? controller_config(config_, config_.controller.error_mode) : steering_settings(config_);
   controller_ =
       std::make_unique<BalanceController>(k, initial_parameters(k.spec, config_.init, config_.seed));
   requests_ = std::make_unique<RecordStream<PushRequest>>(64);

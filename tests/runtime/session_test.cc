@@ -180,6 +180,30 @@ TEST(EngineSession, OverABoardTheStagesCountFromTheExperimentsStart) {
   EXPECT_FALSE(session.controller().learning());
 }
 
+// A live session on the biped steers with the loop model the file asks to identify, as the
+// experiment and a steer-only run do: the one its stand stage finds (the rocking's base mode),
+// not the bolted trunk's, whose loop the initial network can set oscillating on the biped. A file
+// that identifies nothing keeps its model.
+TEST(EngineSession, OnTheBipedTheLiveLoopModelIsTheIdentifiedOne) {
+  const ExperimentConfig biped = load_experiment(ROBIAN_RESOURCES "/experiments/biped.json");
+  ASSERT_TRUE(biped.identify_loop);
+  const EngineSession session(biped);
+  const ControllerConfig identified = steering_settings(biped);
+  const TorsoConfig& model = session.controller().config().model_torso;
+  for (int a : {0, 2}) {
+    EXPECT_GT(model.base_mode[a].frequency_hz, 4.0) << a;  // measured: 5.6 and 5.9 Hz (docs/plant.md)
+    EXPECT_EQ(model.base_mode[a].frequency_hz, identified.model_torso.base_mode[a].frequency_hz) << a;
+    EXPECT_EQ(model.mass[a], identified.model_torso.mass[a]) << a;
+  }
+  EXPECT_EQ(model.command_delay_s, identified.model_torso.command_delay_s);
+  const ExperimentConfig torso = quiet_config();
+  ASSERT_FALSE(torso.identify_loop || torso.identify_delay);
+  const EngineSession bolted(torso);
+  EXPECT_EQ(bolted.controller().config().model_torso.base_mode[0].frequency_hz, 0.0);
+  EXPECT_EQ(bolted.controller().config().model_torso.mass,
+            controller_config(torso, torso.controller.error_mode).model_torso.mass);
+}
+
 TEST(EngineSession, PauseKeepsTheStateAndStopStartsOver) {
   EngineSession session(quiet_config());
   session.start();
