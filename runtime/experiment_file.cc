@@ -44,6 +44,12 @@ void ExperimentConfig::validate() const {
   };
   if (!(stand_s >= 0) || !std::isfinite(stand_s))
     throw std::invalid_argument(cat("stages.stand_s: ", stand_s, ": must be >= 0"));
+  // Identification excites the plant for all but the stand's last second (experiment.cc,
+  // stand_stage); a live session identifies when it is made, so this is refused with the file.
+  if ((identify_loop || identify_delay) && stand_s < 2.0)
+    throw std::invalid_argument(
+        cat(identify_loop ? "error.model.identify_loop" : "error.model.identify_delay",
+            ": needs a stand stage of at least 2 s (stages.stand_s is ", stand_s, " s)"));
   positive("stages.learn_s", learn_s);
   positive("stages.steer_s", steer_s);
   positive("learning_curve_window_s", learning_curve_window_s);

@@ -407,6 +407,13 @@ TEST(TripFile, BadTripAndDelaySettingsAreRefusedNamingTheField) {
             }).find("error.model.identify_loop"),
             std::string::npos);
   EXPECT_EQ(message([&](auto& j) { j["error"]["model"] = {{"identify_loop", true}}; }), "(accepted)");
+  for (const char* key : {"identify_loop", "identify_delay"})  // identification excites the stand
+    EXPECT_NE(message([&](auto& j) {
+                j["error"]["model"] = {{key, true}};
+                j["stages"]["stand_s"] = 1.5;
+              }).find(std::string("error.model.") + key + ": needs a stand stage of at least 2 s"),
+              std::string::npos)
+        << key;
 }
 
 }  // namespace
