@@ -40,17 +40,20 @@ std::vector<Command> drive_falling(BalanceController& controller, double h, int 
   return out;
 }
 
-struct FallRig {
+// improved.json's controller in the closed-loop mode, its initial set and its periods: what the
+// tests of this file drive.
+struct Rig {
   ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
   ControllerConfig k = controller_config(c, ErrorMode::kClosedLoop);
   Parameters p = initial_parameters(k.spec, c.init, 5);
+  int per = k.sensor_steps_per_propagation();
   double h = c.torso.step_s;
 };
 
 // A robot that falls: P holds the masses at neutral while it lies, and once it stands again steers
 // as a fresh controller would (the network's state and the push estimate's model start afresh).
 TEST(BalanceControllerFalls, LyingHoldsNeutralAndAStandUpStartsAfresh) {
-  const FallRig rig;
+  const Rig rig;
   BalanceController fell(rig.k, rig.p), fresh(rig.k, rig.p);
   fell.set_learning(false);
   fresh.set_learning(false);
@@ -69,7 +72,7 @@ TEST(BalanceControllerFalls, LyingHoldsNeutralAndAStandUpStartsAfresh) {
 // The fall trip: a frozen network the robot fell under stands it up held at neutral, and stays
 // held; a robot that fell with its masses held (none's fall) trips nothing.
 TEST(BalanceControllerFalls, AFallUnderTheNetworkHoldsItForGood) {
-  FallRig rig;
+  Rig rig;
   rig.k.fall_trip = true;
   BalanceController steering(rig.k, rig.p), held(rig.k, rig.p);
   steering.set_learning(false);
@@ -102,7 +105,7 @@ TEST(BalanceControllerFalls, AFallUnderTheNetworkHoldsItForGood) {
 // watch's trip is: P holds the masses until the learner answers; with no window judged within the
 // limit yet (no best set to put back), the answer is a hold.
 TEST(BalanceControllerFalls, AFallWhileLearningIsTheGuardsToAnswer) {
-  FallRig rig;
+  Rig rig;
   rig.k.fall_trip = true;
   ASSERT_GT(rig.k.guard_window_s, 0.0);
   BalanceController learning(rig.k, rig.p);
@@ -123,30 +126,26 @@ TEST(BalanceControllerFalls, AFallWhileLearningIsTheGuardsToAnswer) {
 // weight taken off along its own vertical: a trunk tilted by 0.15 rad, pushed alike in the sensor
 // frame, steers as an upright one. Without it, W sin(0.15) = 19 N on Z would read as a push.
 TEST(BalanceControllerTilt, ATiltedSensorHasTheWeightTakenOffAlongItsVertical) {
-  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
-  const ControllerConfig k = controller_config(c, ErrorMode::kClosedLoop);
-  const Parameters p = initial_parameters(k.spec, c.init, 5);
-  const int per = k.sensor_steps_per_propagation();
-  const double h = c.torso.step_s;
+  const Rig rig;
   auto drive = [&](BalanceController& controller, double tilt) {
     const std::array<double, 3> up{0.0, std::cos(tilt), -std::sin(tilt)};
     std::vector<Command> out;
     for (int period = 0; period < 200; ++period) {
-      for (int i = 0; i < per; ++i) {
+      for (int i = 0; i < rig.per; ++i) {
         Measurement m;
-        m.time = (period * per + i) * h;
+        m.time = (period * rig.per + i) * rig.h;
         m.up = up;
         const std::array<double, 3> push{8.0 * std::sin(3.0 * m.time), 2.0 * std::cos(5.0 * m.time),
                                          6.0 * std::sin(2.0 * m.time)};
-        for (int a = 0; a < 3; ++a) m.wrench.force[a] = k.weight_N * up[a] + push[a];
+        for (int a = 0; a < 3; ++a) m.wrench.force[a] = rig.k.weight_N * up[a] + push[a];
         m.encoder = {0.002 * std::sin(4.0 * m.time), 0.0, -0.001};
         controller.measure(m);
       }
-      out.push_back(controller.propagate((period + 1) * per * h, {}));
+      out.push_back(controller.propagate((period + 1) * rig.per * rig.h, {}));
     }
     return out;
   };
-  BalanceController upright(k, p), tilted(k, p);
+  BalanceController upright(rig.k, rig.p), tilted(rig.k, rig.p);
   upright.set_learning(false);
   tilted.set_learning(false);
   const std::vector<Command> a = drive(upright, 0.0), b = drive(tilted, 0.15);
@@ -163,30 +162,26 @@ TEST(BalanceControllerTilt, ATiltedSensorHasTheWeightTakenOffAlongItsVertical) {
 // reset() in the middle of a period forgets its measurements, the tilted weight's share with the
 // rest: what follows steers as on a controller made new.
 TEST(BalanceControllerTilt, AResetMidPeriodForgetsTheTiltedMeasurements) {
-  ExperimentConfig c = load_experiment(ROBIAN_RESOURCES "/experiments/improved.json");
-  const ControllerConfig k = controller_config(c, ErrorMode::kClosedLoop);
-  const Parameters p = initial_parameters(k.spec, c.init, 5);
-  const int per = k.sensor_steps_per_propagation();
-  const double h = c.torso.step_s;
+  const Rig rig;
   auto measurement = [&](double time, double tilt) {
     Measurement m;
     m.time = time;
     m.up = {0.0, std::cos(tilt), -std::sin(tilt)};
-    for (int a = 0; a < 3; ++a) m.wrench.force[a] = k.weight_N * m.up[a] + (a == 0 ? 4.0 : 0.0);
+    for (int a = 0; a < 3; ++a) m.wrench.force[a] = rig.k.weight_N * m.up[a] + (a == 0 ? 4.0 : 0.0);
     return m;
   };
-  BalanceController reset(k, p), fresh(k, p);
+  BalanceController reset(rig.k, rig.p), fresh(rig.k, rig.p);
   reset.set_learning(false);
   fresh.set_learning(false);
-  for (int i = 0; i < per / 2; ++i) reset.measure(measurement(i * h, 0.4));  // half a period, tilted
-  reset.reset(p);
+  for (int i = 0; i < rig.per / 2; ++i) reset.measure(measurement(i * rig.h, 0.4));  // half a period, tilted
+  reset.reset(rig.p);
   for (int period = 0; period < 20; ++period) {
-    for (int i = 0; i < per; ++i) {
-      const Measurement m = measurement((period * per + i) * h, 0.0);
+    for (int i = 0; i < rig.per; ++i) {
+      const Measurement m = measurement((period * rig.per + i) * rig.h, 0.0);
       reset.measure(m);
       fresh.measure(m);
     }
-    const double now = (period + 1) * per * h;
+    const double now = (period + 1) * rig.per * rig.h;
     EXPECT_EQ(reset.propagate(now, {}).target, fresh.propagate(now, {}).target) << "period " << period;
   }
 }
